@@ -1,0 +1,70 @@
+#include "control/anftsmc.hpp"
+
+#include "control/math.hpp"
+
+#include <cmath>
+
+namespace amsim {
+
+const std::array<GainField<Anftsmc::Gains>, 9>& Anftsmc::gainTable() {
+  using G = Gains;
+  static const std::array<GainField<G>, 9> table = {{
+      {"alpha", "α", "linear term of the sliding surface", GainRule::kPositive, &G::alpha},
+      {"beta", "β", "terminal term of the sliding surface", GainRule::kPositive, &G::beta},
+      {"a", "a", "terminal exponent numerator (r = a/b)", GainRule::kPositive, &G::a},
+      {"b", "b", "terminal exponent denominator (r = a/b)", GainRule::kPositive, &G::b},
+      {"k", "k", "proportional reaching gain", GainRule::kPositive, &G::k},
+      {"l", "l", "boundary-layer width of sat_l", GainRule::kPositive, &G::l},
+      {"L1", "L₁", "adaptation rate of c1", GainRule::kNonNegative, nullptr, &G::L1},
+      {"L2", "L₂", "adaptation rate of c2", GainRule::kNonNegative, nullptr, &G::L2},
+      {"L3", "L₃", "adaptation rate of c3", GainRule::kNonNegative, nullptr, &G::L3},
+  }};
+  return table;
+}
+
+Anftsmc::Anftsmc(const Gains& gains) { setGains(gains); }
+
+void Anftsmc::setGains(const Gains& gains) {
+  validateGainTable(gains, gainTable());
+  gains_ = gains;
+  r_ = gains_.a.cwiseQuotient(gains_.b);
+}
+
+ControlOutput Anftsmc::compute(const ControlInput& in) const {
+  const Gains& g = gains_;
+  const Vec8 e = in.xi - in.ref.pos;
+  const Vec8 e_dot = in.xi_dot - in.ref.vel;
+
+  // phi(e) = |e|^r sat_l(e) and its exact derivative, continuous at |e| = l.
+  Vec8 phi, dphi;
+  for (int i = 0; i < kDof; ++i) {
+    const double ae = std::abs(e[i]);
+    const double pw = std::pow(ae, r_[i]);
+    phi[i] = pw * sat(e[i], g.l[i]);
+    dphi[i] = ae <= g.l[i] ? (r_[i] + 1.0) * pw / g.l[i] : r_[i] * pw / ae;
+  }
+
+  ControlOutput out;
+  out.s = e_dot + g.alpha.cwiseProduct(e) + g.beta.cwiseProduct(phi);
+  const double switching_gain =
+      c_hat_[0] + c_hat_[1] * in.xi.norm() + c_hat_[2] * in.xi_dot.squaredNorm();
+  const Vec8 surface_dynamics =
+      g.alpha.cwiseProduct(e_dot) + g.beta.cwiseProduct(dphi).cwiseProduct(e_dot);
+  const Vec8 reaching = g.k.cwiseProduct(out.s) +
+                        switching_gain * satVec(out.s, g.l);
+  const NominalDynamics& n = in.nominal;
+  out.tau = n.M * (in.ref.acc - surface_dynamics - reaching) + n.C_xidot + n.G;
+  out.c_hat = c_hat_;
+  return out;
+}
+
+ControlOutput Anftsmc::update(const ControlInput& in, double dt) {
+  ControlOutput out = compute(in);
+  const double s_norm = out.s.norm();
+  c_hat_[0] += dt * gains_.L1 * s_norm;
+  c_hat_[1] += dt * gains_.L2 * s_norm * in.xi.norm();
+  c_hat_[2] += dt * gains_.L3 * s_norm * in.xi_dot.squaredNorm();
+  return out;
+}
+
+}  // namespace amsim

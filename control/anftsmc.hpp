@@ -1,0 +1,54 @@
+// Adaptive nonsingular fast terminal sliding mode control (Xu et al. 2023, eqs. 46-57),
+// computed in the nominal model. Disturbance compensation (u = tau - f_hat) is applied by
+// the caller with the observer's estimate, so this class stays a pure control law.
+#pragma once
+
+#include "control/gains.hpp"
+#include "control/types.hpp"
+
+#include <array>
+
+namespace amsim {
+
+struct AnftsmcGains {
+  Vec8 alpha = Vec8::Constant(20.0);  // linear surface gain
+  Vec8 beta = Vec8::Constant(16.0);   // terminal surface gain
+  Vec8 a = Vec8::Constant(5.0);       // exponent numerator, r = a / b
+  Vec8 b = Vec8::Constant(15.0);      // exponent denominator
+  Vec8 k = Vec8::Constant(50.0);      // proportional reaching gain
+  Vec8 l = Vec8::Constant(0.5);       // boundary-layer width of sat_l
+  double L1 = 0.001;                  // adaptation rate of c1
+  double L2 = 0.001;                  // adaptation rate of c2
+  double L3 = 0.001;                  // adaptation rate of c3
+};
+
+class Anftsmc {
+ public:
+  using Gains = AnftsmcGains;
+
+  static const std::array<GainField<Gains>, 9>& gainTable();
+
+  // Throws GainError when a gain is non-finite or breaks its rule.
+  explicit Anftsmc(const Gains& gains = Gains{});
+
+  void setGains(const Gains& gains);
+  const Gains& gains() const { return gains_; }
+
+  // Adaptive gains back to c(0) = 0.
+  void reset() { c_hat_.setZero(); }
+  const Vec3& adaptiveGains() const { return c_hat_; }
+
+  // The law at this sample, then the adaptive gains advanced over the sample period dt
+  // (forward Euler: the controller is a sampled system with zero-order hold).
+  ControlOutput update(const ControlInput& in, double dt);
+
+  // The law alone, with the current adaptive gains; no state changes.
+  ControlOutput compute(const ControlInput& in) const;
+
+ private:
+  Gains gains_;
+  Vec8 r_;  // a / b, cached when gains change
+  Vec3 c_hat_ = Vec3::Zero();
+};
+
+}  // namespace amsim

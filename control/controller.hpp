@@ -1,0 +1,44 @@
+// One of the three control laws, chosen at run time, held by value (no heap) so a
+// session's whole controller state copies and replays exactly.
+#pragma once
+
+#include "control/anftsmc.hpp"
+#include "control/nftsmc.hpp"
+#include "control/smc.hpp"
+
+#include <optional>
+#include <string_view>
+#include <variant>
+
+namespace amsim {
+
+enum class ControllerType { kAnftsmc, kNftsmc, kSmc };
+
+std::string_view controllerName(ControllerType type);
+std::optional<ControllerType> controllerFromName(std::string_view name);
+
+// The gains of whichever law is in use.
+using ControllerGains = std::variant<Anftsmc::Gains, Nftsmc::Gains, Smc::Gains>;
+
+ControllerGains defaultGains(ControllerType type);
+ControllerType gainsType(const ControllerGains& gains);
+
+class Controller {
+ public:
+  // Throws GainError when the gains are invalid for their law.
+  explicit Controller(const ControllerGains& gains);
+
+  ControllerType type() const;
+  ControllerGains gains() const;
+  // Throws GainError (and keeps the old gains) when the new ones are invalid, or
+  // std::invalid_argument when they belong to another law.
+  void setGains(const ControllerGains& gains);
+
+  void reset();
+  ControlOutput update(const ControlInput& in, double dt);
+
+ private:
+  std::variant<Anftsmc, Nftsmc, Smc> law_;
+};
+
+}  // namespace amsim

@@ -1,0 +1,44 @@
+// Nonsingular fast terminal sliding mode control (the paper's baseline [20], Yang & Yang
+// form), computed in the nominal model, with fixed gains.
+#pragma once
+
+#include "control/gains.hpp"
+#include "control/types.hpp"
+
+#include <array>
+
+namespace amsim {
+
+struct NftsmcGains {
+  Vec8 alpha = Vec8::Constant(1.0);  // weight of the |e|^gamma term is 1/alpha
+  Vec8 beta = Vec8::Constant(1.0);   // weight of the |e_dot|^(p/q) term is 1/beta
+  Vec8 gamma = Vec8::Constant(2.0);  // fast exponent on e, > 1
+  Vec8 p = Vec8::Constant(5.0);      // terminal exponent numerator, 1 < p/q < 2
+  Vec8 q = Vec8::Constant(3.0);      // terminal exponent denominator
+  Vec8 mu1 = Vec8::Constant(50.0);   // linear reaching gain
+  Vec8 mu2 = Vec8::Constant(10.0);   // power reaching gain (not printed in the paper)
+  Vec8 kappa = Vec8::Constant(0.3);  // power reaching exponent, 0 < kappa < 1
+};
+
+class Nftsmc {
+ public:
+  using Gains = NftsmcGains;
+
+  static const std::array<GainField<Gains>, 8>& gainTable();
+
+  // Throws GainError for a non-finite or non-positive gain, p/q outside (1, 2),
+  // gamma <= 1 or kappa outside (0, 1).
+  explicit Nftsmc(const Gains& gains = Gains{});
+
+  void setGains(const Gains& gains);
+  const Gains& gains() const { return gains_; }
+  void reset() {}
+
+  ControlOutput update(const ControlInput& in, double /*dt*/) { return compute(in); }
+  ControlOutput compute(const ControlInput& in) const;
+
+ private:
+  Gains gains_;
+};
+
+}  // namespace amsim

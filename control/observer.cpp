@@ -1,0 +1,38 @@
+#include "control/observer.hpp"
+
+#include <Eigen/Cholesky>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace amsim {
+
+DisturbanceObserver::DisturbanceObserver(const Vec8& Y) : Y_(Y) {
+  for (int i = 0; i < kDof; ++i) {
+    if (!std::isfinite(Y[i]) || !(Y[i] > 0.0))
+      throw std::invalid_argument("observer gain Y for coordinate " +
+                                  std::string(kCoordinateNames[i]) +
+                                  " must be finite and > 0, got " + std::to_string(Y[i]));
+  }
+}
+
+Vec8 DisturbanceObserver::gainForBandwidth(const Mat8& M0, double w_obs) {
+  if (!std::isfinite(w_obs) || !(w_obs > 0.0))
+    throw std::invalid_argument("observer bandwidth w_obs must be finite and > 0, got " +
+                                std::to_string(w_obs));
+  return w_obs * M0.diagonal();
+}
+
+void DisturbanceObserver::reset(const Vec8& xi_dot) { z_ = -Y_.cwiseProduct(xi_dot); }
+
+void DisturbanceObserver::update(const Vec8& xi_dot, const NominalDynamics& nominal,
+                                 const Vec8& u_applied, double dt) {
+  // z_dot = Y M0^-1 (C0 xi_dot + G0 - u - f_hat), the same law with L factored.
+  const Vec8 f_hat = estimate(xi_dot);
+  const Vec8 residual = nominal.C_xidot + nominal.G - u_applied - f_hat;
+  const Vec8 w = nominal.M.llt().solve(residual);
+  z_ += dt * Y_.cwiseProduct(w);
+}
+
+}  // namespace amsim

@@ -1,0 +1,40 @@
+// Nonlinear disturbance observer (Chen 2000 form, the paper's eqs. 40-45):
+//   z_dot = -L z + L (C0 xi_dot + G0 - u - p(xi_dot)),  f_hat = z + p(xi_dot),
+//   p(xi_dot) = Y xi_dot,  L = Y M0^-1,
+// so that f_hat_dot = L (f - f_hat) when the nominal model is exact. Y is a constant
+// positive diagonal matrix.
+#pragma once
+
+#include "control/types.hpp"
+
+namespace amsim {
+
+class DisturbanceObserver {
+ public:
+  // Y: the diagonal of the observer gain matrix; throws std::invalid_argument unless every
+  // entry is finite and > 0.
+  explicit DisturbanceObserver(const Vec8& Y = Vec8::Ones());
+
+  // A diagonal Y giving the observer bandwidth w_obs on every coordinate at a state where
+  // the nominal inertia is M0: Y = w_obs diag(M0).
+  static Vec8 gainForBandwidth(const Mat8& M0, double w_obs);
+
+  // Starts with f_hat = 0 at the given velocity.
+  void reset(const Vec8& xi_dot);
+
+  Vec8 estimate(const Vec8& xi_dot) const { return z_ + Y_.cwiseProduct(xi_dot); }
+
+  // Advances z over the sample period dt (forward Euler) with the force u that was
+  // applied during it.
+  void update(const Vec8& xi_dot, const NominalDynamics& nominal, const Vec8& u_applied,
+              double dt);
+
+  const Vec8& gain() const { return Y_; }
+  const Vec8& internalState() const { return z_; }
+
+ private:
+  Vec8 Y_;
+  Vec8 z_ = Vec8::Zero();
+};
+
+}  // namespace amsim

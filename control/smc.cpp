@@ -1,0 +1,37 @@
+#include "control/smc.hpp"
+
+#include "control/math.hpp"
+
+namespace amsim {
+
+const std::array<GainField<Smc::Gains>, 3>& Smc::gainTable() {
+  using G = Gains;
+  static const std::array<GainField<G>, 3> table = {{
+      {"c", "c", "slope of the surface s = ė + c e", GainRule::kPositive, &G::c},
+      {"kappa", "κ", "proportional reaching gain", GainRule::kPositive, &G::kappa},
+      {"eps", "ε", "switching gain of sign(s)", GainRule::kNonNegative, &G::eps},
+  }};
+  return table;
+}
+
+Smc::Smc(const Gains& gains) { setGains(gains); }
+
+void Smc::setGains(const Gains& gains) {
+  validateGainTable(gains, gainTable());
+  gains_ = gains;
+}
+
+ControlOutput Smc::compute(const ControlInput& in) const {
+  const Gains& g = gains_;
+  const Vec8 e = in.xi - in.ref.pos;
+  const Vec8 e_dot = in.xi_dot - in.ref.vel;
+  ControlOutput out;
+  out.s = e_dot + g.c.cwiseProduct(e);
+  const Vec8 v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) -
+                 g.eps.cwiseProduct(signVec(out.s));
+  const NominalDynamics& n = in.nominal;
+  out.tau = n.M * v + n.C_xidot + n.G;
+  return out;
+}
+
+}  // namespace amsim

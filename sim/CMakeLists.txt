@@ -1,0 +1,13 @@
+# Model, plant, scenario, integration, metrics: Eigen and Boost.Odeint (headers) only.
+add_library(amsim_sim STATIC
+  model.cpp
+  reference.cpp
+  disturbance.cpp
+  scenario.cpp
+  plant.cpp
+  integrator.cpp
+  simulation.cpp
+  metrics.cpp
+  runner.cpp)
+target_include_directories(amsim_sim PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(amsim_sim PUBLIC amsim_control Eigen3::Eigen Boost::headers)

@@ -1,0 +1,77 @@
+#include "sim/disturbance.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace amsim::sim {
+
+namespace {
+
+// SplitMix64: a well-mixed 64-bit hash, so each (seed, slot, coordinate) draws an
+// independent value without any generator state.
+std::uint64_t mix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+double uniform01(std::uint64_t h) { return (static_cast<double>(h >> 11) + 0.5) * 0x1.0p-53; }
+
+// A standard normal value for one gust slot (Box-Muller on two hashed uniforms).
+double gustValue(std::uint64_t seed, std::int64_t slot, int coordinate) {
+  const std::uint64_t base = mix(seed ^ mix(static_cast<std::uint64_t>(slot) * 16 + coordinate));
+  const double u1 = uniform01(mix(base));
+  const double u2 = uniform01(mix(base + 1));
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
+
+}  // namespace
+
+Vec8 DisturbanceTerm::at(double t) const {
+  switch (kind) {
+    case Kind::kSinusoid: {
+      Vec8 out;
+      for (int i = 0; i < kDof; ++i) out[i] = amplitude[i] * std::sin(omega[i] * t + phase[i]);
+      return out;
+    }
+    case Kind::kConstant:
+      return amplitude;
+    case Kind::kStep:
+      return (t >= start && t < end) ? amplitude : Vec8::Zero();
+    case Kind::kGust: {
+      if (t < start || t >= end) return Vec8::Zero();
+      // Cosine interpolation between independent normal values at slot boundaries:
+      // continuous, smooth within a slot, correlated over about correlation_time.
+      const double x = (t - start) / correlation_time;
+      const double slot_d = std::floor(x);
+      const auto slot = static_cast<std::int64_t>(slot_d);
+      const double w = 0.5 - 0.5 * std::cos(std::numbers::pi * (x - slot_d));
+      Vec8 out;
+      for (int i = 0; i < kDof; ++i) {
+        const double a = gustValue(seed, slot, i), b = gustValue(seed, slot + 1, i);
+        out[i] = amplitude[i] * (a + (b - a) * w);
+      }
+      return out;
+    }
+  }
+  return Vec8::Zero();
+}
+
+Vec8 Disturbance::at(double t) const {
+  Vec8 sum = Vec8::Zero();
+  for (int k = 0; k < count; ++k) sum += terms[k].at(t);
+  return sum;
+}
+
+Disturbance paperDisturbance() {
+  Disturbance d;
+  d.count = 1;
+  d.terms[0].kind = DisturbanceTerm::Kind::kSinusoid;
+  d.terms[0].amplitude = Vec8::Ones();
+  d.terms[0].omega = Vec8::Constant(0.5);
+  d.terms[0].phase = Vec8::Ones();
+  return d;
+}
+
+}  // namespace amsim::sim

@@ -1,0 +1,259 @@
+#include "sim/model.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+
+namespace amsim::sim {
+
+namespace {
+
+void requireFinite(const std::string& field, double v) {
+  if (!std::isfinite(v)) throw ModelError(field, field + " must be finite");
+}
+void requirePositive(const std::string& field, double v) {
+  requireFinite(field, v);
+  if (!(v > 0.0)) throw ModelError(field, field + " must be > 0, got " + std::to_string(v));
+}
+void requireNonNegative(const std::string& field, double v) {
+  requireFinite(field, v);
+  if (!(v >= 0.0)) throw ModelError(field, field + " must be >= 0, got " + std::to_string(v));
+}
+
+// The arm's kinematics relative to the base frame at joint angles q and rates q_dot:
+// positions, the partial velocities of each centre of mass, relative angular velocities,
+// and the velocity-product (bias) accelerations with q_ddot = 0.
+struct ArmKinematics {
+  Vec3 axis[2];          // joint axes in the base frame
+  Vec3 origin[2];        // joint axis points in the base frame
+  Vec3 com[2];           // link centres of mass c_i
+  Vec3 partial[2][2];    // d c_i / d q_j (zero for j > i)
+  Mat3 rot[2];           // R_B,link_i
+  Vec3 omega[2];         // link angular velocity relative to the base
+  Vec3 com_vel[2];       // c_i_dot relative to the base
+  Vec3 alpha_bias[2];    // relative angular acceleration at q_ddot = 0
+  Vec3 com_acc_bias[2];  // relative acceleration of c_i at q_ddot = 0
+};
+
+const Vec3 kDown(0.0, 0.0, -1.0);  // the arm hangs along -z_B at q = 0
+
+void armKinematics(const ModelParams& p, double q1, double q2, ArmKinematics& k) {
+  const LinkParams& l1 = p.links[0];
+  const LinkParams& l2 = p.links[1];
+  k.rot[0] = Eigen::AngleAxisd(q1, p.joint_axes[0]).toRotationMatrix();
+  k.rot[1] = k.rot[0] * Eigen::AngleAxisd(q2, p.joint_axes[1]).toRotationMatrix();
+  k.axis[0] = p.joint_axes[0];
+  k.axis[1] = k.rot[0] * p.joint_axes[1];
+  const Vec3 dir1 = k.rot[0] * kDown;
+  const Vec3 dir2 = k.rot[1] * kDown;
+  k.origin[0] = p.mount_offset;
+  k.origin[1] = p.mount_offset + l1.length * dir1;
+  k.com[0] = p.mount_offset + l1.com_fraction * l1.length * dir1;
+  k.com[1] = k.origin[1] + l2.com_fraction * l2.length * dir2;
+  k.partial[0][0] = k.axis[0].cross(k.com[0] - k.origin[0]);
+  k.partial[0][1].setZero();
+  k.partial[1][0] = k.axis[0].cross(k.com[1] - k.origin[0]);
+  k.partial[1][1] = k.axis[1].cross(k.com[1] - k.origin[1]);
+}
+
+void armRates(double q1_dot, double q2_dot, ArmKinematics& k) {
+  k.omega[0] = k.axis[0] * q1_dot;
+  k.omega[1] = k.omega[0] + k.axis[1] * q2_dot;
+  k.com_vel[0] = k.partial[0][0] * q1_dot;
+  k.com_vel[1] = k.partial[1][0] * q1_dot + k.partial[1][1] * q2_dot;
+  // Axis 2 turns with link 1; axis 1 is fixed in the base.
+  k.alpha_bias[0].setZero();
+  k.alpha_bias[1] = k.omega[0].cross(k.axis[1]) * q2_dot;
+  const Vec3 r1 = k.com[0] - k.origin[0];
+  const Vec3 r12 = k.origin[1] - k.origin[0];
+  const Vec3 r2 = k.com[1] - k.origin[1];
+  k.com_acc_bias[0] = k.omega[0].cross(k.omega[0].cross(r1));
+  k.com_acc_bias[1] = k.omega[0].cross(k.omega[0].cross(r12)) + k.alpha_bias[1].cross(r2) +
+                      k.omega[1].cross(k.omega[1].cross(r2));
+}
+
+Mat3 skew(const Vec3& v) {
+  Mat3 S;
+  S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return S;
+}
+
+}  // namespace
+
+Mat3 rotationZYX(double phi, double theta, double psi) {
+  const double cf = std::cos(phi), sf = std::sin(phi);
+  const double ct = std::cos(theta), st = std::sin(theta);
+  const double cp = std::cos(psi), sp = std::sin(psi);
+  Mat3 R;
+  R << cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,  //
+      sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,   //
+      -st, ct * sf, ct * cf;
+  return R;
+}
+
+Mat3 eulerRateToBodyRate(double phi, double theta) {
+  const double cf = std::cos(phi), sf = std::sin(phi);
+  const double ct = std::cos(theta), st = std::sin(theta);
+  Mat3 Q;
+  Q << 1.0, 0.0, -st, 0.0, cf, sf * ct, 0.0, -sf, cf * ct;
+  return Q;
+}
+
+Model::Model(const ModelParams& params) : params_(params) {
+  requireNonNegative("gravity", params_.gravity);
+  requirePositive("base.mass", params_.base_mass);
+  for (int i = 0; i < 3; ++i) {
+    requirePositive("base.inertia." + std::to_string(i), params_.base_inertia[i]);
+    requireFinite("mount_offset." + std::to_string(i), params_.mount_offset[i]);
+  }
+  for (int j = 0; j < 2; ++j) {
+    const std::string axis = "joint_axes." + std::to_string(j);
+    for (int i = 0; i < 3; ++i) requireFinite(axis + "." + std::to_string(i), params_.joint_axes[j][i]);
+    const double n = params_.joint_axes[j].norm();
+    if (!(n > 1e-9)) throw ModelError(axis, axis + " must be a non-zero vector");
+    params_.joint_axes[j] /= n;
+    const std::string link = "links." + std::to_string(j);
+    const LinkParams& l = params_.links[j];
+    requireNonNegative(link + ".mass", l.mass);
+    requireNonNegative(link + ".length", l.length);
+    for (int i = 0; i < 3; ++i) requireNonNegative(link + ".inertia." + std::to_string(i), l.inertia[i]);
+    requireFinite(link + ".com_fraction", l.com_fraction);
+    if (l.com_fraction < 0.0 || l.com_fraction > 1.0)
+      throw ModelError(link + ".com_fraction", link + ".com_fraction must be in [0, 1], got " +
+                                                   std::to_string(l.com_fraction));
+  }
+  total_mass_ = params_.base_mass + params_.links[0].mass + params_.links[1].mass;
+}
+
+// Kinetic energy is K = 1/2 nu' Mt(q) nu in the body-frame quasi-velocities
+// nu = (v_B, w_B, q_dot) = J(xi) xi_dot, J = blkdiag(R_IB', Q, I2). Hence M = J' Mt J, and
+// Kane's equations in nu give C xi_dot = J' b with b the velocity-product inertia forces
+// of the three bodies (including the part from J_dot xi_dot). See docs/model.md.
+void Model::evaluate(const Vec8& xi, const Vec8& xi_dot, Dynamics& out) const {
+  const ModelParams& p = params_;
+  const double phi = xi[3], theta = xi[4], psi = xi[5];
+  const Mat3 R = rotationZYX(phi, theta, psi);
+  const Mat3 Q = eulerRateToBodyRate(phi, theta);
+
+  ArmKinematics arm;
+  armKinematics(p, xi[6], xi[7], arm);
+  armRates(xi_dot[6], xi_dot[7], arm);
+
+  const double m[2] = {p.links[0].mass, p.links[1].mass};
+  Mat3 I_B[2];  // link inertias about their centres of mass, in base-frame axes
+  for (int i = 0; i < 2; ++i)
+    I_B[i] = arm.rot[i] * p.links[i].inertia.asDiagonal() * arm.rot[i].transpose();
+
+  // --- Mt(q) by blocks (v, w, q).
+  Vec3 first_moment = Vec3::Zero();
+  Mat3 Mt_ww = p.base_inertia.asDiagonal();
+  Eigen::Matrix<double, 3, 2> Mt_vq = Eigen::Matrix<double, 3, 2>::Zero();
+  Eigen::Matrix<double, 3, 2> Mt_wq = Eigen::Matrix<double, 3, 2>::Zero();
+  Eigen::Matrix2d Mt_qq = Eigen::Matrix2d::Zero();
+  for (int i = 0; i < 2; ++i) {
+    const Vec3& c = arm.com[i];
+    first_moment += m[i] * c;
+    Mt_ww += m[i] * (c.squaredNorm() * Mat3::Identity() - c * c.transpose()) + I_B[i];
+    for (int j = 0; j <= i; ++j) {
+      const Vec3& s_ij = arm.partial[i][j];
+      Mt_vq.col(j) += m[i] * s_ij;
+      Mt_wq.col(j) += m[i] * c.cross(s_ij) + I_B[i] * arm.axis[j];
+      for (int k = 0; k <= j; ++k) {
+        Mt_qq(j, k) += m[i] * s_ij.dot(arm.partial[i][k]) + arm.axis[j].dot(I_B[i] * arm.axis[k]);
+      }
+    }
+  }
+  Mt_qq(0, 1) = Mt_qq(1, 0);
+  const Mat3 Mt_vw = -skew(first_moment);
+
+  // --- M = J' Mt J.
+  Mat8& M = out.M;
+  M.block<3, 3>(0, 0) = total_mass_ * Mat3::Identity();
+  M.block<3, 3>(0, 3) = R * Mt_vw * Q;
+  M.block<3, 2>(0, 6) = R * Mt_vq;
+  M.block<3, 3>(3, 3) = Q.transpose() * Mt_ww * Q;
+  M.block<3, 2>(3, 6) = Q.transpose() * Mt_wq;
+  M.block<2, 2>(6, 6) = Mt_qq;
+  M.block<3, 3>(3, 0) = M.block<3, 3>(0, 3).transpose();
+  M.block<2, 3>(6, 0) = M.block<3, 2>(0, 6).transpose();
+  M.block<2, 3>(6, 3) = M.block<3, 2>(3, 6).transpose();
+
+  // --- Velocity-product forces b in nu, then C xi_dot = J' b.
+  const Vec3 v = R.transpose() * xi_dot.head<3>();
+  const Vec3 euler_rate = xi_dot.segment<3>(3);
+  const Vec3 w = Q * euler_rate;
+  // nu_dot = J xi_ddot + J_dot xi_dot; the second part is a bias acceleration of the base:
+  // d/dt(R') p_dot = -w x v, and Q_dot Phi_dot.
+  const double cf = std::cos(phi), sf = std::sin(phi);
+  const double ct = std::cos(theta), st = std::sin(theta);
+  const double fd = euler_rate[0], td = euler_rate[1], pd = euler_rate[2];
+  const Vec3 base_acc_bias = -w.cross(v);
+  const Vec3 base_alpha_bias(-ct * td * pd,                                   //
+                             -sf * fd * td + cf * ct * fd * pd - sf * st * td * pd,  //
+                             -cf * fd * td - sf * ct * fd * pd - cf * st * td * pd);
+
+  Vec3 b_v = Vec3::Zero(), b_w = Vec3::Zero();
+  Eigen::Vector2d b_q = Eigen::Vector2d::Zero();
+  // The base: its centre of mass is the frame origin, so its inertial acceleration bias is
+  // base_acc_bias + w x v = 0.
+  const Vec3 Hw = p.base_inertia.cwiseProduct(w);
+  b_w += p.base_inertia.cwiseProduct(base_alpha_bias) + w.cross(Hw);
+  for (int i = 0; i < 2; ++i) {
+    const Vec3& c = arm.com[i];
+    const Vec3 v_i = v + w.cross(c) + arm.com_vel[i];
+    const Vec3 w_i = w + arm.omega[i];
+    const Vec3 acc = base_acc_bias + base_alpha_bias.cross(c) + w.cross(arm.com_vel[i]) +
+                     arm.com_acc_bias[i] + w.cross(v_i);
+    const Vec3 alpha = base_alpha_bias + arm.alpha_bias[i] + w.cross(w_i);
+    const Vec3 force = m[i] * acc;
+    const Vec3 torque = I_B[i] * alpha + w_i.cross(I_B[i] * w_i);
+    b_v += force;
+    b_w += c.cross(force) + torque;
+    for (int j = 0; j <= i; ++j) b_q[j] += arm.partial[i][j].dot(force) + arm.axis[j].dot(torque);
+  }
+  out.C_xidot.head<3>() = R * b_v;
+  out.C_xidot.segment<3>(3) = Q.transpose() * b_w;
+  out.C_xidot.tail<2>() = b_q;
+
+  // --- Gravity: G = -J' g_nu, with g_nu the generalized gravity force in nu.
+  const Vec3 g_B = R.transpose() * Vec3(0.0, 0.0, -p.gravity);
+  Vec3 torque_g = Vec3::Zero();
+  Eigen::Vector2d gq = Eigen::Vector2d::Zero();
+  for (int i = 0; i < 2; ++i) {
+    const Vec3 f = m[i] * g_B;
+    torque_g += arm.com[i].cross(f);
+    for (int j = 0; j <= i; ++j) gq[j] += arm.partial[i][j].dot(f);
+  }
+  out.G.head<3>() = Vec3(0.0, 0.0, total_mass_ * p.gravity);
+  out.G.segment<3>(3) = -(Q.transpose() * torque_g);
+  out.G.tail<2>() = -gq;
+}
+
+double Model::kineticEnergy(const Vec8& xi, const Vec8& xi_dot) const {
+  Dynamics d;
+  evaluate(xi, Vec8::Zero(), d);
+  return 0.5 * xi_dot.dot(d.M * xi_dot);
+}
+
+double Model::potentialEnergy(const Vec8& xi) const {
+  const VehiclePose pose_now = pose(xi);
+  return params_.gravity * (params_.base_mass * pose_now.base.z() +
+                            params_.links[0].mass * pose_now.link1_com.z() +
+                            params_.links[1].mass * pose_now.link2_com.z());
+}
+
+VehiclePose Model::pose(const Vec8& xi) const {
+  ArmKinematics arm;
+  armKinematics(params_, xi[6], xi[7], arm);
+  VehiclePose out;
+  out.base = xi.head<3>();
+  out.R_IB = rotationZYX(xi[3], xi[4], xi[5]);
+  out.joint1 = out.base + out.R_IB * arm.origin[0];
+  out.joint2 = out.base + out.R_IB * arm.origin[1];
+  out.tip = out.joint2 + out.R_IB * arm.rot[1] * (params_.links[1].length * kDown);
+  out.link1_com = out.base + out.R_IB * arm.com[0];
+  out.link2_com = out.base + out.R_IB * arm.com[1];
+  return out;
+}
+
+}  // namespace amsim::sim

@@ -1,0 +1,129 @@
+#include "sim/scenario.hpp"
+
+#include "sim/config_error.hpp"
+#include "sim/model.hpp"
+
+#include <cmath>
+#include <string>
+
+namespace amsim::sim {
+
+namespace {
+
+std::string str(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+void requirePositiveFinite(const std::string& field, double v) {
+  if (!std::isfinite(v) || !(v > 0.0))
+    throw ConfigError(field, field + " must be a finite number > 0, got " + str(v));
+}
+
+void requireFinite(const std::string& field, double v) {
+  if (!std::isfinite(v)) throw ConfigError(field, field + " must be finite, got " + str(v));
+}
+
+const char* kCoordFieldSuffix(int i) { return kCoordinateNames[i].data(); }
+
+}  // namespace
+
+int Scenario::stepsPerControl() const {
+  if (controller.sample_period <= 0.0) return 1;
+  return std::max(1, static_cast<int>(std::llround(controller.sample_period / dt)));
+}
+
+std::uint64_t Scenario::totalSteps() const {
+  if (!std::isfinite(duration)) return 0;
+  return static_cast<std::uint64_t>(std::llround(duration / dt));
+}
+
+void validateScenario(const Scenario& s) {
+  requirePositiveFinite("dt", s.dt);
+  if (std::isnan(s.duration) || !(s.duration > 0.0))
+    throw ConfigError("duration", "duration must be > 0 (or omitted to run until stopped), got " +
+                                      str(s.duration));
+  if (std::isfinite(s.duration) && s.duration < s.dt)
+    throw ConfigError("duration", "duration (" + str(s.duration) + " s) is shorter than dt (" +
+                                      str(s.dt) + " s)");
+
+  try {
+    Model model(s.model);
+  } catch (const ModelError& e) {
+    throw ConfigError("model." + e.field(), std::string("model.") + e.what());
+  }
+
+  requirePositiveFinite("uncertainty.M_scale", s.nominal.M_scale);
+  if (!std::isfinite(s.nominal.C_scale) || s.nominal.C_scale < 0.0)
+    throw ConfigError("uncertainty.C_scale", "uncertainty.C_scale must be finite and >= 0");
+  if (!std::isfinite(s.nominal.G_scale) || s.nominal.G_scale < 0.0)
+    throw ConfigError("uncertainty.G_scale", "uncertainty.G_scale must be finite and >= 0");
+
+  for (int i = 0; i < kDof; ++i) {
+    requireFinite(std::string("initial.xi.") + kCoordFieldSuffix(i), s.xi0[i]);
+    requireFinite(std::string("initial.xi_dot.") + kCoordFieldSuffix(i), s.xi_dot0[i]);
+    const ReferenceTerm& r = s.reference.terms[i];
+    const std::string ref = std::string("reference.") + kCoordFieldSuffix(i);
+    for (double v : {r.value, r.initial, r.final_value, r.time, r.offset, r.amplitude, r.omega,
+                     r.phase})
+      requireFinite(ref, v);
+    if (r.kind == ReferenceTerm::Kind::kSmoothStep) requirePositiveFinite(ref + ".duration", r.duration);
+    requirePositiveFinite("metrics.settling_tolerance", s.metrics.settling_tolerance[i]);
+  }
+
+  if (s.disturbance.count < 0 || s.disturbance.count > Disturbance::kMaxTerms)
+    throw ConfigError("disturbance", "disturbance has at most " +
+                                         std::to_string(Disturbance::kMaxTerms) + " terms");
+  for (int k = 0; k < s.disturbance.count; ++k) {
+    const DisturbanceTerm& d = s.disturbance.terms[k];
+    const std::string base = "disturbance." + std::to_string(k);
+    for (int i = 0; i < kDof; ++i) {
+      requireFinite(base + ".amplitude", d.amplitude[i]);
+      requireFinite(base + ".omega", d.omega[i]);
+      requireFinite(base + ".phase", d.phase[i]);
+    }
+    requireFinite(base + ".start", d.start);
+    if (std::isnan(d.end) || d.end < d.start)
+      throw ConfigError(base + ".end", base + ".end must be >= start");
+    if (d.kind == DisturbanceTerm::Kind::kGust)
+      requirePositiveFinite(base + ".correlation_time", d.correlation_time);
+  }
+
+  if (s.integrator.type == IntegratorType::kDopri5) {
+    requirePositiveFinite("integrator.rtol", s.integrator.rtol);
+    requirePositiveFinite("integrator.atol", s.integrator.atol);
+    if (s.integrator.max_substeps < 1)
+      throw ConfigError("integrator.max_substeps", "integrator.max_substeps must be >= 1");
+  }
+
+  // Gains: constructing the law validates them.
+  try {
+    Controller controller(s.controller.gains);
+  } catch (const GainError& e) {
+    throw ConfigError("controller.gains." + e.gain(), std::string("controller.") + e.what());
+  }
+  const ObserverSettings& obs = s.controller.observer;
+  if (obs.enabled) {
+    requirePositiveFinite("controller.observer.bandwidth", obs.bandwidth);
+    if (obs.Y)
+      for (int i = 0; i < kDof; ++i) requirePositiveFinite("controller.observer.Y", (*obs.Y)[i]);
+  }
+  const double Ts = s.controller.sample_period;
+  if (!std::isfinite(Ts) || Ts < 0.0)
+    throw ConfigError("controller.sample_period",
+                      "controller.sample_period must be >= 0 (0: every step), got " + str(Ts));
+  if (Ts > 0.0) {
+    const double ratio = Ts / s.dt;
+    if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6 * ratio)
+      throw ConfigError("controller.sample_period",
+                        "controller.sample_period (" + str(Ts) +
+                            " s) must be a whole multiple of dt (" + str(s.dt) + " s)");
+  }
+
+  if (!(s.divergence.max_abs_state > 0.0))
+    throw ConfigError("divergence.max_abs_state", "divergence.max_abs_state must be > 0");
+  requireFinite("metrics.chattering_window_start", s.metrics.chattering_window_start);
+}
+
+}  // namespace amsim::sim

@@ -1,0 +1,71 @@
+// Everything that defines a run, as plain values. Built and validated once (from JSON or
+// code), then shared read-only by every session that runs it.
+#pragma once
+
+#include "control/controller.hpp"
+#include "sim/disturbance.hpp"
+#include "sim/model_params.hpp"
+#include "sim/reference.hpp"
+
+#include <optional>
+#include <string>
+
+namespace amsim::sim {
+
+enum class IntegratorType { kRk4, kDopri5 };
+
+struct IntegratorSettings {
+  IntegratorType type = IntegratorType::kRk4;
+  // Dormand-Prince only: error tolerances per step and a cap on sub-steps per dt.
+  double rtol = 1e-8;
+  double atol = 1e-10;
+  int max_substeps = 100000;
+};
+
+struct ObserverSettings {
+  bool enabled = true;
+  double bandwidth = 20.0;  // rad/s; sets Y = bandwidth diag(M0(xi_0)) unless Y is given
+  std::optional<Vec8> Y;
+};
+
+struct ControllerSettings {
+  ControllerGains gains = Anftsmc::Gains{};
+  ObserverSettings observer;
+  double sample_period = 0.0;  // s; 0 means every integration step (zero-order hold)
+};
+
+struct MetricsSettings {
+  double chattering_window_start = 1.0;  // s; total variation of u is counted after this
+  Vec8 settling_tolerance = Vec8::Constant(0.02);  // |e| band for settling time
+};
+
+struct DivergenceSettings {
+  double max_abs_state = 1e6;  // any |xi_i| or |xi_dot_i| beyond this ends the run
+};
+
+struct Scenario {
+  std::string name = "custom";
+  ModelParams model;
+  NominalScales nominal;
+  Reference reference = paperReference();
+  Disturbance disturbance = paperDisturbance();
+  Vec8 xi0 = Vec8::Zero();
+  Vec8 xi_dot0 = Vec8::Zero();
+  double duration = 10.0;  // s; infinity runs until stopped
+  double dt = 1e-4;        // s; integration step and sample spacing
+  IntegratorSettings integrator;
+  ControllerSettings controller;
+  MetricsSettings metrics;
+  DivergenceSettings divergence;
+
+  ControllerType controllerType() const { return gainsType(controller.gains); }
+  // Integration steps per controller sample (>= 1).
+  int stepsPerControl() const;
+  // Steps to reach `duration` (0 when it runs until stopped).
+  std::uint64_t totalSteps() const;
+};
+
+// Checks every value's range and consistency; throws ConfigError with the field's path.
+void validateScenario(const Scenario& scenario);
+
+}  // namespace amsim::sim

@@ -1,0 +1,139 @@
+#include "sim/simulation.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace amsim::sim {
+
+namespace {
+
+DisturbanceObserver makeObserver(const Scenario& s, const Model& model) {
+  const ObserverSettings& o = s.controller.observer;
+  if (o.Y) return DisturbanceObserver(*o.Y);
+  Dynamics d;
+  model.evaluate(s.xi0, s.xi_dot0, d);
+  return DisturbanceObserver(DisturbanceObserver::gainForBandwidth(s.nominal.M_scale * d.M, o.bandwidth));
+}
+
+const Scenario& validated(const Scenario& s) {
+  validateScenario(s);
+  return s;
+}
+
+}  // namespace
+
+Simulation::Simulation(const Scenario& scenario)
+    : scenario_(validated(scenario)),
+      model_(scenario.model),
+      controller_(scenario.controller.gains),
+      observer_(makeObserver(scenario, model_)),
+      observer_enabled_(scenario.controller.observer.enabled),
+      disturbance_(scenario.disturbance),
+      integrator_(scenario.integrator),
+      steps_per_control_(scenario.stepsPerControl()) {
+  Eigen::Map<Vec8>(x_.data()) = scenario.xi0;
+  Eigen::Map<Vec8>(x_.data() + kDof) = scenario.xi_dot0;
+  observer_.reset(scenario.xi_dot0);
+  controller_.reset();
+  sample_.step = 0;
+  sample_.t = 0.0;
+  model_.evaluate(scenario.xi0, scenario.xi_dot0, dyn_);
+  sampleNow(true);
+  checkDivergence();
+}
+
+void Simulation::sampleNow(bool control_instant) {
+  const double t = sample_.t;
+  const Vec8 xi = positions(x_);
+  const Vec8 xi_dot = velocities(x_);
+  const ReferencePoint ref = scenario_.reference.at(t);
+  sample_.xi = xi;
+  sample_.xi_dot = xi_dot;
+  sample_.xi_ref = ref.pos;
+  sample_.e = xi - ref.pos;
+  sample_.f = disturbance_.at(t);
+  if (!control_instant) return;  // zero-order hold: u, f_hat, s, c_hat stay as they were
+
+  ControlInput in;
+  in.xi = xi;
+  in.xi_dot = xi_dot;
+  in.ref = ref;
+  in.nominal.M = scenario_.nominal.M_scale * dyn_.M;
+  in.nominal.C_xidot = scenario_.nominal.C_scale * dyn_.C_xidot;
+  in.nominal.G = scenario_.nominal.G_scale * dyn_.G;
+  const double Ts = steps_per_control_ * scenario_.dt;
+  const ControlOutput out = controller_.update(in, Ts);
+  sample_.s = out.s;
+  sample_.c_hat = out.c_hat;
+  if (observer_enabled_) {
+    sample_.f_hat = observer_.estimate(xi_dot);
+    sample_.u = out.tau - sample_.f_hat;
+    observer_.update(xi_dot, in.nominal, sample_.u, Ts);
+  } else {
+    sample_.u = out.tau;
+  }
+}
+
+bool Simulation::advance() {
+  if (diverged()) return false;
+  applied_gains_ = applied_disturbance_ = false;
+  const double dt = scenario_.dt;
+  const double t = sample_.t;
+  {
+    PlantSystem system{model_, disturbance_, sample_.u};
+    PlantState dxdt;
+    system.derivative(x_, dyn_, t, dxdt);
+    if (!integrator_.advance(system, x_, dxdt, t, dt)) {
+      sample_.step += 1;
+      sample_.t = static_cast<double>(sample_.step) * dt;
+      char msg[200];
+      std::snprintf(msg, sizeof msg,
+                    "the adaptive integrator could not meet its tolerance within %d sub-steps "
+                    "near t = %.6g s (the closed loop is stiff or diverging)",
+                    integrator_.lastSubsteps(), t);
+      divergence_ = msg;
+      return false;
+    }
+  }
+  sample_.step += 1;
+  // t from the step count, not a running sum, so long runs do not drift.
+  sample_.t = static_cast<double>(sample_.step) * dt;
+
+  if (pending_gains_) {
+    controller_.setGains(*pending_gains_);
+    pending_gains_.reset();
+    applied_gains_ = true;
+  }
+  if (pending_disturbance_) {
+    disturbance_ = *pending_disturbance_;
+    pending_disturbance_.reset();
+    applied_disturbance_ = true;
+  }
+
+  model_.evaluate(positions(x_), velocities(x_), dyn_);
+  sampleNow(sample_.step % static_cast<std::uint64_t>(steps_per_control_) == 0);
+  return checkDivergence();
+}
+
+bool Simulation::checkDivergence() {
+  const double limit = scenario_.divergence.max_abs_state;
+  // Controls of order 1e5 at the first instants are legitimate; only a non-finite one is not.
+  auto check = [&](const Vec8& v, const char* what, bool bounded) {
+    for (int i = 0; i < kDof; ++i) {
+      if (!std::isfinite(v[i]) || (bounded && std::abs(v[i]) > limit)) {
+        char msg[256];
+        std::snprintf(msg, sizeof msg,
+                      "%s of %s is %.6g at t = %.6g s (limit divergence.max_abs_state = %.6g); "
+                      "try a smaller dt (e.g. %.3g s) or integrator.type = \"dopri5\"",
+                      what, kCoordinateNames[i].data(), v[i], sample_.t, limit, scenario_.dt / 10.0);
+        divergence_ = msg;
+        return false;
+      }
+    }
+    return true;
+  };
+  return check(sample_.xi, "position", true) && check(sample_.xi_dot, "velocity", true) &&
+         check(sample_.u, "control input", false);
+}
+
+}  // namespace amsim::sim

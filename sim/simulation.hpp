@@ -1,0 +1,83 @@
+// One closed-loop run: the plant, the controller and the observer, advanced one sample
+// interval at a time. The scenario is read-only and must outlive the simulation; all
+// that changes lives here, sized at construction, so advance() never allocates.
+//
+// Per interval [t_k, t_k+1]: integrate the plant with the held control u_k; then apply
+// any queued command (gains, disturbance), so it takes effect at t_k+1; then, at a
+// control instant, evaluate the reference and the nominal model, run the law and the
+// observer, and record sample k+1.
+#pragma once
+
+#include "control/controller.hpp"
+#include "control/observer.hpp"
+#include "sim/integrator.hpp"
+#include "sim/model.hpp"
+#include "sim/sample.hpp"
+#include "sim/scenario.hpp"
+
+#include <optional>
+#include <string>
+
+namespace amsim::sim {
+
+class Simulation {
+ public:
+  // Throws ConfigError when the scenario is invalid.
+  explicit Simulation(const Scenario& scenario);
+
+  const Scenario& scenario() const { return scenario_; }
+  const Model& model() const { return model_; }
+  const Sample& sample() const { return sample_; }
+  double time() const { return sample_.t; }
+  std::uint64_t steps() const { return sample_.step; }
+
+  // True once the state became non-finite or absurd; advance() then does nothing.
+  bool diverged() const { return !divergence_.empty(); }
+  const std::string& divergenceReason() const { return divergence_; }
+
+  // Advances one dt. Returns false (and sets divergenceReason) when the run diverged.
+  bool advance();
+
+  // Changes applied at the start of the next sample (see the header comment). Callers
+  // validate first (Controller's rules); a later call before the next advance() wins.
+  void queueGains(const ControllerGains& gains) { pending_gains_ = gains; }
+  void queueDisturbance(const Disturbance& disturbance) { pending_disturbance_ = disturbance; }
+  // What the last advance() applied.
+  bool appliedGains() const { return applied_gains_; }
+  bool appliedDisturbance() const { return applied_disturbance_; }
+
+  // The gains and disturbance in force, and those that will be after queued changes.
+  ControllerGains gains() const { return controller_.gains(); }
+  const Disturbance& disturbance() const { return disturbance_; }
+  ControllerGains gainsAfterQueued() const {
+    return pending_gains_ ? *pending_gains_ : controller_.gains();
+  }
+  const Disturbance& disturbanceAfterQueued() const {
+    return pending_disturbance_ ? *pending_disturbance_ : disturbance_;
+  }
+
+  const DisturbanceObserver& observer() const { return observer_; }
+
+ private:
+  void sampleNow(bool control_instant);
+  bool checkDivergence();
+
+  const Scenario& scenario_;
+  Model model_;
+  Controller controller_;
+  DisturbanceObserver observer_;
+  bool observer_enabled_;
+  Disturbance disturbance_;
+  PlantIntegrator integrator_;
+  PlantState x_{};
+  Dynamics dyn_{};  // true dynamics at the current state
+  Sample sample_;
+  int steps_per_control_;
+  std::optional<ControllerGains> pending_gains_;
+  std::optional<Disturbance> pending_disturbance_;
+  bool applied_gains_ = false;
+  bool applied_disturbance_ = false;
+  std::string divergence_;
+};
+
+}  // namespace amsim::sim

@@ -1,0 +1,211 @@
+// The model against its defining properties and against MuJoCo.
+#include "sim/model.hpp"
+#include "sim/plant.hpp"
+#include "support/mujoco_oracle.hpp"
+#include "support/random.hpp"
+
+#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+
+namespace amsim::sim {
+namespace {
+
+using test::MujocoOracle;
+using test::Random;
+
+double relativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return (a - b).norm() / std::max(b.norm(), 1e-300);
+}
+
+// The paper's links have Iz = 0, which MuJoCo rejects for a moving body: compare on the
+// same geometry with a tiny Iz, plus random vehicles.
+ModelParams paperLikeForMujoco() {
+  ModelParams p;
+  p.links[0].inertia.z() = 1e-7;
+  p.links[1].inertia.z() = 1e-9;
+  return p;
+}
+
+TEST(Model, InertiaIsSymmetricPositiveDefinite) {
+  Random rnd(1);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Model model(trial % 2 ? ModelParams{} : rnd.modelParams());
+    Dynamics d;
+    model.evaluate(rnd.positions(), rnd.velocities(), d);
+    EXPECT_LT((d.M - d.M.transpose()).norm(), 1e-14 * d.M.norm());
+    Eigen::SelfAdjointEigenSolver<Mat8> eig(d.M);
+    EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0) << "trial " << trial;
+  }
+}
+
+TEST(Model, AgreesWithMujocoOnThePaperGeometry) {
+  const ModelParams params = paperLikeForMujoco();
+  const Model model(params);
+  MujocoOracle oracle(params);
+  Random rnd(2);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities();
+    Dynamics d;
+    model.evaluate(xi, xi_dot, d);
+    Mat8 M;
+    Vec8 C, G;
+    oracle.evaluate(xi, xi_dot, M, C, G);
+    EXPECT_LT(relativeError(d.M, M), 1e-12) << "trial " << trial;
+    EXPECT_LT(relativeError(d.C_xidot, C), 1e-10) << "trial " << trial;
+    EXPECT_LT(relativeError(d.G, G), 1e-12) << "trial " << trial;
+  }
+}
+
+TEST(Model, AgreesWithMujocoOnRandomVehicles) {
+  Random rnd(3);
+  for (int vehicle = 0; vehicle < 20; ++vehicle) {
+    const ModelParams params = rnd.modelParams();
+    const Model model(params);
+    MujocoOracle oracle(params);
+    for (int trial = 0; trial < 10; ++trial) {
+      const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities();
+      Dynamics d;
+      model.evaluate(xi, xi_dot, d);
+      Mat8 M;
+      Vec8 C, G;
+      oracle.evaluate(xi, xi_dot, M, C, G);
+      EXPECT_LT(relativeError(d.M, M), 1e-12) << "vehicle " << vehicle;
+      EXPECT_LT(relativeError(d.C_xidot, C), 1e-10) << "vehicle " << vehicle;
+      EXPECT_LT(relativeError(d.G, G), 1e-12) << "vehicle " << vehicle;
+    }
+  }
+}
+
+// Christoffel symbols from central differences of M: C_ij = sum_k 1/2 (dM_ij/dxi_k +
+// dM_ik/dxi_j - dM_jk/dxi_i) xi_dot_k. Checks C xi_dot and the skew symmetry of M_dot - 2C.
+TEST(Model, CoriolisMatchesChristoffelSymbolsAndMdotMinus2CIsSkew) {
+  Random rnd(4);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Model model(trial % 2 ? ModelParams{} : rnd.modelParams());
+    const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities();
+    std::array<Mat8, kDof> dM;
+    const double h = 1e-6;
+    for (int k = 0; k < kDof; ++k) {
+      Dynamics plus, minus;
+      Vec8 xp = xi, xm = xi;
+      xp[k] += h;
+      xm[k] -= h;
+      model.evaluate(xp, xi_dot, plus);
+      model.evaluate(xm, xi_dot, minus);
+      dM[k] = (plus.M - minus.M) / (2 * h);
+    }
+    Mat8 C = Mat8::Zero(), Mdot = Mat8::Zero();
+    for (int k = 0; k < kDof; ++k) Mdot += dM[k] * xi_dot[k];
+    for (int i = 0; i < kDof; ++i)
+      for (int j = 0; j < kDof; ++j)
+        for (int k = 0; k < kDof; ++k)
+          C(i, j) += 0.5 * (dM[k](i, j) + dM[j](i, k) - dM[i](j, k)) * xi_dot[k];
+    Dynamics d;
+    model.evaluate(xi, xi_dot, d);
+    EXPECT_LT(relativeError(C * xi_dot, d.C_xidot), 1e-6) << "trial " << trial;
+    const Mat8 N = Mdot - 2 * C;
+    EXPECT_LT((N + N.transpose()).norm(), 1e-6 * std::max(Mdot.norm(), 1.0)) << "trial " << trial;
+  }
+}
+
+// G is the gradient of the potential energy computed from the bodies' heights.
+TEST(Model, GravityIsTheGradientOfThePotential) {
+  Random rnd(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Model model(rnd.modelParams());
+    const Vec8 xi = rnd.positions();
+    Dynamics d;
+    model.evaluate(xi, Vec8::Zero(), d);
+    Vec8 grad;
+    const double h = 1e-6;
+    for (int k = 0; k < kDof; ++k) {
+      Vec8 xp = xi, xm = xi;
+      xp[k] += h;
+      xm[k] -= h;
+      grad[k] = (model.potentialEnergy(xp) - model.potentialEnergy(xm)) / (2 * h);
+    }
+    EXPECT_LT(relativeError(grad, d.G), 1e-7) << "trial " << trial;
+  }
+}
+
+// Integrates the plant finely with RK4 and returns the energy drift and the work done.
+struct EnergyRun {
+  double initial_energy, final_energy, work;
+};
+
+EnergyRun integrateEnergy(const Model& model, const Vec8& u, Vec8 xi, Vec8 xi_dot, double T, int n) {
+  Disturbance none;
+  PlantSystem system{model, none, u};
+  PlantState x;
+  Eigen::Map<Vec8>(x.data()) = xi;
+  Eigen::Map<Vec8>(x.data() + kDof) = xi_dot;
+  auto energy = [&](const PlantState& s) {
+    return model.kineticEnergy(positions(s), velocities(s)) + model.potentialEnergy(positions(s));
+  };
+  boost::numeric::odeint::runge_kutta4<PlantState> rk4;
+  EnergyRun r{energy(x), 0.0, 0.0};
+  const double dt = T / n;
+  double power_prev = velocities(x).dot(u);
+  for (int k = 0; k < n; ++k) {
+    rk4.do_step(std::cref(system), x, k * dt, dt);
+    const double power = velocities(x).dot(u);
+    r.work += 0.5 * (power_prev + power) * dt;  // trapezoid
+    power_prev = power;
+  }
+  r.final_energy = energy(x);
+  return r;
+}
+
+TEST(Model, FreeMotionWithoutGravityConservesKineticEnergy) {
+  Random rnd(6);
+  for (int trial = 0; trial < 4; ++trial) {
+    ModelParams p = trial == 0 ? ModelParams{} : rnd.modelParams();
+    p.gravity = 0.0;
+    if (trial == 0) p.links[0].length = p.links[1].length = 0.15;  // a livelier arm
+    const Model model(p);
+    const EnergyRun r = integrateEnergy(model, Vec8::Zero(), rnd.positions(), rnd.velocities(1.0), 2.0, 20000);
+    EXPECT_NEAR(r.final_energy, r.initial_energy, 1e-9 * r.initial_energy) << "trial " << trial;
+  }
+}
+
+TEST(Model, EnergyChangesByTheWorkOfTheInputs) {
+  Random rnd(7);
+  for (int trial = 0; trial < 4; ++trial) {
+    const Model model(rnd.modelParams());
+    Vec8 u = rnd.velocities(0.5);
+    const EnergyRun r = integrateEnergy(model, u, rnd.positions(), rnd.velocities(1.0), 1.0, 20000);
+    const double change = r.final_energy - r.initial_energy;
+    EXPECT_NEAR(change, r.work, 1e-6 * std::max(std::abs(r.work), 1.0)) << "trial " << trial;
+  }
+}
+
+TEST(Model, TranslationalInertiaIsTheTotalMass) {
+  const Model model;
+  Dynamics d;
+  Random rnd(8);
+  model.evaluate(rnd.positions(), rnd.velocities(), d);
+  EXPECT_NEAR(d.M(0, 0), 2.099, 1e-15);
+  EXPECT_NEAR(d.G[2], 2.099 * 9.81, 1e-12);
+}
+
+TEST(Model, RejectsInvalidParameters) {
+  ModelParams p;
+  p.base_mass = -1;
+  EXPECT_THROW({ Model m(p); }, ModelError);
+  p = ModelParams{};
+  p.links[1].length = std::nan("");
+  try {
+    Model m(p);
+    FAIL();
+  } catch (const ModelError& e) {
+    EXPECT_EQ(e.field(), "links.1.length");
+  }
+  p = ModelParams{};
+  p.joint_axes[0] = Vec3::Zero();
+  EXPECT_THROW({ Model m(p); }, ModelError);
+}
+
+}  // namespace
+}  // namespace amsim::sim

@@ -1,0 +1,33 @@
+// Run results, metrics and samples as JSON and CSV: the shapes `amsim run --json`, the
+// session API and the telemetry stream share.
+#pragma once
+
+#include "sim/metrics.hpp"
+#include "sim/runner.hpp"
+#include "sim/sample.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace amsim::io {
+
+using Json = nlohmann::json;
+
+// {"rms": {x..q2}, "max_abs": {...}, "final": {...}, "settling_time": {...},
+//  "chattering": {...}, "peak_u": {...}, "integral_u_sq": {...}}; NaN becomes null.
+Json metricsToJson(const sim::MetricsSummary& metrics);
+
+// {"status": "finished"|"diverged", "t_end", "steps", "message"?} plus metricsToJson's
+// fields at the top level (the `amsim run --json` object).
+Json runResultToJson(const sim::RunResult& result);
+
+// A telemetry frame: {"type": "sample", "step", "t", "xi", "xi_dot", "xi_ref", "e", "u",
+// "f_hat", "f", "s", "c_hat"} with arrays in coordinate order.
+Json sampleToJson(const sim::Sample& sample);
+
+// CSV with a header row naming each column and its unit.
+std::string csvHeader();
+void appendCsvRow(std::string& out, const sim::Sample& sample);
+
+}  // namespace amsim::io

@@ -1,0 +1,57 @@
+// The scenario JSON format (docs/scenario.md, docs/scenario.schema.json) to and from
+// sim::Scenario. A document may name a "preset" and override any field of it; objects
+// merge field by field, arrays and values replace, and an object whose "type" differs
+// from the one it overrides (a reference term, a controller) replaces it whole.
+// Where an array is expected, an object whose keys are indices ("1") or, for the eight
+// coordinates, coordinate names ("q2") patches single elements.
+#pragma once
+
+#include "server/io/field_error.hpp"
+#include "sim/scenario.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace amsim::io {
+
+using Json = nlohmann::json;
+
+// Parses and fully validates a scenario document. Throws FieldError naming the path, the
+// offending value and what was expected.
+sim::Scenario scenarioFromJson(const Json& document);
+
+// The complete, canonical form of a scenario (every field present); parsing it gives back
+// the same scenario.
+Json scenarioToJson(const sim::Scenario& scenario);
+
+// Built-in presets: "paper", "paper-printed", "paper-l015".
+std::vector<std::string> presetNames();
+bool isPreset(const std::string& name);
+sim::Scenario presetScenario(const std::string& name);  // throws FieldError for an unknown name
+std::string presetDescription(const std::string& name);
+
+// Controller gains as JSON: every gain; a per-coordinate gain is a number when all eight
+// are equal and an array of 8 otherwise.
+Json gainsToJson(const ControllerGains& gains);
+// Applies a partial gains object to `base` (same law) and validates the result with the
+// law's own rules. `path` prefixes error paths (e.g. "controller.gains" or "gains").
+ControllerGains gainsFromJson(const ControllerGains& base, const Json& patch, const std::string& path);
+
+// The disturbance as a JSON array of terms, and back (a whole replacement).
+Json disturbanceToJson(const sim::Disturbance& disturbance);
+sim::Disturbance disturbanceFromJson(const Json& terms, const std::string& path);
+
+// Every controller's gain table (name, symbol, description, rule, per_coordinate, default),
+// for documentation and the dashboard's forms.
+Json controllersJson();
+
+// The JSON Schema (draft 2020-12) of a scenario document.
+const Json& scenarioSchema();
+
+// Sets a dotted path ("controller.gains.k", "model.links.1.length") in a scenario
+// document to a value given as text: JSON if it parses as JSON, else a string.
+void setPath(Json& document, const std::string& dotted_path, const std::string& value_text);
+
+}  // namespace amsim::io

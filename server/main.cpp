@@ -1,0 +1,19 @@
+// amsim: one binary, several subcommands (run, compare, model, presets, schema, serve, ...).
+// Each subcommand registers itself with CLI11; a failing one throws CLI::RuntimeError with
+// its exit code after printing its own message.
+#include "server/cli/run_commands.hpp"
+
+#include <CLI/CLI.hpp>
+
+int main(int argc, char** argv) {
+  CLI::App app{"amsim: aerial manipulator simulation (ANFTSMC+NDO, NFTSMC, SMC)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "amsim 0.1.0");
+  amsim::cli::addRunCommands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return 0;
+}

@@ -17,3 +17,4 @@ function(amsim_unit_test name)
 endfunction()
 
 amsim_unit_test(test_model)
+amsim_unit_test(test_controllers)

@@ -1,0 +1,73 @@
+// The HTTP API client: JSON in and out, and the server's error object
+// {"error": {"code", "message", "path"}} surfaced as an ApiError with those fields.
+
+export class ApiError extends Error {
+  constructor(status, code, message, path) {
+    super(message);
+    this.name = 'ApiError';
+    this.status = status;
+    this.code = code;
+    this.path = path ?? '';
+  }
+
+  // "path: message" as shown next to a form.
+  describe() {
+    return this.path ? `${this.path}: ${this.message}` : this.message;
+  }
+}
+
+// An ApiError from a non-2xx response's status and body text.
+export function errorFromResponse(status, text) {
+  try {
+    const body = JSON.parse(text);
+    if (body && body.error) {
+      const e = body.error;
+      return new ApiError(status, e.code ?? 'error', e.message ?? `HTTP ${status}`, e.path);
+    }
+  } catch {
+    // not JSON: fall through to the status line
+  }
+  return new ApiError(status, 'http_error', `HTTP ${status}${text ? `: ${text.slice(0, 200)}` : ''}`, '');
+}
+
+export async function request(method, url, body) {
+  const init = { method, headers: {} };
+  if (body !== undefined) {
+    init.headers['Content-Type'] = 'application/json';
+    init.body = JSON.stringify(body);
+  }
+  let response;
+  try {
+    response = await fetch(url, init);
+  } catch (e) {
+    throw new ApiError(0, 'network', `server unreachable (${e.message})`, '');
+  }
+  const text = await response.text();
+  if (!response.ok) throw errorFromResponse(response.status, text);
+  if (!text) return null;
+  try {
+    return JSON.parse(text);
+  } catch {
+    return text;
+  }
+}
+
+const session = (id) => `/api/sessions/${encodeURIComponent(id)}`;
+
+export const api = {
+  presets: () => request('GET', '/api/presets'),
+  controllers: () => request('GET', '/api/controllers'),
+  sessions: () => request('GET', '/api/sessions'),
+  session: (id) => request('GET', session(id)),
+  createSession: (body) => request('POST', '/api/sessions', body),
+  deleteSession: (id) => request('DELETE', session(id)),
+  control: (id, action) => request('POST', `${session(id)}/${action}`),
+  patchGains: (id, gains) => request('PATCH', `${session(id)}/gains`, gains),
+  patchDisturbance: (id, terms) => request('PATCH', `${session(id)}/disturbance`, terms),
+  samples: (id, params) => request('GET', `${session(id)}/samples?${new URLSearchParams(params)}`),
+  samplesUrl: (id, params) => `${session(id)}/samples?${new URLSearchParams(params)}`,
+  streamUrl: (id, hz) => {
+    const scheme = location.protocol === 'https:' ? 'wss' : 'ws';
+    return `${scheme}://${location.host}${session(id)}/stream?hz=${hz}`;
+  },
+};

@@ -1,0 +1,170 @@
+// The dashboard's `amsim compare`: one scenario run in fast mode by each controller,
+// overlaid per coordinate, with the RMS error and chattering table.
+
+import uPlot from 'uplot';
+import { api } from './api.js';
+import { COORDINATES, COORDINATE_UNITS } from './channels.js';
+import { el } from './dom.js';
+import { samplesEvery } from './decimate.js';
+import { formatNumber, perCoordinate } from './format.js';
+import { normaliseControllers } from './gains.js';
+import { disturbanceEditor, normalisePresets, presetSelect } from './forms.js';
+import { sampleList, samplesToColumns } from './samples.js';
+import { showStatus } from './server_status.js';
+
+const CONTROLLERS = ['anftsmc', 'nftsmc', 'smc'];
+const COLORS = { anftsmc: '#d62728', nftsmc: '#2458d3', smc: '#2ca02c' };
+const TERMINAL = new Set(['finished', 'stopped', 'diverged', 'failed']);
+const PLOT_POINTS = 2000;
+
+export async function renderCompareView(app, idsParam) {
+  const ids = (idsParam ?? '').split(',').map((s) => s.trim()).filter(Boolean);
+  if (ids.length > 0) {
+    showComparison(app, ids);
+    return;
+  }
+  const card = el('section', { class: 'card' }, el('h2', {}, 'Compare controllers'), el('p', { class: 'muted' }, 'loading…'));
+  app.replaceChildren(card);
+  let presets;
+  let controllers;
+  try {
+    [presets, controllers] = await Promise.all([api.presets(), api.controllers()]);
+    showStatus('ok', 'server: connected');
+  } catch (e) {
+    card.append(el('p', { class: 'error' }, `Could not load presets: ${e.message}`));
+    showStatus('bad', 'server: offline');
+    return;
+  }
+  const known = normaliseControllers(controllers).map((c) => c.type);
+  const laws = CONTROLLERS.filter((c) => known.includes(c));
+  const preset = presetSelect(normalisePresets(presets));
+  const duration = el('input', { name: 'duration', type: 'number', value: '10', step: 'any', min: '0', style: 'width:6rem' });
+  const custom = el('input', { type: 'checkbox', name: 'custom-disturbance' });
+  const disturbance = disturbanceEditor([{ type: 'sinusoid', amplitude: 1, omega: 0.5, phase: 0 }]);
+  disturbance.node.hidden = true;
+  custom.addEventListener('change', () => { disturbance.node.hidden = !custom.checked; });
+  const message = el('div', { class: 'error', id: 'compare-error' });
+  const run = el('button', { type: 'submit', id: 'run-compare' }, `Run ${laws.join(', ')}`);
+  const form = el('form', {},
+    el('p', { class: 'muted' }, 'Each controller runs the same scenario (its own default gains) in fast mode; the plots overlay them once all have finished.'),
+    el('div', { class: 'row' }, el('label', {}, 'preset', preset), el('label', {}, 'duration (s)', duration)),
+    el('h3', {}, el('label', { style: 'flex-direction:row;gap:.4rem;color:inherit' }, custom, 'custom disturbance (otherwise the preset\'s)')),
+    disturbance.node,
+    el('div', { class: 'row', style: 'margin-top:.8rem' }, run, message));
+  form.addEventListener('submit', async (event) => {
+    event.preventDefault();
+    message.textContent = '';
+    const scenarioBase = { preset: preset.value };
+    if (duration.value.trim() !== '') scenarioBase.duration = Number(duration.value);
+    if (custom.checked) {
+      const parsed = disturbance.read();
+      if (parsed.error) {
+        message.textContent = `disturbance: ${parsed.error}`;
+        return;
+      }
+      scenarioBase.disturbance = parsed.value;
+    }
+    run.disabled = true;
+    const created = [];
+    try {
+      for (const type of laws) {
+        const reply = await api.createSession({ scenario: { ...scenarioBase, controller: { type } }, mode: 'fast' });
+        created.push(String(reply.id));
+      }
+    } catch (e) {
+      message.textContent = e.describe ? e.describe() : e.message;
+      run.disabled = false;
+      return;
+    }
+    history.pushState(null, '', `/?compare=${created.join(',')}`);
+    showComparison(app, created);
+  });
+  card.replaceChildren(el('h2', {}, 'Compare controllers'), form);
+}
+
+async function showComparison(app, ids) {
+  const progress = el('p', { class: 'muted', id: 'compare-progress' }, 'waiting for the runs…');
+  const tableNode = el('div', { id: 'compare-table' });
+  const plotsNode = el('div', { class: 'plots', id: 'compare-plots' });
+  app.replaceChildren(
+    el('section', { class: 'card' }, el('h2', {}, `Comparison of sessions ${ids.join(', ')}`), progress, tableNode),
+    plotsNode);
+
+  let sessions;
+  for (;;) {
+    try {
+      sessions = await Promise.all(ids.map((id) => api.session(id)));
+      showStatus('ok', 'server: connected');
+    } catch (e) {
+      progress.textContent = `cannot read the sessions: ${e.describe ? e.describe() : e.message}`;
+      progress.className = 'error';
+      if (e.status === 404) return;
+      showStatus('bad', 'server: offline, retrying');
+      await new Promise((r) => setTimeout(r, 2000));
+      continue;
+    }
+    progress.textContent = sessions.map((s) => `${s.id} ${controllerName(s)}: ${s.state} at t = ${formatNumber(s.t)} s`).join(' · ');
+    if (sessions.every((s) => TERMINAL.has(s.state))) break;
+    await new Promise((r) => setTimeout(r, 500));
+  }
+
+  tableNode.replaceChildren(comparisonTable(sessions));
+  const runs = await Promise.all(sessions.map(async (s) => {
+    const every = samplesEvery(s.steps ?? PLOT_POINTS, PLOT_POINTS);
+    const reply = await api.samples(s.id, { every, format: 'json' });
+    return { session: s, columns: samplesToColumns(sampleList(reply), ['xi', 'xi_ref']) };
+  }));
+  COORDINATES.forEach((name, k) => plotsNode.append(overlayPlot(name, k, runs)));
+  plotsNode.dataset.ready = 'true';
+}
+
+function controllerName(session) {
+  return session.controller ?? session.scenario?.controller?.type ?? '?';
+}
+
+function comparisonTable(sessions) {
+  const rows = [];
+  for (const [metric, label] of [['rms', 'RMS error'], ['chattering', 'chattering']]) {
+    const values = sessions.map((s) => perCoordinate(s.metrics?.[metric]));
+    sessions.forEach((s, i) => {
+      rows.push(el('tr', {},
+        el('th', {}, `${label}: ${controllerName(s)}${s.state !== 'finished' ? ` (${s.state})` : ''}`),
+        COORDINATES.map((_, k) => {
+          const column = values.map((v) => v[k]).filter(Number.isFinite);
+          const best = column.length > 1 && values[i][k] === Math.min(...column);
+          return el('td', { class: 'num', style: best ? 'font-weight:700' : undefined }, formatNumber(values[i][k]));
+        })));
+    });
+  }
+  return el('table', { class: 'metrics' },
+    el('thead', {}, el('tr', {}, el('th', {}, 'smallest per coordinate in bold'), COORDINATES.map((c) => el('th', { class: 'num' }, c)))),
+    el('tbody', {}, rows));
+}
+
+function overlayPlot(name, k, runs) {
+  const node = el('div', { class: 'plot', dataset: { panel: `compare-${name}` } });
+  // Every run has its own time grid; uPlot wants one x array, so join them.
+  const times = [...new Set(runs.flatMap((r) => Array.from(r.columns.t)))].sort((a, b) => a - b);
+  const lookup = (run, field) => {
+    const map = new Map();
+    run.columns.t.forEach((t, i) => map.set(t, run.columns.fields[field][k][i]));
+    return times.map((t) => (map.has(t) ? map.get(t) : null));
+  };
+  const data = [times, lookup(runs[0], 'xi_ref'), ...runs.map((r) => lookup(r, 'xi'))];
+  const series = [
+    { label: 't (s)' },
+    { label: 'reference', stroke: '#888', dash: [6, 4], spanGaps: true, points: { show: false } },
+    ...runs.map((r) => ({ label: controllerName(r.session), stroke: COLORS[controllerName(r.session)] ?? '#555', width: 1.25, spanGaps: true, points: { show: false } })),
+  ];
+  requestAnimationFrame(() => {
+    new uPlot({
+      title: `${name} (${COORDINATE_UNITS[k]})`,
+      width: Math.max(300, node.clientWidth - 8),
+      height: 220,
+      scales: { x: { time: false } },
+      cursor: { sync: { key: 'amsim-compare' } },
+      series,
+    }, data, node);
+  });
+  return node;
+}

@@ -1,0 +1,24 @@
+// Picks the view from the URL: /?session=<id> (live), /?compare[=id,id,id] (compare),
+// otherwise the sessions list with the new-session form.
+
+import { renderSessionsView } from './sessions_view.js';
+import { renderLiveView } from './live_view.js';
+import { renderCompareView } from './compare_view.js';
+
+const params = new URLSearchParams(location.search);
+const app = document.getElementById('app');
+
+function markNav(name) {
+  for (const link of document.querySelectorAll('[data-nav]')) link.classList.toggle('active', link.dataset.nav === name);
+}
+
+if (params.has('session')) {
+  markNav('sessions');
+  renderLiveView(app, params.get('session'));
+} else if (params.has('compare')) {
+  markNav('compare');
+  renderCompareView(app, params.get('compare'));
+} else {
+  markNav('sessions');
+  renderSessionsView(app);
+}

@@ -1,0 +1,206 @@
+// The live plots: uPlot charts fed from the session's ring buffer, redrawn at most once
+// per animation frame and only when new samples arrived, scrolled over an adjustable time
+// window. Pausing freezes the view on the whole buffer so it can be zoomed (drag to zoom,
+// double-click to zoom out); applied commands are drawn as vertical markers.
+
+import uPlot from 'uplot';
+import { COORDINATES, COORDINATE_UNITS, TIME_CHANNEL, channelOf } from './channels.js';
+import { decimateColumns } from './decimate.js';
+
+const COLORS = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf', '#8c564b', '#e377c2'];
+
+// Each panel: title and its series (channel, label, colour, dashed).
+export function panelDefinitions() {
+  const panels = COORDINATES.map((name, k) => ({
+    id: `coord-${name}`,
+    title: `${name} (${COORDINATE_UNITS[k]}): reference vs actual`,
+    series: [
+      { channel: channelOf('xi_ref', k), label: `${name} ref`, color: '#888', dash: [6, 4] },
+      { channel: channelOf('xi', k), label: name, color: COLORS[k] },
+    ],
+  }));
+  const perCoordinate = (field, title) => ({
+    id: field,
+    title,
+    series: COORDINATES.map((name, k) => ({ channel: channelOf(field, k), label: `${field} ${name}`, color: COLORS[k] })),
+  });
+  panels.push(perCoordinate('e', 'tracking error e = xi − xi_ref'));
+  panels.push(perCoordinate('u', 'control input u'));
+  panels.push({
+    id: 'f',
+    title: 'disturbance: observer f̂ (solid) vs true f (dashed)',
+    series: COORDINATES.flatMap((name, k) => [
+      { channel: channelOf('f', k), label: `f ${name}`, color: COLORS[k], dash: [5, 4] },
+      { channel: channelOf('f_hat', k), label: `f̂ ${name}`, color: COLORS[k] },
+    ]),
+  });
+  panels.push(perCoordinate('s', 'sliding variables s'));
+  panels.push({
+    id: 'c_hat',
+    title: 'adaptive gains ĉ',
+    series: [0, 1, 2].map((k) => ({ channel: channelOf('c_hat', k), label: `ĉ${k + 1}`, color: COLORS[k] })),
+  });
+  return panels;
+}
+
+function markerPlugin(markers) {
+  return {
+    hooks: {
+      draw: (u) => {
+        const { ctx, bbox } = u;
+        const min = u.scales.x.min;
+        const max = u.scales.x.max;
+        ctx.save();
+        ctx.strokeStyle = '#b35900';
+        ctx.fillStyle = '#b35900';
+        ctx.lineWidth = 1.5 * devicePixelRatio;
+        ctx.setLineDash([4 * devicePixelRatio, 3 * devicePixelRatio]);
+        ctx.font = `${10 * devicePixelRatio}px system-ui, sans-serif`;
+        for (const marker of markers) {
+          if (marker.t < min || marker.t > max) continue;
+          const x = Math.round(u.valToPos(marker.t, 'x', true));
+          ctx.beginPath();
+          ctx.moveTo(x, bbox.top);
+          ctx.lineTo(x, bbox.top + bbox.height);
+          ctx.stroke();
+          ctx.fillText(marker.label, x + 3 * devicePixelRatio, bbox.top + 10 * devicePixelRatio);
+        }
+        ctx.restore();
+      },
+    },
+  };
+}
+
+export class LivePlots {
+  constructor(container, ring, options = {}) {
+    this.ring = ring;
+    this.windowSeconds = options.windowSeconds ?? 10;
+    this.maxPoints = options.maxPoints ?? 1500;
+    this.paused = false;
+    this.dirty = true;
+    this.markers = [];
+    this.onPauseChange = options.onPauseChange ?? (() => {});
+    this.panels = panelDefinitions().map((definition) => this.createPanel(container, definition));
+    this.visible = new Set(this.panels);
+    // Off-screen charts are not redrawn; they catch up when scrolled into view.
+    this.observer = new IntersectionObserver((entries) => {
+      for (const entry of entries) {
+        const panel = this.panels.find((p) => p.node === entry.target);
+        if (!panel) continue;
+        if (entry.isIntersecting) {
+          this.visible.add(panel);
+          panel.stale = true;
+        } else this.visible.delete(panel);
+      }
+    });
+    for (const panel of this.panels) this.observer.observe(panel.node);
+    this.resizeObserver = new ResizeObserver(() => this.resize());
+    this.resizeObserver.observe(container);
+  }
+
+  createPanel(container, definition) {
+    const node = document.createElement('div');
+    node.className = 'plot';
+    node.dataset.panel = definition.id;
+    container.append(node);
+    const width = Math.max(300, node.clientWidth - 8);
+    const chart = new uPlot({
+      title: definition.title,
+      width,
+      height: 190,
+      pxAlign: false,
+      scales: { x: { time: false } },
+      legend: { live: false },
+      cursor: { sync: { key: 'amsim-live' }, drag: { x: true, y: false, setScale: true } },
+      series: [
+        { label: 't (s)' },
+        ...definition.series.map((s) => ({ label: s.label, stroke: s.color, width: 1.25, dash: s.dash, points: { show: false } })),
+      ],
+      axes: [{ size: 30 }, { size: 60 }],
+      plugins: [markerPlugin(this.markers)],
+      hooks: {
+        // A drag selection zooms; zooming a live chart only makes sense frozen.
+        setSelect: [(u) => { if (u.select.width > 0 && !this.paused) this.setPaused(true); }],
+      },
+    }, [[], ...definition.series.map(() => [])], node);
+    return { definition, node, chart, channels: [TIME_CHANNEL, ...definition.series.map((s) => s.channel)], scratch: [], stale: true, samples: 0 };
+  }
+
+  resize() {
+    for (const panel of this.panels) {
+      const width = Math.max(300, panel.node.clientWidth - 8);
+      if (Math.abs(width - panel.chart.width) > 2) panel.chart.setSize({ width, height: 190 });
+    }
+  }
+
+  setWindow(seconds) {
+    this.windowSeconds = seconds;
+    this.invalidate();
+  }
+
+  setPaused(paused) {
+    if (this.paused === paused) return;
+    this.paused = paused;
+    this.invalidate();
+    if (paused) this.drawFrozen();
+    this.onPauseChange(paused);
+  }
+
+  addMarker(t, label) {
+    this.markers.push({ t, label });
+    for (const panel of this.panels) panel.chart.redraw(false, false);
+  }
+
+  clear() {
+    this.markers.length = 0;
+    this.invalidate();
+  }
+
+  // New rows are in the ring: redraw on the next frame.
+  samplesArrived() {
+    this.dirty = true;
+  }
+
+  invalidate() {
+    this.dirty = true;
+    for (const panel of this.panels) panel.stale = true;
+  }
+
+  // Called once per animation frame; cheap when nothing changed.
+  render() {
+    if (this.paused || this.ring.length === 0) return;
+    if (!this.dirty && ![...this.visible].some((p) => p.stale)) return;
+    const latest = this.ring.last(TIME_CHANNEL);
+    const from = Number.isFinite(this.windowSeconds) ? this.ring.lowerBound(TIME_CHANNEL, latest - this.windowSeconds) : 0;
+    const to = this.ring.length;
+    for (const panel of this.visible) {
+      if (!this.dirty && !panel.stale) continue;
+      const columns = panel.channels.map((c) => this.ring.view(c, from, to));
+      panel.chart.setData(decimateColumns(columns, this.maxPoints, panel.scratch));
+      panel.stale = false;
+      panel.samples = to - from;
+    }
+    for (const panel of this.panels) if (!this.visible.has(panel)) panel.stale = true;
+    this.dirty = false;
+  }
+
+  // Paused: the whole buffer, shown over the current window, ready to zoom.
+  drawFrozen() {
+    if (this.ring.length === 0) return;
+    const latest = this.ring.last(TIME_CHANNEL);
+    const first = this.ring.at(TIME_CHANNEL, 0);
+    const min = Number.isFinite(this.windowSeconds) ? Math.max(first, latest - this.windowSeconds) : first;
+    for (const panel of this.panels) {
+      // Copies: the ring keeps filling underneath a frozen chart.
+      const columns = panel.channels.map((c) => Float64Array.from(this.ring.view(c)));
+      panel.chart.setData(decimateColumns(columns, 4 * this.maxPoints), true);
+      if (latest > min) panel.chart.setScale('x', { min, max: latest });
+    }
+  }
+
+  destroy() {
+    this.observer.disconnect();
+    this.resizeObserver.disconnect();
+    for (const panel of this.panels) panel.chart.destroy();
+  }
+}

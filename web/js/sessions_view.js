@@ -1,0 +1,188 @@
+// The front page: every session with its state and controls, and the new-session form.
+
+import { api } from './api.js';
+import { el, setText } from './dom.js';
+import { formatLateness, formatSimTime } from './format.js';
+import { normaliseControllers } from './gains.js';
+import { controllerSelect, disturbanceEditor, gainFromErrorPath, gainsGrid, normalisePresets, presetSelect } from './forms.js';
+import { showStatus } from './server_status.js';
+
+// GET /api/sessions as an array whatever the container shape.
+export function normaliseSessions(response) {
+  if (Array.isArray(response)) return response;
+  if (response && Array.isArray(response.sessions)) return response.sessions;
+  return [];
+}
+
+export function controllerOf(session) {
+  return session.controller ?? session.scenario?.controller?.type ?? session.gains_type ?? '';
+}
+
+const TERMINAL = new Set(['finished', 'stopped', 'diverged', 'failed']);
+
+export async function renderSessionsView(app) {
+  const formCard = el('section', { class: 'card', id: 'new-session' }, el('h2', {}, 'New session'), el('p', { class: 'muted' }, 'loading presets and controllers…'));
+  const listBody = el('tbody');
+  const listCard = el('section', { class: 'card' },
+    el('h2', {}, 'Sessions'),
+    el('table', { id: 'sessions' },
+      el('thead', {}, el('tr', {}, ['id', 'state', 'controller', 'mode', 'sim time', 'lateness', ''].map((h) => el('th', {}, h)))),
+      listBody));
+  app.replaceChildren(formCard, listCard);
+
+  pollSessions(listBody);
+  try {
+    const [presets, controllers] = await Promise.all([api.presets(), api.controllers()]);
+    buildNewSessionForm(formCard, normalisePresets(presets), normaliseControllers(controllers));
+  } catch (e) {
+    formCard.append(el('p', { class: 'error' }, `Could not load the form: ${e.message}. Reload when the server is up.`));
+  }
+}
+
+function buildNewSessionForm(card, presets, controllers) {
+  const preset = presetSelect(presets);
+  const controller = controllerSelect(controllers, controllers.find((c) => c.type === 'anftsmc') ? 'anftsmc' : controllers[0]?.type);
+  const mode = el('select', { name: 'mode' }, el('option', { value: 'realtime' }, 'real time'), el('option', { value: 'fast' }, 'as fast as possible'));
+  const rate = el('input', { name: 'rate', type: 'number', value: '1', step: 'any', min: '0', style: 'width:6rem' });
+  const duration = el('input', { name: 'duration', type: 'number', value: '10', step: 'any', min: '0', style: 'width:6rem', title: 'simulated seconds; empty runs until stopped' });
+  const streamHz = el('input', { name: 'stream_hz', type: 'number', value: '30', step: '1', min: '1', style: 'width:5rem' });
+  const customDisturbance = el('input', { type: 'checkbox', name: 'custom-disturbance' });
+  const disturbance = disturbanceEditor([{ type: 'sinusoid', amplitude: 1, omega: 0.5, phase: 0 }]);
+  disturbance.node.hidden = true;
+  customDisturbance.addEventListener('change', () => { disturbance.node.hidden = !customDisturbance.checked; });
+  const gainsHolder = el('div');
+  const message = el('div', { class: 'error', id: 'form-error' });
+  let grid;
+
+  function showGains() {
+    const entry = controllers.find((c) => c.type === controller.value);
+    grid = gainsGrid(entry ? entry.gains : []);
+    gainsHolder.replaceChildren(el('h3', {}, `Gains of ${controller.value}`), grid.node);
+  }
+  controller.addEventListener('change', showGains);
+  showGains();
+
+  const start = el('button', { type: 'submit', id: 'start-session' }, 'Start session');
+  const form = el('form', {},
+    el('div', { class: 'row' },
+      el('label', {}, 'preset', preset),
+      el('label', {}, 'controller', controller),
+      el('label', {}, 'mode', mode),
+      el('label', {}, 'rate (× real time)', rate),
+      el('label', {}, 'duration (s)', duration),
+      el('label', {}, 'stream (Hz)', streamHz)),
+    gainsHolder,
+    el('h3', {}, el('label', { style: 'flex-direction:row;gap:.4rem;color:inherit' }, customDisturbance, 'custom disturbance (otherwise the preset\'s)')),
+    disturbance.node,
+    el('div', { class: 'row', style: 'margin-top:.8rem' }, start, message));
+
+  form.addEventListener('submit', async (event) => {
+    event.preventDefault();
+    message.textContent = '';
+    const gains = grid.readAll();
+    if (Object.keys(gains.errors).length) {
+      message.textContent = 'Fix the marked gains.';
+      return;
+    }
+    const scenario = { preset: preset.value, controller: { type: controller.value, gains: gains.patch } };
+    if (duration.value.trim() !== '') scenario.duration = Number(duration.value);
+    if (customDisturbance.checked) {
+      const parsed = disturbance.read();
+      if (parsed.error) {
+        message.textContent = `disturbance: ${parsed.error}`;
+        return;
+      }
+      scenario.disturbance = parsed.value;
+    }
+    const body = { scenario, mode: mode.value, stream_hz: Number(streamHz.value) };
+    if (mode.value === 'realtime') body.rate = Number(rate.value);
+    start.disabled = true;
+    try {
+      const created = await api.createSession(body);
+      location.assign(`/?session=${encodeURIComponent(created.id)}`);
+    } catch (e) {
+      message.textContent = e.describe ? e.describe() : e.message;
+      const gain = gainFromErrorPath(e.path);
+      if (gain) grid.showErrors({ [gain]: e.message });
+      start.disabled = false;
+    }
+  });
+
+  card.replaceChildren(el('h2', {}, 'New session'), form);
+}
+
+function pollSessions(tbody) {
+  const rows = new Map();
+  async function refresh() {
+    try {
+      const sessions = normaliseSessions(await api.sessions());
+      showStatus('ok', 'server: connected');
+      const seen = new Set();
+      for (const s of sessions) {
+        const id = String(s.id);
+        seen.add(id);
+        let row = rows.get(id);
+        if (!row) {
+          row = sessionRow(id, refresh);
+          rows.set(id, row);
+          tbody.append(row.node);
+        }
+        row.update(s);
+      }
+      for (const [id, row] of rows) {
+        if (!seen.has(id)) {
+          row.node.remove();
+          rows.delete(id);
+        }
+      }
+    } catch (e) {
+      showStatus('bad', `server: offline (${e.message}); retrying`);
+    }
+  }
+  refresh();
+  setInterval(refresh, 1000);
+}
+
+function sessionRow(id, refresh) {
+  const cells = { state: el('td', { class: 'state' }), controller: el('td'), mode: el('td'), t: el('td', { class: 'num' }), lateness: el('td', { class: 'num' }) };
+  const act = (action, label, cls = 'secondary') => el('button', {
+    class: cls,
+    dataset: { action },
+    onclick: async () => {
+      try {
+        if (action === 'delete') await api.deleteSession(id);
+        else await api.control(id, action);
+      } catch (e) {
+        alert(e.describe ? e.describe() : e.message);
+      }
+      refresh();
+    },
+  }, label);
+  const buttons = { pause: act('pause', 'pause'), resume: act('resume', 'resume'), stop: act('stop', 'stop'), delete: act('delete', 'delete', 'danger') };
+  const node = el('tr', { dataset: { session: id } },
+    el('td', {}, el('a', { href: `/?session=${encodeURIComponent(id)}` }, id)),
+    cells.state, cells.controller, cells.mode, cells.t, cells.lateness,
+    el('td', {}, Object.values(buttons)));
+  return {
+    node,
+    update(s) {
+      setText(cells.state, s.state ?? '');
+      cells.state.dataset.state = s.state ?? '';
+      setText(cells.controller, controllerOf(s));
+      setText(cells.mode, s.mode === 'realtime' && s.rate !== undefined ? `realtime ×${s.rate}` : s.mode ?? '');
+      setText(cells.t, formatSimTime(s.t));
+      setText(cells.lateness, formatLateness(lateSeconds(s.lateness)));
+      const terminal = TERMINAL.has(s.state);
+      buttons.pause.disabled = s.state !== 'running';
+      buttons.resume.disabled = s.state !== 'paused';
+      buttons.stop.disabled = terminal;
+    },
+  };
+}
+
+// Lateness may be a number (s) or an object with the current value and percentiles.
+export function lateSeconds(lateness) {
+  if (typeof lateness === 'number') return lateness;
+  if (lateness && typeof lateness === 'object') return lateness.current ?? lateness.last ?? lateness.p99 ?? lateness.max;
+  return undefined;
+}

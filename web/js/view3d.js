@@ -1,0 +1,166 @@
+// The 3D view: quadrotor body and two-link arm posed from the newest sample, the reference
+// position as a marker and a trail of past positions. World frame z up, like the model.
+
+import * as THREE from 'three';
+import { TIME_CHANNEL, channelOf } from './channels.js';
+import { armPose, drawingGeometry } from './kinematics.js';
+
+const TRAIL_POINTS = 2000;
+const XI = [0, 1, 2, 3, 4, 5, 6, 7].map((k) => channelOf('xi', k));
+const XI_REF = [0, 1, 2].map((k) => channelOf('xi_ref', k));
+
+export function webglAvailable() {
+  try {
+    const canvas = document.createElement('canvas');
+    return Boolean(canvas.getContext('webgl2') || canvas.getContext('webgl'));
+  } catch {
+    return false;
+  }
+}
+
+function rotationMatrix4(R) {
+  const m = new THREE.Matrix4();
+  m.set(R[0][0], R[0][1], R[0][2], 0, R[1][0], R[1][1], R[1][2], 0, R[2][0], R[2][1], R[2][2], 0, 0, 0, 0, 1);
+  return m;
+}
+
+// A link as a cylinder from `a` to `b`.
+function placeLink(mesh, a, b) {
+  const start = new THREE.Vector3(...a);
+  const end = new THREE.Vector3(...b);
+  const length = start.distanceTo(end);
+  mesh.position.copy(start).add(end).multiplyScalar(0.5);
+  mesh.scale.set(1, Math.max(length, 1e-6), 1);
+  mesh.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), end.sub(start).normalize());
+}
+
+export class VehicleView {
+  constructor(container, ring, model) {
+    this.container = container;
+    this.ring = ring;
+    this.geometry = drawingGeometry(model);
+    this.lastT = NaN;
+    this.trailCount = 0;
+
+    const width = container.clientWidth || 380;
+    const height = container.clientHeight || 300;
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(Math.min(devicePixelRatio, 2));
+    this.renderer.setSize(width, height);
+    container.prepend(this.renderer.domElement);
+
+    this.scene = new THREE.Scene();
+    this.scene.background = new THREE.Color(0xeef1f6);
+    this.camera = new THREE.PerspectiveCamera(45, width / height, 0.01, 200);
+    this.camera.up.set(0, 0, 1);
+    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x667788, 2.2));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.5);
+    sun.position.set(3, -4, 6);
+    this.scene.add(sun);
+    const grid = new THREE.GridHelper(10, 20, 0x99a3b3, 0xc9d0db);
+    grid.rotation.x = Math.PI / 2; // GridHelper lies in x-z; ours is the x-y ground
+    this.scene.add(grid);
+    this.scene.add(new THREE.AxesHelper(0.5));
+
+    this.body = this.buildBody();
+    this.scene.add(this.body);
+    const linkMaterial = new THREE.MeshStandardMaterial({ color: 0xd62728 });
+    const linkShape = new THREE.CylinderGeometry(0.015, 0.015, 1, 12);
+    this.links = [new THREE.Mesh(linkShape, linkMaterial), new THREE.Mesh(linkShape, new THREE.MeshStandardMaterial({ color: 0xff7f0e }))];
+    for (const link of this.links) this.scene.add(link);
+    this.reference = new THREE.Mesh(new THREE.SphereGeometry(0.05, 16, 12), new THREE.MeshStandardMaterial({ color: 0x2ca02c, transparent: true, opacity: 0.7 }));
+    this.scene.add(this.reference);
+
+    this.trailPositions = new Float32Array(TRAIL_POINTS * 3);
+    const trailGeometry = new THREE.BufferGeometry();
+    trailGeometry.setAttribute('position', new THREE.BufferAttribute(this.trailPositions, 3));
+    trailGeometry.setDrawRange(0, 0);
+    this.trail = new THREE.Line(trailGeometry, new THREE.LineBasicMaterial({ color: 0x2458d3 }));
+    this.trail.frustumCulled = false;
+    this.scene.add(this.trail);
+
+    this.resizeObserver = new ResizeObserver(() => this.resize());
+    this.resizeObserver.observe(container);
+  }
+
+  buildBody() {
+    const group = new THREE.Group();
+    const frame = new THREE.MeshStandardMaterial({ color: 0x333a48 });
+    group.add(new THREE.Mesh(new THREE.BoxGeometry(0.14, 0.14, 0.05), frame));
+    const arm = new THREE.BoxGeometry(0.6, 0.025, 0.02);
+    const a = new THREE.Mesh(arm, frame);
+    a.rotation.z = Math.PI / 4;
+    const b = new THREE.Mesh(arm, frame);
+    b.rotation.z = -Math.PI / 4;
+    group.add(a, b);
+    const rotorMaterial = new THREE.MeshStandardMaterial({ color: 0x7aa2ff, transparent: true, opacity: 0.6 });
+    const rotor = new THREE.CylinderGeometry(0.09, 0.09, 0.008, 24);
+    for (const [x, y] of [[1, 1], [1, -1], [-1, 1], [-1, -1]]) {
+      const disc = new THREE.Mesh(rotor, rotorMaterial);
+      disc.rotation.x = Math.PI / 2; // cylinder axis y -> body z
+      disc.position.set(0.212 * x, 0.212 * y, 0.03);
+      group.add(disc);
+    }
+    // Nose marker on +x_B so yaw is visible.
+    const nose = new THREE.Mesh(new THREE.ConeGeometry(0.03, 0.08, 12), new THREE.MeshStandardMaterial({ color: 0xd62728 }));
+    nose.rotation.z = -Math.PI / 2;
+    nose.position.set(0.11, 0, 0);
+    group.add(nose);
+    group.matrixAutoUpdate = false;
+    return group;
+  }
+
+  resize() {
+    const width = this.container.clientWidth;
+    const height = this.container.clientHeight;
+    if (!width || !height) return;
+    this.renderer.setSize(width, height);
+    this.camera.aspect = width / height;
+    this.camera.updateProjectionMatrix();
+  }
+
+  resetTrail() {
+    this.trailCount = 0;
+    this.trail.geometry.setDrawRange(0, 0);
+  }
+
+  // Poses everything from the newest sample; draws only when there is a new one.
+  render() {
+    const n = this.ring.length;
+    if (n === 0) return;
+    const t = this.ring.last(TIME_CHANNEL);
+    if (t === this.lastT) return;
+    this.lastT = t;
+    const xi = XI.map((c) => this.ring.last(c));
+    const pose = armPose(xi, this.geometry);
+    const m = rotationMatrix4(pose.R);
+    m.setPosition(...pose.position);
+    this.body.matrix.copy(m);
+    this.body.matrixWorldNeedsUpdate = true;
+    placeLink(this.links[0], pose.joint1, pose.joint2);
+    placeLink(this.links[1], pose.joint2, pose.tip);
+    this.reference.position.set(...XI_REF.map((c) => this.ring.last(c)));
+    this.appendTrail(pose.position);
+    // Chase camera: behind and above the vehicle, looking at it.
+    this.camera.position.set(pose.position[0] - 2.2, pose.position[1] - 2.6, pose.position[2] + 1.6);
+    this.camera.lookAt(pose.position[0], pose.position[1], pose.position[2]);
+    this.renderer.render(this.scene, this.camera);
+  }
+
+  appendTrail(p) {
+    if (this.trailCount === TRAIL_POINTS) {
+      // Full: drop the oldest half in one move rather than shifting every frame.
+      this.trailPositions.copyWithin(0, (TRAIL_POINTS / 2) * 3);
+      this.trailCount = TRAIL_POINTS / 2;
+    }
+    this.trailPositions.set(p, this.trailCount * 3);
+    this.trailCount += 1;
+    this.trail.geometry.attributes.position.needsUpdate = true;
+    this.trail.geometry.setDrawRange(0, this.trailCount);
+  }
+
+  destroy() {
+    this.resizeObserver.disconnect();
+    this.renderer.dispose();
+  }
+}

@@ -1,0 +1,45 @@
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { formatLateness, formatNumber, formatSimTime, metricsTable, perCoordinate } from '../js/format.js';
+
+test('numbers get four significant digits without trailing zeros', () => {
+  assert.equal(formatNumber(1.23456), '1.235');
+  assert.equal(formatNumber(2), '2');
+  assert.equal(formatNumber(0.5), '0.5');
+  assert.equal(formatNumber(-12.5), '-12.5');
+  assert.equal(formatNumber(1234.5), '1235');
+  assert.equal(formatNumber(0), '0');
+});
+
+test('tiny and huge magnitudes use exponents; missing values a dash', () => {
+  assert.equal(formatNumber(0.000123456), '1.235e-4');
+  assert.equal(formatNumber(3e-7), '3e-7');
+  assert.equal(formatNumber(2.5e6), '2.5e+6');
+  assert.equal(formatNumber(null), '—');
+  assert.equal(formatNumber(NaN), '—');
+  assert.equal(formatNumber(undefined), '—');
+});
+
+test('times and lateness', () => {
+  assert.equal(formatSimTime(1.23456), '1.235 s');
+  assert.equal(formatSimTime(undefined), '—');
+  assert.equal(formatLateness(0.00042), '0.42 ms');
+});
+
+test('per-coordinate metrics from objects or arrays', () => {
+  assert.deepEqual(perCoordinate({ x: 1, q2: 8 }), [1, undefined, undefined, undefined, undefined, undefined, undefined, 8]);
+  assert.deepEqual(perCoordinate([1, 2, 3, 4, 5, 6, 7, 8]), [1, 2, 3, 4, 5, 6, 7, 8]);
+  assert.equal(perCoordinate(undefined).length, 8);
+});
+
+test('metrics table keeps the known order and only the rows sent', () => {
+  const metrics = {
+    peak_u: { x: 10, y: 11, z: 12, phi: 1, theta: 1, psi: 1, q1: 0.1, q2: 0.2 },
+    rms: { x: 0.001234, y: 0.5, z: null, phi: 0, theta: 0, psi: 0, q1: 0, q2: 0 },
+  };
+  const rows = metricsTable(metrics);
+  assert.deepEqual(rows.map((r) => r.key), ['rms', 'peak_u']);
+  assert.deepEqual(rows[0].cells.slice(0, 3), ['0.001234', '0.5', '—']);
+  assert.equal(rows[1].label, 'peak |u|');
+  assert.deepEqual(metricsTable(null), []);
+});

@@ -18,3 +18,4 @@ endfunction()
 
 amsim_unit_test(test_model)
 amsim_unit_test(test_controllers)
+amsim_unit_test(test_observer)

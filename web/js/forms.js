@@ -6,14 +6,14 @@ import { el } from './dom.js';
 import { formatGainValue, gainPatch } from './gains.js';
 import { DISTURBANCE_TEMPLATES, appendTemplate, formatDisturbance, parseDisturbanceText } from './disturbance.js';
 
-// GET /api/presets as [{name, description}] whatever the container shape.
+// GET /api/presets as [{name, description, scenario?}] whatever the container shape.
 export function normalisePresets(response) {
   let body = response;
   if (body && !Array.isArray(body) && typeof body === 'object' && body.presets) body = body.presets;
   if (Array.isArray(body)) {
-    return body.map((p) => (typeof p === 'string' ? { name: p, description: '' } : { name: p.name, description: p.description ?? '' }));
+    return body.map((p) => (typeof p === 'string' ? { name: p, description: '' } : { name: p.name, description: p.description ?? '', scenario: p.scenario }));
   }
-  return Object.entries(body ?? {}).map(([name, p]) => ({ name, description: typeof p === 'string' ? p : p?.description ?? '' }));
+  return Object.entries(body ?? {}).map(([name, p]) => ({ name, description: typeof p === 'string' ? p : p?.description ?? '', scenario: p?.scenario }));
 }
 
 export function presetSelect(presets, selected = 'paper') {
@@ -40,7 +40,7 @@ export function gainsGrid(fields, values = {}) {
     inputs[field.name] = input;
     errorNodes[field.name] = el('span', { class: 'gain-error' });
     return el('label', { class: 'gain', title: field.description },
-      el('span', {}, el('span', { class: 'symbol' }, field.symbol), ' ', field.name),
+      el('span', {}, el('span', { class: 'symbol' }, field.symbol), field.symbol === field.name ? '' : ` ${field.name}`),
       input,
       el('small', {}, `default ${formatGainValue(field.default)}${field.rule ? ` · ${field.rule}` : ''}`),
       errorNodes[field.name]);

@@ -30,7 +30,7 @@ export function appliedTime(message) {
   return undefined;
 }
 
-export async function renderLiveView(app, id) {
+export async function renderLiveView(app, id, requestedHz) {
   const ring = new ColumnRing(CHANNEL_COUNT, RING_CAPACITY);
   let session;
   try {
@@ -131,33 +131,43 @@ export async function renderLiveView(app, id) {
     plots.addMarker(t, label);
   }
 
-  buildTuning(tuningNode, session, id, { log, markApplied });
+  // Tuning replies say when a change is queued for; the stream's command event confirms it.
+  const commands = { listeners: new Set(), seen: new Map() };
+  buildTuning(tuningNode, session, id, { log, markApplied, commands });
+
+  const metricsView = metricsTableView(metricsNode);
 
   // Telemetry.
   let lostFrames = 0;
   let state = session.state;
   function handleEvent(event) {
-    const lost = event.lost ?? event.lost_frames ?? event.dropped;
-    if (typeof lost === 'number') {
-      lostFrames = event.type === 'lost' && event.total === undefined ? lostFrames + lost : lost;
-      if (typeof event.total === 'number') lostFrames = event.total;
+    if (event.type === 'lost') {
+      // The server reports this client's running total.
+      lostFrames = typeof event.lost === 'number' ? event.lost : lostFrames;
       setText(fields.lost, String(lostFrames));
       return;
     }
-    if (typeof event.state === 'string') {
+    if (event.type === 'state' && typeof event.state === 'string') {
       state = event.state;
       setText(fields.state, state);
       fields.state.dataset.state = state;
+      log(`state → ${state} at t = ${formatNumber(event.t)}${event.reason ? `: ${event.reason}` : ''}`);
+      if (event.metrics) metricsView.update(event.metrics);
+      return;
     }
-    const applied = appliedTime(event);
-    const kind = event.command?.type ?? event.command?.op ?? event.kind ?? event.op;
-    if (/command|applied|gains|disturbance/.test(event.type) && applied !== undefined) {
-      const label = /disturbance/.test(`${event.type} ${kind}`) ? 'disturbance' : 'gains';
-      markApplied(applied, label);
+    if (event.type === 'command' && event.command) {
+      const c = event.command;
+      if (c.status === 'applied' && (c.kind === 'gains' || c.kind === 'disturbance')) markApplied(c.t, c.kind);
+      commands.seen.set(c.seq, c);
+      commands.listeners.forEach((listener) => listener(c));
+      log(`${c.kind} #${c.seq} ${c.status} at t = ${formatNumber(c.t)}`);
+      return;
     }
-    log(`${event.type}${event.state ? ` → ${event.state}` : ''}${applied !== undefined ? ` @ t=${formatNumber(applied)}` : ''}${event.message || event.reason ? `: ${event.message ?? event.reason}` : ''}`);
+    log(`${event.type}${event.message || event.reason ? `: ${event.message ?? event.reason}` : ''}`);
   }
-  const stream = new ReconnectingStream(api.streamUrl(id, 60), {
+  // The stream rate: ?hz= in the page address, else the session's own default.
+  const hz = Number(requestedHz) > 0 ? Number(requestedHz) : session.stream_hz ?? 30;
+  const stream = new ReconnectingStream(api.streamUrl(id, hz), {
     onMessage: (text) => {
       const message = classifyMessage(text);
       if (message.kind === 'sample') {
@@ -186,6 +196,9 @@ export async function renderLiveView(app, id) {
   });
   stream.start();
 
+  // Handles for the browser tests and for inspecting a run from the devtools console.
+  window.amsimLive = { ring, plots, vehicle, session: () => session, lostFrames: () => lostFrames };
+
   // Render loop: all drawing happens here, once per frame.
   function frame() {
     plots.render();
@@ -198,14 +211,14 @@ export async function renderLiveView(app, id) {
   requestAnimationFrame(frame);
 
   // Metrics, state and lateness from the session resource, once a second.
-  const metricsView = metricsTableView(metricsNode);
   async function refreshSession() {
     try {
       session = await api.session(id);
       state = session.state;
       setText(fields.state, state ?? '');
       fields.state.dataset.state = state ?? '';
-      setText(fields.lateness, formatLateness(lateSeconds(session.lateness)));
+      const late = session.lateness;
+      setText(fields.lateness, late && typeof late === 'object' ? `${formatLateness(late.last)} (p99 ${formatLateness(late.p99)})` : formatLateness(lateSeconds(late)));
       if (session.metrics) metricsView.update(session.metrics);
       if (TERMINAL.has(state) && stream.stopped === false && !stream.socket) stream.stop();
     } catch (e) {
@@ -244,7 +257,28 @@ function metricsTableView(node) {
   };
 }
 
-async function buildTuning(node, session, id, { log, markApplied }) {
+// Shows a tuning command's progress: queued for a sim time, then applied (from the event).
+function trackCommand(resultNode, commands, markApplied, reply, what) {
+  const reported = reply?.command ?? reply;
+  // The stream's event can arrive before the HTTP reply.
+  const command = commands.seen.get(reported?.seq) ?? reported;
+  const t = appliedTime(command);
+  if (command?.status === 'applied') {
+    showResult(resultNode, true, `${what} applied at t = ${formatSimTime(t)}`);
+    markApplied(t, command.kind);
+    return;
+  }
+  showResult(resultNode, true, `${what} queued, takes effect at t = ${formatSimTime(t)}`);
+  const listener = (c) => {
+    if (c.seq !== command?.seq) return;
+    if (c.status === 'applied') showResult(resultNode, true, `${what} applied at t = ${formatSimTime(c.t)}`);
+    else showResult(resultNode, false, `${what} ${c.status}`);
+    commands.listeners.delete(listener);
+  };
+  commands.listeners.add(listener);
+}
+
+async function buildTuning(node, session, id, { log, markApplied, commands }) {
   let controllers = [];
   try {
     controllers = normaliseControllers(await api.controllers());
@@ -269,12 +303,10 @@ async function buildTuning(node, session, id, { log, markApplied }) {
     }
     try {
       const reply = await api.patchGains(id, patch);
-      const t = appliedTime(reply);
       grid.acceptValues(patch);
       grid.showErrors({});
-      showResult(gainsResult, true, `${Object.keys(patch).join(', ')} applied at t = ${formatSimTime(t)}`);
-      markApplied(t, 'gains');
-      log(`gains ${JSON.stringify(patch)} applied @ t=${formatNumber(t)}`);
+      trackCommand(gainsResult, commands, markApplied, reply, Object.keys(patch).join(', '));
+      log(`gains ${JSON.stringify(patch)} sent`);
     } catch (e) {
       showResult(gainsResult, false, `rejected: ${e.describe ? e.describe() : e.message}`);
       const gain = gainFromErrorPath(e.path);
@@ -293,10 +325,8 @@ async function buildTuning(node, session, id, { log, markApplied }) {
     }
     try {
       const reply = await api.patchDisturbance(id, parsed.value);
-      const t = appliedTime(reply);
-      showResult(disturbanceResult, true, `disturbance applied at t = ${formatSimTime(t)}`);
-      markApplied(t, 'disturbance');
-      log(`disturbance replaced @ t=${formatNumber(t)}`);
+      trackCommand(disturbanceResult, commands, markApplied, reply, 'disturbance');
+      log('disturbance sent');
     } catch (e) {
       showResult(disturbanceResult, false, `rejected: ${e.describe ? e.describe() : e.message}`);
     }

@@ -1,4 +1,4 @@
-// Picks the view from the URL: /?session=<id> (live), /?compare[=id,id,id] (compare),
+// Picks the view from the URL: /?session=<id>[&hz=N] (live), /?compare[=id,id,id] (compare),
 // otherwise the sessions list with the new-session form.
 
 import { renderSessionsView } from './sessions_view.js';
@@ -14,7 +14,7 @@ function markNav(name) {
 
 if (params.has('session')) {
   markNav('sessions');
-  renderLiveView(app, params.get('session'));
+  renderLiveView(app, params.get('session'), params.get('hz'));
 } else if (params.has('compare')) {
   markNav('compare');
   renderCompareView(app, params.get('compare'));

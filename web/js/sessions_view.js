@@ -39,15 +39,24 @@ export async function renderSessionsView(app) {
   }
 }
 
+// Gains a preset gives `type`: its own when the preset uses that law, else none (a
+// different law starts from that law's defaults).
+export function presetGains(preset, type) {
+  const controller = preset?.scenario?.controller;
+  return controller && controller.type === type ? controller.gains ?? {} : {};
+}
+
 function buildNewSessionForm(card, presets, controllers) {
   const preset = presetSelect(presets);
-  const controller = controllerSelect(controllers, controllers.find((c) => c.type === 'anftsmc') ? 'anftsmc' : controllers[0]?.type);
+  const chosenPreset = () => presets.find((p) => p.name === preset.value);
+  const initialType = chosenPreset()?.scenario?.controller?.type;
+  const controller = controllerSelect(controllers, controllers.some((c) => c.type === initialType) ? initialType : controllers[0]?.type);
   const mode = el('select', { name: 'mode' }, el('option', { value: 'realtime' }, 'real time'), el('option', { value: 'fast' }, 'as fast as possible'));
   const rate = el('input', { name: 'rate', type: 'number', value: '1', step: 'any', min: '0', style: 'width:6rem' });
   const duration = el('input', { name: 'duration', type: 'number', value: '10', step: 'any', min: '0', style: 'width:6rem', title: 'simulated seconds; empty runs until stopped' });
   const streamHz = el('input', { name: 'stream_hz', type: 'number', value: '30', step: '1', min: '1', style: 'width:5rem' });
   const customDisturbance = el('input', { type: 'checkbox', name: 'custom-disturbance' });
-  const disturbance = disturbanceEditor([{ type: 'sinusoid', amplitude: 1, omega: 0.5, phase: 0 }]);
+  const disturbance = disturbanceEditor([]);
   disturbance.node.hidden = true;
   customDisturbance.addEventListener('change', () => { disturbance.node.hidden = !customDisturbance.checked; });
   const gainsHolder = el('div');
@@ -56,11 +65,18 @@ function buildNewSessionForm(card, presets, controllers) {
 
   function showGains() {
     const entry = controllers.find((c) => c.type === controller.value);
-    grid = gainsGrid(entry ? entry.gains : []);
-    gainsHolder.replaceChildren(el('h3', {}, `Gains of ${controller.value}`), grid.node);
+    grid = gainsGrid(entry ? entry.gains : [], presetGains(chosenPreset(), controller.value));
+    gainsHolder.replaceChildren(el('h3', {}, `Gains of ${controller.value}${entry?.label && entry.label !== entry.type ? ` (${entry.label})` : ''}`), grid.node);
+  }
+  function showPreset() {
+    const scenario = chosenPreset()?.scenario;
+    if (scenario && typeof scenario.duration === 'number') duration.value = String(scenario.duration);
+    if (scenario && Array.isArray(scenario.disturbance)) disturbance.set(scenario.disturbance);
+    showGains();
   }
   controller.addEventListener('change', showGains);
-  showGains();
+  preset.addEventListener('change', showPreset);
+  showPreset();
 
   const start = el('button', { type: 'submit', id: 'start-session' }, 'Start session');
   const form = el('form', {},
@@ -72,20 +88,22 @@ function buildNewSessionForm(card, presets, controllers) {
       el('label', {}, 'duration (s)', duration),
       el('label', {}, 'stream (Hz)', streamHz)),
     gainsHolder,
-    el('h3', {}, el('label', { style: 'flex-direction:row;gap:.4rem;color:inherit' }, customDisturbance, 'custom disturbance (otherwise the preset\'s)')),
+    el('h3', {}, el('label', { style: 'flex-direction:row;gap:.4rem;color:inherit' }, customDisturbance, 'edit the disturbance (otherwise the preset\'s)')),
     disturbance.node,
     el('div', { class: 'row', style: 'margin-top:.8rem' }, start, message));
 
   form.addEventListener('submit', async (event) => {
     event.preventDefault();
     message.textContent = '';
-    const gains = grid.readAll();
+    // Only gains changed from what the preset gives, so the scenario stays the preset's.
+    const gains = grid.read();
     if (Object.keys(gains.errors).length) {
       message.textContent = 'Fix the marked gains.';
       return;
     }
     const scenario = { preset: preset.value, controller: { type: controller.value, gains: gains.patch } };
-    if (duration.value.trim() !== '') scenario.duration = Number(duration.value);
+    // An empty duration is null: the session runs until stopped.
+    scenario.duration = duration.value.trim() === '' ? null : Number(duration.value);
     if (customDisturbance.checked) {
       const parsed = disturbance.read();
       if (parsed.error) {
@@ -183,6 +201,6 @@ function sessionRow(id, refresh) {
 // Lateness may be a number (s) or an object with the current value and percentiles.
 export function lateSeconds(lateness) {
   if (typeof lateness === 'number') return lateness;
-  if (lateness && typeof lateness === 'object') return lateness.current ?? lateness.last ?? lateness.p99 ?? lateness.max;
+  if (lateness && typeof lateness === 'object') return lateness.last ?? lateness.current ?? lateness.p99 ?? lateness.max;
   return undefined;
 }

@@ -44,7 +44,7 @@ export class VehicleView {
 
     const width = container.clientWidth || 380;
     const height = container.clientHeight || 300;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer = new THREE.WebGLRenderer({ antialias: true });
     this.renderer.setPixelRatio(Math.min(devicePixelRatio, 2));
     this.renderer.setSize(width, height);
     container.prepend(this.renderer.domElement);
@@ -142,7 +142,7 @@ export class VehicleView {
     this.reference.position.set(...XI_REF.map((c) => this.ring.last(c)));
     this.appendTrail(pose.position);
     // Chase camera: behind and above the vehicle, looking at it.
-    this.camera.position.set(pose.position[0] - 2.2, pose.position[1] - 2.6, pose.position[2] + 1.6);
+    this.camera.position.set(pose.position[0] - 1.1, pose.position[1] - 1.3, pose.position[2] + 0.7);
     this.camera.lookAt(pose.position[0], pose.position[1], pose.position[2]);
     this.renderer.render(this.scene, this.camera);
   }

@@ -1,0 +1,24 @@
+# The dashboard's tests: node's test runner over web/test (data handling, no browser) and
+# the browser test (Debian's chromium through npm playwright-core against a real
+# `amsim serve`). Both need node; scripts/bootstrap installs chromium and web/node_modules.
+find_program(NODE_EXECUTABLE NAMES node nodejs)
+if(NOT NODE_EXECUTABLE)
+  message(WARNING "node not found: the dashboard tests are not registered")
+  return()
+endif()
+
+add_test(NAME web_unit
+         COMMAND ${NODE_EXECUTABLE} --test ${PROJECT_SOURCE_DIR}/web/test/
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
+set_tests_properties(web_unit PROPERTIES TIMEOUT 60 LABELS "web")
+
+# Screenshots, the exported CSV/JSON and chromium's profile stay in the build tree.
+add_test(NAME browser_dashboard
+         COMMAND ${CMAKE_COMMAND} -E env
+                 AMSIM_BIN=$<TARGET_FILE:amsim>
+                 AMSIM_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts
+                 ${NODE_EXECUTABLE} --test --test-concurrency=1
+                 ${CMAKE_CURRENT_SOURCE_DIR}/dashboard.test.mjs
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+# One chromium at a time: it needs most of a core, and timing-sensitive tests share them.
+set_tests_properties(browser_dashboard PROPERTIES TIMEOUT 240 LABELS "browser" RESOURCE_LOCK chromium)

@@ -1,0 +1,178 @@
+// The dashboard in Debian's chromium against a real `amsim serve` on an ephemeral port:
+// start a session from the form, watch the plots update, tune a gain live (and get a
+// rejected value's error), open /?session=<id> directly, export CSV and JSON, compare the
+// three controllers, and survive a server restart. Screenshots go to the artifact folder.
+
+import { after, before, test } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { artifactDir, launchBrowser, startServer, watchConsole } from './harness.mjs';
+
+let server;
+let browser;
+let sessionId;
+const artifacts = artifactDir();
+const shot = (page, name) => page.screenshot({ path: path.join(artifacts, `${name}.png`) });
+
+async function getJson(url) {
+  const response = await fetch(url);
+  assert.equal(response.status, 200, `GET ${url}`);
+  return response.json();
+}
+
+before(async () => {
+  server = await startServer();
+  browser = await launchBrowser();
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) {
+    // Sessions left running would only slow the shutdown; the exit code must be clean.
+    const code = await server.stop();
+    assert.equal(code, 0, `amsim serve exit code; output:\n${server.output()}`);
+  }
+});
+
+async function openPage() {
+  const page = await browser.context.newPage();
+  const consoleWatch = watchConsole(page);
+  return { page, consoleWatch };
+}
+
+test('starts a session from the form and the plots scroll', async () => {
+  const { page, consoleWatch } = await openPage();
+  await page.goto(`${server.base}/`);
+  await page.waitForSelector('#start-session');
+  // Every gain of the chosen controller is offered with its symbol and default.
+  const controllers = await getJson(`${server.base}/api/controllers`);
+  const table = (controllers.controllers ?? controllers).find((c) => c.type === 'anftsmc');
+  await page.selectOption('select[name=controller]', 'anftsmc');
+  for (const gain of table.gains) {
+    assert.equal(await page.locator(`input[name="gain-${gain.name}"]`).count(), 1, `input for gain ${gain.name}`);
+  }
+  await page.selectOption('select[name=mode]', 'realtime');
+  await page.fill('input[name=rate]', '1');
+  await page.fill('input[name=duration]', '60');
+  await page.fill('input[name=stream_hz]', '30');
+  await shot(page, 'sessions-form');
+  await page.click('#start-session');
+  await page.waitForURL(/\?session=/);
+  sessionId = new URL(page.url()).searchParams.get('session');
+  assert.ok(sessionId);
+
+  await page.waitForFunction(() => window.amsimLive && window.amsimLive.ring.length > 15, null, { timeout: 10000 });
+  const first = await page.evaluate(() => window.amsimLive.plots.panels[0].chart.data[0].at(-1));
+  await page.waitForTimeout(1000);
+  const later = await page.evaluate(() => {
+    const panels = window.amsimLive.plots.panels;
+    return { t: panels[0].chart.data[0].at(-1), points: panels[0].chart.data[1].length, titles: panels.map((p) => p.definition.id) };
+  });
+  assert.ok(later.t > first + 0.5, `plot x advanced from ${first} to ${later.t}`);
+  assert.ok(later.points > 15);
+  assert.deepEqual(later.titles.slice(0, 8), ['coord-x', 'coord-y', 'coord-z', 'coord-phi', 'coord-theta', 'coord-psi', 'coord-q1', 'coord-q2']);
+  await page.waitForFunction(() => document.querySelector('#metrics table'), null, { timeout: 5000 });
+  assert.match(await page.textContent('#connection'), /stream: live/);
+  assert.equal(await page.locator('#scene canvas').count(), 1, '3D view canvas');
+  await shot(page, 'live-view');
+  assert.deepEqual(consoleWatch.problems, []);
+  await page.close();
+});
+
+test('changes a gain live, sees when it applied, and sees a rejected value', async () => {
+  const { page, consoleWatch } = await openPage();
+  // Opening the live view directly by its address.
+  await page.goto(`${server.base}/?session=${sessionId}`);
+  await page.waitForFunction(() => window.amsimLive && window.amsimLive.ring.length > 5, null, { timeout: 10000 });
+  await page.waitForSelector('#apply-gains');
+
+  await page.fill('input[name="gain-k"]', '42');
+  await page.click('#apply-gains');
+  await page.waitForFunction(() => /applied at t = [0-9.]+ s/.test(document.querySelector('#gains-result').textContent), null, { timeout: 5000 });
+  const appliedText = await page.textContent('#gains-result');
+  const appliedT = Number(/t = ([0-9.]+) s/.exec(appliedText)[1]);
+  const session = await getJson(`${server.base}/api/sessions/${sessionId}`);
+  const k = Array.isArray(session.gains.k) ? session.gains.k : [session.gains.k];
+  assert.ok(k.every((v) => v === 42), `server gains.k = ${JSON.stringify(session.gains.k)}`);
+  const commands = await getJson(`${server.base}/api/sessions/${sessionId}/commands`);
+  const gainCommand = (commands.commands ?? commands).filter((c) => c.kind === 'gains').at(-1);
+  assert.ok(Math.abs(gainCommand.t - appliedT) < 1e-3, `page says ${appliedT}, command log says ${gainCommand.t}`);
+  const markers = await page.evaluate(() => window.amsimLive.plots.markers.map((m) => m.label));
+  assert.ok(markers.includes('gains'), `plot markers ${markers}`);
+
+  consoleWatch.allowStatus(400);
+  await page.fill('input[name="gain-k"]', '-5');
+  await page.click('#apply-gains');
+  await page.waitForFunction(() => /rejected/.test(document.querySelector('#gains-result').textContent), null, { timeout: 5000 });
+  const rejected = await page.textContent('#gains-result');
+  assert.match(rejected, /gains\.k/, rejected);
+  assert.ok(await page.locator('input[name="gain-k"].invalid').count() === 1, 'the rejected input is marked');
+  await shot(page, 'gain-rejected');
+  assert.deepEqual(consoleWatch.problems, []);
+  await page.close();
+});
+
+test('exports the samples as CSV and the summary as JSON', async () => {
+  const { page, consoleWatch } = await openPage();
+  await page.goto(`${server.base}/?session=${sessionId}`);
+  await page.waitForSelector('#export-csv');
+  const [csvDownload] = await Promise.all([page.waitForEvent('download'), page.click('#export-csv')]);
+  const csvPath = path.join(artifacts, 'export.csv');
+  await csvDownload.saveAs(csvPath);
+  const lines = fs.readFileSync(csvPath, 'utf8').trim().split('\n');
+  assert.match(lines[0], /^t\b|,/, 'header row');
+  assert.ok(lines.length > 10, `${lines.length} CSV lines`);
+  assert.equal(lines[1].split(',').length, lines[0].split(',').length);
+
+  const [jsonDownload] = await Promise.all([page.waitForEvent('download'), page.click('#export-summary')]);
+  const jsonPath = path.join(artifacts, 'summary.json');
+  await jsonDownload.saveAs(jsonPath);
+  const summary = JSON.parse(fs.readFileSync(jsonPath, 'utf8'));
+  assert.equal(String(summary.id), sessionId);
+  assert.ok(summary.metrics && summary.metrics.rms, 'summary has metrics');
+  assert.deepEqual(consoleWatch.problems, []);
+  await page.close();
+});
+
+test('compares the three controllers on one scenario', async () => {
+  const { page, consoleWatch } = await openPage();
+  await page.goto(`${server.base}/?compare`);
+  await page.waitForSelector('#run-compare');
+  await page.fill('input[name=duration]', '1');
+  await page.click('#run-compare');
+  await page.waitForSelector('#compare-plots[data-ready=true]', { timeout: 30000 });
+  const rows = await page.$$eval('#compare-table tbody tr', (trs) => trs.map((tr) => tr.textContent));
+  for (const law of ['anftsmc', 'nftsmc', 'smc']) {
+    assert.ok(rows.some((r) => r.includes(`RMS error: ${law}`)), `RMS row for ${law}`);
+    assert.ok(rows.some((r) => r.includes(`chattering: ${law}`)), `chattering row for ${law}`);
+  }
+  assert.equal(await page.locator('#compare-plots .plot').count(), 8);
+  const ids = new URL(page.url()).searchParams.get('compare').split(',');
+  assert.equal(ids.length, 3);
+  // The table shows the server's own numbers.
+  const first = await getJson(`${server.base}/api/sessions/${ids[0]}`);
+  assert.equal(first.state, 'finished');
+  const cell = await page.$eval('#compare-table tbody tr td', (td) => td.textContent);
+  assert.ok(Math.abs(Number(cell) - first.metrics.rms.x) <= 1e-3 * Math.abs(first.metrics.rms.x) + 1e-12, `cell ${cell} vs ${first.metrics.rms.x}`);
+  await shot(page, 'compare');
+  assert.deepEqual(consoleWatch.problems, []);
+  await page.close();
+});
+
+test('says when the server goes away and reconnects when it is back', async () => {
+  const { page, consoleWatch } = await openPage();
+  await page.goto(`${server.base}/`);
+  await page.waitForFunction(() => /connected/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+  const address = server.address;
+  await server.stop();
+  // While the server is down the browser logs failed fetches; that is the point here.
+  consoleWatch.allowStatus(0);
+  await page.waitForFunction(() => /offline/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+  await shot(page, 'server-offline');
+  server = await startServer({ listen: address });
+  await page.waitForFunction(() => /server: connected/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+  const problems = consoleWatch.problems.filter((p) => !/ERR_CONNECTION_REFUSED|Failed to fetch/.test(p));
+  assert.deepEqual(problems, []);
+  await page.close();
+});

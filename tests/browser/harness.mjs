@@ -1,0 +1,116 @@
+// Shared by the browser test and the dashboard measurement: a real `amsim serve` on an
+// ephemeral loopback port serving web/, and Debian's chromium driven by playwright-core.
+
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+export const repoRoot = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+export const webRoot = path.join(repoRoot, 'web');
+const chromiumPath = process.env.AMSIM_CHROMIUM ?? '/usr/bin/chromium';
+
+export function amsimBinary() {
+  const candidates = [process.env.AMSIM_BIN, path.join(repoRoot, 'build/server/amsim'), path.join(repoRoot, 'build-server/server/amsim')].filter(Boolean);
+  const found = candidates.find((p) => fs.existsSync(p));
+  if (!found) throw new Error(`no amsim binary (set AMSIM_BIN); looked at ${candidates.join(', ')}`);
+  return found;
+}
+
+// Starts `amsim serve` and resolves once it prints its address. `listen` defaults to an
+// ephemeral port; pass the previous address to restart on the same port.
+export function startServer({ listen = '127.0.0.1:0', extraArgs = [] } = {}) {
+  const binary = amsimBinary();
+  const child = spawn(binary, ['serve', '--listen', listen, '--web-root', webRoot, ...extraArgs], { stdio: ['ignore', 'pipe', 'pipe'] });
+  let output = '';
+  return new Promise((resolve, reject) => {
+    const timer = setTimeout(() => {
+      child.kill('SIGKILL');
+      reject(new Error(`amsim serve did not report its address within 15 s; output:\n${output}`));
+    }, 15000);
+    const onData = (chunk) => {
+      output += chunk;
+      const match = /listening on (127\.0\.0\.1:\d+)/.exec(output);
+      if (match) {
+        clearTimeout(timer);
+        resolve({
+          child,
+          address: match[1],
+          base: `http://${match[1]}`,
+          output: () => output,
+          stop: () => stopProcess(child),
+        });
+      }
+    };
+    child.stdout.on('data', onData);
+    child.stderr.on('data', onData);
+    child.on('exit', (code, signal) => {
+      clearTimeout(timer);
+      reject(new Error(`amsim serve exited (${code ?? signal}) before listening; output:\n${output}`));
+    });
+  });
+}
+
+// SIGTERM, then SIGKILL if it has not exited after 5 s; resolves with the exit code.
+export function stopProcess(child) {
+  if (child.exitCode !== null || child.signalCode !== null) return Promise.resolve(child.exitCode);
+  return new Promise((resolve) => {
+    const killer = setTimeout(() => child.kill('SIGKILL'), 5000);
+    child.once('exit', (code) => {
+      clearTimeout(killer);
+      resolve(code);
+    });
+    child.kill('SIGTERM');
+  });
+}
+
+export async function launchBrowser({ viewport = { width: 1440, height: 1000 }, extraArgs = [] } = {}) {
+  if (!fs.existsSync(chromiumPath)) throw new Error(`chromium not found at ${chromiumPath} (scripts/bootstrap installs it)`);
+  const modulePath = path.join(webRoot, 'node_modules/playwright-core/index.mjs');
+  if (!fs.existsSync(modulePath)) throw new Error('web/node_modules/playwright-core is missing: run scripts/bootstrap (npm ci in web/)');
+  const { chromium } = await import(modulePath);
+  const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-chromium-'));
+  const context = await chromium.launchPersistentContext(userDataDir, {
+    executablePath: chromiumPath,
+    headless: true,
+    viewport,
+    acceptDownloads: true,
+    args: [
+      '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
+      '--disable-sync', '--no-first-run',
+      // WebGL for the 3D view through the CPU renderer (there is no GPU here).
+      '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+      ...extraArgs,
+    ],
+  });
+  return {
+    context,
+    close: async () => {
+      await context.close();
+      fs.rmSync(userDataDir, { recursive: true, force: true });
+    },
+  };
+}
+
+// Collects console errors and uncaught exceptions of a page. Browsers also log every
+// non-2xx fetch as an error; `allowStatus` lists statuses a test provokes on purpose.
+export function watchConsole(page) {
+  const problems = [];
+  const allowed = new Set();
+  page.on('console', (message) => {
+    if (message.type() !== 'error') return;
+    const text = message.text();
+    const status = /status of (\d{3})/.exec(text);
+    if (status && allowed.has(Number(status[1]))) return;
+    problems.push(`console error: ${text}`);
+  });
+  page.on('pageerror', (error) => problems.push(`uncaught: ${error.message}`));
+  return { problems, allowStatus: (code) => allowed.add(code) };
+}
+
+export function artifactDir() {
+  const dir = process.env.AMSIM_ARTIFACTS ?? path.join(repoRoot, 'build/browser-artifacts');
+  fs.mkdirSync(dir, { recursive: true });
+  return dir;
+}

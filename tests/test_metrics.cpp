@@ -99,7 +99,7 @@ TEST(Metrics, ChatteringIsUndefinedBeforeTheWindow) {
   EXPECT_TRUE(std::isnan(summarize(samples, settings).inputs[1].chattering));
 }
 
-// A diverged run ends on its first non-finite sample: the summary shows it.
+// A non-finite error in the last sample shows in the summary instead of vanishing.
 TEST(Metrics, ANonFiniteLastErrorIsNotHidden) {
   const MetricsSummary m = summarize(sequence(7, {0.1, 0.2, kNaN}, {0.0, 0.0, 0.0}));
   EXPECT_TRUE(std::isnan(m.coordinates[7].max_abs));

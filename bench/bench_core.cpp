@@ -1,0 +1,293 @@
+// Benchmarks of the simulation core (issue 2 targets: model evaluation <= 0.5 us, one
+// ANFTSMC+NDO RK4 closed-loop step <= 2 us, the 100,000-step paper scenario <= 0.2 s),
+// the pieces a step is made of, and MuJoCo on the same vehicle for comparison.
+// Run: build/bench/bench_core (see docs/performance.md).
+#include "control/anftsmc.hpp"
+#include "control/observer.hpp"
+#include "sim/integrator.hpp"
+#include "sim/model.hpp"
+#include "sim/plant.hpp"
+#include "sim/runner.hpp"
+#include "sim/simulation.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <cmath>
+#include <optional>
+#include <random>
+
+#ifdef AMSIM_BENCH_MUJOCO
+#include "support/mujoco_oracle.hpp"
+
+#include <mujoco/mujoco.h>
+
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+#include <unistd.h>
+#endif
+
+namespace amsim::sim {
+namespace {
+
+// A fixed set of states along the paper's flight envelope, cycled so that no single
+// input gets special treatment from the branch predictor or the caches.
+struct StatePool {
+  static constexpr int kSize = 64;
+  std::array<Vec8, kSize> xi, xi_dot;
+  StatePool() {
+    std::mt19937_64 gen(42);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 0; k < kSize; ++k) {
+      for (int i = 0; i < kDof; ++i) {
+        xi[k][i] = (i >= 3 && i <= 4 ? 0.5 : 2.0) * u(gen);
+        xi_dot[k][i] = 2.0 * u(gen);
+      }
+    }
+  }
+};
+
+const StatePool& pool() {
+  static const StatePool p;
+  return p;
+}
+
+// ------------------------------------------------------------------ the model
+
+void BM_ModelEvaluate(benchmark::State& state) {
+  const Model model;
+  const StatePool& p = pool();
+  Dynamics d;
+  int k = 0;
+  for (auto _ : state) {
+    model.evaluate(p.xi[k], p.xi_dot[k], d);
+    benchmark::DoNotOptimize(d);
+    k = (k + 1) % StatePool::kSize;
+  }
+}
+BENCHMARK(BM_ModelEvaluate);
+
+// One derivative of the plant: the model plus the Cholesky solve for xi_ddot.
+void BM_PlantDerivative(benchmark::State& state) {
+  const Model model;
+  const Disturbance disturbance = paperDisturbance();
+  const Vec8 u = Vec8::Constant(0.5);
+  const PlantSystem system{model, disturbance, u};
+  const StatePool& p = pool();
+  PlantState x, dxdt;
+  int k = 0;
+  for (auto _ : state) {
+    Eigen::Map<Vec8>(x.data()) = p.xi[k];
+    Eigen::Map<Vec8>(x.data() + kDof) = p.xi_dot[k];
+    system(x, dxdt, 0.1 * k);
+    benchmark::DoNotOptimize(dxdt);
+    k = (k + 1) % StatePool::kSize;
+  }
+}
+BENCHMARK(BM_PlantDerivative);
+
+// -------------------------------------------------------- the control laws alone
+
+ControlInput controlInput(const Model& model, int k) {
+  const StatePool& p = pool();
+  ControlInput in;
+  in.xi = p.xi[k];
+  in.xi_dot = p.xi_dot[k];
+  in.ref = paperReference().at(0.01 * k);
+  Dynamics d;
+  model.evaluate(in.xi, in.xi_dot, d);
+  in.nominal.M = 0.8 * d.M;
+  in.nominal.C_xidot = 0.8 * d.C_xidot;
+  in.nominal.G = 0.8 * d.G;
+  return in;
+}
+
+template <class Law>
+void BM_ControlLaw(benchmark::State& state) {
+  const Model model;
+  std::array<ControlInput, StatePool::kSize> inputs;
+  for (int k = 0; k < StatePool::kSize; ++k) inputs[k] = controlInput(model, k);
+  Law law;
+  int k = 0;
+  for (auto _ : state) {
+    ControlOutput out = law.update(inputs[k], 1e-4);
+    benchmark::DoNotOptimize(out);
+    k = (k + 1) % StatePool::kSize;
+  }
+}
+BENCHMARK(BM_ControlLaw<Anftsmc>)->Name("BM_ControlLaw/anftsmc");
+BENCHMARK(BM_ControlLaw<Nftsmc>)->Name("BM_ControlLaw/nftsmc");
+BENCHMARK(BM_ControlLaw<Smc>)->Name("BM_ControlLaw/smc");
+
+void BM_ObserverUpdate(benchmark::State& state) {
+  const Model model;
+  std::array<ControlInput, StatePool::kSize> inputs;
+  for (int k = 0; k < StatePool::kSize; ++k) inputs[k] = controlInput(model, k);
+  DisturbanceObserver observer(DisturbanceObserver::gainForBandwidth(inputs[0].nominal.M, 20.0));
+  observer.reset(Vec8::Zero());
+  const Vec8 u = Vec8::Constant(0.3);
+  int k = 0;
+  for (auto _ : state) {
+    observer.update(inputs[k].xi_dot, inputs[k].nominal, u, 1e-4);
+    benchmark::DoNotOptimize(observer.internalState());
+    k = (k + 1) % StatePool::kSize;
+  }
+}
+BENCHMARK(BM_ObserverUpdate);
+
+// ------------------------------------------------------------ one plant interval
+
+void BM_PlantInterval(benchmark::State& state) {
+  IntegratorSettings settings;
+  settings.type = static_cast<IntegratorType>(state.range(0));
+  const Model model;
+  const Disturbance disturbance = paperDisturbance();
+  const Vec8 u = Vec8::Zero();
+  const PlantSystem system{model, disturbance, u};
+  PlantIntegrator integrator(settings);
+  const StatePool& p = pool();
+  PlantState x, dxdt;
+  int k = 0;
+  double substeps = 0;
+  for (auto _ : state) {
+    Eigen::Map<Vec8>(x.data()) = p.xi[k];
+    Eigen::Map<Vec8>(x.data() + kDof) = p.xi_dot[k];
+    system(x, dxdt, 0.0);
+    integrator.advance(system, x, dxdt, 0.0, 1e-4);
+    substeps += integrator.lastSubsteps();
+    benchmark::DoNotOptimize(x);
+    k = (k + 1) % StatePool::kSize;
+  }
+  state.counters["substeps"] = benchmark::Counter(substeps, benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_PlantInterval)->Arg(0)->Arg(1)->ArgNames({"dopri5"});
+
+// ------------------------------------------------------- one closed-loop step
+
+Scenario stepScenario(ControllerType type, IntegratorType integrator) {
+  Scenario s;  // the paper scenario
+  s.controller.gains = defaultGains(type);
+  s.controller.observer.enabled = type == ControllerType::kAnftsmc;
+  s.integrator.type = integrator;
+  s.duration = std::numeric_limits<double>::infinity();
+  return s;
+}
+
+// Simulation::advance() along the paper's run, from t = 0 on; a run that diverges (the
+// baselines lose joint 2 eventually) starts over outside the timed region.
+void BM_Step(benchmark::State& state) {
+  const auto type = static_cast<ControllerType>(state.range(0));
+  const auto integrator = static_cast<IntegratorType>(state.range(1));
+  const Scenario scenario = stepScenario(type, integrator);
+  std::optional<Simulation> sim(std::in_place, scenario);
+  std::uint64_t restarts = 0;
+  for (auto _ : state) {
+    if (!sim->advance()) {
+      state.PauseTiming();
+      sim.emplace(scenario);
+      ++restarts;
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(sim->sample());
+  }
+  state.counters["sim_t_end"] = sim->time();
+  state.counters["restarts"] = static_cast<double>(restarts);
+  state.SetLabel(std::string(controllerName(type)) +
+                 (integrator == IntegratorType::kRk4 ? "+rk4" : "+dopri5"));
+}
+BENCHMARK(BM_Step)
+    ->ArgsProduct({{0, 1, 2}, {0, 1}})
+    ->ArgNames({"controller", "dopri5"});
+
+// ---------------------------------------------------------- the paper scenario
+
+void BM_PaperScenario(benchmark::State& state) {
+  const Scenario paper;  // 10 s, dt = 1e-4, RK4, ANFTSMC + NDO
+  std::uint64_t steps = 0;
+  for (auto _ : state) {
+    const RunResult r = runScenario(paper);
+    if (r.status != RunStatus::kFinished) state.SkipWithError(r.message.c_str());
+    steps = r.steps;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["steps"] = static_cast<double>(steps);
+}
+BENCHMARK(BM_PaperScenario)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
+// ------------------------------------------------------------- MuJoCo reference
+
+#ifdef AMSIM_BENCH_MUJOCO
+// The same vehicle as a MuJoCo model (tests/support builds the XML). MuJoCo rejects a
+// moving body with a zero principal inertia, so the links get a tiny Iz as in the tests.
+class MujocoVehicle {
+ public:
+  MujocoVehicle() {
+    ModelParams params;
+    params.links[0].inertia.z() = 1e-7;
+    params.links[1].inertia.z() = 1e-9;
+    char path[] = "/tmp/amsim-bench-mujoco-XXXXXX.xml";
+    const int fd = mkstemps(path, 4);
+    if (fd < 0) throw std::runtime_error("cannot create a temporary MuJoCo model file");
+    close(fd);
+    {
+      std::ofstream out(path);
+      out << test::MujocoOracle::xml(params);
+    }
+    char error[1000] = "";
+    model = mj_loadXML(path, nullptr, error, sizeof error);
+    std::remove(path);
+    if (!model) throw std::runtime_error(error);
+    model->opt.timestep = 1e-4;
+    model->opt.integrator = mjINT_RK4;
+    data = mj_makeData(model);
+  }
+  ~MujocoVehicle() {
+    mj_deleteData(data);
+    mj_deleteModel(model);
+  }
+  void setState(int k) {
+    const StatePool& p = pool();
+    for (int i = 0; i < kDof; ++i) {
+      data->qpos[i] = p.xi[k][i];
+      data->qvel[i] = p.xi_dot[k][i];
+    }
+  }
+  mjModel* model;
+  mjData* data;
+};
+
+// mj_step with RK4: four full forward passes (with MuJoCo's general pipeline).
+void BM_MujocoStepRk4(benchmark::State& state) {
+  MujocoVehicle v;
+  int k = 0;
+  for (auto _ : state) {
+    v.setState(k);
+    mj_step(v.model, v.data);
+    benchmark::DoNotOptimize(v.data->qacc[0]);
+    k = (k + 1) % StatePool::kSize;
+  }
+}
+BENCHMARK(BM_MujocoStepRk4);
+
+// M and the bias forces C xi_dot + G: position stage (kinematics, composite inertia,
+// factorization) plus the velocity stage (recursive Newton-Euler).
+void BM_MujocoInertiaAndBias(benchmark::State& state) {
+  MujocoVehicle v;
+  int k = 0;
+  for (auto _ : state) {
+    v.setState(k);
+    mj_fwdPosition(v.model, v.data);
+    mj_fwdVelocity(v.model, v.data);
+    benchmark::DoNotOptimize(v.data->qfrc_bias[0]);
+    benchmark::DoNotOptimize(v.data->qM[0]);
+    k = (k + 1) % StatePool::kSize;
+  }
+}
+BENCHMARK(BM_MujocoInertiaAndBias);
+#endif
+
+}  // namespace
+}  // namespace amsim::sim
+
+BENCHMARK_MAIN();

@@ -17,6 +17,8 @@ option(AMSIM_BUILD_BENCH "Build the benchmarks" ON)
 option(AMSIM_NATIVE "Optimize for this machine's CPU (-march=native)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Nothing reads errno from libm; without this, every sqrt keeps a library-call fallback.
+add_compile_options(-fno-math-errno)
 if(AMSIM_NATIVE)
   add_compile_options(-march=native)
 endif()

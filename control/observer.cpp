@@ -1,6 +1,6 @@
 #include "control/observer.hpp"
 
-#include <Eigen/Cholesky>
+#include "control/spd_solve.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -31,7 +31,8 @@ void DisturbanceObserver::update(const Vec8& xi_dot, const NominalDynamics& nomi
   // z_dot = Y M0^-1 (C0 xi_dot + G0 - u - f_hat), the same law with L factored.
   const Vec8 f_hat = estimate(xi_dot);
   const Vec8 residual = nominal.C_xidot + nominal.G - u_applied - f_hat;
-  const Vec8 w = nominal.M.llt().solve(residual);
+  Vec8 w;
+  solveSpd<kDof>(nominal.M, residual, w);
   z_ += dt * Y_.cwiseProduct(w);
 }
 

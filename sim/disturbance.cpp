@@ -31,12 +31,17 @@ double gustValue(std::uint64_t seed, std::int64_t slot, int coordinate) {
 Vec8 DisturbanceTerm::at(double t) const {
   switch (kind) {
     case Kind::kSinusoid: {
+      if (!(t >= start && t < end)) return Vec8::Zero();
+      // The common case (the paper's) is one frequency and phase for every coordinate:
+      // one sine instead of eight.
+      if ((omega.array() == omega[0]).all() && (phase.array() == phase[0]).all())
+        return amplitude * std::sin(omega[0] * t + phase[0]);
       Vec8 out;
       for (int i = 0; i < kDof; ++i) out[i] = amplitude[i] * std::sin(omega[i] * t + phase[i]);
       return out;
     }
     case Kind::kConstant:
-      return amplitude;
+      return (t >= start && t < end) ? amplitude : Vec8::Zero();
     case Kind::kStep:
       return (t >= start && t < end) ? amplitude : Vec8::Zero();
     case Kind::kGust: {

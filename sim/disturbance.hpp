@@ -12,10 +12,11 @@
 namespace amsim::sim {
 
 struct DisturbanceTerm {
+  // Every kind is active only while start <= t < end (default: always).
   enum class Kind {
     kSinusoid,  // amplitude sin(omega t + phase)
     kConstant,  // amplitude
-    kStep,      // amplitude while start <= t < end
+    kStep,      // amplitude (a constant that switches on at start)
     kGust,      // smooth seeded random: std-dev amplitude, new value every correlation_time
   };
   Kind kind = Kind::kSinusoid;

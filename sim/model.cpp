@@ -1,5 +1,7 @@
 #include "sim/model.hpp"
 
+#include "control/spd_solve.hpp"
+
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -35,13 +37,29 @@ struct ArmKinematics {
   Vec3 com_acc_bias[2];  // relative acceleration of c_i at q_ddot = 0
 };
 
+// Rotation by angle q about the unit axis a (Rodrigues).
+Mat3 axisRotation(const Vec3& a, double q) {
+  const double c = std::cos(q), s = std::sin(q), k = 1.0 - c;
+  Mat3 R;
+  R << c + a.x() * a.x() * k, a.x() * a.y() * k - a.z() * s, a.x() * a.z() * k + a.y() * s,  //
+      a.y() * a.x() * k + a.z() * s, c + a.y() * a.y() * k, a.y() * a.z() * k - a.x() * s,   //
+      a.z() * a.x() * k - a.y() * s, a.z() * a.y() * k + a.x() * s, c + a.z() * a.z() * k;
+  return R;
+}
+
+Mat3 skew(const Vec3& v) {
+  Mat3 S;
+  S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return S;
+}
+
 const Vec3 kDown(0.0, 0.0, -1.0);  // the arm hangs along -z_B at q = 0
 
 void armKinematics(const ModelParams& p, double q1, double q2, ArmKinematics& k) {
   const LinkParams& l1 = p.links[0];
   const LinkParams& l2 = p.links[1];
-  k.rot[0] = Eigen::AngleAxisd(q1, p.joint_axes[0]).toRotationMatrix();
-  k.rot[1] = k.rot[0] * Eigen::AngleAxisd(q2, p.joint_axes[1]).toRotationMatrix();
+  k.rot[0] = axisRotation(p.joint_axes[0], q1);
+  k.rot[1] = k.rot[0] * axisRotation(p.joint_axes[1], q2);
   k.axis[0] = p.joint_axes[0];
   k.axis[1] = k.rot[0] * p.joint_axes[1];
   const Vec3 dir1 = k.rot[0] * kDown;
@@ -72,18 +90,11 @@ void armRates(double q1_dot, double q2_dot, ArmKinematics& k) {
                       k.omega[1].cross(k.omega[1].cross(r2));
 }
 
-Mat3 skew(const Vec3& v) {
-  Mat3 S;
-  S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return S;
-}
-
 }  // namespace
 
-Mat3 rotationZYX(double phi, double theta, double psi) {
-  const double cf = std::cos(phi), sf = std::sin(phi);
-  const double ct = std::cos(theta), st = std::sin(theta);
-  const double cp = std::cos(psi), sp = std::sin(psi);
+namespace {
+
+Mat3 rotationZYXFromTrig(double cf, double sf, double ct, double st, double cp, double sp) {
   Mat3 R;
   R << cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,  //
       sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,   //
@@ -91,12 +102,21 @@ Mat3 rotationZYX(double phi, double theta, double psi) {
   return R;
 }
 
-Mat3 eulerRateToBodyRate(double phi, double theta) {
-  const double cf = std::cos(phi), sf = std::sin(phi);
-  const double ct = std::cos(theta), st = std::sin(theta);
+Mat3 eulerRateToBodyRateFromTrig(double cf, double sf, double ct, double st) {
   Mat3 Q;
   Q << 1.0, 0.0, -st, 0.0, cf, sf * ct, 0.0, -sf, cf * ct;
   return Q;
+}
+
+}  // namespace
+
+Mat3 rotationZYX(double phi, double theta, double psi) {
+  return rotationZYXFromTrig(std::cos(phi), std::sin(phi), std::cos(theta), std::sin(theta),
+                             std::cos(psi), std::sin(psi));
+}
+
+Mat3 eulerRateToBodyRate(double phi, double theta) {
+  return eulerRateToBodyRateFromTrig(std::cos(phi), std::sin(phi), std::cos(theta), std::sin(theta));
 }
 
 Model::Model(const ModelParams& params) : params_(params) {
@@ -125,15 +145,33 @@ Model::Model(const ModelParams& params) : params_(params) {
   total_mass_ = params_.base_mass + params_.links[0].mass + params_.links[1].mass;
 }
 
-// Kinetic energy is K = 1/2 nu' Mt(q) nu in the body-frame quasi-velocities
-// nu = (v_B, w_B, q_dot) = J(xi) xi_dot, J = blkdiag(R_IB', Q, I2). Hence M = J' Mt J, and
-// Kane's equations in nu give C xi_dot = J' b with b the velocity-product inertia forces
-// of the three bodies (including the part from J_dot xi_dot). See docs/model.md.
-void Model::evaluate(const Vec8& xi, const Vec8& xi_dot, Dynamics& out) const {
-  const ModelParams& p = params_;
-  const double phi = xi[3], theta = xi[4], psi = xi[5];
-  const Mat3 R = rotationZYX(phi, theta, psi);
-  const Mat3 Q = eulerRateToBodyRate(phi, theta);
+namespace {
+
+// The model in the body-frame quasi-velocities nu = (v_B, w_B, q_dot) = J(xi) xi_dot,
+// J = blkdiag(R_IB', Q, I2): kinetic energy K = 1/2 nu' Mt(q) nu, so M = J' Mt J; Kane's
+// equations in nu give C xi_dot = J' b, with b the velocity-product inertia forces of the
+// three bodies (including the part from J_dot xi_dot), and G = -J' g_nu with g_nu the
+// generalized gravity force. See docs/model.md.
+struct QuasiVelocityTerms {
+  Mat3 R, Q;
+  double sf, cf, st, ct;  // sin/cos of phi and theta
+  // Mt by blocks; Mt_vv = total mass * I.
+  Mat3 Mt_vw, Mt_ww;
+  Eigen::Matrix<double, 3, 2> Mt_vq, Mt_wq;
+  Eigen::Matrix2d Mt_qq;
+  Vec3 b_v, b_w;
+  Eigen::Vector2d b_q;
+  Vec3 g_v, g_w;
+  Eigen::Vector2d g_q;
+};
+
+void computeTerms(const ModelParams& p, double total_mass, const Vec8& xi, const Vec8& xi_dot,
+                  QuasiVelocityTerms& t) {
+  t.cf = std::cos(xi[3]), t.sf = std::sin(xi[3]);
+  t.ct = std::cos(xi[4]), t.st = std::sin(xi[4]);
+  t.R = rotationZYXFromTrig(t.cf, t.sf, t.ct, t.st, std::cos(xi[5]), std::sin(xi[5]));
+  t.Q = eulerRateToBodyRateFromTrig(t.cf, t.sf, t.ct, t.st);
+  const Mat3& R = t.R;
 
   ArmKinematics arm;
   armKinematics(p, xi[6], xi[7], arm);
@@ -146,58 +184,44 @@ void Model::evaluate(const Vec8& xi, const Vec8& xi_dot, Dynamics& out) const {
 
   // --- Mt(q) by blocks (v, w, q).
   Vec3 first_moment = Vec3::Zero();
-  Mat3 Mt_ww = p.base_inertia.asDiagonal();
-  Eigen::Matrix<double, 3, 2> Mt_vq = Eigen::Matrix<double, 3, 2>::Zero();
-  Eigen::Matrix<double, 3, 2> Mt_wq = Eigen::Matrix<double, 3, 2>::Zero();
-  Eigen::Matrix2d Mt_qq = Eigen::Matrix2d::Zero();
+  t.Mt_ww = p.base_inertia.asDiagonal();
+  t.Mt_vq.setZero();
+  t.Mt_wq.setZero();
+  t.Mt_qq.setZero();
   for (int i = 0; i < 2; ++i) {
     const Vec3& c = arm.com[i];
     first_moment += m[i] * c;
-    Mt_ww += m[i] * (c.squaredNorm() * Mat3::Identity() - c * c.transpose()) + I_B[i];
+    t.Mt_ww += m[i] * (c.squaredNorm() * Mat3::Identity() - c * c.transpose()) + I_B[i];
     for (int j = 0; j <= i; ++j) {
       const Vec3& s_ij = arm.partial[i][j];
-      Mt_vq.col(j) += m[i] * s_ij;
-      Mt_wq.col(j) += m[i] * c.cross(s_ij) + I_B[i] * arm.axis[j];
-      for (int k = 0; k <= j; ++k) {
-        Mt_qq(j, k) += m[i] * s_ij.dot(arm.partial[i][k]) + arm.axis[j].dot(I_B[i] * arm.axis[k]);
-      }
+      t.Mt_vq.col(j) += m[i] * s_ij;
+      t.Mt_wq.col(j) += m[i] * c.cross(s_ij) + I_B[i] * arm.axis[j];
+      for (int k = 0; k <= j; ++k)
+        t.Mt_qq(j, k) += m[i] * s_ij.dot(arm.partial[i][k]) + arm.axis[j].dot(I_B[i] * arm.axis[k]);
     }
   }
-  Mt_qq(0, 1) = Mt_qq(1, 0);
-  const Mat3 Mt_vw = -skew(first_moment);
+  t.Mt_qq(0, 1) = t.Mt_qq(1, 0);
+  t.Mt_vw = -skew(first_moment);
 
-  // --- M = J' Mt J.
-  Mat8& M = out.M;
-  M.block<3, 3>(0, 0) = total_mass_ * Mat3::Identity();
-  M.block<3, 3>(0, 3) = R * Mt_vw * Q;
-  M.block<3, 2>(0, 6) = R * Mt_vq;
-  M.block<3, 3>(3, 3) = Q.transpose() * Mt_ww * Q;
-  M.block<3, 2>(3, 6) = Q.transpose() * Mt_wq;
-  M.block<2, 2>(6, 6) = Mt_qq;
-  M.block<3, 3>(3, 0) = M.block<3, 3>(0, 3).transpose();
-  M.block<2, 3>(6, 0) = M.block<3, 2>(0, 6).transpose();
-  M.block<2, 3>(6, 3) = M.block<3, 2>(3, 6).transpose();
-
-  // --- Velocity-product forces b in nu, then C xi_dot = J' b.
+  // --- Velocity-product forces b.
   const Vec3 v = R.transpose() * xi_dot.head<3>();
   const Vec3 euler_rate = xi_dot.segment<3>(3);
-  const Vec3 w = Q * euler_rate;
+  const Vec3 w = t.Q * euler_rate;
   // nu_dot = J xi_ddot + J_dot xi_dot; the second part is a bias acceleration of the base:
   // d/dt(R') p_dot = -w x v, and Q_dot Phi_dot.
-  const double cf = std::cos(phi), sf = std::sin(phi);
-  const double ct = std::cos(theta), st = std::sin(theta);
+  const double sf = t.sf, cf = t.cf, st = t.st, ct = t.ct;
   const double fd = euler_rate[0], td = euler_rate[1], pd = euler_rate[2];
   const Vec3 base_acc_bias = -w.cross(v);
-  const Vec3 base_alpha_bias(-ct * td * pd,                                   //
+  const Vec3 base_alpha_bias(-ct * td * pd,                                          //
                              -sf * fd * td + cf * ct * fd * pd - sf * st * td * pd,  //
                              -cf * fd * td - sf * ct * fd * pd - cf * st * td * pd);
 
-  Vec3 b_v = Vec3::Zero(), b_w = Vec3::Zero();
-  Eigen::Vector2d b_q = Eigen::Vector2d::Zero();
+  t.b_v.setZero();
+  t.b_q.setZero();
   // The base: its centre of mass is the frame origin, so its inertial acceleration bias is
   // base_acc_bias + w x v = 0.
   const Vec3 Hw = p.base_inertia.cwiseProduct(w);
-  b_w += p.base_inertia.cwiseProduct(base_alpha_bias) + w.cross(Hw);
+  t.b_w = p.base_inertia.cwiseProduct(base_alpha_bias) + w.cross(Hw);
   for (int i = 0; i < 2; ++i) {
     const Vec3& c = arm.com[i];
     const Vec3 v_i = v + w.cross(c) + arm.com_vel[i];
@@ -207,26 +231,82 @@ void Model::evaluate(const Vec8& xi, const Vec8& xi_dot, Dynamics& out) const {
     const Vec3 alpha = base_alpha_bias + arm.alpha_bias[i] + w.cross(w_i);
     const Vec3 force = m[i] * acc;
     const Vec3 torque = I_B[i] * alpha + w_i.cross(I_B[i] * w_i);
-    b_v += force;
-    b_w += c.cross(force) + torque;
-    for (int j = 0; j <= i; ++j) b_q[j] += arm.partial[i][j].dot(force) + arm.axis[j].dot(torque);
+    t.b_v += force;
+    t.b_w += c.cross(force) + torque;
+    for (int j = 0; j <= i; ++j) t.b_q[j] += arm.partial[i][j].dot(force) + arm.axis[j].dot(torque);
   }
-  out.C_xidot.head<3>() = R * b_v;
-  out.C_xidot.segment<3>(3) = Q.transpose() * b_w;
-  out.C_xidot.tail<2>() = b_q;
 
-  // --- Gravity: G = -J' g_nu, with g_nu the generalized gravity force in nu.
+  // --- Generalized gravity force g_nu.
   const Vec3 g_B = R.transpose() * Vec3(0.0, 0.0, -p.gravity);
-  Vec3 torque_g = Vec3::Zero();
-  Eigen::Vector2d gq = Eigen::Vector2d::Zero();
+  t.g_v = total_mass * g_B;
+  t.g_w.setZero();
+  t.g_q.setZero();
   for (int i = 0; i < 2; ++i) {
     const Vec3 f = m[i] * g_B;
-    torque_g += arm.com[i].cross(f);
-    for (int j = 0; j <= i; ++j) gq[j] += arm.partial[i][j].dot(f);
+    t.g_w += arm.com[i].cross(f);
+    for (int j = 0; j <= i; ++j) t.g_q[j] += arm.partial[i][j].dot(f);
   }
-  out.G.head<3>() = Vec3(0.0, 0.0, total_mass_ * p.gravity);
-  out.G.segment<3>(3) = -(Q.transpose() * torque_g);
-  out.G.tail<2>() = -gq;
+}
+
+}  // namespace
+
+void Model::evaluate(const Vec8& xi, const Vec8& xi_dot, Dynamics& out) const {
+  QuasiVelocityTerms t;
+  computeTerms(params_, total_mass_, xi, xi_dot, t);
+  const Mat3& R = t.R;
+  const Mat3& Q = t.Q;
+
+  // M = J' Mt J.
+  Mat8& M = out.M;
+  M.block<3, 3>(0, 0) = total_mass_ * Mat3::Identity();
+  M.block<3, 3>(0, 3) = R * t.Mt_vw * Q;
+  M.block<3, 2>(0, 6) = R * t.Mt_vq;
+  M.block<3, 3>(3, 3) = Q.transpose() * t.Mt_ww * Q;
+  M.block<3, 2>(3, 6) = Q.transpose() * t.Mt_wq;
+  M.block<2, 2>(6, 6) = t.Mt_qq;
+  M.block<3, 3>(3, 0) = M.block<3, 3>(0, 3).transpose();
+  M.block<2, 3>(6, 0) = M.block<3, 2>(0, 6).transpose();
+  M.block<2, 3>(6, 3) = M.block<3, 2>(3, 6).transpose();
+
+  // C xi_dot = J' b and G = -J' g_nu.
+  out.C_xidot.head<3>() = R * t.b_v;
+  out.C_xidot.segment<3>(3) = Q.transpose() * t.b_w;
+  out.C_xidot.tail<2>() = t.b_q;
+  out.G.head<3>() = -(R * t.g_v);
+  out.G.segment<3>(3) = -(Q.transpose() * t.g_w);
+  out.G.tail<2>() = -t.g_q;
+}
+
+// M xi_ddot = F - C xi_dot - G solved in nu without forming M:
+//   Mt (J xi_ddot) = J^-T F + g_nu - b.
+// Mt's translational block is m I, so its Schur complement leaves a 5x5 system.
+void Model::forwardDynamics(const Vec8& xi, const Vec8& xi_dot, const Vec8& force,
+                            Vec8& xi_ddot) const {
+  QuasiVelocityTerms t;
+  computeTerms(params_, total_mass_, xi, xi_dot, t);
+  const double m = total_mass_;
+  const double sf = t.sf, cf = t.cf, tt = t.st / t.ct, sec = 1.0 / t.ct;
+  Mat3 Q_inv;
+  Q_inv << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec;
+
+  const Vec3 r_v = t.R.transpose() * force.head<3>() + t.g_v - t.b_v;
+  Eigen::Matrix<double, 5, 1> r2;
+  r2.head<3>() = Q_inv.transpose() * force.segment<3>(3) + t.g_w - t.b_w;
+  r2.tail<2>() = force.tail<2>() + t.g_q - t.b_q;
+
+  Eigen::Matrix<double, 3, 5> B;
+  B << t.Mt_vw, t.Mt_vq;
+  Eigen::Matrix<double, 5, 5> S;
+  S << t.Mt_ww, t.Mt_wq, t.Mt_wq.transpose(), t.Mt_qq;
+  S.noalias() -= (B.transpose() * B) / m;
+  r2.noalias() -= B.transpose() * r_v / m;
+  Eigen::Matrix<double, 5, 1> a2;
+  solveSpd<5>(S, r2, a2);
+  const Vec3 a_v = (r_v - B * a2) / m;
+
+  xi_ddot.head<3>() = t.R * a_v;
+  xi_ddot.segment<3>(3) = Q_inv * a2.head<3>();
+  xi_ddot.tail<2>() = a2.tail<2>();
 }
 
 double Model::kineticEnergy(const Vec8& xi, const Vec8& xi_dot) const {

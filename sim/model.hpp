@@ -52,6 +52,11 @@ class Model {
   // quasi-velocities, see docs/model.md); no allocation.
   void evaluate(const Vec8& xi, const Vec8& xi_dot, Dynamics& out) const;
 
+  // xi_ddot = M^-1 (force - C xi_dot - G): the plant's acceleration under a generalized
+  // force, solved in the quasi-velocities without forming M (cheaper than evaluate() plus
+  // an 8x8 solve). NaN when M is singular (theta = +-pi/2).
+  void forwardDynamics(const Vec8& xi, const Vec8& xi_dot, const Vec8& force, Vec8& xi_ddot) const;
+
   double kineticEnergy(const Vec8& xi, const Vec8& xi_dot) const;
   double potentialEnergy(const Vec8& xi) const;
   VehiclePose pose(const Vec8& xi) const;

@@ -22,10 +22,6 @@ struct PlantSystem {
   const Disturbance& disturbance;
   const Vec8& u;
 
-  // Derivative at (x, t) from already evaluated dynamics at x (saves one evaluation when
-  // the caller needs the dynamics anyway, as the controller does).
-  void derivative(const PlantState& x, const Dynamics& dyn, double t, PlantState& dxdt) const;
-
   // The odeint system signature.
   void operator()(const PlantState& x, PlantState& dxdt, double t) const;
 };

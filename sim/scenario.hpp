@@ -45,6 +45,7 @@ struct DivergenceSettings {
 
 struct Scenario {
   std::string name = "custom";
+  std::string description;
   ModelParams model;
   NominalScales nominal;
   Reference reference = paperReference();

@@ -82,7 +82,7 @@ bool Simulation::advance() {
   {
     PlantSystem system{model_, disturbance_, sample_.u};
     PlantState dxdt;
-    system.derivative(x_, dyn_, t, dxdt);
+    system(x_, dxdt, t);
     if (!integrator_.advance(system, x_, dxdt, t, dt)) {
       sample_.step += 1;
       sample_.t = static_cast<double>(sample_.step) * dt;
@@ -110,8 +110,10 @@ bool Simulation::advance() {
     applied_disturbance_ = true;
   }
 
-  model_.evaluate(positions(x_), velocities(x_), dyn_);
-  sampleNow(sample_.step % static_cast<std::uint64_t>(steps_per_control_) == 0);
+  // The full M, C xi_dot, G only where the controller needs its nominal model.
+  const bool control_instant = sample_.step % static_cast<std::uint64_t>(steps_per_control_) == 0;
+  if (control_instant) model_.evaluate(positions(x_), velocities(x_), dyn_);
+  sampleNow(control_instant);
   return checkDivergence();
 }
 

@@ -7,6 +7,7 @@
 #include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 namespace amsim::sim {
@@ -188,6 +189,22 @@ TEST(Model, TranslationalInertiaIsTheTotalMass) {
   model.evaluate(rnd.positions(), rnd.velocities(), d);
   EXPECT_NEAR(d.M(0, 0), 2.099, 1e-15);
   EXPECT_NEAR(d.G[2], 2.099 * 9.81, 1e-12);
+}
+
+// The structured solve in quasi-velocities against a plain 8x8 solve of M xi_ddot = F - C - G.
+TEST(Model, ForwardDynamicsSolvesTheEquationsOfMotion) {
+  Random rnd(9);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Model model(trial % 2 ? ModelParams{} : rnd.modelParams());
+    const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities(), force = rnd.velocities(5.0);
+    Dynamics d;
+    model.evaluate(xi, xi_dot, d);
+    const Vec8 expected = d.M.ldlt().solve(force - d.C_xidot - d.G);
+    Vec8 xi_ddot;
+    model.forwardDynamics(xi, xi_dot, force, xi_ddot);
+    EXPECT_LT(relativeError(d.M * xi_ddot, force - d.C_xidot - d.G), 1e-10) << "trial " << trial;
+    EXPECT_LT(relativeError(xi_ddot, expected), 1e-6) << "trial " << trial;  // M may be ill-conditioned
+  }
 }
 
 TEST(Model, RejectsInvalidParameters) {

@@ -1,0 +1,383 @@
+// amsim run | compare | model | presets | schema: the engine from the command line.
+#include "server/cli/run_commands.hpp"
+
+#include "server/cli/progress.hpp"
+#include "server/io/result_json.hpp"
+#include "server/io/scenario_json.hpp"
+#include "sim/config_error.hpp"
+#include "sim/model.hpp"
+#include "sim/runner.hpp"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+namespace amsim::cli {
+
+namespace {
+
+using io::Json;
+
+// Exit codes: 0 finished, 2 bad input (scenario, flags, files), 3 the run diverged.
+constexpr int kExitBadInput = 2;
+constexpr int kExitDiverged = 3;
+
+[[noreturn]] void failInput(const std::string& command, const std::string& message) {
+  std::cerr << "amsim " << command << ": " << message << "\n";
+  throw CLI::RuntimeError(kExitBadInput);
+}
+
+struct ScenarioOptions {
+  std::string scenario = "paper";
+  std::string controller;
+  double dt = 0.0;
+  std::vector<std::string> sets;
+};
+
+void addScenarioOptions(CLI::App* cmd, ScenarioOptions& o, bool with_controller) {
+  cmd->add_option("--scenario", o.scenario, "a preset (paper, paper-printed, paper-l015) or a scenario JSON file")
+      ->capture_default_str();
+  if (with_controller)
+    cmd->add_option("--controller", o.controller, "override the controller: anftsmc, nftsmc or smc")
+        ->check(CLI::IsMember({"anftsmc", "nftsmc", "smc"}));
+  cmd->add_option("--dt", o.dt, "override the integration step dt [s]")->check(CLI::PositiveNumber);
+  cmd->add_option("--set", o.sets, "override a scenario field: dotted.path=value (repeatable), e.g. duration=2, controller.gains.k=60")
+      ->allow_extra_args(false);
+}
+
+// The scenario document: a preset name or a file, then the flags' overrides on top.
+Json scenarioDocument(const std::string& command, const ScenarioOptions& o) {
+  Json doc;
+  if (io::isPreset(o.scenario)) {
+    doc = {{"preset", o.scenario}};
+  } else {
+    std::ifstream in(o.scenario);
+    if (!in) {
+      std::string names;
+      for (const auto& n : io::presetNames()) names += (names.empty() ? "" : ", ") + n;
+      failInput(command, "--scenario '" + o.scenario + "' is neither a preset (" + names + ") nor a readable file");
+    }
+    doc = Json::parse(in, nullptr, false);
+    if (doc.is_discarded()) failInput(command, "--scenario file '" + o.scenario + "' is not valid JSON");
+  }
+  try {
+    for (const std::string& set : o.sets) {
+      const auto eq = set.find('=');
+      if (eq == std::string::npos || eq == 0)
+        failInput(command, "--set '" + set + "' must look like path=value (e.g. controller.gains.k=60)");
+      io::setPath(doc, set.substr(0, eq), set.substr(eq + 1));
+    }
+    if (!o.controller.empty()) io::setPath(doc, "controller.type", "\"" + o.controller + "\"");
+    if (o.dt > 0.0) doc["dt"] = o.dt;
+  } catch (const io::FieldError& e) {
+    failInput(command, e.what());
+  }
+  return doc;
+}
+
+sim::Scenario parseScenario(const std::string& command, const Json& doc) {
+  try {
+    return io::scenarioFromJson(doc);
+  } catch (const io::FieldError& e) {
+    failInput(command, std::string("invalid scenario: ") + e.what() +
+                           (e.path().empty() ? "" : " [field " + e.path() + "]"));
+  }
+}
+
+// The paper's Table 2 (RMS of the tracking errors), for side-by-side reports.
+constexpr std::array<std::array<double, 3>, kDof> kPaperTable2 = {{
+    {7.1487e-4, 0.0017, 0.0035},
+    {0.9259, 0.9579, 0.9570},
+    {4.6492, 5.7504, 5.7423},
+    {3.0654e-5, 2.2060e-5, 5.9133e-5},
+    {0.0935, 0.0956, 0.0957},
+    {0.9259, 0.9580, 0.9570},
+    {0.4667, 0.4788, 0.4787},
+    {0.4662, 0.8306, 1.6344},
+}};
+
+constexpr std::array<const char*, 3> kCompareControllers = {"anftsmc", "nftsmc", "smc"};
+constexpr std::array<const char*, 3> kCompareLabels = {"ANFTSMC+NDO", "NFTSMC", "SMC"};
+
+std::string fmt(double v) {
+  if (!std::isfinite(v)) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+std::string describe(const sim::Scenario& s) {
+  std::ostringstream out;
+  const bool observer = s.controller.observer.enabled;
+  out << "scenario " << s.name << ": " << controllerName(s.controllerType())
+      << (observer ? " with observer" : "") << ", "
+      << (s.integrator.type == sim::IntegratorType::kRk4 ? "RK4" : "Dormand-Prince") << " dt = " << s.dt
+      << " s, duration " << s.duration << " s";
+  return out.str();
+}
+
+std::string statusLine(const sim::RunResult& r, double wall_s) {
+  std::ostringstream out;
+  out << (r.status == sim::RunStatus::kFinished ? "finished" : "DIVERGED") << " at t = " << r.t_end << " s after "
+      << r.steps << " steps (" << fmt(wall_s) << " s wall)";
+  if (!r.message.empty()) out << ": " << r.message;
+  return out.str();
+}
+
+void printRunSummary(const sim::Scenario& s, const sim::RunResult& r, double wall_s) {
+  std::printf("%s\n%s\n\n", describe(s).c_str(), statusLine(r, wall_s).c_str());
+  std::printf("%-6s %11s %11s %11s %12s %11s %15s\n", "coord", "rms", "max |e|", "final", "settling [s]",
+              "peak |u|", "chattering [/s]");
+  for (int i = 0; i < kDof; ++i) {
+    const auto& c = r.metrics.coordinates[i];
+    const auto& u = r.metrics.inputs[i];
+    std::printf("%-6s %11s %11s %11s %12s %11s %15s\n", kCoordinateNames[i].data(), fmt(c.rms).c_str(),
+                fmt(c.max_abs).c_str(), fmt(c.final).c_str(), fmt(c.settling_time).c_str(),
+                fmt(u.peak_abs).c_str(), fmt(u.chattering).c_str());
+  }
+}
+
+struct TimedResult {
+  sim::RunResult result;
+  double wall_s = 0.0;
+};
+
+TimedResult timedRun(const sim::Scenario& s, const sim::RunCallbacks& callbacks) {
+  const auto start = std::chrono::steady_clock::now();
+  TimedResult out{sim::runScenario(s, callbacks), 0.0};
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+// ------------------------------------------------------------------- run
+
+struct RunOptions {
+  ScenarioOptions scenario;
+  std::string out_csv;
+  bool json = false;
+};
+
+void runCommand(const RunOptions& o) {
+  const Json doc = scenarioDocument("run", o.scenario);
+  const sim::Scenario scenario = parseScenario("run", doc);
+  if (!std::isfinite(scenario.duration)) failInput("run", "duration must be finite for a batch run");
+
+  std::ofstream csv;
+  std::string buffer;
+  if (!o.out_csv.empty()) {
+    csv.open(o.out_csv);
+    if (!csv) failInput("run", "cannot write --out '" + o.out_csv + "'");
+    csv << io::csvHeader();
+  }
+  ProgressBar progress("run " + scenario.name, 1);
+  sim::RunCallbacks callbacks;
+  callbacks.on_progress = [&](double f) { progress.update(0, f); };
+  if (csv.is_open()) {
+    callbacks.on_sample = [&](const sim::Sample& s) {
+      io::appendCsvRow(buffer, s);
+      if (buffer.size() > (1 << 20)) csv << buffer, buffer.clear();
+    };
+  }
+  const TimedResult r = timedRun(scenario, callbacks);
+  progress.finish();
+  if (csv.is_open()) {
+    csv << buffer;
+    csv.close();
+    if (!csv) failInput("run", "writing --out '" + o.out_csv + "' failed");
+  }
+
+  if (o.json) {
+    Json out = io::runResultToJson(r.result);
+    out["scenario"] = scenario.name;
+    out["controller"] = controllerName(scenario.controllerType());
+    std::cout << out.dump() << "\n";
+  } else {
+    printRunSummary(scenario, r.result, r.wall_s);
+  }
+  if (r.result.status == sim::RunStatus::kDiverged) throw CLI::RuntimeError(kExitDiverged);
+}
+
+// ------------------------------------------------------------------- compare
+
+struct CompareOptions {
+  ScenarioOptions scenario;
+  std::string out_report;
+  bool json = false;
+};
+
+std::string compareReport(const std::string& base_name, const std::array<sim::Scenario, 3>& scenarios,
+                          const std::array<TimedResult, 3>& results, bool with_paper) {
+  std::ostringstream md;
+  md << "Scenario `" << base_name << "`: " << scenarios[0].description << "\n\n";
+  for (int c = 0; c < 3; ++c)
+    md << "- " << kCompareLabels[c] << ": " << describe(scenarios[c]) << "; " << statusLine(results[c].result, results[c].wall_s)
+       << "\n";
+  md << "\nRMS of the tracking errors (amsim";
+  if (with_paper) md << ", and the paper's Table 2";
+  md << "):\n\n| coordinate | ANFTSMC+NDO | NFTSMC | SMC |";
+  if (with_paper) md << " paper ANFTSMC | paper NFTSMC | paper SMC |";
+  md << "\n|---|---|---|---|" << (with_paper ? "---|---|---|" : "") << "\n";
+  for (int i = 0; i < kDof; ++i) {
+    md << "| " << kCoordinateNames[i] << " (" << (i < 3 ? "m" : "rad") << ") |";
+    for (int c = 0; c < 3; ++c) md << " " << fmt(results[c].result.metrics.coordinates[i].rms) << " |";
+    if (with_paper)
+      for (int c = 0; c < 3; ++c) md << " " << fmt(kPaperTable2[i][c]) << " |";
+    md << "\n";
+  }
+  md << "\nChattering: total variation of u per second after t = " << scenarios[0].metrics.chattering_window_start
+     << " s (N/s or N m/s), and peak |u|:\n\n| input | ANFTSMC+NDO | NFTSMC | SMC | peak ANFTSMC+NDO | peak NFTSMC | peak SMC |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  for (int i = 0; i < kDof; ++i) {
+    md << "| u_" << kCoordinateNames[i] << " |";
+    for (int c = 0; c < 3; ++c) md << " " << fmt(results[c].result.metrics.inputs[i].chattering) << " |";
+    for (int c = 0; c < 3; ++c) md << " " << fmt(results[c].result.metrics.inputs[i].peak_abs) << " |";
+    md << "\n";
+  }
+  return md.str();
+}
+
+void compareCommand(const CompareOptions& o) {
+  std::array<sim::Scenario, 3> scenarios;
+  for (int c = 0; c < 3; ++c) {
+    ScenarioOptions so = o.scenario;
+    so.controller = kCompareControllers[c];
+    scenarios[c] = parseScenario("compare", scenarioDocument("compare", so));
+    if (!std::isfinite(scenarios[c].duration)) failInput("compare", "duration must be finite for a batch run");
+  }
+  const Json base_doc = scenarioDocument("compare", o.scenario);
+  const std::string preset = base_doc.value("preset", std::string("paper"));
+  const bool with_paper = preset.rfind("paper", 0) == 0;
+
+  std::array<TimedResult, 3> results;
+  ProgressBar progress("compare " + scenarios[0].name, 3);
+  {
+    std::array<std::jthread, 3> workers;
+    for (int c = 0; c < 3; ++c) {
+      workers[c] = std::jthread([&, c] {
+        sim::RunCallbacks callbacks;
+        callbacks.on_progress = [&, c](double f) { progress.update(c, f); };
+        results[c] = timedRun(scenarios[c], callbacks);
+      });
+    }
+  }
+  progress.finish();
+
+  const std::string report = compareReport(scenarios[0].name, scenarios, results, with_paper);
+  if (!o.out_report.empty()) {
+    std::ofstream out(o.out_report);
+    out << report;
+    if (!out) failInput("compare", "cannot write --out '" + o.out_report + "'");
+  }
+  if (o.json) {
+    Json out = Json::object();
+    for (int c = 0; c < 3; ++c) {
+      Json r = io::runResultToJson(results[c].result);
+      r["scenario"] = scenarios[c].name;
+      r["controller"] = kCompareControllers[c];
+      out[kCompareControllers[c]] = std::move(r);
+    }
+    std::cout << out.dump() << "\n";
+  } else {
+    std::cout << report;
+  }
+}
+
+// ------------------------------------------------------------------- model
+
+void modelCommand(const ScenarioOptions& o) {
+  const sim::Scenario scenario = parseScenario("model", scenarioDocument("model", o));
+  const sim::Model model(scenario.model);
+  std::string line;
+  int line_number = 0;
+  bool any_error = false;
+  while (std::getline(std::cin, line)) {
+    ++line_number;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    try {
+      const Json in = Json::parse(line, nullptr, false);
+      if (in.is_discarded()) throw io::FieldError("", "line is not valid JSON", "invalid_json");
+      if (!in.is_object()) throw io::FieldError("", "expected an object {\"xi\": [8], \"xi_dot\": [8]}", "invalid_type");
+      for (const char* key : {"xi", "xi_dot"}) {
+        if (!in.contains(key)) throw io::FieldError(key, std::string(key) + ": missing (8 numbers)", "missing_field");
+        if (!in[key].is_array() || in[key].size() != kDof)
+          throw io::FieldError(key, std::string(key) + ": expected an array of 8 numbers", "invalid_type");
+      }
+      Vec8 xi, xi_dot;
+      for (int i = 0; i < kDof; ++i) {
+        for (auto [key, v] : {std::pair{"xi", &xi}, std::pair{"xi_dot", &xi_dot}}) {
+          const Json& e = in[key][i];
+          if (!e.is_number() || !std::isfinite(e.get<double>()))
+            throw io::FieldError(std::string(key) + "." + std::to_string(i),
+                                 std::string(key) + "." + std::to_string(i) + ": expected a finite number", "invalid_type");
+          (*v)[i] = e.get<double>();
+        }
+      }
+      sim::Dynamics d;
+      model.evaluate(xi, xi_dot, d);
+      Json M = Json::array();
+      for (int r = 0; r < kDof; ++r) {
+        Json row = Json::array();
+        for (int c = 0; c < kDof; ++c) row.push_back(d.M(r, c));
+        M.push_back(std::move(row));
+      }
+      Json C = Json::array(), G = Json::array();
+      for (int i = 0; i < kDof; ++i) C.push_back(d.C_xidot[i]), G.push_back(d.G[i]);
+      std::cout << Json{{"M", M}, {"C_xidot", C}, {"G", G}}.dump() << "\n";
+    } catch (const io::FieldError& e) {
+      any_error = true;
+      std::cerr << "amsim model: line " << line_number << ": " << e.what() << "\n";
+      std::cout << Json{{"error", {{"code", e.code()}, {"message", e.what()}, {"path", e.path()}, {"line", line_number}}}}.dump()
+                << "\n";
+    }
+  }
+  if (any_error) throw CLI::RuntimeError(kExitBadInput);
+}
+
+}  // namespace
+
+void addRunCommands(CLI::App& app) {
+  auto run_options = std::make_shared<RunOptions>();
+  CLI::App* run = app.add_subcommand("run", "run one scenario and print its metrics");
+  addScenarioOptions(run, run_options->scenario, true);
+  run->add_option("--out", run_options->out_csv, "write every sample to this CSV file");
+  run->add_flag("--json", run_options->json, "print one JSON object instead of the table");
+  run->callback([run_options] { runCommand(*run_options); });
+
+  auto compare_options = std::make_shared<CompareOptions>();
+  CLI::App* compare = app.add_subcommand("compare", "run ANFTSMC+NDO, NFTSMC and SMC on one scenario, in parallel");
+  addScenarioOptions(compare, compare_options->scenario, false);
+  compare->add_option("--out", compare_options->out_report, "also write the report as Markdown to this file");
+  compare->add_flag("--json", compare_options->json, "print one JSON object keyed by controller");
+  compare->callback([compare_options] { compareCommand(*compare_options); });
+
+  auto model_options = std::make_shared<ScenarioOptions>();
+  CLI::App* model = app.add_subcommand(
+      "model", "read {\"xi\":[8],\"xi_dot\":[8]} lines on stdin, write {\"M\",\"C_xidot\",\"G\"} lines (true model)");
+  addScenarioOptions(model, *model_options, false);
+  model->callback([model_options] { modelCommand(*model_options); });
+
+  auto presets_json = std::make_shared<bool>(false);
+  CLI::App* presets = app.add_subcommand("presets", "list the built-in scenarios");
+  presets->add_flag("--json", *presets_json, "print each preset's complete scenario as JSON");
+  presets->callback([presets_json] {
+    if (*presets_json) {
+      Json out = Json::object();
+      for (const auto& name : io::presetNames()) out[name] = io::scenarioToJson(io::presetScenario(name));
+      std::cout << out.dump(2) << "\n";
+      return;
+    }
+    for (const auto& name : io::presetNames())
+      std::cout << name << "\n    " << io::presetDescription(name) << "\n";
+  });
+
+  CLI::App* schema = app.add_subcommand("schema", "print the scenario JSON Schema");
+  schema->callback([] { std::cout << io::scenarioSchema().dump(2) << "\n"; });
+}
+
+}  // namespace amsim::cli

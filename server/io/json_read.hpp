@@ -1,0 +1,55 @@
+// Strict readers for client JSON: each checks the type and range of one value and throws
+// FieldError with the value's dotted path, the value itself and what was expected.
+#pragma once
+
+#include "control/types.hpp"
+#include "server/io/field_error.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <initializer_list>
+#include <string>
+#include <string_view>
+
+namespace amsim::io {
+
+using Json = nlohmann::json;
+
+// "a.b" + "c" -> "a.b.c"; "" + "c" -> "c".
+std::string joinPath(const std::string& path, std::string_view key);
+
+// A short rendering of a value for error messages.
+std::string showValue(const Json& value);
+
+[[noreturn]] void failField(const std::string& path, const std::string& message,
+                            const std::string& code = "invalid_field");
+
+void requireObject(const Json& value, const std::string& path);
+
+// Rejects keys outside `allowed`, suggesting the closest allowed key for a likely typo.
+void rejectUnknownKeys(const Json& object, const std::string& path,
+                       std::initializer_list<std::string_view> allowed);
+
+// The closest of `candidates` to `key` within a small edit distance, or "".
+std::string closestName(std::string_view key, std::initializer_list<std::string_view> candidates);
+
+double readNumber(const Json& value, const std::string& path);
+bool readBool(const Json& value, const std::string& path);
+std::string readString(const Json& value, const std::string& path);
+long long readInteger(const Json& value, const std::string& path);
+
+// An 8-vector: a number (every coordinate), an array of 8 numbers, or an object patching
+// `base` by coordinate name ("q2") or index ("7").
+Vec8 readVec8(const Vec8& base, const Json& value, const std::string& path);
+// A 3-vector: an array of 3 numbers, or an object patching `base` by index or x/y/z.
+Vec3 readVec3(const Vec3& base, const Json& value, const std::string& path);
+
+// The coordinate index for "x".."q2" or "0".."7"; -1 when neither.
+int coordinateIndex(std::string_view key);
+
+// Per-coordinate values as JSON: one number when all eight are equal, else an array.
+Json compactVec8(const Vec8& v);
+Json vec8Array(const Vec8& v);
+Json vec3Array(const Vec3& v);
+
+}  // namespace amsim::io

@@ -1,0 +1,110 @@
+#include "server/io/result_json.hpp"
+
+#include <charconv>
+#include <cmath>
+
+namespace amsim::io {
+
+namespace {
+
+Json finiteOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+template <class Get>
+Json perCoordinate(Get get) {
+  Json out = Json::object();
+  for (int i = 0; i < kDof; ++i) out[std::string(kCoordinateNames[i])] = finiteOrNull(get(i));
+  return out;
+}
+
+Json array8(const Vec8& v) {
+  Json out = Json::array();
+  for (int i = 0; i < kDof; ++i) out.push_back(finiteOrNull(v[i]));
+  return out;
+}
+
+// Shortest text that reads back to the same double, so CSV round-trips exactly.
+void appendNumber(std::string& out, double v) {
+  char buf[32];
+  const auto result = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, result.ptr);
+}
+
+const char* positionUnit(int i) { return i < 3 ? "m" : "rad"; }
+const char* velocityUnit(int i) { return i < 3 ? "m/s" : "rad/s"; }
+const char* forceUnit(int i) { return i < 3 ? "N" : "N m"; }
+
+}  // namespace
+
+Json metricsToJson(const sim::MetricsSummary& m) {
+  const auto& c = m.coordinates;
+  const auto& u = m.inputs;
+  return {
+      {"rms", perCoordinate([&](int i) { return c[i].rms; })},
+      {"max_abs", perCoordinate([&](int i) { return c[i].max_abs; })},
+      {"final", perCoordinate([&](int i) { return c[i].final; })},
+      {"settling_time", perCoordinate([&](int i) { return c[i].settling_time; })},
+      {"chattering", perCoordinate([&](int i) { return u[i].chattering; })},
+      {"peak_u", perCoordinate([&](int i) { return u[i].peak_abs; })},
+      {"integral_u_sq", perCoordinate([&](int i) { return u[i].integral_sq; })},
+  };
+}
+
+Json runResultToJson(const sim::RunResult& r) {
+  Json out = {{"status", r.status == sim::RunStatus::kFinished ? "finished" : "diverged"},
+              {"t_end", r.t_end},
+              {"steps", r.steps}};
+  if (!r.message.empty()) out["message"] = r.message;
+  out.update(metricsToJson(r.metrics));
+  return out;
+}
+
+Json sampleToJson(const sim::Sample& s) {
+  return {{"type", "sample"},     {"step", s.step},        {"t", s.t},
+          {"xi", array8(s.xi)},   {"xi_dot", array8(s.xi_dot)}, {"xi_ref", array8(s.xi_ref)},
+          {"e", array8(s.e)},     {"u", array8(s.u)},       {"f_hat", array8(s.f_hat)},
+          {"f", array8(s.f)},     {"s", array8(s.s)},
+          {"c_hat", Json::array({s.c_hat[0], s.c_hat[1], s.c_hat[2]})}};
+}
+
+std::string csvHeader() {
+  std::string h = "t [s],step";
+  auto group = [&](const char* prefix, const char* suffix, const char* (*unit)(int)) {
+    for (int i = 0; i < kDof; ++i) {
+      h += ',';
+      h += prefix;
+      h += kCoordinateNames[i];
+      h += suffix;
+      h += " [";
+      h += unit(i);
+      h += ']';
+    }
+  };
+  group("", "", positionUnit);
+  group("", "_dot", velocityUnit);
+  group("", "_ref", positionUnit);
+  group("e_", "", positionUnit);
+  group("u_", "", forceUnit);
+  group("f_hat_", "", forceUnit);
+  group("f_", "", forceUnit);
+  group("s_", "", velocityUnit);
+  h += ",c1 [-],c2 [-],c3 [-]\n";
+  return h;
+}
+
+void appendCsvRow(std::string& out, const sim::Sample& s) {
+  appendNumber(out, s.t);
+  out += ',';
+  out += std::to_string(s.step);
+  for (const Vec8* v : {&s.xi, &s.xi_dot, &s.xi_ref, &s.e, &s.u, &s.f_hat, &s.f, &s.s})
+    for (int i = 0; i < kDof; ++i) {
+      out += ',';
+      appendNumber(out, (*v)[i]);
+    }
+  for (int i = 0; i < 3; ++i) {
+    out += ',';
+    appendNumber(out, s.c_hat[i]);
+  }
+  out += '\n';
+}
+
+}  // namespace amsim::io

@@ -1,0 +1,560 @@
+#include "server/io/scenario_json.hpp"
+
+#include "server/io/json_read.hpp"
+#include "sim/config_error.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <limits>
+
+namespace amsim::io {
+
+using sim::DisturbanceTerm;
+using sim::ReferenceTerm;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// ---------------------------------------------------------------- gains
+
+template <class Law>
+Json gainsOf(const typename Law::Gains& gains) {
+  Json out = Json::object();
+  for (const auto& field : Law::gainTable()) {
+    if (field.per_coordinate) out[std::string(field.name)] = compactVec8(gains.*(field.per_coordinate));
+    else out[std::string(field.name)] = gains.*(field.scalar);
+  }
+  return out;
+}
+
+template <class Law>
+typename Law::Gains patchGains(typename Law::Gains gains, const Json& patch, const std::string& path) {
+  requireObject(patch, path);
+  const auto& table = Law::gainTable();
+  for (const auto& [key, value] : patch.items()) {
+    const auto* field = [&]() -> const GainField<typename Law::Gains>* {
+      for (const auto& f : table)
+        if (f.name == key) return &f;
+      return nullptr;
+    }();
+    if (!field) {
+      std::string names, guess;
+      std::size_t count = 0;
+      for (const auto& f : table) names += (count++ ? ", " : "") + std::string(f.name);
+      for (const auto& f : table)
+        if (guess.empty() && !closestName(key, {f.name}).empty()) guess = std::string(f.name);
+      std::string message = "unknown gain '" + key + "'";
+      if (!guess.empty()) message += " (did you mean '" + guess + "'?)";
+      failField(joinPath(path, key), message + "; this controller's gains are: " + names, "unknown_field");
+    }
+    const std::string field_path = joinPath(path, key);
+    if (field->per_coordinate) gains.*(field->per_coordinate) = readVec8(gains.*(field->per_coordinate), value, field_path);
+    else gains.*(field->scalar) = readNumber(value, field_path);
+  }
+  try {
+    Law law(gains);  // the law's own rules (positivity, 1 < p/q < 2, ...)
+  } catch (const GainError& e) {
+    failField(joinPath(path, e.gain()), e.what(), "out_of_range");
+  }
+  return gains;
+}
+
+template <class Law>
+Json gainTableJson() {
+  Json gains = Json::array();
+  const typename Law::Gains defaults{};
+  for (const auto& f : Law::gainTable()) {
+    Json g = {{"name", f.name},
+              {"symbol", f.symbol},
+              {"description", f.description},
+              {"rule", f.rule == GainRule::kPositive ? "positive" : "non_negative"},
+              {"per_coordinate", f.per_coordinate != nullptr}};
+    g["default"] = f.per_coordinate ? compactVec8(defaults.*(f.per_coordinate)) : Json(defaults.*(f.scalar));
+    gains.push_back(std::move(g));
+  }
+  return gains;
+}
+
+// ---------------------------------------------------------------- disturbance
+
+const char* disturbanceKindName(DisturbanceTerm::Kind kind) {
+  switch (kind) {
+    case DisturbanceTerm::Kind::kSinusoid: return "sinusoid";
+    case DisturbanceTerm::Kind::kConstant: return "constant";
+    case DisturbanceTerm::Kind::kStep: return "step";
+    case DisturbanceTerm::Kind::kGust: return "gust";
+  }
+  return "sinusoid";
+}
+
+DisturbanceTerm::Kind disturbanceKind(const Json& value, const std::string& path) {
+  const std::string name = readString(value, path);
+  if (name == "sinusoid") return DisturbanceTerm::Kind::kSinusoid;
+  if (name == "constant") return DisturbanceTerm::Kind::kConstant;
+  if (name == "step") return DisturbanceTerm::Kind::kStep;
+  if (name == "gust") return DisturbanceTerm::Kind::kGust;
+  failField(path, "unknown disturbance type '" + name + "'; expected sinusoid, constant, step or gust", "invalid_value");
+}
+
+Json disturbanceTermToJson(const DisturbanceTerm& d) {
+  Json j = {{"type", disturbanceKindName(d.kind)}, {"amplitude", compactVec8(d.amplitude)}};
+  if (d.kind == DisturbanceTerm::Kind::kSinusoid) {
+    j["omega"] = compactVec8(d.omega);
+    j["phase"] = compactVec8(d.phase);
+  }
+  if (d.kind == DisturbanceTerm::Kind::kGust) {
+    j["correlation_time"] = d.correlation_time;
+    j["seed"] = d.seed;
+  }
+  j["start"] = d.start;
+  j["end"] = std::isfinite(d.end) ? Json(d.end) : Json(nullptr);
+  return j;
+}
+
+// A term merged onto `base`; a different "type" starts from a fresh term of that type.
+DisturbanceTerm disturbanceTermFromJson(DisturbanceTerm base, const Json& j, const std::string& path) {
+  requireObject(j, path);
+  if (j.contains("type")) {
+    const auto kind = disturbanceKind(j["type"], joinPath(path, "type"));
+    if (kind != base.kind) {
+      base = DisturbanceTerm{};
+      base.kind = kind;
+    }
+  }
+  switch (base.kind) {
+    case DisturbanceTerm::Kind::kSinusoid:
+      rejectUnknownKeys(j, path, {"type", "amplitude", "omega", "phase", "start", "end"});
+      break;
+    case DisturbanceTerm::Kind::kGust:
+      rejectUnknownKeys(j, path, {"type", "amplitude", "correlation_time", "seed", "start", "end"});
+      break;
+    default:
+      rejectUnknownKeys(j, path, {"type", "amplitude", "start", "end"});
+  }
+  if (j.contains("amplitude")) base.amplitude = readVec8(base.amplitude, j["amplitude"], joinPath(path, "amplitude"));
+  if (j.contains("omega")) base.omega = readVec8(base.omega, j["omega"], joinPath(path, "omega"));
+  if (j.contains("phase")) base.phase = readVec8(base.phase, j["phase"], joinPath(path, "phase"));
+  if (j.contains("start")) base.start = readNumber(j["start"], joinPath(path, "start"));
+  if (j.contains("end")) base.end = j["end"].is_null() ? kInf : readNumber(j["end"], joinPath(path, "end"));
+  if (j.contains("correlation_time"))
+    base.correlation_time = readNumber(j["correlation_time"], joinPath(path, "correlation_time"));
+  if (j.contains("seed")) {
+    const long long seed = readInteger(j["seed"], joinPath(path, "seed"));
+    if (seed < 0) failField(joinPath(path, "seed"), "expected a whole number >= 0", "out_of_range");
+    base.seed = static_cast<std::uint64_t>(seed);
+  }
+  if (base.end < base.start)
+    failField(joinPath(path, "end"), "end (" + showValue(j.value("end", Json(base.end))) + ") is before start", "out_of_range");
+  if (base.kind == DisturbanceTerm::Kind::kGust && !(base.correlation_time > 0.0))
+    failField(joinPath(path, "correlation_time"), "expected a number > 0", "out_of_range");
+  return base;
+}
+
+// An array replaces the list; an object keyed by index patches terms (appending at count).
+sim::Disturbance patchDisturbance(sim::Disturbance base, const Json& j, const std::string& path) {
+  if (j.is_array()) {
+    if (j.size() > sim::Disturbance::kMaxTerms)
+      failField(path, "at most " + std::to_string(sim::Disturbance::kMaxTerms) + " disturbance terms, got " +
+                          std::to_string(j.size()),
+                "invalid_length");
+    sim::Disturbance out;
+    out.count = static_cast<int>(j.size());
+    for (int k = 0; k < out.count; ++k) {
+      DisturbanceTerm fresh;
+      out.terms[k] = disturbanceTermFromJson(fresh, j[k], joinPath(path, std::to_string(k)));
+    }
+    return out;
+  }
+  if (j.is_object()) {
+    for (const auto& [key, value] : j.items()) {
+      const long long k = std::all_of(key.begin(), key.end(), ::isdigit) && !key.empty() ? std::stoll(key) : -1;
+      if (k < 0 || k > base.count || k >= sim::Disturbance::kMaxTerms)
+        failField(joinPath(path, key), "expected a term index from 0 to " + std::to_string(base.count), "unknown_field");
+      base.terms[k] = disturbanceTermFromJson(k < base.count ? base.terms[k] : DisturbanceTerm{}, value, joinPath(path, key));
+      if (k == base.count) ++base.count;
+    }
+    return base;
+  }
+  failField(path, "expected an array of disturbance terms, got " + showValue(j), "invalid_type");
+}
+
+// ---------------------------------------------------------------- reference
+
+Json referenceTermToJson(const ReferenceTerm& r) {
+  switch (r.kind) {
+    case ReferenceTerm::Kind::kConstant: return {{"type", "constant"}, {"value", r.value}};
+    case ReferenceTerm::Kind::kStep:
+      return {{"type", "step"}, {"initial", r.initial}, {"final", r.final_value}, {"time", r.time}};
+    case ReferenceTerm::Kind::kSmoothStep:
+      return {{"type", "smooth_step"}, {"initial", r.initial}, {"final", r.final_value}, {"time", r.time},
+              {"duration", r.duration}};
+    case ReferenceTerm::Kind::kSinusoid:
+      return {{"type", "sinusoid"}, {"offset", r.offset}, {"amplitude", r.amplitude}, {"omega", r.omega},
+              {"phase", r.phase}};
+  }
+  return nullptr;
+}
+
+ReferenceTerm referenceTermFromJson(ReferenceTerm base, const Json& j, const std::string& path) {
+  if (j.is_number()) return ReferenceTerm::constant(readNumber(j, path));  // shorthand
+  requireObject(j, path);
+  if (j.contains("type")) {
+    const std::string name = readString(j["type"], joinPath(path, "type"));
+    ReferenceTerm::Kind kind;
+    if (name == "constant") kind = ReferenceTerm::Kind::kConstant;
+    else if (name == "step") kind = ReferenceTerm::Kind::kStep;
+    else if (name == "smooth_step") kind = ReferenceTerm::Kind::kSmoothStep;
+    else if (name == "sinusoid") kind = ReferenceTerm::Kind::kSinusoid;
+    else
+      failField(joinPath(path, "type"), "unknown reference type '" + name +
+                                            "'; expected constant, step, smooth_step or sinusoid",
+                "invalid_value");
+    if (kind != base.kind) {
+      base = ReferenceTerm{};
+      base.kind = kind;
+    }
+  }
+  auto num = [&](const char* key, double& field) {
+    if (j.contains(key)) field = readNumber(j[key], joinPath(path, key));
+  };
+  switch (base.kind) {
+    case ReferenceTerm::Kind::kConstant:
+      rejectUnknownKeys(j, path, {"type", "value"});
+      num("value", base.value);
+      break;
+    case ReferenceTerm::Kind::kStep:
+      rejectUnknownKeys(j, path, {"type", "initial", "final", "time"});
+      num("initial", base.initial), num("final", base.final_value), num("time", base.time);
+      break;
+    case ReferenceTerm::Kind::kSmoothStep:
+      rejectUnknownKeys(j, path, {"type", "initial", "final", "time", "duration"});
+      num("initial", base.initial), num("final", base.final_value), num("time", base.time);
+      num("duration", base.duration);
+      if (!(base.duration > 0.0)) failField(joinPath(path, "duration"), "expected a number > 0", "out_of_range");
+      break;
+    case ReferenceTerm::Kind::kSinusoid:
+      rejectUnknownKeys(j, path, {"type", "offset", "amplitude", "omega", "phase"});
+      num("offset", base.offset), num("amplitude", base.amplitude), num("omega", base.omega);
+      num("phase", base.phase);
+      break;
+  }
+  return base;
+}
+
+// ---------------------------------------------------------------- model
+
+sim::LinkParams linkFromJson(sim::LinkParams base, const Json& j, const std::string& path) {
+  requireObject(j, path);
+  rejectUnknownKeys(j, path, {"mass", "length", "inertia", "com_fraction"});
+  if (j.contains("mass")) base.mass = readNumber(j["mass"], joinPath(path, "mass"));
+  if (j.contains("length")) base.length = readNumber(j["length"], joinPath(path, "length"));
+  if (j.contains("inertia")) base.inertia = readVec3(base.inertia, j["inertia"], joinPath(path, "inertia"));
+  if (j.contains("com_fraction")) base.com_fraction = readNumber(j["com_fraction"], joinPath(path, "com_fraction"));
+  return base;
+}
+
+// Two-element arrays (links, joint axes): an array of 2 replaces/merges each element; an
+// object keyed "0"/"1" patches one.
+template <class T, class ReadElement>
+void patchPair(std::array<T, 2>& pair, const Json& j, const std::string& path, ReadElement read) {
+  if (j.is_array()) {
+    if (j.size() != 2) failField(path, "expected 2 elements, got " + std::to_string(j.size()), "invalid_length");
+    for (int i = 0; i < 2; ++i) pair[i] = read(pair[i], j[i], joinPath(path, std::to_string(i)));
+    return;
+  }
+  if (j.is_object()) {
+    for (const auto& [key, value] : j.items()) {
+      if (key != "0" && key != "1") failField(joinPath(path, key), "expected index 0 or 1", "unknown_field");
+      const int i = key == "0" ? 0 : 1;
+      pair[i] = read(pair[i], value, joinPath(path, key));
+    }
+    return;
+  }
+  failField(path, "expected an array of 2, got " + showValue(j), "invalid_type");
+}
+
+sim::ModelParams modelFromJson(sim::ModelParams m, const Json& j, const std::string& path) {
+  requireObject(j, path);
+  rejectUnknownKeys(j, path, {"gravity", "base", "mount_offset", "joint_axes", "links"});
+  if (j.contains("gravity")) m.gravity = readNumber(j["gravity"], joinPath(path, "gravity"));
+  if (j.contains("base")) {
+    const Json& b = j["base"];
+    const std::string bp = joinPath(path, "base");
+    requireObject(b, bp);
+    rejectUnknownKeys(b, bp, {"mass", "inertia"});
+    if (b.contains("mass")) m.base_mass = readNumber(b["mass"], joinPath(bp, "mass"));
+    if (b.contains("inertia")) m.base_inertia = readVec3(m.base_inertia, b["inertia"], joinPath(bp, "inertia"));
+  }
+  if (j.contains("mount_offset"))
+    m.mount_offset = readVec3(m.mount_offset, j["mount_offset"], joinPath(path, "mount_offset"));
+  if (j.contains("joint_axes"))
+    patchPair(m.joint_axes, j["joint_axes"], joinPath(path, "joint_axes"),
+              [](const Vec3& base, const Json& v, const std::string& p) { return readVec3(base, v, p); });
+  if (j.contains("links")) patchPair(m.links, j["links"], joinPath(path, "links"), linkFromJson);
+  return m;
+}
+
+Json modelToJson(const sim::ModelParams& m) {
+  Json links = Json::array();
+  for (const auto& l : m.links)
+    links.push_back({{"mass", l.mass}, {"length", l.length}, {"inertia", vec3Array(l.inertia)},
+                     {"com_fraction", l.com_fraction}});
+  return {{"gravity", m.gravity},
+          {"base", {{"mass", m.base_mass}, {"inertia", vec3Array(m.base_inertia)}}},
+          {"mount_offset", vec3Array(m.mount_offset)},
+          {"joint_axes", Json::array({vec3Array(m.joint_axes[0]), vec3Array(m.joint_axes[1])})},
+          {"links", links}};
+}
+
+// ---------------------------------------------------------------- controller
+
+sim::ObserverSettings defaultObserver(ControllerType type) {
+  sim::ObserverSettings o;
+  o.enabled = type == ControllerType::kAnftsmc;  // the paper's baselines have no observer
+  return o;
+}
+
+ControllerType controllerTypeFromJson(const Json& v, const std::string& path) {
+  const std::string name = readString(v, path);
+  if (auto type = controllerFromName(name)) return *type;
+  failField(path, "unknown controller '" + name + "'; expected anftsmc, nftsmc or smc", "unknown_controller");
+}
+
+void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::string& path) {
+  requireObject(j, path);
+  rejectUnknownKeys(j, path, {"type", "gains", "observer", "sample_period"});
+  if (j.contains("type")) {
+    const ControllerType type = controllerTypeFromJson(j["type"], joinPath(path, "type"));
+    if (type != gainsType(c.gains)) {  // another law: start from its defaults
+      c = sim::ControllerSettings{};
+      c.gains = defaultGains(type);
+      c.observer = defaultObserver(type);
+    }
+  }
+  if (j.contains("gains")) c.gains = gainsFromJson(c.gains, j["gains"], joinPath(path, "gains"));
+  if (j.contains("observer")) {
+    const Json& o = j["observer"];
+    const std::string op = joinPath(path, "observer");
+    requireObject(o, op);
+    rejectUnknownKeys(o, op, {"enabled", "bandwidth", "Y"});
+    if (o.contains("enabled")) c.observer.enabled = readBool(o["enabled"], joinPath(op, "enabled"));
+    if (o.contains("bandwidth")) c.observer.bandwidth = readNumber(o["bandwidth"], joinPath(op, "bandwidth"));
+    if (o.contains("Y")) {
+      if (o["Y"].is_null()) c.observer.Y.reset();
+      else c.observer.Y = readVec8(c.observer.Y.value_or(Vec8::Ones()), o["Y"], joinPath(op, "Y"));
+    }
+  }
+  if (j.contains("sample_period"))
+    c.sample_period = readNumber(j["sample_period"], joinPath(path, "sample_period"));
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- public
+
+Json gainsToJson(const ControllerGains& gains) {
+  return std::visit(
+      [](const auto& g) -> Json {
+        using G = std::decay_t<decltype(g)>;
+        if constexpr (std::is_same_v<G, AnftsmcGains>) return gainsOf<Anftsmc>(g);
+        else if constexpr (std::is_same_v<G, NftsmcGains>) return gainsOf<Nftsmc>(g);
+        else return gainsOf<Smc>(g);
+      },
+      gains);
+}
+
+ControllerGains gainsFromJson(const ControllerGains& base, const Json& patch, const std::string& path) {
+  return std::visit(
+      [&](const auto& g) -> ControllerGains {
+        using G = std::decay_t<decltype(g)>;
+        if constexpr (std::is_same_v<G, AnftsmcGains>) return patchGains<Anftsmc>(g, patch, path);
+        else if constexpr (std::is_same_v<G, NftsmcGains>) return patchGains<Nftsmc>(g, patch, path);
+        else return patchGains<Smc>(g, patch, path);
+      },
+      base);
+}
+
+Json disturbanceToJson(const sim::Disturbance& d) {
+  Json terms = Json::array();
+  for (int k = 0; k < d.count; ++k) terms.push_back(disturbanceTermToJson(d.terms[k]));
+  return terms;
+}
+
+sim::Disturbance disturbanceFromJson(const Json& terms, const std::string& path) {
+  if (!terms.is_array()) failField(path, "expected an array of disturbance terms (use [] for none), got " + showValue(terms), "invalid_type");
+  return patchDisturbance(sim::Disturbance{}, terms, path);
+}
+
+Json controllersJson() {
+  return Json::array({
+      {{"type", "anftsmc"}, {"label", "ANFTSMC+NDO"},
+       {"description", "adaptive nonsingular fast terminal sliding mode control (Xu et al. 2023)"},
+       {"observer_default", true}, {"gains", gainTableJson<Anftsmc>()}},
+      {{"type", "nftsmc"}, {"label", "NFTSMC"},
+       {"description", "nonsingular fast terminal sliding mode control (the paper's baseline [20])"},
+       {"observer_default", false}, {"gains", gainTableJson<Nftsmc>()}},
+      {{"type", "smc"}, {"label", "SMC"},
+       {"description", "conventional sliding mode control (the paper's baseline [21])"},
+       {"observer_default", false}, {"gains", gainTableJson<Smc>()}},
+  });
+}
+
+sim::Scenario scenarioFromJson(const Json& doc) {
+  requireObject(doc, "");
+  rejectUnknownKeys(doc, "", {"preset", "name", "description", "duration", "dt", "integrator", "model",
+                              "uncertainty", "disturbance", "reference", "initial", "controller", "metrics",
+                              "divergence"});
+  const std::string preset = doc.contains("preset") ? readString(doc["preset"], "preset") : "paper";
+  if (!isPreset(preset)) {
+    std::string names;
+    for (const auto& n : presetNames()) names += (names.empty() ? "" : ", ") + n;
+    failField("preset", "unknown preset '" + preset + "'; expected one of: " + names, "unknown_preset");
+  }
+  sim::Scenario s = presetScenario(preset);
+
+  if (doc.contains("name")) s.name = readString(doc["name"], "name");
+  if (doc.contains("description")) s.description = readString(doc["description"], "description");
+  if (doc.contains("duration")) s.duration = doc["duration"].is_null() ? kInf : readNumber(doc["duration"], "duration");
+  if (doc.contains("dt")) s.dt = readNumber(doc["dt"], "dt");
+  if (doc.contains("integrator")) {
+    const Json& j = doc["integrator"];
+    requireObject(j, "integrator");
+    rejectUnknownKeys(j, "integrator", {"type", "rtol", "atol", "max_substeps"});
+    if (j.contains("type")) {
+      const std::string t = readString(j["type"], "integrator.type");
+      if (t == "rk4") s.integrator.type = sim::IntegratorType::kRk4;
+      else if (t == "dopri5") s.integrator.type = sim::IntegratorType::kDopri5;
+      else failField("integrator.type", "unknown integrator '" + t + "'; expected rk4 or dopri5", "invalid_value");
+    }
+    if (j.contains("rtol")) s.integrator.rtol = readNumber(j["rtol"], "integrator.rtol");
+    if (j.contains("atol")) s.integrator.atol = readNumber(j["atol"], "integrator.atol");
+    if (j.contains("max_substeps")) {
+      const long long n = readInteger(j["max_substeps"], "integrator.max_substeps");
+      if (n < 1 || n > 100000000) failField("integrator.max_substeps", "expected a whole number from 1 to 1e8", "out_of_range");
+      s.integrator.max_substeps = static_cast<int>(n);
+    }
+  }
+  if (doc.contains("model")) s.model = modelFromJson(s.model, doc["model"], "model");
+  if (doc.contains("uncertainty")) {
+    const Json& j = doc["uncertainty"];
+    requireObject(j, "uncertainty");
+    rejectUnknownKeys(j, "uncertainty", {"M_scale", "C_scale", "G_scale"});
+    if (j.contains("M_scale")) s.nominal.M_scale = readNumber(j["M_scale"], "uncertainty.M_scale");
+    if (j.contains("C_scale")) s.nominal.C_scale = readNumber(j["C_scale"], "uncertainty.C_scale");
+    if (j.contains("G_scale")) s.nominal.G_scale = readNumber(j["G_scale"], "uncertainty.G_scale");
+  }
+  if (doc.contains("disturbance")) s.disturbance = patchDisturbance(s.disturbance, doc["disturbance"], "disturbance");
+  if (doc.contains("reference")) {
+    const Json& j = doc["reference"];
+    requireObject(j, "reference");
+    for (const auto& [key, value] : j.items()) {
+      int i = -1;
+      for (int c = 0; c < kDof; ++c)
+        if (kCoordinateNames[c] == key) i = c;
+      if (i < 0)
+        failField(joinPath("reference", key), "unknown coordinate '" + key + "'; expected x, y, z, phi, theta, psi, q1 or q2",
+                  "unknown_field");
+      s.reference.terms[i] = referenceTermFromJson(s.reference.terms[i], value, joinPath("reference", key));
+    }
+  }
+  if (doc.contains("initial")) {
+    const Json& j = doc["initial"];
+    requireObject(j, "initial");
+    rejectUnknownKeys(j, "initial", {"xi", "xi_dot"});
+    if (j.contains("xi")) s.xi0 = readVec8(s.xi0, j["xi"], "initial.xi");
+    if (j.contains("xi_dot")) s.xi_dot0 = readVec8(s.xi_dot0, j["xi_dot"], "initial.xi_dot");
+  }
+  if (doc.contains("controller")) controllerFromJson(s.controller, doc["controller"], "controller");
+  if (doc.contains("metrics")) {
+    const Json& j = doc["metrics"];
+    requireObject(j, "metrics");
+    rejectUnknownKeys(j, "metrics", {"chattering_window_start", "settling_tolerance"});
+    if (j.contains("chattering_window_start"))
+      s.metrics.chattering_window_start = readNumber(j["chattering_window_start"], "metrics.chattering_window_start");
+    if (j.contains("settling_tolerance"))
+      s.metrics.settling_tolerance = readVec8(s.metrics.settling_tolerance, j["settling_tolerance"], "metrics.settling_tolerance");
+  }
+  if (doc.contains("divergence")) {
+    const Json& j = doc["divergence"];
+    requireObject(j, "divergence");
+    rejectUnknownKeys(j, "divergence", {"max_abs_state"});
+    if (j.contains("max_abs_state")) s.divergence.max_abs_state = readNumber(j["max_abs_state"], "divergence.max_abs_state");
+  }
+
+  try {
+    sim::validateScenario(s);
+  } catch (const sim::ConfigError& e) {
+    throw FieldError(e.field(), e.what(), "out_of_range");
+  }
+  return s;
+}
+
+Json scenarioToJson(const sim::Scenario& s) {
+  Json reference = Json::object();
+  for (int i = 0; i < kDof; ++i) reference[std::string(kCoordinateNames[i])] = referenceTermToJson(s.reference.terms[i]);
+  Json observer = {{"enabled", s.controller.observer.enabled}, {"bandwidth", s.controller.observer.bandwidth}};
+  observer["Y"] = s.controller.observer.Y ? vec8Array(*s.controller.observer.Y) : Json(nullptr);
+  return {
+      {"name", s.name},
+      {"description", s.description},
+      {"duration", std::isfinite(s.duration) ? Json(s.duration) : Json(nullptr)},
+      {"dt", s.dt},
+      {"integrator",
+       {{"type", s.integrator.type == sim::IntegratorType::kRk4 ? "rk4" : "dopri5"},
+        {"rtol", s.integrator.rtol},
+        {"atol", s.integrator.atol},
+        {"max_substeps", s.integrator.max_substeps}}},
+      {"model", modelToJson(s.model)},
+      {"uncertainty", {{"M_scale", s.nominal.M_scale}, {"C_scale", s.nominal.C_scale}, {"G_scale", s.nominal.G_scale}}},
+      {"disturbance", disturbanceToJson(s.disturbance)},
+      {"reference", reference},
+      {"initial", {{"xi", vec8Array(s.xi0)}, {"xi_dot", vec8Array(s.xi_dot0)}}},
+      {"controller",
+       {{"type", controllerName(s.controllerType())},
+        {"gains", gainsToJson(s.controller.gains)},
+        {"observer", observer},
+        {"sample_period", s.controller.sample_period}}},
+      {"metrics",
+       {{"chattering_window_start", s.metrics.chattering_window_start},
+        {"settling_tolerance", compactVec8(s.metrics.settling_tolerance)}}},
+      {"divergence", {{"max_abs_state", s.divergence.max_abs_state}}},
+  };
+}
+
+void setPath(Json& document, const std::string& dotted_path, const std::string& value_text) {
+  if (dotted_path.empty()) failField("", "--set needs path=value with a non-empty path", "invalid_value");
+  Json value = Json::parse(value_text, nullptr, /*allow_exceptions=*/false);
+  if (value.is_discarded()) value = value_text;  // not JSON: a plain string
+  Json* node = &document;
+  std::size_t begin = 0;
+  while (true) {
+    const std::size_t dot = dotted_path.find('.', begin);
+    const std::string key = dotted_path.substr(begin, dot == std::string::npos ? std::string::npos : dot - begin);
+    if (key.empty()) failField(dotted_path, "empty path segment in '" + dotted_path + "'", "invalid_value");
+    // Into an existing array by index; anything else becomes a patch object keyed by name
+    // or index, which the scenario parser merges onto the preset.
+    const bool is_index = !key.empty() && std::all_of(key.begin(), key.end(), ::isdigit);
+    if (node->is_array() && is_index && std::stoul(key) < node->size()) {
+      Json& element = (*node)[std::stoul(key)];
+      if (dot == std::string::npos) {
+        element = value;
+        return;
+      }
+      node = &element;
+      begin = dot + 1;
+      continue;
+    }
+    if (!node->is_object()) *node = Json::object();
+    Json& child = (*node)[key];
+    if (dot == std::string::npos) {
+      child = value;
+      return;
+    }
+    node = &child;
+    begin = dot + 1;
+  }
+}
+
+}  // namespace amsim::io

@@ -23,3 +23,31 @@ target_link_libraries(amsim_cli PUBLIC amsim_io CLI11::CLI11)
 
 add_executable(amsim main.cpp)
 target_link_libraries(amsim PRIVATE amsim_cli)
+
+# The server (issue 3): the session engine, the pure API layer (router, /api/ws protocol,
+# static files), the Beast front (only net/http_server.cpp includes Beast) and `amsim serve`.
+find_package(Threads REQUIRED)
+add_library(amsim_engine STATIC
+  engine/client_channel.cpp
+  engine/lateness_histogram.cpp
+  engine/run_options.cpp
+  engine/session.cpp
+  engine/session_manager.cpp
+  engine/simulation_pool.cpp)
+target_include_directories(amsim_engine PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(amsim_engine PUBLIC amsim_io Threads::Threads)
+add_library(amsim_api STATIC
+  net/control_protocol.cpp
+  net/json_body.cpp
+  net/router.cpp
+  net/static_files.cpp)
+target_link_libraries(amsim_api PUBLIC amsim_engine)
+add_library(amsim_net STATIC net/http_server.cpp)
+target_link_libraries(amsim_net PUBLIC amsim_api Boost::headers)
+add_library(amsim_serve STATIC serve_command.cpp)
+target_link_libraries(amsim_serve PUBLIC amsim_net CLI11::CLI11)
+if(TARGET amsim_dds)
+  target_link_libraries(amsim_serve PRIVATE amsim_dds)
+  target_compile_definitions(amsim_serve PRIVATE AMSIM_HAVE_DDS)
+endif()
+target_link_libraries(amsim PRIVATE amsim_serve)

@@ -1,0 +1,45 @@
+#include "server/engine/lateness_histogram.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace amsim::engine {
+
+namespace {
+// Bucket 0 holds everything up to 1 us; bucket i > 0 holds (2^((i-1)/8), 2^(i/8)] us.
+int bucketOf(double seconds) {
+  const double us = seconds * 1e6;
+  if (!(us > 1.0)) return 0;
+  const int b = static_cast<int>(std::ceil(8.0 * std::log2(us)));
+  return std::clamp(b, 0, LatenessHistogram::kBuckets - 1);
+}
+double upperEdge(int bucket) { return std::exp2(bucket / 8.0) * 1e-6; }
+}  // namespace
+
+void LatenessHistogram::add(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0.0) seconds = 0.0;
+  ++buckets_[bucketOf(seconds)];
+  ++count_;
+  max_ = std::max(max_, seconds);
+  last_ = seconds;
+}
+
+void LatenessHistogram::merge(const LatenessHistogram& other) {
+  for (int i = 0; i < kBuckets; ++i) buckets_[i] += other.buckets_[i];
+  count_ += other.count_;
+  max_ = std::max(max_, other.max_);
+  last_ = other.last_;
+}
+
+double LatenessHistogram::quantile(double q) const {
+  if (count_ == 0) return 0.0;
+  const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_)));
+  std::uint64_t seen = 0;
+  for (int i = 0; i < kBuckets; ++i) {
+    seen += buckets_[i];
+    if (seen >= std::max<std::uint64_t>(rank, 1)) return std::min(upperEdge(i), max_);
+  }
+  return max_;
+}
+
+}  // namespace amsim::engine

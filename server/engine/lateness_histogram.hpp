@@ -1,0 +1,30 @@
+// Distribution of real-time lateness (how far a session's last computed step finished
+// after the wall-clock instant it was due), in logarithmic buckets: 8 per octave of
+// microseconds, about 9 % resolution, constant memory (1 KiB) per session.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+namespace amsim::engine {
+
+class LatenessHistogram {
+ public:
+  static constexpr int kBuckets = 256;
+
+  void add(double seconds);
+  void merge(const LatenessHistogram& other);
+  std::uint64_t count() const { return count_; }
+  double max() const { return max_; }
+  double last() const { return last_; }
+  // Upper edge (seconds) of the bucket holding the q-quantile; 0 when empty.
+  double quantile(double q) const;
+
+ private:
+  std::array<std::uint32_t, kBuckets> buckets_{};
+  std::uint64_t count_ = 0;
+  double max_ = 0.0;
+  double last_ = 0.0;
+};
+
+}  // namespace amsim::engine

@@ -1,0 +1,139 @@
+#include "server/engine/run_options.hpp"
+
+#include "server/engine/api_error.hpp"
+#include "server/io/field_error.hpp"
+#include "server/io/scenario_json.hpp"
+#include "sim/config_error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <string>
+
+namespace amsim::engine {
+
+using nlohmann::json;
+
+namespace {
+
+double readNumber(const json& body, const char* key, double fallback, double min_exclusive,
+                  double max_inclusive, bool allow_zero = false) {
+  if (!body.contains(key)) return fallback;
+  const json& v = body.at(key);
+  if (!v.is_number())
+    throw ApiError(400, "invalid_type", std::string(key) + " must be a number, got " + v.dump(), key);
+  const double x = v.get<double>();
+  if (!std::isfinite(x))
+    throw ApiError(400, "out_of_range", std::string(key) + " must be finite", key);
+  const bool ok = (allow_zero && x == 0.0) || (x > min_exclusive && x <= max_inclusive);
+  if (!ok)
+    throw ApiError(400, "out_of_range",
+                   std::string(key) + " must be " + (allow_zero ? "0 or " : "") + "in (" +
+                       std::to_string(min_exclusive) + ", " + std::to_string(max_inclusive) +
+                       "], got " + v.dump(),
+                   key);
+  return x;
+}
+
+std::vector<ScheduledChange> parseReplay(const json& entries, const sim::Scenario& scenario) {
+  if (!entries.is_array())
+    throw ApiError(400, "invalid_type", "replay must be an array of command log entries", "replay");
+  std::vector<ScheduledChange> out;
+  ControllerGains gains = scenario.controller.gains;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const std::string path = "replay." + std::to_string(i);
+    const json& e = entries[i];
+    if (!e.is_object()) throw ApiError(400, "invalid_type", path + " must be an object", path);
+    const std::string kind = e.value("kind", "");
+    if (kind != "gains" && kind != "disturbance") continue;  // pause/resume/stop do not change samples
+    if (!e.contains("step") || !e["step"].is_number_unsigned())
+      throw ApiError(400, "invalid_type", path + ".step must be a non-negative integer", path + ".step");
+    ScheduledChange change;
+    change.step = e["step"].get<std::uint64_t>();
+    if (change.step == 0)
+      throw ApiError(400, "out_of_range", path + ".step must be at least 1", path + ".step");
+    try {
+      if (kind == "gains") {
+        if (!e.contains("gains")) throw ApiError(400, "missing_field", path + ".gains is required", path + ".gains");
+        gains = io::gainsFromJson(gains, e["gains"], path + ".gains");
+        change.gains = gains;
+      } else {
+        if (!e.contains("disturbance"))
+          throw ApiError(400, "missing_field", path + ".disturbance is required", path + ".disturbance");
+        change.disturbance = io::disturbanceFromJson(e["disturbance"], path + ".disturbance");
+      }
+    } catch (const io::FieldError& err) {
+      throw ApiError(400, err.code(), err.what(), err.path());
+    } catch (const GainError& err) {
+      throw ApiError(400, "invalid_field", err.what(), path + ".gains." + err.gain());
+    }
+    out.push_back(std::move(change));
+  }
+  std::stable_sort(out.begin(), out.end(),
+                   [](const ScheduledChange& a, const ScheduledChange& b) { return a.step < b.step; });
+  return out;
+}
+
+}  // namespace
+
+const char* modeName(RunMode mode) { return mode == RunMode::kFast ? "fast" : "realtime"; }
+
+std::uint64_t decimationSteps(double hz, double dt) {
+  if (!(hz > 0.0) || !(dt > 0.0)) return 1;
+  const double steps = std::round(1.0 / (hz * dt));
+  return steps < 1.0 ? 1 : static_cast<std::uint64_t>(steps);
+}
+
+SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
+  if (!body.is_object())
+    throw ApiError(400, "invalid_type", "the request body must be a JSON object", "");
+  static const std::set<std::string> known = {"scenario", "mode", "rate", "stream_hz",
+                                              "dds_hz", "history_hz", "replay"};
+  for (const auto& [key, value] : body.items()) {
+    if (!known.count(key))
+      throw ApiError(400, "unknown_field",
+                     "unknown field '" + key +
+                         "' (expected scenario, mode, rate, stream_hz, dds_hz, history_hz, replay)",
+                     key);
+  }
+  if (!body.contains("scenario"))
+    throw ApiError(400, "missing_field", "scenario is required (e.g. {\"preset\": \"paper\"})", "scenario");
+  if (!body["scenario"].is_object())
+    throw ApiError(400, "invalid_type", "scenario must be an object", "scenario");
+
+  SessionSpec spec;
+  try {
+    spec.scenario = std::make_unique<sim::Scenario>(io::scenarioFromJson(body["scenario"]));
+  } catch (const io::FieldError& e) {
+    const std::string path = e.path().empty() ? "scenario" : "scenario." + e.path();
+    throw ApiError(400, e.code(), e.what(), path);
+  } catch (const sim::ConfigError& e) {
+    throw ApiError(400, "invalid_field", e.what(), "scenario." + e.field());
+  }
+
+  RunOptions& o = spec.options;
+  if (body.contains("mode")) {
+    const json& m = body["mode"];
+    if (!m.is_string())
+      throw ApiError(400, "invalid_type", "mode must be \"realtime\" or \"fast\"", "mode");
+    const std::string mode = m.get<std::string>();
+    if (mode == "realtime") o.mode = RunMode::kRealtime;
+    else if (mode == "fast") o.mode = RunMode::kFast;
+    else throw ApiError(400, "invalid_value", "mode must be \"realtime\" or \"fast\", got \"" + mode + "\"", "mode");
+  }
+  o.rate = readNumber(body, "rate", 1.0, 0.0, 1000.0);
+  o.stream_hz = readNumber(body, "stream_hz", defaults.stream_hz, 0.0, 100000.0);
+  o.dds_hz = readNumber(body, "dds_hz", defaults.dds_hz, 0.0, 1e6, true);
+  o.history_hz = readNumber(body, "history_hz", defaults.history_hz, 0.0, 1e6);
+
+  const double duration = spec.scenario->duration;
+  if (defaults.max_duration > 0.0 && !(duration <= defaults.max_duration))
+    throw ApiError(400, "out_of_range",
+                   "scenario.duration must be at most " + std::to_string(defaults.max_duration) +
+                       " s on this server" + (std::isfinite(duration) ? "" : " (open-ended runs are disabled)"),
+                   "scenario.duration");
+  if (body.contains("replay")) o.replay = parseReplay(body["replay"], *spec.scenario);
+  return spec;
+}
+
+}  // namespace amsim::engine

@@ -1,0 +1,58 @@
+// How a session runs, parsed from the body of POST /api/sessions (or a "start" op on
+// /api/ws): {"scenario": {...}, "mode": "realtime"|"fast", "rate": 1.0, "stream_hz": 30,
+// "dds_hz": 100, "history_hz": 1000, "replay": [command log entries]}.
+#pragma once
+
+#include "control/controller.hpp"
+#include "sim/disturbance.hpp"
+#include "sim/scenario.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+namespace amsim::engine {
+
+enum class RunMode { kRealtime, kFast };
+
+// A gain or disturbance change to apply so that it takes effect at a given step: how a
+// command log replays.
+struct ScheduledChange {
+  std::uint64_t step = 0;
+  std::optional<ControllerGains> gains;
+  std::optional<sim::Disturbance> disturbance;
+};
+
+struct ServerDefaults {
+  double stream_hz = 30.0;
+  double dds_hz = 100.0;
+  double history_hz = 1000.0;
+  double max_duration = 0.0;  // s; 0 = no limit (and open-ended runs allowed)
+};
+
+struct RunOptions {
+  RunMode mode = RunMode::kRealtime;
+  double rate = 1.0;         // sim seconds per wall second (real-time mode)
+  double stream_hz = 30.0;   // default telemetry rate for subscribers
+  double dds_hz = 100.0;     // 0 = every step
+  double history_hz = 1000.0;  // recorded samples per sim second for GET /samples
+  std::vector<ScheduledChange> replay;  // sorted by step
+};
+
+struct SessionSpec {
+  std::unique_ptr<sim::Scenario> scenario;
+  RunOptions options;
+};
+
+// Validates the whole body; throws ApiError (400) naming the field.
+SessionSpec parseSessionSpec(const nlohmann::json& body, const ServerDefaults& defaults);
+
+const char* modeName(RunMode mode);
+
+// Steps between two emitted samples for a rate in Hz (0 or above 1/dt: every step).
+std::uint64_t decimationSteps(double hz, double dt);
+
+}  // namespace amsim::engine

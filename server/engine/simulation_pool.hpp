@@ -1,0 +1,67 @@
+// The simulation workers: a fixed set of threads, separate from the network I/O threads,
+// that advance sessions. Real-time sessions sit in a deadline heap and run when their next
+// batch is due; fast sessions take turns in a round-robin queue, each for a short slice,
+// so they share the cores fairly and never delay a due real-time batch by more than one
+// slice.
+#pragma once
+
+#include "server/engine/session.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <queue>
+#include <thread>
+#include <unordered_set>
+#include <vector>
+
+namespace amsim::engine {
+
+struct PoolSettings {
+  int workers = 0;                                       // 0 = one per core
+  std::chrono::microseconds fast_slice{500};             // wall time per fast turn
+  std::chrono::microseconds realtime_budget{2000};       // cap per real-time batch
+};
+
+class SimulationPool {
+ public:
+  explicit SimulationPool(const PoolSettings& settings);
+  ~SimulationPool();  // stops and joins the workers
+  SimulationPool(const SimulationPool&) = delete;
+  SimulationPool& operator=(const SimulationPool&) = delete;
+
+  // Makes a runnable session run (no-op when already scheduled or running).
+  void schedule(const std::shared_ptr<Session>& session);
+  void stop();
+
+  int workers() const { return static_cast<int>(threads_.size()); }
+  std::uint64_t stepsTotal() const { return steps_total_.load(std::memory_order_relaxed); }
+
+ private:
+  using Clock = Session::Clock;
+  struct Due {
+    Clock::time_point when;
+    std::uint64_t order;
+    std::shared_ptr<Session> session;
+    bool operator>(const Due& o) const { return when != o.when ? when > o.when : order > o.order; }
+  };
+  void workerLoop();
+  void enqueueLocked(const std::shared_ptr<Session>& session, Clock::time_point when);
+
+  PoolSettings settings_;
+  std::mutex mutex_;
+  std::condition_variable wakeup_;
+  std::priority_queue<Due, std::vector<Due>, std::greater<Due>> realtime_;
+  std::deque<std::shared_ptr<Session>> fast_;
+  std::unordered_set<const Session*> scheduled_;  // queued or being advanced
+  std::uint64_t order_ = 0;
+  bool stopping_ = false;
+  std::atomic<std::uint64_t> steps_total_{0};
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace amsim::engine

@@ -1,0 +1,157 @@
+#include "server/net/control_protocol.hpp"
+
+#include "server/engine/api_error.hpp"
+#include "server/io/field_error.hpp"
+#include "server/net/json_body.hpp"
+
+#include <cmath>
+
+namespace amsim::net {
+
+using engine::ApiError;
+using nlohmann::json;
+
+namespace {
+const char* kOps =
+    "start, get, list, stats, set_gains, set_disturbance, pause, resume, stop, delete, "
+    "commands, subscribe, unsubscribe";
+
+double hzOf(const json& request) {
+  if (!request.contains("hz")) return 0.0;
+  const json& v = request["hz"];
+  if (!v.is_number() || !std::isfinite(v.get<double>()) || !(v.get<double>() > 0.0) || v.get<double>() > 100000.0)
+    throw ApiError(400, "out_of_range", "hz must be a number in (0, 100000]", "hz");
+  return v.get<double>();
+}
+}  // namespace
+
+ControlProtocol::ControlProtocol(engine::SessionManager& sessions,
+                                 std::shared_ptr<engine::ClientChannel> channel)
+    : sessions_(sessions), channel_(std::move(channel)) {}
+
+ControlProtocol::~ControlProtocol() {
+  for (const auto& id : subscribed_) {
+    try {
+      sessions_.get(id)->unsubscribe(channel_->id());
+    } catch (const ApiError&) {
+      // deleted meanwhile
+    }
+  }
+}
+
+std::shared_ptr<engine::Session> ControlProtocol::sessionOf(const json& request) {
+  if (!request.contains("session"))
+    throw ApiError(400, "missing_field", "this op needs \"session\": the session id", "session");
+  if (!request["session"].is_string())
+    throw ApiError(400, "invalid_type", "session must be a string id", "session");
+  return sessions_.get(request["session"].get<std::string>());
+}
+
+std::string ControlProtocol::handle(std::string_view text) {
+  json id = nullptr;
+  try {
+    const json request = parseJsonBody(text);
+    if (!request.is_object()) throw ApiError(400, "invalid_type", "a request must be a JSON object", "");
+    if (!request.contains("id"))
+      throw ApiError(400, "missing_field", "every request needs an \"id\" (echoed in the reply)", "id");
+    id = request["id"];
+    if (!id.is_number() && !id.is_string())
+      throw ApiError(400, "invalid_type", "id must be a number or a string", "id");
+    if (!request.contains("op") || !request["op"].is_string())
+      throw ApiError(400, "missing_field", std::string("every request needs an \"op\": one of ") + kOps, "op");
+    const std::string op = request["op"].get<std::string>();
+    json result = dispatch(op, request);
+    return json{{"type", "reply"}, {"id", id}, {"op", op}, {"result", std::move(result)}}.dump();
+  } catch (const ApiError& e) {
+    json err = engine::errorJson(e.code(), e.what(), e.path());
+    err["type"] = "error";
+    err["id"] = id;
+    err["status"] = e.status();
+    return err.dump();
+  } catch (const io::FieldError& e) {
+    json err = engine::errorJson(e.code(), e.what(), e.path());
+    err["type"] = "error";
+    err["id"] = id;
+    err["status"] = 400;
+    return err.dump();
+  } catch (const std::exception& e) {
+    json err = engine::errorJson("internal_error", e.what(), "");
+    err["type"] = "error";
+    err["id"] = id;
+    err["status"] = 500;
+    return err.dump();
+  }
+}
+
+json ControlProtocol::dispatch(const std::string& op, const json& request) {
+  if (op == "start") {
+    json body = request;
+    body.erase("op");
+    body.erase("id");
+    bool subscribe = false;
+    double hz = 0.0;
+    if (body.contains("subscribe")) {
+      const json s = body["subscribe"];
+      body.erase("subscribe");
+      if (s.is_boolean()) {
+        subscribe = s.get<bool>();
+      } else if (s.is_number() && std::isfinite(s.get<double>()) && s.get<double>() > 0.0 &&
+                 s.get<double>() <= 100000.0) {
+        subscribe = true;
+        hz = s.get<double>();
+      } else {
+        throw ApiError(400, "invalid_type", "subscribe must be a boolean or a rate in Hz", "subscribe");
+      }
+    }
+    auto session = sessions_.create(body);
+    if (subscribe) {
+      session->subscribe(channel_, hz);
+      subscribed_.insert(session->id());
+    }
+    return session->describe();
+  }
+  if (op == "list") return sessions_.list();
+  if (op == "stats") return sessions_.stats();
+  if (op == "get") return sessionOf(request)->describe();
+  if (op == "commands") return sessionOf(request)->commandLog();
+  if (op == "set_gains") {
+    auto session = sessionOf(request);
+    if (!request.contains("gains")) throw ApiError(400, "missing_field", "set_gains needs \"gains\"", "gains");
+    return {{"id", session->id()}, {"command", session->patchGains(request["gains"])}};
+  }
+  if (op == "set_disturbance") {
+    auto session = sessionOf(request);
+    if (!request.contains("disturbance"))
+      throw ApiError(400, "missing_field", "set_disturbance needs \"disturbance\" (an array of terms)", "disturbance");
+    return {{"id", session->id()}, {"command", session->patchDisturbance(request["disturbance"])}};
+  }
+  if (op == "pause" || op == "resume" || op == "stop") {
+    auto session = sessionOf(request);
+    json command = op == "pause" ? session->pause() : op == "stop" ? session->stop() : session->resume();
+    if (op == "resume") sessions_.wake(session);
+    return {{"id", session->id()}, {"state", engine::stateName(session->state())}, {"command", command}};
+  }
+  if (op == "delete") {
+    auto session = sessionOf(request);
+    session->unsubscribe(channel_->id());
+    subscribed_.erase(session->id());
+    sessions_.remove(session->id());
+    return {{"id", session->id()}, {"deleted", true}};
+  }
+  if (op == "subscribe") {
+    auto session = sessionOf(request);
+    const double hz = hzOf(request);
+    session->subscribe(channel_, hz);
+    subscribed_.insert(session->id());
+    return {{"session", session->id()}, {"subscribed", true}, {"hz", hz > 0.0 ? json(hz) : json(nullptr)}};
+  }
+  if (op == "unsubscribe") {
+    auto session = sessionOf(request);
+    session->unsubscribe(channel_->id());
+    subscribed_.erase(session->id());
+    return {{"session", session->id()}, {"subscribed", false}};
+  }
+  throw ApiError(400, "unknown_op", "unknown op '" + op + "' (expected one of " + kOps + ")", "op");
+}
+
+}  // namespace amsim::net

@@ -1,0 +1,403 @@
+// Follows the shape of Beast's advanced server example (listener, HTTP session, WebSocket
+// session, shared state; each connection on its own strand, kept alive by its handlers),
+// with the unbounded send queue replaced by engine::ClientChannel.
+#include "server/net/http_server.hpp"
+
+#include "server/engine/api_error.hpp"
+#include "server/net/control_protocol.hpp"
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+
+#include <algorithm>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+namespace amsim::net {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace asio = boost::asio;
+using tcp = asio::ip::tcp;
+
+namespace {
+
+class WsSession;
+
+// What every connection shares: configuration, the API, and the live WebSocket sessions
+// (so shutdown can close them).
+struct Shared {
+  Shared(const ServerConfig& c, Router& r, engine::SessionManager& s) : config(c), router(r), sessions(s) {}
+  const ServerConfig config;
+  Router& router;
+  engine::SessionManager& sessions;
+  std::mutex mutex;
+  std::map<const WsSession*, std::weak_ptr<WsSession>> websockets;
+  bool stopping = false;
+};
+
+HttpRequest toPlain(const http::request<http::string_body>& req) {
+  HttpRequest plain;
+  plain.method = std::string(req.method_string());
+  plain.target = std::string(req.target());
+  for (const auto& field : req) {
+    std::string name(field.name_string());
+    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+    plain.headers[name] = std::string(field.value());
+  }
+  plain.body = req.body();
+  return plain;
+}
+
+http::response<http::string_body> toBeast(const HttpResponse& r, unsigned version, bool keep_alive, bool head) {
+  http::response<http::string_body> res{static_cast<http::status>(r.status), version};
+  res.set(http::field::server, "amsim/0.1.0");
+  res.set(http::field::content_type, r.content_type);
+  for (const auto& [name, value] : r.headers) res.set(name, value);
+  res.keep_alive(keep_alive);
+  if (head) {
+    res.content_length(r.body.size());
+  } else {
+    res.body() = r.body;
+    res.prepare_payload();
+  }
+  return res;
+}
+
+// ---------------------------------------------------------------------------------------
+class WsSession : public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(tcp::socket&& socket, std::shared_ptr<Shared> shared, WsTarget target)
+      : ws_(std::move(socket)), shared_(std::move(shared)), target_(std::move(target)),
+        stall_timer_(ws_.get_executor()) {}
+
+  ~WsSession() {
+    if (channel_) channel_->close();
+    std::lock_guard lock(shared_->mutex);
+    shared_->websockets.erase(this);
+  }
+
+  void run(http::request<http::string_body> req) {
+    {
+      std::lock_guard lock(shared_->mutex);
+      shared_->websockets[this] = weak_from_this();
+    }
+    beast::get_lowest_layer(ws_).expires_never();
+    websocket::stream_base::timeout timeouts{};
+    timeouts.handshake_timeout = std::chrono::seconds(10);
+    timeouts.idle_timeout = shared_->config.stall_timeout;
+    timeouts.keep_alive_pings = true;
+    ws_.set_option(timeouts);
+    ws_.set_option(websocket::stream_base::decorator(
+        [](websocket::response_type& res) { res.set(http::field::server, "amsim/0.1.0"); }));
+    ws_.read_message_max(shared_->config.max_ws_message);
+    ws_.async_accept(req, beast::bind_front_handler(&WsSession::onAccept, shared_from_this()));
+  }
+
+  // Called by shutdown from any thread.
+  void close() {
+    asio::post(ws_.get_executor(), [self = shared_from_this()] {
+      if (self->closed_) return;
+      if (!self->writing_) {
+        self->ws_.async_close(websocket::close_code::going_away,
+                              [self](beast::error_code) { self->cleanup(); });
+      } else {
+        beast::error_code ec;
+        beast::get_lowest_layer(self->ws_).socket().close(ec);
+      }
+    });
+  }
+
+ private:
+  void onAccept(beast::error_code ec) {
+    if (ec) return cleanup();
+    std::weak_ptr<WsSession> weak = weak_from_this();
+    auto executor = ws_.get_executor();
+    channel_ = std::make_shared<engine::ClientChannel>(
+        shared_->config.client_queue, shared_->sessions.telemetry(), [weak, executor] {
+          asio::post(executor, [weak] {
+            if (auto self = weak.lock()) self->writeNext();
+          });
+        });
+    if (target_.kind == WsTarget::Kind::kControl) {
+      control_ = std::make_unique<ControlProtocol>(shared_->sessions, channel_);
+    } else {
+      try {
+        session_ = shared_->sessions.get(target_.session);
+        session_->subscribe(channel_, target_.hz);
+      } catch (const engine::ApiError& e) {
+        nlohmann::json err = engine::errorJson(e.code(), e.what(), e.path());
+        err["type"] = "error";
+        channel_->pushEvent(std::make_shared<const std::string>(err.dump()));
+      }
+    }
+    armStallTimer();
+    doRead();
+  }
+
+  void doRead() {
+    ws_.async_read(buffer_, beast::bind_front_handler(&WsSession::onRead, shared_from_this()));
+  }
+
+  void onRead(beast::error_code ec, std::size_t) {
+    if (ec) {
+      if (ec == websocket::error::message_too_big && channel_) {
+        // Say why before the socket goes (Beast has already sent a close frame).
+      }
+      return cleanup();
+    }
+    if (control_) {
+      const std::string reply = control_->handle(beast::buffers_to_string(buffer_.data()));
+      channel_->pushEvent(std::make_shared<const std::string>(reply));
+    }
+    buffer_.consume(buffer_.size());
+    doRead();
+  }
+
+  void writeNext() {
+    if (writing_ || closed_ || !channel_) return;
+    auto frame = channel_->pop();
+    if (!frame) return;
+    writing_ = std::move(*frame);
+    write_started_ = std::chrono::steady_clock::now();
+    ws_.text(true);
+    ws_.async_write(asio::buffer(*writing_),
+                    beast::bind_front_handler(&WsSession::onWrite, shared_from_this()));
+  }
+
+  void onWrite(beast::error_code ec, std::size_t) {
+    writing_.reset();
+    if (ec) return cleanup();
+    writeNext();
+  }
+
+  // A client whose socket accepts nothing for stall_timeout is disconnected; until then
+  // its queue drops old telemetry (ClientChannel) so nothing upstream waits.
+  void armStallTimer() {
+    stall_timer_.expires_after(std::chrono::milliseconds(250));
+    stall_timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec || self->closed_) return;
+      if (self->writing_ &&
+          std::chrono::steady_clock::now() - self->write_started_ > self->shared_->config.stall_timeout) {
+        beast::error_code ignored;
+        beast::get_lowest_layer(self->ws_).socket().close(ignored);
+        self->cleanup();
+        return;
+      }
+      self->armStallTimer();
+    });
+  }
+
+  void cleanup() {
+    if (closed_) return;
+    closed_ = true;
+    stall_timer_.cancel();
+    if (channel_) channel_->close();
+    if (session_) session_->unsubscribe(channel_->id());
+    control_.reset();
+    session_.reset();
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  beast::flat_buffer buffer_;
+  std::shared_ptr<Shared> shared_;
+  WsTarget target_;
+  std::shared_ptr<engine::ClientChannel> channel_;
+  std::unique_ptr<ControlProtocol> control_;
+  std::shared_ptr<engine::Session> session_;
+  engine::Frame writing_;
+  std::chrono::steady_clock::time_point write_started_;
+  asio::steady_timer stall_timer_;
+  bool closed_ = false;
+};
+
+// ---------------------------------------------------------------------------------------
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
+ public:
+  HttpSession(tcp::socket&& socket, std::shared_ptr<Shared> shared)
+      : stream_(std::move(socket)), shared_(std::move(shared)) {}
+
+  void run() {
+    asio::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::doRead, shared_from_this()));
+  }
+
+ private:
+  void doRead() {
+    parser_.emplace();
+    parser_->header_limit(16 * 1024);
+    parser_->body_limit(shared_->config.max_body);
+    stream_.expires_after(shared_->config.read_timeout);
+    http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::onRead, shared_from_this()));
+  }
+
+  void onRead(beast::error_code ec, std::size_t) {
+    if (ec == http::error::end_of_stream || ec == beast::error::timeout || ec == asio::error::operation_aborted)
+      return doClose();
+    if (ec == http::error::body_limit)
+      return sendClosing(errorResponse(413, "body_too_large",
+                                       "the request body exceeds " + std::to_string(shared_->config.max_body) + " bytes"));
+    if (ec == http::error::header_limit)
+      return sendClosing(errorResponse(431, "headers_too_large", "the request headers exceed 16 KiB"));
+    if (ec && ec.category() == http::make_error_code(http::error::bad_target).category())
+      return sendClosing(errorResponse(400, "bad_request", "malformed HTTP request: " + ec.message()));
+    if (ec) return doClose();
+
+    auto& req = parser_->get();
+    if (websocket::is_upgrade(req)) {
+      auto resolved = shared_->router.resolveUpgrade(toPlain(req));
+      if (auto* refused = std::get_if<HttpResponse>(&resolved)) return sendClosing(*refused);
+      {
+        std::lock_guard lock(shared_->mutex);
+        if (shared_->stopping) return doClose();
+      }
+      std::make_shared<WsSession>(stream_.release_socket(), shared_, std::get<WsTarget>(resolved))
+          ->run(parser_->release());
+      return;
+    }
+    const HttpResponse r = shared_->router.handle(toPlain(req));
+    send(toBeast(r, req.version(), req.keep_alive(), req.method() == http::verb::head));
+  }
+
+  void send(http::response<http::string_body> res) {
+    response_ = std::move(res);
+    stream_.expires_after(shared_->config.read_timeout);
+    http::async_write(stream_, response_,
+                      beast::bind_front_handler(&HttpSession::onWrite, shared_from_this(), response_.need_eof()));
+  }
+
+  // Answers a request that could not be (fully) read, then closes; the rest of what the
+  // client sends is drained first so it sees the answer instead of a reset connection.
+  void sendClosing(const HttpResponse& r) {
+    draining_ = true;
+    send(toBeast(r, 11, false, false));
+  }
+
+  void onWrite(bool close, beast::error_code ec, std::size_t) {
+    if (ec) return doClose();
+    if (close || draining_) {
+      beast::error_code ignored;
+      stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+      if (draining_) return drain();
+      return;
+    }
+    doRead();
+  }
+
+  void drain() {
+    drain_buffer_.resize(64 * 1024);
+    stream_.expires_after(std::chrono::seconds(2));
+    stream_.async_read_some(asio::buffer(drain_buffer_),
+                            [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+                              self->drained_ += n;
+                              if (ec || self->drained_ > 64 * self->shared_->config.max_body) return self->doClose();
+                              self->drain();
+                            });
+  }
+
+  void doClose() {
+    beast::error_code ignored;
+    stream_.socket().shutdown(tcp::socket::shutdown_both, ignored);
+    stream_.socket().close(ignored);
+  }
+
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  std::shared_ptr<Shared> shared_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  http::response<http::string_body> response_;
+  bool draining_ = false;
+  std::vector<char> drain_buffer_;
+  std::size_t drained_ = 0;
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+struct HttpServer::Impl {
+  Impl(const ServerConfig& config, Router& router, engine::SessionManager& sessions)
+      : shared(std::make_shared<Shared>(config, router, sessions)),
+        ioc(std::max(1, config.io_threads)),
+        acceptor(asio::make_strand(ioc)) {}
+
+  void doAccept() {
+    acceptor.async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
+      if (ec) {
+        if (ec == asio::error::operation_aborted || !acceptor.is_open()) return;
+      } else {
+        beast::error_code ignored;
+        socket.set_option(tcp::no_delay(true), ignored);
+        std::make_shared<HttpSession>(std::move(socket), shared)->run();
+      }
+      doAccept();
+    });
+  }
+
+  std::shared_ptr<Shared> shared;
+  asio::io_context ioc;
+  tcp::acceptor acceptor;
+  std::vector<std::thread> threads;
+  unsigned short port = 0;
+};
+
+HttpServer::HttpServer(const ServerConfig& config, Router& router, engine::SessionManager& sessions)
+    : impl_(std::make_unique<Impl>(config, router, sessions)) {}
+
+HttpServer::~HttpServer() { stop(); }
+
+void HttpServer::start() {
+  const ServerConfig& config = impl_->shared->config;
+  beast::error_code ec;
+  const auto address = asio::ip::make_address(config.host, ec);
+  if (ec) throw std::runtime_error("invalid listen address '" + config.host + "': " + ec.message());
+  const tcp::endpoint endpoint{address, config.port};
+  auto& acceptor = impl_->acceptor;
+  acceptor.open(endpoint.protocol(), ec);
+  if (!ec) acceptor.set_option(asio::socket_base::reuse_address(true), ec);
+  if (!ec) acceptor.bind(endpoint, ec);
+  if (!ec) acceptor.listen(asio::socket_base::max_listen_connections, ec);
+  if (ec)
+    throw std::runtime_error("cannot listen on " + config.host + ":" + std::to_string(config.port) + ": " + ec.message());
+  impl_->port = acceptor.local_endpoint().port();
+  impl_->doAccept();
+  for (int i = 0; i < std::max(1, config.io_threads); ++i)
+    impl_->threads.emplace_back([this] { impl_->ioc.run(); });
+}
+
+unsigned short HttpServer::port() const { return impl_->port; }
+
+void HttpServer::stop() {
+  if (impl_->threads.empty()) return;
+  std::vector<std::shared_ptr<WsSession>> open;
+  {
+    std::lock_guard lock(impl_->shared->mutex);
+    impl_->shared->stopping = true;
+    for (auto& [ptr, weak] : impl_->shared->websockets)
+      if (auto s = weak.lock()) open.push_back(std::move(s));
+  }
+  asio::post(impl_->acceptor.get_executor(), [this] {
+    beast::error_code ignored;
+    impl_->acceptor.close(ignored);
+  });
+  for (auto& s : open) s->close();
+  open.clear();
+  // Give close frames a moment to go out, then stop whatever is still pending.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  impl_->ioc.stop();
+  for (auto& t : impl_->threads)
+    if (t.joinable()) t.join();
+  impl_->threads.clear();
+}
+
+}  // namespace amsim::net

@@ -1,0 +1,187 @@
+#include "server/serve_command.hpp"
+
+#include "server/engine/session_manager.hpp"
+#include "server/net/http_server.hpp"
+#include "server/net/router.hpp"
+#include "server/net/static_files.hpp"
+
+#ifdef AMSIM_HAVE_DDS
+#include "server/dds/dds_bridge.hpp"
+#endif
+
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <pthread.h>
+#include <string>
+
+namespace amsim::server {
+
+namespace {
+
+struct ServeOptions {
+  std::string listen = "127.0.0.1:8080";
+  int workers = 0;
+  int io_threads = 2;
+  std::size_t max_sessions = 1000;
+  std::string web_root;
+  std::string token;
+  std::vector<std::string> allowed_origins;
+  std::size_t max_body = 1 << 20;
+  std::size_t max_message = 1 << 20;
+  double read_timeout = 30.0;
+  double stall_timeout = 10.0;
+  std::size_t client_queue = 256;
+  double max_duration = 0.0;
+  std::size_t history_samples = 10000;
+  double history_hz = 100.0;
+  double stream_hz = 30.0;
+  double dds_hz = 100.0;
+  double tick_ms = 1.0;
+  int dds_domain = 0;
+  std::string dds_profile;
+  bool no_dds = false;
+  bool dds_ros2 = false;
+};
+
+[[noreturn]] void failInput(const std::string& message) {
+  std::cerr << "amsim serve: " << message << "\n";
+  throw CLI::RuntimeError(2);
+}
+
+#ifdef AMSIM_HAVE_DDS
+// The DDS bridge seen through the engine's publisher interface.
+class DdsPublisher final : public engine::ExternalPublisher {
+ public:
+  explicit DdsPublisher(std::unique_ptr<dds::DdsBridge> bridge) : bridge_(std::move(bridge)) {}
+  bool publishSample(const std::string& id, std::uint64_t seq, const sim::Sample& s) override {
+    return bridge_->publishSample(id, seq, s);
+  }
+  bool publishEvent(const engine::SessionEventInfo& e) override {
+    return bridge_->publishEvent({e.session_id, e.seq, e.t, e.state, e.controller, e.message, e.metrics_json});
+  }
+  nlohmann::json counters(const std::string& id) const override {
+    const auto c = bridge_->counters(id);
+    return {{"state", c.state}, {"torque", c.torque}, {"events", c.events}, {"dropped", c.dropped}};
+  }
+  void forgetSession(const std::string& id) override { bridge_->forgetSession(id); }
+
+ private:
+  std::unique_ptr<dds::DdsBridge> bridge_;
+};
+#endif
+
+void serve(const ServeOptions& o) {
+  const auto colon = o.listen.rfind(':');
+  if (colon == std::string::npos) failInput("--listen must be HOST:PORT, got '" + o.listen + "'");
+  net::ServerConfig net_config;
+  net_config.host = o.listen.substr(0, colon);
+  if (net_config.host.size() > 2 && net_config.host.front() == '[') net_config.host = net_config.host.substr(1, net_config.host.size() - 2);
+  try {
+    const int port = std::stoi(o.listen.substr(colon + 1));
+    if (port < 0 || port > 65535) throw std::out_of_range("port");
+    net_config.port = static_cast<unsigned short>(port);
+  } catch (const std::exception&) {
+    failInput("--listen port must be 0-65535, got '" + o.listen.substr(colon + 1) + "'");
+  }
+  net_config.io_threads = o.io_threads;
+  net_config.max_body = o.max_body;
+  net_config.max_ws_message = o.max_message;
+  net_config.read_timeout = std::chrono::milliseconds(static_cast<long>(o.read_timeout * 1000));
+  net_config.stall_timeout = std::chrono::milliseconds(static_cast<long>(o.stall_timeout * 1000));
+  net_config.client_queue = o.client_queue;
+
+  engine::EngineConfig engine_config;
+  engine_config.max_sessions = o.max_sessions;
+  engine_config.defaults.stream_hz = o.stream_hz;
+  engine_config.defaults.dds_hz = o.dds_hz;
+  engine_config.defaults.history_hz = o.history_hz;
+  engine_config.defaults.max_duration = o.max_duration;
+  engine_config.limits.history_capacity = o.history_samples;
+  engine_config.limits.tick = o.tick_ms * 1e-3;
+  engine_config.pool.workers = o.workers;
+
+  // SIGINT/SIGTERM are taken by sigwait below; block them before any thread starts so
+  // every thread inherits the mask.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  std::unique_ptr<engine::ExternalPublisher> publisher;
+#ifdef AMSIM_HAVE_DDS
+  if (!o.no_dds) {
+    try {
+      auto bridge = dds::DdsBridge::create({o.dds_domain, o.dds_profile, o.dds_ros2});
+      if (!bridge->note().empty()) std::cerr << "amsim serve: DDS: " << bridge->note() << "\n";
+      publisher = std::make_unique<DdsPublisher>(std::move(bridge));
+    } catch (const std::exception& e) {
+      failInput(std::string("cannot start DDS (use --no-dds to run without it): ") + e.what());
+    }
+  }
+#else
+  if (!o.no_dds) std::cerr << "amsim serve: built without DDS; not publishing\n";
+#endif
+
+  {
+    engine::SessionManager sessions(engine_config, publisher.get());
+    net::StaticFiles files(o.web_root.empty() ? net::StaticFiles::defaultRoot() : std::filesystem::path(o.web_root));
+    net::Router router(sessions, {o.token, o.allowed_origins}, files);
+    net::HttpServer server(net_config, router, sessions);
+    try {
+      server.start();
+    } catch (const std::exception& e) {
+      failInput(e.what());
+    }
+    std::cout << "listening on " << net_config.host << ":" << server.port() << std::endl;
+    std::cerr << "amsim serve: dashboard from " << files.root().string() << "; "
+              << (o.token.empty() ? "no token" : "token required") << "; Ctrl-C stops\n";
+
+    int received = 0;
+    sigwait(&signals, &received);
+    std::cerr << "amsim serve: " << (received == SIGINT ? "SIGINT" : "SIGTERM") << ", shutting down\n";
+    sessions.shutdown();  // sessions stopped; subscribers get their final events
+    server.stop();        // close frames, sockets closed, I/O threads joined
+  }
+  publisher.reset();  // DDS torn down after the last session
+  std::cerr << "amsim serve: stopped\n";
+}
+
+}  // namespace
+
+void addServeCommand(CLI::App& app) {
+  auto o = std::make_shared<ServeOptions>();
+  CLI::App* cmd = app.add_subcommand("serve", "run the simulation server (HTTP JSON API, WebSocket, dashboard, DDS)");
+  cmd->add_option("--listen", o->listen, "HOST:PORT to bind (port 0 = any free port)")->capture_default_str();
+  cmd->add_option("--workers", o->workers, "simulation worker threads (0 = one per core)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--io-threads", o->io_threads, "network I/O threads")->check(CLI::Range(1, 64))->capture_default_str();
+  cmd->add_option("--max-sessions", o->max_sessions, "sessions kept at once (the oldest ended one is evicted)")
+      ->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd->add_option("--web-root", o->web_root, "directory of the dashboard (default: the repository's web/)");
+  cmd->add_option("--token", o->token, "require this token on every API and WebSocket request");
+  cmd->add_option("--allow-origin", o->allowed_origins, "extra Origin allowed to use the API (repeatable; * = any)");
+  cmd->add_option("--max-body", o->max_body, "bytes of an HTTP request body")->check(CLI::Range(1024, 1 << 30))->capture_default_str();
+  cmd->add_option("--max-message", o->max_message, "bytes of a WebSocket message")->check(CLI::Range(1024, 1 << 30))->capture_default_str();
+  cmd->add_option("--read-timeout", o->read_timeout, "s to receive a whole HTTP request")->check(CLI::Range(0.1, 3600.0))->capture_default_str();
+  cmd->add_option("--stall-timeout", o->stall_timeout, "s a WebSocket client may stop reading before it is disconnected")
+      ->check(CLI::Range(0.1, 3600.0))->capture_default_str();
+  cmd->add_option("--client-queue", o->client_queue, "telemetry frames queued per WebSocket client before the oldest are dropped")
+      ->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd->add_option("--max-duration", o->max_duration, "longest scenario duration in s (0 = no limit, open-ended runs allowed)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--history-samples", o->history_samples, "samples retained per session for GET /samples")
+      ->check(CLI::Range(0, 10000000))->capture_default_str();
+  cmd->add_option("--history-hz", o->history_hz, "default recorded samples per sim second")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--stream-hz", o->stream_hz, "default telemetry rate of a session")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--dds-hz", o->dds_hz, "default DDS sample rate of a session (0 = every step)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--tick-ms", o->tick_ms, "wall ms between a real-time session's batches (at least)")->check(CLI::Range(0.05, 1000.0))->capture_default_str();
+  cmd->add_option("--dds-domain", o->dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  cmd->add_option("--dds-profile", o->dds_profile, "Fast DDS XML profile file")->check(CLI::ExistingFile);
+  cmd->add_flag("--no-dds", o->no_dds, "do not publish on DDS");
+  cmd->add_flag("--dds-ros2", o->dds_ros2, "also publish the ROS 2 mirror topics (rt/amsim/...)");
+  cmd->callback([o] { serve(*o); });
+}
+
+}  // namespace amsim::server

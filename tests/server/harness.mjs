@@ -1,0 +1,156 @@
+// Starts a real `amsim serve` on an ephemeral 127.0.0.1 port and gives tests small
+// clients for it: fetch-based JSON calls and `ws` WebSocket helpers with bounded waits.
+import { spawn } from 'node:child_process';
+import { once } from 'node:events';
+import WebSocket from 'ws';
+
+export const AMSIM = process.env.AMSIM_BIN || new URL('../../build/amsim', import.meta.url).pathname;
+
+export async function startServer(extraArgs = []) {
+  const proc = spawn(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--no-dds', '--workers', '2', ...extraArgs], {
+    stdio: ['ignore', 'pipe', 'pipe'],
+  });
+  let stderr = '';
+  proc.stderr.on('data', (d) => { stderr += d; });
+  const port = await new Promise((resolve, reject) => {
+    let out = '';
+    const timer = setTimeout(() => reject(new Error(`server did not start in 10 s; stderr: ${stderr}`)), 10000);
+    proc.stdout.on('data', (d) => {
+      out += d;
+      const m = out.match(/listening on 127\.0\.0\.1:(\d+)/);
+      if (m) { clearTimeout(timer); resolve(Number(m[1])); }
+    });
+    proc.on('exit', (code) => { clearTimeout(timer); reject(new Error(`server exited with ${code}: ${stderr}`)); });
+  });
+  const base = `http://127.0.0.1:${port}`;
+  const server = {
+    proc, port, base,
+    get stderr() { return stderr; },
+    // Stops with SIGTERM and resolves to the exit code (null if it had to be killed).
+    async stop(signal = 'SIGTERM') {
+      if (proc.exitCode !== null) return proc.exitCode;
+      const exited = once(proc, 'exit');
+      proc.kill(signal);
+      const timer = setTimeout(() => proc.kill('SIGKILL'), 10000);
+      const [code] = await exited;
+      clearTimeout(timer);
+      return code;
+    },
+  };
+  return server;
+}
+
+// JSON request; resolves to {status, body, headers}. `body` may be an object (sent as
+// JSON) or a string (sent as is).
+export async function api(server, method, path, body, headers = {}) {
+  const init = { method, headers: { ...headers } };
+  if (body !== undefined) {
+    init.body = typeof body === 'string' ? body : JSON.stringify(body);
+    init.headers['content-type'] = 'application/json';
+  }
+  const res = await fetch(server.base + path, init);
+  const text = await res.text();
+  let parsed = text;
+  if ((res.headers.get('content-type') || '').startsWith('application/json')) parsed = JSON.parse(text);
+  return { status: res.status, body: parsed, headers: res.headers };
+}
+
+export async function createSession(server, spec) {
+  const r = await api(server, 'POST', '/api/sessions', spec);
+  if (r.status !== 201) throw new Error(`create failed: ${r.status} ${JSON.stringify(r.body)}`);
+  return r.body;
+}
+
+export async function waitFor(predicate, timeoutMs = 10000, what = 'condition') {
+  const start = Date.now();
+  for (;;) {
+    const v = await predicate();
+    if (v) return v;
+    if (Date.now() - start > timeoutMs) throw new Error(`timed out after ${timeoutMs} ms waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 20));
+  }
+}
+
+export async function waitForState(server, id, states, timeoutMs = 10000) {
+  const wanted = Array.isArray(states) ? states : [states];
+  return waitFor(async () => {
+    const r = await api(server, 'GET', `/api/sessions/${id}`);
+    return wanted.includes(r.body.state) ? r.body : null;
+  }, timeoutMs, `session ${id} to be ${wanted.join('|')}`);
+}
+
+// A WebSocket that records every parsed message; `next(pred)` waits for a matching one.
+export async function openSocket(server, path, options = {}) {
+  const ws = new WebSocket(`ws://127.0.0.1:${server.port}${path}`, options);
+  const messages = [];
+  const waiters = [];
+  ws.on('message', (data) => {
+    const msg = JSON.parse(data.toString());
+    msg._received = performance.now();
+    messages.push(msg);
+    for (const w of [...waiters]) {
+      if (w.pred(msg)) { waiters.splice(waiters.indexOf(w), 1); clearTimeout(w.timer); w.resolve(msg); }
+    }
+  });
+  await new Promise((resolve, reject) => {
+    ws.once('open', resolve);
+    ws.once('error', reject);
+    ws.once('unexpected-response', (req, res) => reject(Object.assign(new Error(`upgrade refused: ${res.statusCode}`), { statusCode: res.statusCode })));
+  });
+  let nextId = 1;
+  const sock = {
+    ws, messages,
+    next(pred, timeoutMs = 10000) {
+      const found = messages.find(pred);
+      if (found) { messages.splice(messages.indexOf(found), 1); return Promise.resolve(found); }
+      return new Promise((resolve, reject) => {
+        const w = { pred, resolve: (m) => { messages.splice(messages.indexOf(m), 1); resolve(m); } };
+        w.timer = setTimeout(() => { waiters.splice(waiters.indexOf(w), 1); reject(new Error('timed out waiting for a message')); }, timeoutMs);
+        waiters.push(w);
+      });
+    },
+    // /api/ws request: sends {op, id, ...} and resolves to the reply or error with that id.
+    request(op, fields = {}) {
+      const id = nextId++;
+      ws.send(JSON.stringify({ op, id, ...fields }));
+      return sock.next((m) => (m.type === 'reply' || m.type === 'error') && m.id === id);
+    },
+    close() { ws.close(); return once(ws, 'close'); },
+  };
+  return sock;
+}
+
+// Refused upgrades: resolves to the HTTP status the server answered with.
+export function upgradeStatus(server, path, options = {}) {
+  return new Promise((resolve, reject) => {
+    const ws = new WebSocket(`ws://127.0.0.1:${server.port}${path}`, options);
+    ws.on('unexpected-response', (req, res) => { resolve(res.statusCode); req.destroy(); });
+    ws.on('open', () => { ws.close(); resolve(101); });
+    ws.on('error', (e) => { if (!String(e.message).includes('Unexpected server response')) reject(e); });
+  });
+}
+
+export const paperShort = (overrides = {}) => ({ preset: 'paper', duration: 1.0, dt: 0.001, ...overrides });
+
+// A raw HTTP/1.1 exchange over a TCP socket (for targets fetch would normalize, bodies
+// fetch would refuse to send, and malformed requests). Resolves to {status, text}.
+import net from 'node:net';
+export function rawRequest(server, requestText, timeoutMs = 5000) {
+  return new Promise((resolve, reject) => {
+    const sock = net.connect(server.port, '127.0.0.1');
+    let data = '';
+    const timer = setTimeout(() => { sock.destroy(); reject(new Error('raw request timed out')); }, timeoutMs);
+    sock.on('connect', () => sock.write(requestText));
+    sock.on('data', (d) => {
+      data += d;
+      const m = data.match(/^HTTP\/1\.1 (\d+)/);
+      const end = data.indexOf('\r\n\r\n');
+      if (m && end >= 0) {
+        const len = Number((data.match(/content-length: *(\d+)/i) || [])[1] || 0);
+        if (data.length >= end + 4 + len) { clearTimeout(timer); sock.destroy(); resolve({ status: Number(m[1]), text: data.slice(end + 4) }); }
+      }
+    });
+    sock.on('error', (e) => { clearTimeout(timer); reject(e); });
+    sock.on('close', () => { clearTimeout(timer); const m = data.match(/^HTTP\/1\.1 (\d+)/); if (m) resolve({ status: Number(m[1]), text: data }); else reject(new Error('closed without a response')); });
+  });
+}

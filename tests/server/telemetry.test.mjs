@@ -1,0 +1,159 @@
+// Telemetry over /api/sessions/{id}/stream: frame shape, rate, live gain changes applied at
+// the reported time (and replayed from the command log), and slow clients.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { startServer, api, createSession, openSocket, waitFor, waitForState } from './harness.mjs';
+
+let server;
+before(async () => { server = await startServer(['--stall-timeout', '3', '--client-queue', '64']); });
+after(async () => { await server.stop(); });
+
+const scenario = { preset: 'paper', controller: { type: 'smc' }, dt: 0.001, duration: null };
+const samplesOf = (sock) => sock.messages.filter((m) => m.type === 'sample');
+
+test('frames carry the documented fields and arrive at the requested rate', async () => {
+  const s = await createSession(server, { scenario, stream_hz: 30 });
+  const sock = await openSocket(server, `/api/sessions/${s.id}/stream?hz=50`);
+  const first = await sock.next((m) => m.type === 'state');
+  assert.equal(first.state, 'running');
+  await waitFor(() => samplesOf(sock).length >= 40, 5000, '40 frames');
+  const frames = samplesOf(sock);
+  for (const k of ['xi', 'xi_dot', 'xi_ref', 'e', 'u', 'f_hat', 'f', 's']) {
+    assert.equal(frames[0][k].length, 8, k);
+  }
+  assert.equal(frames[0].c_hat.length, 3);
+  assert.equal(frames[0].session, s.id);
+  for (let i = 1; i < frames.length; i++) {
+    const dt = frames[i].t - frames[i - 1].t;
+    assert.ok(Math.abs(dt - 0.02) < 1e-9, `frame ${i}: t step ${dt}, expected 0.02`);
+  }
+  // Arrival rate follows the wall clock (rate 1): 40 frames at 50 Hz span about 0.8 s.
+  const span = (frames.at(-1)._received - frames[0]._received) / 1000;
+  const simSpan = frames.at(-1).t - frames[0].t;
+  assert.ok(Math.abs(span - simSpan) < 0.25, `wall ${span} s for ${simSpan} s of sim time`);
+  await sock.close();
+
+  // The session's default (stream_hz) applies without ?hz.
+  const dflt = await openSocket(server, `/api/sessions/${s.id}/stream`);
+  await waitFor(() => samplesOf(dflt).length >= 5, 5000, 'default-rate frames');
+  const d = samplesOf(dflt);
+  assert.ok(Math.abs(d[1].t - d[0].t - Math.round(1000 / 30) / 1000) < 1e-9);
+  await dflt.close();
+  await api(server, 'DELETE', `/api/sessions/${s.id}`);
+});
+
+test('a live gain change takes effect at the reported time, shows in telemetry, and replays', async () => {
+  const controllers = (await api(server, 'GET', '/api/controllers')).body;
+  const live = await createSession(server, { scenario, history_hz: 1000 });
+  const sock = await openSocket(server, `/api/sessions/${live.id}/stream?hz=1000`);
+  await waitFor(() => samplesOf(sock).some((f) => f.t >= 0.2), 5000, 'frames past 0.2 s');
+
+  const gains = live.gains;
+  const name = Object.keys(gains).find((g) => typeof gains[g] === 'number' && gains[g] > 0);
+  assert.ok(name, `a scalar gain in ${JSON.stringify(gains)} (${JSON.stringify(controllers).slice(0, 80)})`);
+  const patch = { [name]: gains[name] * 3 };
+  const r = await api(server, 'PATCH', `/api/sessions/${live.id}/gains`, patch);
+  assert.equal(r.status, 200, JSON.stringify(r.body));
+  const cmd = r.body.command;
+  assert.equal(cmd.kind, 'gains');
+  assert.equal(cmd.status, 'queued');
+  assert.ok(cmd.t > 0.2);
+  assert.equal(cmd.gains[name], gains[name] * 3);
+
+  const applied = await sock.next((m) => m.type === 'command' && m.command.seq === cmd.seq);
+  assert.equal(applied.command.status, 'applied');
+  assert.equal(applied.command.t, cmd.t, 'applied at the time the response announced');
+  assert.equal(applied.command.step, cmd.step);
+  await waitFor(() => samplesOf(sock).some((f) => f.t >= cmd.t + 0.1), 5000, 'frames after the change');
+  const now = (await api(server, 'GET', `/api/sessions/${live.id}`)).body;
+  assert.equal(now.gains[name], gains[name] * 3, 'GET shows the current gains');
+  await api(server, 'POST', `/api/sessions/${live.id}/stop`);
+  const frames = samplesOf(sock);
+
+  // The same scenario without the change: identical frames before cmd.t, different u from it on.
+  const ref = await createSession(server, { scenario: { ...scenario, duration: cmd.t + 0.1 }, mode: 'fast', history_hz: 1000 });
+  await waitForState(server, ref.id, 'finished');
+  const refSamples = (await api(server, 'GET', `/api/sessions/${ref.id}/samples`)).body.samples;
+  const refAt = new Map(refSamples.map((x) => [x.step, x]));
+  let before = 0;
+  let changedAt = null;
+  for (const f of frames) {
+    const other = refAt.get(f.step);
+    if (!other) continue;
+    if (f.t < cmd.t) {
+      assert.deepEqual(f.u, other.u, `u at t=${f.t} before the change`);
+      assert.deepEqual(f.xi, other.xi);
+      before++;
+    } else if (changedAt === null && JSON.stringify(f.u) !== JSON.stringify(other.u)) {
+      changedAt = f.t;
+    }
+  }
+  assert.ok(before > 100, `compared ${before} frames before the change`);
+  assert.equal(changedAt, cmd.t, 'u first differs exactly at the applied time');
+
+  // Scenario + command log replays to the same samples, the change included.
+  const log = (await api(server, 'GET', `/api/sessions/${live.id}/commands`)).body.commands;
+  const replay = await createSession(server, { scenario: { ...scenario, duration: cmd.t + 0.1 }, mode: 'fast', history_hz: 1000, replay: log });
+  await waitForState(server, replay.id, 'finished');
+  const replayed = (await api(server, 'GET', `/api/sessions/${replay.id}/samples`)).body.samples;
+  const liveAt = new Map(frames.map((f) => [f.step, f]));
+  let compared = 0;
+  for (const x of replayed) {
+    const f = liveAt.get(x.step);
+    if (!f) continue;
+    for (const k of ['xi', 'xi_dot', 'u', 'f_hat', 's', 'c_hat']) assert.deepEqual(x[k], f[k], `${k} at step ${x.step}`);
+    compared++;
+  }
+  assert.ok(compared > 150, `replay compared ${compared} samples`);
+  await sock.close();
+});
+
+test('a live disturbance change is applied and logged', async () => {
+  const s = await createSession(server, { scenario });
+  const sock = await openSocket(server, `/api/sessions/${s.id}/stream?hz=1000`);
+  await waitFor(() => samplesOf(sock).length > 20, 5000, 'frames');
+  const terms = [{ type: 'constant', amplitude: [0, 0, 2, 0, 0, 0, 0, 0] }];
+  const r = await api(server, 'PATCH', `/api/sessions/${s.id}/disturbance`, terms);
+  assert.equal(r.status, 200, JSON.stringify(r.body));
+  const applied = await sock.next((m) => m.type === 'command' && m.command.kind === 'disturbance');
+  await waitFor(() => samplesOf(sock).some((f) => f.t >= applied.command.t), 5000, 'frame at the change');
+  const at = samplesOf(sock).find((f) => f.t === applied.command.t);
+  assert.deepEqual(at.f, [0, 0, 2, 0, 0, 0, 0, 0], 'true disturbance in the frame at the applied time');
+  await sock.close();
+  await api(server, 'DELETE', `/api/sessions/${s.id}`);
+});
+
+test('a stalled client loses only its own frames, is told so, and is cut off; others keep full rate', async () => {
+  const s = await createSession(server, { scenario: { ...scenario, dt: 0.0001 } });
+  const healthy = await openSocket(server, `/api/sessions/${s.id}/stream?hz=1000`);
+  const slow = await openSocket(server, `/api/sessions/${s.id}/stream?hz=10000`);
+  const stalled = await openSocket(server, `/api/sessions/${s.id}/stream?hz=10000`);
+  let stalledClosed = false;
+  stalled.ws.on('close', () => { stalledClosed = true; });
+  slow.ws._socket.pause();
+  stalled.ws._socket.pause();
+  await new Promise((r) => setTimeout(r, 2000));
+  slow.ws._socket.resume();
+  const lost = await slow.next((m) => m.type === 'lost', 5000);
+  assert.ok(lost.lost > 0, 'the slow client is told how many frames it lost');
+
+  // The server cuts the stalled client off (it cannot see that while paused)...
+  await waitFor(async () => (await api(server, 'GET', '/api/stats')).body.clients <= 2, 8000, 'the server to drop the stalled client');
+  // ...and once it reads again it finds the connection closed.
+  stalled.ws._socket.resume();
+  await waitFor(() => stalledClosed, 5000, 'the stalled client to see the close');
+  const frames = samplesOf(healthy);
+  assert.ok(frames.length > 2500, `healthy client got ${frames.length} frames`);
+  for (let i = 1; i < frames.length; i++) {
+    assert.ok(Math.abs(frames[i].t - frames[i - 1].t - 0.001) < 1e-9, `healthy client gap at ${frames[i].t}`);
+  }
+  assert.ok(!healthy.messages.some((m) => m.type === 'lost'), 'the healthy client lost nothing');
+  // The session kept real time while its clients stalled.
+  const info = (await api(server, 'GET', `/api/sessions/${s.id}`)).body;
+  assert.ok(info.lateness.p99 < 0.05, `lateness p99 ${info.lateness.p99} s`);
+  const stats = (await api(server, 'GET', '/api/stats')).body;
+  assert.ok(stats.frames_dropped > 0);
+  await healthy.close();
+  await slow.close();
+  await api(server, 'DELETE', `/api/sessions/${s.id}`);
+});

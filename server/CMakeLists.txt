@@ -24,6 +24,10 @@ target_link_libraries(amsim_cli PUBLIC amsim_io CLI11::CLI11)
 add_executable(amsim main.cpp)
 target_link_libraries(amsim PRIVATE amsim_cli)
 
+# DDS publishing and `amsim dds-echo` (issue 4).
+add_subdirectory(dds)
+target_link_libraries(amsim PRIVATE amsim_dds)
+
 # The server (issue 3): the session engine, the pure API layer (router, /api/ws protocol,
 # static files), the Beast front (only net/http_server.cpp includes Beast) and `amsim serve`.
 find_package(Threads REQUIRED)

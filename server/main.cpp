@@ -2,6 +2,7 @@
 // Each subcommand registers itself with CLI11; a failing one throws CLI::RuntimeError with
 // its exit code after printing its own message.
 #include "server/cli/run_commands.hpp"
+#include "server/dds/echo_command.hpp"
 #include "server/serve_command.hpp"
 
 #include <CLI/CLI.hpp>
@@ -11,6 +12,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "amsim 0.1.0");
   amsim::cli::addRunCommands(app);
+  amsim::dds::addEchoCommand(app);
   amsim::server::addServeCommand(app);
   try {
     app.parse(argc, argv);

@@ -1,0 +1,325 @@
+#include "server/dds/dds_bridge.hpp"
+
+#include "server/dds/convert.hpp"
+#include "server/dds/qos.hpp"
+#include "server/dds/sample_queue.hpp"
+#include "server/dds/topics.hpp"
+
+#include "amsim_idl/amsimPubSubTypes.h"
+#include "amsim_idl/amsim_ros2PubSubTypes.h"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+namespace amsim::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+std::int64_t wallClockNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+eprosima::fastrtps::Time_t toDdsTime(std::int64_t ns) {
+  return eprosima::fastrtps::Time_t(static_cast<std::int32_t>(ns / 1'000'000'000),
+                                    static_cast<std::uint32_t>(ns % 1'000'000'000));
+}
+
+// The writer thread takes this many queued items per lock.
+constexpr std::size_t kBatchSize = 256;
+
+}  // namespace
+
+struct DdsBridge::Impl {
+  fdds::DomainParticipant* participant = nullptr;
+  fdds::Publisher* publisher = nullptr;
+  fdds::DataWriter* state_writer = nullptr;
+  fdds::DataWriter* torque_writer = nullptr;
+  fdds::DataWriter* session_writer = nullptr;
+  fdds::DataWriter* ros2_state_writer = nullptr;
+  fdds::DataWriter* ros2_torque_writer = nullptr;
+  fdds::DataWriter* ros2_session_writer = nullptr;
+  std::string note;
+
+  SampleQueue queue;
+  std::thread writer_thread;
+
+  mutable std::mutex counters_mutex;
+  std::unordered_map<std::string, Counters> counters;
+
+  // Reused by the writer thread only.
+  amsim::StateSample state;
+  amsim::TorqueSample torque;
+  amsim::SessionEvent event;
+  amsim::msg::dds_::StateSample_ ros2_state;
+  amsim::msg::dds_::TorqueSample_ ros2_torque;
+  amsim::msg::dds_::SessionEvent_ ros2_event;
+
+  explicit Impl(std::size_t capacity) : queue(capacity) {}
+
+  ~Impl() {
+    if (writer_thread.joinable()) {
+      queue.close();
+      writer_thread.join();
+    }
+    if (participant == nullptr) return;
+    // Give reliable readers a bounded chance to acknowledge the tail of every session.
+    for (fdds::DataWriter* writer : writers()) {
+      writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+    }
+    participant->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+  }
+
+  std::vector<fdds::DataWriter*> writers() const {
+    std::vector<fdds::DataWriter*> all;
+    for (fdds::DataWriter* w : {state_writer, torque_writer, session_writer, ros2_state_writer,
+                                ros2_torque_writer, ros2_session_writer}) {
+      if (w != nullptr) all.push_back(w);
+    }
+    return all;
+  }
+
+  fdds::DataWriter* makeWriter(fdds::TypeSupport type, const char* topic_name,
+                               const char* profile, const fdds::DataWriterQos& builtin) {
+    if (type.register_type(participant) != ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error(std::string("DDS: cannot register type ") + type.get_type_name());
+    }
+    fdds::Topic* topic =
+        participant->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (topic == nullptr) {
+      throw std::runtime_error(std::string("DDS: cannot create topic ") + topic_name);
+    }
+    fdds::DataWriterQos qos = builtin;
+    fdds::DataWriterQos from_profile;
+    if (publisher->get_datawriter_qos_from_profile(profile, from_profile) == ReturnCode_t::RETCODE_OK) {
+      qos = from_profile;
+    }
+    fdds::DataWriter* writer = publisher->create_datawriter(topic, qos);
+    if (writer == nullptr) {
+      throw std::runtime_error(std::string("DDS: cannot create the writer of ") + topic_name +
+                               " (inconsistent QoS in profile '" + profile + "'?)");
+    }
+    return writer;
+  }
+
+  void writeSample(const QueuedItem& item, Counters& delta) {
+    const auto stamp = toDdsTime(item.enqueued_ns);
+    fillState(state, item.session_id, item.seq, item.sample);
+    if (state_writer->write_w_timestamp(&state, fdds::HANDLE_NIL, stamp) == ReturnCode_t::RETCODE_OK) {
+      ++delta.state;
+    } else {
+      ++delta.dropped;
+    }
+    fillTorque(torque, item.session_id, item.seq, item.sample);
+    if (torque_writer->write_w_timestamp(&torque, fdds::HANDLE_NIL, stamp) == ReturnCode_t::RETCODE_OK) {
+      ++delta.torque;
+    } else {
+      ++delta.dropped;
+    }
+    if (ros2_state_writer != nullptr) {
+      fillState(ros2_state, item.session_id, item.seq, item.sample);
+      ros2_state_writer->write_w_timestamp(&ros2_state, fdds::HANDLE_NIL, stamp);
+      fillTorque(ros2_torque, item.session_id, item.seq, item.sample);
+      ros2_torque_writer->write_w_timestamp(&ros2_torque, fdds::HANDLE_NIL, stamp);
+    }
+  }
+
+  template <class EventType>
+  void fillEvent(EventType& out, const QueuedItem& item) {
+    out.session_id(item.session_id);
+    out.seq(item.seq);
+    out.t(item.event.t);
+    out.state(item.event.state);
+    out.controller(item.event.controller);
+    out.message(item.event.message);
+    out.metrics_json(item.event.metrics_json);
+  }
+
+  void writeEvent(const QueuedItem& item, Counters& delta) {
+    const auto stamp = toDdsTime(item.enqueued_ns);
+    fillEvent(event, item);
+    if (session_writer->write_w_timestamp(&event, fdds::HANDLE_NIL, stamp) == ReturnCode_t::RETCODE_OK) {
+      ++delta.events;
+    } else {
+      ++delta.dropped;
+    }
+    if (ros2_session_writer != nullptr) {
+      fillEvent(ros2_event, item);
+      ros2_session_writer->write_w_timestamp(&ros2_event, fdds::HANDLE_NIL, stamp);
+    }
+  }
+
+  void writerLoop() {
+    std::vector<QueuedItem> batch(kBatchSize);
+    std::vector<Counters> deltas(kBatchSize);
+    while (const std::size_t n = queue.popBatch(batch)) {
+      for (std::size_t i = 0; i < n; ++i) {
+        deltas[i] = Counters{};
+        if (batch[i].kind == QueuedItem::Kind::Sample) {
+          writeSample(batch[i], deltas[i]);
+        } else {
+          writeEvent(batch[i], deltas[i]);
+        }
+      }
+      {
+        std::lock_guard lock(counters_mutex);
+        for (std::size_t i = 0; i < n; ++i) {
+          Counters& c = counters[batch[i].session_id];
+          c.state += deltas[i].state;
+          c.torque += deltas[i].torque;
+          c.events += deltas[i].events;
+          c.dropped += deltas[i].dropped;
+        }
+      }
+      queue.markHandled(n);
+    }
+  }
+
+  void countDrop(const std::string& session_id) {
+    std::lock_guard lock(counters_mutex);
+    ++counters[session_id].dropped;
+  }
+};
+
+std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
+  if (options.domain < 0 || options.domain > 232) {
+    throw std::runtime_error("DDS: domain " + std::to_string(options.domain) +
+                             " is out of range (0..232)");
+  }
+  if (options.queue_capacity == 0) throw std::runtime_error("DDS: queue_capacity must be > 0");
+  auto impl = std::make_unique<Impl>(options.queue_capacity);
+
+  const auto participant_qos = participantQos(options.profile_file, "amsim", impl->note);
+  impl->participant = fdds::DomainParticipantFactory::get_instance()->create_participant(
+      static_cast<fdds::DomainId_t>(options.domain), participant_qos);
+  if (impl->participant == nullptr) {
+    throw std::runtime_error("DDS: cannot create a participant on domain " +
+                             std::to_string(options.domain));
+  }
+  impl->publisher = impl->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  if (impl->publisher == nullptr) throw std::runtime_error("DDS: cannot create the publisher");
+
+  impl->state_writer = impl->makeWriter(fdds::TypeSupport(new amsim::StateSamplePubSubType()),
+                                        kStateTopic, kStateWriterProfile, sampleWriterQos());
+  impl->torque_writer = impl->makeWriter(fdds::TypeSupport(new amsim::TorqueSamplePubSubType()),
+                                         kTorqueTopic, kTorqueWriterProfile, sampleWriterQos());
+  impl->session_writer =
+      impl->makeWriter(fdds::TypeSupport(new amsim::SessionEventPubSubType()), kSessionTopic,
+                       kSessionWriterProfile, sessionWriterQos());
+  if (options.ros2_mirror) {
+    namespace ros2 = amsim::msg::dds_;
+    impl->ros2_state_writer =
+        impl->makeWriter(fdds::TypeSupport(new ros2::StateSample_PubSubType()), kRos2StateTopic,
+                         kStateWriterProfile, sampleWriterQos());
+    impl->ros2_torque_writer =
+        impl->makeWriter(fdds::TypeSupport(new ros2::TorqueSample_PubSubType()),
+                         kRos2TorqueTopic, kTorqueWriterProfile, sampleWriterQos());
+    impl->ros2_session_writer =
+        impl->makeWriter(fdds::TypeSupport(new ros2::SessionEvent_PubSubType()),
+                         kRos2SessionTopic, kSessionWriterProfile, sessionWriterQos());
+  }
+  Impl* raw = impl.get();
+  impl->writer_thread = std::thread([raw] { raw->writerLoop(); });
+  return std::unique_ptr<DdsBridge>(new DdsBridge(std::move(impl)));
+}
+
+DdsBridge::DdsBridge(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+DdsBridge::~DdsBridge() = default;
+
+bool DdsBridge::publishSample(const std::string& session_id, std::uint64_t seq,
+                              const sim::Sample& s) {
+  const std::int64_t now = wallClockNs();
+  const bool queued = impl_->queue.push([&](QueuedItem& slot) {
+    slot.kind = QueuedItem::Kind::Sample;
+    slot.session_id.assign(session_id);
+    slot.seq = seq;
+    slot.enqueued_ns = now;
+    slot.sample = s;
+  });
+  if (!queued) impl_->countDrop(session_id);
+  return queued;
+}
+
+bool DdsBridge::publishEvent(const SessionEventInfo& event) {
+  const std::int64_t now = wallClockNs();
+  const bool queued = impl_->queue.push([&](QueuedItem& slot) {
+    slot.kind = QueuedItem::Kind::Event;
+    slot.session_id.assign(event.session_id);
+    slot.seq = event.seq;
+    slot.enqueued_ns = now;
+    slot.event = event;
+  });
+  if (!queued) impl_->countDrop(event.session_id);
+  return queued;
+}
+
+DdsBridge::Counters DdsBridge::counters(const std::string& session_id) const {
+  std::lock_guard lock(impl_->counters_mutex);
+  const auto found = impl_->counters.find(session_id);
+  return found == impl_->counters.end() ? Counters{} : found->second;
+}
+
+void DdsBridge::forgetSession(const std::string& session_id) {
+  // Let the writer thread finish what is queued for it first, so it is not re-counted.
+  impl_->queue.waitHandled(std::chrono::milliseconds(200));
+  {
+    std::lock_guard lock(impl_->counters_mutex);
+    impl_->counters.erase(session_id);
+  }
+  // Unregistering releases the instance's history; readers see it as not alive.
+  amsim::StateSample state_key;
+  state_key.session_id(session_id);
+  impl_->state_writer->unregister_instance(&state_key, fdds::HANDLE_NIL);
+  amsim::TorqueSample torque_key;
+  torque_key.session_id(session_id);
+  impl_->torque_writer->unregister_instance(&torque_key, fdds::HANDLE_NIL);
+  amsim::SessionEvent event_key;
+  event_key.session_id(session_id);
+  impl_->session_writer->unregister_instance(&event_key, fdds::HANDLE_NIL);
+}
+
+int DdsBridge::matchedStateReaders() const {
+  fdds::PublicationMatchedStatus status;
+  impl_->state_writer->get_publication_matched_status(status);
+  return status.current_count;
+}
+
+int DdsBridge::matchedSessionReaders() const {
+  fdds::PublicationMatchedStatus status;
+  impl_->session_writer->get_publication_matched_status(status);
+  return status.current_count;
+}
+
+bool DdsBridge::flush(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  if (!impl_->queue.waitHandled(timeout)) return false;
+  for (fdds::DataWriter* writer : impl_->writers()) {
+    const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return false;
+    const eprosima::fastrtps::Duration_t wait(static_cast<std::int32_t>(left.count() / 1'000'000'000),
+                                              static_cast<std::uint32_t>(left.count() % 1'000'000'000));
+    if (writer->wait_for_acknowledgments(wait) != ReturnCode_t::RETCODE_OK) return false;
+  }
+  return true;
+}
+
+const std::string& DdsBridge::note() const { return impl_->note; }
+
+}  // namespace amsim::dds

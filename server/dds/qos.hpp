@@ -1,0 +1,42 @@
+// Participant and endpoint QoS shared by the bridge (writers) and `amsim dds-echo` (readers).
+// Reliability, durability and history are always set explicitly: Fast DDS defaults differ
+// between writers (transient-local) and readers (best-effort), which silently breaks
+// delivery. An XML profile may override each of them by profile name (topics.hpp).
+#pragma once
+
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+
+#include <cstdint>
+#include <string>
+
+namespace amsim::dds {
+
+// Per-instance history depth of the sample topics: 0.2 s of a 10 kHz session that a reader
+// may fall behind before the oldest unacknowledged samples are overwritten.
+inline constexpr int kSampleHistoryDepth = 2000;
+// Last events per session kept for late joiners on amsim/session.
+inline constexpr int kSessionHistoryDepth = 8;
+// Below this much free /dev/shm the shared-memory transport is left out (it would SIGBUS).
+inline constexpr std::uint64_t kMinFreeShmBytes = 64ull << 20;
+
+// Loads `profile_file` (or, when empty, FASTRTPS_DEFAULT_PROFILES_FILE / the default file)
+// and returns the participant QoS: the file's default participant profile if it has one,
+// Fast DDS defaults otherwise, with the shared-memory transport dropped when /dev/shm has
+// less than kMinFreeShmBytes free. Throws std::runtime_error if the file cannot be loaded.
+// `note` receives a one-line explanation when the fallback was taken.
+eprosima::fastdds::dds::DomainParticipantQos participantQos(const std::string& profile_file,
+                                                            const std::string& name,
+                                                            std::string& note);
+
+// True when `dir` (normally /dev/shm) has at least `min_free` bytes available.
+bool hasFreeSpace(const char* dir, std::uint64_t min_free);
+
+// Built-in endpoint QoS (used when no XML profile of that name was loaded).
+eprosima::fastdds::dds::DataWriterQos sampleWriterQos();
+eprosima::fastdds::dds::DataWriterQos sessionWriterQos();
+eprosima::fastdds::dds::DataReaderQos sampleReaderQos();
+eprosima::fastdds::dds::DataReaderQos sessionReaderQos();
+
+}  // namespace amsim::dds

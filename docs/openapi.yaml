@@ -1,0 +1,440 @@
+openapi: 3.0.3
+info:
+  title: amsim server API
+  version: 0.1.0
+  description: |
+    Concurrent aerial-manipulator simulation sessions over HTTP JSON and WebSocket
+    (`amsim serve`). docs/api.md is the narrative reference; the WebSocket message shapes are
+    described there (OpenAPI 3 cannot describe them) and summarized under the two stream paths.
+servers:
+  - url: http://127.0.0.1:8080
+security:
+  - {}
+  - bearer: []
+  - tokenQuery: []
+components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: Required on every /api request when the server runs with --token.
+    tokenQuery:
+      type: apiKey
+      in: query
+      name: token
+  parameters:
+    SessionId:
+      name: id
+      in: path
+      required: true
+      schema: {type: string}
+  responses:
+    Error:
+      description: Client error ({"error":{"code","message","path"}})
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+  schemas:
+    Error:
+      type: object
+      required: [error]
+      properties:
+        error:
+          type: object
+          required: [code, message, path]
+          properties:
+            code: {type: string, example: out_of_range}
+            message: {type: string}
+            path: {type: string, description: 'dotted path of the offending field; empty for the whole request'}
+    PerCoordinate:
+      type: object
+      description: One value per generalized coordinate; null where undefined (NaN).
+      properties:
+        x: {type: number, nullable: true}
+        y: {type: number, nullable: true}
+        z: {type: number, nullable: true}
+        phi: {type: number, nullable: true}
+        theta: {type: number, nullable: true}
+        psi: {type: number, nullable: true}
+        q1: {type: number, nullable: true}
+        q2: {type: number, nullable: true}
+    Metrics:
+      type: object
+      description: Exactly the metric fields of `amsim run --json`.
+      properties:
+        rms: {$ref: '#/components/schemas/PerCoordinate'}
+        max_abs: {$ref: '#/components/schemas/PerCoordinate'}
+        final: {$ref: '#/components/schemas/PerCoordinate'}
+        settling_time: {$ref: '#/components/schemas/PerCoordinate'}
+        chattering: {$ref: '#/components/schemas/PerCoordinate'}
+        peak_u: {$ref: '#/components/schemas/PerCoordinate'}
+        integral_u_sq: {$ref: '#/components/schemas/PerCoordinate'}
+    Lateness:
+      type: object
+      nullable: true
+      description: Real-time sessions only (null in fast mode); seconds.
+      properties:
+        last: {type: number}
+        p50: {type: number}
+        p99: {type: number}
+        max: {type: number}
+        batches: {type: integer}
+    SessionState:
+      type: string
+      enum: [running, paused, finished, stopped, diverged, failed]
+    SessionSpec:
+      type: object
+      required: [scenario]
+      additionalProperties: false
+      properties:
+        scenario:
+          type: object
+          description: 'A scenario document (GET /api/schema), e.g. {"preset":"paper","controller":{"type":"smc"},"duration":2,"dt":0.001}; "duration": null runs until stopped.'
+        mode: {type: string, enum: [realtime, fast], default: realtime}
+        rate: {type: number, default: 1.0, exclusiveMinimum: true, minimum: 0, maximum: 1000}
+        stream_hz: {type: number, default: 30, exclusiveMinimum: true, minimum: 0, maximum: 100000}
+        dds_hz: {type: number, default: 100, minimum: 0, description: '0 = every step'}
+        history_hz: {type: number, default: 100, exclusiveMinimum: true, minimum: 0}
+        replay:
+          type: array
+          description: Command log entries (GET .../commands) applied at their recorded steps.
+          items: {$ref: '#/components/schemas/Command'}
+    SessionBrief:
+      type: object
+      required: [id, state, t, steps]
+      properties:
+        id: {type: string}
+        state: {$ref: '#/components/schemas/SessionState'}
+        reason: {type: string}
+        controller: {type: string, enum: [anftsmc, nftsmc, smc]}
+        scenario_name: {type: string}
+        mode: {type: string, enum: [realtime, fast]}
+        rate: {type: number}
+        t: {type: number, description: sim time (s)}
+        steps: {type: integer}
+        duration: {type: number, nullable: true}
+        lateness: {$ref: '#/components/schemas/Lateness'}
+        created_at: {type: number, description: Unix time (s)}
+    Session:
+      allOf:
+        - $ref: '#/components/schemas/SessionBrief'
+        - type: object
+          required: [metrics]
+          properties:
+            stream_hz: {type: number}
+            dds_hz: {type: number}
+            history_hz: {type: number}
+            dt: {type: number}
+            total_steps: {type: integer, nullable: true}
+            metrics: {$ref: '#/components/schemas/Metrics'}
+            gains: {type: object, additionalProperties: true}
+            disturbance: {type: array, items: {type: object}}
+            scenario: {type: object, description: the complete effective scenario}
+            subscribers: {type: integer}
+            commands: {type: integer}
+            history:
+              type: object
+              properties:
+                retained: {type: integer}
+                capacity: {type: integer}
+                every_steps: {type: integer}
+                recorded: {type: integer}
+            dds:
+              type: object
+              nullable: true
+              properties:
+                state: {type: integer}
+                torque: {type: integer}
+                events: {type: integer}
+                dropped: {type: integer}
+    Command:
+      type: object
+      required: [seq, kind, status, t, step]
+      properties:
+        seq: {type: integer}
+        kind: {type: string, enum: [gains, disturbance, pause, resume, stop]}
+        status: {type: string, enum: [queued, applied, discarded]}
+        requested_t: {type: number}
+        t: {type: number, description: sim time at which it takes (took) effect}
+        step: {type: integer}
+        patch: {type: object, description: 'gains only: the request'}
+        gains: {type: object, description: 'gains only: the complete resulting gains'}
+        disturbance: {type: array, items: {type: object}, description: 'disturbance only'}
+    CommandReply:
+      type: object
+      properties:
+        id: {type: string}
+        state: {$ref: '#/components/schemas/SessionState'}
+        command: {$ref: '#/components/schemas/Command'}
+    Sample:
+      type: object
+      description: A telemetry frame / recorded sample. Arrays in coordinate order x, y, z, phi, theta, psi, q1, q2.
+      properties:
+        type: {type: string, enum: [sample]}
+        session: {type: string}
+        step: {type: integer}
+        t: {type: number}
+        wall: {type: number}
+        xi: {type: array, items: {type: number}, minItems: 8, maxItems: 8}
+        xi_dot: {type: array, items: {type: number}, minItems: 8, maxItems: 8}
+        xi_ref: {type: array, items: {type: number}, minItems: 8, maxItems: 8}
+        e: {type: array, items: {type: number}, minItems: 8, maxItems: 8}
+        u: {type: array, items: {type: number}, minItems: 8, maxItems: 8}
+        f_hat: {type: array, items: {type: number}, minItems: 8, maxItems: 8}
+        f: {type: array, items: {type: number}, minItems: 8, maxItems: 8}
+        s: {type: array, items: {type: number}, minItems: 8, maxItems: 8}
+        c_hat: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+paths:
+  /api/health:
+    get:
+      summary: Liveness
+      responses:
+        '200':
+          description: ok
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  status: {type: string, enum: [ok]}
+                  version: {type: string}
+                  uptime: {type: number}
+                  sessions: {type: integer}
+  /api/presets:
+    get:
+      summary: Built-in scenarios
+      responses:
+        '200':
+          description: presets
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  presets:
+                    type: array
+                    items:
+                      type: object
+                      properties:
+                        name: {type: string}
+                        description: {type: string}
+                        scenario: {type: object}
+  /api/schema:
+    get:
+      summary: The scenario JSON Schema (draft 2020-12)
+      responses:
+        '200': {description: schema, content: {application/json: {schema: {type: object}}}}
+  /api/controllers:
+    get:
+      summary: Every controller's gain table (for forms)
+      responses:
+        '200': {description: gain tables, content: {application/json: {schema: {type: object}}}}
+  /api/stats:
+    get:
+      summary: Server-wide statistics
+      responses:
+        '200':
+          description: stats
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  sessions:
+                    type: object
+                    properties:
+                      total: {type: integer}
+                      by_state: {type: object, additionalProperties: {type: integer}}
+                  workers: {type: integer}
+                  steps_total: {type: integer}
+                  steps_per_second: {type: number}
+                  lateness:
+                    type: object
+                    properties:
+                      batches: {type: integer}
+                      p50: {type: number}
+                      p90: {type: number}
+                      p99: {type: number}
+                      max: {type: number}
+                  clients: {type: integer}
+                  subscriptions: {type: integer}
+                  frames_sent: {type: integer}
+                  frames_dropped: {type: integer}
+                  events_sent: {type: integer}
+  /api/sessions:
+    get:
+      summary: All sessions, in creation order
+      responses:
+        '200':
+          description: sessions
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  sessions: {type: array, items: {$ref: '#/components/schemas/SessionBrief'}}
+    post:
+      summary: Start a session
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/SessionSpec'}
+      responses:
+        '201':
+          description: created (Location header names it)
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '400': {$ref: '#/components/responses/Error'}
+        '413': {$ref: '#/components/responses/Error'}
+        '429': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    get:
+      summary: One session with its metrics so far
+      responses:
+        '200': {description: session, content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}}
+        '404': {$ref: '#/components/responses/Error'}
+    delete:
+      summary: Stop (if needed) and forget a session
+      responses:
+        '200':
+          description: deleted
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  id: {type: string}
+                  deleted: {type: boolean}
+        '404': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}/pause:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    post:
+      summary: Pause between two steps
+      responses:
+        '200': {description: paused, content: {application/json: {schema: {$ref: '#/components/schemas/CommandReply'}}}}
+        '404': {$ref: '#/components/responses/Error'}
+        '409': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}/resume:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    post:
+      summary: Resume a paused session
+      responses:
+        '200': {description: running, content: {application/json: {schema: {$ref: '#/components/schemas/CommandReply'}}}}
+        '404': {$ref: '#/components/responses/Error'}
+        '409': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}/stop:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    post:
+      summary: Stop (end) a session
+      responses:
+        '200': {description: stopped, content: {application/json: {schema: {$ref: '#/components/schemas/CommandReply'}}}}
+        '404': {$ref: '#/components/responses/Error'}
+        '409': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}/gains:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    patch:
+      summary: Change gains live (queued, applied at the returned command.t)
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {type: object, additionalProperties: true, example: {c: 15}}
+      responses:
+        '200': {description: queued, content: {application/json: {schema: {$ref: '#/components/schemas/CommandReply'}}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+        '409': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}/disturbance:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    patch:
+      summary: Replace the disturbance live (queued, applied at the returned command.t)
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              oneOf:
+                - type: array
+                  items: {type: object}
+                - type: object
+                  properties:
+                    disturbance: {type: array, items: {type: object}}
+      responses:
+        '200': {description: queued, content: {application/json: {schema: {$ref: '#/components/schemas/CommandReply'}}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+        '409': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}/commands:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    get:
+      summary: The command log with applied times
+      responses:
+        '200':
+          description: log
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  session: {type: string}
+                  commands: {type: array, items: {$ref: '#/components/schemas/Command'}}
+  /api/sessions/{id}/samples:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+      - {name: from, in: query, schema: {type: number}, description: 'earliest t (s)'}
+      - {name: to, in: query, schema: {type: number}, description: 'latest t (s)'}
+      - {name: every, in: query, schema: {type: integer, minimum: 1}, description: every Nth retained sample}
+      - {name: format, in: query, schema: {type: string, enum: [json, csv], default: json}}
+    get:
+      summary: Recorded samples (ring buffer of --history-samples per session, at history_hz)
+      responses:
+        '200':
+          description: samples
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  session: {type: string}
+                  retained: {type: integer}
+                  capacity: {type: integer}
+                  every_steps: {type: integer}
+                  count: {type: integer}
+                  samples: {type: array, items: {$ref: '#/components/schemas/Sample'}}
+            text/csv:
+              schema: {type: string}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}/stream:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+      - {name: hz, in: query, schema: {type: number}, description: "frame rate (default: the session's stream_hz)"}
+    get:
+      summary: WebSocket telemetry of one session
+      description: |
+        Upgrade to WebSocket. Server messages: {"type":"sample",...} frames (schema Sample),
+        events {"type":"state"|"command"|"deleted",...} (never dropped), and
+        {"type":"lost","lost":N}, the running count of frames this client lost. See docs/api.md.
+      responses:
+        '101': {description: switching protocols}
+        '401': {$ref: '#/components/responses/Error'}
+        '403': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+        '426': {$ref: '#/components/responses/Error'}
+  /api/ws:
+    get:
+      summary: WebSocket control socket
+      description: |
+        Upgrade to WebSocket. Requests {"op", "id", ...} with op in start, get, list, stats,
+        set_gains, set_disturbance, pause, resume, stop, delete, commands, subscribe,
+        unsubscribe; each answered by {"type":"reply","id","op","result"} or
+        {"type":"error","id","status","error":{...}}. Subscribed sessions' frames and events
+        arrive on the same socket. See docs/api.md.
+      responses:
+        '101': {description: switching protocols}
+        '401': {$ref: '#/components/responses/Error'}
+        '403': {$ref: '#/components/responses/Error'}
+        '426': {$ref: '#/components/responses/Error'}

@@ -139,7 +139,8 @@ test('compares the three controllers on one scenario', async () => {
   const { page, consoleWatch } = await openPage();
   await page.goto(`${server.base}/?compare`);
   await page.waitForSelector('#run-compare');
-  await page.fill('input[name=duration]', '1');
+  // Long enough for the chattering window (it starts at 1 s).
+  await page.fill('input[name=duration]', '2');
   await page.click('#run-compare');
   await page.waitForSelector('#compare-plots[data-ready=true]', { timeout: 30000 });
   const rows = await page.$$eval('#compare-table tbody tr', (trs) => trs.map((tr) => tr.textContent));
@@ -153,26 +154,42 @@ test('compares the three controllers on one scenario', async () => {
   // The table shows the server's own numbers.
   const first = await getJson(`${server.base}/api/sessions/${ids[0]}`);
   assert.equal(first.state, 'finished');
-  const cell = await page.$eval('#compare-table tbody tr td', (td) => td.textContent);
-  assert.ok(Math.abs(Number(cell) - first.metrics.rms.x) <= 1e-3 * Math.abs(first.metrics.rms.x) + 1e-12, `cell ${cell} vs ${first.metrics.rms.x}`);
+  const table = await page.$$eval('#compare-table tbody tr', (trs) => trs.map((tr) => [...tr.querySelectorAll('td')].map((td) => Number(td.textContent))));
+  const close = (shown, exact) => Math.abs(shown - exact) <= 1e-3 * Math.abs(exact) + 1e-12;
+  assert.ok(close(table[0][0], first.metrics.rms.x), `RMS x shown ${table[0][0]}, server ${first.metrics.rms.x}`);
+  assert.ok(close(table[3][0], first.metrics.chattering.x), `chattering x shown ${table[3][0]}, server ${first.metrics.chattering.x}`);
   await shot(page, 'compare');
   assert.deepEqual(consoleWatch.problems, []);
   await page.close();
 });
 
-test('says when the server goes away and reconnects when it is back', async () => {
-  const { page, consoleWatch } = await openPage();
-  await page.goto(`${server.base}/`);
-  await page.waitForFunction(() => /connected/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+test('says when the server goes away and recovers when it is back', async () => {
+  const list = await openPage();
+  const live = await openPage();
+  await list.page.goto(`${server.base}/`);
+  await list.page.waitForFunction(() => /connected/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+  await live.page.goto(`${server.base}/?session=${sessionId}`);
+  await live.page.waitForFunction(() => /stream: live/.test(document.querySelector('#connection').textContent), null, { timeout: 10000 });
+
   const address = server.address;
   await server.stop();
-  // While the server is down the browser logs failed fetches; that is the point here.
-  consoleWatch.allowStatus(0);
-  await page.waitForFunction(() => /offline/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
-  await shot(page, 'server-offline');
+  await list.page.waitForFunction(() => /offline/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+  await live.page.waitForFunction(() => /disconnected, retrying/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+  await shot(live.page, 'stream-disconnected');
+
   server = await startServer({ listen: address });
-  await page.waitForFunction(() => /server: connected/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
-  const problems = consoleWatch.problems.filter((p) => !/ERR_CONNECTION_REFUSED|Failed to fetch/.test(p));
-  assert.deepEqual(problems, []);
-  await page.close();
+  await list.page.waitForFunction(() => /server: connected/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+  // A restarted server has forgotten the session: the page says so instead of spinning.
+  // Within the reconnect backoff (at most 5 s) plus a request timeout.
+  await live.page.waitForFunction(() => /no longer exists/.test(document.querySelector('#connection').textContent), null, { timeout: 15000 })
+    .catch(async (e) => { throw new Error(`${e.message}; badge: ${await live.page.textContent('#connection')}; log: ${await live.page.textContent('#event-log')}`); });
+  await shot(live.page, 'session-gone');
+
+  // While the server was down the browser logged the refused connections; that is the
+  // point of this test, anything else is not.
+  const expected = /ERR_CONNECTION_REFUSED|Failed to fetch|WebSocket connection to .* failed|status of 404/;
+  assert.deepEqual(list.consoleWatch.problems.filter((p) => !expected.test(p)), []);
+  assert.deepEqual(live.consoleWatch.problems.filter((p) => !expected.test(p)), []);
+  await list.page.close();
+  await live.page.close();
 });

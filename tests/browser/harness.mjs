@@ -12,7 +12,7 @@ export const webRoot = path.join(repoRoot, 'web');
 const chromiumPath = process.env.AMSIM_CHROMIUM ?? '/usr/bin/chromium';
 
 export function amsimBinary() {
-  const candidates = [process.env.AMSIM_BIN, path.join(repoRoot, 'build/server/amsim'), path.join(repoRoot, 'build-server/server/amsim')].filter(Boolean);
+  const candidates = [process.env.AMSIM_BIN, path.join(repoRoot, 'build/amsim'), path.join(repoRoot, 'build-server/amsim'), path.join(repoRoot, 'build/server/amsim')].filter(Boolean);
   const found = candidates.find((p) => fs.existsSync(p));
   if (!found) throw new Error(`no amsim binary (set AMSIM_BIN); looked at ${candidates.join(', ')}`);
   return found;

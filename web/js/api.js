@@ -12,7 +12,8 @@ export class ApiError extends Error {
 
   // "path: message" as shown next to a form.
   describe() {
-    return this.path ? `${this.path}: ${this.message}` : this.message;
+    if (!this.path || this.message.startsWith(this.path)) return this.message;
+    return `${this.path}: ${this.message}`;
   }
 }
 
@@ -30,8 +31,10 @@ export function errorFromResponse(status, text) {
   return new ApiError(status, 'http_error', `HTTP ${status}${text ? `: ${text.slice(0, 200)}` : ''}`, '');
 }
 
-export async function request(method, url, body) {
-  const init = { method, headers: {} };
+// Every request gives up after `timeoutMs`: a server that accepted the connection but
+// never answers (shutting down, overloaded) must not hang a view or the reconnect loop.
+export async function request(method, url, body, timeoutMs = 10000) {
+  const init = { method, headers: {}, signal: AbortSignal.timeout(timeoutMs) };
   if (body !== undefined) {
     init.headers['Content-Type'] = 'application/json';
     init.body = JSON.stringify(body);
@@ -40,7 +43,8 @@ export async function request(method, url, body) {
   try {
     response = await fetch(url, init);
   } catch (e) {
-    throw new ApiError(0, 'network', `server unreachable (${e.message})`, '');
+    const reason = e.name === 'TimeoutError' ? `no answer within ${timeoutMs / 1000} s` : e.message;
+    throw new ApiError(0, 'network', `server unreachable (${reason})`, '');
   }
   const text = await response.text();
   if (!response.ok) throw errorFromResponse(response.status, text);
@@ -58,7 +62,7 @@ export const api = {
   presets: () => request('GET', '/api/presets'),
   controllers: () => request('GET', '/api/controllers'),
   sessions: () => request('GET', '/api/sessions'),
-  session: (id) => request('GET', session(id)),
+  session: (id, timeoutMs) => request('GET', session(id), undefined, timeoutMs),
   createSession: (body) => request('POST', '/api/sessions', body),
   deleteSession: (id) => request('DELETE', session(id)),
   control: (id, action) => request('POST', `${session(id)}/${action}`),

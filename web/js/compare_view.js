@@ -6,7 +6,7 @@ import { api } from './api.js';
 import { COORDINATES, COORDINATE_UNITS } from './channels.js';
 import { el } from './dom.js';
 import { samplesEvery } from './decimate.js';
-import { formatNumber, perCoordinate } from './format.js';
+import { formatNumber, formatTicks, perCoordinate } from './format.js';
 import { normaliseControllers } from './gains.js';
 import { disturbanceEditor, normalisePresets, presetSelect } from './forms.js';
 import { sampleList, samplesToColumns } from './samples.js';
@@ -110,7 +110,8 @@ async function showComparison(app, ids) {
 
   tableNode.replaceChildren(comparisonTable(sessions));
   const runs = await Promise.all(sessions.map(async (s) => {
-    const every = samplesEvery(s.steps ?? PLOT_POINTS, PLOT_POINTS);
+    // `every` counts retained samples, which the server may already keep thinned.
+    const every = samplesEvery(s.history?.retained ?? s.steps ?? PLOT_POINTS, PLOT_POINTS);
     const reply = await api.samples(s.id, { every, format: 'json' });
     return { session: s, columns: samplesToColumns(sampleList(reply), ['xi', 'xi_ref']) };
   }));
@@ -162,6 +163,8 @@ function overlayPlot(name, k, runs) {
       width: Math.max(300, node.clientWidth - 8),
       height: 220,
       scales: { x: { time: false } },
+      legend: { live: false },
+      axes: [{}, { size: 72, values: (u, splits) => formatTicks(splits) }],
       cursor: { sync: { key: 'amsim-compare' } },
       series,
     }, data, node);

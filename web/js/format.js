@@ -50,3 +50,13 @@ export function metricsTable(metrics) {
     cells: perCoordinate(metrics[key]).map((v) => formatNumber(v)),
   }));
 }
+
+// Axis tick labels with just enough decimals to tell neighbouring ticks apart (a nearly
+// constant z = 6 m must not read "6, 6, 6").
+export function formatTicks(splits) {
+  const step = splits.length > 1 ? Math.abs(splits[1] - splits[0]) : 0;
+  const magnitude = Math.max(...splits.map((v) => Math.abs(v)));
+  if (magnitude >= 1e5 || (magnitude > 0 && magnitude < 1e-4 && step < 1e-4)) return splits.map((v) => (v === 0 ? '0' : v.toExponential(2)));
+  const decimals = step > 0 ? Math.min(9, Math.max(0, Math.ceil(-Math.log10(step) - 1e-9))) : 0;
+  return splits.map((v) => v.toFixed(decimals));
+}

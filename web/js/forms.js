@@ -11,9 +11,13 @@ export function normalisePresets(response) {
   let body = response;
   if (body && !Array.isArray(body) && typeof body === 'object' && body.presets) body = body.presets;
   if (Array.isArray(body)) {
-    return body.map((p) => (typeof p === 'string' ? { name: p, description: '' } : { name: p.name, description: p.description ?? '', scenario: p.scenario }));
+    return body.map((p) => (typeof p === 'string' ? { name: p, description: '' } : withScenario({ name: p.name, description: p.description ?? '' }, p.scenario)));
   }
-  return Object.entries(body ?? {}).map(([name, p]) => ({ name, description: typeof p === 'string' ? p : p?.description ?? '', scenario: p?.scenario }));
+  return Object.entries(body ?? {}).map(([name, p]) => withScenario({ name, description: typeof p === 'string' ? p : p?.description ?? '' }, p?.scenario));
+}
+
+function withScenario(preset, scenario) {
+  return scenario ? { ...preset, scenario } : preset;
 }
 
 export function presetSelect(presets, selected = 'paper') {

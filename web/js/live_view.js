@@ -5,7 +5,8 @@ import { api } from './api.js';
 import { ColumnRing } from './ring_buffer.js';
 import { CHANNEL_COUNT, COORDINATES, TIME_CHANNEL } from './channels.js';
 import { el, setText, downloadBlob } from './dom.js';
-import { classifyMessage, storeSample } from './frames.js';
+import { classifyMessage, sampleProblem, storeSample } from './frames.js';
+import { sampleList } from './samples.js';
 import { formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
 import { normaliseControllers } from './gains.js';
 import { disturbanceEditor, gainFromErrorPath, gainsGrid } from './forms.js';
@@ -91,10 +92,10 @@ export async function renderLiveView(app, id, requestedHz) {
   const tuningNode = el('div', { id: 'tuning' });
   const sidebar = el('aside', {},
     el('section', { class: 'card' }, el('h3', {}, '3D view'), sceneNode),
-    el('section', { class: 'card' }, el('h3', {}, 'Metrics so far'), metricsNode),
     el('section', { class: 'card' }, el('h3', {}, 'Live tuning'), tuningNode),
     el('section', { class: 'card' }, el('h3', {}, 'Events'), logNode));
-  app.replaceChildren(header, el('div', { class: 'live-layout' }, plotCard, sidebar));
+  const main = el('div', {}, el('section', { class: 'card' }, el('h3', {}, 'Metrics so far'), metricsNode), plotCard);
+  app.replaceChildren(header, el('div', { class: 'live-layout' }, main, sidebar));
 
   function log(text) {
     logNode.prepend(el('div', {}, text));
@@ -178,7 +179,7 @@ export async function renderLiveView(app, id, requestedHz) {
     onStatus: (s, text) => showStatus(s, text),
     shouldReconnect: async () => {
       try {
-        const current = await api.session(id);
+        const current = await api.session(id, 3000);
         if (TERMINAL.has(current.state)) {
           showStatus('ok', `stream: ended (session ${current.state})`);
           return false;
@@ -194,6 +195,10 @@ export async function renderLiveView(app, id, requestedHz) {
       }
     },
   });
+  // What happened before the page opened (or while it was away): the newest minute of the
+  // server's retained history, thinned to the stream rate, then the live stream on top.
+  await backfill(ring, id, session, hz).catch((e) => log(`history unavailable: ${e.message}`));
+  plots.samplesArrived();
   stream.start();
 
   // Handles for the browser tests and for inspecting a run from the devtools console.
@@ -222,11 +227,14 @@ export async function renderLiveView(app, id, requestedHz) {
       if (session.metrics) metricsView.update(session.metrics);
       if (TERMINAL.has(state) && stream.stopped === false && !stream.socket) stream.stop();
     } catch (e) {
-      if (e.status === 404) setText(fields.state, 'gone');
+      if (e.status === 404) {
+        setText(fields.state, 'gone');
+        clearInterval(refreshTimer);
+      }
     }
   }
   refreshSession();
-  setInterval(refreshSession, 1000);
+  const refreshTimer = setInterval(refreshSession, 1000);
 
   async function exportSummary() {
     try {
@@ -235,6 +243,19 @@ export async function renderLiveView(app, id, requestedHz) {
     } catch (e) {
       log(`export failed: ${e.message}`);
     }
+  }
+}
+
+async function backfill(ring, id, session, hz) {
+  const everySteps = session.history?.every_steps;
+  const dt = session.dt;
+  if (!(everySteps > 0 && dt > 0 && session.t > 0)) return;
+  const historyHz = 1 / (everySteps * dt);
+  const every = Math.max(1, Math.round(historyHz / hz));
+  const from = Math.max(0, session.t - 60);
+  const reply = await api.samples(id, { from, every, format: 'json' });
+  for (const sample of sampleList(reply)) {
+    if (!sampleProblem(sample)) storeSample(ring, sample);
   }
 }
 

@@ -6,6 +6,7 @@
 import uPlot from 'uplot';
 import { COORDINATES, COORDINATE_UNITS, TIME_CHANNEL, channelOf } from './channels.js';
 import { decimateColumns } from './decimate.js';
+import { formatTicks } from './format.js';
 
 const COLORS = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf', '#8c564b', '#e377c2'];
 
@@ -116,7 +117,7 @@ export class LivePlots {
         { label: 't (s)' },
         ...definition.series.map((s) => ({ label: s.label, stroke: s.color, width: 1.25, dash: s.dash, points: { show: false } })),
       ],
-      axes: [{ size: 30 }, { size: 60 }],
+      axes: [{ size: 30 }, { size: 72, values: (u, splits) => formatTicks(splits) }],
       plugins: [markerPlugin(this.markers)],
       hooks: {
         // A drag selection zooms; zooming a live chart only makes sense frozen.

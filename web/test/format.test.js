@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { formatLateness, formatNumber, formatSimTime, metricsTable, perCoordinate } from '../js/format.js';
+import { formatLateness, formatNumber, formatSimTime, formatTicks, metricsTable, perCoordinate } from '../js/format.js';
 
 test('numbers get four significant digits without trailing zeros', () => {
   assert.equal(formatNumber(1.23456), '1.235');
@@ -42,4 +42,13 @@ test('metrics table keeps the known order and only the rows sent', () => {
   assert.deepEqual(rows[0].cells.slice(0, 3), ['0.001234', '0.5', '—']);
   assert.equal(rows[1].label, 'peak |u|');
   assert.deepEqual(metricsTable(null), []);
+});
+
+test('tick labels keep neighbouring ticks apart', () => {
+  assert.deepEqual(formatTicks([0, 0.5, 1]), ['0.0', '0.5', '1.0']);
+  assert.deepEqual(formatTicks([0, 2, 4]), ['0', '2', '4']);
+  assert.deepEqual(formatTicks([5.99998, 5.99999, 6]), ['5.99998', '5.99999', '6.00000']);
+  assert.deepEqual(formatTicks([0, 2e5, 4e5]), ['0', '2.00e+5', '4.00e+5']);
+  assert.deepEqual(formatTicks([1e-6, 2e-6]), ['1.00e-6', '2.00e-6']);
+  assert.deepEqual(formatTicks([3]), ['3']);
 });

@@ -61,4 +61,6 @@ test('presets in any container shape', () => {
   assert.deepEqual(normalisePresets(['paper']), [{ name: 'paper', description: '' }]);
   assert.deepEqual(normalisePresets({ presets: [{ name: 'paper', description: 'd' }] }), [{ name: 'paper', description: 'd' }]);
   assert.deepEqual(normalisePresets({ paper: 'the paper' }), [{ name: 'paper', description: 'the paper' }]);
+  const withScenario = normalisePresets({ presets: [{ name: 'paper', description: 'd', scenario: { duration: 10 } }] });
+  assert.equal(withScenario[0].scenario.duration, 10);
 });

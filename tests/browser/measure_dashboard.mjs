@@ -68,6 +68,8 @@ try {
   const result = {
     date: new Date().toISOString(),
     machine: `${os.cpus()[0].model}, ${os.cpus().length} cores, ${Math.round(os.totalmem() / 2 ** 30)} GiB`,
+    // Other work on the machine competes for the same cores; say how much there was.
+    load_average_1m: Math.round(os.loadavg()[0] * 100) / 100,
     chromium: browser.context.browser()?.version() ?? 'chromium',
     seconds,
     stream_hz: hz,

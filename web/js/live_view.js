@@ -205,9 +205,15 @@ export async function renderLiveView(app, id, requestedHz) {
   window.amsimLive = { ring, plots, vehicle, session: () => session, lostFrames: () => lostFrames };
 
   // Render loop: all drawing happens here, once per frame.
-  function frame() {
-    plots.render();
-    if (vehicle) vehicle.render();
+  let previousFrame = performance.now();
+  let frameCount = 0;
+  function frame(now) {
+    const interval = now - previousFrame;
+    previousFrame = now;
+    plots.render(interval);
+    // The 3D view at half the display rate: motion reads fine at 30 Hz and WebGL without a
+    // GPU (software rendering) is costly.
+    if (vehicle && (frameCount++ & 1) === 0) vehicle.render();
     const t = ring.last(TIME_CHANNEL);
     if (t !== undefined) setText(fields.t, formatSimTime(t));
     setText(fields.samples, String(ring.written));

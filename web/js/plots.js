@@ -79,6 +79,7 @@ export class LivePlots {
     this.maxPoints = options.maxPoints ?? 1500;
     this.paused = false;
     this.dirty = true;
+    this.panelsPerFrame = 4;
     this.markers = [];
     this.onPauseChange = options.onPauseChange ?? (() => {});
     this.panels = panelDefinitions().map((definition) => this.createPanel(container, definition));
@@ -124,7 +125,7 @@ export class LivePlots {
         setSelect: [(u) => { if (u.select.width > 0 && !this.paused) this.setPaused(true); }],
       },
     }, [[], ...definition.series.map(() => [])], node);
-    return { definition, node, chart, channels: [TIME_CHANNEL, ...definition.series.map((s) => s.channel)], scratch: [], stale: true, samples: 0 };
+    return { definition, node, chart, channels: [TIME_CHANNEL, ...definition.series.map((s) => s.channel)], scratch: [], stale: true, drawnAt: 0 };
   }
 
   resize() {
@@ -167,22 +168,38 @@ export class LivePlots {
     for (const panel of this.panels) panel.stale = true;
   }
 
-  // Called once per animation frame; cheap when nothing changed.
-  render() {
+  // Called once per animation frame with the time since the previous one; cheap when
+  // nothing changed. Redraws at most `panelsPerFrame` charts, oldest first, and adapts that
+  // number to how long frames take: on a slow machine every chart still updates, just less
+  // often, instead of the whole page dropping below the display's rate.
+  render(frameInterval = 16.7) {
     if (this.paused || this.ring.length === 0) return;
-    if (!this.dirty && ![...this.visible].some((p) => p.stale)) return;
+    this.adaptBudget(frameInterval);
+    if (this.dirty) {
+      for (const panel of this.visible) panel.stale = true;
+      this.dirty = false;
+    }
+    const due = [...this.visible].filter((p) => p.stale).sort((a, b) => a.drawnAt - b.drawnAt);
+    if (due.length === 0) return;
     const latest = this.ring.last(TIME_CHANNEL);
     const from = Number.isFinite(this.windowSeconds) ? this.ring.lowerBound(TIME_CHANNEL, latest - this.windowSeconds) : 0;
     const to = this.ring.length;
-    for (const panel of this.visible) {
-      if (!this.dirty && !panel.stale) continue;
+    const now = performance.now();
+    for (const panel of due.slice(0, this.panelsPerFrame)) {
       const columns = panel.channels.map((c) => this.ring.view(c, from, to));
-      panel.chart.setData(decimateColumns(columns, this.maxPoints, panel.scratch));
+      // About one point per pixel is all a line plot can show.
+      panel.chart.setData(decimateColumns(columns, Math.min(this.maxPoints, Math.max(200, panel.chart.width)), panel.scratch));
       panel.stale = false;
-      panel.samples = to - from;
+      panel.drawnAt = now;
     }
     for (const panel of this.panels) if (!this.visible.has(panel)) panel.stale = true;
-    this.dirty = false;
+  }
+
+  adaptBudget(frameInterval) {
+    // Smoothed frame time; above ~1.2 display frames, draw fewer charts per frame.
+    this.frameEstimate = 0.9 * (this.frameEstimate ?? 16.7) + 0.1 * Math.min(frameInterval, 100);
+    if (this.frameEstimate > 20) this.panelsPerFrame = Math.max(1, this.panelsPerFrame - 1);
+    else if (this.frameEstimate < 17.5) this.panelsPerFrame = Math.min(this.panels.length, this.panelsPerFrame + 1);
   }
 
   // Paused: the whole buffer, shown over the current window, ready to zoom.

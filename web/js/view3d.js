@@ -68,7 +68,9 @@ export class VehicleView {
     const linkShape = new THREE.CylinderGeometry(0.015, 0.015, 1, 12);
     this.links = [new THREE.Mesh(linkShape, linkMaterial), new THREE.Mesh(linkShape, new THREE.MeshStandardMaterial({ color: 0xff7f0e }))];
     for (const link of this.links) this.scene.add(link);
-    this.reference = new THREE.Mesh(new THREE.SphereGeometry(0.05, 16, 12), new THREE.MeshStandardMaterial({ color: 0x2ca02c, transparent: true, opacity: 0.7 }));
+    // Drawn over everything: when tracking is good the reference sits inside the body.
+    this.reference = new THREE.Mesh(new THREE.SphereGeometry(0.06, 16, 12), new THREE.MeshBasicMaterial({ color: 0x2ca02c, transparent: true, opacity: 0.6, depthTest: false }));
+    this.reference.renderOrder = 1;
     this.scene.add(this.reference);
 
     this.trailPositions = new Float32Array(TRAIL_POINTS * 3);

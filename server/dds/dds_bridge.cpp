@@ -15,10 +15,12 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <cstdio>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 namespace amsim::dds {
@@ -54,6 +56,7 @@ struct DdsBridge::Impl {
   fdds::DataWriter* ros2_torque_writer = nullptr;
   fdds::DataWriter* ros2_session_writer = nullptr;
   std::string note;
+  std::unordered_set<const fdds::DataWriter*> reported_failures;  // writer thread only
 
   SampleQueue queue;
   std::thread writer_thread;
@@ -117,25 +120,37 @@ struct DdsBridge::Impl {
     return writer;
   }
 
+  // Writes one sample; the first failure of each writer is reported once on stderr (a
+  // failing write means a QoS or resource-limit problem, not a transient condition).
+  bool write(fdds::DataWriter* writer, void* data, const eprosima::fastrtps::Time_t& stamp) {
+    const ReturnCode_t code = writer->write_w_timestamp(data, fdds::HANDLE_NIL, stamp);
+    if (code == ReturnCode_t::RETCODE_OK) return true;
+    if (reported_failures.insert(writer).second) {
+      std::fprintf(stderr, "DDS: write on %s failed (return code %d); counting drops\n",
+                   writer->get_topic()->get_name().c_str(), static_cast<int>(code()));
+    }
+    return false;
+  }
+
   void writeSample(const QueuedItem& item, Counters& delta) {
     const auto stamp = toDdsTime(item.enqueued_ns);
     fillState(state, item.session_id, item.seq, item.sample);
-    if (state_writer->write_w_timestamp(&state, fdds::HANDLE_NIL, stamp) == ReturnCode_t::RETCODE_OK) {
+    if (write(state_writer, &state, stamp)) {
       ++delta.state;
     } else {
       ++delta.dropped;
     }
     fillTorque(torque, item.session_id, item.seq, item.sample);
-    if (torque_writer->write_w_timestamp(&torque, fdds::HANDLE_NIL, stamp) == ReturnCode_t::RETCODE_OK) {
+    if (write(torque_writer, &torque, stamp)) {
       ++delta.torque;
     } else {
       ++delta.dropped;
     }
     if (ros2_state_writer != nullptr) {
       fillState(ros2_state, item.session_id, item.seq, item.sample);
-      ros2_state_writer->write_w_timestamp(&ros2_state, fdds::HANDLE_NIL, stamp);
+      write(ros2_state_writer, &ros2_state, stamp);
       fillTorque(ros2_torque, item.session_id, item.seq, item.sample);
-      ros2_torque_writer->write_w_timestamp(&ros2_torque, fdds::HANDLE_NIL, stamp);
+      write(ros2_torque_writer, &ros2_torque, stamp);
     }
   }
 
@@ -153,14 +168,14 @@ struct DdsBridge::Impl {
   void writeEvent(const QueuedItem& item, Counters& delta) {
     const auto stamp = toDdsTime(item.enqueued_ns);
     fillEvent(event, item);
-    if (session_writer->write_w_timestamp(&event, fdds::HANDLE_NIL, stamp) == ReturnCode_t::RETCODE_OK) {
+    if (write(session_writer, &event, stamp)) {
       ++delta.events;
     } else {
       ++delta.dropped;
     }
     if (ros2_session_writer != nullptr) {
       fillEvent(ros2_event, item);
-      ros2_session_writer->write_w_timestamp(&ros2_event, fdds::HANDLE_NIL, stamp);
+      write(ros2_session_writer, &ros2_event, stamp);
     }
   }
 

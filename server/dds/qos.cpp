@@ -34,8 +34,11 @@ bool isSharedMemory(const std::shared_ptr<eprosima::fastdds::rtps::TransportDesc
   return dynamic_cast<const eprosima::fastdds::rtps::SharedMemTransportDescriptor*>(d.get()) != nullptr;
 }
 
-void unlimitedInstances(fdds::ResourceLimitsQosPolicy& limits, int depth) {
-  limits.max_instances = fdds::LENGTH_UNLIMITED;
+// Fast DDS 2.9 sizes a keyed KEEP_LAST history as depth * max_instances, so max_instances
+// must be a positive bound (LENGTH_UNLIMITED makes every write time out). The pool grows on
+// demand from allocated_samples; this is a ceiling, not an allocation.
+void perSessionLimits(fdds::ResourceLimitsQosPolicy& limits, int depth) {
+  limits.max_instances = kMaxSessionInstances;
   limits.max_samples = fdds::LENGTH_UNLIMITED;
   limits.max_samples_per_instance = depth;
 }
@@ -91,7 +94,7 @@ fdds::DataWriterQos sampleWriterQos() {
   qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   qos.history().depth = kSampleHistoryDepth;
-  unlimitedInstances(qos.resource_limits(), kSampleHistoryDepth);
+  perSessionLimits(qos.resource_limits(), kSampleHistoryDepth);
   // Frequent heartbeats let a reader that missed a packet recover within a few ms worth of
   // samples instead of the 3 s default.
   qos.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 50'000'000);
@@ -106,7 +109,7 @@ fdds::DataWriterQos sessionWriterQos() {
   qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   qos.history().depth = kSessionHistoryDepth;
-  unlimitedInstances(qos.resource_limits(), kSessionHistoryDepth);
+  perSessionLimits(qos.resource_limits(), kSessionHistoryDepth);
   qos.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 100'000'000);
   return qos;
 }
@@ -117,7 +120,7 @@ fdds::DataReaderQos sampleReaderQos() {
   qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   qos.history().depth = kSampleHistoryDepth;
-  unlimitedInstances(qos.resource_limits(), kSampleHistoryDepth);
+  perSessionLimits(qos.resource_limits(), kSampleHistoryDepth);
   return qos;
 }
 
@@ -127,7 +130,7 @@ fdds::DataReaderQos sessionReaderQos() {
   qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   qos.history().depth = kSessionHistoryDepth;
-  unlimitedInstances(qos.resource_limits(), kSessionHistoryDepth);
+  perSessionLimits(qos.resource_limits(), kSessionHistoryDepth);
   return qos;
 }
 

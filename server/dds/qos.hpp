@@ -18,6 +18,9 @@ namespace amsim::dds {
 inline constexpr int kSampleHistoryDepth = 2000;
 // Last events per session kept for late joiners on amsim/session.
 inline constexpr int kSessionHistoryDepth = 8;
+// Sessions (DDS instances) a writer or reader keeps history for at once; DdsBridge::
+// forgetSession releases one.
+inline constexpr int kMaxSessionInstances = 4096;
 // Below this much free /dev/shm the shared-memory transport is left out (it would SIGBUS).
 inline constexpr std::uint64_t kMinFreeShmBytes = 64ull << 20;
 

@@ -23,4 +23,16 @@ amsim_unit_test(test_integrator)
 amsim_unit_test(test_metrics)
 amsim_unit_test(test_simulation)
 add_subdirectory(server)
+
+# The scenario JSON format and the CLI's model command (real binary) against MuJoCo.
+amsim_unit_test(test_scenario_json)
+target_link_libraries(test_scenario_json PRIVATE amsim_io)
+amsim_unit_test(test_model_cli)
+target_link_libraries(test_model_cli PRIVATE amsim_io)
+target_compile_definitions(test_model_cli PRIVATE AMSIM_BINARY="$<TARGET_FILE:amsim>")
+add_dependencies(test_model_cli amsim)
+
+# The CLI end to end (python3 unittest driving build/amsim).
+add_test(NAME cli COMMAND python3 -m unittest -v test_cli WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+set_tests_properties(cli PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 300)
 add_subdirectory(browser)

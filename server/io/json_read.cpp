@@ -57,7 +57,7 @@ void requireObject(const Json& value, const std::string& path) {
               "invalid_type");
 }
 
-std::string closestName(std::string_view key, std::initializer_list<std::string_view> candidates) {
+std::string closestName(std::string_view key, const std::vector<std::string_view>& candidates) {
   std::string best;
   std::size_t best_distance = 3;  // at most two edits count as a typo
   for (std::string_view c : candidates) {
@@ -72,7 +72,7 @@ void rejectUnknownKeys(const Json& object, const std::string& path,
   for (const auto& [key, value] : object.items()) {
     if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
     std::string message = "unknown field '" + key + "'";
-    const std::string guess = closestName(key, allowed);
+    const std::string guess = closestName(key, std::vector<std::string_view>(allowed));
     if (!guess.empty()) message += " (did you mean '" + guess + "'?)";
     std::string list;
     for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);

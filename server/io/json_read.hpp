@@ -10,6 +10,7 @@
 #include <initializer_list>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace amsim::io {
 
@@ -31,7 +32,7 @@ void rejectUnknownKeys(const Json& object, const std::string& path,
                        std::initializer_list<std::string_view> allowed);
 
 // The closest of `candidates` to `key` within a small edit distance, or "".
-std::string closestName(std::string_view key, std::initializer_list<std::string_view> candidates);
+std::string closestName(std::string_view key, const std::vector<std::string_view>& candidates);
 
 double readNumber(const Json& value, const std::string& path);
 bool readBool(const Json& value, const std::string& path);

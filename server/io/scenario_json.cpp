@@ -40,11 +40,13 @@ typename Law::Gains patchGains(typename Law::Gains gains, const Json& patch, con
       return nullptr;
     }();
     if (!field) {
-      std::string names, guess;
-      std::size_t count = 0;
-      for (const auto& f : table) names += (count++ ? ", " : "") + std::string(f.name);
-      for (const auto& f : table)
-        if (guess.empty() && !closestName(key, {f.name}).empty()) guess = std::string(f.name);
+      std::string names;
+      std::vector<std::string_view> candidates;
+      for (const auto& f : table) {
+        names += (candidates.empty() ? "" : ", ") + std::string(f.name);
+        candidates.push_back(f.name);
+      }
+      const std::string guess = closestName(key, candidates);
       std::string message = "unknown gain '" + key + "'";
       if (!guess.empty()) message += " (did you mean '" + guess + "'?)";
       failField(joinPath(path, key), message + "; this controller's gains are: " + names, "unknown_field");

@@ -1,0 +1,265 @@
+// The scenario JSON format: presets, overrides, canonical round trip, every kind of bad
+// field rejected with its path, the schema in step with the code, and the CSV format.
+#include "server/io/result_json.hpp"
+#include "server/io/scenario_json.hpp"
+#include "sim/runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <functional>
+#include <sstream>
+
+namespace amsim::io {
+namespace {
+
+TEST(ScenarioJson, EveryPresetRoundTripsThroughItsCanonicalForm) {
+  for (const std::string& name : presetNames()) {
+    const sim::Scenario s = presetScenario(name);
+    const Json canonical = scenarioToJson(s);
+    const sim::Scenario back = scenarioFromJson(canonical);
+    EXPECT_EQ(scenarioToJson(back), canonical) << name;
+    EXPECT_EQ(scenarioToJson(scenarioFromJson({{"preset", name}})), canonical) << name;
+  }
+}
+
+TEST(ScenarioJson, PaperPresetIsTheModelDocumentsScenario) {
+  const sim::Scenario s = scenarioFromJson({{"preset", "paper"}});
+  EXPECT_EQ(s.controllerType(), ControllerType::kAnftsmc);
+  const auto& g = std::get<AnftsmcGains>(s.controller.gains);
+  EXPECT_EQ(g.a[0], 5.0);
+  EXPECT_EQ(g.b[0], 15.0);
+  EXPECT_EQ(s.model.links[1].length, 0.015);
+  EXPECT_EQ(s.dt, 1e-4);
+  EXPECT_EQ(s.duration, 10.0);
+  EXPECT_TRUE(s.controller.observer.enabled);
+  EXPECT_EQ(std::get<AnftsmcGains>(presetScenario("paper-printed").controller.gains).a[0], 15.0);
+  EXPECT_EQ(presetScenario("paper-l015").model.links[0].length, 0.15);
+}
+
+TEST(ScenarioJson, ChangingTheControllerTypeStartsFromThatLawsDefaults) {
+  const sim::Scenario s = scenarioFromJson(Json::parse(R"({"preset": "paper-printed", "controller": {"type": "smc"}})"));
+  EXPECT_EQ(s.controllerType(), ControllerType::kSmc);
+  EXPECT_EQ(std::get<SmcGains>(s.controller.gains).c[0], 10.0);
+  EXPECT_FALSE(s.controller.observer.enabled);  // the paper's baselines have no observer
+  const sim::Scenario t = scenarioFromJson(Json::parse(
+      R"({"controller": {"type": "nftsmc", "gains": {"mu2": [1, 2, 3, 4, 5, 6, 7, 8]}, "observer": {"enabled": true}}})"));
+  EXPECT_EQ(std::get<NftsmcGains>(t.controller.gains).mu2[7], 8.0);
+  EXPECT_TRUE(t.controller.observer.enabled);
+}
+
+TEST(ScenarioJson, OverridesMergeOntoThePreset) {
+  const sim::Scenario s = scenarioFromJson(Json::parse(R"({
+      "duration": 2, "dt": 0.0002,
+      "model": {"links": {"1": {"length": 0.15}}, "base": {"inertia": {"z": 3.0}}},
+      "reference": {"z": 3, "x": {"amplitude": 2}, "q1": {"type": "step", "final": 1, "time": 0.5}},
+      "initial": {"xi": {"q2": 0.1}},
+      "controller": {"gains": {"k": 60, "alpha": {"q2": 30}}},
+      "disturbance": [{"type": "gust", "amplitude": 0.5, "seed": 7}]})"));
+  EXPECT_EQ(s.duration, 2.0);
+  EXPECT_EQ(s.model.links[1].length, 0.15);
+  EXPECT_EQ(s.model.links[0].length, 0.015);
+  EXPECT_EQ(s.model.base_inertia.z(), 3.0);
+  EXPECT_EQ(s.model.base_inertia.x(), 1.24);
+  EXPECT_EQ(s.reference.terms[2].kind, sim::ReferenceTerm::Kind::kConstant);
+  EXPECT_EQ(s.reference.terms[2].value, 3.0);
+  EXPECT_EQ(s.reference.terms[0].amplitude, 2.0);
+  EXPECT_GT(s.reference.terms[0].omega, 1.5);  // the rest of x's sinusoid stays
+  EXPECT_EQ(s.reference.terms[6].kind, sim::ReferenceTerm::Kind::kStep);
+  EXPECT_EQ(s.reference.terms[6].final_value, 1.0);
+  EXPECT_EQ(s.xi0[7], 0.1);
+  const auto& g = std::get<AnftsmcGains>(s.controller.gains);
+  EXPECT_EQ(g.k[3], 60.0);
+  EXPECT_EQ(g.alpha[7], 30.0);
+  EXPECT_EQ(g.alpha[0], 20.0);
+  ASSERT_EQ(s.disturbance.count, 1);
+  EXPECT_EQ(s.disturbance.terms[0].kind, sim::DisturbanceTerm::Kind::kGust);
+  EXPECT_EQ(s.disturbance.terms[0].seed, 7u);
+}
+
+TEST(ScenarioJson, NullDurationRunsUntilStopped) {
+  const sim::Scenario s = scenarioFromJson(Json::parse(R"({"duration": null})"));
+  EXPECT_FALSE(std::isfinite(s.duration));
+  EXPECT_TRUE(scenarioToJson(s)["duration"].is_null());
+}
+
+TEST(ScenarioJson, SetPathBuildsOverridesFromDottedPaths) {
+  Json doc = {{"preset", "paper"}};
+  setPath(doc, "model.links.1.length", "0.15");
+  setPath(doc, "controller.gains.k", "60");
+  setPath(doc, "duration", "2");
+  setPath(doc, "reference.z", "3");
+  setPath(doc, "initial.xi.q2", "0.1");
+  setPath(doc, "disturbance.0.amplitude", "[1, 1, 1, 1, 1, 1, 1, 2]");
+  setPath(doc, "name", "my run");  // not JSON: taken as a string
+  const sim::Scenario s = scenarioFromJson(doc);
+  EXPECT_EQ(s.model.links[1].length, 0.15);
+  EXPECT_EQ(std::get<AnftsmcGains>(s.controller.gains).k[0], 60.0);
+  EXPECT_EQ(s.duration, 2.0);
+  EXPECT_EQ(s.reference.terms[2].value, 3.0);
+  EXPECT_EQ(s.xi0[7], 0.1);
+  EXPECT_EQ(s.disturbance.terms[0].amplitude[7], 2.0);
+  EXPECT_EQ(s.disturbance.terms[0].omega[0], 0.5);  // merged onto the preset's term
+  EXPECT_EQ(s.name, "my run");
+
+  Json file = Json::parse(R"({"disturbance": [{"type": "constant", "amplitude": 1}]})");
+  setPath(file, "disturbance.0.amplitude", "3");  // into an existing array element
+  EXPECT_EQ(scenarioFromJson(file).disturbance.terms[0].amplitude[0], 3.0);
+}
+
+struct BadField {
+  const char* document;
+  const char* path;
+  const char* code;
+  const char* message_part;
+};
+
+class ScenarioJsonRejects : public ::testing::TestWithParam<BadField> {};
+
+TEST_P(ScenarioJsonRejects, NamingThePathAndTheProblem) {
+  const BadField& bad = GetParam();
+  try {
+    scenarioFromJson(Json::parse(bad.document));
+    FAIL() << "accepted " << bad.document;
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), bad.path) << e.what();
+    EXPECT_EQ(e.code(), bad.code) << e.what();
+    EXPECT_NE(std::string(e.what()).find(bad.message_part), std::string::npos) << e.what();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Table, ScenarioJsonRejects,
+    ::testing::Values(
+        BadField{R"([1, 2])", "", "invalid_type", "expected an object"},
+        BadField{R"({"preset": "papr"})", "preset", "unknown_preset", "paper, paper-printed, paper-l015"},
+        BadField{R"({"preset": 3})", "preset", "invalid_type", "expected a string"},
+        BadField{R"({"controler": {}})", "controler", "unknown_field", "did you mean 'controller'"},
+        BadField{R"({"dt": -1})", "dt", "out_of_range", "> 0"},
+        BadField{R"({"dt": "fast"})", "dt", "invalid_type", "expected a number"},
+        BadField{R"({"dt": true})", "dt", "invalid_type", "expected a number"},
+        BadField{R"({"duration": 0})", "duration", "out_of_range", "duration"},
+        BadField{R"({"controller": {"type": "pid"}})", "controller.type", "unknown_controller", "anftsmc, nftsmc or smc"},
+        BadField{R"({"controller": {"gains": {"k": -5}}})", "controller.gains.k", "out_of_range", "> 0"},
+        BadField{R"({"controller": {"gains": {"kk": 5}}})", "controller.gains.kk", "unknown_field", "did you mean 'k'"},
+        BadField{R"({"controller": {"gains": {"alpha": [1, 2]}}})", "controller.gains.alpha", "invalid_length", "8 numbers"},
+        BadField{R"({"controller": {"gains": {"alpha": {"q3": 1}}}})", "controller.gains.alpha.q3", "unknown_field", "coordinate"},
+        BadField{R"({"controller": {"type": "nftsmc", "gains": {"p": 7}}})", "controller.gains.p", "out_of_range", "1 < p/q < 2"},
+        BadField{R"({"controller": {"type": "smc", "gains": {"a": 1}}})", "controller.gains.a", "unknown_field", "c, kappa, eps"},
+        BadField{R"({"controller": {"sample_period": 0.00015}})", "controller.sample_period", "out_of_range", "whole multiple of dt"},
+        BadField{R"({"controller": {"observer": {"bandwidth": 0}}})", "controller.observer.bandwidth", "out_of_range", "> 0"},
+        BadField{R"({"controller": {"observer": {"enabled": "yes"}}})", "controller.observer.enabled", "invalid_type", "true or false"},
+        BadField{R"({"integrator": {"type": "euler"}})", "integrator.type", "invalid_value", "rk4 or dopri5"},
+        BadField{R"({"integrator": {"type": "dopri5", "rtol": 0}})", "integrator.rtol", "out_of_range", "> 0"},
+        BadField{R"({"model": {"links": [{"length": -1}, {}]}})", "model.links.0.length", "out_of_range", ">= 0"},
+        BadField{R"({"model": {"base": {"mass": 0}}})", "model.base.mass", "out_of_range", "> 0"},
+        BadField{R"({"model": {"joint_axes": [[0, 0, 0], [0, 1, 0]]}})", "model.joint_axes.0", "out_of_range", "non-zero"},
+        BadField{R"({"model": {"links": [{}]}})", "model.links", "invalid_length", "2 elements"},
+        BadField{R"({"model": {"base": {"inertia": [1, 1]}}})", "model.base.inertia", "invalid_length", "3 numbers"},
+        BadField{R"({"uncertainty": {"M_scale": 0}})", "uncertainty.M_scale", "out_of_range", "> 0"},
+        BadField{R"({"initial": {"xi": [1, 2, 3]}})", "initial.xi", "invalid_length", "8 numbers"},
+        BadField{R"({"initial": {"xi": [0, 0, 0, 0, 0, 0, 0, null]}})", "initial.xi.7", "invalid_type", "expected a number"},
+        BadField{R"({"reference": {"w": 1}})", "reference.w", "unknown_field", "expected x, y, z"},
+        BadField{R"({"reference": {"x": {"type": "ramp"}}})", "reference.x.type", "invalid_value", "smooth_step"},
+        BadField{R"({"reference": {"x": {"amplitud": 1}}})", "reference.x.amplitud", "unknown_field", "did you mean 'amplitude'"},
+        BadField{R"({"reference": {"x": {"type": "smooth_step", "duration": 0}}})", "reference.x.duration", "out_of_range", "> 0"},
+        BadField{R"({"disturbance": [{"type": "sinusoid", "omega": "x"}]})", "disturbance.0.omega", "invalid_type", "expected a number"},
+        BadField{R"({"disturbance": [{"type": "wind"}]})", "disturbance.0.type", "invalid_value", "sinusoid, constant, step or gust"},
+        BadField{R"({"disturbance": [{"type": "step", "start": 2, "end": 1}]})", "disturbance.0.end", "out_of_range", "before start"},
+        BadField{R"({"disturbance": [{"type": "gust", "seed": -1}]})", "disturbance.0.seed", "out_of_range", ">= 0"},
+        BadField{R"({"disturbance": {"5": {}}})", "disturbance.5", "unknown_field", "term index"},
+        BadField{R"({"disturbance": 1})", "disturbance", "invalid_type", "array of disturbance terms"},
+        BadField{R"({"metrics": {"settling_tolerance": -1}})", "metrics.settling_tolerance", "out_of_range", "> 0"},
+        BadField{R"({"divergence": {"max_abs_state": 0}})", "divergence.max_abs_state", "out_of_range", "> 0"}));
+
+TEST(GainsJson, PatchesValidateWithTheLawsRulesAndKeepTheBase) {
+  const ControllerGains base = defaultGains(ControllerType::kAnftsmc);
+  const ControllerGains patched = gainsFromJson(base, Json::parse(R"({"k": 70, "L1": 0.5})"), "gains");
+  EXPECT_EQ(std::get<AnftsmcGains>(patched).k[0], 70.0);
+  EXPECT_EQ(std::get<AnftsmcGains>(patched).L1, 0.5);
+  EXPECT_EQ(std::get<AnftsmcGains>(patched).alpha[0], 20.0);
+  EXPECT_EQ(gainsToJson(gainsFromJson(base, gainsToJson(base), "gains")), gainsToJson(base));
+  try {
+    gainsFromJson(base, Json::parse(R"({"L2": -1})"), "gains");
+    FAIL();
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), "gains.L2");
+  }
+}
+
+TEST(ControllersJson, ListsEveryGainWithSymbolAndDefault) {
+  const Json c = controllersJson();
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c[0]["type"], "anftsmc");
+  EXPECT_EQ(c[0]["gains"].size(), 9u);
+  EXPECT_EQ(c[0]["gains"][0]["symbol"], "α");
+  EXPECT_EQ(c[0]["gains"][0]["default"], 20.0);
+  EXPECT_EQ(c[1]["gains"].size(), 8u);
+  EXPECT_EQ(c[2]["gains"].size(), 3u);
+}
+
+// Every field the canonical form writes is described by the schema, and the schema
+// forbids fields the parser would reject.
+void expectDescribed(const Json& value, const Json& schema, const std::string& path) {
+  if (!value.is_object() || !schema.contains("properties")) return;
+  EXPECT_EQ(schema.value("additionalProperties", true), false) << path;
+  for (const auto& [key, v] : value.items()) {
+    ASSERT_TRUE(schema["properties"].contains(key)) << "schema lacks " << path << "." << key;
+    expectDescribed(v, schema["properties"][key], path + "." + key);
+  }
+}
+
+TEST(ScenarioSchema, DescribesEveryFieldOfTheCanonicalForm) {
+  const Json& schema = scenarioSchema();
+  EXPECT_EQ(schema["$schema"], "https://json-schema.org/draft/2020-12/schema");
+  for (const std::string& name : presetNames()) expectDescribed(scenarioToJson(presetScenario(name)), schema, "");
+  EXPECT_EQ(schema["properties"]["preset"]["enum"].size(), presetNames().size());
+}
+
+TEST(ResultJson, RunResultHasTheFieldsOfRunJson) {
+  sim::Scenario s = presetScenario("paper");
+  s.duration = 0.01;
+  const Json r = runResultToJson(sim::runScenario(s));
+  EXPECT_EQ(r["status"], "finished");
+  EXPECT_EQ(r["steps"], 100);
+  for (const char* key : {"rms", "max_abs", "final", "chattering", "peak_u", "settling_time", "integral_u_sq"}) {
+    ASSERT_TRUE(r.contains(key)) << key;
+    EXPECT_EQ(r[key].size(), 8u) << key;
+    EXPECT_TRUE(r[key].contains("q2")) << key;
+  }
+  EXPECT_TRUE(r["chattering"]["x"].is_null());  // the run ends before the 1 s window opens
+}
+
+TEST(SampleCsv, HeaderNamesEveryColumnWithItsUnitAndRowsRoundTripExactly) {
+  const std::string header = csvHeader();
+  auto count = [](const std::string& line) { return std::count(line.begin(), line.end(), ',') + 1; };
+  EXPECT_EQ(count(header), 2 + 8 * 8 + 3);
+  EXPECT_NE(header.find("t [s]"), std::string::npos);
+  EXPECT_NE(header.find("u_q2 [N m]"), std::string::npos);
+  EXPECT_NE(header.find("x_dot [m/s]"), std::string::npos);
+
+  sim::Scenario s = presetScenario("paper");
+  s.duration = 0.002;
+  std::vector<sim::Sample> samples;
+  sim::RunCallbacks callbacks;
+  callbacks.on_sample = [&](const sim::Sample& sample) { samples.push_back(sample); };
+  sim::runScenario(s, callbacks);
+  for (const sim::Sample& sample : samples) {
+    std::string row;
+    appendCsvRow(row, sample);
+    EXPECT_EQ(count(row), count(header));
+    std::istringstream in(row);
+    std::string cell;
+    std::vector<double> values;
+    while (std::getline(in, cell, ',')) values.push_back(std::strtod(cell.c_str(), nullptr));
+    EXPECT_EQ(values[0], sample.t);
+    for (int i = 0; i < kDof; ++i) {
+      EXPECT_EQ(values[2 + i], sample.xi[i]);
+      EXPECT_EQ(values[2 + 4 * kDof + i], sample.u[i]);
+    }
+    EXPECT_EQ(values.back(), sample.c_hat[2]);
+  }
+}
+
+}  // namespace
+}  // namespace amsim::io

@@ -86,6 +86,7 @@ export async function launchBrowser({ viewport = { width: 1440, height: 1000 }, 
   });
   return {
     context,
+    userDataDir,
     close: async () => {
       await context.close();
       fs.rmSync(userDataDir, { recursive: true, force: true });
@@ -113,4 +114,33 @@ export function artifactDir() {
   const dir = process.env.AMSIM_ARTIFACTS ?? path.join(repoRoot, 'build/browser-artifacts');
   fs.mkdirSync(dir, { recursive: true });
   return dir;
+}
+
+// CPU seconds (user + system) used so far by the chromium of this profile and all its
+// child processes (renderer, GPU, utility): what the page costs, whatever else the
+// machine is doing.
+export function chromiumCpuSeconds(userDataDir) {
+  const ticksPerSecond = 100; // USER_HZ on Linux
+  const processes = [];
+  for (const pid of fs.readdirSync('/proc').filter((name) => /^\d+$/.test(name))) {
+    try {
+      const stat = fs.readFileSync(`/proc/${pid}/stat`, 'utf8');
+      const fields = stat.slice(stat.lastIndexOf(') ') + 2).split(' ');
+      const cmdline = fs.readFileSync(`/proc/${pid}/cmdline`, 'utf8');
+      processes.push({ pid: Number(pid), ppid: Number(fields[1]), ticks: Number(fields[11]) + Number(fields[12]), ours: cmdline.includes(userDataDir) });
+    } catch {
+      // the process ended while we looked
+    }
+  }
+  const members = new Set(processes.filter((p) => p.ours).map((p) => p.pid));
+  for (let grew = true; grew;) {
+    grew = false;
+    for (const p of processes) {
+      if (!members.has(p.pid) && members.has(p.ppid)) {
+        members.add(p.pid);
+        grew = true;
+      }
+    }
+  }
+  return processes.filter((p) => members.has(p.pid)).reduce((sum, p) => sum + p.ticks, 0) / ticksPerSecond;
 }

@@ -5,7 +5,7 @@
 
 import os from 'node:os';
 import path from 'node:path';
-import { artifactDir, launchBrowser, startServer } from './harness.mjs';
+import { artifactDir, chromiumCpuSeconds, launchBrowser, startServer } from './harness.mjs';
 
 const seconds = Number(process.argv[2] ?? 60);
 const hz = Number(process.argv[3] ?? 60);
@@ -39,6 +39,7 @@ try {
   const before = await metrics();
   const visiblePlots = await page.evaluate(() => window.amsimLive.plots.visible.size);
   const samplesBefore = await page.evaluate(() => window.amsimLive.ring.written);
+  const cpuBefore = chromiumCpuSeconds(browser.userDataDir);
 
   await page.evaluate(() => {
     window.frameTimes = [];
@@ -56,6 +57,7 @@ try {
     heapTrace.push(Math.round((await metrics()).JSHeapUsedSize / 1e5) / 10);
   }
   const frameTimes = await page.evaluate(() => { window.stopFrames = true; return window.frameTimes.slice(1); });
+  const cpuAfter = chromiumCpuSeconds(browser.userDataDir);
   const samplesAfter = await page.evaluate(() => window.amsimLive.ring.written);
   const lost = await page.evaluate(() => window.amsimLive.lostFrames());
   const after = await metrics();
@@ -89,6 +91,8 @@ try {
     script_s_per_s: Math.round(((after.ScriptDuration - before.ScriptDuration) / seconds) * 1000) / 1000,
     layout_s_per_s: Math.round(((after.LayoutDuration - before.LayoutDuration) / seconds) * 1000) / 1000,
     task_s_per_s: Math.round(((after.TaskDuration - before.TaskDuration) / seconds) * 1000) / 1000,
+    // Cores' worth of CPU that all chromium processes used (1 = one whole core).
+    chromium_cpu_cores: Math.round(((cpuAfter - cpuBefore) / seconds) * 1000) / 1000,
     console_errors: errors,
   };
   for (const key of Object.keys(result.frame_ms)) result.frame_ms[key] = Math.round(result.frame_ms[key] * 100) / 100;

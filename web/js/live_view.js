@@ -13,7 +13,7 @@ import { disturbanceEditor, gainFromErrorPath, gainsGrid } from './forms.js';
 import { LivePlots } from './plots.js';
 import { ReconnectingStream } from './stream.js';
 import { showStatus } from './server_status.js';
-import { VehicleView, webglAvailable } from './view3d.js';
+import { VehicleView, webglSupport } from './view3d.js';
 import { controllerOf, lateSeconds } from './sessions_view.js';
 
 const RING_CAPACITY = 16384; // > 4 min at 60 Hz; older samples stay on the server
@@ -113,8 +113,9 @@ export async function renderLiveView(app, id, requestedHz) {
   freeze.addEventListener('click', () => plots.setPaused(!plots.paused));
 
   let vehicle = null;
-  if (webglAvailable()) {
-    vehicle = new VehicleView(sceneNode, ring, session.scenario?.model);
+  const webgl = webglSupport();
+  if (webgl) {
+    vehicle = new VehicleView(sceneNode, ring, session.scenario?.model, webgl);
     const g = vehicle.geometry;
     sceneNode.append(el('div', { class: 'note' },
       `green: reference position · blue: trail${g.scale > 1 ? ` · arm drawn ×${formatNumber(g.scale, 3)} (links ${g.trueLengths.map((l) => `${l * 1000} mm`).join(', ')})` : ''}`));

@@ -9,12 +9,19 @@ const TRAIL_POINTS = 2000;
 const XI = [0, 1, 2, 3, 4, 5, 6, 7].map((k) => channelOf('xi', k));
 const XI_REF = [0, 1, 2].map((k) => channelOf('xi_ref', k));
 
-export function webglAvailable() {
+// null without WebGL, else {software}: whether it is a CPU renderer (SwiftShader,
+// llvmpipe), where antialiasing costs more than it is worth.
+export function webglSupport() {
   try {
     const canvas = document.createElement('canvas');
-    return Boolean(canvas.getContext('webgl2') || canvas.getContext('webgl'));
+    const gl = canvas.getContext('webgl2') || canvas.getContext('webgl');
+    if (!gl) return null;
+    const info = gl.getExtension('WEBGL_debug_renderer_info');
+    const renderer = info ? String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)) : '';
+    gl.getExtension('WEBGL_lose_context')?.loseContext();
+    return { software: /swiftshader|llvmpipe|software/i.test(renderer) };
   } catch {
-    return false;
+    return null;
   }
 }
 
@@ -35,7 +42,7 @@ function placeLink(mesh, a, b) {
 }
 
 export class VehicleView {
-  constructor(container, ring, model) {
+  constructor(container, ring, model, { software = false } = {}) {
     this.container = container;
     this.ring = ring;
     this.geometry = drawingGeometry(model);
@@ -44,8 +51,8 @@ export class VehicleView {
 
     const width = container.clientWidth || 380;
     const height = container.clientHeight || 300;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true });
-    this.renderer.setPixelRatio(Math.min(devicePixelRatio, 2));
+    this.renderer = new THREE.WebGLRenderer({ antialias: !software });
+    this.renderer.setPixelRatio(software ? 1 : Math.min(devicePixelRatio, 2));
     this.renderer.setSize(width, height);
     container.prepend(this.renderer.domElement);
 

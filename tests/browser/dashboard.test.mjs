@@ -113,6 +113,55 @@ test('changes a gain live, sees when it applied, and sees a rejected value', asy
   await page.close();
 });
 
+test('replaces the disturbance live and shows a rejected one', async () => {
+  const { page, consoleWatch } = await openPage();
+  await page.goto(`${server.base}/?session=${sessionId}`);
+  await page.waitForSelector('#apply-disturbance');
+  await page.fill('textarea[name=disturbance]', '[{"type": "constant", "amplitude": [0.5, 0, 0, 0, 0, 0, 0, 0]}]');
+  await page.click('#apply-disturbance');
+  await page.waitForFunction(() => /applied at t = [0-9.]+ s/.test(document.querySelector('#disturbance-result').textContent), null, { timeout: 5000 });
+  const session = await getJson(`${server.base}/api/sessions/${sessionId}`);
+  assert.equal(session.disturbance.length, 1);
+  assert.equal(session.disturbance[0].type, 'constant');
+  const markers = await page.evaluate(() => window.amsimLive.plots.markers.map((m) => m.label));
+  assert.ok(markers.includes('disturbance'), `plot markers ${markers}`);
+
+  consoleWatch.allowStatus(400);
+  await page.fill('textarea[name=disturbance]', '[{"type": "constant", "amplitude": [1, 2]}]');
+  await page.click('#apply-disturbance');
+  await page.waitForFunction(() => /rejected/.test(document.querySelector('#disturbance-result').textContent), null, { timeout: 5000 });
+  assert.match(await page.textContent('#disturbance-result'), /disturbance\.0\.amplitude/);
+  assert.deepEqual(consoleWatch.problems, []);
+  await page.close();
+});
+
+test('pauses, resumes, stops and deletes a session from the list', async () => {
+  const created = await fetch(`${server.base}/api/sessions`, {
+    method: 'POST',
+    headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ scenario: { preset: 'paper', duration: 30, controller: { type: 'smc' } }, mode: 'realtime' }),
+  });
+  assert.equal(created.status, 201);
+  const { id } = await created.json();
+  const { page, consoleWatch } = await openPage();
+  await page.goto(`${server.base}/`);
+  const row = page.locator(`tr[data-session="${id}"]`);
+  const stateIs = (state) => page.waitForFunction(([rowId, s]) => document.querySelector(`tr[data-session="${rowId}"] .state`)?.textContent === s, [id, state], { timeout: 5000 });
+  await stateIs('running');
+  assert.match(await row.textContent(), /smc/);
+  for (const [action, state] of [['pause', 'paused'], ['resume', 'running'], ['stop', 'stopped']]) {
+    await row.locator(`button[data-action=${action}]`).click();
+    await stateIs(state);
+    assert.equal((await getJson(`${server.base}/api/sessions/${id}`)).state, state);
+  }
+  await row.locator('button[data-action=delete]').click();
+  await page.waitForFunction((rowId) => !document.querySelector(`tr[data-session="${rowId}"]`), id, { timeout: 5000 });
+  assert.equal((await fetch(`${server.base}/api/sessions/${id}`)).status, 404);
+  assert.equal(await page.textContent('#list-error'), '');
+  assert.deepEqual(consoleWatch.problems, []);
+  await page.close();
+});
+
 test('exports the samples as CSV and the summary as JSON', async () => {
   const { page, consoleWatch } = await openPage();
   await page.goto(`${server.base}/?session=${sessionId}`);
@@ -164,11 +213,19 @@ test('compares the three controllers on one scenario', async () => {
 });
 
 test('says when the server goes away and recovers when it is back', async () => {
+  // A session that runs until stopped, so it is live whatever the earlier tests took.
+  const created = await fetch(`${server.base}/api/sessions`, {
+    method: 'POST',
+    headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ scenario: { preset: 'paper', duration: null }, mode: 'realtime' }),
+  });
+  assert.equal(created.status, 201);
+  const { id } = await created.json();
   const list = await openPage();
   const live = await openPage();
   await list.page.goto(`${server.base}/`);
   await list.page.waitForFunction(() => /connected/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
-  await live.page.goto(`${server.base}/?session=${sessionId}`);
+  await live.page.goto(`${server.base}/?session=${id}`);
   await live.page.waitForFunction(() => /stream: live/.test(document.querySelector('#connection').textContent), null, { timeout: 10000 });
 
   const address = server.address;

@@ -23,14 +23,16 @@ const TERMINAL = new Set(['finished', 'stopped', 'diverged', 'failed']);
 export async function renderSessionsView(app) {
   const formCard = el('section', { class: 'card', id: 'new-session' }, el('h2', {}, 'New session'), el('p', { class: 'muted' }, 'loading presets and controllers…'));
   const listBody = el('tbody');
+  const listError = el('div', { class: 'error', id: 'list-error' });
   const listCard = el('section', { class: 'card' },
     el('h2', {}, 'Sessions'),
+    listError,
     el('table', { id: 'sessions' },
       el('thead', {}, el('tr', {}, ['id', 'state', 'controller', 'mode', 'sim time', 'lateness', ''].map((h) => el('th', {}, h)))),
       listBody));
   app.replaceChildren(formCard, listCard);
 
-  pollSessions(listBody);
+  pollSessions(listBody, listError);
   try {
     const [presets, controllers] = await Promise.all([api.presets(), api.controllers()]);
     buildNewSessionForm(formCard, normalisePresets(presets), normaliseControllers(controllers));
@@ -129,7 +131,7 @@ function buildNewSessionForm(card, presets, controllers) {
   card.replaceChildren(el('h2', {}, 'New session'), form);
 }
 
-function pollSessions(tbody) {
+function pollSessions(tbody, errorNode) {
   const rows = new Map();
   async function refresh() {
     try {
@@ -141,7 +143,7 @@ function pollSessions(tbody) {
         seen.add(id);
         let row = rows.get(id);
         if (!row) {
-          row = sessionRow(id, refresh);
+          row = sessionRow(id, refresh, errorNode);
           rows.set(id, row);
           tbody.append(row.node);
         }
@@ -161,17 +163,18 @@ function pollSessions(tbody) {
   setInterval(refresh, 1000);
 }
 
-function sessionRow(id, refresh) {
+function sessionRow(id, refresh, errorNode) {
   const cells = { state: el('td', { class: 'state' }), controller: el('td'), mode: el('td'), t: el('td', { class: 'num' }), lateness: el('td', { class: 'num' }) };
   const act = (action, label, cls = 'secondary') => el('button', {
     class: cls,
     dataset: { action },
     onclick: async () => {
+      errorNode.textContent = '';
       try {
         if (action === 'delete') await api.deleteSession(id);
         else await api.control(id, action);
       } catch (e) {
-        alert(e.describe ? e.describe() : e.message);
+        errorNode.textContent = `${action} ${id}: ${e.describe ? e.describe() : e.message}`;
       }
       refresh();
     },

@@ -154,12 +154,15 @@ void serve(const ServeOptions& o) {
 void addServeCommand(CLI::App& app) {
   auto o = std::make_shared<ServeOptions>();
   CLI::App* cmd = app.add_subcommand("serve", "run the simulation server (HTTP JSON API, WebSocket, dashboard, DDS)");
-  cmd->add_option("--listen", o->listen, "HOST:PORT to bind (port 0 = any free port)")->capture_default_str();
+  // scripts/serve passes defaults first; a later --listen or --web-root wins.
+  cmd->add_option("--listen", o->listen, "HOST:PORT to bind (port 0 = any free port)")
+      ->capture_default_str()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   cmd->add_option("--workers", o->workers, "simulation worker threads (0 = one per core)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--io-threads", o->io_threads, "network I/O threads")->check(CLI::Range(1, 64))->capture_default_str();
   cmd->add_option("--max-sessions", o->max_sessions, "sessions kept at once (the oldest ended one is evicted)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
-  cmd->add_option("--web-root", o->web_root, "directory of the dashboard (default: the repository's web/)");
+  cmd->add_option("--web-root", o->web_root, "directory of the dashboard (default: the repository's web/)")
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   cmd->add_option("--token", o->token, "require this token on every API and WebSocket request");
   cmd->add_option("--allow-origin", o->allowed_origins, "extra Origin allowed to use the API (repeatable; * = any)");
   cmd->add_option("--max-body", o->max_body, "bytes of an HTTP request body")->check(CLI::Range(1024, 1 << 30))->capture_default_str();

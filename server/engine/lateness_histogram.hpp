@@ -1,5 +1,5 @@
-// Distribution of real-time lateness (how far a session's last computed step finished
-// after the wall-clock instant it was due), in logarithmic buckets: 8 per octave of
+// Distribution of real-time lateness (per batch, how long after its wall-clock due
+// instant the batch's latest step was computed), in logarithmic buckets: 8 per octave of
 // microseconds, about 9 % resolution, constant memory (1 KiB) per session.
 #pragma once
 

@@ -99,10 +99,13 @@ std::optional<Session::Clock::time_point> Session::runBatch(Clock::duration budg
     const double elapsed = std::chrono::duration<double>(start - anchor_wall_).count();
     target = anchor_step_ + static_cast<std::uint64_t>(std::max(0.0, elapsed * options_.rate / scenario_->dt));
   }
+  const std::uint64_t first_step = sim_.steps() + 1;
+  Clock::time_point first_done{};
   try {
     while (sim_.steps() < target && state_.load() == SessionState::kRunning) {
       stepOnce();
       ++steps_done;
+      if (steps_done == 1 && options_.mode == RunMode::kRealtime) first_done = Clock::now();
       if ((steps_done & 15) == 0 && Clock::now() >= deadline) break;
     }
   } catch (const std::exception& e) {
@@ -112,7 +115,12 @@ std::optional<Session::Clock::time_point> Session::runBatch(Clock::duration budg
   if (options_.mode == RunMode::kFast) return Clock::time_point::min();
 
   const auto end = Clock::now();
-  if (steps_done > 0) lateness_.add(std::chrono::duration<double>(end - dueOf(sim_.steps())).count());
+  if (steps_done > 0) {
+    // The batch's worst step: its first (waited longest) or, when catching up, its last.
+    const double first = std::chrono::duration<double>(first_done - dueOf(first_step)).count();
+    const double last = std::chrono::duration<double>(end - dueOf(sim_.steps())).count();
+    lateness_.add(std::max(first, last));
+  }
   if (sim_.steps() < target) return end;  // behind: run again as soon as possible
   return dueOf(sim_.steps() + steps_per_tick_);
 }

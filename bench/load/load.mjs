@@ -1,0 +1,175 @@
+#!/usr/bin/env node
+// Load generator for `amsim serve` (a measurement, not a test). Starts its own server on an
+// ephemeral 127.0.0.1 port, drives it with real HTTP and WebSocket clients, and prints one
+// JSON line per measurement. Scenarios:
+//   realtime N [seconds]   N real-time sessions (SMC, dt = 1 ms, i.e. 1 kHz control), each
+//                          streamed at 30 Hz to its own client; per-session lateness p99
+//   fanout M [seconds]     one real-time session, M clients at 60 Hz; sample-to-client
+//                          latency (client receive time - server serialize time) p50/p99
+//   memory N M             server RSS per idle session (N sessions) and per stalled
+//                          client (M clients that stop reading)
+// Usage: node bench/load/load.mjs realtime 500 15 [--amsim build/amsim] [-- extra serve args]
+import { spawn } from 'node:child_process';
+import { createRequire } from 'node:module';
+import fs from 'node:fs';
+
+const require = createRequire(new URL('../../tests/server/package.json', import.meta.url));
+const WebSocket = require('ws');
+
+const argv = process.argv.slice(2);
+const dashdash = argv.indexOf('--');
+const serveExtra = dashdash >= 0 ? argv.slice(dashdash + 1) : [];
+const args = dashdash >= 0 ? argv.slice(0, dashdash) : argv;
+let amsim = new URL('../../build/amsim', import.meta.url).pathname;
+const ai = args.indexOf('--amsim');
+if (ai >= 0) { amsim = args[ai + 1]; args.splice(ai, 2); }
+const [scenarioName, a1, a2] = args;
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const nowEpochMs = () => performance.timeOrigin + performance.now();
+const quantile = (xs, q) => {
+  if (!xs.length) return null;
+  const s = Float64Array.from(xs).sort();
+  return s[Math.min(s.length - 1, Math.ceil(q * s.length) - 1)];
+};
+
+async function startServer(extra) {
+  const proc = spawn(amsim, ['serve', '--listen', '127.0.0.1:0', '--no-dds', ...extra, ...serveExtra], { stdio: ['ignore', 'pipe', 'inherit'] });
+  const port = await new Promise((resolve, reject) => {
+    let out = '';
+    proc.stdout.on('data', (d) => { out += d; const m = out.match(/listening on [\d.]+:(\d+)/); if (m) resolve(Number(m[1])); });
+    proc.on('exit', (c) => reject(new Error(`server exited ${c}`)));
+  });
+  return { proc, port, base: `http://127.0.0.1:${port}` };
+}
+const rssKiB = (pid) => Number(fs.readFileSync(`/proc/${pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/)[1]);
+async function post(server, path, body) {
+  const r = await fetch(server.base + path, { method: 'POST', body: JSON.stringify(body) });
+  if (!r.ok) throw new Error(`${path}: ${r.status} ${await r.text()}`);
+  return r.json();
+}
+const get = async (server, path) => (await fetch(server.base + path)).json();
+function stream(server, id, hz, onMessage) {
+  return new Promise((resolve, reject) => {
+    const ws = new WebSocket(`ws://127.0.0.1:${server.port}/api/sessions/${id}/stream?hz=${hz}`, { perMessageDeflate: false });
+    ws.on('message', onMessage);
+    ws.once('open', () => resolve(ws));
+    ws.once('error', reject);
+  });
+}
+const scenario = { preset: 'paper', controller: { type: 'smc' }, dt: 0.001, duration: null };
+const wallOf = (data) => { const s = data.toString(); const i = s.indexOf('"wall":'); return i < 0 ? null : parseFloat(s.slice(i + 7)); };
+
+async function realtime(n, seconds) {
+  const server = await startServer(['--history-samples', '1000', '--max-sessions', String(n + 10)]);
+  const ids = [];
+  const clients = [];
+  let frames = 0;
+  let lost = 0;
+  for (let i = 0; i < n; i++) {
+    const s = await post(server, '/api/sessions', { scenario, stream_hz: 30 });
+    ids.push(s.id);
+    clients.push(await stream(server, s.id, 30, (d) => { frames++; const t = d.toString(); if (t.startsWith('{"lost"') || t.includes('"type":"lost"')) lost++; }));
+  }
+  const cpu0 = process.cpuUsage();
+  const f0 = frames;
+  const t0 = Date.now();
+  await sleep(seconds * 1000);
+  const elapsed = (Date.now() - t0) / 1000;
+  const infos = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
+  const p99s = infos.map((x) => x.lateness.p99);
+  const stats = await get(server, '/api/stats');
+  const behind = infos.map((x) => (Date.now() / 1000 - x.created_at) - x.t);
+  const result = {
+    scenario: 'realtime', sessions: n, seconds: elapsed,
+    sessions_p99_under_1ms: p99s.filter((p) => p < 1e-3).length,
+    lateness_p99_median: quantile(p99s, 0.5), lateness_p99_worst: Math.max(...p99s),
+    lateness_server_p99: stats.lateness.p99, lateness_server_max: stats.lateness.max,
+    sim_behind_wall_max_s: Math.max(...behind),
+    steps_per_second: stats.steps_per_second,
+    frames_per_second_received: (frames - f0) / elapsed, frames_dropped: stats.frames_dropped, lost_notices: lost,
+    server_rss_mib: rssKiB(server.proc.pid) / 1024,
+    loadgen_cpu_s: (process.cpuUsage(cpu0).user + process.cpuUsage(cpu0).system) / 1e6,
+  };
+  for (const c of clients) c.terminate();
+  server.proc.kill('SIGTERM');
+  return result;
+}
+
+async function fanout(m, seconds) {
+  const server = await startServer([]);
+  const s = await post(server, '/api/sessions', { scenario });
+  const latencies = [];
+  let measuring = false;
+  const clients = [];
+  for (let i = 0; i < m; i++) {
+    clients.push(await stream(server, s.id, 60, (d) => {
+      if (!measuring) return;
+      const w = wallOf(d);
+      if (w !== null) latencies.push(nowEpochMs() - w * 1000);
+    }));
+  }
+  await sleep(1000);
+  measuring = true;
+  await sleep(seconds * 1000);
+  measuring = false;
+  const stats = await get(server, '/api/stats');
+  const info = await get(server, `/api/sessions/${s.id}`);
+  const result = {
+    scenario: 'fanout', clients: m, hz: 60, seconds,
+    frames_received: latencies.length, expected_frames: Math.round(m * 60 * seconds),
+    latency_ms_p50: quantile(latencies, 0.5), latency_ms_p99: quantile(latencies, 0.99), latency_ms_max: Math.max(...latencies),
+    frames_dropped: stats.frames_dropped, session_lateness_p99: info.lateness.p99,
+    server_rss_mib: rssKiB(server.proc.pid) / 1024,
+  };
+  for (const c of clients) c.terminate();
+  server.proc.kill('SIGTERM');
+  return result;
+}
+
+async function memory(n, m) {
+  const server = await startServer(['--max-sessions', String(n + 10)]);
+  await sleep(500);
+  const base = rssKiB(server.proc.pid);
+  // Idle sessions: paused right away, history at its default (10,000 samples at 100 Hz).
+  const ids = [];
+  for (let i = 0; i < n; i++) {
+    const s = await post(server, '/api/sessions', { scenario: { ...scenario, duration: 10 }, mode: 'fast' });
+    ids.push(s.id);
+  }
+  await sleep(3000);  // they finish 10 s of sim time each: a full default history of 1001 samples
+  const withSessions = rssKiB(server.proc.pid);
+  // Stalled clients on one fast-streaming session: each stops reading at once.
+  const live = await post(server, '/api/sessions', { scenario: { ...scenario, dt: 0.0001 } });
+  const stalled = [];
+  for (let i = 0; i < m; i++) {
+    const ws = await stream(server, live.id, 10000, () => {});
+    ws._socket.pause();
+    stalled.push(ws);
+  }
+  await sleep(4000);  // kernel buffers and the per-client queues fill up
+  const withClients = rssKiB(server.proc.pid);
+  const stats = await get(server, '/api/stats');
+  const result = {
+    scenario: 'memory', sessions: n, stalled_clients: m,
+    base_rss_mib: base / 1024,
+    kib_per_finished_10s_session: (withSessions - base) / n,
+    kib_per_stalled_client: (withClients - withSessions) / m,
+    frames_dropped: stats.frames_dropped,
+  };
+  for (const c of stalled) c.terminate();
+  server.proc.kill('SIGTERM');
+  return result;
+}
+
+const runs = {
+  realtime: () => realtime(Number(a1 || 100), Number(a2 || 15)),
+  fanout: () => fanout(Number(a1 || 100), Number(a2 || 10)),
+  memory: () => memory(Number(a1 || 200), Number(a2 || 20)),
+};
+if (!runs[scenarioName]) {
+  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] | memory N M [--amsim PATH] [-- serve args]');
+  process.exit(2);
+}
+console.log(JSON.stringify(await runs[scenarioName]()));
+process.exit(0);

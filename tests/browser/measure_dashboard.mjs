@@ -40,6 +40,7 @@ try {
   const visiblePlots = await page.evaluate(() => window.amsimLive.plots.visible.size);
   const samplesBefore = await page.evaluate(() => window.amsimLive.ring.written);
   const cpuBefore = chromiumCpuSeconds(browser.userDataDir);
+  const redrawsBefore = await page.evaluate(() => window.amsimLive.plots.redraws);
 
   await page.evaluate(() => {
     window.frameTimes = [];
@@ -59,6 +60,7 @@ try {
   const frameTimes = await page.evaluate(() => { window.stopFrames = true; return window.frameTimes.slice(1); });
   const cpuAfter = chromiumCpuSeconds(browser.userDataDir);
   const samplesAfter = await page.evaluate(() => window.amsimLive.ring.written);
+  const redrawsAfter = await page.evaluate(() => window.amsimLive.plots.redraws);
   const lost = await page.evaluate(() => window.amsimLive.lostFrames());
   const after = await metrics();
   await cdp.send('HeapProfiler.collectGarbage');
@@ -81,6 +83,9 @@ try {
     frame_ms: { p50: quantile(sorted, 0.5), p95: quantile(sorted, 0.95), p99: quantile(sorted, 0.99), max: sorted.at(-1) },
     frames_over_20ms: frameTimes.filter((t) => t > 20).length,
     samples_per_s: Math.round(((samplesAfter - samplesBefore) / seconds) * 10) / 10,
+    // How often each visible chart was redrawn (the page draws fewer charts per frame
+    // when frames run long, so this falls below the stream rate on a busy machine).
+    redraws_per_plot_per_s: Math.round(((redrawsAfter - redrawsBefore) / seconds / visiblePlots) * 10) / 10,
     lost_frames: lost,
     js_heap_mb: {
       start_after_gc: Math.round(before.JSHeapUsedSize / 1e5) / 10,

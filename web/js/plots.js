@@ -80,6 +80,7 @@ export class LivePlots {
     this.paused = false;
     this.dirty = true;
     this.panelsPerFrame = 4;
+    this.redraws = 0; // chart redraws so far (the measurement reports redraws per second)
     this.markers = [];
     this.onPauseChange = options.onPauseChange ?? (() => {});
     this.panels = panelDefinitions().map((definition) => this.createPanel(container, definition));
@@ -191,6 +192,7 @@ export class LivePlots {
       panel.chart.setData(decimateColumns(columns, Math.min(this.maxPoints, Math.max(200, panel.chart.width)), panel.scratch));
       panel.stale = false;
       panel.drawnAt = now;
+      this.redraws += 1;
     }
     for (const panel of this.panels) if (!this.visible.has(panel)) panel.stale = true;
   }

@@ -8,6 +8,7 @@ import { COORDINATES, COORDINATE_UNITS, TIME_CHANNEL, channelOf } from './channe
 import { decimateColumns } from './decimate.js';
 import { formatTicks } from './format.js';
 
+const MIN_CHART_HZ = 10;
 const COLORS = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf', '#8c564b', '#e377c2'];
 
 // Each panel: title and its series (channel, label, colour, dashed).
@@ -198,9 +199,11 @@ export class LivePlots {
   }
 
   adaptBudget(frameInterval) {
-    // Smoothed frame time; above ~1.2 display frames, draw fewer charts per frame.
+    // Smoothed frame time; above ~1.2 display frames, draw fewer charts per frame, but never
+    // so few that a visible chart updates less than MIN_CHART_HZ times a second.
     this.frameEstimate = 0.9 * (this.frameEstimate ?? 16.7) + 0.1 * Math.min(frameInterval, 100);
-    if (this.frameEstimate > 20) this.panelsPerFrame = Math.max(1, this.panelsPerFrame - 1);
+    const floor = Math.min(this.panels.length, Math.ceil((this.visible.size * MIN_CHART_HZ * this.frameEstimate) / 1000));
+    if (this.frameEstimate > 20) this.panelsPerFrame = Math.max(floor, 1, this.panelsPerFrame - 1);
     else if (this.frameEstimate < 17.5) this.panelsPerFrame = Math.min(this.panels.length, this.panelsPerFrame + 1);
   }
 

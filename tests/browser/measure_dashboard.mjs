@@ -1,5 +1,6 @@
 // Measures the live view under load: one real-time session streamed to the page at 60 Hz
-// for a minute (node tests/browser/measure_dashboard.mjs [seconds] [hz]). Frame times come
+// for a minute (node tests/browser/measure_dashboard.mjs [seconds] [hz] [viewport height];
+// 2300 px shows all 13 charts, 1400 px the 8 coordinate charts). Frame times come
 // from requestAnimationFrame and performance.now() in the page, memory and DOM size from
 // the DevTools protocol. Prints one JSON object; docs/performance.md quotes it.
 
@@ -9,13 +10,14 @@ import { artifactDir, chromiumCpuSeconds, launchBrowser, startServer } from './h
 
 const seconds = Number(process.argv[2] ?? 60);
 const hz = Number(process.argv[3] ?? 60);
+const viewportHeight = Number(process.argv[4] ?? 2300);
 
 function quantile(sorted, q) {
   return sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))];
 }
 
 const server = await startServer();
-const browser = await launchBrowser({ viewport: { width: 1440, height: 2300 } });
+const browser = await launchBrowser({ viewport: { width: 1440, height: viewportHeight } });
 try {
   const created = await fetch(`${server.base}/api/sessions`, {
     method: 'POST',
@@ -77,6 +79,7 @@ try {
     chromium: browser.context.browser()?.version() ?? 'chromium',
     seconds,
     stream_hz: hz,
+    viewport: `1440x${viewportHeight}`,
     plots_visible: visiblePlots,
     frames: frameTimes.length,
     fps_mean: Math.round((frameTimes.length / total) * 1000 * 10) / 10,

@@ -309,16 +309,14 @@ void DdsBridge::forgetSession(const std::string& session_id) {
   impl_->session_writer->unregister_instance(&event_key, fdds::HANDLE_NIL);
 }
 
-int DdsBridge::matchedStateReaders() const {
-  fdds::PublicationMatchedStatus status;
-  impl_->state_writer->get_publication_matched_status(status);
-  return status.current_count;
-}
-
-int DdsBridge::matchedSessionReaders() const {
-  fdds::PublicationMatchedStatus status;
-  impl_->session_writer->get_publication_matched_status(status);
-  return status.current_count;
+int DdsBridge::matchedReaders(const std::string& topic) const {
+  for (fdds::DataWriter* writer : impl_->writers()) {
+    if (writer->get_topic()->get_name() != topic) continue;
+    fdds::PublicationMatchedStatus status;
+    writer->get_publication_matched_status(status);
+    return status.current_count;
+  }
+  return 0;
 }
 
 bool DdsBridge::flush(std::chrono::milliseconds timeout) {
@@ -330,7 +328,10 @@ bool DdsBridge::flush(std::chrono::milliseconds timeout) {
     if (left.count() <= 0) return false;
     const eprosima::fastrtps::Duration_t wait(static_cast<std::int32_t>(left.count() / 1'000'000'000),
                                               static_cast<std::uint32_t>(left.count() % 1'000'000'000));
-    if (writer->wait_for_acknowledgments(wait) != ReturnCode_t::RETCODE_OK) return false;
+    if (writer->wait_for_acknowledgments(wait) != ReturnCode_t::RETCODE_OK) {
+      std::fprintf(stderr, "DDS: flush: %s not acknowledged\n", writer->get_topic()->get_name().c_str());
+      return false;
+    }
   }
   return true;
 }

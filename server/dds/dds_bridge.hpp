@@ -54,9 +54,9 @@ class DdsBridge {
   // Forgets a deleted session: its counters and its DDS instances (history memory).
   void forgetSession(const std::string& session_id);
 
-  // Readers currently matched on amsim/state (for tests and tools that wait for a reader).
-  int matchedStateReaders() const;
-  int matchedSessionReaders() const;
+  // Readers currently matched on one of the bridge's topics (topics.hpp), e.g. for tools
+  // that wait for their subscribers; 0 for a topic the bridge does not write.
+  int matchedReaders(const std::string& topic) const;
   // Waits until everything queued so far is written and acknowledged by reliable readers.
   bool flush(std::chrono::milliseconds timeout);
   // A one-line note when a fallback was taken at creation (e.g. no shared memory), else "".

@@ -150,8 +150,11 @@ int echo(const EchoOptions& options, fdds::TypeSupport type, const char* topic_n
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  // Stop callbacks before the listener goes out of scope.
+  // Stop callbacks before the listener goes out of scope, then stay matched a moment so the
+  // writer's next heartbeat gets our final acknowledgement (a writer waiting for acks would
+  // otherwise wait for this participant's lease to expire).
   reader->set_listener(nullptr);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   return exit_code;
 }
 

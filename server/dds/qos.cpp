@@ -55,12 +55,16 @@ fdds::DomainParticipantQos participantQos(const std::string& profile_file, const
                                           std::string& note) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   if (!profile_file.empty()) {
-    if (factory->load_XML_profiles_file(profile_file) != ReturnCode_t::RETCODE_OK) {
-      throw std::runtime_error("DDS profile '" + profile_file +
-                               "' could not be loaded (missing file or invalid Fast DDS XML)");
-    }
-  } else {
-    factory->load_profiles();
+    // Fast DDS 2.9 takes its default participant QoS from the default profile only on the
+    // first load_profiles(), which reads FASTRTPS_DEFAULT_PROFILES_FILE; a file loaded with
+    // load_XML_profiles_file alone would leave the participant on built-in defaults.
+    ::setenv("FASTRTPS_DEFAULT_PROFILES_FILE", profile_file.c_str(), 1);
+  }
+  factory->load_profiles();
+  if (!profile_file.empty() &&
+      factory->load_XML_profiles_file(profile_file) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("DDS profile '" + profile_file +
+                             "' could not be loaded (missing file or invalid Fast DDS XML)");
   }
   // A copy of PARTICIPANT_QOS_DEFAULT would ignore the XML; the factory's default does not.
   fdds::DomainParticipantQos qos = factory->get_default_participant_qos();

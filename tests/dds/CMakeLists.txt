@@ -1,0 +1,41 @@
+# DDS tests (issue 4): real participants in separate processes on loopback. A Fast DDS
+# publisher (the DdsBridge in dds_test_publisher, or `amsim serve`), `amsim dds-echo`, and a
+# second vendor's reader (Cyclone DDS, C API, idlc on the same IDL), driven by Node tests.
+enable_language(C)
+find_package(CycloneDDS 0.10 REQUIRED)
+find_program(AMSIM_IDLC idlc REQUIRED)
+find_program(AMSIM_NODE node REQUIRED)
+
+# idlc and fastddsgen write files of the same names: Cyclone's go to their own directory.
+set(cyclone_gen ${CMAKE_CURRENT_BINARY_DIR}/cyclone_gen)
+set(cyclone_sources)
+foreach(stem amsim amsim_ros2)
+  set(idl ${PROJECT_SOURCE_DIR}/idl/${stem}.idl)
+  add_custom_command(
+    OUTPUT ${cyclone_gen}/${stem}.c ${cyclone_gen}/${stem}.h
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${cyclone_gen}
+    COMMAND ${AMSIM_IDLC} -o ${cyclone_gen} ${idl}
+    DEPENDS ${idl}
+    COMMENT "idlc ${stem}.idl (Cyclone DDS)"
+    VERBATIM)
+  list(APPEND cyclone_sources ${cyclone_gen}/${stem}.c)
+endforeach()
+add_executable(amsim_cyclone_reader cyclone_reader.c ${cyclone_sources})
+target_include_directories(amsim_cyclone_reader PRIVATE ${cyclone_gen})
+target_link_libraries(amsim_cyclone_reader PRIVATE CycloneDDS::ddsc)
+set_target_properties(amsim_cyclone_reader PROPERTIES C_STANDARD 11)
+
+add_executable(amsim_dds_test_publisher dds_test_publisher.cpp)
+target_link_libraries(amsim_dds_test_publisher PRIVATE amsim_dds)
+
+set(dds_env
+  "AMSIM_BIN=$<TARGET_FILE:amsim>"
+  "AMSIM_DDS_PUBLISHER=$<TARGET_FILE:amsim_dds_test_publisher>"
+  "AMSIM_CYCLONE_READER=$<TARGET_FILE:amsim_cyclone_reader>"
+  "AMSIM_DDS_PROFILE=${PROJECT_SOURCE_DIR}/server/dds/profiles/loopback.xml")
+# Each test file uses its own DDS domains, so they may run in parallel.
+foreach(name bridge_interop)
+  add_test(NAME dds_${name}
+           COMMAND ${AMSIM_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs)
+  set_tests_properties(dds_${name} PROPERTIES ENVIRONMENT "${dds_env}" TIMEOUT 120 LABELS dds)
+endforeach()

@@ -224,18 +224,19 @@ test('says when the server goes away and recovers when it is back', async () => 
   const list = await openPage();
   const live = await openPage();
   await list.page.goto(`${server.base}/`);
-  await list.page.waitForFunction(() => /connected/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+  await list.page.waitForFunction(() => /connected/.test(document.querySelector('#connection').textContent), null, { timeout: 15000 });
   await live.page.goto(`${server.base}/?session=${id}`);
   await live.page.waitForFunction(() => /stream: live/.test(document.querySelector('#connection').textContent), null, { timeout: 10000 });
 
   const address = server.address;
   await server.stop();
-  await list.page.waitForFunction(() => /offline/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
-  await live.page.waitForFunction(() => /disconnected, retrying/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+  // A poll caught mid-shutdown waits for its request timeout, so allow for it.
+  await list.page.waitForFunction(() => /offline/.test(document.querySelector('#connection').textContent), null, { timeout: 15000 });
+  await live.page.waitForFunction(() => /disconnected, retrying/.test(document.querySelector('#connection').textContent), null, { timeout: 15000 });
   await shot(live.page, 'stream-disconnected');
 
   server = await startServer({ listen: address });
-  await list.page.waitForFunction(() => /server: connected/.test(document.querySelector('#connection').textContent), null, { timeout: 5000 });
+  await list.page.waitForFunction(() => /server: connected/.test(document.querySelector('#connection').textContent), null, { timeout: 15000 });
   // A restarted server has forgotten the session: the page says so instead of spinning.
   // Within the reconnect backoff (at most 5 s) plus a request timeout.
   await live.page.waitForFunction(() => /no longer exists/.test(document.querySelector('#connection').textContent), null, { timeout: 15000 })

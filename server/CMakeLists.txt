@@ -33,6 +33,7 @@ target_link_libraries(amsim PRIVATE amsim_dds)
 find_package(Threads REQUIRED)
 add_library(amsim_engine STATIC
   engine/client_channel.cpp
+  engine/frame_writer.cpp
   engine/lateness_histogram.cpp
   engine/run_options.cpp
   engine/session.cpp

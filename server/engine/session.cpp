@@ -1,6 +1,7 @@
 #include "server/engine/session.hpp"
 
 #include "server/engine/api_error.hpp"
+#include "server/engine/frame_writer.hpp"
 #include "server/io/field_error.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
@@ -169,10 +170,9 @@ void Session::fanOut(const sim::Sample& s) {
     }
     if (s.step < sub.next_step) continue;
     if (!frame) {
-      json j = io::sampleToJson(s);
-      j["session"] = id_;
-      j["wall"] = unixNow();
-      frame = std::make_shared<const std::string>(j.dump());
+      std::string text;
+      writeSampleFrame(text, s, id_, unixNow());
+      frame = std::make_shared<const std::string>(std::move(text));
     }
     sub.channel->pushTelemetry(frame);
     sub.next_step = (s.step / sub.every + 1) * sub.every;

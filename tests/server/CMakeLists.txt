@@ -11,3 +11,8 @@ foreach(name IN LISTS server_tests)
     TIMEOUT 120
     LABELS server)
 endforeach()
+
+# Unit test of the telemetry frame writer against io::sampleToJson.
+add_executable(test_frame_writer test_frame_writer.cpp)
+target_link_libraries(test_frame_writer PRIVATE amsim_engine GTest::gtest_main)
+gtest_discover_tests(test_frame_writer DISCOVERY_TIMEOUT 60)

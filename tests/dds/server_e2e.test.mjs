@@ -1,0 +1,111 @@
+// End to end, as a user would (docs/dds.md): `amsim serve` with the loopback profile and the
+// ROS 2 mirror, two sessions started over HTTP, their samples read with `amsim dds-echo` and
+// with the Cyclone DDS reader, and compared with GET /api/sessions/{id}/samples.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import {
+  AMSIM, PROFILE, start, ddsEcho, cycloneReader, bySession, STATE_FIELDS, TORQUE_FIELDS,
+} from './dds_harness.mjs';
+
+async function api(base, method, path, body) {
+  const init = { method, headers: {} };
+  if (body !== undefined) {
+    init.body = JSON.stringify(body);
+    init.headers['content-type'] = 'application/json';
+  }
+  const res = await fetch(base + path, init);
+  return { status: res.status, body: await res.json() };
+}
+
+async function waitFor(predicate, ms, what) {
+  const deadline = Date.now() + ms;
+  while (!(await predicate())) {
+    if (Date.now() > deadline) throw new Error(`timed out waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 50));
+  }
+}
+
+test('a session started over HTTP reaches dds-echo and Cyclone DDS with the HTTP API payload', async () => {
+  const domain = 121;
+  // Both runs take 200 steps (201 samples with step 0), every step published; ANFTSMC's
+  // printed gains need dt <= 1e-4 s.
+  const runs = [{ controller: 'anftsmc', dt: 1e-4, duration: 0.02 }, { controller: 'smc', dt: 1e-3, duration: 0.2 }];
+  const perSession = 201;
+  const server = start(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--workers', '2',
+    '--dds-profile', PROFILE, '--dds-domain', String(domain), '--dds-ros2']);
+  const readers = [];
+  try {
+    await waitFor(() => /listening on 127\.0\.0\.1:\d+/.test(server.stdout), 10000, 'the server');
+    const base = `http://${server.stdout.match(/listening on (127\.0\.0\.1:\d+)/)[1]}`;
+
+    const echoState = ddsEcho(domain, 'state', ['--count', String(2 * perSession), '--timeout', '40']);
+    const echoTorque = ddsEcho(domain, 'torque', ['--count', String(2 * perSession), '--timeout', '40']);
+    const cyclone = cycloneReader(domain, ['state', 'torque', 'ros2-state', 'ros2-torque'],
+      ['--count', String(8 * perSession), '--timeout', '40']);
+    readers.push(echoState, echoTorque, cyclone);
+    // The server's writers exist from startup: wait until every reader has matched them,
+    // since sample topics are volatile (a reader that matches late misses the start).
+    await echoState.waitStderr(/matched 1 writer/);
+    await echoTorque.waitStderr(/matched 1 writer/);
+    await waitFor(() => (cyclone.stderr.match(/matched 1 writer/g) || []).length === 4, 10000,
+      `Cyclone matching 4 topics: ${cyclone.stderr}`);
+
+    const ids = [];
+    for (const { controller, dt, duration } of runs) {
+      const r = await api(base, 'POST', '/api/sessions', {
+        scenario: { preset: 'paper', controller: { type: controller }, dt, duration },
+        mode: 'fast', dds_hz: 0, history_hz: 1 / dt,
+      });
+      assert.equal(r.status, 201, JSON.stringify(r.body));
+      ids.push(r.body.id);
+    }
+    for (const p of readers) assert.equal(await p.wait(45000), 0, p.stderr);
+
+    const streams = {
+      'dds-echo amsim/state': [echoState.lines(), STATE_FIELDS],
+      'dds-echo amsim/torque': [echoTorque.lines(), TORQUE_FIELDS],
+    };
+    for (const topic of ['amsim/state', 'amsim/torque', 'rt/amsim/state', 'rt/amsim/torque']) {
+      streams[`cyclone ${topic}`] = [cyclone.lines().filter((s) => s.topic === topic),
+        topic.endsWith('state') ? STATE_FIELDS : TORQUE_FIELDS];
+    }
+    for (const id of ids) {
+      const session = await api(base, 'GET', `/api/sessions/${id}`);
+      assert.equal(session.body.state, 'finished');
+      const { dds } = session.body;
+      assert.equal(dds.state, perSession, JSON.stringify(dds));
+      assert.equal(dds.torque, perSession);
+      assert.equal(dds.dropped, 0);
+      assert.ok(dds.events >= 2, JSON.stringify(dds));
+
+      const http = await api(base, 'GET', `/api/sessions/${id}/samples`);
+      assert.equal(http.status, 200);
+      const httpSamples = Array.isArray(http.body) ? http.body : http.body.samples;
+      const byStep = new Map(httpSamples.map((s) => [s.step, s]));
+      assert.equal(byStep.size, perSession);
+      for (const [name, [samples, fields]] of Object.entries(streams)) {
+        const list = bySession(samples).get(id) || [];
+        assert.equal(list.length, perSession, `${name}: ${id} got ${list.length}`);
+        list.forEach((s, i) => {
+          assert.equal(s.seq, i, `${name}: ${id} out of order at ${i}`);
+          const want = byStep.get(s.seq);
+          for (const f of fields) assert.deepEqual(s[f], want[f], `${name}: ${id} step ${s.seq} field ${f}`);
+        });
+      }
+    }
+
+    // A late joiner learns both sessions and how they ended.
+    const late = ddsEcho(domain, 'session', ['--session', ids[0], '--timeout', '3']);
+    readers.push(late);
+    assert.equal(await late.wait(10000), 0, late.stderr);
+    const events = late.lines();
+    assert.ok(events.length >= 2, late.stdout);
+    const last = events[events.length - 1];
+    assert.equal(last.state, 'finished');
+    assert.equal(last.controller, 'anftsmc');
+    assert.ok(last.metrics && last.metrics.rms, JSON.stringify(last));
+  } finally {
+    for (const p of readers) await p.stop();
+    assert.equal(await server.stop(), 0, server.stderr);
+  }
+});

@@ -35,14 +35,19 @@ after(async () => {
   }
 });
 
-async function openPage() {
+// A fresh tab, closed when the test ends even if an assertion failed, so a failing test
+// leaves no page streaming into the next one.
+async function openPage(t) {
   const page = await browser.context.newPage();
+  t.after(async () => {
+    if (!page.isClosed()) await page.close();
+  });
   const consoleWatch = watchConsole(page);
   return { page, consoleWatch };
 }
 
-test('starts a session from the form and the plots scroll', async () => {
-  const { page, consoleWatch } = await openPage();
+test('starts a session from the form and the plots scroll', async (t) => {
+  const { page, consoleWatch } = await openPage(t);
   await page.goto(`${server.base}/`);
   await page.waitForSelector('#start-session');
   // Every gain of the chosen controller is offered with its symbol and default.
@@ -80,8 +85,8 @@ test('starts a session from the form and the plots scroll', async () => {
   await page.close();
 });
 
-test('changes a gain live, sees when it applied, and sees a rejected value', async () => {
-  const { page, consoleWatch } = await openPage();
+test('changes a gain live, sees when it applied, and sees a rejected value', async (t) => {
+  const { page, consoleWatch } = await openPage(t);
   // Opening the live view directly by its address.
   await page.goto(`${server.base}/?session=${sessionId}`);
   await page.waitForFunction(() => window.amsimLive && window.amsimLive.ring.length > 5, null, { timeout: 10000 });
@@ -113,8 +118,8 @@ test('changes a gain live, sees when it applied, and sees a rejected value', asy
   await page.close();
 });
 
-test('replaces the disturbance live and shows a rejected one', async () => {
-  const { page, consoleWatch } = await openPage();
+test('replaces the disturbance live and shows a rejected one', async (t) => {
+  const { page, consoleWatch } = await openPage(t);
   await page.goto(`${server.base}/?session=${sessionId}`);
   await page.waitForSelector('#apply-disturbance');
   await page.fill('textarea[name=disturbance]', '[{"type": "constant", "amplitude": [0.5, 0, 0, 0, 0, 0, 0, 0]}]');
@@ -135,7 +140,7 @@ test('replaces the disturbance live and shows a rejected one', async () => {
   await page.close();
 });
 
-test('pauses, resumes, stops and deletes a session from the list', async () => {
+test('pauses, resumes, stops and deletes a session from the list', async (t) => {
   const created = await fetch(`${server.base}/api/sessions`, {
     method: 'POST',
     headers: { 'Content-Type': 'application/json' },
@@ -143,7 +148,7 @@ test('pauses, resumes, stops and deletes a session from the list', async () => {
   });
   assert.equal(created.status, 201);
   const { id } = await created.json();
-  const { page, consoleWatch } = await openPage();
+  const { page, consoleWatch } = await openPage(t);
   await page.goto(`${server.base}/`);
   const row = page.locator(`tr[data-session="${id}"]`);
   const stateIs = (state) => page.waitForFunction(([rowId, s]) => document.querySelector(`tr[data-session="${rowId}"] .state`)?.textContent === s, [id, state], { timeout: 5000 });
@@ -162,8 +167,8 @@ test('pauses, resumes, stops and deletes a session from the list', async () => {
   await page.close();
 });
 
-test('exports the samples as CSV and the summary as JSON', async () => {
-  const { page, consoleWatch } = await openPage();
+test('exports the samples as CSV and the summary as JSON', async (t) => {
+  const { page, consoleWatch } = await openPage(t);
   await page.goto(`${server.base}/?session=${sessionId}`);
   await page.waitForSelector('#export-csv');
   const [csvDownload] = await Promise.all([page.waitForEvent('download'), page.click('#export-csv')]);
@@ -184,8 +189,8 @@ test('exports the samples as CSV and the summary as JSON', async () => {
   await page.close();
 });
 
-test('compares the three controllers on one scenario', async () => {
-  const { page, consoleWatch } = await openPage();
+test('compares the three controllers on one scenario', async (t) => {
+  const { page, consoleWatch } = await openPage(t);
   await page.goto(`${server.base}/?compare`);
   await page.waitForSelector('#run-compare');
   // Long enough for the chattering window (it starts at 1 s).
@@ -212,7 +217,7 @@ test('compares the three controllers on one scenario', async () => {
   await page.close();
 });
 
-test('says when the server goes away and recovers when it is back', async () => {
+test('says when the server goes away and recovers when it is back', async (t) => {
   // A session that runs until stopped, so it is live whatever the earlier tests took.
   const created = await fetch(`${server.base}/api/sessions`, {
     method: 'POST',
@@ -221,8 +226,8 @@ test('says when the server goes away and recovers when it is back', async () => 
   });
   assert.equal(created.status, 201);
   const { id } = await created.json();
-  const list = await openPage();
-  const live = await openPage();
+  const list = await openPage(t);
+  const live = await openPage(t);
   await list.page.goto(`${server.base}/`);
   await list.page.waitForFunction(() => /connected/.test(document.querySelector('#connection').textContent), null, { timeout: 15000 });
   await live.page.goto(`${server.base}/?session=${id}`);

@@ -223,6 +223,7 @@ export async function renderLiveView(app, id, requestedHz) {
   requestAnimationFrame(frame);
 
   // Metrics, state and lateness from the session resource, once a second.
+  let refreshTimer = null;
   async function refreshSession() {
     try {
       session = await api.session(id);
@@ -240,8 +241,8 @@ export async function renderLiveView(app, id, requestedHz) {
       }
     }
   }
+  refreshTimer = setInterval(refreshSession, 1000);
   refreshSession();
-  const refreshTimer = setInterval(refreshSession, 1000);
 
   async function exportSummary() {
     try {

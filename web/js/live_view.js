@@ -60,8 +60,8 @@ export async function renderLiveView(app, id, requestedHz) {
       }
     },
   }, label);
-  const csvLink = el('a', { href: api.samplesUrl(id, { format: 'csv' }), download: `amsim-session-${id}.csv`, id: 'export-csv' }, 'samples CSV');
-  const summaryButton = el('button', { class: 'secondary', id: 'export-summary', onclick: exportSummary }, 'summary JSON');
+  const csvLink = el('a', { href: api.samplesUrl(id, { format: 'csv' }), download: `amsim-session-${id}.csv`, id: 'export-csv', class: 'status-line' }, 'export samples (CSV)');
+  const summaryButton = el('button', { class: 'secondary', id: 'export-summary', onclick: exportSummary }, 'summary (JSON)');
   const header = el('section', { class: 'card' },
     el('div', { class: 'toolbar' },
       el('h2', { style: 'margin:0' }, `Session ${id}`),
@@ -71,8 +71,7 @@ export async function renderLiveView(app, id, requestedHz) {
       el('span', { class: 'status-line muted' }, 'lateness ', fields.lateness),
       el('span', { class: 'status-line muted' }, 'samples ', fields.samples, ' · lost ', fields.lost),
       el('span', { class: 'spacer' }),
-      control('pause', 'pause'), control('resume', 'resume'), control('stop', 'stop'),
-      el('span', { class: 'muted' }, 'export:'), csvLink, summaryButton));
+      control('pause', 'pause'), control('resume', 'resume'), control('stop', 'stop')));
 
   // Plot toolbar.
   const windowSelect = el('select', { id: 'plot-window' }, WINDOWS.map(([label, seconds]) => el('option', { value: label, selected: seconds === 10 }, label === 'all' ? 'whole buffer' : `${label} s`)));
@@ -82,7 +81,9 @@ export async function renderLiveView(app, id, requestedHz) {
     el('div', { class: 'toolbar' },
       el('label', { style: 'flex-direction:row;align-items:center;gap:.4rem' }, 'time window', windowSelect),
       freeze,
-      el('span', { class: 'muted' }, 'drag on a plot to zoom (pauses), double-click to zoom out; click legend entries to hide series')),
+      el('span', { class: 'muted' }, 'drag: zoom (pauses) · double-click: zoom out · legend: hide a series'),
+      el('span', { class: 'spacer' }),
+      csvLink, summaryButton),
     plotsNode);
 
   // Sidebar: 3D, metrics, tuning, log.

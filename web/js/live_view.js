@@ -81,9 +81,9 @@ export async function renderLiveView(app, id, requestedHz) {
     el('div', { class: 'toolbar' },
       el('label', { style: 'flex-direction:row;align-items:center;gap:.4rem' }, 'time window', windowSelect),
       freeze,
-      el('span', { class: 'muted' }, 'drag: zoom (pauses) · double-click: zoom out · legend: hide a series'),
       el('span', { class: 'spacer' }),
       csvLink, summaryButton),
+    el('p', { class: 'muted', style: 'margin:-.4rem 0 .5rem;font-size:.8rem' }, 'On a plot: drag to zoom (pauses the plots), double-click to zoom out, click a legend entry to hide that series.'),
     plotsNode);
 
   // Sidebar: 3D, metrics, tuning, log.

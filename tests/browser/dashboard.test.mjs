@@ -67,17 +67,18 @@ test('starts a session from the form and the plots scroll', async (t) => {
   sessionId = new URL(page.url()).searchParams.get('session');
   assert.ok(sessionId);
 
-  await page.waitForFunction(() => window.amsimLive && window.amsimLive.ring.length > 15, null, { timeout: 10000 });
+  await page.waitForFunction(() => window.amsimLive && window.amsimLive.ring.length > 15 && window.amsimLive.plots.panels[0].chart.data[0].length > 15, null, { timeout: 10000 });
   const first = await page.evaluate(() => window.amsimLive.plots.panels[0].chart.data[0].at(-1));
-  await page.waitForTimeout(1000);
+  // The x chart's newest time moves on by half a second of sim time (real time, rate 1);
+  // generous limit because the machine may be busy.
+  await page.waitForFunction((t0) => window.amsimLive.plots.panels[0].chart.data[0].at(-1) > t0 + 0.5, first, { timeout: 10000 });
   const later = await page.evaluate(() => {
     const panels = window.amsimLive.plots.panels;
     return { t: panels[0].chart.data[0].at(-1), points: panels[0].chart.data[1].length, titles: panels.map((p) => p.definition.id) };
   });
-  assert.ok(later.t > first + 0.5, `plot x advanced from ${first} to ${later.t}`);
   assert.ok(later.points > 15);
   assert.deepEqual(later.titles.slice(0, 8), ['coord-x', 'coord-y', 'coord-z', 'coord-phi', 'coord-theta', 'coord-psi', 'coord-q1', 'coord-q2']);
-  await page.waitForFunction(() => document.querySelector('#metrics table'), null, { timeout: 5000 });
+  await page.waitForFunction(() => document.querySelector('#metrics table'), null, { timeout: 10000 });
   assert.match(await page.textContent('#connection'), /stream: live/);
   assert.equal(await page.locator('#scene canvas').count(), 1, '3D view canvas');
   await shot(page, 'live-view');

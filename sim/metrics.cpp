@@ -19,11 +19,11 @@ void MetricsAccumulator::add(const Sample& s) {
   for (int i = 0; i < kDof; ++i) {
     const double ae = std::abs(s.e[i]);
     sum_sq_e_[i] += s.e[i] * s.e[i];
-    if (!(ae <= max_abs_e_[i])) max_abs_e_[i] = ae;  // also takes a NaN
+    if (std::isnan(ae) || ae > max_abs_e_[i]) max_abs_e_[i] = ae;  // a NaN stays once seen
     if (!(ae <= settings_.settling_tolerance[i])) inside_since_[i] = -1.0;
     else if (inside_since_[i] < 0.0) inside_since_[i] = s.t;
     const double au = std::abs(s.u[i]);
-    if (!(au <= peak_u_[i])) peak_u_[i] = au;
+    if (std::isnan(au) || au > peak_u_[i]) peak_u_[i] = au;
   }
   last_e_ = s.e;
   last_u_ = s.u;

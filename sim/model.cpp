@@ -147,26 +147,8 @@ Model::Model(const ModelParams& params) : params_(params) {
 
 namespace {
 
-// The model in the body-frame quasi-velocities nu = (v_B, w_B, q_dot) = J(xi) xi_dot,
-// J = blkdiag(R_IB', Q, I2): kinetic energy K = 1/2 nu' Mt(q) nu, so M = J' Mt J; Kane's
-// equations in nu give C xi_dot = J' b, with b the velocity-product inertia forces of the
-// three bodies (including the part from J_dot xi_dot), and G = -J' g_nu with g_nu the
-// generalized gravity force. See docs/model.md.
-struct QuasiVelocityTerms {
-  Mat3 R, Q;
-  double sf, cf, st, ct;  // sin/cos of phi and theta
-  // Mt by blocks; Mt_vv = total mass * I.
-  Mat3 Mt_vw, Mt_ww;
-  Eigen::Matrix<double, 3, 2> Mt_vq, Mt_wq;
-  Eigen::Matrix2d Mt_qq;
-  Vec3 b_v, b_w;
-  Eigen::Vector2d b_q;
-  Vec3 g_v, g_w;
-  Eigen::Vector2d g_q;
-};
-
-void computeTerms(const ModelParams& p, double total_mass, const Vec8& xi, const Vec8& xi_dot,
-                  QuasiVelocityTerms& t) {
+void computeTermsImpl(const ModelParams& p, double total_mass, const Vec8& xi, const Vec8& xi_dot,
+                      ModelTerms& t) {
   t.cf = std::cos(xi[3]), t.sf = std::sin(xi[3]);
   t.ct = std::cos(xi[4]), t.st = std::sin(xi[4]);
   t.R = rotationZYXFromTrig(t.cf, t.sf, t.ct, t.st, std::cos(xi[5]), std::sin(xi[5]));
@@ -250,9 +232,23 @@ void computeTerms(const ModelParams& p, double total_mass, const Vec8& xi, const
 
 }  // namespace
 
+void Model::computeTerms(const Vec8& xi, const Vec8& xi_dot, ModelTerms& terms) const {
+  computeTermsImpl(params_, total_mass_, xi, xi_dot, terms);
+}
+
 void Model::evaluate(const Vec8& xi, const Vec8& xi_dot, Dynamics& out) const {
-  QuasiVelocityTerms t;
-  computeTerms(params_, total_mass_, xi, xi_dot, t);
+  ModelTerms t;
+  computeTerms(xi, xi_dot, t);
+  dynamics(t, out);
+}
+
+void Model::forwardDynamics(const Vec8& xi, const Vec8& xi_dot, const Vec8& force, Vec8& xi_ddot) const {
+  ModelTerms t;
+  computeTerms(xi, xi_dot, t);
+  forwardDynamics(t, force, xi_ddot);
+}
+
+void Model::dynamics(const ModelTerms& t, Dynamics& out) const {
   const Mat3& R = t.R;
   const Mat3& Q = t.Q;
 
@@ -280,10 +276,7 @@ void Model::evaluate(const Vec8& xi, const Vec8& xi_dot, Dynamics& out) const {
 // M xi_ddot = F - C xi_dot - G solved in nu without forming M:
 //   Mt (J xi_ddot) = J^-T F + g_nu - b.
 // Mt's translational block is m I, so its Schur complement leaves a 5x5 system.
-void Model::forwardDynamics(const Vec8& xi, const Vec8& xi_dot, const Vec8& force,
-                            Vec8& xi_ddot) const {
-  QuasiVelocityTerms t;
-  computeTerms(params_, total_mass_, xi, xi_dot, t);
+void Model::forwardDynamics(const ModelTerms& t, const Vec8& force, Vec8& xi_ddot) const {
   const double m = total_mass_;
   const double sf = t.sf, cf = t.cf, tt = t.st / t.ct, sec = 1.0 / t.ct;
   Mat3 Q_inv;

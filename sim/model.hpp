@@ -29,6 +29,25 @@ struct Dynamics {
   Vec8 G;
 };
 
+// The model at one state in the body-frame quasi-velocities nu = (v_B, w_B, q_dot) =
+// J(xi) xi_dot, J = blkdiag(R_IB', Q, I2): kinetic energy K = 1/2 nu' Mt(q) nu, so
+// M = J' Mt J; Kane's equations in nu give C xi_dot = J' b, with b the velocity-product
+// inertia forces of the three bodies (including the part from J_dot xi_dot), and
+// G = -J' g_nu with g_nu the generalized gravity force. Computing these once serves both
+// M, C xi_dot, G and the forward dynamics at that state. See docs/model.md.
+struct ModelTerms {
+  Mat3 R, Q;
+  double sf, cf, st, ct;  // sin/cos of phi and theta
+  // Mt by blocks; Mt_vv = total mass * I.
+  Mat3 Mt_vw, Mt_ww;
+  Eigen::Matrix<double, 3, 2> Mt_vq, Mt_wq;
+  Eigen::Matrix2d Mt_qq;
+  Vec3 b_v, b_w;
+  Eigen::Vector2d b_q;
+  Vec3 g_v, g_w;
+  Eigen::Vector2d g_q;
+};
+
 // Points of the vehicle in the inertial frame, for drawing and for checks.
 struct VehiclePose {
   Vec3 base;       // base centre of mass
@@ -56,6 +75,12 @@ class Model {
   // force, solved in the quasi-velocities without forming M (cheaper than evaluate() plus
   // an 8x8 solve). NaN when M is singular (theta = +-pi/2).
   void forwardDynamics(const Vec8& xi, const Vec8& xi_dot, const Vec8& force, Vec8& xi_ddot) const;
+
+  // The same two results in two stages, for a caller that needs both at one state (the
+  // simulation: the controller's model and the integrator's first stage).
+  void computeTerms(const Vec8& xi, const Vec8& xi_dot, ModelTerms& terms) const;
+  void dynamics(const ModelTerms& terms, Dynamics& out) const;
+  void forwardDynamics(const ModelTerms& terms, const Vec8& force, Vec8& xi_ddot) const;
 
   double kineticEnergy(const Vec8& xi, const Vec8& xi_dot) const;
   double potentialEnergy(const Vec8& xi) const;

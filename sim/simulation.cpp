@@ -37,7 +37,8 @@ Simulation::Simulation(const Scenario& scenario)
   controller_.reset();
   sample_.step = 0;
   sample_.t = 0.0;
-  model_.evaluate(scenario.xi0, scenario.xi_dot0, dyn_);
+  model_.computeTerms(scenario.xi0, scenario.xi_dot0, terms_);
+  model_.dynamics(terms_, dyn_);
   sampleNow(true);
   checkDivergence();
 }
@@ -81,8 +82,12 @@ bool Simulation::advance() {
   const double t = sample_.t;
   {
     PlantSystem system{model_, disturbance_, sample_.u};
+    // RK4's first stage is at the current state, whose terms are already known.
     PlantState dxdt;
-    system(x_, dxdt, t);
+    Vec8 xi_ddot;
+    model_.forwardDynamics(terms_, sample_.u + disturbance_.at(t), xi_ddot);
+    Eigen::Map<Vec8>(dxdt.data()) = velocities(x_);
+    Eigen::Map<Vec8>(dxdt.data() + kDof) = xi_ddot;
     if (!integrator_.advance(system, x_, dxdt, t, dt)) {
       sample_.step += 1;
       sample_.t = static_cast<double>(sample_.step) * dt;
@@ -110,9 +115,11 @@ bool Simulation::advance() {
     applied_disturbance_ = true;
   }
 
-  // The full M, C xi_dot, G only where the controller needs its nominal model.
+  // The terms serve the next step's first stage; the full M, C xi_dot, G are formed only
+  // where the controller needs its nominal model.
   const bool control_instant = sample_.step % static_cast<std::uint64_t>(steps_per_control_) == 0;
-  if (control_instant) model_.evaluate(positions(x_), velocities(x_), dyn_);
+  model_.computeTerms(positions(x_), velocities(x_), terms_);
+  if (control_instant) model_.dynamics(terms_, dyn_);
   sampleNow(control_instant);
   return checkDivergence();
 }

@@ -24,6 +24,7 @@ class Simulation {
  public:
   // Throws ConfigError when the scenario is invalid.
   explicit Simulation(const Scenario& scenario);
+  Simulation(Scenario&&) = delete;  // it keeps a reference: a temporary would dangle
 
   const Scenario& scenario() const { return scenario_; }
   const Model& model() const { return model_; }
@@ -70,7 +71,8 @@ class Simulation {
   Disturbance disturbance_;
   PlantIntegrator integrator_;
   PlantState x_{};
-  Dynamics dyn_{};  // true dynamics at the current state
+  ModelTerms terms_{};  // the model at the current state
+  Dynamics dyn_{};      // true M, C xi_dot, G at the last control instant
   Sample sample_;
   int steps_per_control_;
   std::optional<ControllerGains> pending_gains_;

@@ -23,6 +23,12 @@ class ApiError : public std::runtime_error {
   std::string path_;
 };
 
+// JSON text of a value that may hold client-supplied strings: invalid UTF-8 is replaced
+// instead of throwing (nlohmann's default), so echoing bad input can never fail.
+inline std::string toText(const nlohmann::json& value) {
+  return value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 // {"error": {"code", "message", "path"}}
 inline nlohmann::json errorJson(const std::string& code, const std::string& message,
                                 const std::string& path) {

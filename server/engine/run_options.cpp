@@ -21,7 +21,7 @@ double readNumber(const json& body, const char* key, double fallback, double min
   if (!body.contains(key)) return fallback;
   const json& v = body.at(key);
   if (!v.is_number())
-    throw ApiError(400, "invalid_type", std::string(key) + " must be a number, got " + v.dump(), key);
+    throw ApiError(400, "invalid_type", std::string(key) + " must be a number, got " + toText(v), key);
   const double x = v.get<double>();
   if (!std::isfinite(x))
     throw ApiError(400, "out_of_range", std::string(key) + " must be finite", key);
@@ -30,7 +30,7 @@ double readNumber(const json& body, const char* key, double fallback, double min
     throw ApiError(400, "out_of_range",
                    std::string(key) + " must be " + (allow_zero ? "0 or " : "") + "in (" +
                        std::to_string(min_exclusive) + ", " + std::to_string(max_inclusive) +
-                       "], got " + v.dump(),
+                       "], got " + toText(v),
                    key);
   return x;
 }

@@ -79,7 +79,7 @@ Session::~Session() {
   std::lock_guard lock(mutex_);
   for (auto& sub : subscribers_) {
     json gone = {{"type", "deleted"}, {"session", id_}};
-    sub.channel->pushEvent(std::make_shared<const std::string>(gone.dump()));
+    sub.channel->pushEvent(std::make_shared<const std::string>(toText(gone)));
   }
 }
 
@@ -206,7 +206,7 @@ void Session::enterState(SessionState state, const std::string& reason) {
   if (publisher_) {
     SessionEventInfo info{id_, ++event_seq_, sim_.time(), stateName(state),
                           std::string(controllerName(scenario_->controllerType())), reason, ""};
-    if (isTerminal(state)) info.metrics_json = io::metricsToJson(metrics_.summary()).dump();
+    if (isTerminal(state)) info.metrics_json = toText(io::metricsToJson(metrics_.summary()));
     publisher_->publishEvent(info);
   }
 }
@@ -222,7 +222,7 @@ json Session::stateEvent() const {
 
 void Session::emitEvent(const json& event) {
   if (subscribers_.empty()) return;
-  auto frame = std::make_shared<const std::string>(event.dump());
+  auto frame = std::make_shared<const std::string>(toText(event));
   for (auto& sub : subscribers_) sub.channel->pushEvent(frame);
 }
 
@@ -408,7 +408,7 @@ std::string Session::samples(const SampleQuery& q) const {
               {"every_steps", history_every_},
               {"count", picked.size()},
               {"samples", std::move(list)}};
-  return out.dump();
+  return toText(out);
 }
 
 void Session::subscribe(const std::shared_ptr<ClientChannel>& channel, double hz) {
@@ -416,7 +416,7 @@ void Session::subscribe(const std::shared_ptr<ClientChannel>& channel, double hz
   const std::uint64_t every = decimationSteps(hz > 0.0 ? hz : options_.stream_hz, scenario_->dt);
   std::erase_if(subscribers_, [&](const Subscriber& s) { return s.channel->id() == channel->id(); });
   subscribers_.push_back({channel, every, (sim_.steps() / every + 1) * every});
-  channel->pushEvent(std::make_shared<const std::string>(stateEvent().dump()));
+  channel->pushEvent(std::make_shared<const std::string>(toText(stateEvent())));
 }
 
 void Session::unsubscribe(std::uint64_t channel_id) {

@@ -61,25 +61,25 @@ std::string ControlProtocol::handle(std::string_view text) {
       throw ApiError(400, "missing_field", std::string("every request needs an \"op\": one of ") + kOps, "op");
     const std::string op = request["op"].get<std::string>();
     json result = dispatch(op, request);
-    return json{{"type", "reply"}, {"id", id}, {"op", op}, {"result", std::move(result)}}.dump();
+    return engine::toText(json{{"type", "reply"}, {"id", id}, {"op", op}, {"result", std::move(result)}});
   } catch (const ApiError& e) {
     json err = engine::errorJson(e.code(), e.what(), e.path());
     err["type"] = "error";
     err["id"] = id;
     err["status"] = e.status();
-    return err.dump();
+    return engine::toText(err);
   } catch (const io::FieldError& e) {
     json err = engine::errorJson(e.code(), e.what(), e.path());
     err["type"] = "error";
     err["id"] = id;
     err["status"] = 400;
-    return err.dump();
+    return engine::toText(err);
   } catch (const std::exception& e) {
     json err = engine::errorJson("internal_error", e.what(), "");
     err["type"] = "error";
     err["id"] = id;
     err["status"] = 500;
-    return err.dump();
+    return engine::toText(err);
   }
 }
 

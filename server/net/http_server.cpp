@@ -140,7 +140,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       } catch (const engine::ApiError& e) {
         nlohmann::json err = engine::errorJson(e.code(), e.what(), e.path());
         err["type"] = "error";
-        channel_->pushEvent(std::make_shared<const std::string>(err.dump()));
+        channel_->pushEvent(std::make_shared<const std::string>(engine::toText(err)));
       }
     }
     armStallTimer();
@@ -159,8 +159,13 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       return cleanup();
     }
     if (control_) {
-      const std::string reply = control_->handle(beast::buffers_to_string(buffer_.data()));
-      channel_->pushEvent(std::make_shared<const std::string>(reply));
+      std::string reply;
+      try {
+        reply = control_->handle(beast::buffers_to_string(buffer_.data()));
+      } catch (const std::exception& e) {
+        reply = engine::toText(engine::errorJson("internal_error", e.what(), ""));
+      }
+      channel_->pushEvent(std::make_shared<const std::string>(std::move(reply)));
     }
     buffer_.consume(buffer_.size());
     doRead();
@@ -266,7 +271,12 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
           ->run(parser_->release());
       return;
     }
-    const HttpResponse r = shared_->router.handle(toPlain(req));
+    HttpResponse r;
+    try {
+      r = shared_->router.handle(toPlain(req));
+    } catch (const std::exception& e) {  // handle() answers everything; never let a request take the I/O thread down
+      r = errorResponse(500, "internal_error", e.what());
+    }
     send(toBeast(r, req.version(), req.keep_alive(), req.method() == http::verb::head));
   }
 

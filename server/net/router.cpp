@@ -119,7 +119,7 @@ HttpResponse errorResponse(int status, const std::string& code, const std::strin
 HttpResponse jsonResponse(int status, const json& body) {
   HttpResponse r;
   r.status = status;
-  r.body = body.dump();
+  r.body = engine::toText(body);
   return r;
 }
 

@@ -119,3 +119,15 @@ test('WebSocket errors carry the same error object; oversized messages close the
   assert.equal(await closed, 1009, 'message too big');
   assert.equal((await api(server, 'GET', '/api/health')).status, 200);
 });
+
+test('invalid UTF-8 in names the server echoes back gets a 4xx, not a crash', async () => {
+  const bytes = Buffer.concat([Buffer.from('{"scenario": {"preset": "paper"}, "'), Buffer.from([0xb6, 0xff]), Buffer.from('": 1}')]);
+  const r = await fetch(server.base + '/api/sessions', { method: 'POST', body: bytes });
+  assert.equal(r.status, 400);
+  const sock = await openSocket(server, '/api/ws');
+  sock.ws.send(Buffer.concat([Buffer.from('{"id": 5, "op": "'), Buffer.from([0xb6, 0xb6]), Buffer.from('"}')]), { binary: true });
+  const reply = await sock.next((m) => m.id === 5 || m.id === null);
+  assert.equal(reply.type, 'error');
+  await sock.close();
+  assert.equal((await api(server, 'GET', '/api/health')).status, 200);
+});

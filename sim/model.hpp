@@ -4,23 +4,11 @@
 #pragma once
 
 #include "control/types.hpp"
+#include "sim/config_error.hpp"
 #include "sim/model_params.hpp"
 
-#include <stdexcept>
-#include <string>
 
 namespace amsim::sim {
-
-// A parameter failed validation; `field` names it (e.g. "links.1.length").
-class ModelError : public std::invalid_argument {
- public:
-  ModelError(std::string field, const std::string& message)
-      : std::invalid_argument(message), field_(std::move(field)) {}
-  const std::string& field() const { return field_; }
-
- private:
-  std::string field_;
-};
 
 // The model's terms at one state: inertia matrix, Coriolis/centrifugal vector, gravity.
 struct Dynamics {
@@ -61,7 +49,8 @@ struct VehiclePose {
 
 class Model {
  public:
-  // Throws ModelError naming the field when a parameter is non-finite or out of range.
+  // Throws ConfigError naming the field (relative to the model: "links.1.length") when a
+  // parameter is non-finite or out of range.
   explicit Model(const ModelParams& params = ModelParams{});
 
   const ModelParams& params() const { return params_; }

@@ -50,7 +50,7 @@ void validateScenario(const Scenario& s) {
 
   try {
     Model model(s.model);
-  } catch (const ModelError& e) {
+  } catch (const ConfigError& e) {
     throw ConfigError("model." + e.field(), std::string("model.") + e.what());
   }
 

@@ -41,12 +41,11 @@ TEST(Model, InertiaIsSymmetricPositiveDefinite) {
   }
 }
 
-TEST(Model, AgreesWithMujocoOnThePaperGeometry) {
-  const ModelParams params = paperLikeForMujoco();
+// M, C xi_dot and G of `params` against MuJoCo's at `count` random states.
+void expectAgreesWithMujoco(const ModelParams& params, Random& rnd, int count) {
   const Model model(params);
   MujocoOracle oracle(params);
-  Random rnd(2);
-  for (int trial = 0; trial < 100; ++trial) {
+  for (int trial = 0; trial < count; ++trial) {
     const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities();
     Dynamics d;
     model.evaluate(xi, xi_dot, d);
@@ -59,23 +58,16 @@ TEST(Model, AgreesWithMujocoOnThePaperGeometry) {
   }
 }
 
+TEST(Model, AgreesWithMujocoOnThePaperGeometry) {
+  Random rnd(2);
+  expectAgreesWithMujoco(paperLikeForMujoco(), rnd, 100);
+}
+
 TEST(Model, AgreesWithMujocoOnRandomVehicles) {
   Random rnd(3);
   for (int vehicle = 0; vehicle < 20; ++vehicle) {
-    const ModelParams params = rnd.modelParams();
-    const Model model(params);
-    MujocoOracle oracle(params);
-    for (int trial = 0; trial < 10; ++trial) {
-      const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities();
-      Dynamics d;
-      model.evaluate(xi, xi_dot, d);
-      Mat8 M;
-      Vec8 C, G;
-      oracle.evaluate(xi, xi_dot, M, C, G);
-      EXPECT_LT(relativeError(d.M, M), 1e-12) << "vehicle " << vehicle;
-      EXPECT_LT(relativeError(d.C_xidot, C), 1e-10) << "vehicle " << vehicle;
-      EXPECT_LT(relativeError(d.G, G), 1e-12) << "vehicle " << vehicle;
-    }
+    SCOPED_TRACE("vehicle " + std::to_string(vehicle));
+    expectAgreesWithMujoco(rnd.modelParams(), rnd, 10);
   }
 }
 
@@ -210,18 +202,18 @@ TEST(Model, ForwardDynamicsSolvesTheEquationsOfMotion) {
 TEST(Model, RejectsInvalidParameters) {
   ModelParams p;
   p.base_mass = -1;
-  EXPECT_THROW({ Model m(p); }, ModelError);
+  EXPECT_THROW({ Model m(p); }, ConfigError);
   p = ModelParams{};
   p.links[1].length = std::nan("");
   try {
     Model m(p);
     FAIL();
-  } catch (const ModelError& e) {
+  } catch (const ConfigError& e) {
     EXPECT_EQ(e.field(), "links.1.length");
   }
   p = ModelParams{};
   p.joint_axes[0] = Vec3::Zero();
-  EXPECT_THROW({ Model m(p); }, ModelError);
+  EXPECT_THROW({ Model m(p); }, ConfigError);
 }
 
 }  // namespace

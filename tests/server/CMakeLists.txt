@@ -12,6 +12,17 @@ foreach(name IN LISTS server_tests)
     LABELS server)
 endforeach()
 
+# The libFuzzer target over the request/scenario/command parsers (tests/fuzz), built with
+# clang in its own build tree and run for 20 s; longer runs: tests/fuzz/run_fuzz.sh DIR 600.
+find_program(AMSIM_CLANGXX NAMES clang++-16 clang++)
+if(AMSIM_CLANGXX)
+  add_test(NAME fuzz_api_parsers
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/fuzz/run_fuzz.sh ${CMAKE_BINARY_DIR}/fuzz 20)
+  set_tests_properties(fuzz_api_parsers PROPERTIES TIMEOUT 900 LABELS fuzz)
+else()
+  message(WARNING "clang++ not found: the fuzz test (tests/fuzz) is not registered; scripts/bootstrap --test installs clang")
+endif()
+
 # Unit test of the telemetry frame writer against io::sampleToJson.
 add_executable(test_frame_writer test_frame_writer.cpp)
 target_link_libraries(test_frame_writer PRIVATE amsim_engine GTest::gtest_main)

@@ -1,0 +1,98 @@
+// libFuzzer entry: the first byte picks a parser, the rest is its input.
+//   0: an HTTP request through the router: "METHOD TARGET\nBODY" (method from a fixed set)
+//   1: an /api/ws control message
+//   2: a scenario document (io::scenarioFromJson)
+//   3: a POST /api/sessions body (engine::parseSessionSpec)
+// Every input must come back as a response (never a crash, hang, leak or UB); 5xx answers
+// abort, since they mean an exception escaped validation.
+#include "server/engine/api_error.hpp"
+#include "server/engine/client_channel.hpp"
+#include "server/engine/run_options.hpp"
+#include "server/engine/session_manager.hpp"
+#include "server/io/scenario_json.hpp"
+#include "server/net/control_protocol.hpp"
+#include "server/net/json_body.hpp"
+#include "server/net/router.hpp"
+
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+
+using namespace amsim;
+
+namespace {
+
+struct Fixture {
+  Fixture() {
+    engine::EngineConfig config;
+    config.max_sessions = 4;
+    config.pool.workers = 1;
+    config.defaults.max_duration = 0.05;  // sessions the fuzzer starts end quickly
+    sessions = std::make_unique<engine::SessionManager>(config, nullptr);
+    router = std::make_unique<net::Router>(*sessions, net::AccessConfig{}, net::StaticFiles("/nonexistent"));
+    channel = std::make_shared<engine::ClientChannel>(16, sessions->telemetry(), nullptr);
+    control = std::make_unique<net::ControlProtocol>(*sessions, channel);
+  }
+  std::unique_ptr<engine::SessionManager> sessions;
+  std::unique_ptr<net::Router> router;
+  std::shared_ptr<engine::ClientChannel> channel;
+  std::unique_ptr<net::ControlProtocol> control;
+};
+
+Fixture& fixture() {
+  static Fixture* f = new Fixture();  // never destroyed: workers may still run at exit
+  return *f;
+}
+
+void checkNot5xx(const std::string& reply, const std::string& what) {
+  if (reply.find("\"internal_error\"") != std::string::npos) {
+    std::fprintf(stderr, "%s answered internal_error: %s\n", what.c_str(), reply.c_str());
+    std::abort();
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  Fixture& f = fixture();
+  const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
+  switch (data[0] % 4) {
+    case 0: {
+      static const char* methods[] = {"GET", "POST", "PATCH", "PUT", "DELETE", "HEAD"};
+      net::HttpRequest req;
+      req.method = methods[(size > 1 ? data[1] : 0) % 6];
+      const auto nl = text.find('\n');
+      req.target = text.substr(0, nl);
+      if (req.target.empty() || req.target[0] != '/') req.target = "/api/" + req.target;
+      if (nl != std::string::npos) req.body = text.substr(nl + 1);
+      const net::HttpResponse r = f.router->handle(req);
+      if (r.status >= 500) {
+        std::fprintf(stderr, "%s %s -> %d %s\n", req.method.c_str(), req.target.c_str(), r.status, r.body.c_str());
+        std::abort();
+      }
+      break;
+    }
+    case 1:
+      checkNot5xx(f.control->handle(text), "control message");
+      while (f.channel->pop()) {
+      }
+      break;
+    case 2:
+      try {
+        (void)io::scenarioFromJson(net::parseJsonBody(text));
+      } catch (const engine::ApiError&) {
+      } catch (const io::FieldError&) {
+      }
+      break;
+    case 3:
+      try {
+        (void)engine::parseSessionSpec(net::parseJsonBody(text), engine::ServerDefaults{});
+      } catch (const engine::ApiError&) {
+      }
+      break;
+  }
+  return 0;
+}

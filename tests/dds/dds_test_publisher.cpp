@@ -111,7 +111,9 @@ int main(int argc, char** argv) {
     });
   }
   for (auto& w : workers) w.join();
-  const bool flushed = bridge->flush(std::chrono::seconds(10));
+  // Generous: on a loaded 2-core machine the readers can take many seconds to acknowledge
+  // 12,000 samples; the readers' own checks are what prove delivery.
+  const bool flushed = bridge->flush(std::chrono::seconds(60));
 
   if (!expect_path.empty()) {
     std::ofstream out(expect_path);
@@ -130,7 +132,7 @@ int main(int argc, char** argv) {
   }
 
   int failures = flushed ? 0 : 1;
-  if (!flushed) std::cerr << "publisher: readers did not acknowledge everything in 10 s\n";
+  if (!flushed) std::cerr << "publisher: readers did not acknowledge everything in 60 s\n";
   for (int k = 0; k < sessions; ++k) {
     const auto c = bridge->counters(sessionId(k));
     std::cerr << "publisher: " << sessionId(k) << " state=" << c.state << " torque=" << c.torque

@@ -20,8 +20,10 @@ double relativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return (a - b).norm() / std::max(b.norm(), 1e-300);
 }
 
+// Per test: ctest runs these tests as separate processes at the same time.
 std::string temporaryPath(const std::string& name) {
-  return testing::TempDir() + "amsim_model_cli_" + name;
+  return testing::TempDir() + "amsim_model_cli_" +
+         testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + name;
 }
 
 // Runs `amsim model` on the states and returns its output lines.

@@ -171,7 +171,8 @@ sim::Disturbance patchDisturbance(sim::Disturbance base, const Json& j, const st
   }
   if (j.is_object()) {
     for (const auto& [key, value] : j.items()) {
-      const long long k = std::all_of(key.begin(), key.end(), ::isdigit) && !key.empty() ? std::stoll(key) : -1;
+      const bool is_index = !key.empty() && key.size() <= 3 && std::all_of(key.begin(), key.end(), ::isdigit);
+      const long long k = is_index ? std::stoll(key) : -1;
       if (k < 0 || k > base.count || k >= sim::Disturbance::kMaxTerms)
         failField(joinPath(path, key), "expected a term index from 0 to " + std::to_string(base.count), "unknown_field");
       base.terms[k] = disturbanceTermFromJson(k < base.count ? base.terms[k] : DisturbanceTerm{}, value, joinPath(path, key));
@@ -537,7 +538,7 @@ void setPath(Json& document, const std::string& dotted_path, const std::string& 
     if (key.empty()) failField(dotted_path, "empty path segment in '" + dotted_path + "'", "invalid_value");
     // Into an existing array by index; anything else becomes a patch object keyed by name
     // or index, which the scenario parser merges onto the preset.
-    const bool is_index = !key.empty() && std::all_of(key.begin(), key.end(), ::isdigit);
+    const bool is_index = !key.empty() && key.size() <= 6 && std::all_of(key.begin(), key.end(), ::isdigit);
     if (node->is_array() && is_index && std::stoul(key) < node->size()) {
       Json& element = (*node)[std::stoul(key)];
       if (dot == std::string::npos) {

@@ -34,7 +34,7 @@ nlohmann::json parseJsonBody(std::string_view text) {
                            "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels", "");
   try {
     return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for 1e999
     throw engine::ApiError(400, "invalid_json", std::string("malformed JSON: ") + e.what(), "");
   }
 }

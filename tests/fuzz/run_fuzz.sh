@@ -12,7 +12,10 @@ cmake -S "$here" -B "$build_dir" -DCMAKE_CXX_COMPILER="$compiler" >/dev/null
 cmake --build "$build_dir" -j "${AMSIM_JOBS:-2}" --target fuzz_api
 mkdir -p "$build_dir/corpus"
 cp -n "$here"/corpus/* "$build_dir/corpus/" || true
+# A fixed seed keeps the ctest run repeatable (the same inputs every time); longer runs on
+# demand (see CMakeLists.txt) use fresh seeds to find new bugs. AMSIM_FUZZ_SEED overrides.
+seed="${AMSIM_FUZZ_SEED:-1}"
 # Leak checks happen at exit and the fixture's sessions live for the whole run.
 cd "$build_dir"  # crash-* reproducers land here, not in the source tree
-ASAN_OPTIONS=detect_leaks=0 "$build_dir/fuzz_api" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+ASAN_OPTIONS=detect_leaks=0 "$build_dir/fuzz_api" -seed="$seed" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
   -print_final_stats=1 "$build_dir/corpus"

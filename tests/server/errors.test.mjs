@@ -18,6 +18,9 @@ const table = (g = Object.keys(live.gains).find((k) => typeof live.gains[k] === 
   // [name, method, path, body, status, code (or null for any), path field (substring) or null]
   ['malformed JSON', 'POST', '/api/sessions', '{"scenario": {', 400, 'invalid_json', null],
   ['empty body', 'POST', '/api/sessions', '', 400, 'invalid_json', null],
+  ['number too large for a double', 'POST', '/api/sessions', '{"scenario": {"dt": 1e999}}', 400, 'invalid_json', null],
+  ['huge array index in a patch', 'POST', '/api/sessions',
+    '{"scenario": {"disturbance": {"99999999999999999999999": {}}}}', 400, 'unknown_field', 'disturbance.99999999999999999999999'],
   ['body not an object', 'POST', '/api/sessions', '[1,2]', 400, 'invalid_type', null],
   ['missing scenario', 'POST', '/api/sessions', { mode: 'fast' }, 400, 'missing_field', 'scenario'],
   ['typo in a run option', 'POST', '/api/sessions', { scenario: ok, mdoe: 'fast' }, 400, 'unknown_field', 'mdoe'],

@@ -21,4 +21,6 @@ add_test(NAME browser_dashboard
                  ${CMAKE_CURRENT_SOURCE_DIR}/dashboard.test.mjs
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 # One chromium at a time: it needs most of a core, and timing-sensitive tests share them.
-set_tests_properties(browser_dashboard PROPERTIES TIMEOUT 240 LABELS "browser" RESOURCE_LOCK chromium)
+# Alone: its timing checks (reconnect, recovery) are about the page, not about sharing two
+# cores with the fuzz target's clang build.
+set_tests_properties(browser_dashboard PROPERTIES TIMEOUT 240 LABELS "browser" RESOURCE_LOCK chromium RUN_SERIAL TRUE)

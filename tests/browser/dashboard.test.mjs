@@ -244,8 +244,9 @@ test('says when the server goes away and recovers when it is back', async (t) =>
   server = await startServer({ listen: address });
   await list.page.waitForFunction(() => /server: connected/.test(document.querySelector('#connection').textContent), null, { timeout: 15000 });
   // A restarted server has forgotten the session: the page says so instead of spinning.
-  // Within the reconnect backoff (at most 5 s) plus a request timeout.
-  await live.page.waitForFunction(() => /no longer exists/.test(document.querySelector('#connection').textContent), null, { timeout: 15000 })
+  // Within the reconnect backoff (at most 5 s) plus a request timeout (3 s), with room for a
+  // request caught by the old server mid-shutdown.
+  await live.page.waitForFunction(() => /no longer exists/.test(document.querySelector('#connection').textContent), null, { timeout: 30000 })
     .catch(async (e) => { throw new Error(`${e.message}; badge: ${await live.page.textContent('#connection')}; log: ${await live.page.textContent('#event-log')}`); });
   await shot(live.page, 'session-gone');
 

@@ -90,32 +90,35 @@ fdds::DomainParticipantQos participantQos(const std::string& profile_file, const
   return qos;
 }
 
-fdds::DataWriterQos sampleWriterQos() {
+namespace {
+// Reliable, keep-last, bounded per session: what every amsim writer has in common.
+fdds::DataWriterQos reliableKeepLastWriterQos(fdds::DurabilityQosPolicyKind durability, int depth,
+                                              std::uint32_t heartbeat_ns) {
   fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
   qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   // The writer thread, not the simulation, would wait here; keep it short anyway.
   qos.reliability().max_blocking_time = Duration_t(0, 50'000'000);
-  qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+  qos.durability().kind = durability;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  qos.history().depth = kSampleHistoryDepth;
-  perSessionLimits(qos.resource_limits(), kSampleHistoryDepth);
+  qos.history().depth = depth;
+  perSessionLimits(qos.resource_limits(), depth);
+  qos.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, heartbeat_ns);
+  return qos;
+}
+}  // namespace
+
+fdds::DataWriterQos sampleWriterQos() {
   // Frequent heartbeats let a reader that missed a packet recover within a few ms worth of
   // samples instead of the 3 s default.
-  qos.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 50'000'000);
+  fdds::DataWriterQos qos =
+      reliableKeepLastWriterQos(fdds::VOLATILE_DURABILITY_QOS, kSampleHistoryDepth, 50'000'000);
   qos.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
   return qos;
 }
 
 fdds::DataWriterQos sessionWriterQos() {
-  fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
-  qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  qos.reliability().max_blocking_time = Duration_t(0, 50'000'000);
-  qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  qos.history().depth = kSessionHistoryDepth;
-  perSessionLimits(qos.resource_limits(), kSessionHistoryDepth);
-  qos.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 100'000'000);
-  return qos;
+  return reliableKeepLastWriterQos(fdds::TRANSIENT_LOCAL_DURABILITY_QOS, kSessionHistoryDepth,
+                                   100'000'000);
 }
 
 fdds::DataReaderQos sampleReaderQos() {

@@ -24,6 +24,12 @@ target_link_libraries(amsim_cli PUBLIC amsim_io CLI11::CLI11)
 add_executable(amsim main.cpp)
 target_link_libraries(amsim PRIVATE amsim_cli)
 
+# Structured logs (spdlog, asynchronous: a slow stderr never blocks a caller).
+find_package(spdlog REQUIRED)
+add_library(amsim_log STATIC log/log.cpp)
+target_include_directories(amsim_log PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(amsim_log PUBLIC nlohmann_json::nlohmann_json PRIVATE spdlog::spdlog)
+
 # DDS publishing and `amsim dds-echo` (issue 4).
 add_subdirectory(dds)
 target_link_libraries(amsim PRIVATE amsim_dds)
@@ -36,21 +42,35 @@ add_library(amsim_engine STATIC
   engine/frame_writer.cpp
   engine/lateness_histogram.cpp
   engine/run_options.cpp
+  engine/sample_query.cpp
   engine/session.cpp
   engine/session_manager.cpp
   engine/simulation_pool.cpp)
 target_include_directories(amsim_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_engine PUBLIC amsim_io Threads::Threads)
+target_link_libraries(amsim_engine PUBLIC amsim_io amsim_log Threads::Threads)
+
+# The run archive (issue 6): SQLite through SQLiteCpp, behind engine::RunArchive, and
+# `amsim runs` reading it.
+find_package(SQLiteCpp REQUIRED)
+add_library(amsim_archive STATIC
+  archive/sample_codec.cpp
+  archive/schema.cpp
+  archive/sqlite_archive.cpp)
+target_link_libraries(amsim_archive PUBLIC amsim_engine SQLiteCpp)
+add_library(amsim_runs_cli STATIC cli/runs_command.cpp)
+target_link_libraries(amsim_runs_cli PUBLIC amsim_archive CLI11::CLI11)
+target_link_libraries(amsim PRIVATE amsim_runs_cli)
 add_library(amsim_api STATIC
   net/control_protocol.cpp
   net/json_body.cpp
+  net/metrics_text.cpp
   net/router.cpp
   net/static_files.cpp)
 target_link_libraries(amsim_api PUBLIC amsim_engine)
 add_library(amsim_net STATIC net/http_server.cpp)
 target_link_libraries(amsim_net PUBLIC amsim_api Boost::headers)
 add_library(amsim_serve STATIC serve_command.cpp)
-target_link_libraries(amsim_serve PUBLIC amsim_net CLI11::CLI11)
+target_link_libraries(amsim_serve PUBLIC amsim_net amsim_archive CLI11::CLI11)
 if(TARGET amsim_dds)
   target_link_libraries(amsim_serve PRIVATE amsim_dds)
   target_compile_definitions(amsim_serve PRIVATE AMSIM_HAVE_DDS)

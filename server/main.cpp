@@ -1,7 +1,8 @@
-// amsim: one binary, several subcommands (run, compare, model, presets, schema, serve, ...).
+// amsim: one binary, several subcommands (run, compare, model, presets, schema, serve, runs, dds-echo).
 // Each subcommand registers itself with CLI11; a failing one throws CLI::RuntimeError with
 // its exit code after printing its own message.
 #include "server/cli/run_commands.hpp"
+#include "server/cli/runs_command.hpp"
 #include "server/dds/echo_command.hpp"
 #include "server/serve_command.hpp"
 
@@ -14,6 +15,7 @@ int main(int argc, char** argv) {
   amsim::cli::addRunCommands(app);
   amsim::dds::addEchoCommand(app);
   amsim::server::addServeCommand(app);
+  amsim::cli::addRunsCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,6 +1,8 @@
 #include "server/serve_command.hpp"
 
+#include "server/archive/sqlite_archive.hpp"
 #include "server/engine/session_manager.hpp"
+#include "server/log/log.hpp"
 #include "server/net/http_server.hpp"
 #include "server/net/router.hpp"
 #include "server/net/static_files.hpp"
@@ -43,9 +45,17 @@ struct ServeOptions {
   std::string dds_profile;
   bool no_dds = false;
   bool dds_ros2 = false;
+  std::string data_dir = "data";
+  bool no_archive = false;
+  double archive_hz = 1000.0;
+  double archive_max_mb = 0.0;
+  std::size_t archive_queue = 262144;
+  std::string log_level = "info";
+  std::string log_format = "text";
 };
 
 [[noreturn]] void failInput(const std::string& message) {
+  log::shutdown();
   std::cerr << "amsim serve: " << message << "\n";
   throw CLI::RuntimeError(2);
 }
@@ -73,6 +83,12 @@ class DdsPublisher final : public engine::ExternalPublisher {
 #endif
 
 void serve(const ServeOptions& o) {
+  try {
+    log::configure(log::parseLevel(o.log_level), log::parseFormat(o.log_format));
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "amsim serve: --log-level/--log-format: " << e.what() << "\n";
+    throw CLI::RuntimeError(2);
+  }
   const auto colon = o.listen.rfind(':');
   if (colon == std::string::npos) failInput("--listen must be HOST:PORT, got '" + o.listen + "'");
   net::ServerConfig net_config;
@@ -97,6 +113,7 @@ void serve(const ServeOptions& o) {
   engine_config.defaults.stream_hz = o.stream_hz;
   engine_config.defaults.dds_hz = o.dds_hz;
   engine_config.defaults.history_hz = o.history_hz;
+  engine_config.defaults.archive_hz = o.archive_hz;
   engine_config.defaults.max_duration = o.max_duration;
   engine_config.limits.history_capacity = o.history_samples;
   engine_config.limits.tick = o.tick_ms * 1e-3;
@@ -115,18 +132,37 @@ void serve(const ServeOptions& o) {
   if (!o.no_dds) {
     try {
       auto bridge = dds::DdsBridge::create({o.dds_domain, o.dds_profile, o.dds_ros2});
-      if (!bridge->note().empty()) std::cerr << "amsim serve: DDS: " << bridge->note() << "\n";
+      if (!bridge->note().empty()) log::warn("dds_note", {{"note", bridge->note()}});
+      log::info("dds_started", {{"domain", o.dds_domain}, {"profile", o.dds_profile}, {"ros2", o.dds_ros2}});
       publisher = std::make_unique<DdsPublisher>(std::move(bridge));
     } catch (const std::exception& e) {
       failInput(std::string("cannot start DDS (use --no-dds to run without it): ") + e.what());
     }
   }
 #else
-  if (!o.no_dds) std::cerr << "amsim serve: built without DDS; not publishing\n";
+  if (!o.no_dds) log::warn("dds_unavailable", {{"note", "built without DDS; not publishing"}});
 #endif
 
+  // The archive opens before any session exists and closes after the last one ended, so
+  // shutdown writes every run's final state and samples.
+  std::unique_ptr<archive::SqliteArchive> store;
+  if (!o.no_archive) {
+    try {
+      archive::ArchiveOptions a;
+      a.dir = o.data_dir;
+      a.max_queue_samples = o.archive_queue;
+      a.max_bytes = static_cast<std::uint64_t>(o.archive_max_mb * 1024.0 * 1024.0);
+      store = std::make_unique<archive::SqliteArchive>(a);
+    } catch (const std::exception& e) {
+      failInput(std::string(e.what()));
+    }
+    log::info("archive_opened", {{"dir", o.data_dir},
+                                 {"interrupted_runs", store->interruptedAtOpen()},
+                                 {"max_mb", o.archive_max_mb}});
+  }
+
   {
-    engine::SessionManager sessions(engine_config, publisher.get());
+    engine::SessionManager sessions(engine_config, publisher.get(), store.get());
     net::StaticFiles files(o.web_root.empty() ? net::StaticFiles::defaultRoot() : std::filesystem::path(o.web_root));
     net::Router router(sessions, {o.token, o.allowed_origins}, files);
     net::HttpServer server(net_config, router, sessions);
@@ -136,17 +172,29 @@ void serve(const ServeOptions& o) {
       failInput(e.what());
     }
     std::cout << "listening on " << net_config.host << ":" << server.port() << std::endl;
-    std::cerr << "amsim serve: dashboard from " << files.root().string() << "; "
-              << (o.token.empty() ? "no token" : "token required") << "; Ctrl-C stops\n";
+    log::info("listening", {{"host", net_config.host},
+                            {"port", server.port()},
+                            {"dashboard", files.root().string()},
+                            {"token", !o.token.empty()},
+                            {"archive", o.no_archive ? std::string("off") : o.data_dir}});
 
     int received = 0;
     sigwait(&signals, &received);
-    std::cerr << "amsim serve: " << (received == SIGINT ? "SIGINT" : "SIGTERM") << ", shutting down\n";
+    log::info("shutting_down", {{"signal", received == SIGINT ? "SIGINT" : "SIGTERM"}});
     sessions.shutdown();  // sessions stopped; subscribers get their final events
     server.stop();        // close frames, sockets closed, I/O threads joined
   }
+  if (store) {
+    store->flush();
+    const auto stats = store->stats();
+    store.reset();  // every queued record written
+    log::info("archive_closed", {{"samples_written", stats["samples_written"]},
+                                 {"samples_dropped", stats["samples_dropped"]},
+                                 {"errors", stats["errors"]}});
+  }
   publisher.reset();  // DDS torn down after the last session
-  std::cerr << "amsim serve: stopped\n";
+  log::info("stopped");
+  log::shutdown();
 }
 
 }  // namespace
@@ -184,6 +232,18 @@ void addServeCommand(CLI::App& app) {
   cmd->add_option("--dds-profile", o->dds_profile, "Fast DDS XML profile file")->check(CLI::ExistingFile);
   cmd->add_flag("--no-dds", o->no_dds, "do not publish on DDS");
   cmd->add_flag("--dds-ros2", o->dds_ros2, "also publish the ROS 2 mirror topics (rt/amsim/...)");
+  cmd->add_option("--data-dir", o->data_dir, "directory of the run archive (SQLite; created if missing)")
+      ->capture_default_str()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  cmd->add_flag("--no-archive", o->no_archive, "keep runs in memory only");
+  cmd->add_option("--archive-hz", o->archive_hz, "default archived samples per sim second of a session (0 = every step)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--archive-max-mb", o->archive_max_mb,
+                  "archive size limit in MiB: beyond it the oldest ended runs are deleted (0 = no limit)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--archive-queue", o->archive_queue, "samples queued for the archive before new ones are dropped")
+      ->check(CLI::Range(1024, 100000000))->capture_default_str();
+  cmd->add_option("--log-level", o->log_level, "debug, info, warn, error or off")->capture_default_str();
+  cmd->add_option("--log-format", o->log_format, "text or json (one JSON object per line)")->capture_default_str();
   cmd->callback([o] { serve(*o); });
 }
 

@@ -22,6 +22,7 @@ void LatenessHistogram::add(double seconds) {
   ++count_;
   max_ = std::max(max_, seconds);
   last_ = seconds;
+  sum_ += seconds;
 }
 
 void LatenessHistogram::merge(const LatenessHistogram& other) {
@@ -29,6 +30,14 @@ void LatenessHistogram::merge(const LatenessHistogram& other) {
   count_ += other.count_;
   max_ = std::max(max_, other.max_);
   last_ = other.last_;
+  sum_ += other.sum_;
+}
+
+std::uint64_t LatenessHistogram::countAtOrBelow(double seconds) const {
+  std::uint64_t n = 0;
+  // A relative tolerance so that an edge given as 2^k us counts its own bucket.
+  for (int i = 0; i < kBuckets && upperEdge(i) <= seconds * (1.0 + 1e-12); ++i) n += buckets_[i];
+  return n;
 }
 
 double LatenessHistogram::quantile(double q) const {

@@ -17,14 +17,19 @@ class LatenessHistogram {
   std::uint64_t count() const { return count_; }
   double max() const { return max_; }
   double last() const { return last_; }
+  double sum() const { return sum_; }
   // Upper edge (seconds) of the bucket holding the q-quantile; 0 when empty.
   double quantile(double q) const;
+  // Values in buckets whose upper edge is at most `seconds` (exact at the edges
+  // 2^(k/8) us, e.g. powers of two microseconds): a Prometheus "le" bucket.
+  std::uint64_t countAtOrBelow(double seconds) const;
 
  private:
   std::array<std::uint32_t, kBuckets> buckets_{};
   std::uint64_t count_ = 0;
   double max_ = 0.0;
   double last_ = 0.0;
+  double sum_ = 0.0;
 };
 
 }  // namespace amsim::engine

@@ -35,7 +35,8 @@ double readNumber(const json& body, const char* key, double fallback, double min
   return x;
 }
 
-std::vector<ScheduledChange> parseReplay(const json& entries, const sim::Scenario& scenario) {
+// Fills o.replay (and o.stop_step for a logged stop) from command log entries.
+void parseReplay(const json& entries, const sim::Scenario& scenario, RunOptions& o) {
   if (!entries.is_array())
     throw ApiError(400, "invalid_type", "replay must be an array of command log entries", "replay");
   std::vector<ScheduledChange> out;
@@ -44,10 +45,22 @@ std::vector<ScheduledChange> parseReplay(const json& entries, const sim::Scenari
     const std::string path = "replay." + std::to_string(i);
     const json& e = entries[i];
     if (!e.is_object()) throw ApiError(400, "invalid_type", path + " must be an object", path);
-    const std::string kind = e.value("kind", "");
-    if (kind != "gains" && kind != "disturbance") continue;  // pause/resume/stop do not change samples
+    if (!e.contains("kind") || !e["kind"].is_string())
+      throw ApiError(400, "invalid_type", path + ".kind must be a string (gains, disturbance, pause, resume, stop)", path + ".kind");
+    const std::string kind = e["kind"].get<std::string>();
+    if (kind == "pause" || kind == "resume") continue;  // they do not change samples
+    if (kind != "gains" && kind != "disturbance" && kind != "stop")
+      throw ApiError(400, "invalid_value", path + ".kind must be gains, disturbance, pause, resume or stop, got \"" + kind + "\"", path + ".kind");
+    // Changes discarded when the run ended never took effect.
+    if (e.contains("status") && e["status"] == "discarded") continue;
     if (!e.contains("step") || !e["step"].is_number_unsigned())
       throw ApiError(400, "invalid_type", path + ".step must be a non-negative integer", path + ".step");
+    if (kind == "stop") {
+      // A stop takes effect at once, after the step it was logged at.
+      const auto step = e["step"].get<std::uint64_t>();
+      if (o.stop_step == 0 || step < o.stop_step) o.stop_step = step;
+      continue;
+    }
     ScheduledChange change;
     change.step = e["step"].get<std::uint64_t>();
     if (change.step == 0)
@@ -71,7 +84,7 @@ std::vector<ScheduledChange> parseReplay(const json& entries, const sim::Scenari
   }
   std::stable_sort(out.begin(), out.end(),
                    [](const ScheduledChange& a, const ScheduledChange& b) { return a.step < b.step; });
-  return out;
+  o.replay = std::move(out);
 }
 
 }  // namespace
@@ -88,12 +101,13 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
   if (!body.is_object())
     throw ApiError(400, "invalid_type", "the request body must be a JSON object", "");
   static const std::set<std::string> known = {"scenario", "mode", "rate", "stream_hz",
-                                              "dds_hz", "history_hz", "replay"};
+                                              "dds_hz", "history_hz", "archive_hz", "replay",
+                                              "replay_of"};
   for (const auto& [key, value] : body.items()) {
     if (!known.count(key))
       throw ApiError(400, "unknown_field",
                      "unknown field '" + key +
-                         "' (expected scenario, mode, rate, stream_hz, dds_hz, history_hz, replay)",
+                         "' (expected scenario, mode, rate, stream_hz, dds_hz, history_hz, archive_hz, replay, replay_of)",
                      key);
   }
   if (!body.contains("scenario"))
@@ -125,6 +139,12 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
   o.stream_hz = readNumber(body, "stream_hz", defaults.stream_hz, 0.0, 100000.0);
   o.dds_hz = readNumber(body, "dds_hz", defaults.dds_hz, 0.0, 1e6, true);
   o.history_hz = readNumber(body, "history_hz", defaults.history_hz, 0.0, 1e6);
+  o.archive_hz = readNumber(body, "archive_hz", defaults.archive_hz, 0.0, 1e6, true);
+  if (body.contains("replay_of")) {
+    if (!body["replay_of"].is_string())
+      throw ApiError(400, "invalid_type", "replay_of must be the id of a run (string)", "replay_of");
+    o.replay_of = body["replay_of"].get<std::string>();
+  }
 
   const double duration = spec.scenario->duration;
   if (defaults.max_duration > 0.0 && !(duration <= defaults.max_duration))
@@ -132,7 +152,7 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
                    "scenario.duration must be at most " + std::to_string(defaults.max_duration) +
                        " s on this server" + (std::isfinite(duration) ? "" : " (open-ended runs are disabled)"),
                    "scenario.duration");
-  if (body.contains("replay")) o.replay = parseReplay(body["replay"], *spec.scenario);
+  if (body.contains("replay")) parseReplay(body["replay"], *spec.scenario, o);
   return spec;
 }
 

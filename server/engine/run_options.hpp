@@ -1,6 +1,7 @@
 // How a session runs, parsed from the body of POST /api/sessions (or a "start" op on
 // /api/ws): {"scenario": {...}, "mode": "realtime"|"fast", "rate": 1.0, "stream_hz": 30,
-// "dds_hz": 100, "history_hz": 1000, "replay": [command log entries]}.
+// "dds_hz": 100, "history_hz": 1000, "archive_hz": 1000, "replay": [command log entries],
+// "replay_of": "<id>"}.
 #pragma once
 
 #include "control/controller.hpp"
@@ -12,6 +13,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace amsim::engine {
@@ -30,6 +32,7 @@ struct ServerDefaults {
   double stream_hz = 30.0;
   double dds_hz = 100.0;
   double history_hz = 1000.0;
+  double archive_hz = 1000.0;
   double max_duration = 0.0;  // s; 0 = no limit (and open-ended runs allowed)
 };
 
@@ -39,7 +42,11 @@ struct RunOptions {
   double stream_hz = 30.0;   // default telemetry rate for subscribers
   double dds_hz = 100.0;     // 0 = every step
   double history_hz = 1000.0;  // recorded samples per sim second for GET /samples
+  double archive_hz = 1000.0;  // archived samples per sim second (0 = every step)
   std::vector<ScheduledChange> replay;  // sorted by step
+  // A replayed command log's stop: the session stops after this step (0 = no stop).
+  std::uint64_t stop_step = 0;
+  std::string replay_of;  // id of the run this one replays ("" = none)
 };
 
 struct SessionSpec {

@@ -5,6 +5,7 @@
 #include "server/io/field_error.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
+#include "server/log/log.hpp"
 #include "sim/config_error.hpp"
 
 #include <algorithm>
@@ -22,6 +23,10 @@ double unixNow() {
 }
 
 json finiteOrNull(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+
+// Samples handed to the archive at least this often (wall time) while a session runs.
+constexpr auto kArchiveFlushInterval = std::chrono::milliseconds(500);
+constexpr std::size_t kArchiveChunkSamples = 512;
 
 // Builds the simulation before the members that depend on it; rethrows scenario problems
 // as 400s so a client sees the field.
@@ -50,23 +55,30 @@ const char* stateName(SessionState state) {
 }
 
 Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
-                 ExternalPublisher* publisher)
+                 ExternalPublisher* publisher, RunArchive* archive)
     : id_(std::move(id)),
       scenario_(std::move(spec.scenario)),
       options_(std::move(spec.options)),
       limits_(limits),
       publisher_(publisher),
+      archive_(archive),
       created_unix_(unixNow()),
       total_steps_(scenario_->totalSteps()),
       history_every_(decimationSteps(options_.history_hz, scenario_->dt)),
       dds_every_(decimationSteps(options_.dds_hz, scenario_->dt)),
+      archive_every_(decimationSteps(options_.archive_hz, scenario_->dt)),
       steps_per_tick_(std::max<std::uint64_t>(
           1, static_cast<std::uint64_t>(limits.tick * options_.rate / scenario_->dt))),
       sim_(makeSimulation(*scenario_)),
       metrics_(scenario_->metrics) {
   history_.reserve(std::min<std::size_t>(limits_.history_capacity, 1024));
   anchor_wall_ = Clock::now();
+  archive_flushed_at_ = anchor_wall_;
   std::lock_guard lock(mutex_);
+  if (archive_) {
+    archive_chunk_.reserve(kArchiveChunkSamples);
+    archive_->runStarted(id_, describeLocked());
+  }
   record(sim_.sample());
   if (publisher_) {
     SessionEventInfo info{id_, event_seq_, sim_.time(), "running",
@@ -113,9 +125,10 @@ std::optional<Session::Clock::time_point> Session::runBatch(Clock::duration budg
     enterState(SessionState::kFailed, e.what());
   }
   if (state_.load() != SessionState::kRunning) return std::nullopt;
+  const auto end = Clock::now();
+  if (!archive_chunk_.empty() && end - archive_flushed_at_ >= kArchiveFlushInterval) flushArchiveChunk();
   if (options_.mode == RunMode::kFast) return Clock::time_point::min();
 
-  const auto end = Clock::now();
   if (steps_done > 0) {
     // The batch's worst step: its first (waited longest) or, when catching up, its last.
     const double first = std::chrono::duration<double>(first_done - dueOf(first_step)).count();
@@ -142,7 +155,11 @@ void Session::stepOnce() {
   if (sim_.appliedGains()) markApplied("gains");
   if (sim_.appliedDisturbance()) markApplied("disturbance");
   record(sim_.sample());
-  if (total_steps_ > 0 && sim_.steps() >= total_steps_) enterState(SessionState::kFinished, "");
+  if (total_steps_ > 0 && sim_.steps() >= total_steps_) {
+    enterState(SessionState::kFinished, "");
+  } else if (options_.stop_step > 0 && sim_.steps() >= options_.stop_step) {
+    enterState(SessionState::kStopped, "stopped as in the replayed command log");
+  }
 }
 
 void Session::record(const sim::Sample& s) {
@@ -158,6 +175,19 @@ void Session::record(const sim::Sample& s) {
   }
   if (!subscribers_.empty()) fanOut(s);
   if (publisher_ && s.step % dds_every_ == 0) publisher_->publishSample(id_, s.step, s);
+  if (archive_ && s.step % archive_every_ == 0) {
+    archive_chunk_.push_back(s);
+    if (archive_chunk_.size() >= kArchiveChunkSamples) flushArchiveChunk();
+  }
+}
+
+void Session::flushArchiveChunk() {
+  archive_flushed_at_ = Clock::now();
+  if (archive_chunk_.empty()) return;
+  const std::size_t n = archive_chunk_.size();
+  if (!archive_->appendSamples(id_, std::move(archive_chunk_))) archive_samples_dropped_ += n;
+  archive_chunk_ = {};
+  archive_chunk_.reserve(kArchiveChunkSamples);
 }
 
 void Session::fanOut(const sim::Sample& s) {
@@ -187,7 +217,9 @@ void Session::markApplied(const std::string& kind) {
     c.status = "applied";
     c.t = sim_.time();
     c.step = sim_.steps();
-    emitEvent({{"type", "command"}, {"session", id_}, {"command", commandJson(c)}});
+    const json command = commandJson(c);
+    emitEvent({{"type", "command"}, {"session", id_}, {"command", command}});
+    if (archive_) archive_->commandChanged(id_, command);
   }
 }
 
@@ -199,10 +231,25 @@ void Session::enterState(SessionState state, const std::string& reason) {
     anchor_step_ = sim_.steps();
   }
   if (isTerminal(state)) {
-    for (auto& c : commands_)
-      if (c.status == "queued") c.status = "discarded";
+    for (auto& c : commands_) {
+      if (c.status != "queued") continue;
+      c.status = "discarded";
+      if (archive_) archive_->commandChanged(id_, commandJson(c));
+    }
   }
   emitEvent(stateEvent());
+  if (isTerminal(state))
+    log::info("session_ended", {{"id", id_}, {"state", stateName(state)}, {"t", sim_.time()},
+                                {"steps", sim_.steps()}, {"reason", reason}});
+  if (archive_) {
+    json transition = {{"state", stateName(state)}, {"reason", reason}, {"t", sim_.time()},
+                       {"steps", sim_.steps()},     {"at", unixNow()}};
+    archive_->stateChanged(id_, transition);
+    if (isTerminal(state)) {
+      flushArchiveChunk();
+      archive_->runEnded(id_, describeLocked());
+    }
+  }
   if (publisher_) {
     SessionEventInfo info{id_, ++event_seq_, sim_.time(), stateName(state),
                           std::string(controllerName(scenario_->controllerType())), reason, ""};
@@ -260,6 +307,7 @@ Session::Command& Session::logCommand(const std::string& kind, json detail, bool
   c.t = immediate ? sim_.time() : static_cast<double>(c.step) * scenario_->dt;
   c.detail = std::move(detail);
   commands_.push_back(std::move(c));
+  if (archive_) archive_->commandChanged(id_, commandJson(commands_.back()));
   return commands_.back();
 }
 
@@ -337,8 +385,26 @@ json Session::commandLog() const {
   return {{"session", id_}, {"commands", list}};
 }
 
+json Session::replayBody() const {
+  std::lock_guard lock(mutex_);
+  json replay = json::array();
+  for (const auto& c : commands_) replay.push_back(commandJson(c));
+  return {{"scenario", io::scenarioToJson(*scenario_)},
+          {"mode", modeName(options_.mode)},
+          {"rate", options_.rate},
+          {"stream_hz", options_.stream_hz},
+          {"dds_hz", options_.dds_hz},
+          {"history_hz", options_.history_hz},
+          {"archive_hz", options_.archive_hz},
+          {"replay", std::move(replay)}};
+}
+
 json Session::brief() const {
   std::lock_guard lock(mutex_);
+  return briefLocked();
+}
+
+json Session::briefLocked() const {
   const SessionState s = state_.load();
   json j = {{"id", id_},
             {"state", stateName(s)},
@@ -352,15 +418,22 @@ json Session::brief() const {
             {"lateness", latenessJson()},
             {"created_at", created_unix_}};
   if (!reason_.empty()) j["reason"] = reason_;
+  if (!options_.replay_of.empty()) j["replay_of"] = options_.replay_of;
+  j["archived"] = false;
   return j;
 }
 
 json Session::describe() const {
-  json j = brief();
   std::lock_guard lock(mutex_);
+  return describeLocked();
+}
+
+json Session::describeLocked() const {
+  json j = briefLocked();
   j["stream_hz"] = options_.stream_hz;
   j["dds_hz"] = options_.dds_hz;
   j["history_hz"] = options_.history_hz;
+  j["archive_hz"] = options_.archive_hz;
   j["dt"] = scenario_->dt;
   j["total_steps"] = total_steps_ > 0 ? json(total_steps_) : json(nullptr);
   j["metrics"] = io::metricsToJson(metrics_.summary());
@@ -375,6 +448,14 @@ json Session::describe() const {
                   {"recorded", history_recorded_}};
   if (publisher_) j["dds"] = publisher_->counters(id_);
   else j["dds"] = nullptr;
+  if (archive_) {
+    json a = archive_->status(id_);
+    a["every_steps"] = archive_every_;
+    if (archive_samples_dropped_ > 0) a["samples_dropped"] = archive_samples_dropped_;
+    j["archive"] = std::move(a);
+  } else {
+    j["archive"] = nullptr;
+  }
   return j;
 }
 
@@ -384,31 +465,17 @@ std::string Session::samples(const SampleQuery& q) const {
   {
     std::lock_guard lock(mutex_);
     retained = history_.size();
-    std::uint64_t index = 0;
+    SamplePicker picker(q);
     for (std::size_t i = 0; i < history_.size(); ++i) {
       const sim::Sample& s = history_[(history_head_ + i) % history_.size()];
-      if (s.t < q.from || s.t > q.to) continue;
-      if (index++ % q.every == 0) picked.push_back(s);
+      if (picker.wants(s)) picked.push_back(s);
     }
   }
-  if (q.csv) {
-    std::string out = io::csvHeader();
-    for (const auto& s : picked) io::appendCsvRow(out, s);
-    return out;
-  }
-  json list = json::array();
-  for (const auto& s : picked) {
-    json j = io::sampleToJson(s);
-    j.erase("type");
-    list.push_back(std::move(j));
-  }
-  json out = {{"session", id_},
-              {"retained", retained},
-              {"capacity", limits_.history_capacity},
-              {"every_steps", history_every_},
-              {"count", picked.size()},
-              {"samples", std::move(list)}};
-  return toText(out);
+  return renderSamples(id_, picked, q,
+                       {{"source", "memory"},
+                        {"retained", retained},
+                        {"capacity", limits_.history_capacity},
+                        {"every_steps", history_every_}});
 }
 
 void Session::subscribe(const std::shared_ptr<ClientChannel>& channel, double hz) {

@@ -7,7 +7,9 @@
 #include "server/engine/client_channel.hpp"
 #include "server/engine/external_publisher.hpp"
 #include "server/engine/lateness_histogram.hpp"
+#include "server/engine/run_archive.hpp"
 #include "server/engine/run_options.hpp"
+#include "server/engine/sample_query.hpp"
 #include "sim/metrics.hpp"
 #include "sim/simulation.hpp"
 
@@ -36,12 +38,12 @@ struct SessionLimits {
   double tick = 1e-3;                    // s of wall time between real-time batches (at least)
 };
 
-struct SampleQuery {
-  double from = -std::numeric_limits<double>::infinity();
-  double to = std::numeric_limits<double>::infinity();
-  std::uint64_t every = 1;  // every Nth retained sample
-  bool csv = false;
-};
+// The fields of a description that GET /api/sessions lists (brief); archived runs are
+// listed with the same fields taken from their stored description.
+inline constexpr const char* kBriefFields[] = {"id",    "state",    "controller", "scenario_name",
+                                               "mode",  "rate",     "t",          "steps",
+                                               "duration", "lateness", "created_at", "reason",
+                                               "replay_of"};
 
 class Session {
  public:
@@ -49,7 +51,7 @@ class Session {
 
   // Throws ApiError (400) when the scenario cannot be simulated.
   Session(std::string id, SessionSpec spec, const SessionLimits& limits,
-          ExternalPublisher* publisher);
+          ExternalPublisher* publisher, RunArchive* archive = nullptr);
   ~Session();
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
@@ -74,6 +76,9 @@ class Session {
   nlohmann::json resume();
   nlohmann::json stop();
   nlohmann::json commandLog() const;
+  // What POST /api/sessions needs to run this session again from its command log:
+  // {"scenario", "mode", "rate", "stream_hz", "dds_hz", "history_hz", "archive_hz", "replay"}.
+  nlohmann::json replayBody() const;
   std::string samples(const SampleQuery& query) const;
 
   // Telemetry: every `hz` (0 = the session's stream_hz) a sample frame; events always.
@@ -107,6 +112,9 @@ class Session {
   void markApplied(const std::string& kind);
   void enterState(SessionState state, const std::string& reason);
   void emitEvent(const nlohmann::json& event);
+  void flushArchiveChunk();
+  nlohmann::json briefLocked() const;
+  nlohmann::json describeLocked() const;
   nlohmann::json stateEvent() const;
   nlohmann::json commandJson(const Command& c) const;
   nlohmann::json latenessJson() const;
@@ -119,10 +127,12 @@ class Session {
   const RunOptions options_;
   const SessionLimits limits_;
   ExternalPublisher* const publisher_;
+  RunArchive* const archive_;
   const double created_unix_;
   const std::uint64_t total_steps_;  // 0 = until stopped
   const std::uint64_t history_every_;
   const std::uint64_t dds_every_;
+  const std::uint64_t archive_every_;
   const std::uint64_t steps_per_tick_;
 
   mutable std::mutex mutex_;
@@ -140,6 +150,11 @@ class Session {
   Clock::time_point anchor_wall_;
   std::uint64_t anchor_step_ = 0;
   LatenessHistogram lateness_;
+  // Samples waiting to go to the archive: handed over when full or every
+  // kArchiveFlushInterval of wall time, so a killed process loses at most about that much.
+  std::vector<sim::Sample> archive_chunk_;
+  Clock::time_point archive_flushed_at_;
+  std::uint64_t archive_samples_dropped_ = 0;
 };
 
 }  // namespace amsim::engine

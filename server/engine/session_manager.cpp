@@ -1,22 +1,45 @@
 #include "server/engine/session_manager.hpp"
 
 #include "server/engine/api_error.hpp"
+#include "server/log/log.hpp"
 
 #include <algorithm>
 #include <random>
+#include <set>
 
 namespace amsim::engine {
 
 using nlohmann::json;
 
-SessionManager::SessionManager(const EngineConfig& config, ExternalPublisher* publisher)
+SessionManager::SessionManager(const EngineConfig& config, ExternalPublisher* publisher,
+                               RunArchive* archive)
     : config_(config),
       publisher_(publisher),
+      archive_(archive),
       pool_(config.pool),
       started_(std::chrono::steady_clock::now()),
       rate_at_(started_) {}
 
 SessionManager::~SessionManager() { shutdown(); }
+
+void SessionManager::retireDds(const std::string& id) {
+  if (!publisher_) return;
+  const json c = publisher_->counters(id);
+  for (const char* key : {"state", "torque", "events", "dropped"})
+    dds_retired_[key] = dds_retired_[key].get<std::uint64_t>() + c.value(key, std::uint64_t{0});
+}
+
+LatenessHistogram SessionManager::lateness() const {
+  std::vector<std::shared_ptr<Session>> all;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, s] : sessions_) all.push_back(s);
+  }
+  LatenessHistogram merged;
+  for (const auto& s : all)
+    if (s->mode() == RunMode::kRealtime) merged.merge(s->lateness());
+  return merged;
+}
 
 std::string SessionManager::newId() {
   // Random prefix so ids from an earlier server run never name a session of this one.
@@ -44,24 +67,133 @@ std::shared_ptr<Session> SessionManager::create(const json& body) {
                        "the server holds its maximum of " + std::to_string(config_.max_sessions) +
                            " sessions and none has ended; stop or delete one",
                        "");
+      retireDds(*ended);
       sessions_.erase(*ended);
       order_.erase(ended);
     }
-    const std::string id = newId();
-    session = std::make_shared<Session>(id, std::move(spec), config_.limits, publisher_);
+    std::string id = newId();
+    // Ids carry a random per-process prefix; skip any an earlier process archived.
+    while (archive_ && archive_->describe(id)) id = newId();
+    session = std::make_shared<Session>(id, std::move(spec), config_.limits, publisher_, archive_);
     sessions_.emplace(id, session);
     order_.push_back(id);
   }
+  log::info("session_created", {{"id", session->id()}, {"mode", modeName(session->mode())}});
   pool_.schedule(session);
   return session;
 }
 
+namespace {
+
+ApiError unknownSession(const std::string& id) {
+  return ApiError(404, "unknown_session", "no session with id '" + id + "'", "id");
+}
+
+}  // namespace
+
 std::shared_ptr<Session> SessionManager::get(const std::string& id) const {
-  std::lock_guard lock(mutex_);
-  auto it = sessions_.find(id);
-  if (it == sessions_.end())
-    throw ApiError(404, "unknown_session", "no session with id '" + id + "'", "id");
-  return it->second;
+  {
+    std::lock_guard lock(mutex_);
+    auto it = sessions_.find(id);
+    if (it != sessions_.end()) return it->second;
+  }
+  if (archive_) {
+    if (auto run = archive_->describe(id))
+      throw ApiError(409, "session_archived",
+                     "session " + id + " is archived (" + run->value("state", "ended") +
+                         "); it can be read, exported, replayed or deleted, not controlled",
+                     "id");
+  }
+  throw unknownSession(id);
+}
+
+json SessionManager::describe(const std::string& id) const {
+  {
+    std::unique_lock lock(mutex_);
+    auto it = sessions_.find(id);
+    if (it != sessions_.end()) {
+      auto session = it->second;
+      lock.unlock();
+      return session->describe();
+    }
+  }
+  if (archive_)
+    if (auto run = archive_->describe(id)) return *run;
+  throw unknownSession(id);
+}
+
+json SessionManager::commandLog(const std::string& id) const {
+  {
+    std::unique_lock lock(mutex_);
+    auto it = sessions_.find(id);
+    if (it != sessions_.end()) {
+      auto session = it->second;
+      lock.unlock();
+      return session->commandLog();
+    }
+  }
+  if (archive_)
+    if (auto commands = archive_->commands(id)) return {{"session", id}, {"commands", *commands}};
+  throw unknownSession(id);
+}
+
+std::string SessionManager::samples(const std::string& id, const SampleQuery& query) const {
+  {
+    std::unique_lock lock(mutex_);
+    auto it = sessions_.find(id);
+    if (it != sessions_.end()) {
+      auto session = it->second;
+      lock.unlock();
+      return session->samples(query);
+    }
+  }
+  if (archive_)
+    if (auto body = archive_->samples(id, query)) return *body;
+  throw unknownSession(id);
+}
+
+json SessionManager::exportRun(const std::string& id) const {
+  json run = describe(id);
+  json commands = commandLog(id)["commands"];
+  SampleQuery all;
+  json samples = json::parse(this->samples(id, all));
+  return {{"format", "amsim-run-export"},
+          {"version", 1},
+          {"run", std::move(run)},
+          {"commands", std::move(commands)},
+          {"samples", std::move(samples)}};
+}
+
+std::shared_ptr<Session> SessionManager::replay(const std::string& id, const json& overrides) {
+  if (!overrides.is_object())
+    throw ApiError(400, "invalid_type", "the request body must be a JSON object (or empty)", "");
+  json body;
+  {
+    std::unique_lock lock(mutex_);
+    auto it = sessions_.find(id);
+    if (it != sessions_.end()) {
+      auto session = it->second;
+      lock.unlock();
+      body = session->replayBody();
+    }
+  }
+  if (body.is_null()) {
+    std::optional<json> run = archive_ ? archive_->describe(id) : std::nullopt;
+    if (!run) throw unknownSession(id);
+    auto commands = archive_->commands(id);
+    body = {{"scenario", (*run)["scenario"]}, {"replay", commands ? *commands : json::array()}};
+    for (const char* key : {"mode", "rate", "stream_hz", "dds_hz", "history_hz", "archive_hz"})
+      if (run->contains(key)) body[key] = (*run)[key];
+  }
+  static const std::set<std::string> allowed = {"mode", "rate", "stream_hz", "dds_hz", "history_hz", "archive_hz"};
+  for (const auto& [key, value] : overrides.items()) {
+    if (!allowed.count(key))
+      throw ApiError(400, "unknown_field",
+                     "unknown field '" + key + "' (a replay may set mode, rate, stream_hz, dds_hz, history_hz, archive_hz)", key);
+    body[key] = value;
+  }
+  body["replay_of"] = id;
+  return create(body);
 }
 
 void SessionManager::remove(const std::string& id) {
@@ -69,18 +201,23 @@ void SessionManager::remove(const std::string& id) {
   {
     std::lock_guard lock(mutex_);
     auto it = sessions_.find(id);
-    if (it == sessions_.end())
-      throw ApiError(404, "unknown_session", "no session with id '" + id + "'", "id");
-    session = it->second;
-    sessions_.erase(it);
-    order_.erase(std::remove(order_.begin(), order_.end(), id), order_.end());
+    if (it != sessions_.end()) {
+      session = it->second;
+      retireDds(id);
+      sessions_.erase(it);
+      order_.erase(std::remove(order_.begin(), order_.end(), id), order_.end());
+    }
   }
-  try {
-    if (!isTerminal(session->state())) session->stop();
-  } catch (const ApiError&) {
-    // it ended on its own in the meantime
+  if (session) {
+    try {
+      if (!isTerminal(session->state())) session->stop();
+    } catch (const ApiError&) {
+      // it ended on its own in the meantime
+    }
+    if (publisher_) publisher_->forgetSession(id);
   }
-  if (publisher_) publisher_->forgetSession(id);
+  const bool archived = archive_ && archive_->remove(id);
+  if (!session && !archived) throw unknownSession(id);
 }
 
 json SessionManager::list() const {
@@ -90,7 +227,22 @@ json SessionManager::list() const {
     for (const auto& id : order_) all.push_back(sessions_.at(id));
   }
   json out = json::array();
-  for (const auto& s : all) out.push_back(s->brief());
+  std::set<std::string> live;
+  for (const auto& s : all) {
+    out.push_back(s->brief());
+    live.insert(s->id());
+  }
+  if (archive_) {
+    std::vector<json> runs;
+    for (auto& brief : archive_->briefs())
+      if (!live.count(brief.value("id", ""))) runs.push_back(std::move(brief));
+    if (!runs.empty()) {
+      for (auto& r : runs) out.push_back(std::move(r));
+      std::stable_sort(out.begin(), out.end(), [](const json& a, const json& b) {
+        return a.value("created_at", 0.0) < b.value("created_at", 0.0);
+      });
+    }
+  }
   return {{"sessions", out}};
 }
 
@@ -106,9 +258,18 @@ json SessionManager::health() const {
 
 json SessionManager::stats() const {
   std::vector<std::shared_ptr<Session>> all;
+  json dds = nullptr;
   {
     std::lock_guard lock(mutex_);
     for (const auto& [id, s] : sessions_) all.push_back(s);
+    if (publisher_) {
+      dds = dds_retired_;
+      for (const auto& [id, s] : sessions_) {
+        const json c = publisher_->counters(id);
+        for (const char* key : {"state", "torque", "events", "dropped"})
+          dds[key] = dds[key].get<std::uint64_t>() + c.value(key, std::uint64_t{0});
+      }
+    }
   }
   json by_state = {{"running", 0}, {"paused", 0},   {"finished", 0},
                    {"stopped", 0}, {"diverged", 0}, {"failed", 0}};
@@ -146,7 +307,9 @@ json SessionManager::stats() const {
           {"subscriptions", subscribers},
           {"frames_sent", telemetry_.frames_sent.load()},
           {"frames_dropped", telemetry_.frames_dropped.load()},
-          {"events_sent", telemetry_.events_sent.load()}};
+          {"events_sent", telemetry_.events_sent.load()},
+          {"dds", dds},
+          {"archive", archive_ ? archive_->stats() : json(nullptr)}};
 }
 
 void SessionManager::shutdown() {

@@ -4,6 +4,7 @@
 
 #include "server/engine/client_channel.hpp"
 #include "server/engine/external_publisher.hpp"
+#include "server/engine/run_archive.hpp"
 #include "server/engine/session.hpp"
 #include "server/engine/simulation_pool.hpp"
 
@@ -27,19 +28,36 @@ struct EngineConfig {
 
 class SessionManager {
  public:
-  SessionManager(const EngineConfig& config, ExternalPublisher* publisher);
+  // Both may be null (no DDS, no archive); they must outlive the manager.
+  SessionManager(const EngineConfig& config, ExternalPublisher* publisher, RunArchive* archive = nullptr);
   ~SessionManager();
 
   // Throws ApiError: 400 for a bad body, 429 when the session limit is reached.
   std::shared_ptr<Session> create(const nlohmann::json& body);
-  // Throws ApiError 404 for an unknown id.
+  // A live session (one of this process). Throws ApiError 404 for an unknown id and 409
+  // for a run that exists only in the archive (it has ended; it cannot be controlled).
   std::shared_ptr<Session> get(const std::string& id) const;
+  // Deletes a session from memory and from the archive; 404 if neither has it.
   void remove(const std::string& id);
+  // Sessions of this process and archived runs, oldest first; archived ones carry
+  // "archived": true.
   nlohmann::json list() const;
+  // Reading a run, live or archived (404 if unknown).
+  nlohmann::json describe(const std::string& id) const;
+  nlohmann::json commandLog(const std::string& id) const;
+  std::string samples(const std::string& id, const SampleQuery& query) const;
+  // {"run": describe, "commands": [...], "samples": [...]}: everything stored of a run.
+  nlohmann::json exportRun(const std::string& id) const;
+  // Starts a new session from a run's scenario, run options and command log. `overrides`
+  // may set mode, rate, stream_hz, dds_hz, history_hz, archive_hz. 400/404 as create().
+  std::shared_ptr<Session> replay(const std::string& id, const nlohmann::json& overrides);
   // Makes a resumed session run again.
   void wake(const std::shared_ptr<Session>& session) { pool_.schedule(session); }
 
   nlohmann::json stats() const;
+  // Real-time lateness of every real-time session in memory, merged.
+  LatenessHistogram lateness() const;
+  RunArchive* archive() const { return archive_; }
   nlohmann::json health() const;
   TelemetryCounters& telemetry() { return telemetry_; }
   const EngineConfig& config() const { return config_; }
@@ -49,15 +67,19 @@ class SessionManager {
 
  private:
   std::string newId();
+  void retireDds(const std::string& id);  // with mutex_ held
 
   EngineConfig config_;
   ExternalPublisher* publisher_;
+  RunArchive* archive_;
   TelemetryCounters telemetry_;
   SimulationPool pool_;
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::vector<std::string> order_;  // ids in creation order
   std::uint64_t counter_ = 0;
+  // DDS counters of sessions no longer in memory, so totals only grow.
+  nlohmann::json dds_retired_ = {{"state", 0}, {"torque", 0}, {"events", 0}, {"dropped", 0}};
   const std::chrono::steady_clock::time_point started_;
   mutable std::mutex rate_mutex_;
   mutable std::chrono::steady_clock::time_point rate_at_;

@@ -39,12 +39,16 @@ ControlProtocol::~ControlProtocol() {
   }
 }
 
-std::shared_ptr<engine::Session> ControlProtocol::sessionOf(const json& request) {
+std::string ControlProtocol::sessionIdOf(const json& request) {
   if (!request.contains("session"))
     throw ApiError(400, "missing_field", "this op needs \"session\": the session id", "session");
   if (!request["session"].is_string())
     throw ApiError(400, "invalid_type", "session must be a string id", "session");
-  return sessions_.get(request["session"].get<std::string>());
+  return request["session"].get<std::string>();
+}
+
+std::shared_ptr<engine::Session> ControlProtocol::sessionOf(const json& request) {
+  return sessions_.get(sessionIdOf(request));
 }
 
 std::string ControlProtocol::handle(std::string_view text) {
@@ -112,8 +116,8 @@ json ControlProtocol::dispatch(const std::string& op, const json& request) {
   }
   if (op == "list") return sessions_.list();
   if (op == "stats") return sessions_.stats();
-  if (op == "get") return sessionOf(request)->describe();
-  if (op == "commands") return sessionOf(request)->commandLog();
+  if (op == "get") return sessions_.describe(sessionIdOf(request));
+  if (op == "commands") return sessions_.commandLog(sessionIdOf(request));
   if (op == "set_gains") {
     auto session = sessionOf(request);
     if (!request.contains("gains")) throw ApiError(400, "missing_field", "set_gains needs \"gains\"", "gains");
@@ -132,11 +136,17 @@ json ControlProtocol::dispatch(const std::string& op, const json& request) {
     return {{"id", session->id()}, {"state", engine::stateName(session->state())}, {"command", command}};
   }
   if (op == "delete") {
-    auto session = sessionOf(request);
-    session->unsubscribe(channel_->id());
-    subscribed_.erase(session->id());
-    sessions_.remove(session->id());
-    return {{"id", session->id()}, {"deleted", true}};
+    const std::string id = sessionIdOf(request);
+    if (subscribed_.count(id)) {
+      try {
+        sessions_.get(id)->unsubscribe(channel_->id());
+      } catch (const ApiError&) {
+        // already gone from memory
+      }
+      subscribed_.erase(id);
+    }
+    sessions_.remove(id);
+    return {{"id", id}, {"deleted", true}};
   }
   if (op == "subscribe") {
     auto session = sessionOf(request);

@@ -4,6 +4,7 @@
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
 #include "server/net/json_body.hpp"
+#include "server/net/metrics_text.hpp"
 
 #include <cmath>
 #include <set>
@@ -164,6 +165,15 @@ HttpResponse Router::handle(const HttpRequest& request) {
       checkAccess(request, target);
       return route(request, target);
     }
+    if (target.path == "/metrics") {
+      checkAccess(request, target);
+      if (request.method != "GET" && request.method != "HEAD")
+        return methodNotAllowed(request.method, target.path, "GET, HEAD");
+      HttpResponse r;
+      r.content_type = "text/plain; version=0.0.4; charset=utf-8";
+      r.body = prometheusMetrics(sessions_);
+      return r;
+    }
     if (request.method != "GET" && request.method != "HEAD")
       return methodNotAllowed(request.method, target.path, "GET, HEAD");
     if (auto file = files_.serve(target.path)) return *file;
@@ -234,17 +244,64 @@ HttpResponse Router::route(const HttpRequest& req, const Target& target) {
 HttpResponse Router::sessionRoute(const HttpRequest& req, const Target& target,
                                   const std::vector<std::string>& parts) {
   const std::string& m = req.method;
-  auto session = sessions_.get(parts[2]);  // 404 for unknown ids
+  const std::string& id = parts[2];
+  // Reading, exporting, replaying and deleting work for live and archived runs alike.
   if (parts.size() == 3) {
-    if (m == "GET") return jsonResponse(200, session->describe());
+    if (m == "GET") return jsonResponse(200, sessions_.describe(id));
     if (m == "DELETE") {
-      sessions_.remove(session->id());
-      return jsonResponse(200, {{"id", session->id()}, {"deleted", true}});
+      sessions_.remove(id);
+      return jsonResponse(200, {{"id", id}, {"deleted", true}});
     }
     return methodNotAllowed(m, target.path, "GET, DELETE");
   }
   if (parts.size() != 4) return errorResponse(404, "not_found", "no API endpoint at " + target.path, "");
   const std::string& action = parts[3];
+  if (action == "commands") {
+    if (m != "GET") return methodNotAllowed(m, target.path, "GET");
+    return jsonResponse(200, sessions_.commandLog(id));
+  }
+  if (action == "samples") {
+    if (m != "GET") return methodNotAllowed(m, target.path, "GET");
+    rejectUnknownQuery(target, {"from", "to", "every", "format"});
+    engine::SampleQuery q;
+    q.from = queryNumber(target, "from", q.from);
+    q.to = queryNumber(target, "to", q.to);
+    const double every = queryNumber(target, "every", 1.0);
+    if (every < 1.0 || every != std::floor(every) || every > 1e9)
+      throw ApiError(400, "invalid_query", "every must be a positive integer (every Nth retained sample)", "every");
+    q.every = static_cast<std::uint64_t>(every);
+    if (auto it = target.query.find("format"); it != target.query.end()) {
+      if (it->second == "csv") q.csv = true;
+      else if (it->second != "json")
+        throw ApiError(400, "invalid_query", "format must be json or csv, got '" + it->second + "'", "format");
+    }
+    HttpResponse r;
+    r.body = sessions_.samples(id, q);
+    if (q.csv) {
+      r.content_type = "text/csv; charset=utf-8";
+      r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + id + ".csv\"");
+    }
+    return r;
+  }
+  if (action == "export") {
+    if (m != "GET") return methodNotAllowed(m, target.path, "GET");
+    rejectUnknownQuery(target, {});
+    HttpResponse r = jsonResponse(200, sessions_.exportRun(id));
+    r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + id + ".json\"");
+    return r;
+  }
+  if (action == "replay") {
+    if (m != "POST") return methodNotAllowed(m, target.path, "POST");
+    const json overrides = req.body.empty() ? json::object() : parseJsonBody(req.body);
+    auto replayed = sessions_.replay(id, overrides);
+    HttpResponse r = jsonResponse(201, replayed->describe());
+    r.headers.emplace_back("Location", "/api/sessions/" + replayed->id());
+    return r;
+  }
+  if (action == "stream")
+    return errorResponse(426, "upgrade_required", "/stream is a WebSocket endpoint", "");
+
+  auto session = sessions_.get(id);  // 404 for unknown ids, 409 for archived runs
   if (action == "pause" || action == "resume" || action == "stop") {
     if (m != "POST") return methodNotAllowed(m, target.path, "POST");
     json command;
@@ -272,35 +329,6 @@ HttpResponse Router::sessionRoute(const HttpRequest& req, const Target& target,
     }
     return jsonResponse(200, {{"id", session->id()}, {"command", session->patchDisturbance(body)}});
   }
-  if (action == "commands") {
-    if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-    return jsonResponse(200, session->commandLog());
-  }
-  if (action == "samples") {
-    if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-    rejectUnknownQuery(target, {"from", "to", "every", "format"});
-    engine::SampleQuery q;
-    q.from = queryNumber(target, "from", q.from);
-    q.to = queryNumber(target, "to", q.to);
-    const double every = queryNumber(target, "every", 1.0);
-    if (every < 1.0 || every != std::floor(every) || every > 1e9)
-      throw ApiError(400, "invalid_query", "every must be a positive integer (every Nth retained sample)", "every");
-    q.every = static_cast<std::uint64_t>(every);
-    if (auto it = target.query.find("format"); it != target.query.end()) {
-      if (it->second == "csv") q.csv = true;
-      else if (it->second != "json")
-        throw ApiError(400, "invalid_query", "format must be json or csv, got '" + it->second + "'", "format");
-    }
-    HttpResponse r;
-    r.body = session->samples(q);
-    if (q.csv) {
-      r.content_type = "text/csv; charset=utf-8";
-      r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + session->id() + ".csv\"");
-    }
-    return r;
-  }
-  if (action == "stream")
-    return errorResponse(426, "upgrade_required", "/stream is a WebSocket endpoint", "");
   return errorResponse(404, "not_found", "no API endpoint at " + target.path, "");
 }
 

@@ -1,0 +1,88 @@
+#include "server/archive/schema.hpp"
+
+#include <SQLiteCpp/Transaction.h>
+
+#include <stdexcept>
+#include <string>
+
+namespace amsim::archive {
+
+namespace {
+
+// Migration N takes the schema from version N-1 to N. Append; never edit a released one.
+constexpr const char* kMigrations[] = {
+    // 1: runs, their command logs, state transitions and sample chunks.
+    R"sql(
+    CREATE TABLE runs (
+      id TEXT PRIMARY KEY,
+      created_at REAL NOT NULL,
+      state TEXT NOT NULL,
+      reason TEXT NOT NULL DEFAULT '',
+      t REAL NOT NULL DEFAULT 0,
+      steps INTEGER NOT NULL DEFAULT 0,
+      ended_at REAL,
+      describe TEXT NOT NULL,
+      samples_stored INTEGER NOT NULL DEFAULT 0,
+      samples_dropped INTEGER NOT NULL DEFAULT 0,
+      archive_error TEXT NOT NULL DEFAULT ''
+    );
+    CREATE INDEX runs_by_creation ON runs(created_at);
+    CREATE TABLE commands (
+      run_id TEXT NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+      seq INTEGER NOT NULL,
+      command TEXT NOT NULL,
+      PRIMARY KEY (run_id, seq)
+    );
+    CREATE TABLE transitions (
+      run_id TEXT NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+      at REAL NOT NULL,
+      state TEXT NOT NULL,
+      reason TEXT NOT NULL,
+      t REAL NOT NULL,
+      steps INTEGER NOT NULL
+    );
+    CREATE INDEX transitions_by_run ON transitions(run_id);
+    CREATE TABLE sample_chunks (
+      run_id TEXT NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+      first_step INTEGER NOT NULL,
+      last_step INTEGER NOT NULL,
+      t_first REAL NOT NULL,
+      t_last REAL NOT NULL,
+      count INTEGER NOT NULL,
+      data BLOB NOT NULL
+    );
+    CREATE UNIQUE INDEX chunks_by_run ON sample_chunks(run_id, first_step);
+    )sql",
+    // 2: which run a replay reproduces, so replays can be listed next to their original.
+    R"sql(
+    ALTER TABLE runs ADD COLUMN replay_of TEXT NOT NULL DEFAULT '';
+    CREATE INDEX runs_by_replay_of ON runs(replay_of) WHERE replay_of <> '';
+    )sql",
+};
+static_assert(std::size(kMigrations) == kSchemaVersion);
+
+}  // namespace
+
+int schemaVersion(SQLite::Database& db) { return db.execAndGet("PRAGMA user_version").getInt(); }
+
+void migrate(SQLite::Database& db) {
+  int version = schemaVersion(db);
+  if (version > kSchemaVersion)
+    throw std::runtime_error("the archive's schema version is " + std::to_string(version) +
+                             ", newer than this amsim understands (" + std::to_string(kSchemaVersion) +
+                             "); use a newer amsim or another --data-dir");
+  if (version == 0) {
+    // Deleted runs give their pages back to the file system (retention), which SQLite
+    // allows only when chosen before the first table exists.
+    db.exec("PRAGMA auto_vacuum = INCREMENTAL");
+  }
+  while (version < kSchemaVersion) {
+    SQLite::Transaction tx(db);
+    db.exec(kMigrations[version]);
+    ++version;
+    db.exec("PRAGMA user_version = " + std::to_string(version));
+    tx.commit();
+  }
+}
+
+}  // namespace amsim::archive

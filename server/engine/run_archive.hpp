@@ -1,0 +1,57 @@
+// Where sessions record themselves so that runs outlive the process (issue 6), and where
+// the engine finds runs of earlier server processes. The engine knows only this interface;
+// server/archive/ implements it on SQLite. Recording calls never block on the disk: they
+// queue and return (a full queue drops that chunk of samples and says so in the run's
+// archive status).
+#pragma once
+
+#include "server/engine/lateness_histogram.hpp"
+#include "server/engine/sample_query.hpp"
+#include "sim/sample.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace amsim::engine {
+
+class RunArchive {
+ public:
+  virtual ~RunArchive() = default;
+
+  // --- recording (session side; thread-safe, non-blocking) ---
+  // The run as GET /api/sessions/{id} shows it at creation; it holds the scenario and the
+  // run options that a replay needs.
+  virtual void runStarted(const std::string& id, const nlohmann::json& describe) = 0;
+  // A command log entry, when logged and again when its status changes (same seq).
+  virtual void commandChanged(const std::string& id, const nlohmann::json& command) = 0;
+  // {"state", "reason", "t", "steps", "at" (unix s)}.
+  virtual void stateChanged(const std::string& id, const nlohmann::json& transition) = 0;
+  // Consecutive recorded samples, in step order. Returns false when the archive dropped
+  // them (queue full or archive failed).
+  virtual bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) = 0;
+  // The final description (state, metrics, ...), after the run's last samples.
+  virtual void runEnded(const std::string& id, const nlohmann::json& describe) = 0;
+  // {"state": "recording"|"complete"|"failed"|"interrupted", "samples_stored",
+  //  "samples_dropped", "error"?} for the "archive" field of a description.
+  virtual nlohmann::json status(const std::string& id) const = 0;
+
+  // --- reading (runs of earlier processes and of this one) ---
+  // Brief descriptions (as GET /api/sessions lists them) of every archived run, oldest first.
+  virtual std::vector<nlohmann::json> briefs() const = 0;
+  virtual std::optional<nlohmann::json> describe(const std::string& id) const = 0;
+  virtual std::optional<nlohmann::json> commands(const std::string& id) const = 0;
+  // The samples endpoint's body (JSON or CSV) for an archived run; nullopt if unknown.
+  virtual std::optional<std::string> samples(const std::string& id, const SampleQuery& query) const = 0;
+  // Deletes a run and its samples; false if the archive has no such run.
+  virtual bool remove(const std::string& id) = 0;
+
+  // Archive-wide figures for /metrics and /api/stats, and the distribution of the time
+  // one batch of writes (a transaction) took.
+  virtual nlohmann::json stats() const = 0;
+  virtual LatenessHistogram writeLatency() const = 0;
+};
+
+}  // namespace amsim::engine

@@ -1,0 +1,41 @@
+// A request for recorded samples (GET /api/sessions/{id}/samples, `amsim runs export`) and
+// the one renderer of its answer, so that live sessions and archived runs reply alike.
+#pragma once
+
+#include "sim/sample.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace amsim::engine {
+
+struct SampleQuery {
+  double from = -std::numeric_limits<double>::infinity();
+  double to = std::numeric_limits<double>::infinity();
+  std::uint64_t every = 1;  // every Nth retained sample
+  bool csv = false;
+};
+
+// Keeps the samples in [from, to], then every Nth of those.
+class SamplePicker {
+ public:
+  explicit SamplePicker(const SampleQuery& query) : query_(query) {}
+  bool wants(const sim::Sample& s) {
+    if (s.t < query_.from || s.t > query_.to) return false;
+    return index_++ % query_.every == 0;
+  }
+
+ private:
+  const SampleQuery& query_;
+  std::uint64_t index_ = 0;
+};
+
+// CSV (header row with units) or {"session", <header fields>, "count", "samples": [...]}.
+std::string renderSamples(const std::string& session_id, const std::vector<sim::Sample>& picked,
+                          const SampleQuery& query, const nlohmann::json& header_fields);
+
+}  // namespace amsim::engine

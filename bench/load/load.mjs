@@ -34,7 +34,10 @@ const quantile = (xs, q) => {
 };
 
 async function startServer(extra) {
-  const proc = spawn(amsim, ['serve', '--listen', '127.0.0.1:0', '--no-dds', ...extra, ...serveExtra], { stdio: ['ignore', 'pipe', 'inherit'] });
+  // No archive unless the run asks for one (-- --data-dir DIR): the archive's own cost is
+  // measured by bench/archive.
+  const archive = [...extra, ...serveExtra].includes('--data-dir') ? [] : ['--no-archive'];
+  const proc = spawn(amsim, ['serve', '--listen', '127.0.0.1:0', '--no-dds', ...archive, ...extra, ...serveExtra], { stdio: ['ignore', 'pipe', 'inherit'] });
   const port = await new Promise((resolve, reject) => {
     let out = '';
     proc.stdout.on('data', (d) => { out += d; const m = out.match(/listening on [\d.]+:(\d+)/); if (m) resolve(Number(m[1])); });

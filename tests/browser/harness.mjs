@@ -22,7 +22,10 @@ export function amsimBinary() {
 // ephemeral port; pass the previous address to restart on the same port.
 export function startServer({ listen = '127.0.0.1:0', extraArgs = [] } = {}) {
   const binary = amsimBinary();
-  const child = spawn(binary, ['serve', '--listen', listen, '--web-root', webRoot, ...extraArgs], { stdio: ['ignore', 'pipe', 'pipe'] });
+  // Each start gets its own run archive: a restarted server knows nothing of the old one.
+  const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-browser-data-'));
+  const child = spawn(binary, ['serve', '--listen', listen, '--web-root', webRoot, '--data-dir', dataDir, ...extraArgs], { stdio: ['ignore', 'pipe', 'pipe'] });
+  child.once('exit', () => fs.rmSync(dataDir, { recursive: true, force: true }));
   let output = '';
   return new Promise((resolve, reject) => {
     const timer = setTimeout(() => {

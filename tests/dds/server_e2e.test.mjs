@@ -31,7 +31,7 @@ test('a session started over HTTP reaches dds-echo and Cyclone DDS with the HTTP
   // printed gains need dt <= 1e-4 s.
   const runs = [{ controller: 'anftsmc', dt: 1e-4, duration: 0.02 }, { controller: 'smc', dt: 1e-3, duration: 0.2 }];
   const perSession = 201;
-  const server = start(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--workers', '2',
+  const server = start(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--workers', '2', '--no-archive',
     '--dds-profile', PROFILE, '--dds-domain', String(domain), '--dds-ros2']);
   const readers = [];
   try {

@@ -2,12 +2,24 @@
 // clients for it: fetch-based JSON calls and `ws` WebSocket helpers with bounded waits.
 import { spawn } from 'node:child_process';
 import { once } from 'node:events';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
 import WebSocket from 'ws';
 
 export const AMSIM = process.env.AMSIM_BIN || new URL('../../build/amsim', import.meta.url).pathname;
 
+// A fresh data directory (run archive) for a test's server; removed by the caller when
+// it passes one itself, by stop() when the harness made it.
+export function tempDataDir() {
+  return fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-test-data-'));
+}
+
 export async function startServer(extraArgs = []) {
-  const proc = spawn(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--no-dds', '--workers', '2', ...extraArgs], {
+  const ownsDataDir = !extraArgs.includes('--data-dir') && !extraArgs.includes('--no-archive');
+  const dataDir = ownsDataDir ? tempDataDir() : null;
+  const archiveArgs = ownsDataDir ? ['--data-dir', dataDir] : [];
+  const proc = spawn(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--no-dds', '--workers', '2', ...archiveArgs, ...extraArgs], {
     stdio: ['ignore', 'pipe', 'pipe'],
   });
   let stderr = '';
@@ -28,13 +40,15 @@ export async function startServer(extraArgs = []) {
     get stderr() { return stderr; },
     // Stops with SIGTERM and resolves to the exit code (null if it had to be killed).
     async stop(signal = 'SIGTERM') {
-      if (proc.exitCode !== null) return proc.exitCode;
-      const exited = once(proc, 'exit');
-      proc.kill(signal);
-      const timer = setTimeout(() => proc.kill('SIGKILL'), 10000);
-      const [code] = await exited;
-      clearTimeout(timer);
-      return code;
+      if (proc.exitCode === null && proc.signalCode === null) {
+        const exited = once(proc, 'exit');
+        proc.kill(signal);
+        const timer = setTimeout(() => proc.kill('SIGKILL'), 10000);
+        await exited;
+        clearTimeout(timer);
+      }
+      if (dataDir) fs.rmSync(dataDir, { recursive: true, force: true });
+      return proc.exitCode;
     },
   };
   return server;

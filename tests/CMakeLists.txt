@@ -23,6 +23,7 @@ amsim_unit_test(test_integrator)
 amsim_unit_test(test_metrics)
 amsim_unit_test(test_simulation)
 add_subdirectory(server)
+add_subdirectory(archive)
 
 # The scenario JSON format and the CLI's model command (real binary) against MuJoCo.
 amsim_unit_test(test_scenario_json)

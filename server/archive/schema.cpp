@@ -65,7 +65,7 @@ static_assert(std::size(kMigrations) == kSchemaVersion);
 
 int schemaVersion(SQLite::Database& db) { return db.execAndGet("PRAGMA user_version").getInt(); }
 
-void migrate(SQLite::Database& db) {
+void migrate(SQLite::Database& db, int target) {
   int version = schemaVersion(db);
   if (version > kSchemaVersion)
     throw std::runtime_error("the archive's schema version is " + std::to_string(version) +
@@ -76,7 +76,7 @@ void migrate(SQLite::Database& db) {
     // allows only when chosen before the first table exists.
     db.exec("PRAGMA auto_vacuum = INCREMENTAL");
   }
-  while (version < kSchemaVersion) {
+  while (version < target && version < kSchemaVersion) {
     SQLite::Transaction tx(db);
     db.exec(kMigrations[version]);
     ++version;

@@ -10,8 +10,9 @@ namespace amsim::archive {
 
 inline constexpr int kSchemaVersion = 2;
 
-// Brings `db` to kSchemaVersion. Throws std::runtime_error for a newer version.
-void migrate(SQLite::Database& db);
+// Brings `db` to kSchemaVersion (or to `target`, for tests of the migrations). Throws
+// std::runtime_error for a database of a newer version.
+void migrate(SQLite::Database& db, int target = kSchemaVersion);
 
 int schemaVersion(SQLite::Database& db);
 

@@ -422,7 +422,7 @@ void SqliteArchive::apply(const Record& r) {
 
 void SqliteArchive::enforceRetention() {
   const auto now = std::chrono::steady_clock::now();
-  if (now - retention_checked_ < std::chrono::seconds(2)) return;
+  if (now - retention_checked_ < options_.retention_interval) return;
   retention_checked_ = now;
   try {
     auto usedBytes = [&] {

@@ -44,6 +44,7 @@ struct ArchiveOptions {
   std::size_t max_queue_samples = 262144;  // about 160 MiB of queued samples
   std::uint64_t max_bytes = 0;             // retention limit of the database (0 = none)
   std::chrono::milliseconds batch_interval{100};
+  std::chrono::milliseconds retention_interval{2000};  // between size checks
 };
 
 class SqliteArchive final : public engine::RunArchive {
@@ -59,7 +60,7 @@ class SqliteArchive final : public engine::RunArchive {
   static std::filesystem::path databasePath(const std::filesystem::path& dir);
 
   // Blocks until every record queued before the call is written (or failed).
-  void flush();
+  void flush() override;
   // Whether a server holds the data dir (always true for an archive opened by a server).
   bool serverRunning() const { return server_running_; }
   const std::filesystem::path& dir() const { return options_.dir; }

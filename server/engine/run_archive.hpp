@@ -37,6 +37,8 @@ class RunArchive {
   // {"state": "recording"|"complete"|"failed"|"interrupted", "samples_stored",
   //  "samples_dropped", "error"?} for the "archive" field of a description.
   virtual nlohmann::json status(const std::string& id) const = 0;
+  // Blocks until everything recorded so far is written (or has failed).
+  virtual void flush() = 0;
 
   // --- reading (runs of earlier processes and of this one) ---
   // Brief descriptions (as GET /api/sessions lists them) of every archived run, oldest first.

@@ -144,6 +144,12 @@ std::string SessionManager::samples(const std::string& id, const SampleQuery& qu
     if (it != sessions_.end()) {
       auto session = it->second;
       lock.unlock();
+      // An ended run that the archive holds whole is answered from the archive, so its
+      // samples read the same before and after a restart (and beyond the memory ring).
+      if (archive_ && isTerminal(session->state()) && archive_->status(id).value("state", "") == "complete") {
+        archive_->flush();
+        if (auto body = archive_->samples(id, query)) return *body;
+      }
       return session->samples(query);
     }
   }

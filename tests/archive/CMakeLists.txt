@@ -1,0 +1,12 @@
+# The run archive: alone (gtest), and through the real server and CLI (python unittest:
+# restart, kill -9, replay, export read by pandas, /metrics parsed as Prometheus text,
+# read-only and full data dirs).
+add_executable(test_archive test_archive.cpp)
+target_link_libraries(test_archive PRIVATE amsim_archive GTest::gtest_main)
+gtest_discover_tests(test_archive DISCOVERY_TIMEOUT 60)
+
+# Debian's interpreter: pandas and prometheus_client come from Debian packages, and a
+# python3 earlier on PATH (pyenv) would not see them.
+add_test(NAME archive_server COMMAND /usr/bin/python3 -m unittest -v test_archive_server
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(archive_server PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 400)

@@ -1,0 +1,293 @@
+// The SQLite run archive alone (no server): storage format, schema migrations, recording
+// and reading, interrupted runs, the bounded queue, write failures and retention.
+#include "server/archive/sample_codec.hpp"
+#include "server/archive/schema.hpp"
+#include "server/archive/sqlite_archive.hpp"
+
+#include <SQLiteCpp/Database.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <thread>
+
+namespace amsim::archive {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+class TempDir {
+ public:
+  TempDir() {
+    char pattern[] = "/tmp/amsim-archive-test-XXXXXX";
+    path_ = ::mkdtemp(pattern);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+sim::Sample randomSample(std::mt19937_64& rng, std::uint64_t step) {
+  std::uniform_real_distribution<double> u(-1e3, 1e3);
+  sim::Sample s;
+  s.step = step;
+  s.t = static_cast<double>(step) * 1e-4;
+  for (Vec8* v : {&s.xi, &s.xi_dot, &s.xi_ref, &s.e, &s.u, &s.f_hat, &s.f, &s.s})
+    for (int i = 0; i < 8; ++i) (*v)[i] = u(rng);
+  s.c_hat = Vec3(u(rng), -0.0, std::numeric_limits<double>::denorm_min());
+  s.xi[0] = std::numeric_limits<double>::quiet_NaN();  // a diverging run still stores what it had
+  return s;
+}
+
+bool bitEqual(const sim::Sample& a, const sim::Sample& b) {
+  // Field by field: the struct may have padding whose bytes are unspecified.
+  auto same = [](const double* x, const double* y, int n) { return std::memcmp(x, y, 8 * n) == 0; };
+  return a.step == b.step && same(&a.t, &b.t, 1) && same(a.xi.data(), b.xi.data(), 8) &&
+         same(a.xi_dot.data(), b.xi_dot.data(), 8) && same(a.xi_ref.data(), b.xi_ref.data(), 8) &&
+         same(a.e.data(), b.e.data(), 8) && same(a.u.data(), b.u.data(), 8) &&
+         same(a.f_hat.data(), b.f_hat.data(), 8) && same(a.f.data(), b.f.data(), 8) &&
+         same(a.s.data(), b.s.data(), 8) && same(a.c_hat.data(), b.c_hat.data(), 3);
+}
+
+json describeAtStart(const std::string& id) {
+  return {{"id", id}, {"state", "running"}, {"controller", "anftsmc"}, {"scenario_name", "test"},
+          {"created_at", 1.0e9}, {"t", 0.0}, {"steps", 0}, {"archive", {{"every_steps", 1}}},
+          {"scenario", {{"preset", "paper"}}}, {"mode", "fast"}};
+}
+
+std::vector<sim::Sample> chunk(std::mt19937_64& rng, std::uint64_t first, std::size_t n) {
+  std::vector<sim::Sample> out;
+  for (std::size_t i = 0; i < n; ++i) out.push_back(randomSample(rng, first + i));
+  return out;
+}
+
+TEST(SampleCodec, RoundTripIsBitIdentical) {
+  std::mt19937_64 rng(7);
+  const auto samples = chunk(rng, 1, 100);
+  std::string blob;
+  encodeSamples(samples, blob);
+  EXPECT_EQ(blob.size(), samples.size() * kBytesPerSample);
+  std::vector<sim::Sample> back;
+  decodeSamples(blob.data(), blob.size(), back);
+  ASSERT_EQ(back.size(), samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) EXPECT_TRUE(bitEqual(samples[i], back[i])) << i;
+}
+
+TEST(SampleCodec, RejectsATruncatedChunk) {
+  std::vector<sim::Sample> out;
+  std::string blob(kBytesPerSample + 3, '\0');
+  EXPECT_THROW(decodeSamples(blob.data(), blob.size(), out), std::runtime_error);
+}
+
+TEST(Schema, MigratesAnOlderArchiveInPlaceAndKeepsItsRuns) {
+  TempDir dir;
+  const auto path = SqliteArchive::databasePath(dir.path()).string();
+  {
+    SQLite::Database db(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    migrate(db, 1);
+    EXPECT_EQ(schemaVersion(db), 1);
+    db.exec("INSERT INTO runs (id, created_at, state, describe) VALUES ('old-1', 1, 'finished', '{\"id\":\"old-1\"}')");
+  }
+  SqliteArchive archive({dir.path(), OpenMode::kServer});
+  {
+    SQLite::Database db(path, SQLite::OPEN_READONLY);
+    EXPECT_EQ(schemaVersion(db), kSchemaVersion);
+  }
+  const auto run = archive.describe("old-1");
+  ASSERT_TRUE(run.has_value());
+  EXPECT_EQ((*run)["state"], "finished");
+  EXPECT_EQ((*run)["archived"], true);
+}
+
+TEST(Schema, RefusesAnArchiveOfANewerVersion) {
+  TempDir dir;
+  {
+    SQLite::Database db(SqliteArchive::databasePath(dir.path()).string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    db.exec("PRAGMA user_version = " + std::to_string(kSchemaVersion + 5));
+  }
+  try {
+    SqliteArchive archive({dir.path(), OpenMode::kServer});
+    FAIL() << "opened an archive of a newer schema";
+  } catch (const ArchiveError& e) {
+    EXPECT_NE(std::string(e.what()).find("newer than this amsim"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Archive, RecordsARunAndReadsItBackBitForBit) {
+  TempDir dir;
+  std::mt19937_64 rng(1);
+  std::vector<sim::Sample> all;
+  {
+    SqliteArchive archive({dir.path(), OpenMode::kServer});
+    archive.runStarted("r-1", describeAtStart("r-1"));
+    archive.commandChanged("r-1", {{"seq", 1}, {"kind", "gains"}, {"status", "queued"}, {"step", 5}});
+    archive.commandChanged("r-1", {{"seq", 1}, {"kind", "gains"}, {"status", "applied"}, {"step", 5}});
+    for (int c = 0; c < 4; ++c) {
+      auto part = chunk(rng, 1 + 50 * c, 50);
+      all.insert(all.end(), part.begin(), part.end());
+      ASSERT_TRUE(archive.appendSamples("r-1", std::move(part)));
+    }
+    archive.stateChanged("r-1", {{"state", "finished"}, {"reason", ""}, {"t", all.back().t}, {"steps", 200}, {"at", 2.0}});
+    json final_describe = describeAtStart("r-1");
+    final_describe["state"] = "finished";
+    final_describe["steps"] = 200;
+    archive.runEnded("r-1", final_describe);
+    archive.flush();
+    EXPECT_EQ(archive.status("r-1")["samples_stored"], 200);
+    EXPECT_EQ(archive.status("r-1")["state"], "complete");
+  }
+  SqliteArchive reader({dir.path(), OpenMode::kReadOnly});
+  EXPECT_FALSE(reader.serverRunning());
+  const auto run = reader.describe("r-1");
+  ASSERT_TRUE(run.has_value());
+  EXPECT_EQ((*run)["state"], "finished");
+  EXPECT_EQ((*run)["steps"], 200);
+  EXPECT_EQ((*run)["archive"]["state"], "complete");
+  const auto commands = reader.commands("r-1");
+  ASSERT_TRUE(commands.has_value());
+  ASSERT_EQ(commands->size(), 1u);  // the status change replaced the queued entry
+  EXPECT_EQ((*commands)[0]["status"], "applied");
+  const auto back = reader.loadSamples("r-1", -INFINITY, INFINITY);
+  ASSERT_TRUE(back.has_value());
+  ASSERT_EQ(back->size(), all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) EXPECT_TRUE(bitEqual(all[i], (*back)[i])) << i;
+  // A time window reads only what it covers.
+  const auto window = reader.loadSamples("r-1", all[60].t, all[70].t);
+  ASSERT_TRUE(window.has_value());
+  EXPECT_GE(window->size(), 11u);
+  EXPECT_FALSE(reader.describe("nope").has_value());
+}
+
+TEST(Archive, ARunOfADeadProcessIsInterruptedAtItsLastStoredSample) {
+  TempDir dir;
+  std::mt19937_64 rng(2);
+  double last_t = 0.0;
+  {
+    SqliteArchive archive({dir.path(), OpenMode::kServer});
+    archive.runStarted("live-1", describeAtStart("live-1"));
+    auto part = chunk(rng, 1, 30);
+    last_t = part.back().t;
+    archive.appendSamples("live-1", std::move(part));
+    archive.flush();
+    // While the server holds the data dir, a reader sees the run as live.
+    SqliteArchive reader({dir.path(), OpenMode::kReadOnly});
+    EXPECT_TRUE(reader.serverRunning());
+    EXPECT_EQ((*reader.describe("live-1"))["state"], "running");
+    // The archive closes without the run ending, as when the process is killed.
+  }
+  {
+    SqliteArchive reader({dir.path(), OpenMode::kReadOnly});
+    EXPECT_EQ((*reader.describe("live-1"))["state"], "interrupted");  // no server: not live
+  }
+  SqliteArchive next({dir.path(), OpenMode::kServer});
+  EXPECT_EQ(next.interruptedAtOpen(), 1u);
+  const auto run = next.describe("live-1");
+  ASSERT_TRUE(run.has_value());
+  EXPECT_EQ((*run)["state"], "interrupted");
+  EXPECT_EQ((*run)["t"].get<double>(), last_t);
+  EXPECT_EQ((*run)["steps"], 30);
+  EXPECT_EQ((*run)["archive"]["state"], "interrupted");
+  EXPECT_TRUE((*run)["metrics"].is_null());
+}
+
+TEST(Archive, TwoServersCannotShareADataDir) {
+  TempDir dir;
+  SqliteArchive first({dir.path(), OpenMode::kServer});
+  try {
+    SqliteArchive second({dir.path(), OpenMode::kServer});
+    FAIL() << "a second server opened the same data dir";
+  } catch (const ArchiveError& e) {
+    EXPECT_NE(std::string(e.what()).find("in use by another amsim serve"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Archive, AFullQueueDropsSamplesAndSaysSo) {
+  TempDir dir;
+  std::mt19937_64 rng(3);
+  ArchiveOptions options{dir.path(), OpenMode::kServer};
+  options.max_queue_samples = 1024;
+  options.batch_interval = std::chrono::milliseconds(500);  // the writer waits; the queue fills
+  SqliteArchive archive(options);
+  archive.runStarted("q-1", describeAtStart("q-1"));
+  EXPECT_TRUE(archive.appendSamples("q-1", chunk(rng, 1, 1000)));
+  EXPECT_FALSE(archive.appendSamples("q-1", chunk(rng, 1001, 100)));
+  EXPECT_EQ(archive.status("q-1")["samples_dropped"], 100);
+  archive.flush();
+  EXPECT_EQ(archive.status("q-1")["samples_stored"], 1000);
+  EXPECT_EQ(archive.stats()["samples_dropped"], 100);
+}
+
+TEST(Archive, RetentionDeletesTheOldestEndedRunsFirst) {
+  TempDir dir;
+  std::mt19937_64 rng(4);
+  ArchiveOptions options{dir.path(), OpenMode::kServer};
+  options.max_bytes = 3 * 1024 * 1024;
+  options.batch_interval = std::chrono::milliseconds(10);
+  options.retention_interval = std::chrono::milliseconds(0);
+  {
+    SqliteArchive archive(options);
+    // Six ended runs of ~0.9 MiB each, then one live run: only ended ones may go.
+    for (int r = 0; r < 6; ++r) {
+      const std::string id = "old-" + std::to_string(r);
+      json d = describeAtStart(id);
+      d["created_at"] = 1000.0 + r;
+      archive.runStarted(id, d);
+      archive.appendSamples(id, chunk(rng, 1, 1500));
+      d["state"] = "finished";
+      archive.stateChanged(id, {{"state", "finished"}, {"reason", ""}, {"t", 0.15}, {"steps", 1500}, {"at", 1.0}});
+      archive.runEnded(id, d);
+      archive.flush();
+    }
+    json live = describeAtStart("live");
+    live["created_at"] = 1.0;  // the oldest of all, but running
+    archive.runStarted("live", live);
+    archive.appendSamples("live", chunk(rng, 1, 100));
+    archive.flush();
+    EXPECT_GT(archive.stats()["retention_deleted"].get<int>(), 0);
+    EXPECT_TRUE(archive.describe("live").has_value());
+    EXPECT_FALSE(archive.describe("old-0").has_value());
+    EXPECT_TRUE(archive.describe("old-5").has_value());
+    EXPECT_LE(fs::file_size(SqliteArchive::databasePath(dir.path())), options.max_bytes + 2 * 1024 * 1024);
+  }
+}
+
+TEST(Archive, DeletedRunsAreGoneAtOnceAndFromDisk) {
+  TempDir dir;
+  std::mt19937_64 rng(5);
+  {
+    SqliteArchive archive({dir.path(), OpenMode::kServer});
+    archive.runStarted("d-1", describeAtStart("d-1"));
+    archive.appendSamples("d-1", chunk(rng, 1, 10));
+    archive.runEnded("d-1", describeAtStart("d-1"));
+    archive.flush();
+    EXPECT_TRUE(archive.remove("d-1"));
+    EXPECT_FALSE(archive.describe("d-1").has_value());  // before the writer ran
+    EXPECT_FALSE(archive.remove("d-1"));
+  }
+  SqliteArchive reader({dir.path(), OpenMode::kReadOnly});
+  EXPECT_FALSE(reader.describe("d-1").has_value());
+  SQLite::Database db(SqliteArchive::databasePath(dir.path()).string(), SQLite::OPEN_READONLY);
+  EXPECT_EQ(db.execAndGet("SELECT COUNT(*) FROM sample_chunks").getInt(), 0);
+}
+
+TEST(Archive, ADataDirThatIsAFileIsAClearError) {
+  TempDir dir;
+  const auto file = dir.path() / "not-a-dir";
+  { std::ofstream(file) << "x"; }
+  try {
+    SqliteArchive archive({file, OpenMode::kServer});
+    FAIL() << "opened a file as data dir";
+  } catch (const ArchiveError& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace amsim::archive

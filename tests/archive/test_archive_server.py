@@ -1,0 +1,405 @@
+"""The run archive through the real `amsim serve` and `amsim runs`, on 127.0.0.1.
+
+Restart survival, kill -9 while sessions run and the archive writes, bit-identical replay
+of an archived run, CSV export read back by pandas, /metrics parsed as Prometheus text,
+and read-only or full data directories (tmpfs mounts; skipped where mounting is not
+permitted).
+"""
+
+import io
+import json
+import os
+import re
+import shutil
+import signal
+import sqlite3
+import subprocess
+import tempfile
+import time
+import unittest
+import urllib.error
+import urllib.request
+
+import pandas
+from prometheus_client.parser import text_string_to_metric_families
+
+AMSIM = os.environ.get("AMSIM_BINARY", os.path.join(os.path.dirname(__file__), "../../build/amsim"))
+
+
+class Server:
+    """`amsim serve` on an ephemeral port with a given data dir."""
+
+    def __init__(self, data_dir, *extra):
+        self.data_dir = data_dir
+        self.proc = subprocess.Popen(
+            [AMSIM, "serve", "--listen", "127.0.0.1:0", "--no-dds", "--workers", "2", "--data-dir", data_dir, *extra],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        line = self.proc.stdout.readline()
+        match = re.search(r"listening on 127\.0\.0\.1:(\d+)", line)
+        if not match:
+            self.proc.kill()
+            raise AssertionError(f"server did not start: {line!r} {self.proc.stderr.read()}")
+        self.base = f"http://127.0.0.1:{match.group(1)}"
+
+    def request(self, method, path, body=None):
+        data = None if body is None else json.dumps(body).encode()
+        req = urllib.request.Request(self.base + path, data=data, method=method)
+        try:
+            with urllib.request.urlopen(req, timeout=20) as r:
+                raw = r.read().decode()
+                return r.status, (json.loads(raw) if r.headers.get_content_type() == "application/json" else raw)
+        except urllib.error.HTTPError as e:
+            return e.code, json.loads(e.read().decode())
+
+    def get(self, path):
+        status, body = self.request("GET", path)
+        assert status == 200, (path, status, body)
+        return body
+
+    def post(self, path, body=None):
+        return self.request("POST", path, body)
+
+    def wait_state(self, sid, states, timeout=60):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            d = self.get(f"/api/sessions/{sid}")
+            if d["state"] in states:
+                return d
+            time.sleep(0.05)
+        raise AssertionError(f"session {sid} not in {states} after {timeout} s: {d['state']}")
+
+    def stop(self, sig=signal.SIGTERM, timeout=20):
+        self.proc.send_signal(sig)
+        try:
+            code = self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            raise
+        self.stderr = self.proc.stderr.read()
+        self.proc.stdout.close()
+        self.proc.stderr.close()
+        return code
+
+
+def scenario(duration, **extra):
+    return {"preset": "paper", "duration": duration, **extra}
+
+
+def without(d, *keys):
+    return {k: v for k, v in d.items() if k not in keys}
+
+
+def runs_cli(data_dir, *args, check=True):
+    r = subprocess.run([AMSIM, "runs", "--data-dir", data_dir, *args], capture_output=True, text=True, timeout=60)
+    if check:
+        assert r.returncode == 0, (args, r.returncode, r.stderr)
+    return r
+
+
+class ArchiveTestCase(unittest.TestCase):
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="amsim-archive-")
+        self.addCleanup(shutil.rmtree, self.dir, ignore_errors=True)
+
+    def start(self, *extra, data_dir=None):
+        server = Server(data_dir or self.dir, *extra)
+        self.addCleanup(lambda: server.proc.poll() is None and server.proc.kill())
+        return server
+
+
+class RestartAndReplay(ArchiveTestCase):
+    def test_runs_survive_a_restart_and_replay_bit_for_bit(self):
+        s = self.start()
+        # A fast run, and a real-time one with live gain and disturbance changes, stopped.
+        status, fast = s.post("/api/sessions", {"scenario": scenario(0.3, controller={"type": "smc"}), "mode": "fast"})
+        self.assertEqual(status, 201, fast)
+        status, live = s.post("/api/sessions", {"scenario": scenario(30), "rate": 1.0, "archive_hz": 0})
+        self.assertEqual(status, 201, live)
+        time.sleep(0.3)
+        status, _ = s.request("PATCH", f"/api/sessions/{live['id']}/gains", {"alpha": 25.0})
+        self.assertEqual(status, 200)
+        time.sleep(0.2)
+        status, _ = s.request("PATCH", f"/api/sessions/{live['id']}/disturbance",
+                              [{"type": "constant", "amplitude": [0.5, 0, 0, 0, 0, 0, 0, 0.1]}])
+        self.assertEqual(status, 200)
+        time.sleep(0.3)
+        status, _ = s.post(f"/api/sessions/{live['id']}/stop")
+        self.assertEqual(status, 200)
+        s.wait_state(fast["id"], {"finished"})
+        s.wait_state(live["id"], {"stopped"})
+        before = {sid: s.get(f"/api/sessions/{sid}") for sid in (fast["id"], live["id"])}
+        before_list = s.get("/api/sessions")["sessions"]
+        before_samples = {sid: s.get(f"/api/sessions/{sid}/samples") for sid in before}
+        before_commands = {sid: s.get(f"/api/sessions/{sid}/commands") for sid in before}
+        self.assertEqual(s.stop(), 0, s.stderr)
+
+        s = self.start()
+        after_list = s.get("/api/sessions")["sessions"]
+        self.assertEqual([r["id"] for r in after_list], [r["id"] for r in before_list])
+        for b, a in zip(before_list, after_list):
+            self.assertTrue(a["archived"])
+            self.assertEqual(without(a, "archived"), without(b, "archived"))
+        for sid, b in before.items():
+            a = s.get(f"/api/sessions/{sid}")
+            self.assertTrue(a["archived"])
+            self.assertEqual(a["archive"]["state"], "complete")
+            self.assertEqual(a["archive"]["samples_dropped"], 0)
+            self.assertEqual(without(a, "archived", "archive", "subscribers"), without(b, "archived", "archive", "subscribers"))
+            samples = s.get(f"/api/sessions/{sid}/samples")
+            self.assertEqual(samples["source"], "archive")
+            self.assertEqual(samples["samples"], before_samples[sid]["samples"])
+            self.assertEqual(s.get(f"/api/sessions/{sid}/commands"), before_commands[sid])
+        # Archived runs are read-only; controlling one is a clear 409.
+        status, err = s.post(f"/api/sessions/{live['id']}/pause")
+        self.assertEqual(status, 409)
+        self.assertEqual(err["error"]["code"], "session_archived")
+
+        # Replay of the archived real-time run, in fast mode: every archived sample equal.
+        status, replay = s.post(f"/api/sessions/{live['id']}/replay", {"mode": "fast"})
+        self.assertEqual(status, 201, replay)
+        self.assertNotEqual(replay["id"], live["id"])
+        self.assertEqual(replay["replay_of"], live["id"])
+        done = s.wait_state(replay["id"], {"stopped", "finished", "diverged", "failed"})
+        self.assertEqual(done["state"], "stopped")
+        self.assertEqual(done["steps"], before[live["id"]]["steps"])
+        s.get(f"/api/sessions/{replay['id']}")
+        original = s.get(f"/api/sessions/{live['id']}/samples")["samples"]
+        replayed = s.get(f"/api/sessions/{replay['id']}/samples?from=0")["samples"]
+        self.assertGreater(len(original), 500)
+        # The replay's in-memory history is bounded; compare the archived copies too.
+        self.assertEqual(s.stop(), 0, s.stderr)
+        s = self.start()
+        replayed = s.get(f"/api/sessions/{replay['id']}/samples")["samples"]
+        self.assertEqual(len(replayed), len(original))
+        self.assertEqual(json.dumps(replayed), json.dumps(original))
+        # Unknown runs and bad bodies are clear errors.
+        status, err = s.post("/api/sessions/nope-1/replay", {})
+        self.assertEqual(status, 404)
+        status, err = s.post(f"/api/sessions/{live['id']}/replay", {"scenario": {}})
+        self.assertEqual(status, 400)
+        self.assertEqual(err["error"]["path"], "scenario")
+        # DELETE removes an archived run for good.
+        status, _ = s.request("DELETE", f"/api/sessions/{fast['id']}")
+        self.assertEqual(status, 200)
+        status, _ = s.request("GET", f"/api/sessions/{fast['id']}")
+        self.assertEqual(status, 404)
+        self.assertEqual(s.stop(), 0)
+        self.assertNotIn(fast["id"], runs_cli(self.dir, "list").stdout)
+
+
+class KillNine(ArchiveTestCase):
+    def test_kill_9_leaves_a_clean_archive_with_interrupted_runs(self):
+        s = self.start()
+        status, finished = s.post("/api/sessions", {"scenario": scenario(0.2), "mode": "fast"})
+        self.assertEqual(status, 201)
+        s.wait_state(finished["id"], {"finished"})
+        finished_samples = s.get(f"/api/sessions/{finished['id']}/samples")["samples"]
+        live_ids = []
+        for _ in range(4):
+            status, live = s.post("/api/sessions", {"scenario": scenario(60), "archive_hz": 0})
+            self.assertEqual(status, 201)
+            live_ids.append(live["id"])
+        time.sleep(2.0)  # several flushes of every live session's samples
+        s.proc.kill()  # SIGKILL: no shutdown, no final flush
+        s.proc.wait(timeout=10)
+        s.proc.stdout.close()
+        s.proc.stderr.close()
+
+        db = sqlite3.connect(os.path.join(self.dir, "runs.db"))
+        self.assertEqual(db.execute("PRAGMA integrity_check").fetchone()[0], "ok")
+        db.close()
+        listed = json.loads(runs_cli(self.dir, "list", "--json").stdout)
+        self.assertFalse(listed["server_running"])
+        states = {r["id"]: r["state"] for r in listed["runs"]}
+        self.assertEqual(states[finished["id"]], "finished")
+        for sid in live_ids:
+            self.assertEqual(states[sid], "interrupted")
+
+        s = self.start()
+        self.assertEqual(s.get(f"/api/sessions/{finished['id']}/samples")["samples"], finished_samples)
+        for sid in live_ids:
+            d = s.get(f"/api/sessions/{sid}")
+            self.assertEqual(d["state"], "interrupted")
+            self.assertIn("last", d["reason"].replace("archived up to", "last"))
+            samples = s.get(f"/api/sessions/{sid}/samples")["samples"]
+            self.assertGreater(len(samples), 100)
+            # Interrupted at its last stored sample.
+            self.assertEqual(samples[-1]["t"], d["t"])
+            self.assertEqual(samples[-1]["step"], d["steps"])
+            self.assertEqual(d["archive"]["state"], "interrupted")
+        self.assertEqual(s.stop(), 0, s.stderr)
+
+
+class ExportAndCli(ArchiveTestCase):
+    def test_csv_export_loads_in_pandas_and_equals_the_stored_samples(self):
+        s = self.start()
+        status, run = s.post("/api/sessions", {"scenario": scenario(0.25), "mode": "fast", "archive_hz": 0})
+        self.assertEqual(status, 201)
+        s.wait_state(run["id"], {"finished"})
+        self.assertEqual(s.stop(), 0)
+
+        csv_text = runs_cli(self.dir, "export", run["id"], "--format", "csv").stdout
+        whole = json.loads(runs_cli(self.dir, "export", run["id"], "--format", "json").stdout)
+        stored = whole["samples"]["samples"]
+        self.assertEqual(len(stored), 2501)
+        self.assertEqual(whole["run"]["id"], run["id"])
+        # pandas' default parser may be 1 ulp off; its round-trip parser reads exact doubles.
+        frame = pandas.read_csv(io.StringIO(csv_text), float_precision="round_trip")
+        fast = pandas.read_csv(io.StringIO(csv_text))
+        relative = ((fast - frame).abs() / frame.abs().where(frame != 0, 1.0)).max().max()
+        self.assertLess(relative, 1e-11)  # the default parser is within ~1e-12
+        self.assertEqual(len(frame), len(stored))
+        self.assertEqual(list(frame.columns[:2]), ["t [s]", "step"])
+        self.assertEqual(len(frame.columns), 2 + 8 * 8 + 3)
+        groups = ["xi", "xi_dot", "xi_ref", "e", "u", "f_hat", "f", "s"]
+        # Every cell parses back to exactly the stored double.
+        for row, sample in zip(frame.itertuples(index=False), stored):
+            values = list(row)
+            self.assertEqual(values[0], sample["t"])
+            self.assertEqual(values[1], sample["step"])
+            flat = [x for g in groups for x in sample[g]] + sample["c_hat"]
+            self.assertEqual(values[2:], flat)
+        # Units are in the header for every column.
+        for name in frame.columns:
+            self.assertRegex(name, r"\[[^\]]+\]$|^step$")
+        # Written to a file, with a window and decimation.
+        out = os.path.join(self.dir, "part.csv")
+        runs_cli(self.dir, "export", run["id"], "--from", "0.1", "--to", "0.2", "--every", "10", "-o", out)
+        part = pandas.read_csv(out)
+        self.assertEqual(len(part), 101 // 10 + 1)
+        self.assertGreaterEqual(part["t [s]"].min(), 0.1)
+
+    def test_runs_list_show_delete(self):
+        s = self.start()
+        ids = []
+        for ctrl in ("anftsmc", "nftsmc"):
+            status, run = s.post("/api/sessions", {"scenario": scenario(0.05, controller={"type": ctrl}), "mode": "fast"})
+            self.assertEqual(status, 201)
+            ids.append(run["id"])
+        for sid in ids:
+            s.wait_state(sid, {"finished"})
+        # Reading works while the server runs (once the writer's batch is committed).
+        deadline = time.monotonic() + 10
+        while True:
+            listing = runs_cli(self.dir, "list").stdout
+            if all(sid in listing for sid in ids) or time.monotonic() > deadline:
+                break
+            time.sleep(0.1)
+        self.assertIn("a server is using it", listing)
+        for sid in ids:
+            self.assertIn(sid, listing)
+        shown = json.loads(runs_cli(self.dir, "show", ids[1]).stdout)
+        self.assertEqual(shown["controller"], "nftsmc")
+        self.assertIn("command_log", shown)
+        self.assertEqual(s.stop(), 0)
+        self.assertEqual(runs_cli(self.dir, "delete", ids[0]).stdout.strip(), f"deleted {ids[0]}")
+        remaining = json.loads(runs_cli(self.dir, "list", "--json").stdout)["runs"]
+        self.assertEqual([r["id"] for r in remaining], [ids[1]])
+        missing = runs_cli(self.dir, "show", "nope-9", check=False)
+        self.assertEqual(missing.returncode, 4)
+        self.assertIn("no run with id 'nope-9'", missing.stderr)
+        absent = runs_cli(os.path.join(self.dir, "absent"), "list", check=False)
+        self.assertEqual(absent.returncode, 2)
+        self.assertIn("no archive in", absent.stderr)
+
+
+class Metrics(ArchiveTestCase):
+    def test_metrics_parse_as_prometheus_text(self):
+        s = self.start()
+        status, run = s.post("/api/sessions", {"scenario": scenario(0.1), "mode": "fast"})
+        status, live = s.post("/api/sessions", {"scenario": scenario(30)})
+        s.wait_state(run["id"], {"finished"})
+        time.sleep(0.6)
+        req = urllib.request.urlopen(s.base + "/metrics", timeout=10)
+        self.assertTrue(req.headers["Content-Type"].startswith("text/plain; version=0.0.4"))
+        text = req.read().decode()
+        families = {f.name: f for f in text_string_to_metric_families(text)}
+        for name in ("amsim_sessions", "amsim_steps", "amsim_lateness_seconds", "amsim_websocket_clients",
+                     "amsim_frames_sent", "amsim_frames_dropped", "amsim_dds_samples", "amsim_archive_queue_samples",
+                     "amsim_archive_write_seconds", "amsim_archive_samples_written"):
+            self.assertIn(name, families, sorted(families))
+        by_state = {smp.labels["state"]: smp.value for smp in families["amsim_sessions"].samples}
+        self.assertEqual(by_state["finished"], 1)
+        self.assertEqual(by_state["running"], 1)
+        written = [x.value for x in families["amsim_archive_samples_written"].samples if x.name.endswith("_total")]
+        self.assertGreater(written[0], 0)
+        buckets = [x for x in families["amsim_lateness_seconds"].samples if x.name.endswith("_bucket")]
+        self.assertEqual(buckets[-1].labels["le"], "+Inf")
+        counts = [b.value for b in buckets]
+        self.assertEqual(counts, sorted(counts))  # cumulative
+        self.assertGreater(counts[-1], 0)
+        self.assertEqual(s.stop(), 0)
+
+
+def can_mount():
+    probe = tempfile.mkdtemp(prefix="amsim-mount-")
+    ok = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", probe], capture_output=True).returncode == 0
+    if ok:
+        subprocess.run(["umount", probe])
+    os.rmdir(probe)
+    return ok
+
+
+@unittest.skipUnless(can_mount(), "needs permission to mount a tmpfs (root with CAP_SYS_ADMIN)")
+class BadDataDirs(ArchiveTestCase):
+    def mount(self, options):
+        point = tempfile.mkdtemp(prefix="amsim-fs-")
+        subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", point], check=True)
+        self.addCleanup(os.rmdir, point)
+        self.addCleanup(subprocess.run, ["umount", "-l", point])
+        return point
+
+    def serve_fails(self, data_dir):
+        r = subprocess.run([AMSIM, "serve", "--listen", "127.0.0.1:0", "--no-dds", "--data-dir", data_dir],
+                           capture_output=True, text=True, timeout=30)
+        return r
+
+    def test_read_only_data_dir_is_a_clear_error_at_start(self):
+        point = self.mount("size=4m,ro")
+        r = self.serve_fails(point)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn(f"cannot write in the data dir {point}", r.stderr)
+        self.assertIn("Read-only file system", r.stderr)
+        r = self.serve_fails(os.path.join(point, "sub"))
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("cannot create the data dir", r.stderr)
+
+    def test_full_disk_at_start_is_a_clear_error(self):
+        point = self.mount("size=128k")
+        with open(os.path.join(point, "filler"), "wb") as f:
+            try:
+                f.write(b"\0" * (256 * 1024))
+            except OSError:
+                pass
+        r = self.serve_fails(point)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("no space left on device", r.stderr.lower())
+
+    def test_disk_filling_up_while_running_fails_the_archive_not_the_server(self):
+        point = self.mount("size=3m")
+        s = self.start(data_dir=point)
+        status, run = s.post("/api/sessions", {"scenario": scenario(2.0), "mode": "fast", "archive_hz": 0})
+        self.assertEqual(status, 201)
+        d = s.wait_state(run["id"], {"finished"})
+        self.assertEqual(d["state"], "finished")  # the simulation never noticed the disk
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and d["archive"]["state"] != "failed":
+            time.sleep(0.1)
+            d = s.get(f"/api/sessions/{run['id']}")
+        self.assertEqual(d["archive"]["state"], "failed", d["archive"])
+        self.assertIn("full", d["archive"]["error"])
+        self.assertGreater(d["archive"]["samples_dropped"], 0)
+        self.assertEqual(s.get("/api/health")["status"], "ok")
+        metrics = urllib.request.urlopen(s.base + "/metrics", timeout=10).read().decode()
+        errors = re.search(r"^amsim_archive_write_errors_total (\S+)$", metrics, re.M)
+        self.assertGreater(float(errors.group(1)), 0)
+        # New sessions still run (in memory) and the server stops cleanly.
+        status, more = s.post("/api/sessions", {"scenario": scenario(0.05), "mode": "fast"})
+        self.assertEqual(status, 201)
+        s.wait_state(more["id"], {"finished"})
+        self.assertEqual(s.stop(), 0, getattr(s, "stderr", ""))
+        self.assertIn("archive_write_failed", s.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()

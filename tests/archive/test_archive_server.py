@@ -266,7 +266,9 @@ class ExportAndCli(ArchiveTestCase):
         out = os.path.join(self.dir, "part.csv")
         runs_cli(self.dir, "export", run["id"], "--from", "0.1", "--to", "0.2", "--every", "10", "-o", out)
         part = pandas.read_csv(out)
-        self.assertEqual(len(part), 101 // 10 + 1)
+        in_window = [x for x in stored if 0.1 <= x["t"] <= 0.2]
+        self.assertEqual(len(part), (len(in_window) + 9) // 10)
+        self.assertEqual(part["step"].tolist(), [x["step"] for x in in_window[::10]])
         self.assertGreaterEqual(part["t [s]"].min(), 0.1)
 
     def test_runs_list_show_delete(self):

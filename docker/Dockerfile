@@ -1,0 +1,63 @@
+# syntax=docker/dockerfile:1
+# amsim container images, built from the repository root:
+#   docker build -f docker/Dockerfile -t amsim .                          # the server
+#   docker build -f docker/Dockerfile --target discovery -t amsim-discovery .
+# docker/compose.yaml builds both; docs/deploy.md explains the settings.
+
+# --- build: the same scripts as a developer machine (scripts/bootstrap, then cmake) -----
+FROM debian:12 AS build
+ENV DEBIAN_FRONTEND=noninteractive
+# bootstrap needs the CA certificates for npm's HTTPS downloads; it installs the rest
+# (compiler, Boost 1.81, Fast DDS, fastddsgen, Node.js and npm) only when missing.
+RUN apt-get update -q && apt-get install -y -q --no-install-recommends ca-certificates
+WORKDIR /src
+# Dependencies first, so that a source change does not repeat the apt and npm downloads.
+# Only web/'s lock file is copied here: bootstrap runs npm ci wherever a lock file exists,
+# and the tests' one (tests/server/) is not wanted in an image.
+COPY scripts/bootstrap scripts/bootstrap
+COPY web/package.json web/package-lock.json web/
+RUN scripts/bootstrap && rm -rf build/.npm-cache
+COPY . .
+RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DAMSIM_BUILD_TESTS=OFF -DAMSIM_BUILD_BENCH=OFF \
+ && cmake --build build -j "$(nproc)" --target amsim \
+ && docker/stage-web.sh web /stage/web
+
+# --- discovery: a Fast DDS discovery server (`fastdds discovery`) ----------------------
+FROM debian:12-slim AS discovery
+RUN apt-get update -q \
+ && apt-get install -y -q --no-install-recommends fastdds-tools \
+ && rm -rf /var/lib/apt/lists/* \
+ && useradd --system --uid 10002 --no-create-home --shell /usr/sbin/nologin fastdds
+USER fastdds
+EXPOSE 11811/udp
+ENTRYPOINT ["fastdds", "discovery"]
+CMD ["-i", "0", "-p", "11811"]
+
+# --- runtime: the server, its dashboard and nothing to build with ----------------------
+FROM debian:12-slim AS runtime
+# The shared libraries build/amsim links (ldd + dpkg -S on the build machine): Fast DDS
+# and Fast CDR (which bring tinyxml2, foonathan-memory, OpenSSL), SQLite for the run
+# archive; the C++ runtime is in the base image.
+RUN apt-get update -q \
+ && apt-get install -y -q --no-install-recommends libfastrtps2.9 libfastcdr1 libsqlite3-0 \
+ && rm -rf /var/lib/apt/lists/* \
+ && useradd --system --uid 10001 --home-dir /var/lib/amsim --no-create-home \
+      --shell /usr/sbin/nologin amsim \
+ && mkdir -p /var/lib/amsim && chown amsim:amsim /var/lib/amsim
+# amsim finds its dashboard at <binary>/../web, so bin/ and web/ sit side by side.
+COPY --from=build /src/build/amsim /opt/amsim/bin/amsim
+COPY --from=build /stage/web /opt/amsim/web
+COPY server/dds/profiles /opt/amsim/share/dds-profiles
+COPY docker/entrypoint.sh /opt/amsim/bin/amsim-entrypoint
+COPY docker/healthcheck.sh /opt/amsim/bin/amsim-healthcheck
+ENV AMSIM_BIN=/opt/amsim/bin/amsim \
+    AMSIM_LISTEN=0.0.0.0:8080 \
+    AMSIM_DATA_DIR=/var/lib/amsim
+# A named volume mounted here starts as a copy of this directory, owned by amsim.
+VOLUME /var/lib/amsim
+USER amsim
+WORKDIR /var/lib/amsim
+EXPOSE 8080
+HEALTHCHECK --interval=30s --timeout=10s --start-period=10s --retries=3 \
+  CMD ["/opt/amsim/bin/amsim-healthcheck"]
+ENTRYPOINT ["/opt/amsim/bin/amsim-entrypoint"]

@@ -37,3 +37,4 @@ add_test(NAME cli COMMAND python3 -m unittest -v test_cli WORKING_DIRECTORY ${CM
 set_tests_properties(cli PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 300)
 add_subdirectory(browser)
 add_subdirectory(dds)
+add_subdirectory(docker)

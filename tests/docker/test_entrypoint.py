@@ -1,0 +1,453 @@
+"""The container image's pieces, tested without Docker (no engine on the build machines):
+docker/entrypoint.sh runs the real build/amsim against a real `fastdds discovery` server on
+loopback, `amsim dds-echo` started through the same entry script receives the session's
+samples through that server, the health check script, the staged dashboard, the entry
+script's configuration errors, a clean SIGTERM shutdown, and static checks of the
+Dockerfile (runtime packages against the binary's libraries) and compose file."""
+import fnmatch
+import json
+import os
+import queue
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import tempfile
+import threading
+import time
+import unittest
+import urllib.request
+import xml.etree.ElementTree as ET
+
+REPO = os.environ.get("AMSIM_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "../.."))
+AMSIM = os.path.realpath(os.environ.get("AMSIM_BINARY", os.path.join(REPO, "build/amsim")))
+DOCKER = os.path.join(REPO, "docker")
+ENTRYPOINT = os.path.join(DOCKER, "entrypoint.sh")
+HEALTHCHECK = os.path.join(DOCKER, "healthcheck.sh")
+FASTDDS = os.environ.get("AMSIM_FASTDDS", "fastdds")
+# Away from the domains of tests/dds (111-121) and of anyone's default (0).
+DDS_DOMAIN = "151"
+DDS_NS = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
+
+
+def clean_env(**settings):
+    """The caller's environment without amsim or Fast DDS settings, plus `settings`."""
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("AMSIM_", "FASTRTPS_", "FASTDDS_")) and k != "ROS_DISCOVERY_SERVER"}
+    env["AMSIM_BIN"] = AMSIM
+    env.update(settings)
+    return env
+
+
+def free_udp_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def udp_port_bound(port):
+    with open("/proc/net/udp") as f:
+        return any(line.split()[1].endswith(":%04X" % port) for line in list(f)[1:])
+
+
+class Lines:
+    """Collects a pipe's lines in a thread so that tests can wait for one."""
+
+    def __init__(self, stream):
+        self.lines = []
+        self._new = queue.Queue()
+        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
+        self._thread.start()
+
+    def _read(self, stream):
+        for line in stream:
+            self.lines.append(line.rstrip("\n"))
+            self._new.put(None)
+        self._new.put(None)
+
+    def wait_for(self, pattern, timeout):
+        """The first match of `pattern` in any line so far or within `timeout` s, or None."""
+        deadline = time.monotonic() + timeout
+        while True:
+            for line in list(self.lines):
+                m = re.search(pattern, line)
+                if m:
+                    return m
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or (not self._thread.is_alive() and self._new.empty()):
+                return None
+            try:
+                self._new.get(timeout=remaining)
+            except queue.Empty:
+                pass
+
+    def join(self):
+        self._thread.join(timeout=10)
+
+    def text(self):
+        return "\n".join(self.lines)
+
+
+class Process:
+    """A child in its own process group, with its stdout and stderr collected."""
+
+    def __init__(self, args, env):
+        self.proc = subprocess.Popen(args, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True, start_new_session=True)
+        self.out = Lines(self.proc.stdout)
+        self.err = Lines(self.proc.stderr)
+
+    def stop(self, timeout=10):
+        """SIGTERM, then SIGKILL after `timeout` s, to this child's own group; its exit status."""
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGTERM)
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(timeout=10)
+            except ProcessLookupError:
+                pass
+        code = self.proc.wait()
+        self.out.join()
+        self.err.join()
+        self.proc.stdout.close()
+        self.proc.stderr.close()
+        return code
+
+
+def start_discovery_server(cleanup):
+    """`fastdds discovery` on a free loopback UDP port; returns the port."""
+    port = free_udp_port()
+    server = Process([FASTDDS, "discovery", "-i", "0", "-l", "127.0.0.1", "-p", str(port)],
+                     env=clean_env())
+    cleanup(server.stop)
+    deadline = time.monotonic() + 20
+    while not udp_port_bound(port):
+        if server.proc.poll() is not None or time.monotonic() > deadline:
+            raise AssertionError("fastdds discovery did not bind UDP port %d: %s" % (port, server.err.text()))
+        time.sleep(0.05)
+    return port
+
+
+def start_server(cleanup, data_dir, discovery_port, **settings):
+    """docker/entrypoint.sh serving on a free loopback port; returns (process, base URL)."""
+    env = clean_env(AMSIM_LISTEN="127.0.0.1:0", AMSIM_DATA_DIR=data_dir, AMSIM_DDS_DOMAIN=DDS_DOMAIN,
+                    AMSIM_DISCOVERY_SERVER="127.0.0.1:%d" % discovery_port,
+                    AMSIM_DDS_INTERFACE="127.0.0.1", TMPDIR=data_dir + ".tmp", **settings)
+    os.makedirs(env["TMPDIR"], exist_ok=True)
+    server = Process([ENTRYPOINT], env)
+    cleanup(server.stop)
+    m = server.out.wait_for(r"listening on 127\.0\.0\.1:(\d+)", 60)
+    if m is None:
+        raise AssertionError("the server did not start: exit %s\n%s" % (server.proc.poll(), server.err.text()))
+    return server, "http://127.0.0.1:%s" % m.group(1)
+
+
+def http(method, url, body=None, timeout=20):
+    data = None if body is None else json.dumps(body).encode()
+    request = urllib.request.Request(url, data=data, method=method,
+                                     headers={"Content-Type": "application/json"} if data else {})
+    with urllib.request.urlopen(request, timeout=timeout) as response:
+        return response.status, response.read()
+
+
+class EntrypointErrors(unittest.TestCase):
+    """Configuration mistakes end with exit status 2 and a message that names the setting."""
+
+    def run_entrypoint(self, *args, **settings):
+        env = clean_env(**{"AMSIM_LISTEN": "127.0.0.1:0", "AMSIM_NO_DDS": "1", **settings})
+        return subprocess.run([ENTRYPOINT, *args], env=env, capture_output=True, text=True, timeout=30)
+
+    def setUp(self):
+        tmp = tempfile.TemporaryDirectory()
+        self.addCleanup(tmp.cleanup)
+        self.tmp = tmp.name
+
+    def test_data_dir_that_is_a_file(self):
+        path = os.path.join(self.tmp, "not-a-dir")
+        open(path, "w").close()
+        r = self.run_entrypoint(AMSIM_DATA_DIR=path)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("data directory '%s' (AMSIM_DATA_DIR) exists but is not a directory" % path, r.stderr)
+
+    def test_data_dir_that_cannot_be_created(self):
+        blocker = os.path.join(self.tmp, "file")
+        open(blocker, "w").close()
+        path = os.path.join(blocker, "data")
+        r = self.run_entrypoint(AMSIM_DATA_DIR=path)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("cannot create the data directory '%s'" % path, r.stderr)
+
+    def test_data_dir_not_writable_by_the_user(self):
+        path = os.path.join(self.tmp, "data")
+        os.mkdir(path, 0o755)
+        if os.getuid() == 0:
+            # Root writes anywhere: check as the unprivileged user a container would run as.
+            setpriv = shutil.which("setpriv")
+            if setpriv is None:
+                self.skipTest("running as root without setpriv to drop privileges")
+            os.chmod(self.tmp, 0o755)
+            env = clean_env(AMSIM_LISTEN="127.0.0.1:0", AMSIM_NO_DDS="1", AMSIM_DATA_DIR=path)
+            r = subprocess.run([setpriv, "--reuid=65534", "--regid=65534", "--clear-groups", ENTRYPOINT],
+                               env=env, capture_output=True, text=True, timeout=30)
+            uid = 65534
+        else:
+            os.chmod(path, 0o555)
+            r = self.run_entrypoint(AMSIM_DATA_DIR=path)
+            uid = os.getuid()
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("data directory '%s' (AMSIM_DATA_DIR) is not writable by uid %d" % (path, uid), r.stderr)
+        self.assertEqual(os.listdir(path), [], "the write check left a file behind")
+
+    def test_missing_binary(self):
+        r = self.run_entrypoint(AMSIM_BIN=os.path.join(self.tmp, "amsim"), AMSIM_DATA_DIR=self.tmp)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("(AMSIM_BIN) is missing or not executable", r.stderr)
+
+    def test_profile_and_discovery_server_together(self):
+        profile = os.path.join(REPO, "server/dds/profiles/loopback.xml")
+        r = self.run_entrypoint(AMSIM_DATA_DIR=self.tmp, AMSIM_NO_DDS="0", AMSIM_DDS_PROFILE=profile,
+                                AMSIM_DISCOVERY_SERVER="127.0.0.1:11811")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("set AMSIM_DDS_PROFILE or AMSIM_DISCOVERY_SERVER, not both", r.stderr)
+
+    def test_bad_discovery_server_settings(self):
+        cases = [({"AMSIM_DISCOVERY_SERVER": "127.0.0.1:70000"}, "port must be 1-65535"),
+                 ({"AMSIM_DISCOVERY_SERVER": "127.0.0.1:11811", "AMSIM_DISCOVERY_SERVER_ID": "300"},
+                  "AMSIM_DISCOVERY_SERVER_ID must be 0-255"),
+                 ({"AMSIM_DISCOVERY_SERVER": "no-such-host.invalid:11811"},
+                  "cannot resolve the discovery server host 'no-such-host.invalid'"),
+                 ({"AMSIM_DDS_DOMAIN": "one"}, "AMSIM_DDS_DOMAIN must be a number")]
+        for settings, message in cases:
+            with self.subTest(settings=settings):
+                r = self.run_entrypoint(AMSIM_DATA_DIR=self.tmp, AMSIM_NO_DDS="0", TMPDIR=self.tmp, **settings)
+                self.assertEqual(r.returncode, 2, r.stderr)
+                self.assertIn(message, r.stderr)
+
+
+class ServeThroughDiscoveryServer(unittest.TestCase):
+    """One server started the way the image starts it, DDS through a discovery server."""
+
+    @classmethod
+    def setUpClass(cls):
+        tmp = tempfile.TemporaryDirectory()
+        cls.addClassCleanup(tmp.cleanup)
+        cls.tmp = tmp.name
+        # The dashboard as the image ships it (docker/stage-web.sh, as in the Dockerfile).
+        cls.web = os.path.join(cls.tmp, "web")
+        subprocess.run([os.path.join(DOCKER, "stage-web.sh"), os.path.join(REPO, "web"), cls.web],
+                       check=True, timeout=60)
+        cls.discovery_port = start_discovery_server(cls.addClassCleanup)
+        cls.data_dir = os.path.join(cls.tmp, "data")
+        cls.server, cls.url = start_server(cls.addClassCleanup, cls.data_dir, cls.discovery_port, AMSIM_WEB_ROOT=cls.web)
+
+    def echo(self, *args):
+        env = clean_env(AMSIM_DDS_DOMAIN=DDS_DOMAIN, AMSIM_DISCOVERY_SERVER="127.0.0.1:%d" % self.discovery_port,
+                        AMSIM_DDS_INTERFACE="127.0.0.1", TMPDIR=self.data_dir + ".tmp")
+        reader = Process([ENTRYPOINT, "dds-echo", *args], env)
+        self.addCleanup(reader.stop)
+        return reader
+
+    def test_exec_leaves_amsim_as_the_process(self):
+        # Signals sent to the container's PID 1 must reach amsim, not a shell.
+        self.assertEqual(os.path.realpath("/proc/%d/exe" % self.server.proc.pid), AMSIM)
+
+    def test_generated_profile_is_a_client_of_the_discovery_server(self):
+        m = self.server.err.wait_for(r"DDS discovery through \S+ \(profile (\S+)\)", 1)
+        self.assertIsNotNone(m, self.server.err.text())
+        participant = ET.parse(m.group(1)).getroot().find(".//%sparticipant" % DDS_NS)
+        self.assertEqual(participant.get("is_default_profile"), "true")
+        config = participant.find("%srtps/%sbuiltin/%sdiscovery_config" % (DDS_NS, DDS_NS, DDS_NS))
+        self.assertEqual(config.findtext(DDS_NS + "discoveryProtocol"), "CLIENT")
+        remote = config.find("%sdiscoveryServersList/%sRemoteServer" % (DDS_NS, DDS_NS))
+        self.assertEqual(remote.get("prefix"), "44.53.00.5f.45.50.52.4f.53.49.4d.41")
+        self.assertEqual(remote.findtext(".//%sport" % DDS_NS), str(self.discovery_port))
+        self.assertEqual(participant.findtext(".//%suseBuiltinTransports" % DDS_NS), "false")
+
+    def test_dds_samples_arrive_through_the_discovery_server(self):
+        reader = self.echo("--topic", "state", "--count", "20", "--timeout", "60")
+        self.assertIsNotNone(reader.err.wait_for(r"matched [1-9]\d* writer", 30),
+                             "dds-echo never matched the server's writer:\n" + reader.err.text())
+        status, body = http("POST", self.url + "/api/sessions",
+                            {"scenario": {"preset": "paper", "duration": 0.05}, "mode": "fast", "dds_hz": 1000})
+        self.assertEqual(status, 201)
+        session = json.loads(body)["id"]
+        self.assertEqual(reader.proc.wait(timeout=60), 0, reader.err.text())
+        samples = [json.loads(line) for line in reader.out.lines]
+        # dds-echo stops at the first check after 20; a burst may print more.
+        self.assertGreaterEqual(len(samples), 20)
+        seqs = [s["seq"] for s in samples]
+        self.assertEqual(seqs, sorted(set(seqs)), "samples repeated or out of order")
+        self.assertEqual({s["session_id"] for s in samples}, {session})
+        self.assertEqual(samples[0]["topic"], "amsim/state")
+        # Lifecycle events are transient-local: a reader that joins after the run still
+        # learns that it was created and how it ended.
+        self.assertEqual(self.wait_until_ended(session), "finished")
+        events = self.echo("--topic", "session", "--session", session, "--count", "2", "--timeout", "60")
+        self.assertEqual(events.proc.wait(timeout=70), 0, events.err.text())
+        self.assertEqual([json.loads(line)["state"] for line in events.out.lines], ["running", "finished"])
+
+    def wait_until_ended(self, session):
+        deadline = time.monotonic() + 30
+        while True:
+            state = json.loads(http("GET", "%s/api/sessions/%s" % (self.url, session))[1])["state"]
+            if state not in ("running", "paused") or time.monotonic() > deadline:
+                return state
+            time.sleep(0.1)
+
+    def test_health_check_script(self):
+        port = self.url.rsplit(":", 1)[1]
+        r = subprocess.run([HEALTHCHECK], env=clean_env(AMSIM_LISTEN="0.0.0.0:" + port),
+                           capture_output=True, text=True, timeout=20)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        closed = str(free_udp_port())  # a loopback port nothing listens on (TCP) just now
+        r = subprocess.run([HEALTHCHECK], env=clean_env(AMSIM_LISTEN="127.0.0.1:" + closed),
+                           capture_output=True, text=True, timeout=20)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("unhealthy", r.stderr)
+
+    def test_staged_dashboard_has_every_file_the_page_loads(self):
+        status, page = http("GET", self.url + "/")
+        self.assertEqual(status, 200)
+        page = page.decode()
+        urls = set(re.findall(r'(?:href|src)="(/[^"]+)"', page)) | set(re.findall(r'"(/node_modules/[^"]+)"', page))
+        self.assertTrue(any(u.startswith("/node_modules/three/") for u in urls), urls)
+        self.assertTrue(any(u.startswith("/node_modules/uplot/") for u in urls), urls)
+        for url in sorted(urls):
+            with self.subTest(url=url):
+                status, body = http("GET", self.url + url)
+                self.assertEqual(status, 200)
+                # Relative imports inside vendor modules (three.module.js -> three.core.js).
+                if url.endswith(".js"):
+                    for rel in re.findall(r"""from\s*['"](\./[^'"]+)['"]""", body.decode()):
+                        target = url.rsplit("/", 1)[0] + rel[1:]
+                        self.assertEqual(http("GET", self.url + target)[0], 200, target)
+        self.assertFalse(os.path.exists(os.path.join(self.web, "node_modules/playwright-core")))
+
+
+class ShutdownThroughEntrypoint(unittest.TestCase):
+    def test_sigterm_stops_the_server_cleanly_and_the_archive_is_in_the_data_dir(self):
+        tmp = tempfile.TemporaryDirectory()
+        self.addCleanup(tmp.cleanup)
+        port = start_discovery_server(self.addCleanup)
+        data_dir = os.path.join(tmp.name, "data")
+        server, url = start_server(self.addCleanup, data_dir, port)
+        status, _ = http("POST", url + "/api/sessions", {"scenario": {"preset": "paper", "duration": 0.05}, "mode": "fast"})
+        self.assertEqual(status, 201)
+        # A real-time session still running when the signal comes.
+        status, _ = http("POST", url + "/api/sessions", {"scenario": {"preset": "paper", "duration": None}})
+        self.assertEqual(status, 201)
+        started = time.monotonic()
+        os.kill(server.proc.pid, signal.SIGTERM)
+        self.assertEqual(server.proc.wait(timeout=20), 0, server.err.text())
+        self.assertLess(time.monotonic() - started, 10)
+        self.assertIsNotNone(server.err.wait_for(r"amsim serve: stopped", 5), server.err.text())
+        self.assertNotEqual(os.listdir(data_dir), [], "nothing was written to AMSIM_DATA_DIR")
+
+
+def dockerfile_stages(path):
+    """{stage name: [instruction lines]} with continuation lines joined."""
+    stages, current, pending = {}, None, ""
+    with open(path) as f:
+        text = f.read()
+    for raw in text.splitlines():
+        line = raw.rstrip("\n")
+        if line.lstrip().startswith("#") and not pending:
+            continue
+        if line.endswith("\\"):
+            pending += line[:-1] + " "
+            continue
+        line, pending = pending + line, ""
+        if not line.strip():
+            continue
+        m = re.match(r"FROM\s+\S+\s+AS\s+(\S+)", line, re.IGNORECASE)
+        if m:
+            current = m.group(1)
+            stages[current] = []
+        elif current:
+            stages[current].append(line.strip())
+    return stages
+
+
+class ContainerFiles(unittest.TestCase):
+    """What can be checked of the Dockerfile and compose file without building them."""
+
+    def test_scripts_pass_shellcheck(self):
+        scripts = [ENTRYPOINT, HEALTHCHECK, os.path.join(DOCKER, "stage-web.sh")]
+        for script in scripts:
+            subprocess.run(["bash", "-n", script], check=True, timeout=30)
+        if shutil.which("shellcheck") is None:
+            self.skipTest("shellcheck is not installed (bash -n passed)")
+        r = subprocess.run(["shellcheck", *scripts], capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stdout)
+
+    def test_copied_context_files_exist_and_are_not_ignored(self):
+        with open(os.path.join(DOCKER, "Dockerfile.dockerignore")) as f:
+            ignored = [p.strip() for p in f if p.strip() and not p.startswith("#")]
+        for stage, lines in dockerfile_stages(os.path.join(DOCKER, "Dockerfile")).items():
+            for line in lines:
+                parts = line.split()
+                if parts[0].upper() != "COPY" or any(p.startswith("--from") for p in parts):
+                    continue
+                for source in parts[1:-1]:
+                    if source == ".":
+                        continue
+                    with self.subTest(stage=stage, source=source):
+                        self.assertTrue(os.path.exists(os.path.join(REPO, source)), source)
+                        for pattern in ignored:
+                            self.assertFalse(fnmatch.fnmatch(source, pattern.replace("**/", "*")), (source, pattern))
+
+    def test_runtime_packages_provide_every_library_amsim_links(self):
+        if shutil.which("dpkg") is None or shutil.which("apt-cache") is None:
+            self.skipTest("needs dpkg and apt-cache (Debian)")
+        runtime = dockerfile_stages(os.path.join(DOCKER, "Dockerfile"))["runtime"]
+        install = next(l for l in runtime if "apt-get install" in l)
+        packages = re.search(r"--no-install-recommends\s+([^&]+)", install).group(1).split()
+        depends = subprocess.run(["apt-cache", "depends", "--recurse", "--no-recommends", "--no-suggests",
+                                  "--no-conflicts", "--no-breaks", "--no-replaces", "--no-enhances", *packages],
+                                 capture_output=True, text=True, timeout=120, check=True).stdout
+        provided = set(packages) | {l.strip() for l in depends.splitlines() if not l.startswith(" ")}
+        provided |= {l.split(":", 1)[1].strip() for l in depends.splitlines() if "Depends:" in l}
+        # In every Debian image: apt itself needs the C and C++ runtimes.
+        provided |= {"libc6", "libgcc-s1", "libstdc++6"}
+        ldd = subprocess.run(["ldd", AMSIM], capture_output=True, text=True, timeout=30, check=True).stdout
+        libraries = re.findall(r"=>\s+(/\S+)", ldd)
+        self.assertTrue(libraries)
+        for library in libraries:
+            with self.subTest(library=library):
+                owner = None
+                for candidate in {library, os.path.realpath(library), library.replace("/lib/", "/usr/lib/", 1)}:
+                    r = subprocess.run(["dpkg", "-S", candidate], capture_output=True, text=True, timeout=30)
+                    if r.returncode == 0:
+                        owner = r.stdout.split(":", 1)[0]
+                        break
+                self.assertIsNotNone(owner, "no Debian package owns " + library)
+                self.assertIn(owner, provided, "%s (from %s) is not installed by the runtime stage" % (library, owner))
+
+    def test_compose_file(self):
+        try:
+            import yaml
+        except ImportError:
+            self.skipTest("python3-yaml is not installed")
+        with open(os.path.join(DOCKER, "compose.yaml")) as f:
+            compose = yaml.safe_load(f)
+        services = compose["services"]
+        self.assertEqual(services["discovery"]["build"]["target"], "discovery")
+        amsim = services["amsim"]
+        self.assertEqual(amsim["build"]["target"], "runtime")
+        self.assertEqual(amsim["environment"]["AMSIM_DISCOVERY_SERVER"], "discovery:11811")
+        self.assertIn("11811", services["discovery"]["command"])
+        self.assertTrue(any(v.endswith(":/var/lib/amsim") for v in amsim["volumes"]))
+        self.assertTrue(any(p.endswith(":8080") for p in amsim["ports"]))
+        for name, service in services.items():
+            with self.subTest(service=name):
+                self.assertTrue(os.path.isfile(os.path.join(DOCKER, service["build"]["context"],
+                                                            service["build"]["dockerfile"])))
+        for volume in amsim["volumes"]:
+            self.assertIn(volume.split(":")[0], compose["volumes"])
+
+
+if __name__ == "__main__":
+    unittest.main()

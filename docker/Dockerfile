@@ -18,8 +18,11 @@ COPY scripts/bootstrap scripts/bootstrap
 COPY web/package.json web/package-lock.json web/
 RUN scripts/bootstrap && rm -rf build/.npm-cache
 COPY . .
+# The HTTP server's translation unit alone needs about 1.4 GB to compile: lower the job
+# count (--build-arg AMSIM_JOBS=1) on a builder with little memory.
+ARG AMSIM_JOBS=
 RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DAMSIM_BUILD_TESTS=OFF -DAMSIM_BUILD_BENCH=OFF \
- && cmake --build build -j "$(nproc)" --target amsim \
+ && cmake --build build -j "${AMSIM_JOBS:-$(nproc)}" --target amsim \
  && docker/stage-web.sh web /stage/web
 
 # --- discovery: a Fast DDS discovery server (`fastdds discovery`) ----------------------

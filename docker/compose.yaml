@@ -1,9 +1,10 @@
 # amsim with a Fast DDS discovery server (docs/deploy.md).
 #   docker compose -f docker/compose.yaml up --build           # dashboard on http://localhost:8080
 #   docker compose -f docker/compose.yaml --profile echo up    # also print sessions' DDS events
-# DDS participants find each other through the discovery server, not multicast, so this
-# works on networks without multicast and reaches participants on other machines that are
-# pointed at the same server (publish its UDP port, see docs/deploy.md).
+# DDS participants find each other through the discovery server, not multicast. On this
+# bridge network they announce container addresses, so DDS data flows between these
+# containers (and the host); readers on other machines need host networking
+# (docs/deploy.md, "Growing past one machine").
 name: amsim
 
 services:

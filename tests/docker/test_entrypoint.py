@@ -235,13 +235,22 @@ class ServeThroughDiscoveryServer(unittest.TestCase):
         tmp = tempfile.TemporaryDirectory()
         cls.addClassCleanup(tmp.cleanup)
         cls.tmp = tmp.name
-        # The dashboard as the image ships it (docker/stage-web.sh, as in the Dockerfile).
-        cls.web = os.path.join(cls.tmp, "web")
+        # The image's layout: /opt/amsim/bin/amsim and the dashboard staged by
+        # docker/stage-web.sh in /opt/amsim/web, where amsim looks for it by default.
+        prefix = os.path.join(cls.tmp, "opt/amsim")
+        os.makedirs(os.path.join(prefix, "bin"))
+        cls.binary = os.path.join(prefix, "bin/amsim")
+        try:
+            os.link(AMSIM, cls.binary)  # amsim resolves /proc/self/exe: a symlink would not do
+        except OSError:
+            shutil.copy2(AMSIM, cls.binary)
+        cls.web = os.path.join(prefix, "web")
         subprocess.run([os.path.join(DOCKER, "stage-web.sh"), os.path.join(REPO, "web"), cls.web],
                        check=True, timeout=60)
         cls.discovery_port = start_discovery_server(cls.addClassCleanup)
         cls.data_dir = os.path.join(cls.tmp, "data")
-        cls.server, cls.url = start_server(cls.addClassCleanup, cls.data_dir, cls.discovery_port, AMSIM_WEB_ROOT=cls.web)
+        cls.server, cls.url = start_server(cls.addClassCleanup, cls.data_dir, cls.discovery_port,
+                                           AMSIM_BIN=cls.binary)
 
     def echo(self, *args):
         env = clean_env(AMSIM_DDS_DOMAIN=DDS_DOMAIN, AMSIM_DISCOVERY_SERVER="127.0.0.1:%d" % self.discovery_port,
@@ -252,7 +261,7 @@ class ServeThroughDiscoveryServer(unittest.TestCase):
 
     def test_exec_leaves_amsim_as_the_process(self):
         # Signals sent to the container's PID 1 must reach amsim, not a shell.
-        self.assertEqual(os.path.realpath("/proc/%d/exe" % self.server.proc.pid), AMSIM)
+        self.assertEqual(os.path.realpath("/proc/%d/exe" % self.server.proc.pid), self.binary)
 
     def test_generated_profile_is_a_client_of_the_discovery_server(self):
         m = self.server.err.wait_for(r"DDS discovery through \S+ \(profile (\S+)\)", 1)
@@ -309,6 +318,8 @@ class ServeThroughDiscoveryServer(unittest.TestCase):
         self.assertIn("unhealthy", r.stderr)
 
     def test_staged_dashboard_has_every_file_the_page_loads(self):
+        self.assertIsNotNone(self.server.err.wait_for("dashboard from %s;" % re.escape(os.path.realpath(self.web)), 1),
+                             self.server.err.text())
         status, page = http("GET", self.url + "/")
         self.assertEqual(status, 200)
         page = page.decode()

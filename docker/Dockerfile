@@ -38,11 +38,11 @@ CMD ["-i", "0", "-p", "11811"]
 
 # --- runtime: the server, its dashboard and nothing to build with ----------------------
 FROM debian:12-slim AS runtime
-# The shared libraries build/amsim links (ldd + dpkg -S on the build machine): Fast DDS
-# and Fast CDR (which bring tinyxml2, foonathan-memory, OpenSSL), SQLite for the run
-# archive; the C++ runtime is in the base image.
+# The shared libraries build/amsim links (ldd + dpkg -S; tests/docker checks the list):
+# Fast DDS and Fast CDR (which bring tinyxml2, foonathan-memory, OpenSSL), SQLite for the
+# run archive, spdlog (and fmt) for the logs; the C++ runtime is in the base image.
 RUN apt-get update -q \
- && apt-get install -y -q --no-install-recommends libfastrtps2.9 libfastcdr1 libsqlite3-0 \
+ && apt-get install -y -q --no-install-recommends libfastrtps2.9 libfastcdr1 libsqlite3-0 libspdlog1.10 \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --home-dir /var/lib/amsim --no-create-home \
       --shell /usr/sbin/nologin amsim \

@@ -4,6 +4,7 @@
 #
 #   entrypoint.sh [serve] [amsim serve flags...]   run the server (the default)
 #   entrypoint.sh dds-echo [amsim dds-echo flags...] print DDS samples, same DDS settings
+#   entrypoint.sh runs list|show|export|delete ...   read the archive in AMSIM_DATA_DIR
 #   entrypoint.sh <other amsim command> [...]        run that amsim command unchanged
 #
 # Configuration comes from the environment so that compose files and orchestrators set it
@@ -178,6 +179,10 @@ case "$command" in
     args=(dds-echo --domain "$AMSIM_DDS_DOMAIN")
     [ -z "$dds_profile" ] || args+=(--profile "$dds_profile")
     exec "$AMSIM_BIN" "${args[@]}" "$@"
+    ;;
+  runs)
+    # The archive is the volume, not ./data of whatever the working directory is.
+    exec "$AMSIM_BIN" runs --data-dir "$AMSIM_DATA_DIR" "$@"
     ;;
   *)
     exec "$AMSIM_BIN" "$command" "$@"

@@ -82,6 +82,11 @@ class Lines:
             except queue.Empty:
                 pass
 
+    def event(self, name, timeout):
+        """The first JSON log line (AMSIM_LOG_FORMAT=json) of event `name`, or None."""
+        m = self.wait_for(r'^\{.*"event":"%s"' % re.escape(name), timeout)
+        return None if m is None else json.loads(m.string)
+
     def join(self):
         self._thread.join(timeout=10)
 
@@ -135,7 +140,8 @@ def start_server(cleanup, data_dir, discovery_port, **settings):
     """docker/entrypoint.sh serving on a free loopback port; returns (process, base URL)."""
     env = clean_env(AMSIM_LISTEN="127.0.0.1:0", AMSIM_DATA_DIR=data_dir, AMSIM_DDS_DOMAIN=DDS_DOMAIN,
                     AMSIM_DISCOVERY_SERVER="127.0.0.1:%d" % discovery_port,
-                    AMSIM_DDS_INTERFACE="127.0.0.1", TMPDIR=data_dir + ".tmp", **settings)
+                    AMSIM_DDS_INTERFACE="127.0.0.1", AMSIM_LOG_FORMAT="json", TMPDIR=data_dir + ".tmp",
+                    **settings)
     os.makedirs(env["TMPDIR"], exist_ok=True)
     server = Process([ENTRYPOINT], env)
     cleanup(server.stop)
@@ -318,8 +324,9 @@ class ServeThroughDiscoveryServer(unittest.TestCase):
         self.assertIn("unhealthy", r.stderr)
 
     def test_staged_dashboard_has_every_file_the_page_loads(self):
-        self.assertIsNotNone(self.server.err.wait_for("dashboard from %s;" % re.escape(os.path.realpath(self.web)), 1),
-                             self.server.err.text())
+        listening = self.server.err.event("listening", 5)
+        self.assertIsNotNone(listening, self.server.err.text())
+        self.assertEqual(listening["dashboard"], os.path.realpath(self.web))
         status, page = http("GET", self.url + "/")
         self.assertEqual(status, 200)
         page = page.decode()
@@ -345,17 +352,30 @@ class ShutdownThroughEntrypoint(unittest.TestCase):
         port = start_discovery_server(self.addCleanup)
         data_dir = os.path.join(tmp.name, "data")
         server, url = start_server(self.addCleanup, data_dir, port)
-        status, _ = http("POST", url + "/api/sessions", {"scenario": {"preset": "paper", "duration": 0.05}, "mode": "fast"})
+        status, body = http("POST", url + "/api/sessions", {"scenario": {"preset": "paper", "duration": 0.05}, "mode": "fast"})
         self.assertEqual(status, 201)
+        finished = json.loads(body)["id"]
         # A real-time session still running when the signal comes.
-        status, _ = http("POST", url + "/api/sessions", {"scenario": {"preset": "paper", "duration": None}})
+        status, body = http("POST", url + "/api/sessions", {"scenario": {"preset": "paper", "duration": None}})
         self.assertEqual(status, 201)
+        running = json.loads(body)["id"]
+        self.assertIsNotNone(server.err.event("session_ended", 20), "the fast session did not end")
         started = time.monotonic()
         os.kill(server.proc.pid, signal.SIGTERM)
         self.assertEqual(server.proc.wait(timeout=20), 0, server.err.text())
         self.assertLess(time.monotonic() - started, 10)
-        self.assertIsNotNone(server.err.wait_for(r"amsim serve: stopped", 5), server.err.text())
-        self.assertNotEqual(os.listdir(data_dir), [], "nothing was written to AMSIM_DATA_DIR")
+        self.assertIsNotNone(server.err.event("stopped", 5), server.err.text())
+        closed = server.err.event("archive_closed", 5)
+        self.assertIsNotNone(closed, server.err.text())
+        self.assertEqual(closed["errors"], 0)
+        # Both runs are in the archive in AMSIM_DATA_DIR, read through the entry script too.
+        r = subprocess.run([ENTRYPOINT, "runs", "list", "--json"], env=clean_env(AMSIM_DATA_DIR=data_dir),
+                           capture_output=True, text=True, timeout=30)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        runs = {run["id"]: run for run in json.loads(r.stdout)["runs"]}
+        self.assertEqual(set(runs), {finished, running})
+        self.assertEqual(runs[finished]["state"], "finished")
+        self.assertEqual(runs[running]["state"], "stopped")
 
 
 def dockerfile_stages(path):
@@ -380,6 +400,37 @@ def dockerfile_stages(path):
         elif current:
             stages[current].append(line.strip())
     return stages
+
+
+def installed_closure(packages):
+    """`packages` and everything they depend on (apt's view, without recommends)."""
+    depends = subprocess.run(["apt-cache", "depends", "--recurse", "--no-recommends", "--no-suggests",
+                              "--no-conflicts", "--no-breaks", "--no-replaces", "--no-enhances", *packages],
+                             capture_output=True, text=True, timeout=120, check=True).stdout
+    closure = set(packages) | {l.strip() for l in depends.splitlines() if not l.startswith(" ")}
+    return closure | {l.split(":", 1)[1].strip() for l in depends.splitlines() if "Depends:" in l}
+
+
+def package_owners(paths):
+    """{path: the Debian packages owning it} for each of `paths`, in one dpkg call. Debian 12
+    links /lib to /usr/lib and dpkg knows each file by one of the names, so both are asked."""
+    names = {}
+    for path in paths:
+        candidates = {path, os.path.realpath(path)}
+        candidates |= {c.replace("/usr/lib/", "/lib/", 1) for c in candidates if c.startswith("/usr/lib/")}
+        candidates |= {c.replace("/lib/", "/usr/lib/", 1) for c in candidates if c.startswith("/lib/")}
+        for candidate in candidates:
+            names.setdefault(candidate, set()).add(path)
+    # Exit status 1 when some name is unknown; the known ones are still listed.
+    out = subprocess.run(["dpkg", "-S", *sorted(names)], capture_output=True, text=True, timeout=120).stdout
+    owners = {path: set() for path in paths}
+    for line in out.splitlines():
+        if line.startswith("diversion by") or ": " not in line:
+            continue
+        packages, name = line.rsplit(": ", 1)
+        for path in names.get(name, ()):
+            owners[path] |= {p.strip().split(":")[0] for p in packages.split(",")}
+    return owners
 
 
 class ContainerFiles(unittest.TestCase):
@@ -410,32 +461,6 @@ class ContainerFiles(unittest.TestCase):
                         for pattern in ignored:
                             self.assertFalse(fnmatch.fnmatch(source, pattern.replace("**/", "*")), (source, pattern))
 
-    def test_runtime_packages_provide_every_library_amsim_links(self):
-        if shutil.which("dpkg") is None or shutil.which("apt-cache") is None:
-            self.skipTest("needs dpkg and apt-cache (Debian)")
-        runtime = dockerfile_stages(os.path.join(DOCKER, "Dockerfile"))["runtime"]
-        install = next(l for l in runtime if "apt-get install" in l)
-        packages = re.search(r"--no-install-recommends\s+([^&]+)", install).group(1).split()
-        depends = subprocess.run(["apt-cache", "depends", "--recurse", "--no-recommends", "--no-suggests",
-                                  "--no-conflicts", "--no-breaks", "--no-replaces", "--no-enhances", *packages],
-                                 capture_output=True, text=True, timeout=120, check=True).stdout
-        provided = set(packages) | {l.strip() for l in depends.splitlines() if not l.startswith(" ")}
-        provided |= {l.split(":", 1)[1].strip() for l in depends.splitlines() if "Depends:" in l}
-        # In every Debian image: apt itself needs the C and C++ runtimes.
-        provided |= {"libc6", "libgcc-s1", "libstdc++6"}
-        ldd = subprocess.run(["ldd", AMSIM], capture_output=True, text=True, timeout=30, check=True).stdout
-        libraries = re.findall(r"=>\s+(/\S+)", ldd)
-        self.assertTrue(libraries)
-        for library in libraries:
-            with self.subTest(library=library):
-                owner = None
-                for candidate in {library, os.path.realpath(library), library.replace("/lib/", "/usr/lib/", 1)}:
-                    r = subprocess.run(["dpkg", "-S", candidate], capture_output=True, text=True, timeout=30)
-                    if r.returncode == 0:
-                        owner = r.stdout.split(":", 1)[0]
-                        break
-                self.assertIsNotNone(owner, "no Debian package owns " + library)
-                self.assertIn(owner, provided, "%s (from %s) is not installed by the runtime stage" % (library, owner))
 
     def test_compose_file(self):
         try:
@@ -458,6 +483,54 @@ class ContainerFiles(unittest.TestCase):
                                                             service["build"]["dockerfile"])))
         for volume in amsim["volumes"]:
             self.assertIn(volume.split(":")[0], compose["volumes"])
+
+
+class DebianPackages(unittest.TestCase):
+    """The Dockerfile's package lists against what this build really uses."""
+
+    def setUp(self):
+        if shutil.which("dpkg") is None or shutil.which("apt-cache") is None:
+            self.skipTest("needs dpkg and apt-cache (Debian)")
+
+    def test_build_stage_bootstrap_installs_everything_cmake_finds(self):
+        # The build stage starts from a bare debian:12 and relies on scripts/bootstrap alone:
+        # configure the image's build (tests and benchmarks off) here and check that every
+        # package, library and program CMake found belongs to bootstrap's packages.
+        with open(os.path.join(REPO, "scripts/bootstrap")) as f:
+            packages = re.search(r"build_pkgs=\(([^)]*)\)", f.read()).group(1).split()
+        packages += ["nodejs", "npm"]  # bootstrap adds them on a machine without Node.js
+        provided = installed_closure(packages)
+        with tempfile.TemporaryDirectory() as build:
+            subprocess.run(["cmake", "-S", REPO, "-B", build, "-DCMAKE_BUILD_TYPE=Release",
+                            "-DAMSIM_BUILD_TESTS=OFF", "-DAMSIM_BUILD_BENCH=OFF"],
+                           capture_output=True, text=True, timeout=120, check=True)
+            with open(os.path.join(build, "CMakeCache.txt")) as f:
+                found = re.findall(r"^(?!CMAKE_)(\w+):(?:PATH|FILEPATH)=(/\S+)$", f.read(), re.MULTILINE)
+        self.assertTrue(found)
+        owners_of = package_owners([path for _, path in found])
+        for name, path in found:
+            with self.subTest(name=name, path=path):
+                owners = owners_of[path]
+                self.assertTrue(owners, "no Debian package owns %s (%s)" % (path, name))
+                self.assertTrue(owners & provided, "%s=%s comes from %s, which scripts/bootstrap does not install"
+                                % (name, path, ", ".join(sorted(owners))))
+
+    def test_runtime_packages_provide_every_library_amsim_links(self):
+        runtime = dockerfile_stages(os.path.join(DOCKER, "Dockerfile"))["runtime"]
+        install = next(l for l in runtime if "apt-get install" in l)
+        packages = re.search(r"--no-install-recommends\s+([^&]+)", install).group(1).split()
+        # In every Debian image: apt itself needs the C and C++ runtimes.
+        provided = installed_closure(packages) | {"libc6", "libgcc-s1", "libstdc++6"}
+        ldd = subprocess.run(["ldd", AMSIM], capture_output=True, text=True, timeout=30, check=True).stdout
+        libraries = re.findall(r"=>\s+(/\S+)", ldd)
+        self.assertTrue(libraries)
+        owners_of = package_owners(libraries)
+        for library in libraries:
+            with self.subTest(library=library):
+                owners = owners_of[library]
+                self.assertTrue(owners, "no Debian package owns " + library)
+                self.assertTrue(owners & provided, "%s (from %s) is not installed by the runtime stage"
+                                % (library, ", ".join(sorted(owners))))
 
 
 if __name__ == "__main__":

@@ -17,7 +17,8 @@ esac
 auth=""
 [ -z "${AMSIM_TOKEN:-}" ] || auth="Authorization: Bearer ${AMSIM_TOKEN}"$'\r\n'
 
-exec 3<>"/dev/tcp/$host/$port" 2>/dev/null || {
+# The braces keep the 2>/dev/null to this line: on a bare exec it would stay in effect.
+{ exec 3<>"/dev/tcp/$host/$port"; } 2>/dev/null || {
   echo "unhealthy: nothing accepts connections on $host:$port" >&2
   exit 1
 }

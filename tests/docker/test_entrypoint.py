@@ -151,10 +151,12 @@ def start_server(cleanup, data_dir, discovery_port, **settings):
     return server, "http://127.0.0.1:%s" % m.group(1)
 
 
-def http(method, url, body=None, timeout=20):
+def http(method, url, body=None, token=None, timeout=20):
     data = None if body is None else json.dumps(body).encode()
-    request = urllib.request.Request(url, data=data, method=method,
-                                     headers={"Content-Type": "application/json"} if data else {})
+    headers = {"Content-Type": "application/json"} if data else {}
+    if token:
+        headers["Authorization"] = "Bearer " + token
+    request = urllib.request.Request(url, data=data, method=method, headers=headers)
     with urllib.request.urlopen(request, timeout=timeout) as response:
         return response.status, response.read()
 
@@ -346,17 +348,29 @@ class ServeThroughDiscoveryServer(unittest.TestCase):
 
 
 class ShutdownThroughEntrypoint(unittest.TestCase):
+    """A server with a token (AMSIM_TOKEN), stopped by SIGTERM with a session running."""
+
     def test_sigterm_stops_the_server_cleanly_and_the_archive_is_in_the_data_dir(self):
         tmp = tempfile.TemporaryDirectory()
         self.addCleanup(tmp.cleanup)
         port = start_discovery_server(self.addCleanup)
         data_dir = os.path.join(tmp.name, "data")
-        server, url = start_server(self.addCleanup, data_dir, port)
-        status, body = http("POST", url + "/api/sessions", {"scenario": {"preset": "paper", "duration": 0.05}, "mode": "fast"})
+        token = "container-test-token"
+        server, url = start_server(self.addCleanup, data_dir, port, AMSIM_TOKEN=token)
+        listen = "127.0.0.1:" + url.rsplit(":", 1)[1]
+        healthy = subprocess.run([HEALTHCHECK], env=clean_env(AMSIM_LISTEN=listen, AMSIM_TOKEN=token),
+                                 capture_output=True, text=True, timeout=20)
+        self.assertEqual(healthy.returncode, 0, healthy.stderr)
+        no_token = subprocess.run([HEALTHCHECK], env=clean_env(AMSIM_LISTEN=listen),
+                                  capture_output=True, text=True, timeout=20)
+        self.assertEqual(no_token.returncode, 1)
+        self.assertIn("answered 'HTTP/1.1 401", no_token.stderr)
+        status, body = http("POST", url + "/api/sessions", {"scenario": {"preset": "paper", "duration": 0.05}, "mode": "fast"},
+                            token=token)
         self.assertEqual(status, 201)
         finished = json.loads(body)["id"]
         # A real-time session still running when the signal comes.
-        status, body = http("POST", url + "/api/sessions", {"scenario": {"preset": "paper", "duration": None}})
+        status, body = http("POST", url + "/api/sessions", {"scenario": {"preset": "paper", "duration": None}}, token=token)
         self.assertEqual(status, 201)
         running = json.loads(body)["id"]
         self.assertIsNotNone(server.err.event("session_ended", 20), "the fast session did not end")

@@ -22,8 +22,10 @@
 #                           a client profile for it is generated (see write_client_profile)
 #   AMSIM_DISCOVERY_SERVER_ID  the server's `fastdds discovery -i` id (0)
 #   AMSIM_DDS_INTERFACE     IPv4 address DDS is limited to (all interfaces)
-# Extra arguments are appended after the ones derived from the environment; amsim serve
-# takes the last --listen and --web-root, so they override the environment.
+# Extra arguments are appended after the ones derived from the environment. amsim serve
+# takes the last --listen, --web-root and --data-dir (set the data dir through
+# AMSIM_DATA_DIR anyway: that is the one checked here) and refuses other options given
+# twice, e.g. --token with AMSIM_TOKEN set.
 set -eu
 # Profile generation runs in command substitutions: let a failure there stop the script too.
 shopt -s inherit_errexit

@@ -3,7 +3,7 @@
 # `amsim dds-echo` on loopback, plus static checks of docker/Dockerfile and compose.yaml.
 find_program(AMSIM_FASTDDS_CLI fastdds REQUIRED)
 add_test(NAME docker_entrypoint
-         COMMAND python3 -m unittest -v test_entrypoint
+         COMMAND /usr/bin/python3 -m unittest -v test_entrypoint
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(docker_entrypoint PROPERTIES
   ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>;AMSIM_SOURCE_DIR=${PROJECT_SOURCE_DIR};AMSIM_FASTDDS=${AMSIM_FASTDDS_CLI};PYTHONDONTWRITEBYTECODE=1"

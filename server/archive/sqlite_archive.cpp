@@ -10,6 +10,7 @@
 #include <SQLiteCpp/Statement.h>
 #include <SQLiteCpp/Transaction.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
@@ -605,16 +606,25 @@ std::optional<std::string> SqliteArchive::samples(const std::string& id, const e
   if (!run) return std::nullopt;
   auto all = loadSamples(id, query.from, query.to);
   if (!all) return std::nullopt;
+  const json& archive = (*run)["archive"];
+  const std::uint64_t archive_every = std::max<std::uint64_t>(1, archive.value("every_steps", std::uint64_t{1}));
+  const std::uint64_t history_every =
+      run->contains("history") && (*run)["history"].is_object()
+          ? std::max<std::uint64_t>(1, (*run)["history"].value("every_steps", archive_every))
+          : archive_every;
+  // By default the run's history rate, so an archived run answers as it did while in
+  // memory; when that rate is not a multiple of the archive's, all that was archived.
+  engine::SampleQuery effective = query;
+  if (!query.full_archive && history_every % archive_every == 0) effective.step_multiple = history_every;
   std::vector<sim::Sample> picked;
-  engine::SamplePicker picker(query);
+  engine::SamplePicker picker(effective);
   for (const auto& s : *all)
     if (picker.wants(s)) picked.push_back(s);
-  const json& archive = (*run)["archive"];
   return engine::renderSamples(id, picked, query,
                                {{"source", "archive"},
                                 {"retained", archive.value("samples_stored", std::uint64_t{0})},
                                 {"capacity", nullptr},
-                                {"every_steps", archive.value("every_steps", std::uint64_t{1})}});
+                                {"every_steps", std::max(archive_every, effective.step_multiple)}});
 }
 
 bool SqliteArchive::remove(const std::string& id) {

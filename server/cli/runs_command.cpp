@@ -100,6 +100,7 @@ void exportRun(const RunsOptions& o) {
   q.to = o.to;
   q.every = o.every;
   q.csv = o.format == "csv";
+  q.full_archive = true;  // an export is everything archived, at archive_hz
   std::string body = *store->samples(id, q);
   if (!q.csv) {
     // The JSON export is the whole record: description, command log and samples.

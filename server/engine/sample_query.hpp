@@ -18,6 +18,10 @@ struct SampleQuery {
   double to = std::numeric_limits<double>::infinity();
   std::uint64_t every = 1;  // every Nth retained sample
   bool csv = false;
+  // false: the samples at the run's history rate (history_hz), as a live session keeps
+  // them; true: every sample the archive holds (archive_hz).
+  bool full_archive = false;
+  std::uint64_t step_multiple = 1;  // keep only samples whose step is a multiple of this
 };
 
 // Keeps the samples in [from, to], then every Nth of those.
@@ -25,7 +29,7 @@ class SamplePicker {
  public:
   explicit SamplePicker(const SampleQuery& query) : query_(query) {}
   bool wants(const sim::Sample& s) {
-    if (s.t < query_.from || s.t > query_.to) return false;
+    if (s.t < query_.from || s.t > query_.to || s.step % query_.step_multiple != 0) return false;
     return index_++ % query_.every == 0;
   }
 

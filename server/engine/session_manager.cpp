@@ -56,6 +56,14 @@ std::string SessionManager::newId() {
 std::shared_ptr<Session> SessionManager::create(const json& body) {
   SessionSpec spec = parseSessionSpec(body, config_.defaults);
   std::shared_ptr<Session> session;
+  bool full = false;
+  {
+    std::lock_guard lock(mutex_);
+    full = sessions_.size() >= config_.max_sessions;
+  }
+  // A session evicted from memory stays readable from the archive: let the archive have
+  // all of it first (outside the lock; eviction is rare).
+  if (full && archive_) archive_->flush();
   {
     std::lock_guard lock(mutex_);
     if (sessions_.size() >= config_.max_sessions) {
@@ -146,7 +154,8 @@ std::string SessionManager::samples(const std::string& id, const SampleQuery& qu
       lock.unlock();
       // An ended run that the archive holds whole is answered from the archive, so its
       // samples read the same before and after a restart (and beyond the memory ring).
-      if (archive_ && isTerminal(session->state()) && archive_->status(id).value("state", "") == "complete") {
+      const bool archived_whole = archive_ && archive_->status(id).value("state", "") == "complete";
+      if (archive_ && (query.full_archive || (isTerminal(session->state()) && archived_whole))) {
         archive_->flush();
         if (auto body = archive_->samples(id, query)) return *body;
       }
@@ -162,6 +171,7 @@ json SessionManager::exportRun(const std::string& id) const {
   json run = describe(id);
   json commands = commandLog(id)["commands"];
   SampleQuery all;
+  all.full_archive = archive_ != nullptr;
   json samples = json::parse(this->samples(id, all));
   return {{"format", "amsim-run-export"},
           {"version", 1},

@@ -262,7 +262,7 @@ HttpResponse Router::sessionRoute(const HttpRequest& req, const Target& target,
   }
   if (action == "samples") {
     if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-    rejectUnknownQuery(target, {"from", "to", "every", "format"});
+    rejectUnknownQuery(target, {"from", "to", "every", "format", "source"});
     engine::SampleQuery q;
     q.from = queryNumber(target, "from", q.from);
     q.to = queryNumber(target, "to", q.to);
@@ -274,6 +274,11 @@ HttpResponse Router::sessionRoute(const HttpRequest& req, const Target& target,
       if (it->second == "csv") q.csv = true;
       else if (it->second != "json")
         throw ApiError(400, "invalid_query", "format must be json or csv, got '" + it->second + "'", "format");
+    }
+    if (auto it = target.query.find("source"); it != target.query.end()) {
+      if (it->second == "archive") q.full_archive = true;
+      else if (it->second != "history")
+        throw ApiError(400, "invalid_query", "source must be history or archive, got '" + it->second + "'", "source");
     }
     HttpResponse r;
     r.body = sessions_.samples(id, q);

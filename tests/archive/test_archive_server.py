@@ -163,13 +163,12 @@ class RestartAndReplay(ArchiveTestCase):
         self.assertEqual(done["state"], "stopped")
         self.assertEqual(done["steps"], before[live["id"]]["steps"])
         s.get(f"/api/sessions/{replay['id']}")
-        original = s.get(f"/api/sessions/{live['id']}/samples")["samples"]
-        replayed = s.get(f"/api/sessions/{replay['id']}/samples?from=0")["samples"]
-        self.assertGreater(len(original), 500)
+        original = s.get(f"/api/sessions/{live['id']}/samples?source=archive")["samples"]
+        self.assertGreater(len(original), 5000)  # every step of ~0.8 s at dt = 1e-4
         # The replay's in-memory history is bounded; compare the archived copies too.
         self.assertEqual(s.stop(), 0, s.stderr)
         s = self.start()
-        replayed = s.get(f"/api/sessions/{replay['id']}/samples")["samples"]
+        replayed = s.get(f"/api/sessions/{replay['id']}/samples?source=archive")["samples"]
         self.assertEqual(len(replayed), len(original))
         self.assertEqual(json.dumps(replayed), json.dumps(original))
         # Unknown runs and bad bodies are clear errors.
@@ -221,8 +220,8 @@ class KillNine(ArchiveTestCase):
             d = s.get(f"/api/sessions/{sid}")
             self.assertEqual(d["state"], "interrupted")
             self.assertIn("last", d["reason"].replace("archived up to", "last"))
-            samples = s.get(f"/api/sessions/{sid}/samples")["samples"]
-            self.assertGreater(len(samples), 100)
+            samples = s.get(f"/api/sessions/{sid}/samples?source=archive")["samples"]
+            self.assertGreater(len(samples), 1000)
             # Interrupted at its last stored sample.
             self.assertEqual(samples[-1]["t"], d["t"])
             self.assertEqual(samples[-1]["step"], d["steps"])

@@ -97,7 +97,13 @@ test('too many sessions: 429 until one ends, then the oldest ended one makes roo
   await api(server, 'POST', `/api/sessions/${made[0]}/stop`);
   const again = await api(server, 'POST', '/api/sessions', { scenario: ok, mode: 'fast' });
   assert.equal(again.status, 201);
-  assert.equal((await api(server, 'GET', `/api/sessions/${made[0]}`)).status, 404, 'the ended session was evicted');
+  // Evicted from memory, still in the run archive.
+  const evicted = await api(server, 'GET', `/api/sessions/${made[0]}`);
+  assert.equal(evicted.status, 200);
+  assert.equal(evicted.body.archived, true, 'the ended session was evicted from memory');
+  assert.equal(evicted.body.state, 'stopped');
+  const listed = (await api(server, 'GET', '/api/sessions')).body.sessions.map((x) => x.id);
+  assert.ok(listed.includes(made[0]) && listed.includes(again.body.id));
 });
 
 test('WebSocket errors carry the same error object; oversized messages close the socket', async () => {

@@ -11,4 +11,8 @@ if(TARGET amsim_test_support)
   target_include_directories(bench_core PRIVATE ${MUJOCO_INCLUDE_DIR})
   target_compile_definitions(bench_core PRIVATE AMSIM_BENCH_MUJOCO)
 endif()
+# The run archive's write throughput: build/bench/bench_archive.
+add_executable(bench_archive bench_archive.cpp)
+target_link_libraries(bench_archive PRIVATE amsim_archive benchmark::benchmark)
+
 add_subdirectory(dds)

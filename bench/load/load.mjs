@@ -8,6 +8,8 @@
 //                          latency (client receive time - server serialize time) p50/p99
 //   memory N M             server RSS per idle session (N sessions) and per stalled
 //                          client (M clients that stop reading)
+//   archive N [s]          N real-time sessions recording at full rate into the archive:
+//                          lateness, CPU, archive throughput, queue depth, batch latency
 // Usage: node bench/load/load.mjs realtime 500 15 [--amsim build/amsim] [-- extra serve args]
 import { spawn } from 'node:child_process';
 import { createRequire } from 'node:module';
@@ -165,13 +167,63 @@ async function memory(n, m) {
   return result;
 }
 
+// CPU seconds (user + system) of a process so far, from /proc.
+const cpuSeconds = (pid) => {
+  const fields = fs.readFileSync(`/proc/${pid}/stat`, 'utf8').split(') ')[1].split(' ');
+  return (Number(fields[11]) + Number(fields[12])) / 100;  // utime, stime in clock ticks
+};
+
+// N real-time 1 kHz sessions recording every step into the archive (`-- --data-dir DIR
+// --archive-hz 0`) or not (no serve args: --no-archive), no telemetry clients: what the
+// archive costs the simulation, and whether it keeps up.
+async function archiveLoad(n, seconds) {
+  const server = await startServer(['--history-samples', '1000', '--max-sessions', String(n + 10)]);
+  const ids = [];
+  for (let i = 0; i < n; i++) ids.push((await post(server, '/api/sessions', { scenario, stream_hz: 1 })).id);
+  const cpu0 = cpuSeconds(server.proc.pid);
+  const t0 = Date.now();
+  let queueMax = 0;
+  while (Date.now() - t0 < seconds * 1000) {
+    await sleep(250);
+    const a = (await get(server, '/api/stats')).archive;
+    if (a) queueMax = Math.max(queueMax, a.queue_samples);
+  }
+  const elapsed = (Date.now() - t0) / 1000;
+  const cpu = cpuSeconds(server.proc.pid) - cpu0;
+  const infos = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
+  const stats = await get(server, '/api/stats');
+  const p99s = infos.map((x) => x.lateness.p99);
+  const stopAt = Date.now();
+  const exited = new Promise((r) => server.proc.once('exit', r));
+  server.proc.kill('SIGTERM');
+  await exited;
+  const a = stats.archive;
+  return {
+    scenario: 'archive', sessions: n, seconds: elapsed, archive: Boolean(a),
+    sessions_p99_under_1ms: p99s.filter((p) => p < 1e-3).length,
+    lateness_p99_median: quantile(p99s, 0.5), lateness_p99_worst: Math.max(...p99s),
+    lateness_server_p99: stats.lateness.p99,
+    steps_per_second: stats.steps_per_second,
+    server_cpu_cores: cpu / elapsed,
+    archive_samples_written: a ? a.samples_written : null,
+    archive_samples_per_second: a ? a.samples_written / elapsed : null,
+    archive_samples_dropped: a ? a.samples_dropped : null,
+    archive_queue_max_samples: a ? queueMax : null,
+    archive_batch_p50_ms: a ? a.write_latency.p50 * 1e3 : null,
+    archive_batch_p99_ms: a ? a.write_latency.p99 * 1e3 : null,
+    archive_db_mib: a ? a.bytes / 2 ** 20 : null,
+    shutdown_s: (Date.now() - stopAt) / 1000,
+  };
+}
+
 const runs = {
+  archive: () => archiveLoad(Number(a1 || 100), Number(a2 || 15)),
   realtime: () => realtime(Number(a1 || 100), Number(a2 || 15)),
   fanout: () => fanout(Number(a1 || 100), Number(a2 || 10)),
   memory: () => memory(Number(a1 || 200), Number(a2 || 20)),
 };
 if (!runs[scenarioName]) {
-  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] | memory N M [--amsim PATH] [-- serve args]');
+  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] | memory N M | archive N [s] [--amsim PATH] [-- serve args]');
   process.exit(2);
 }
 console.log(JSON.stringify(await runs[scenarioName]()));

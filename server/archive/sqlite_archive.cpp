@@ -254,6 +254,7 @@ void SqliteArchive::runEnded(const std::string& id, const json& describe) {
 void SqliteArchive::flush() {
   std::unique_lock lock(mutex_);
   const std::uint64_t target = enqueued_;
+  flush_requested_ = std::max(flush_requested_, target);
   wake_writer_.notify_one();
   written_.wait(lock, [&] { return done_ >= target || !writer_.joinable(); });
 }
@@ -264,7 +265,8 @@ void SqliteArchive::writerLoop() {
     {
       std::unique_lock lock(mutex_);
       // Batch for a while: one transaction per interval, not per record.
-      wake_writer_.wait_for(lock, options_.batch_interval, [&] { return stopping_; });
+      wake_writer_.wait_for(lock, options_.batch_interval,
+                            [&] { return stopping_ || flush_requested_ > done_; });
       if (queue_.empty()) {
         if (stopping_) break;
         continue;

@@ -130,6 +130,7 @@ class SqliteArchive final : public engine::RunArchive {
   std::uint64_t enqueued_ = 0;  // records ever queued
   std::uint64_t done_ = 0;      // records written or failed
   bool stopping_ = false;
+  std::uint64_t flush_requested_ = 0;  // records to write without waiting for the interval
   std::map<std::string, RunStatus> live_;  // runs recorded by this process
   std::set<std::string> deleted_;          // removal queued, not yet written
   std::uint64_t samples_written_ = 0, samples_dropped_ = 0, batches_ = 0, errors_ = 0;

@@ -15,6 +15,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <atomic>
 #include <cstdio>
 #include <mutex>
 #include <stdexcept>
@@ -44,6 +45,19 @@ eprosima::fastrtps::Time_t toDdsTime(std::int64_t ns) {
 // The writer thread takes this many queued items per lock.
 constexpr std::size_t kBatchSize = 256;
 
+// Total time the bridge's destructor may spend writing what is still queued and waiting for
+// acknowledgements, before it unmatches the readers and deletes the entities.
+constexpr std::chrono::milliseconds kShutdownBudget{1000};
+
+// A partition no amsim reader uses; the publisher moves there when the bridge closes.
+constexpr const char* kClosingPartition = "amsim.closing";
+
+eprosima::fastrtps::Duration_t toDdsDuration(std::chrono::steady_clock::duration d) {
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(d).count();
+  return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(ns / 1'000'000'000),
+                                        static_cast<std::uint32_t>(ns % 1'000'000'000));
+}
+
 }  // namespace
 
 struct DdsBridge::Impl {
@@ -60,6 +74,9 @@ struct DdsBridge::Impl {
 
   SampleQueue queue;
   std::thread writer_thread;
+  // steady_clock time (ns since its epoch) after which queued items are dropped instead of
+  // written; 0 = never. Set by the destructor to bound the final drain.
+  std::atomic<std::int64_t> discard_after_ns{0};
 
   mutable std::mutex counters_mutex;
   std::unordered_map<std::string, Counters> counters;
@@ -75,17 +92,37 @@ struct DdsBridge::Impl {
   explicit Impl(std::size_t capacity) : queue(capacity) {}
 
   ~Impl() {
+    // Everything below shares one budget, so that shutting down stays bounded whatever the
+    // readers do: a stalled or lagging reliable reader makes every one of these steps slow.
+    const auto deadline = std::chrono::steady_clock::now() + kShutdownBudget;
     if (writer_thread.joinable()) {
+      // The writer thread writes what is queued until the deadline and drops the rest.
+      discard_after_ns.store(deadline.time_since_epoch().count());
       queue.close();
       writer_thread.join();
     }
     if (participant == nullptr) return;
     // Give reliable readers a bounded chance to acknowledge the tail of every session.
     for (fdds::DataWriter* writer : writers()) {
-      writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+      const auto left = deadline - std::chrono::steady_clock::now();
+      if (left <= std::chrono::steady_clock::duration::zero()) break;
+      writer->wait_for_acknowledgments(toDdsDuration(left));
     }
+    unmatchReaders();
     participant->delete_contained_entities();
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+  }
+
+  // Makes every matched reader unmatch before the writers are deleted. A reader that lags
+  // leaves a writer with a long list of unacknowledged samples, and Fast DDS 2.9 then spends
+  // its heartbeats building GAPs over the whole history while holding the writer's lock, so
+  // deleting a writer waited more than 40 s in the benchmark. Unmatching discards that list
+  // at once; moving the publisher to a partition no reader asks for unmatches them from here.
+  void unmatchReaders() {
+    fdds::PublisherQos qos = publisher->get_qos();
+    qos.partition().clear();
+    qos.partition().push_back(kClosingPartition);
+    publisher->set_qos(qos);
   }
 
   std::vector<fdds::DataWriter*> writers() const {
@@ -185,7 +222,9 @@ struct DdsBridge::Impl {
     while (const std::size_t n = queue.popBatch(batch)) {
       for (std::size_t i = 0; i < n; ++i) {
         deltas[i] = Counters{};
-        if (batch[i].kind == QueuedItem::Kind::Sample) {
+        if (pastDiscardDeadline()) {
+          ++deltas[i].dropped;
+        } else if (batch[i].kind == QueuedItem::Kind::Sample) {
           writeSample(batch[i], deltas[i]);
         } else {
           writeEvent(batch[i], deltas[i]);
@@ -203,6 +242,11 @@ struct DdsBridge::Impl {
       }
       queue.markHandled(n);
     }
+  }
+
+  bool pastDiscardDeadline() const {
+    const std::int64_t after = discard_after_ns.load(std::memory_order_relaxed);
+    return after != 0 && std::chrono::steady_clock::now().time_since_epoch().count() > after;
   }
 
   void countDrop(const std::string& session_id) {
@@ -323,11 +367,9 @@ bool DdsBridge::flush(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   if (!impl_->queue.waitHandled(timeout)) return false;
   for (fdds::DataWriter* writer : impl_->writers()) {
-    const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(
-        deadline - std::chrono::steady_clock::now());
-    if (left.count() <= 0) return false;
-    const eprosima::fastrtps::Duration_t wait(static_cast<std::int32_t>(left.count() / 1'000'000'000),
-                                              static_cast<std::uint32_t>(left.count() % 1'000'000'000));
+    const auto left = deadline - std::chrono::steady_clock::now();
+    if (left <= std::chrono::steady_clock::duration::zero()) return false;
+    const auto wait = toDdsDuration(left);
     if (writer->wait_for_acknowledgments(wait) != ReturnCode_t::RETCODE_OK) {
       std::fprintf(stderr, "DDS: flush: %s not acknowledged\n", writer->get_topic()->get_name().c_str());
       return false;

@@ -34,8 +34,10 @@ class DdsBridge {
   // Creates the participant, topics and writers. Throws std::runtime_error naming the step
   // that failed (bad profile file, domain id out of range, ...).
   static std::unique_ptr<DdsBridge> create(const DdsOptions&);
-  // Drains the queue, waits (bounded) for reliable readers to acknowledge, and deletes every
-  // DDS entity (delete_contained_entities), so no shared-memory segments are left behind.
+  // Writes what is queued and waits for reliable readers to acknowledge, within one bounded
+  // budget (1 s; what is still queued after it is dropped), then unmatches the readers and
+  // deletes every DDS entity, so no shared-memory segments are left behind. Bounded even
+  // with a stalled or badly lagging reader.
   virtual ~DdsBridge();
   DdsBridge(const DdsBridge&) = delete;
   DdsBridge& operator=(const DdsBridge&) = delete;

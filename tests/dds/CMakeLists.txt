@@ -34,7 +34,7 @@ set(dds_env
   "AMSIM_CYCLONE_READER=$<TARGET_FILE:amsim_cyclone_reader>"
   "AMSIM_DDS_PROFILE=${PROJECT_SOURCE_DIR}/server/dds/profiles/loopback.xml")
 # Each test file uses its own DDS domains, so they may run in parallel.
-foreach(name bridge_interop server_e2e)
+foreach(name bridge_interop server_e2e server_shutdown)
   add_test(NAME dds_${name}
            COMMAND ${AMSIM_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs)
   set_tests_properties(dds_${name} PROPERTIES ENVIRONMENT "${dds_env}" TIMEOUT 120 LABELS dds)

@@ -27,7 +27,7 @@ async function waitFor(predicate, ms, what) {
 test('DELETE and SIGTERM are bounded with a stalled reliable reader', async () => {
   const domain = 131;
   const sessions = 4;
-  const server = start(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--workers', '2',
+  const server = start(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--workers', '2', '--no-archive',
     '--dds-profile', PROFILE, '--dds-domain', String(domain)]);
   const echo = ddsEcho(domain, 'state');
   try {

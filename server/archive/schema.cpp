@@ -63,6 +63,14 @@ static_assert(std::size(kMigrations) == kSchemaVersion);
 
 }  // namespace
 
+void configureNewDatabase(SQLite::Database& db) {
+  if (schemaVersion(db) != 0) return;
+  // Only before the first table exists: deleted runs give their pages back to the file
+  // system (retention). (32 KiB pages were tried for the ~300 KiB sample chunks: every
+  // small row update then rewrites a large page, and throughput halved.)
+  db.exec("PRAGMA auto_vacuum = INCREMENTAL");
+}
+
 int schemaVersion(SQLite::Database& db) { return db.execAndGet("PRAGMA user_version").getInt(); }
 
 void migrate(SQLite::Database& db, int target) {
@@ -71,11 +79,6 @@ void migrate(SQLite::Database& db, int target) {
     throw std::runtime_error("the archive's schema version is " + std::to_string(version) +
                              ", newer than this amsim understands (" + std::to_string(kSchemaVersion) +
                              "); use a newer amsim or another --data-dir");
-  if (version == 0) {
-    // Deleted runs give their pages back to the file system (retention), which SQLite
-    // allows only when chosen before the first table exists.
-    db.exec("PRAGMA auto_vacuum = INCREMENTAL");
-  }
   while (version < target && version < kSchemaVersion) {
     SQLite::Transaction tx(db);
     db.exec(kMigrations[version]);

@@ -16,4 +16,7 @@ void migrate(SQLite::Database& db, int target = kSchemaVersion);
 
 int schemaVersion(SQLite::Database& db);
 
+// Storage settings of a database that has no schema yet; call before choosing WAL.
+void configureNewDatabase(SQLite::Database& db);
+
 }  // namespace amsim::archive

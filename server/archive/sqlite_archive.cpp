@@ -143,6 +143,7 @@ void SqliteArchive::openDatabase() {
   auto db = std::make_unique<SQLite::Database>(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
   db->setBusyTimeout(5000);
   db->exec("PRAGMA foreign_keys = ON");
+  configureNewDatabase(*db);
   // WAL: readers (HTTP threads, the CLI) never block the writer; NORMAL sync keeps every
   // committed batch across a process crash (kill -9) and loses at most the last batches
   // on power loss, never the database.

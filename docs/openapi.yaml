@@ -81,7 +81,7 @@ components:
         batches: {type: integer}
     SessionState:
       type: string
-      enum: [running, paused, finished, stopped, diverged, failed]
+      enum: [running, paused, finished, stopped, diverged, failed, interrupted]
     SessionSpec:
       type: object
       required: [scenario]
@@ -95,10 +95,12 @@ components:
         stream_hz: {type: number, default: 30, exclusiveMinimum: true, minimum: 0, maximum: 100000}
         dds_hz: {type: number, default: 100, minimum: 0, description: '0 = every step'}
         history_hz: {type: number, default: 100, exclusiveMinimum: true, minimum: 0}
+        archive_hz: {type: number, default: 1000, minimum: 0, description: '0 = every step'}
         replay:
           type: array
-          description: Command log entries (GET .../commands) applied at their recorded steps.
+          description: Command log entries (GET .../commands) applied at their recorded steps; a stop entry stops the replay at its step.
           items: {$ref: '#/components/schemas/Command'}
+        replay_of: {type: string, description: id of the run this one replays}
     SessionBrief:
       type: object
       required: [id, state, t, steps]
@@ -115,6 +117,17 @@ components:
         duration: {type: number, nullable: true}
         lateness: {$ref: '#/components/schemas/Lateness'}
         created_at: {type: number, description: Unix time (s)}
+        archived: {type: boolean, description: served from the run archive (not in this process's memory)}
+        replay_of: {type: string}
+    ArchiveStatus:
+      type: object
+      nullable: true
+      properties:
+        state: {type: string, enum: [recording, complete, interrupted, failed]}
+        samples_stored: {type: integer}
+        samples_dropped: {type: integer}
+        every_steps: {type: integer}
+        error: {type: string}
     Session:
       allOf:
         - $ref: '#/components/schemas/SessionBrief'
@@ -124,6 +137,8 @@ components:
             stream_hz: {type: number}
             dds_hz: {type: number}
             history_hz: {type: number}
+            archive_hz: {type: number}
+            archive: {$ref: '#/components/schemas/ArchiveStatus'}
             dt: {type: number}
             total_steps: {type: integer, nullable: true}
             metrics: {$ref: '#/components/schemas/Metrics'}
@@ -388,8 +403,9 @@ paths:
       - {name: to, in: query, schema: {type: number}, description: 'latest t (s)'}
       - {name: every, in: query, schema: {type: integer, minimum: 1}, description: every Nth retained sample}
       - {name: format, in: query, schema: {type: string, enum: [json, csv], default: json}}
+      - {name: source, in: query, schema: {type: string, enum: [history, archive], default: history}, description: 'archive: every archived sample (archive_hz)'}
     get:
-      summary: Recorded samples (ring buffer of --history-samples per session, at history_hz)
+      summary: Recorded samples (from memory at history_hz, or from the archive for ended and archived runs)
       responses:
         '200':
           description: samples
@@ -399,8 +415,9 @@ paths:
                 type: object
                 properties:
                   session: {type: string}
+                  source: {type: string, enum: [memory, archive]}
                   retained: {type: integer}
-                  capacity: {type: integer}
+                  capacity: {type: integer, nullable: true}
                   every_steps: {type: integer}
                   count: {type: integer}
                   samples: {type: array, items: {$ref: '#/components/schemas/Sample'}}
@@ -408,6 +425,60 @@ paths:
               schema: {type: string}
         '400': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}/export:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    get:
+      summary: Everything stored of a run (description, command log, every archived sample)
+      responses:
+        '200':
+          description: the export document
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  format: {type: string, enum: [amsim-run-export]}
+                  version: {type: integer}
+                  run: {$ref: '#/components/schemas/Session'}
+                  commands: {type: array, items: {$ref: '#/components/schemas/Command'}}
+                  samples: {type: object}
+        '404': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}/replay:
+    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    post:
+      summary: Start a new session that replays a run (live or archived) bit for bit
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              properties:
+                mode: {type: string, enum: [realtime, fast]}
+                rate: {type: number}
+                stream_hz: {type: number}
+                dds_hz: {type: number}
+                history_hz: {type: number}
+                archive_hz: {type: number}
+      responses:
+        '201':
+          description: the new session (replay_of names the run); Location header
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Session'}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+        '429': {$ref: '#/components/responses/Error'}
+  /metrics:
+    get:
+      summary: Server metrics in the Prometheus text format 0.0.4 (docs/operations.md)
+      responses:
+        '200':
+          description: metrics
+          content:
+            text/plain:
+              schema: {type: string}
   /api/sessions/{id}/stream:
     parameters:
       - {$ref: '#/components/parameters/SessionId'}

@@ -100,11 +100,7 @@ ApiError unknownSession(const std::string& id) {
 }  // namespace
 
 std::shared_ptr<Session> SessionManager::get(const std::string& id) const {
-  {
-    std::lock_guard lock(mutex_);
-    auto it = sessions_.find(id);
-    if (it != sessions_.end()) return it->second;
-  }
+  if (auto session = findLive(id)) return session;
   if (archive_) {
     if (auto run = archive_->describe(id))
       throw ApiError(409, "session_archived",
@@ -115,52 +111,36 @@ std::shared_ptr<Session> SessionManager::get(const std::string& id) const {
   throw unknownSession(id);
 }
 
+std::shared_ptr<Session> SessionManager::findLive(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  auto it = sessions_.find(id);
+  return it == sessions_.end() ? nullptr : it->second;
+}
+
 json SessionManager::describe(const std::string& id) const {
-  {
-    std::unique_lock lock(mutex_);
-    auto it = sessions_.find(id);
-    if (it != sessions_.end()) {
-      auto session = it->second;
-      lock.unlock();
-      return session->describe();
-    }
-  }
+  if (auto session = findLive(id)) return session->describe();
   if (archive_)
     if (auto run = archive_->describe(id)) return *run;
   throw unknownSession(id);
 }
 
 json SessionManager::commandLog(const std::string& id) const {
-  {
-    std::unique_lock lock(mutex_);
-    auto it = sessions_.find(id);
-    if (it != sessions_.end()) {
-      auto session = it->second;
-      lock.unlock();
-      return session->commandLog();
-    }
-  }
+  if (auto session = findLive(id)) return session->commandLog();
   if (archive_)
     if (auto commands = archive_->commands(id)) return {{"session", id}, {"commands", *commands}};
   throw unknownSession(id);
 }
 
 std::string SessionManager::samples(const std::string& id, const SampleQuery& query) const {
-  {
-    std::unique_lock lock(mutex_);
-    auto it = sessions_.find(id);
-    if (it != sessions_.end()) {
-      auto session = it->second;
-      lock.unlock();
-      // An ended run that the archive holds whole is answered from the archive, so its
-      // samples read the same before and after a restart (and beyond the memory ring).
-      const bool archived_whole = archive_ && archive_->status(id).value("state", "") == "complete";
-      if (archive_ && (query.full_archive || (isTerminal(session->state()) && archived_whole))) {
-        archive_->flush();
-        if (auto body = archive_->samples(id, query)) return *body;
-      }
-      return session->samples(query);
+  if (auto session = findLive(id)) {
+    // An ended run that the archive holds whole is answered from the archive, so its
+    // samples read the same before and after a restart (and beyond the memory ring).
+    const bool archived_whole = archive_ && archive_->status(id).value("state", "") == "complete";
+    if (archive_ && (query.full_archive || (isTerminal(session->state()) && archived_whole))) {
+      archive_->flush();
+      if (auto body = archive_->samples(id, query)) return *body;
     }
+    return session->samples(query);
   }
   if (archive_)
     if (auto body = archive_->samples(id, query)) return *body;
@@ -184,15 +164,7 @@ std::shared_ptr<Session> SessionManager::replay(const std::string& id, const jso
   if (!overrides.is_object())
     throw ApiError(400, "invalid_type", "the request body must be a JSON object (or empty)", "");
   json body;
-  {
-    std::unique_lock lock(mutex_);
-    auto it = sessions_.find(id);
-    if (it != sessions_.end()) {
-      auto session = it->second;
-      lock.unlock();
-      body = session->replayBody();
-    }
-  }
+  if (auto session = findLive(id)) body = session->replayBody();
   if (body.is_null()) {
     std::optional<json> run = archive_ ? archive_->describe(id) : std::nullopt;
     if (!run) throw unknownSession(id);

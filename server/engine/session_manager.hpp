@@ -67,6 +67,7 @@ class SessionManager {
 
  private:
   std::string newId();
+  std::shared_ptr<Session> findLive(const std::string& id) const;  // null if not in memory
   void retireDds(const std::string& id);  // with mutex_ held
 
   EngineConfig config_;

@@ -22,6 +22,11 @@ class MetricsWriter {
     out_ += type;
     out_ += '\n';
   }
+  // A family of one unlabelled sample.
+  void single(const char* name, const char* type, const char* help, double value) {
+    family(name, type, help);
+    sample(name, value);
+  }
   void sample(const std::string& name, double value, const std::string& labels = "") {
     out_ += name;
     if (!labels.empty()) out_ += "{" + labels + "}";
@@ -72,59 +77,39 @@ std::string prometheusMetrics(const engine::SessionManager& sessions) {
   for (const auto& [state, n] : stats["sessions"]["by_state"].items())
     w.sample("amsim_sessions", n.get<double>(), "state=\"" + state + "\"");
 
-  w.family("amsim_steps_total", "counter", "Integration steps taken by all sessions.");
-  w.sample("amsim_steps_total", num(stats, "steps_total"));
-  w.family("amsim_steps_per_second", "gauge", "Integration steps per wall second over the last interval.");
-  w.sample("amsim_steps_per_second", num(stats, "steps_per_second"));
-  w.family("amsim_workers", "gauge", "Simulation worker threads.");
-  w.sample("amsim_workers", num(stats, "workers"));
+  w.single("amsim_steps_total", "counter", "Integration steps taken by all sessions.", num(stats, "steps_total"));
+  w.single("amsim_steps_per_second", "gauge", "Integration steps per wall second over the last interval.", num(stats, "steps_per_second"));
+  w.single("amsim_workers", "gauge", "Simulation worker threads.", num(stats, "workers"));
 
   w.histogram("amsim_lateness_seconds",
               "Real-time lateness per batch: how long after its wall-clock due time a batch's step was computed.",
               sessions.lateness());
 
-  w.family("amsim_websocket_clients", "gauge", "Open WebSocket connections.");
-  w.sample("amsim_websocket_clients", num(stats, "clients"));
-  w.family("amsim_subscriptions", "gauge", "Telemetry subscriptions of sessions in memory.");
-  w.sample("amsim_subscriptions", num(stats, "subscriptions"));
-  w.family("amsim_frames_sent_total", "counter", "Telemetry frames written to WebSocket clients.");
-  w.sample("amsim_frames_sent_total", num(stats, "frames_sent"));
-  w.family("amsim_frames_dropped_total", "counter", "Telemetry frames dropped for slow WebSocket clients.");
-  w.sample("amsim_frames_dropped_total", num(stats, "frames_dropped"));
-  w.family("amsim_events_sent_total", "counter", "Event frames written to WebSocket clients.");
-  w.sample("amsim_events_sent_total", num(stats, "events_sent"));
+  w.single("amsim_websocket_clients", "gauge", "Open WebSocket connections.", num(stats, "clients"));
+  w.single("amsim_subscriptions", "gauge", "Telemetry subscriptions of sessions in memory.", num(stats, "subscriptions"));
+  w.single("amsim_frames_sent_total", "counter", "Telemetry frames written to WebSocket clients.", num(stats, "frames_sent"));
+  w.single("amsim_frames_dropped_total", "counter", "Telemetry frames dropped for slow WebSocket clients.", num(stats, "frames_dropped"));
+  w.single("amsim_events_sent_total", "counter", "Event frames written to WebSocket clients.", num(stats, "events_sent"));
 
   const json& dds = stats["dds"];
   w.family("amsim_dds_samples_total", "counter", "Samples written on DDS topics.");
   for (const char* topic : {"state", "torque"})
     w.sample("amsim_dds_samples_total", num(dds, topic), std::string("topic=\"") + topic + "\"");
-  w.family("amsim_dds_events_total", "counter", "Session events written on amsim/session.");
-  w.sample("amsim_dds_events_total", num(dds, "events"));
-  w.family("amsim_dds_dropped_total", "counter", "Samples the DDS bridge dropped (its queue was full).");
-  w.sample("amsim_dds_dropped_total", num(dds, "dropped"));
-  w.family("amsim_dds_enabled", "gauge", "1 when the server publishes on DDS.");
-  w.sample("amsim_dds_enabled", dds.is_null() ? 0.0 : 1.0);
+  w.single("amsim_dds_events_total", "counter", "Session events written on amsim/session.", num(dds, "events"));
+  w.single("amsim_dds_dropped_total", "counter", "Samples the DDS bridge dropped (its queue was full).", num(dds, "dropped"));
+  w.single("amsim_dds_enabled", "gauge", "1 when the server publishes on DDS.", dds.is_null() ? 0.0 : 1.0);
 
   const json& archive = stats["archive"];
-  w.family("amsim_archive_enabled", "gauge", "1 when the server records runs in its archive.");
-  w.sample("amsim_archive_enabled", archive.is_null() ? 0.0 : 1.0);
+  w.single("amsim_archive_enabled", "gauge", "1 when the server records runs in its archive.", archive.is_null() ? 0.0 : 1.0);
   if (!archive.is_null()) {
-    w.family("amsim_archive_queue_samples", "gauge", "Samples waiting to be written to the archive.");
-    w.sample("amsim_archive_queue_samples", num(archive, "queue_samples"));
-    w.family("amsim_archive_queue_records", "gauge", "Records (samples chunks, commands, states) waiting to be written.");
-    w.sample("amsim_archive_queue_records", num(archive, "queue_records"));
-    w.family("amsim_archive_samples_written_total", "counter", "Samples written to the archive.");
-    w.sample("amsim_archive_samples_written_total", num(archive, "samples_written"));
-    w.family("amsim_archive_samples_dropped_total", "counter", "Samples the archive dropped (queue full or write failed).");
-    w.sample("amsim_archive_samples_dropped_total", num(archive, "samples_dropped"));
-    w.family("amsim_archive_write_errors_total", "counter", "Archive transactions that failed.");
-    w.sample("amsim_archive_write_errors_total", num(archive, "errors"));
-    w.family("amsim_archive_runs", "gauge", "Runs in the archive.");
-    w.sample("amsim_archive_runs", num(archive, "runs"));
-    w.family("amsim_archive_bytes", "gauge", "Size of the archive database file.");
-    w.sample("amsim_archive_bytes", num(archive, "bytes"));
-    w.family("amsim_archive_retention_deleted_total", "counter", "Runs deleted by the archive's size limit.");
-    w.sample("amsim_archive_retention_deleted_total", num(archive, "retention_deleted"));
+    w.single("amsim_archive_queue_samples", "gauge", "Samples waiting to be written to the archive.", num(archive, "queue_samples"));
+    w.single("amsim_archive_queue_records", "gauge", "Records (samples chunks, commands, states) waiting to be written.", num(archive, "queue_records"));
+    w.single("amsim_archive_samples_written_total", "counter", "Samples written to the archive.", num(archive, "samples_written"));
+    w.single("amsim_archive_samples_dropped_total", "counter", "Samples the archive dropped (queue full or write failed).", num(archive, "samples_dropped"));
+    w.single("amsim_archive_write_errors_total", "counter", "Archive transactions that failed.", num(archive, "errors"));
+    w.single("amsim_archive_runs", "gauge", "Runs in the archive.", num(archive, "runs"));
+    w.single("amsim_archive_bytes", "gauge", "Size of the archive database file.", num(archive, "bytes"));
+    w.single("amsim_archive_retention_deleted_total", "counter", "Runs deleted by the archive's size limit.", num(archive, "retention_deleted"));
     if (const auto* store = sessions.archive())
       w.histogram("amsim_archive_write_seconds", "Time to write one batch (transaction) to the archive.",
                   store->writeLatency());

@@ -70,6 +70,10 @@ export const api = {
   patchDisturbance: (id, terms) => request('PATCH', `${session(id)}/disturbance`, terms),
   samples: (id, params) => request('GET', `${session(id)}/samples?${new URLSearchParams(params)}`),
   samplesUrl: (id, params) => `${session(id)}/samples?${new URLSearchParams(params)}`,
+  commands: (id) => request('GET', `${session(id)}/commands`),
+  // Reruns a run's scenario and command log as a new session; body {mode?, rate?}.
+  replay: (id, body) => request('POST', `${session(id)}/replay`, body ?? {}),
+  exportUrl: (id) => `${session(id)}/export`,
   streamUrl: (id, hz) => {
     const scheme = location.protocol === 'https:' ? 'wss' : 'ws';
     return `${scheme}://${location.host}${session(id)}/stream?hz=${hz}`;

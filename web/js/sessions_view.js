@@ -6,6 +6,7 @@ import { formatLateness, formatSimTime } from './format.js';
 import { normaliseControllers } from './gains.js';
 import { controllerSelect, disturbanceEditor, gainFromErrorPath, gainsGrid, normalisePresets, presetSelect } from './forms.js';
 import { showStatus } from './server_status.js';
+import { canReplay, hasEnded, isArchived } from './run_state.js';
 
 // GET /api/sessions as an array whatever the container shape.
 export function normaliseSessions(response) {
@@ -18,7 +19,12 @@ export function controllerOf(session) {
   return session.controller ?? session.scenario?.controller?.type ?? session.gains_type ?? '';
 }
 
-const TERMINAL = new Set(['finished', 'stopped', 'diverged', 'failed']);
+// Reruns a run (scenario and command log) as a new session and opens its live view.
+// `body` may set mode and rate; without them the replay runs as the original did.
+export async function replayAndOpen(id, body) {
+  const created = await api.replay(id, body);
+  location.assign(`/?session=${encodeURIComponent(created.id)}`);
+}
 
 export async function renderSessionsView(app) {
   const formCard = el('section', { class: 'card', id: 'new-session' }, el('h2', {}, 'New session'), el('p', { class: 'muted' }, 'loading presets and controllers…'));
@@ -165,38 +171,57 @@ function pollSessions(tbody, errorNode) {
 
 function sessionRow(id, refresh, errorNode) {
   const cells = { state: el('td', { class: 'state' }), controller: el('td'), mode: el('td'), t: el('td', { class: 'num' }), lateness: el('td', { class: 'num' }) };
+  const perform = {
+    delete: () => api.deleteSession(id),
+    // Navigates away on success: the new session's live view.
+    replay: () => replayAndOpen(id),
+  };
   const act = (action, label, cls = 'secondary') => el('button', {
     class: cls,
     dataset: { action },
     onclick: async () => {
       errorNode.textContent = '';
       try {
-        if (action === 'delete') await api.deleteSession(id);
-        else await api.control(id, action);
+        await (perform[action] ?? (() => api.control(id, action)))();
       } catch (e) {
         errorNode.textContent = `${action} ${id}: ${e.describe ? e.describe() : e.message}`;
       }
       refresh();
     },
   }, label);
-  const buttons = { pause: act('pause', 'pause'), resume: act('resume', 'resume'), stop: act('stop', 'stop'), delete: act('delete', 'delete', 'danger') };
+  const buttons = {
+    pause: act('pause', 'pause'), resume: act('resume', 'resume'), stop: act('stop', 'stop'),
+    replay: act('replay', 'replay'), delete: act('delete', 'delete', 'danger'),
+  };
+  const archivedTag = el('span', { class: 'tag', dataset: { tag: 'archived' }, title: 'kept in the run archive: read only, replayable' }, 'archived');
+  const origin = el('span', { class: 'muted replay-of' });
   const node = el('tr', { dataset: { session: id } },
-    el('td', {}, el('a', { href: `/?session=${encodeURIComponent(id)}` }, id)),
+    el('td', {}, el('a', { href: `/?session=${encodeURIComponent(id)}` }, id), ' ', archivedTag, origin),
     cells.state, cells.controller, cells.mode, cells.t, cells.lateness,
     el('td', {}, Object.values(buttons)));
   return {
     node,
     update(s) {
+      const archived = isArchived(s);
+      node.dataset.archived = String(archived);
+      archivedTag.hidden = !archived;
+      if (origin.dataset.of !== (s.replay_of ?? '')) {
+        origin.dataset.of = s.replay_of ?? '';
+        origin.replaceChildren(...(s.replay_of ? [' replay of ', el('a', { href: `/?session=${encodeURIComponent(s.replay_of)}` }, s.replay_of)] : []));
+      }
       setText(cells.state, s.state ?? '');
       cells.state.dataset.state = s.state ?? '';
+      cells.state.title = s.reason ?? '';
       setText(cells.controller, controllerOf(s));
       setText(cells.mode, s.mode === 'realtime' && s.rate !== undefined ? `realtime ×${s.rate}` : s.mode ?? '');
       setText(cells.t, formatSimTime(s.t));
       setText(cells.lateness, formatLateness(lateSeconds(s.lateness)));
-      const terminal = TERMINAL.has(s.state);
-      buttons.pause.disabled = s.state !== 'running';
-      buttons.resume.disabled = s.state !== 'paused';
-      buttons.stop.disabled = terminal;
+      // An archived run cannot be controlled (the server answers 409), only replayed or deleted.
+      buttons.pause.disabled = archived || s.state !== 'running';
+      buttons.resume.disabled = archived || s.state !== 'paused';
+      buttons.stop.disabled = archived || hasEnded(s);
+      buttons.replay.disabled = !canReplay(s);
+      buttons.replay.title = canReplay(s) ? 'run the same scenario and commands again as a new session' : 'a run can be replayed once it has ended';
     },
   };
 }

@@ -1,5 +1,6 @@
-// One session live at /?session=<id>: plots, metrics, 3D view, live tuning, export, and a
-// telemetry socket that reconnects when it drops or the server restarts.
+// One session at /?session=<id>: plots, metrics, 3D view, live tuning, export, and a
+// telemetry socket that reconnects when it drops or the server restarts. An ended or
+// archived run is shown read only from its recorded samples, with Replay.
 
 import { api } from './api.js';
 import { ColumnRing } from './ring_buffer.js';
@@ -14,11 +15,13 @@ import { LivePlots } from './plots.js';
 import { ReconnectingStream } from './stream.js';
 import { showStatus } from './server_status.js';
 import { VehicleView, webglSupport } from './view3d.js';
-import { controllerOf, lateSeconds } from './sessions_view.js';
+import { controllerOf, lateSeconds, replayAndOpen } from './sessions_view.js';
+import { archiveStatusText, canReplay, csvQuery, hasEnded, isArchived, isReadOnly, readOnlyNote, recordedSamplesQuery } from './run_state.js';
 
 const RING_CAPACITY = 16384; // > 4 min at 60 Hz; older samples stay on the server
 const WINDOWS = [['5', 5], ['10', 10], ['20', 20], ['60', 60], ['all', Infinity]];
-const TERMINAL = new Set(['finished', 'stopped', 'diverged', 'failed']);
+// An ended run's samples loaded at once: a few per pixel to zoom into, well under the ring.
+const RECORDED_POINTS = 6000;
 const LOG_LINES = 200;
 
 // Sim time a command took effect, from a PATCH reply or an event.
@@ -40,14 +43,19 @@ export async function renderLiveView(app, id, requestedHz) {
     app.replaceChildren(el('section', { class: 'card' }, el('h2', {}, `Session ${id}`), el('p', { class: 'error', id: 'live-error' }, e.describe ? e.describe() : e.message), el('a', { href: '/' }, 'back to sessions')));
     return;
   }
+  // A run that has ended (or that only the archive still holds) cannot change: its samples
+  // are loaded once and nothing streams or polls.
+  const readOnly = isReadOnly(session);
 
   // Header: identity, state and controls.
   const fields = {
     state: el('span', { class: 'state', id: 'session-state' }),
+    reason: el('span', { class: 'muted status-line', id: 'session-reason' }),
     t: el('span', { id: 'session-t' }),
     lateness: el('span'),
     lost: el('span', { id: 'lost-frames' }, '0'),
     samples: el('span', { id: 'sample-count' }, '0'),
+    archive: el('span', { class: 'muted status-line', id: 'archive-status' }),
   };
   const control = (action, label) => el('button', {
     class: 'secondary', dataset: { action },
@@ -60,21 +68,49 @@ export async function renderLiveView(app, id, requestedHz) {
       }
     },
   }, label);
-  const csvLink = el('a', { href: api.samplesUrl(id, { format: 'csv' }), download: `amsim-session-${id}.csv`, id: 'export-csv', class: 'status-line' }, 'export samples (CSV)');
+  const controls = [control('pause', 'pause'), control('resume', 'resume'), control('stop', 'stop')];
+  const replayResult = el('span', { class: 'status-line', id: 'replay-result' });
+  const replayButton = (buttonId, label, body, title) => el('button', {
+    id: buttonId, title,
+    onclick: async (event) => {
+      // currentTarget is only set while the event is dispatched, not after the await.
+      const button = event.currentTarget;
+      button.disabled = true;
+      showResult(replayResult, true, 'starting the replay…');
+      try {
+        await replayAndOpen(id, body);
+      } catch (e) {
+        showResult(replayResult, false, `replay failed: ${e.describe ? e.describe() : e.message}`);
+        button.disabled = false;
+      }
+    },
+  }, label);
+  const replayActions = el('span', { id: 'replay-actions', class: 'row', style: 'gap:.4rem;align-items:center', hidden: true },
+    replayButton('replay', 'Replay', undefined, 'the same scenario and commands as a new session, run as this one was'),
+    replayButton('replay-fast', 'Replay fast', { mode: 'fast' }, 'the same run as fast as possible'),
+    replayResult);
+  const csvLink = el('a', { href: api.samplesUrl(id, csvQuery(session)), download: `amsim-session-${id}.csv`, id: 'export-csv', class: 'status-line' }, 'export samples (CSV)');
   const summaryButton = el('button', { class: 'secondary', id: 'export-summary', onclick: exportSummary }, 'summary (JSON)');
+  // The whole run in one file (description, command log, every archived sample).
+  const runExport = el('a', { href: api.exportUrl(id), download: `amsim-run-${id}.json`, id: 'export-run', class: 'status-line', hidden: true }, 'export run (JSON)');
+  const archivedTag = el('span', { class: 'tag', id: 'archived-tag', hidden: !isArchived(session) }, 'archived');
   const header = el('section', { class: 'card' },
     el('div', { class: 'toolbar' },
       el('h2', { style: 'margin:0' }, `Session ${id}`),
+      archivedTag,
       el('span', { class: 'muted' }, `${controllerOf(session)} · ${session.mode ?? ''}${session.mode === 'realtime' && session.rate ? ` ×${session.rate}` : ''}`),
-      fields.state,
+      session.replay_of ? el('span', { class: 'muted status-line' }, 'replay of ', el('a', { href: `/?session=${encodeURIComponent(session.replay_of)}` }, session.replay_of)) : null,
+      fields.state, fields.reason,
       el('span', { class: 'status-line' }, 't = ', fields.t),
       el('span', { class: 'status-line muted' }, 'lateness ', fields.lateness),
       el('span', { class: 'status-line muted' }, 'samples ', fields.samples, ' · lost ', fields.lost),
       el('span', { class: 'spacer' }),
-      control('pause', 'pause'), control('resume', 'resume'), control('stop', 'stop')));
+      controls),
+    el('div', { class: 'toolbar', style: 'margin:0' }, replayActions, el('span', { class: 'spacer' }), fields.archive));
 
-  // Plot toolbar.
-  const windowSelect = el('select', { id: 'plot-window' }, WINDOWS.map(([label, seconds]) => el('option', { value: label, selected: seconds === 10 }, label === 'all' ? 'whole buffer' : `${label} s`)));
+  // Plot toolbar. A read-only run opens on all of it, a live one on the newest seconds.
+  const initialWindow = readOnly ? Infinity : 10;
+  const windowSelect = el('select', { id: 'plot-window' }, WINDOWS.map(([label, seconds]) => el('option', { value: label, selected: seconds === initialWindow }, label === 'all' ? 'whole buffer' : `${label} s`)));
   const freeze = el('button', { class: 'secondary', id: 'plot-pause' }, 'pause plots');
   const plotsNode = el('div', { class: 'plots', id: 'plots' });
   const plotCard = el('section', {},
@@ -82,7 +118,7 @@ export async function renderLiveView(app, id, requestedHz) {
       el('label', { style: 'flex-direction:row;align-items:center;gap:.4rem' }, 'time window', windowSelect),
       freeze,
       el('span', { class: 'spacer' }),
-      csvLink, summaryButton),
+      csvLink, runExport, summaryButton),
     el('p', { class: 'muted', style: 'margin:-.4rem 0 .5rem;font-size:.8rem' }, 'On a plot: drag to zoom (pauses the plots), double-click to zoom out, click a legend entry to hide that series.'),
     plotsNode);
 
@@ -90,12 +126,13 @@ export async function renderLiveView(app, id, requestedHz) {
   const sceneNode = el('div', { class: 'scene', id: 'scene' });
   const metricsNode = el('div', { id: 'metrics' }, el('p', { class: 'muted' }, 'waiting for metrics…'));
   const logNode = el('div', { class: 'log', id: 'event-log' });
+  const tuningNote = el('p', { class: 'read-only-note', id: 'read-only-note', hidden: true });
   const tuningNode = el('div', { id: 'tuning' });
   const sidebar = el('aside', {},
     el('section', { class: 'card' }, el('h3', {}, '3D view'), sceneNode),
-    el('section', { class: 'card' }, el('h3', {}, 'Live tuning'), tuningNode),
+    el('section', { class: 'card' }, el('h3', {}, 'Live tuning'), tuningNote, tuningNode),
     el('section', { class: 'card' }, el('h3', {}, 'Events'), logNode));
-  const main = el('div', {}, el('section', { class: 'card' }, el('h3', {}, 'Metrics so far'), metricsNode), plotCard);
+  const main = el('div', {}, el('section', { class: 'card' }, el('h3', {}, readOnly ? 'Metrics' : 'Metrics so far'), metricsNode), plotCard);
   app.replaceChildren(header, el('div', { class: 'live-layout' }, main, sidebar));
 
   function log(text) {
@@ -104,7 +141,7 @@ export async function renderLiveView(app, id, requestedHz) {
   }
 
   const plots = new LivePlots(plotsNode, ring, {
-    windowSeconds: 10,
+    windowSeconds: initialWindow,
     onPauseChange: (paused) => { freeze.textContent = paused ? 'resume live plots' : 'pause plots'; },
   });
   windowSelect.addEventListener('change', () => {
@@ -136,13 +173,55 @@ export async function renderLiveView(app, id, requestedHz) {
 
   // Tuning replies say when a change is queued for; the stream's command event confirms it.
   const commands = { listeners: new Set(), seen: new Map() };
-  buildTuning(tuningNode, session, id, { log, markApplied, commands });
+  let tuningLocked = false;
+  const lockTuning = () => {
+    for (const input of tuningNode.querySelectorAll('input, textarea, select, button')) input.disabled = true;
+  };
+  // The gain table arrives later than a run can end: lock it then too.
+  buildTuning(tuningNode, session, id, { log, markApplied, commands }).then(() => { if (tuningLocked) lockTuning(); });
 
   const metricsView = metricsTableView(metricsNode);
 
+  // The run can no longer change (it ended while watched, or it was read only from the
+  // start): no tuning or run controls, Replay and the whole-run export instead.
+  function showReadOnly(current) {
+    tuningNote.textContent = readOnlyNote(current);
+    tuningNote.hidden = false;
+    tuningLocked = true;
+    lockTuning();
+    for (const button of controls) button.disabled = true;
+    replayActions.hidden = !canReplay(current);
+    runExport.hidden = false;
+    csvLink.href = api.samplesUrl(id, csvQuery(current));
+  }
+
+  function showState(current) {
+    setText(fields.state, current.state ?? '');
+    fields.state.dataset.state = current.state ?? '';
+    setText(fields.reason, current.reason ? `(${current.reason})` : '');
+    setText(fields.archive, archiveStatusText(current.archive));
+    const late = current.lateness;
+    setText(fields.lateness, late && typeof late === 'object' ? `${formatLateness(late.last)} (p99 ${formatLateness(late.p99)})` : formatLateness(lateSeconds(late)));
+  }
+
+  // Teardown when the page switches to the archived view of this run.
+  let tornDown = false;
+  let stream = null;
+  let refreshTimer = null;
+  let frameRequest = 0;
+  function switchToArchived() {
+    if (tornDown) return;
+    tornDown = true;
+    if (stream) stream.stop();
+    clearInterval(refreshTimer);
+    cancelAnimationFrame(frameRequest);
+    plots.destroy();
+    if (vehicle) vehicle.destroy();
+    renderLiveView(app, id, requestedHz);
+  }
+
   // Telemetry.
   let lostFrames = 0;
-  let state = session.state;
   function handleEvent(event) {
     if (event.type === 'lost') {
       // The server reports this client's running total.
@@ -151,11 +230,11 @@ export async function renderLiveView(app, id, requestedHz) {
       return;
     }
     if (event.type === 'state' && typeof event.state === 'string') {
-      state = event.state;
-      setText(fields.state, state);
-      fields.state.dataset.state = state;
-      log(`state → ${state} at t = ${formatNumber(event.t)}${event.reason ? `: ${event.reason}` : ''}`);
+      setText(fields.state, event.state);
+      fields.state.dataset.state = event.state;
+      log(`state → ${event.state} at t = ${formatNumber(event.t)}${event.reason ? `: ${event.reason}` : ''}`);
       if (event.metrics) metricsView.update(event.metrics);
+      if (hasEnded(event)) refreshSession();
       return;
     }
     if (event.type === 'command' && event.command) {
@@ -168,48 +247,74 @@ export async function renderLiveView(app, id, requestedHz) {
     }
     log(`${event.type}${event.message || event.reason ? `: ${event.message ?? event.reason}` : ''}`);
   }
-  // The stream rate: ?hz= in the page address, else the session's own default.
-  const hz = Number(requestedHz) > 0 ? Number(requestedHz) : session.stream_hz ?? 30;
-  const stream = new ReconnectingStream(api.streamUrl(id, hz), {
-    onMessage: (text) => {
-      const message = classifyMessage(text);
-      if (message.kind === 'sample') {
-        if (storeSample(ring, message.frame)) plots.samplesArrived();
-      } else if (message.kind === 'event') handleEvent(message.event);
-      else log(`ignored a message: ${message.reason}`);
-    },
-    onStatus: (s, text) => showStatus(s, text),
-    shouldReconnect: async () => {
-      try {
-        const current = await api.session(id, 3000);
-        if (TERMINAL.has(current.state)) {
-          showStatus('ok', `stream: ended (session ${current.state})`);
-          return false;
+
+  showState(session);
+  if (readOnly) {
+    showReadOnly(session);
+    if (session.metrics) metricsView.update(session.metrics);
+    else metricsNode.replaceChildren(el('p', { class: 'muted' }, session.state === 'interrupted' ? 'no metrics: the run was interrupted before it could compute them' : 'no metrics recorded'));
+    showStatus('warn', `${isArchived(session) ? 'archived run' : `session ${session.state}`}: loading samples`);
+    try {
+      const loaded = await loadRecorded(ring, id, session);
+      plots.samplesArrived();
+      showStatus('ok', `${isArchived(session) ? 'archived run' : `session ${session.state}`}: ${loaded} samples (read only)`);
+      log(`loaded ${loaded} recorded samples`);
+    } catch (e) {
+      showStatus('bad', `samples unavailable: ${e.message}`);
+      log(`samples unavailable: ${e.describe ? e.describe() : e.message}`);
+    }
+    await showCommandLog(id, { log, markApplied }).catch((e) => log(`command log unavailable: ${e.message}`));
+  } else {
+    // The stream rate: ?hz= in the page address, else the session's own default.
+    const hz = Number(requestedHz) > 0 ? Number(requestedHz) : session.stream_hz ?? 30;
+    stream = new ReconnectingStream(api.streamUrl(id, hz), {
+      onMessage: (text) => {
+        const message = classifyMessage(text);
+        if (message.kind === 'sample') {
+          if (storeSample(ring, message.frame)) plots.samplesArrived();
+        } else if (message.kind === 'event') handleEvent(message.event);
+        else log(`ignored a message: ${message.reason}`);
+      },
+      onStatus: (s, text) => showStatus(s, text),
+      shouldReconnect: async () => {
+        try {
+          const current = await api.session(id, 3000);
+          if (isArchived(current)) {
+            // A restarted server that kept the data dir still has the run, in its archive.
+            log(`session ${id} is now an archived run (${current.state})`);
+            switchToArchived();
+            return false;
+          }
+          if (hasEnded(current)) {
+            showStatus('ok', `stream: ended (session ${current.state})`);
+            return false;
+          }
+          return true;
+        } catch (e) {
+          if (e.status === 404) {
+            showStatus('bad', `session ${id} no longer exists (server restarted?)`);
+            log(`session ${id} is gone from the server: ${e.message}`);
+            return false;
+          }
+          return true;
         }
-        return true;
-      } catch (e) {
-        if (e.status === 404) {
-          showStatus('bad', `session ${id} no longer exists (server restarted?)`);
-          log(`session ${id} is gone from the server: ${e.message}`);
-          return false;
-        }
-        return true;
-      }
-    },
-  });
-  // What happened before the page opened (or while it was away): the newest minute of the
-  // server's retained history, thinned to the stream rate, then the live stream on top.
-  await backfill(ring, id, session, hz).catch((e) => log(`history unavailable: ${e.message}`));
-  plots.samplesArrived();
-  stream.start();
+      },
+    });
+    // What happened before the page opened (or while it was away): the newest minute of the
+    // server's retained history, thinned to the stream rate, then the live stream on top.
+    await backfill(ring, id, session, hz).catch((e) => log(`history unavailable: ${e.message}`));
+    plots.samplesArrived();
+    stream.start();
+  }
 
   // Handles for the browser tests and for inspecting a run from the devtools console.
-  window.amsimLive = { ring, plots, vehicle, session: () => session, lostFrames: () => lostFrames };
+  window.amsimLive = { ring, plots, vehicle, session: () => session, lostFrames: () => lostFrames, readOnly, streaming: () => stream !== null && !stream.stopped };
 
   // Render loop: all drawing happens here, once per frame.
   let previousFrame = performance.now();
   let frameCount = 0;
   function frame(now) {
+    if (tornDown) return;
     const interval = now - previousFrame;
     previousFrame = now;
     plots.render(interval);
@@ -219,31 +324,46 @@ export async function renderLiveView(app, id, requestedHz) {
     const t = ring.last(TIME_CHANNEL);
     if (t !== undefined) setText(fields.t, formatSimTime(t));
     setText(fields.samples, String(ring.written));
-    requestAnimationFrame(frame);
+    frameRequest = requestAnimationFrame(frame);
   }
-  requestAnimationFrame(frame);
+  frameRequest = requestAnimationFrame(frame);
 
-  // Metrics, state and lateness from the session resource, once a second.
-  let refreshTimer = null;
+  // Metrics, state and lateness from the session resource, once a second. It goes on after
+  // the run ended: that is how the page learns that a restarted server forgot the run (404)
+  // or holds it in its archive (switch to the archived view).
+  let endedShown = false;
   async function refreshSession() {
+    if (tornDown) return;
     try {
       session = await api.session(id);
-      state = session.state;
-      setText(fields.state, state ?? '');
-      fields.state.dataset.state = state ?? '';
-      const late = session.lateness;
-      setText(fields.lateness, late && typeof late === 'object' ? `${formatLateness(late.last)} (p99 ${formatLateness(late.p99)})` : formatLateness(lateSeconds(late)));
+      if (tornDown) return;
+      if (isArchived(session)) {
+        switchToArchived();
+        return;
+      }
+      showState(session);
       if (session.metrics) metricsView.update(session.metrics);
-      if (TERMINAL.has(state) && stream.stopped === false && !stream.socket) stream.stop();
+      // The stream decides for itself when to stop (it asks before each reconnect): a
+      // server shutting down ends its sessions first, and the page must still say that the
+      // server went away rather than only that the session ended.
+      if (hasEnded(session) && !endedShown) {
+        endedShown = true;
+        showReadOnly(session);
+      }
     } catch (e) {
       if (e.status === 404) {
         setText(fields.state, 'gone');
+        fields.state.dataset.state = 'gone';
+        showStatus('bad', `session ${id} no longer exists (server restarted?)`);
+        if (stream) stream.stop();
         clearInterval(refreshTimer);
       }
     }
   }
-  refreshTimer = setInterval(refreshSession, 1000);
-  refreshSession();
+  if (!readOnly) {
+    refreshTimer = setInterval(refreshSession, 1000);
+    refreshSession();
+  }
 
   async function exportSummary() {
     try {
@@ -252,6 +372,27 @@ export async function renderLiveView(app, id, requestedHz) {
     } catch (e) {
       log(`export failed: ${e.message}`);
     }
+  }
+}
+
+// An ended run's samples, fetched once and thinned to what the ring and the charts hold;
+// returns how many were stored.
+async function loadRecorded(ring, id, session) {
+  const reply = await api.samples(id, recordedSamplesQuery(session, RECORDED_POINTS));
+  let stored = 0;
+  for (const sample of sampleList(reply)) {
+    if (!sampleProblem(sample) && storeSample(ring, sample)) stored += 1;
+  }
+  return stored;
+}
+
+// The command log of an ended run: applied changes as plot markers and in the events.
+async function showCommandLog(id, { log, markApplied }) {
+  const reply = await api.commands(id);
+  const entries = Array.isArray(reply) ? reply : reply?.commands ?? [];
+  for (const c of entries) {
+    if (c.kind === 'gains' || c.kind === 'disturbance') markApplied(c.t, c.kind);
+    log(`${c.kind}${c.seq !== undefined ? ` #${c.seq}` : ''}${c.status ? ` ${c.status}` : ''} at t = ${formatNumber(c.t)}`);
   }
 }
 

@@ -1,11 +1,13 @@
 // The dashboard in Debian's chromium against a real `amsim serve` on an ephemeral port:
 // start a session from the form, watch the plots update, tune a gain live (and get a
 // rejected value's error), open /?session=<id> directly, export CSV and JSON, compare the
-// three controllers, and survive a server restart. Screenshots go to the artifact folder.
+// three controllers, survive a server restart, and read back an archived run after a
+// restart that kept the data dir (and replay it). Screenshots go to the artifact folder.
 
 import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import { artifactDir, launchBrowser, startServer, watchConsole } from './harness.mjs';
 
@@ -257,4 +259,138 @@ test('says when the server goes away and recovers when it is back', async (t) =>
   assert.deepEqual(live.consoleWatch.problems.filter((p) => !expected.test(p)), []);
   await list.page.close();
   await live.page.close();
+});
+
+test('a run kept in the archive reads back after a restart and replays', async (t) => {
+  // Its own server on a data dir that outlives a restart (the shared server's archive is
+  // fresh on every start, see the test above).
+  const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-browser-kept-'));
+  let own = await startServer({ dataDir });
+  t.after(async () => {
+    if (own) await own.stop();
+    fs.rmSync(dataDir, { recursive: true, force: true });
+  });
+  const post = async (url, body) => {
+    const response = await fetch(url, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
+    assert.equal(response.status, 201, `POST ${url}: ${await response.clone().text()}`);
+    return response.json();
+  };
+  // A short real-time run, so its replay visibly runs, and one that runs until the server dies.
+  const finished = await post(`${own.base}/api/sessions`, { scenario: { preset: 'paper', duration: 1.5 }, mode: 'realtime', rate: 1 });
+  const running = await post(`${own.base}/api/sessions`, { scenario: { preset: 'paper', duration: null }, mode: 'realtime' });
+  const until = async (what, check, timeoutMs = 15000) => {
+    const deadline = Date.now() + timeoutMs;
+    for (;;) {
+      const value = await check();
+      if (value) return value;
+      if (Date.now() > deadline) throw new Error(`timed out waiting for ${what}`);
+      await new Promise((resolve) => setTimeout(resolve, 200));
+    }
+  };
+  await until('the short run to finish and be archived whole', async () => {
+    const d = await getJson(`${own.base}/api/sessions/${finished.id}`);
+    return d.state === 'finished' && d.archive?.state === 'complete';
+  });
+
+  const live = await openPage(t);
+  await live.page.goto(`${own.base}/?session=${running.id}`);
+  await live.page.waitForFunction(() => /stream: live/.test(document.querySelector('#connection').textContent), null, { timeout: 10000 });
+
+  // Killed, not stopped: the running session becomes an interrupted run in the archive.
+  const address = own.address;
+  const exited = new Promise((resolve) => own.child.once('exit', resolve));
+  own.child.kill('SIGKILL');
+  await exited;
+  own = await startServer({ listen: address, dataDir });
+
+  // The page that was streaming switches to the archived view instead of "no longer exists".
+  await live.page.waitForFunction(() => document.querySelector('#session-state')?.textContent === 'interrupted' && window.amsimLive?.readOnly === true, null, { timeout: 30000 })
+    .catch(async (e) => { throw new Error(`${e.message}; badge: ${await live.page.textContent('#connection')}; log: ${await live.page.textContent('#event-log')}`); });
+  assert.equal(await live.page.isVisible('#archived-tag'), true);
+  assert.match(await live.page.textContent('#read-only-note'), /archived run - read only; Replay to run it again/);
+  await shot(live.page, 'archived-interrupted');
+  await live.page.close();
+
+  // The finished run opened directly: its samples fetched once, plotted, nothing streamed.
+  const viewer = await openPage(t);
+  const sockets = [];
+  viewer.page.on('websocket', (socket) => sockets.push(socket.url()));
+  await viewer.page.goto(`${own.base}/?session=${finished.id}`);
+  await viewer.page.waitForFunction(() => window.amsimLive?.readOnly === true && window.amsimLive.ring.length > 0 && window.amsimLive.plots.panels[0].chart.data[0].length > 0, null, { timeout: 15000 });
+  const description = await getJson(`${own.base}/api/sessions/${finished.id}`);
+  assert.equal(description.archived, true);
+  const archived = await getJson(`${own.base}/api/sessions/${finished.id}/samples?source=archive`);
+  const shown = await viewer.page.evaluate(() => {
+    const live = window.amsimLive;
+    const chart = live.plots.panels[0].chart;
+    return {
+      rows: live.ring.length, first: live.ring.at(0, 0), last: live.ring.last(0), plottedLast: chart.data[0].at(-1),
+      streaming: live.streaming(),
+      tuningEnabled: [...document.querySelectorAll('#tuning input, #tuning textarea, #tuning button')].filter((n) => !n.disabled).length,
+      controlsEnabled: [...document.querySelectorAll('button[data-action]')].filter((n) => !n.disabled).length,
+    };
+  });
+  // A 1.5 s run at the archive's rate is under the page's point budget: every sample.
+  assert.equal(shown.rows, archived.samples.length);
+  assert.equal(shown.first, archived.samples[0].t);
+  assert.equal(shown.last, archived.samples.at(-1).t);
+  assert.equal(shown.plottedLast, shown.last, 'the whole run is on the chart');
+  assert.equal(shown.streaming, false);
+  assert.deepEqual(sockets, [], 'no WebSocket for an archived run');
+  assert.equal(shown.tuningEnabled, 0, 'tuning inputs disabled');
+  assert.equal(shown.controlsEnabled, 0, 'pause/resume/stop disabled');
+  assert.equal(await viewer.page.textContent('#session-state'), 'finished');
+  assert.match(await viewer.page.textContent('#archive-status'), /archive complete · \d+ samples/);
+  assert.match(await viewer.page.textContent('#read-only-note'), /archived run - read only/);
+  assert.ok(await viewer.page.locator('#metrics table').count() === 1, 'metrics table');
+  assert.equal(await viewer.page.getAttribute('#export-run', 'href'), `/api/sessions/${finished.id}/export`);
+  assert.match(await viewer.page.getAttribute('#export-csv', 'href'), /source=archive/);
+  await shot(viewer.page, 'archived-finished');
+
+  // Replay: a new session with this run's scenario, opened live; it runs and then ends.
+  await viewer.page.click('#replay');
+  await viewer.page.waitForURL((url) => url.searchParams.get('session') && url.searchParams.get('session') !== finished.id, { timeout: 10000 });
+  const replayId = new URL(viewer.page.url()).searchParams.get('session');
+  const replay = await getJson(`${own.base}/api/sessions/${replayId}`);
+  assert.equal(replay.replay_of, finished.id);
+  assert.equal(replay.archived, false);
+  await viewer.page.waitForFunction(() => window.amsimLive && window.amsimLive.ring.length > 5, null, { timeout: 10000 });
+  await viewer.page.waitForFunction(() => /session finished - read only/.test(document.querySelector('#read-only-note')?.textContent ?? ''), null, { timeout: 15000 });
+  const replayed = await until('the replay to be archived whole', async () => {
+    const d = await getJson(`${own.base}/api/sessions/${replayId}`);
+    return d.archive?.state === 'complete' && d;
+  });
+  assert.equal(replayed.steps, description.steps);
+  // Bit-identical: the replay's last archived sample is the original's.
+  const replaySamples = await getJson(`${own.base}/api/sessions/${replayId}/samples?source=archive`);
+  assert.deepEqual(replaySamples.samples.at(-1), archived.samples.at(-1));
+  await shot(viewer.page, 'replay-finished');
+  await viewer.page.close();
+
+  // The list marks archived runs, offers replay, and deletes one.
+  const list = await openPage(t);
+  await list.page.goto(`${own.base}/`);
+  const row = (id) => list.page.locator(`tr[data-session="${id}"]`);
+  await list.page.waitForFunction((id) => document.querySelector(`tr[data-session="${id}"] .state`)?.textContent === 'interrupted', running.id, { timeout: 10000 });
+  for (const id of [finished.id, running.id]) {
+    assert.equal(await row(id).getAttribute('data-archived'), 'true');
+    assert.equal(await row(id).locator('.tag').isVisible(), true, `archived badge of ${id}`);
+    assert.equal(await row(id).locator('button[data-action=stop]').isDisabled(), true);
+    assert.equal(await row(id).locator('button[data-action=replay]').isEnabled(), true);
+  }
+  assert.equal(await row(replayId).locator('.tag').isVisible(), false, 'the replay is live, not archived');
+  assert.match(await row(replayId).locator('.replay-of').textContent(), new RegExp(`replay of ${finished.id}`));
+  await shot(list.page, 'sessions-archived');
+  await row(running.id).locator('button[data-action=delete]').click();
+  await list.page.waitForFunction((id) => !document.querySelector(`tr[data-session="${id}"]`), running.id, { timeout: 5000 });
+  assert.equal((await fetch(`${own.base}/api/sessions/${running.id}`)).status, 404);
+  assert.equal(await list.page.textContent('#list-error'), '');
+  await list.page.close();
+
+  // The killed server's refused connections are this test's doing; nothing else may show.
+  const expected = /ERR_CONNECTION_REFUSED|Failed to fetch|WebSocket connection to .* failed/;
+  for (const watch of [live.consoleWatch, viewer.consoleWatch, list.consoleWatch]) assert.deepEqual(watch.problems.filter((p) => !expected.test(p)), []);
+  const code = await own.stop();
+  own = null;
+  assert.equal(code, 0, 'the restarted server exits cleanly');
 });

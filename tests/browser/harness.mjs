@@ -19,13 +19,14 @@ export function amsimBinary() {
 }
 
 // Starts `amsim serve` and resolves once it prints its address. `listen` defaults to an
-// ephemeral port; pass the previous address to restart on the same port.
-export function startServer({ listen = '127.0.0.1:0', extraArgs = [] } = {}) {
+// ephemeral port; pass the previous address to restart on the same port. `dataDir`: the
+// run archive to use and keep (the caller removes it), so a restart finds the earlier
+// runs; without it each start gets a fresh one, removed when the server exits.
+export function startServer({ listen = '127.0.0.1:0', extraArgs = [], dataDir: keptDataDir } = {}) {
   const binary = amsimBinary();
-  // Each start gets its own run archive: a restarted server knows nothing of the old one.
-  const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-browser-data-'));
+  const dataDir = keptDataDir ?? fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-browser-data-'));
   const child = spawn(binary, ['serve', '--listen', listen, '--web-root', webRoot, '--data-dir', dataDir, ...extraArgs], { stdio: ['ignore', 'pipe', 'pipe'] });
-  child.once('exit', () => fs.rmSync(dataDir, { recursive: true, force: true }));
+  if (!keptDataDir) child.once('exit', () => fs.rmSync(dataDir, { recursive: true, force: true }));
   let output = '';
   return new Promise((resolve, reject) => {
     const timer = setTimeout(() => {
@@ -41,6 +42,7 @@ export function startServer({ listen = '127.0.0.1:0', extraArgs = [] } = {}) {
           child,
           address: match[1],
           base: `http://${match[1]}`,
+          dataDir,
           output: () => output,
           stop: () => stopProcess(child),
         });

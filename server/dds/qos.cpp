@@ -113,6 +113,7 @@ fdds::DataWriterQos sampleWriterQos() {
   fdds::DataWriterQos qos =
       reliableKeepLastWriterQos(fdds::VOLATILE_DURABILITY_QOS, kSampleHistoryDepth, 50'000'000);
   qos.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
+  qos.resource_limits().allocated_samples = kPreallocatedSamples;
   return qos;
 }
 

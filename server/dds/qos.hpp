@@ -16,6 +16,10 @@ namespace amsim::dds {
 // Per-instance history depth of the sample topics: 0.2 s of a 10 kHz session that a reader
 // may fall behind before the oldest unacknowledged samples are overwritten.
 inline constexpr int kSampleHistoryDepth = 2000;
+// Samples a sample writer's history (and its per-reader bookkeeping) is sized for up front:
+// Fast DDS 2.9 grows the per-reader list one element at a time past its initial size,
+// copying it each time, which with many sessions costs more than the writes themselves.
+inline constexpr int kPreallocatedSamples = 20000;
 // Last events per session kept for late joiners on amsim/session.
 inline constexpr int kSessionHistoryDepth = 8;
 // Sessions (DDS instances) a writer or reader keeps history for at once; DdsBridge::

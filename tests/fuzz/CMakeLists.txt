@@ -16,6 +16,6 @@ set(AMSIM_BUILD_BENCH OFF CACHE BOOL "" FORCE)
 # The whole project is configured; only what fuzz_api links is built.
 add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../.. amsim EXCLUDE_FROM_ALL)
 add_executable(fuzz_api fuzz_api.cpp)
-target_link_libraries(fuzz_api PRIVATE amsim_api)
+target_link_libraries(fuzz_api PRIVATE amsim_api amsim_archive)
 separate_arguments(fuzz_link_flags UNIX_COMMAND "-fsanitize=fuzzer ${sanitizers}")
 target_link_options(fuzz_api PRIVATE ${fuzz_link_flags})

@@ -5,6 +5,7 @@
 //   3: a POST /api/sessions body (engine::parseSessionSpec)
 // Every input must come back as a response (never a crash, hang, leak or UB); 5xx answers
 // abort, since they mean an exception escaped validation.
+#include "server/archive/sqlite_archive.hpp"
 #include "server/engine/api_error.hpp"
 #include "server/engine/client_channel.hpp"
 #include "server/engine/run_options.hpp"
@@ -30,11 +31,17 @@ struct Fixture {
     config.max_sessions = 4;
     config.pool.workers = 1;
     config.defaults.max_duration = 0.05;  // sessions the fuzzer starts end quickly
-    sessions = std::make_unique<engine::SessionManager>(config, nullptr);
+    // A real archive, so that archived runs, replay and export are fuzzed too.
+    char dir[] = "/tmp/amsim-fuzz-archive-XXXXXX";
+    archive::ArchiveOptions options;
+    options.dir = ::mkdtemp(dir);
+    archive = std::make_unique<archive::SqliteArchive>(options);
+    sessions = std::make_unique<engine::SessionManager>(config, nullptr, archive.get());
     router = std::make_unique<net::Router>(*sessions, net::AccessConfig{}, net::StaticFiles("/nonexistent"));
     channel = std::make_shared<engine::ClientChannel>(16, sessions->telemetry(), nullptr);
     control = std::make_unique<net::ControlProtocol>(*sessions, channel);
   }
+  std::unique_ptr<archive::SqliteArchive> archive;
   std::unique_ptr<engine::SessionManager> sessions;
   std::unique_ptr<net::Router> router;
   std::shared_ptr<engine::ClientChannel> channel;

@@ -74,3 +74,23 @@ export function bySession(samples) {
 
 export const STATE_FIELDS = ['t', 'xi', 'xi_dot', 'xi_ref', 'e'];
 export const TORQUE_FIELDS = ['t', 'u', 'f_hat', 'f', 's', 'c_hat'];
+
+// A JSON call to a server under test: {status, body} (body null when not JSON).
+export async function api(base, method, path, body) {
+  const init = { method, headers: {} };
+  if (body !== undefined) {
+    init.body = JSON.stringify(body);
+    init.headers['content-type'] = 'application/json';
+  }
+  const res = await fetch(base + path, init);
+  return { status: res.status, body: await res.json().catch(() => null) };
+}
+
+// Polls `predicate` every 50 ms until it holds, or fails after `ms` naming `what`.
+export async function waitFor(predicate, ms, what) {
+  const deadline = Date.now() + ms;
+  while (!(await predicate())) {
+    if (Date.now() > deadline) throw new Error(`timed out waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 50));
+  }
+}

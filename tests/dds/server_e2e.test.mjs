@@ -4,26 +4,9 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import {
-  AMSIM, PROFILE, start, ddsEcho, cycloneReader, bySession, STATE_FIELDS, TORQUE_FIELDS,
+  AMSIM, PROFILE, start, ddsEcho, cycloneReader, bySession, STATE_FIELDS, TORQUE_FIELDS, api, waitFor,
 } from './dds_harness.mjs';
 
-async function api(base, method, path, body) {
-  const init = { method, headers: {} };
-  if (body !== undefined) {
-    init.body = JSON.stringify(body);
-    init.headers['content-type'] = 'application/json';
-  }
-  const res = await fetch(base + path, init);
-  return { status: res.status, body: await res.json() };
-}
-
-async function waitFor(predicate, ms, what) {
-  const deadline = Date.now() + ms;
-  while (!(await predicate())) {
-    if (Date.now() > deadline) throw new Error(`timed out waiting for ${what}`);
-    await new Promise((r) => setTimeout(r, 50));
-  }
-}
 
 test('a session started over HTTP reaches dds-echo and Cyclone DDS with the HTTP API payload', async () => {
   const domain = 121;

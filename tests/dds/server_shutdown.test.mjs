@@ -4,25 +4,8 @@
 // hang for minutes (docs/dds.md, Shutdown).
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { AMSIM, PROFILE, start, ddsEcho } from './dds_harness.mjs';
+import { AMSIM, PROFILE, start, ddsEcho, api, waitFor } from './dds_harness.mjs';
 
-async function api(base, method, path, body) {
-  const init = { method, headers: {} };
-  if (body !== undefined) {
-    init.body = JSON.stringify(body);
-    init.headers['content-type'] = 'application/json';
-  }
-  const res = await fetch(base + path, init);
-  return { status: res.status, body: await res.json().catch(() => null) };
-}
-
-async function waitFor(predicate, ms, what) {
-  const deadline = Date.now() + ms;
-  while (!(await predicate())) {
-    if (Date.now() > deadline) throw new Error(`timed out waiting for ${what}`);
-    await new Promise((r) => setTimeout(r, 50));
-  }
-}
 
 test('DELETE and SIGTERM are bounded with a stalled reliable reader', async () => {
   const domain = 131;

@@ -58,6 +58,12 @@ constexpr const char* kMigrations[] = {
     ALTER TABLE runs ADD COLUMN replay_of TEXT NOT NULL DEFAULT '';
     CREATE INDEX runs_by_replay_of ON runs(replay_of) WHERE replay_of <> '';
     )sql",
+    // 3: the brief description (GET /api/sessions) stored beside the full one, so listing
+    // thousands of runs reads no scenarios. Runs of older versions keep '' and are listed
+    // from their full description.
+    R"sql(
+    ALTER TABLE runs ADD COLUMN brief TEXT NOT NULL DEFAULT '';
+    )sql",
 };
 static_assert(std::size(kMigrations) == kSchemaVersion);
 

@@ -28,7 +28,18 @@ double unixNow() {
   return duration<double>(system_clock::now().time_since_epoch()).count();
 }
 
+// Why a run shown to a reader without a server is interrupted although its row says live.
+constexpr const char* kNoServerReason =
+    "the server stopped while the run was live (no server holds the data dir now)";
+
 bool isLiveState(const std::string& state) { return state == "running" || state == "paused"; }
+
+json briefOf(const json& describe) {
+  json brief = json::object();
+  for (const char* key : engine::kBriefFields)
+    if (describe.contains(key)) brief[key] = describe[key];
+  return brief;
+}
 
 std::string describeErrno(int err) { return std::strerror(err); }
 
@@ -340,8 +351,8 @@ void SqliteArchive::apply(const Record& r) {
   switch (r.kind) {
     case Kind::kStart: {
       SQLite::Statement q(db,
-                          "INSERT INTO runs (id, created_at, state, reason, t, steps, describe, replay_of) "
-                          "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+                          "INSERT INTO runs (id, created_at, state, reason, t, steps, describe, replay_of, brief) "
+                          "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
       q.bind(1, r.id);
       q.bind(2, r.json.value("created_at", unixNow()));
       q.bind(3, r.json.value("state", "running"));
@@ -350,6 +361,7 @@ void SqliteArchive::apply(const Record& r) {
       q.bind(6, r.json.value("steps", std::int64_t{0}));
       q.bind(7, engine::toText(r.json));
       q.bind(8, r.json.value("replay_of", ""));
+      q.bind(9, engine::toText(briefOf(r.json)));
       q.exec();
       known_.insert(r.id);
       break;
@@ -403,14 +415,17 @@ void SqliteArchive::apply(const Record& r) {
       break;
     }
     case Kind::kEnd: {
-      SQLite::Statement q(db, "UPDATE runs SET describe = ?, state = ?, reason = ?, t = ?, steps = ?, ended_at = ? WHERE id = ?");
+      SQLite::Statement q(db,
+                          "UPDATE runs SET describe = ?, state = ?, reason = ?, t = ?, steps = ?, ended_at = ?, brief = ? "
+                          "WHERE id = ?");
       q.bind(1, engine::toText(r.json));
       q.bind(2, r.json.value("state", "finished"));
       q.bind(3, r.json.value("reason", ""));
       q.bind(4, r.json.value("t", 0.0));
       q.bind(5, r.json.value("steps", std::int64_t{0}));
       q.bind(6, unixNow());
-      q.bind(7, r.id);
+      q.bind(7, engine::toText(briefOf(r.json)));
+      q.bind(8, r.id);
       q.exec();
       break;
     }
@@ -521,8 +536,7 @@ std::optional<json> SqliteArchive::runJson(const std::string& id) const {
     // No final description was stored (the process died first): the run is what its
     // rows say, up to its last stored sample.
     run["state"] = interrupted ? "interrupted" : state;
-    if (interrupted && reason.empty())
-      reason = "the server stopped while the run was live (no server holds the data dir now)";
+    if (interrupted && reason.empty()) reason = kNoServerReason;
     if (!reason.empty()) run["reason"] = reason;
     run["t"] = t;
     run["steps"] = steps;
@@ -551,23 +565,52 @@ std::optional<json> SqliteArchive::runJson(const std::string& id) const {
 std::optional<json> SqliteArchive::describe(const std::string& id) const { return runJson(id); }
 
 std::vector<json> SqliteArchive::briefs() const {
-  std::vector<std::string> ids;
+  // One query over the stored briefs; a run's row (state, reason, t, steps) is newer than
+  // its brief until the run has ended, as in runJson().
+  std::vector<json> out;
+  std::vector<std::string> without_brief;  // runs archived before schema version 3
   {
     std::lock_guard lock(reader_mutex_);
-    SQLite::Statement q(*reader_db_, "SELECT id FROM runs ORDER BY created_at");
-    while (q.executeStep()) ids.push_back(q.getColumn(0).getString());
+    SQLite::Statement q(*reader_db_,
+                        "SELECT id, brief, state, reason, t, steps, ended_at IS NOT NULL FROM runs ORDER BY created_at");
+    while (q.executeStep()) {
+      const std::string id = q.getColumn(0).getString();
+      const std::string text = q.getColumn(1).getString();
+      if (text.empty()) {
+        without_brief.push_back(id);
+        continue;
+      }
+      json brief = json::parse(text, nullptr, false);
+      if (brief.is_discarded()) brief = {{"id", id}};
+      const std::string state = q.getColumn(2).getString();
+      const bool interrupted = state == "interrupted" || (isLiveState(state) && !server_running_);
+      if (interrupted || q.getColumn(6).getInt() == 0) {
+        brief["state"] = interrupted ? "interrupted" : state;
+        std::string reason = q.getColumn(3).getString();
+        if (interrupted && reason.empty()) reason = kNoServerReason;
+        if (!reason.empty()) brief["reason"] = reason;
+        brief["t"] = q.getColumn(4).getDouble();
+        brief["steps"] = q.getColumn(5).getInt64();
+      }
+      brief["archived"] = true;
+      out.push_back(std::move(brief));
+    }
   }
-  std::vector<json> out;
-  out.reserve(ids.size());
-  for (const auto& id : ids) {
+  {
+    std::lock_guard lock(mutex_);
+    std::erase_if(out, [&](const json& b) { return deleted_.count(b.value("id", "")) > 0; });
+  }
+  for (const auto& id : without_brief) {
     auto run = runJson(id);
     if (!run) continue;
-    json brief;
-    for (const char* key : engine::kBriefFields)
-      if (run->contains(key)) brief[key] = (*run)[key];
+    json brief = briefOf(*run);
     brief["archived"] = true;
     out.push_back(std::move(brief));
   }
+  if (!without_brief.empty())
+    std::stable_sort(out.begin(), out.end(), [](const json& a, const json& b) {
+      return a.value("created_at", 0.0) < b.value("created_at", 0.0);
+    });
   return out;
 }
 

@@ -104,6 +104,16 @@ TEST(Schema, MigratesAnOlderArchiveInPlaceAndKeepsItsRuns) {
   ASSERT_TRUE(run.has_value());
   EXPECT_EQ((*run)["state"], "finished");
   EXPECT_EQ((*run)["archived"], true);
+  // Listed although it has no stored brief (added in version 3), in creation order with
+  // a run recorded by this version.
+  archive.runStarted("new-1", describeAtStart("new-1"));
+  archive.flush();
+  const auto briefs = archive.briefs();
+  ASSERT_EQ(briefs.size(), 2u);
+  EXPECT_EQ(briefs[0]["id"], "old-1");
+  EXPECT_EQ(briefs[1]["id"], "new-1");
+  EXPECT_EQ(briefs[1]["state"], "running");
+  EXPECT_FALSE(briefs[1].contains("scenario"));
 }
 
 TEST(Schema, RefusesAnArchiveOfANewerVersion) {
@@ -180,11 +190,13 @@ TEST(Archive, ARunOfADeadProcessIsInterruptedAtItsLastStoredSample) {
     SqliteArchive reader({dir.path(), OpenMode::kReadOnly});
     EXPECT_TRUE(reader.serverRunning());
     EXPECT_EQ((*reader.describe("live-1"))["state"], "running");
+    EXPECT_EQ(reader.briefs().at(0)["steps"], 30);  // the row's position, newer than the brief
     // The archive closes without the run ending, as when the process is killed.
   }
   {
     SqliteArchive reader({dir.path(), OpenMode::kReadOnly});
     EXPECT_EQ((*reader.describe("live-1"))["state"], "interrupted");  // no server: not live
+    EXPECT_EQ(reader.briefs().at(0)["state"], "interrupted");
   }
   SqliteArchive next({dir.path(), OpenMode::kServer});
   EXPECT_EQ(next.interruptedAtOpen(), 1u);

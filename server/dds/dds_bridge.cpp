@@ -80,6 +80,8 @@ struct DdsBridge::Impl {
 
   mutable std::mutex counters_mutex;
   std::unordered_map<std::string, Counters> counters;
+  // Sessions to forget that did not fit in a full queue: handled after the next batch.
+  std::vector<std::string> pending_forgets;
 
   // Reused by the writer thread only.
   amsim::StateSample state;
@@ -226,22 +228,45 @@ struct DdsBridge::Impl {
           ++deltas[i].dropped;
         } else if (batch[i].kind == QueuedItem::Kind::Sample) {
           writeSample(batch[i], deltas[i]);
-        } else {
+        } else if (batch[i].kind == QueuedItem::Kind::Event) {
           writeEvent(batch[i], deltas[i]);
+        } else {
+          unregisterSession(batch[i].session_id);
         }
       }
+      std::vector<std::string> forgets;
       {
         std::lock_guard lock(counters_mutex);
         for (std::size_t i = 0; i < n; ++i) {
+          if (batch[i].kind == QueuedItem::Kind::Forget) {
+            counters.erase(batch[i].session_id);
+            continue;
+          }
           Counters& c = counters[batch[i].session_id];
           c.state += deltas[i].state;
           c.torque += deltas[i].torque;
           c.events += deltas[i].events;
           c.dropped += deltas[i].dropped;
         }
+        forgets.swap(pending_forgets);
+        for (const auto& id : forgets) counters.erase(id);
       }
+      for (const auto& id : forgets) unregisterSession(id);
       queue.markHandled(n);
     }
+  }
+
+  // Unregistering releases the instance's history; readers see it as not alive.
+  void unregisterSession(const std::string& session_id) {
+    amsim::StateSample state_key;
+    state_key.session_id(session_id);
+    state_writer->unregister_instance(&state_key, fdds::HANDLE_NIL);
+    amsim::TorqueSample torque_key;
+    torque_key.session_id(session_id);
+    torque_writer->unregister_instance(&torque_key, fdds::HANDLE_NIL);
+    amsim::SessionEvent event_key;
+    event_key.session_id(session_id);
+    session_writer->unregister_instance(&event_key, fdds::HANDLE_NIL);
   }
 
   bool pastDiscardDeadline() const {
@@ -335,22 +360,15 @@ DdsBridge::Counters DdsBridge::counters(const std::string& session_id) const {
 }
 
 void DdsBridge::forgetSession(const std::string& session_id) {
-  // Let the writer thread finish what is queued for it first, so it is not re-counted.
-  impl_->queue.waitHandled(std::chrono::milliseconds(200));
-  {
+  // Queued behind the session's own items, so they are written (and counted) first.
+  const bool queued = impl_->queue.push([&](QueuedItem& slot) {
+    slot.kind = QueuedItem::Kind::Forget;
+    slot.session_id.assign(session_id);
+  });
+  if (!queued) {
     std::lock_guard lock(impl_->counters_mutex);
-    impl_->counters.erase(session_id);
+    impl_->pending_forgets.push_back(session_id);
   }
-  // Unregistering releases the instance's history; readers see it as not alive.
-  amsim::StateSample state_key;
-  state_key.session_id(session_id);
-  impl_->state_writer->unregister_instance(&state_key, fdds::HANDLE_NIL);
-  amsim::TorqueSample torque_key;
-  torque_key.session_id(session_id);
-  impl_->torque_writer->unregister_instance(&torque_key, fdds::HANDLE_NIL);
-  amsim::SessionEvent event_key;
-  event_key.session_id(session_id);
-  impl_->session_writer->unregister_instance(&event_key, fdds::HANDLE_NIL);
 }
 
 int DdsBridge::matchedReaders(const std::string& topic) const {

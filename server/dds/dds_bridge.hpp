@@ -53,7 +53,9 @@ class DdsBridge {
     std::uint64_t state = 0, torque = 0, events = 0, dropped = 0;
   };
   Counters counters(const std::string& session_id) const;
-  // Forgets a deleted session: its counters and its DDS instances (history memory).
+  // Forgets a deleted session: its counters and its DDS instances (history memory). Never
+  // blocks: the writer thread unregisters the instances after the session's queued items
+  // (unregistering takes the writers' locks, which a stalled reliable reader can hold).
   void forgetSession(const std::string& session_id);
 
   // Readers currently matched on one of the bridge's topics (topics.hpp), e.g. for tools

@@ -15,7 +15,8 @@
 namespace amsim::dds {
 
 struct QueuedItem {
-  enum class Kind { Sample, Event } kind = Kind::Sample;
+  // Forget: a deleted session's instances to unregister (after its queued items).
+  enum class Kind { Sample, Event, Forget } kind = Kind::Sample;
   std::string session_id;
   std::uint64_t seq = 0;
   std::int64_t enqueued_ns = 0;  // wall clock (system_clock) when published: source timestamp

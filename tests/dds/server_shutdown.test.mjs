@@ -40,7 +40,7 @@ test('DELETE and SIGTERM are bounded with a stalled reliable reader', async () =
     const deleted = await api(base, 'DELETE', `/api/sessions/${ids[0]}`);
     const deleteMs = Date.now() - deleteStart;
     assert.ok(deleted.status === 200 || deleted.status === 204, `DELETE answered ${deleted.status}`);
-    assert.ok(deleteMs < 3000, `DELETE took ${deleteMs} ms with a stalled reader`);
+    assert.ok(deleteMs < 1000, `DELETE took ${deleteMs} ms with a stalled reader (it never waits for DDS)`);
 
     const stopStart = Date.now();
     server.proc.kill('SIGTERM');

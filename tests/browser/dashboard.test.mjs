@@ -326,6 +326,7 @@ test('a run kept in the archive reads back after a restart and replays', async (
     return {
       rows: live.ring.length, first: live.ring.at(0, 0), last: live.ring.last(0), plottedLast: chart.data[0].at(-1),
       streaming: live.streaming(),
+      trailPoints: live.vehicle ? live.vehicle.trailCount : null,
       tuningEnabled: [...document.querySelectorAll('#tuning input, #tuning textarea, #tuning button')].filter((n) => !n.disabled).length,
       controlsEnabled: [...document.querySelectorAll('button[data-action]')].filter((n) => !n.disabled).length,
     };
@@ -336,6 +337,9 @@ test('a run kept in the archive reads back after a restart and replays', async (
   assert.equal(shown.last, archived.samples.at(-1).t);
   assert.equal(shown.plottedLast, shown.last, 'the whole run is on the chart');
   assert.equal(shown.streaming, false);
+  // The 3D view traces the whole recorded path (when WebGL is there), not just its end.
+  console.log(`3D trail points: ${shown.trailPoints}`);
+  if (shown.trailPoints !== null) assert.ok(shown.trailPoints > 100, `3D trail of ${shown.trailPoints} points`);
   assert.deepEqual(sockets, [], 'no WebSocket for an archived run');
   assert.equal(shown.tuningEnabled, 0, 'tuning inputs disabled');
   assert.equal(shown.controlsEnabled, 0, 'pause/resume/stop disabled');

@@ -257,6 +257,7 @@ export async function renderLiveView(app, id, requestedHz) {
     try {
       const loaded = await loadRecorded(ring, id, session);
       plots.samplesArrived();
+      if (vehicle) vehicle.traceRecorded();
       showStatus('ok', `${isArchived(session) ? 'archived run' : `session ${session.state}`}: ${loaded} samples (read only)`);
       log(`loaded ${loaded} recorded samples`);
     } catch (e) {

@@ -156,6 +156,21 @@ export class VehicleView {
     this.renderer.render(this.scene, this.camera);
   }
 
+  // A recorded run (read-only view): the trail of the whole run, at most TRAIL_POINTS
+  // evenly spaced samples, then the pose of its last sample.
+  traceRecorded() {
+    this.resetTrail();
+    const n = this.ring.length;
+    if (n === 0) return;
+    const stride = Math.max(1, Math.ceil(n / (TRAIL_POINTS - 1)));
+    for (let i = 0; i < n - 1; i += stride) {
+      const xi = XI.map((c) => this.ring.at(c, i));
+      this.appendTrail(armPose(xi, this.geometry).position);
+    }
+    this.lastT = NaN;  // so that render() draws the last sample and appends its position
+    this.render();
+  }
+
   appendTrail(p) {
     if (this.trailCount === TRAIL_POINTS) {
       // Full: drop the oldest half in one move rather than shifting every frame.

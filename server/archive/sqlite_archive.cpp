@@ -9,6 +9,7 @@
 #include <SQLiteCpp/Database.h>
 #include <SQLiteCpp/Statement.h>
 #include <SQLiteCpp/Transaction.h>
+#include <SQLiteCpp/VariadicBind.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -190,16 +191,10 @@ void SqliteArchive::markInterrupted() {
     const std::int64_t steps = live.getColumn(2).getInt64();
     const std::string reason = "the server stopped while the run was live; archived up to t = " +
                                std::to_string(t) + " s (step " + std::to_string(steps) + ")";
-    update.bind(1, reason);
-    update.bind(2, now);
-    update.bind(3, id);
+    SQLite::bind(update, reason, now, id);
     update.exec();
     update.reset();
-    transition.bind(1, id);
-    transition.bind(2, now);
-    transition.bind(3, reason);
-    transition.bind(4, t);
-    transition.bind(5, steps);
+    SQLite::bind(transition, id, now, reason, t, steps);
     transition.exec();
     transition.reset();
     ++interrupted_at_open_;
@@ -353,40 +348,36 @@ void SqliteArchive::apply(const Record& r) {
       SQLite::Statement q(db,
                           "INSERT INTO runs (id, created_at, state, reason, t, steps, describe, replay_of, brief) "
                           "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
-      q.bind(1, r.id);
-      q.bind(2, r.json.value("created_at", unixNow()));
-      q.bind(3, r.json.value("state", "running"));
-      q.bind(4, r.json.value("reason", ""));
-      q.bind(5, r.json.value("t", 0.0));
-      q.bind(6, r.json.value("steps", std::int64_t{0}));
-      q.bind(7, engine::toText(r.json));
-      q.bind(8, r.json.value("replay_of", ""));
-      q.bind(9, engine::toText(briefOf(r.json)));
+      SQLite::bind(q, r.id,
+                   r.json.value("created_at", unixNow()),
+                   r.json.value("state", "running"),
+                   r.json.value("reason", ""),
+                   r.json.value("t", 0.0),
+                   r.json.value("steps", std::int64_t{0}),
+                   engine::toText(r.json),
+                   r.json.value("replay_of", ""),
+                   engine::toText(briefOf(r.json)));
       q.exec();
       known_.insert(r.id);
       break;
     }
     case Kind::kCommand: {
       SQLite::Statement q(db, "INSERT OR REPLACE INTO commands (run_id, seq, command) VALUES (?, ?, ?)");
-      q.bind(1, r.id);
-      q.bind(2, r.json.value("seq", std::int64_t{0}));
-      q.bind(3, engine::toText(r.json));
+      SQLite::bind(q, r.id, r.json.value("seq", std::int64_t{0}), engine::toText(r.json));
       q.exec();
       break;
     }
     case Kind::kState: {
       SQLite::Statement q(db, "INSERT INTO transitions (run_id, at, state, reason, t, steps) VALUES (?, ?, ?, ?, ?, ?)");
-      q.bind(1, r.id);
-      q.bind(2, r.json.value("at", unixNow()));
-      q.bind(3, r.json.value("state", ""));
-      q.bind(4, r.json.value("reason", ""));
-      q.bind(5, r.json.value("t", 0.0));
-      q.bind(6, r.json.value("steps", std::int64_t{0}));
+      SQLite::bind(q, r.id,
+                   r.json.value("at", unixNow()),
+                   r.json.value("state", ""),
+                   r.json.value("reason", ""),
+                   r.json.value("t", 0.0),
+                   r.json.value("steps", std::int64_t{0}));
       q.exec();
       SQLite::Statement u(db, "UPDATE runs SET state = ?, reason = ? WHERE id = ?");
-      u.bind(1, r.json.value("state", ""));
-      u.bind(2, r.json.value("reason", ""));
-      u.bind(3, r.id);
+      SQLite::bind(u, r.json.value("state", ""), r.json.value("reason", ""), r.id);
       u.exec();
       break;
     }
@@ -397,20 +388,20 @@ void SqliteArchive::apply(const Record& r) {
       SQLite::Statement q(db,
                           "INSERT OR REPLACE INTO sample_chunks (run_id, first_step, last_step, t_first, t_last, count, data) "
                           "VALUES (?, ?, ?, ?, ?, ?, ?)");
-      q.bind(1, r.id);
-      q.bind(2, static_cast<std::int64_t>(r.samples.front().step));
-      q.bind(3, static_cast<std::int64_t>(r.samples.back().step));
-      q.bind(4, r.samples.front().t);
-      q.bind(5, r.samples.back().t);
-      q.bind(6, static_cast<std::int64_t>(r.samples.size()));
+      SQLite::bind(q, r.id,
+                   static_cast<std::int64_t>(r.samples.front().step),
+                   static_cast<std::int64_t>(r.samples.back().step),
+                   r.samples.front().t,
+                   r.samples.back().t,
+                   static_cast<std::int64_t>(r.samples.size()));
       q.bind(7, blob.data(), static_cast<int>(blob.size()));
       q.exec();
       // The run's position is its last stored sample: where an interrupted run ends.
       SQLite::Statement u(db, "UPDATE runs SET samples_stored = samples_stored + ?, t = ?, steps = ? WHERE id = ?");
-      u.bind(1, static_cast<std::int64_t>(r.samples.size()));
-      u.bind(2, r.samples.back().t);
-      u.bind(3, static_cast<std::int64_t>(r.samples.back().step));
-      u.bind(4, r.id);
+      SQLite::bind(u, static_cast<std::int64_t>(r.samples.size()),
+                   r.samples.back().t,
+                   static_cast<std::int64_t>(r.samples.back().step),
+                   r.id);
       u.exec();
       break;
     }
@@ -418,14 +409,14 @@ void SqliteArchive::apply(const Record& r) {
       SQLite::Statement q(db,
                           "UPDATE runs SET describe = ?, state = ?, reason = ?, t = ?, steps = ?, ended_at = ?, brief = ? "
                           "WHERE id = ?");
-      q.bind(1, engine::toText(r.json));
-      q.bind(2, r.json.value("state", "finished"));
-      q.bind(3, r.json.value("reason", ""));
-      q.bind(4, r.json.value("t", 0.0));
-      q.bind(5, r.json.value("steps", std::int64_t{0}));
-      q.bind(6, unixNow());
-      q.bind(7, engine::toText(briefOf(r.json)));
-      q.bind(8, r.id);
+      SQLite::bind(q, engine::toText(r.json),
+                   r.json.value("state", "finished"),
+                   r.json.value("reason", ""),
+                   r.json.value("t", 0.0),
+                   r.json.value("steps", std::int64_t{0}),
+                   unixNow(),
+                   engine::toText(briefOf(r.json)),
+                   r.id);
       q.exec();
       break;
     }
@@ -637,9 +628,7 @@ std::optional<std::vector<sim::Sample>> SqliteArchive::loadSamples(const std::st
   std::vector<sim::Sample> out;
   SQLite::Statement q(*reader_db_,
                       "SELECT data FROM sample_chunks WHERE run_id = ? AND t_last >= ? AND t_first <= ? ORDER BY first_step");
-  q.bind(1, id);
-  q.bind(2, from);
-  q.bind(3, to);
+  SQLite::bind(q, id, from, to);
   while (q.executeStep()) {
     const SQLite::Column data = q.getColumn(0);
     decodeSamples(data.getBlob(), static_cast<std::size_t>(data.getBytes()), out);

@@ -4,6 +4,7 @@
 #include "server/archive/schema.hpp"
 #include "server/engine/api_error.hpp"
 #include "server/engine/session.hpp"
+#include "server/engine/wall_clock.hpp"
 #include "server/log/log.hpp"
 
 #include <SQLiteCpp/Database.h>
@@ -20,14 +21,10 @@
 
 namespace amsim::archive {
 
+using engine::unixNow;
 using nlohmann::json;
 
 namespace {
-
-double unixNow() {
-  using namespace std::chrono;
-  return duration<double>(system_clock::now().time_since_epoch()).count();
-}
 
 // Why a run shown to a reader without a server is interrupted although its row says live.
 constexpr const char* kNoServerReason =
@@ -43,6 +40,28 @@ json briefOf(const json& describe) {
 }
 
 std::string describeErrno(int err) { return std::strerror(err); }
+
+// What a run's row says of where it is; newer than its stored description until the run
+// has ended (the final description is written last).
+struct RunPosition {
+  std::string state, reason;
+  double t = 0.0;
+  std::int64_t steps = 0;
+  bool ended = false;  // the final description is stored
+};
+
+// Overlays the row's position on a stored description (or brief) when that is older than
+// the row, or the run was interrupted. Returns whether the run counts as interrupted.
+bool overlayPosition(json& run, const RunPosition& row, bool server_running) {
+  const bool interrupted = row.state == "interrupted" || (isLiveState(row.state) && !server_running);
+  if (!interrupted && row.ended) return false;
+  run["state"] = interrupted ? "interrupted" : row.state;
+  const std::string& reason = interrupted && row.reason.empty() ? std::string(kNoServerReason) : row.reason;
+  if (!reason.empty()) run["reason"] = reason;
+  run["t"] = row.t;
+  run["steps"] = row.steps;
+  return interrupted;
+}
 
 // Sessions of an earlier process lose their live-only fields when they become archived.
 void markArchived(json& run) {
@@ -251,10 +270,6 @@ bool SqliteArchive::appendSamples(const std::string& id, std::vector<sim::Sample
 }
 
 void SqliteArchive::runEnded(const std::string& id, const json& describe) {
-  {
-    std::lock_guard lock(mutex_);
-    live_[id].ended = true;
-  }
   enqueue({Kind::kEnd, id, describe, {}});
 }
 
@@ -311,9 +326,11 @@ void SqliteArchive::writeBatch(std::deque<Record>& batch) {
   write_latency_.add(seconds);
   ++batches_;
   for (const auto& r : batch) {
+    auto it = live_.find(r.id);
+    if (r.kind == Kind::kEnd && it != live_.end() && it->second.error.empty()) it->second.end_written = true;
     if (r.kind != Kind::kSamples) continue;
     samples_written_ += r.samples.size();
-    if (auto it = live_.find(r.id); it != live_.end()) it->second.stored += r.samples.size();
+    if (it != live_.end()) it->second.stored += r.samples.size();
   }
   for (const auto& r : batch)
     if (r.kind == Kind::kRemove) deleted_.erase(r.id);
@@ -476,7 +493,7 @@ json SqliteArchive::statusJson(const std::string& db_state, const RunStatus* liv
   std::string state;
   if (live && !live->error.empty()) state = "failed";
   else if (!error.empty()) state = "failed";
-  else if (live && !live->ended) state = "recording";
+  else if (live && !live->end_written) state = "recording";
   else if (db_state == "interrupted" || (isLiveState(db_state) && !server_running_)) state = "interrupted";
   else if (isLiveState(db_state)) state = "recording";
   else state = "complete";
@@ -498,10 +515,9 @@ std::optional<json> SqliteArchive::runJson(const std::string& id) const {
     std::lock_guard lock(mutex_);
     if (deleted_.count(id)) return std::nullopt;
   }
-  std::string describe_text, state, reason, error;
-  double t = 0.0;
-  std::int64_t steps = 0, stored = 0, dropped = 0, commands = 0;
-  bool ended = false;
+  std::string describe_text, error;
+  RunPosition row;
+  std::int64_t stored = 0, dropped = 0, commands = 0;
   {
     std::lock_guard lock(reader_mutex_);
     SQLite::Statement q(*reader_db_,
@@ -510,11 +526,8 @@ std::optional<json> SqliteArchive::runJson(const std::string& id) const {
     q.bind(1, id);
     if (!q.executeStep()) return std::nullopt;
     describe_text = q.getColumn(0).getString();
-    state = q.getColumn(1).getString();
-    reason = q.getColumn(2).getString();
-    t = q.getColumn(3).getDouble();
-    steps = q.getColumn(4).getInt64();
-    ended = q.getColumn(5).getInt() != 0;
+    row = {q.getColumn(1).getString(), q.getColumn(2).getString(), q.getColumn(3).getDouble(),
+           q.getColumn(4).getInt64(), q.getColumn(5).getInt() != 0};
     stored = q.getColumn(6).getInt64();
     dropped = q.getColumn(7).getInt64();
     error = q.getColumn(8).getString();
@@ -522,18 +535,11 @@ std::optional<json> SqliteArchive::runJson(const std::string& id) const {
   }
   json run = json::parse(describe_text, nullptr, false);
   if (run.is_discarded()) run = {{"id", id}};
-  const bool interrupted = state == "interrupted" || (isLiveState(state) && !server_running_);
-  if (interrupted || !ended) {
-    // No final description was stored (the process died first): the run is what its
-    // rows say, up to its last stored sample.
-    run["state"] = interrupted ? "interrupted" : state;
-    if (interrupted && reason.empty()) reason = kNoServerReason;
-    if (!reason.empty()) run["reason"] = reason;
-    run["t"] = t;
-    run["steps"] = steps;
-    run["commands"] = commands;
-    if (interrupted) run["metrics"] = nullptr;
-  }
+  // Without a final description (the run is live, or the process died first) the run is
+  // what its rows say, up to its last stored sample.
+  const bool interrupted = overlayPosition(run, row, server_running_);
+  if (interrupted || !row.ended) run["commands"] = commands;
+  if (interrupted) run["metrics"] = nullptr;
   const std::uint64_t every = run.contains("archive") && run["archive"].is_object()
                                   ? run["archive"].value("every_steps", std::uint64_t{1})
                                   : 1;
@@ -546,7 +552,7 @@ std::optional<json> SqliteArchive::runJson(const std::string& id) const {
       live = &live_copy;
     }
   }
-  json status = statusJson(state, live, static_cast<std::uint64_t>(stored), static_cast<std::uint64_t>(dropped), error);
+  json status = statusJson(row.state, live, static_cast<std::uint64_t>(stored), static_cast<std::uint64_t>(dropped), error);
   status["every_steps"] = every;
   run["archive"] = std::move(status);
   markArchived(run);
@@ -554,6 +560,18 @@ std::optional<json> SqliteArchive::runJson(const std::string& id) const {
 }
 
 std::optional<json> SqliteArchive::describe(const std::string& id) const { return runJson(id); }
+
+bool SqliteArchive::contains(const std::string& id) const {
+  {
+    std::lock_guard lock(mutex_);
+    if (deleted_.count(id)) return false;
+    if (live_.count(id)) return true;  // its start record may still be queued
+  }
+  std::lock_guard lock(reader_mutex_);
+  SQLite::Statement q(*reader_db_, "SELECT 1 FROM runs WHERE id = ?");
+  q.bind(1, id);
+  return q.executeStep();
+}
 
 std::vector<json> SqliteArchive::briefs() const {
   // One query over the stored briefs; a run's row (state, reason, t, steps) is newer than
@@ -573,16 +591,10 @@ std::vector<json> SqliteArchive::briefs() const {
       }
       json brief = json::parse(text, nullptr, false);
       if (brief.is_discarded()) brief = {{"id", id}};
-      const std::string state = q.getColumn(2).getString();
-      const bool interrupted = state == "interrupted" || (isLiveState(state) && !server_running_);
-      if (interrupted || q.getColumn(6).getInt() == 0) {
-        brief["state"] = interrupted ? "interrupted" : state;
-        std::string reason = q.getColumn(3).getString();
-        if (interrupted && reason.empty()) reason = kNoServerReason;
-        if (!reason.empty()) brief["reason"] = reason;
-        brief["t"] = q.getColumn(4).getDouble();
-        brief["steps"] = q.getColumn(5).getInt64();
-      }
+      overlayPosition(brief,
+                      {q.getColumn(2).getString(), q.getColumn(3).getString(), q.getColumn(4).getDouble(),
+                       q.getColumn(5).getInt64(), q.getColumn(6).getInt() != 0},
+                      server_running_);
       brief["archived"] = true;
       out.push_back(std::move(brief));
     }
@@ -663,11 +675,7 @@ std::optional<std::string> SqliteArchive::samples(const std::string& id, const e
 }
 
 bool SqliteArchive::remove(const std::string& id) {
-  if (!runJson(id)) {
-    // A run of this process whose start record is still queued.
-    std::lock_guard lock(mutex_);
-    if (!live_.count(id)) return false;
-  }
+  if (!contains(id)) return false;
   if (options_.mode == OpenMode::kMaintain) {
     SQLite::Statement del(*writer_db_, "DELETE FROM runs WHERE id = ?");
     del.bind(1, id);

@@ -76,6 +76,7 @@ class SqliteArchive final : public engine::RunArchive {
   nlohmann::json status(const std::string& id) const override;
   std::vector<nlohmann::json> briefs() const override;
   std::optional<nlohmann::json> describe(const std::string& id) const override;
+  bool contains(const std::string& id) const override;
   std::optional<nlohmann::json> commands(const std::string& id) const override;
   std::optional<std::string> samples(const std::string& id, const engine::SampleQuery& query) const override;
   bool remove(const std::string& id) override;
@@ -96,8 +97,8 @@ class SqliteArchive final : public engine::RunArchive {
   struct RunStatus {
     std::uint64_t stored = 0;
     std::uint64_t dropped = 0;
-    bool ended = false;
-    std::string error;  // non-empty once a write for this run failed
+    bool end_written = false;  // the final description is committed: the run is whole
+    std::string error;         // non-empty once a write for this run failed
   };
 
   void openDatabase();

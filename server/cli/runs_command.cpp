@@ -104,11 +104,7 @@ void exportRun(const RunsOptions& o) {
   std::string body = *store->samples(id, q);
   if (!q.csv) {
     // The JSON export is the whole record: description, command log and samples.
-    json whole = {{"format", "amsim-run-export"},
-                  {"version", 1},
-                  {"run", *run},
-                  {"commands", store->commands(id).value_or(json::array())},
-                  {"samples", json::parse(body)}};
+    const json whole = engine::runExportDocument(*run, store->commands(id).value_or(json::array()), json::parse(body));
     body = engine::toText(whole) + "\n";
   }
   if (o.output.empty() || o.output == "-") {

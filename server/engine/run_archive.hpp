@@ -44,6 +44,8 @@ class RunArchive {
   // Brief descriptions (as GET /api/sessions lists them) of every archived run, oldest first.
   virtual std::vector<nlohmann::json> briefs() const = 0;
   virtual std::optional<nlohmann::json> describe(const std::string& id) const = 0;
+  // Whether the archive has (or is about to write) a run with this id; cheaper than describe.
+  virtual bool contains(const std::string& id) const = 0;
   virtual std::optional<nlohmann::json> commands(const std::string& id) const = 0;
   // The samples endpoint's body (JSON or CSV) for an archived run; nullopt if unknown.
   virtual std::optional<std::string> samples(const std::string& id, const SampleQuery& query) const = 0;

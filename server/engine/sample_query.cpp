@@ -5,6 +5,14 @@
 
 namespace amsim::engine {
 
+nlohmann::json runExportDocument(nlohmann::json run, nlohmann::json commands, nlohmann::json samples) {
+  return {{"format", "amsim-run-export"},
+          {"version", 1},
+          {"run", std::move(run)},
+          {"commands", std::move(commands)},
+          {"samples", std::move(samples)}};
+}
+
 std::string renderSamples(const std::string& session_id, const std::vector<sim::Sample>& picked,
                           const SampleQuery& query, const nlohmann::json& header_fields) {
   if (query.csv) {

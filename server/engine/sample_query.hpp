@@ -38,6 +38,10 @@ class SamplePicker {
   std::uint64_t index_ = 0;
 };
 
+// The whole record of a run (GET /api/sessions/{id}/export, `amsim runs export --format
+// json`): {"format": "amsim-run-export", "version": 1, "run", "commands", "samples"}.
+nlohmann::json runExportDocument(nlohmann::json run, nlohmann::json commands, nlohmann::json samples);
+
 // CSV (header row with units) or {"session", <header fields>, "count", "samples": [...]}.
 std::string renderSamples(const std::string& session_id, const std::vector<sim::Sample>& picked,
                           const SampleQuery& query, const nlohmann::json& header_fields);

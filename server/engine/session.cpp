@@ -2,6 +2,7 @@
 
 #include "server/engine/api_error.hpp"
 #include "server/engine/frame_writer.hpp"
+#include "server/engine/wall_clock.hpp"
 #include "server/io/field_error.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
@@ -16,11 +17,6 @@ namespace amsim::engine {
 using nlohmann::json;
 
 namespace {
-
-double unixNow() {
-  using namespace std::chrono;
-  return duration<double>(system_clock::now().time_since_epoch()).count();
-}
 
 json finiteOrNull(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 

@@ -81,7 +81,7 @@ std::shared_ptr<Session> SessionManager::create(const json& body) {
     }
     std::string id = newId();
     // Ids carry a random per-process prefix; skip any an earlier process archived.
-    while (archive_ && archive_->describe(id)) id = newId();
+    while (archive_ && archive_->contains(id)) id = newId();
     session = std::make_shared<Session>(id, std::move(spec), config_.limits, publisher_, archive_);
     sessions_.emplace(id, session);
     order_.push_back(id);
@@ -133,11 +133,11 @@ json SessionManager::commandLog(const std::string& id) const {
 
 std::string SessionManager::samples(const std::string& id, const SampleQuery& query) const {
   if (auto session = findLive(id)) {
-    // An ended run that the archive holds whole is answered from the archive, so its
-    // samples read the same before and after a restart (and beyond the memory ring).
+    // An ended run that the archive holds whole ("complete": its last record is committed)
+    // is answered from the archive, so its samples read the same before and after a
+    // restart (and beyond the memory ring); source=archive reads what is written so far.
     const bool archived_whole = archive_ && archive_->status(id).value("state", "") == "complete";
     if (archive_ && (query.full_archive || (isTerminal(session->state()) && archived_whole))) {
-      archive_->flush();
       if (auto body = archive_->samples(id, query)) return *body;
     }
     return session->samples(query);
@@ -152,12 +152,7 @@ json SessionManager::exportRun(const std::string& id) const {
   json commands = commandLog(id)["commands"];
   SampleQuery all;
   all.full_archive = archive_ != nullptr;
-  json samples = json::parse(this->samples(id, all));
-  return {{"format", "amsim-run-export"},
-          {"version", 1},
-          {"run", std::move(run)},
-          {"commands", std::move(commands)},
-          {"samples", std::move(samples)}};
+  return runExportDocument(std::move(run), std::move(commands), json::parse(this->samples(id, all)));
 }
 
 std::shared_ptr<Session> SessionManager::replay(const std::string& id, const json& overrides) {

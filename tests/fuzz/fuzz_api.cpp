@@ -32,7 +32,8 @@ struct Fixture {
     config.pool.workers = 1;
     config.defaults.max_duration = 0.05;  // sessions the fuzzer starts end quickly
     // A real archive, so that archived runs, replay and export are fuzzed too.
-    char dir[] = "/tmp/amsim-fuzz-archive-XXXXXX";
+    // In the working directory (run_fuzz.sh runs in the build dir and removes it after).
+    char dir[] = "amsim-fuzz-archive-XXXXXX";
     archive::ArchiveOptions options;
     options.dir = ::mkdtemp(dir);
     archive = std::make_unique<archive::SqliteArchive>(options);

@@ -17,5 +17,7 @@ cp -n "$here"/corpus/* "$build_dir/corpus/" || true
 seed="${AMSIM_FUZZ_SEED:-1}"
 # Leak checks happen at exit and the fixture's sessions live for the whole run.
 cd "$build_dir"  # crash-* reproducers land here, not in the source tree
+# The fixture's archive directory (amsim-fuzz-archive-*) lives in the build dir; removed on exit.
+trap 'rm -rf "$build_dir"/amsim-fuzz-archive-*' EXIT
 ASAN_OPTIONS=detect_leaks=0 "$build_dir/fuzz_api" -seed="$seed" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
   -print_final_stats=1 "$build_dir/corpus"

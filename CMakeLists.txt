@@ -28,6 +28,7 @@ find_package(Boost 1.81 REQUIRED CONFIG)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
 
+add_subdirectory(sim/core)
 add_subdirectory(control)
 add_subdirectory(sim)
 add_subdirectory(server)

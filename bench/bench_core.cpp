@@ -1,4 +1,4 @@
-// Benchmarks of the simulation core (issue 2 targets: model evaluation <= 0.5 us, one
+// Benchmarks of the simulation core (targets: model evaluation <= 0.5 us, one
 // ANFTSMC+NDO RK4 closed-loop step <= 2 us, the 100,000-step paper scenario <= 0.2 s),
 // the pieces a step is made of, and MuJoCo on the same vehicle for comparison.
 // Run: build/bench/bench_core (see docs/performance.md).
@@ -89,9 +89,9 @@ BENCHMARK(BM_PlantDerivative);
 
 // -------------------------------------------------------- the control laws alone
 
-ControlInput controlInput(const Model& model, int k) {
+control::ControlInput controlInput(const Model& model, int k) {
   const StatePool& p = pool();
-  ControlInput in;
+  control::ControlInput in;
   in.xi = p.xi[k];
   in.xi_dot = p.xi_dot[k];
   in.ref = paperReference().at(0.01 * k);
@@ -106,25 +106,25 @@ ControlInput controlInput(const Model& model, int k) {
 template <class Law>
 void BM_ControlLaw(benchmark::State& state) {
   const Model model;
-  std::array<ControlInput, StatePool::kSize> inputs;
+  std::array<control::ControlInput, StatePool::kSize> inputs;
   for (int k = 0; k < StatePool::kSize; ++k) inputs[k] = controlInput(model, k);
   Law law;
   int k = 0;
   for (auto _ : state) {
-    ControlOutput out = law.update(inputs[k], 1e-4);
+    control::ControlOutput out = law.update(inputs[k], 1e-4);
     benchmark::DoNotOptimize(out);
     k = (k + 1) % StatePool::kSize;
   }
 }
-BENCHMARK(BM_ControlLaw<Anftsmc>)->Name("BM_ControlLaw/anftsmc");
-BENCHMARK(BM_ControlLaw<Nftsmc>)->Name("BM_ControlLaw/nftsmc");
-BENCHMARK(BM_ControlLaw<Smc>)->Name("BM_ControlLaw/smc");
+BENCHMARK(BM_ControlLaw<control::Anftsmc>)->Name("BM_ControlLaw/anftsmc");
+BENCHMARK(BM_ControlLaw<control::Nftsmc>)->Name("BM_ControlLaw/nftsmc");
+BENCHMARK(BM_ControlLaw<control::Smc>)->Name("BM_ControlLaw/smc");
 
 void BM_ObserverUpdate(benchmark::State& state) {
   const Model model;
-  std::array<ControlInput, StatePool::kSize> inputs;
+  std::array<control::ControlInput, StatePool::kSize> inputs;
   for (int k = 0; k < StatePool::kSize; ++k) inputs[k] = controlInput(model, k);
-  DisturbanceObserver observer(DisturbanceObserver::gainForBandwidth(inputs[0].nominal.M, 20.0));
+  control::DisturbanceObserver observer(control::DisturbanceObserver::gainForBandwidth(inputs[0].nominal.M, 20.0));
   observer.reset(Vec8::Zero());
   const Vec8 u = Vec8::Constant(0.3);
   int k = 0;
@@ -165,10 +165,10 @@ BENCHMARK(BM_PlantInterval)->Arg(0)->Arg(1)->ArgNames({"dopri5"});
 
 // ------------------------------------------------------- one closed-loop step
 
-Scenario stepScenario(ControllerType type, IntegratorType integrator) {
+Scenario stepScenario(control::ControllerType type, IntegratorType integrator) {
   Scenario s;  // the paper scenario
-  s.controller.gains = defaultGains(type);
-  s.controller.observer.enabled = type == ControllerType::kAnftsmc;
+  s.controller.gains = control::defaultGains(type);
+  s.controller.observer.enabled = type == control::ControllerType::kAnftsmc;
   s.integrator.type = integrator;
   s.duration = std::numeric_limits<double>::infinity();
   return s;
@@ -177,7 +177,7 @@ Scenario stepScenario(ControllerType type, IntegratorType integrator) {
 // Simulation::advance() along the paper's run, from t = 0 on; a run that diverges (the
 // baselines lose joint 2 eventually) starts over outside the timed region.
 void BM_Step(benchmark::State& state) {
-  const auto type = static_cast<ControllerType>(state.range(0));
+  const auto type = static_cast<control::ControllerType>(state.range(0));
   const auto integrator = static_cast<IntegratorType>(state.range(1));
   const Scenario scenario = stepScenario(type, integrator);
   std::optional<Simulation> sim(std::in_place, scenario);
@@ -193,7 +193,7 @@ void BM_Step(benchmark::State& state) {
   }
   state.counters["sim_t_end"] = sim->time();
   state.counters["restarts"] = static_cast<double>(restarts);
-  state.SetLabel(std::string(controllerName(type)) +
+  state.SetLabel(std::string(control::controllerName(type)) +
                  (integrator == IntegratorType::kRk4 ? "+rk4" : "+dopri5"));
 }
 BENCHMARK(BM_Step)

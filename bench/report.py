@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Runs bench_core with repetitions and prints a Markdown table against the issue 2 targets.
+"""Runs bench_core with repetitions and prints a Markdown table against the core's targets.
 
 Usage: bench/report.py [build/bench/bench_core] [repetitions]
 

@@ -6,4 +6,4 @@ add_library(amsim_control STATIC
   observer.cpp
   controller.cpp)
 target_include_directories(amsim_control PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_control PUBLIC Eigen3::Eigen)
+target_link_libraries(amsim_control PUBLIC amsim_core Eigen3::Eigen)

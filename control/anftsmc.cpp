@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-namespace amsim {
+namespace amsim::control {
 
 const std::array<GainField<Anftsmc::Gains>, 9>& Anftsmc::gainTable() {
   using G = Gains;
@@ -67,4 +67,4 @@ ControlOutput Anftsmc::update(const ControlInput& in, double dt) {
   return out;
 }
 
-}  // namespace amsim
+}  // namespace amsim::control

@@ -8,7 +8,7 @@
 
 #include <array>
 
-namespace amsim {
+namespace amsim::control {
 
 struct AnftsmcGains {
   Vec8 alpha = Vec8::Constant(20.0);  // linear surface gain
@@ -28,7 +28,7 @@ class Anftsmc {
 
   static const std::array<GainField<Gains>, 9>& gainTable();
 
-  // Throws GainError when a gain is non-finite or breaks its rule.
+  // Throws a rangeError (path: the gain's name) when a gain is non-finite or breaks its rule.
   explicit Anftsmc(const Gains& gains = Gains{});
 
   void setGains(const Gains& gains);
@@ -51,4 +51,4 @@ class Anftsmc {
   Vec3 c_hat_ = Vec3::Zero();
 };
 
-}  // namespace amsim
+}  // namespace amsim::control

@@ -3,7 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace amsim {
+namespace amsim::control {
 
 std::string_view controllerName(ControllerType type) {
   switch (type) {
@@ -57,9 +57,8 @@ ControllerGains Controller::gains() const {
 
 void Controller::setGains(const ControllerGains& gains) {
   if (gains.index() != law_.index())
-    throw std::invalid_argument("gains for " + std::string(controllerName(gainsType(gains))) +
-                                " given to a " + std::string(controllerName(type())) +
-                                " controller");
+    throw std::invalid_argument("gains for " + std::string(controllerName(gainsType(gains))) + " given to a " +
+                                std::string(controllerName(type())) + " controller");
   std::visit(
       [&](auto& law) {
         using G = std::decay_t<decltype(law.gains())>;
@@ -76,4 +75,4 @@ ControlOutput Controller::update(const ControlInput& in, double dt) {
   return std::visit([&](auto& law) { return law.update(in, dt); }, law_);
 }
 
-}  // namespace amsim
+}  // namespace amsim::control

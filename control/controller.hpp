@@ -10,7 +10,7 @@
 #include <string_view>
 #include <variant>
 
-namespace amsim {
+namespace amsim::control {
 
 enum class ControllerType { kAnftsmc, kNftsmc, kSmc };
 
@@ -25,13 +25,14 @@ ControllerType gainsType(const ControllerGains& gains);
 
 class Controller {
  public:
-  // Throws GainError when the gains are invalid for their law.
+  // Throws a rangeError (path: the gain's name) when the gains are invalid for their law.
   explicit Controller(const ControllerGains& gains);
 
   ControllerType type() const;
   ControllerGains gains() const;
-  // Throws GainError (and keeps the old gains) when the new ones are invalid, or
-  // std::invalid_argument when they belong to another law.
+  // Throws a rangeError (path: the gain's name) and keeps the old gains when the new ones
+  // are invalid; std::invalid_argument when they belong to another law (a caller's mistake:
+  // gains from outside are read for the law in use).
   void setGains(const ControllerGains& gains);
 
   void reset();
@@ -41,4 +42,4 @@ class Controller {
   std::variant<Anftsmc, Nftsmc, Smc> law_;
 };
 
-}  // namespace amsim
+}  // namespace amsim::control

@@ -3,28 +3,20 @@
 #pragma once
 
 #include "control/types.hpp"
+#include "sim/core/error.hpp"
 
 #include <cmath>
-#include <stdexcept>
 #include <string>
 #include <string_view>
 
-namespace amsim {
+namespace amsim::control {
 
 // What values a gain accepts.
 enum class GainRule { kPositive, kNonNegative };
 
-// A gain failed validation. `gain` is the gain's name as in the table, so a caller that
-// knows where the gains came from (a JSON path) can point at it.
-class GainError : public std::invalid_argument {
- public:
-  GainError(std::string gain, const std::string& message)
-      : std::invalid_argument(message), gain_(std::move(gain)) {}
-  const std::string& gain() const { return gain_; }
-
- private:
-  std::string gain_;
-};
+// A gain that breaks its rule is reported as a rangeError whose path is the gain's name as
+// in the table ("k"); a caller that knows where the gains came from roots it with
+// Error::under("controller.gains").
 
 // One gain of a controller's Gains struct. Exactly one of `per_coordinate` (a value for
 // each of the 8 coordinates) and `scalar` is set.
@@ -44,14 +36,14 @@ inline void checkGainValue(std::string_view name, GainRule rule, double value, i
     if (coordinate >= 0) w += " for coordinate " + std::string(kCoordinateNames[coordinate]);
     return w;
   };
-  if (!std::isfinite(value)) throw GainError(std::string(name), where() + " must be finite");
+  if (!std::isfinite(value)) throw rangeError(std::string(name), where() + " must be finite");
   if (rule == GainRule::kPositive && !(value > 0.0))
-    throw GainError(std::string(name), where() + " must be > 0, got " + std::to_string(value));
+    throw rangeError(std::string(name), where() + " must be > 0, got " + std::to_string(value));
   if (rule == GainRule::kNonNegative && !(value >= 0.0))
-    throw GainError(std::string(name), where() + " must be >= 0, got " + std::to_string(value));
+    throw rangeError(std::string(name), where() + " must be >= 0, got " + std::to_string(value));
 }
 
-// Checks every gain in `gains` against its rule; throws GainError naming the first bad one.
+// Checks every gain in `gains` against its rule; throws a rangeError naming the first bad one.
 template <class Gains, class Table>
 void validateGainTable(const Gains& gains, const Table& table) {
   for (const auto& field : table) {
@@ -64,4 +56,4 @@ void validateGainTable(const Gains& gains, const Table& table) {
   }
 }
 
-}  // namespace amsim
+}  // namespace amsim::control

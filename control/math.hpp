@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-namespace amsim {
+namespace amsim::control {
 
 inline double signum(double v) { return (v > 0.0) - (v < 0.0); }
 
@@ -32,4 +32,4 @@ Eigen::Matrix<double, N, 1> signVec(const Eigen::Matrix<double, N, 1>& v) {
   return out;
 }
 
-}  // namespace amsim
+}  // namespace amsim::control

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <string>
 
-namespace amsim {
+namespace amsim::control {
 
 const std::array<GainField<Nftsmc::Gains>, 8>& Nftsmc::gainTable() {
   using G = Gains;
@@ -32,14 +32,14 @@ void Nftsmc::setGains(const Gains& gains) {
     const std::string coord(kCoordinateNames[i]);
     const double ratio = gains.p[i] / gains.q[i];
     if (!(ratio > 1.0 && ratio < 2.0))
-      throw GainError("p", "gains 'p' and 'q' for coordinate " + coord +
+      throw rangeError("p", "gains 'p' and 'q' for coordinate " + coord +
                                " must satisfy 1 < p/q < 2 (nonsingular terminal surface), got p/q = " +
                                std::to_string(ratio));
     if (!(gains.gamma[i] > 1.0))
-      throw GainError("gamma", "gain 'gamma' for coordinate " + coord + " must be > 1, got " +
+      throw rangeError("gamma", "gain 'gamma' for coordinate " + coord + " must be > 1, got " +
                                    std::to_string(gains.gamma[i]));
     if (!(gains.kappa[i] < 1.0))
-      throw GainError("kappa", "gain 'kappa' for coordinate " + coord +
+      throw rangeError("kappa", "gain 'kappa' for coordinate " + coord +
                                    " must be in (0, 1), got " + std::to_string(gains.kappa[i]));
   }
   gains_ = gains;
@@ -67,4 +67,4 @@ ControlOutput Nftsmc::compute(const ControlInput& in) const {
   return out;
 }
 
-}  // namespace amsim
+}  // namespace amsim::control

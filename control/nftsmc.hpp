@@ -7,7 +7,7 @@
 
 #include <array>
 
-namespace amsim {
+namespace amsim::control {
 
 struct NftsmcGains {
   Vec8 alpha = Vec8::Constant(1.0);  // weight of the |e|^gamma term is 1/alpha
@@ -26,8 +26,8 @@ class Nftsmc {
 
   static const std::array<GainField<Gains>, 8>& gainTable();
 
-  // Throws GainError for a non-finite or non-positive gain, p/q outside (1, 2),
-  // gamma <= 1 or kappa outside (0, 1).
+  // Throws a rangeError (path: the gain's name) for a non-finite or non-positive gain,
+  // p/q outside (1, 2), gamma <= 1 or kappa outside (0, 1).
   explicit Nftsmc(const Gains& gains = Gains{});
 
   void setGains(const Gains& gains);
@@ -41,4 +41,4 @@ class Nftsmc {
   Gains gains_;
 };
 
-}  // namespace amsim
+}  // namespace amsim::control

@@ -1,26 +1,27 @@
 #include "control/observer.hpp"
 
-#include "control/spd_solve.hpp"
+#include "sim/core/error.hpp"
+#include "sim/core/spd_solve.hpp"
 
 #include <cmath>
-#include <stdexcept>
 #include <string>
 
-namespace amsim {
+namespace amsim::control {
 
 DisturbanceObserver::DisturbanceObserver(const Vec8& Y) : Y_(Y) {
   for (int i = 0; i < kDof; ++i) {
     if (!std::isfinite(Y[i]) || !(Y[i] > 0.0))
-      throw std::invalid_argument("observer gain Y for coordinate " +
-                                  std::string(kCoordinateNames[i]) +
-                                  " must be finite and > 0, got " + std::to_string(Y[i]));
+      throw fieldError("Y", "observer gain Y for coordinate " + std::string(kCoordinateNames[i]) +
+                                " must be finite and > 0, got " + std::to_string(Y[i]),
+                       "out_of_range");
   }
 }
 
 Vec8 DisturbanceObserver::gainForBandwidth(const Mat8& M0, double w_obs) {
   if (!std::isfinite(w_obs) || !(w_obs > 0.0))
-    throw std::invalid_argument("observer bandwidth w_obs must be finite and > 0, got " +
-                                std::to_string(w_obs));
+    throw fieldError("bandwidth",
+                     "observer bandwidth w_obs must be finite and > 0, got " + std::to_string(w_obs),
+                     "out_of_range");
   return w_obs * M0.diagonal();
 }
 
@@ -36,4 +37,4 @@ void DisturbanceObserver::update(const Vec8& xi_dot, const NominalDynamics& nomi
   z_ += dt * Y_.cwiseProduct(w);
 }
 
-}  // namespace amsim
+}  // namespace amsim::control

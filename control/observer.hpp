@@ -7,12 +7,12 @@
 
 #include "control/types.hpp"
 
-namespace amsim {
+namespace amsim::control {
 
 class DisturbanceObserver {
  public:
-  // Y: the diagonal of the observer gain matrix; throws std::invalid_argument unless every
-  // entry is finite and > 0.
+  // Y: the diagonal of the observer gain matrix; throws an Error (path "Y") unless every entry is
+  // finite and > 0.
   explicit DisturbanceObserver(const Vec8& Y = Vec8::Ones());
 
   // A diagonal Y giving the observer bandwidth w_obs on every coordinate at a state where
@@ -37,4 +37,4 @@ class DisturbanceObserver {
   Vec8 z_ = Vec8::Zero();
 };
 
-}  // namespace amsim
+}  // namespace amsim::control

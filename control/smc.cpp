@@ -2,7 +2,7 @@
 
 #include "control/math.hpp"
 
-namespace amsim {
+namespace amsim::control {
 
 const std::array<GainField<Smc::Gains>, 3>& Smc::gainTable() {
   using G = Gains;
@@ -34,4 +34,4 @@ ControlOutput Smc::compute(const ControlInput& in) const {
   return out;
 }
 
-}  // namespace amsim
+}  // namespace amsim::control

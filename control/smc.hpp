@@ -7,7 +7,7 @@
 
 #include <array>
 
-namespace amsim {
+namespace amsim::control {
 
 struct SmcGains {
   Vec8 c = Vec8::Constant(10.0);      // surface slope
@@ -34,4 +34,4 @@ class Smc {
   Gains gains_;
 };
 
-}  // namespace amsim
+}  // namespace amsim::control

@@ -1,31 +1,10 @@
-// Plain fixed-size types shared by the controllers, the observer and the simulation.
-// Coordinates are always in the order xi = [x, y, z, phi, theta, psi, q1, q2].
+// What a control law reads and returns at one sample instant: the laws' interface, which
+// the simulation fills in and calls.
 #pragma once
 
-#include <Eigen/Core>
+#include "sim/core/types.hpp"
 
-#include <array>
-#include <string_view>
-
-namespace amsim {
-
-inline constexpr int kDof = 8;
-
-using Vec3 = Eigen::Matrix<double, 3, 1>;
-using Vec8 = Eigen::Matrix<double, kDof, 1>;
-using Mat3 = Eigen::Matrix<double, 3, 3>;
-using Mat8 = Eigen::Matrix<double, kDof, kDof>;
-
-// Names of the generalized coordinates, in the order used by every interface.
-inline constexpr std::array<std::string_view, kDof> kCoordinateNames = {
-    "x", "y", "z", "phi", "theta", "psi", "q1", "q2"};
-
-// Desired trajectory at one instant: position, velocity and acceleration of xi_d.
-struct ReferencePoint {
-  Vec8 pos = Vec8::Zero();
-  Vec8 vel = Vec8::Zero();
-  Vec8 acc = Vec8::Zero();
-};
+namespace amsim::control {
 
 // The nominal model's terms at the current state, as the controller believes them:
 // M0(xi), C0(xi, xi_dot) xi_dot and G0(xi). The caller evaluates them; controllers never
@@ -52,4 +31,4 @@ struct ControlOutput {
   Vec3 c_hat = Vec3::Zero();
 };
 
-}  // namespace amsim
+}  // namespace amsim::control

@@ -5,14 +5,20 @@ set(AMSIM_SCHEMA_FILE ${PROJECT_SOURCE_DIR}/docs/scenario.schema.json)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${AMSIM_SCHEMA_FILE})
 file(READ ${AMSIM_SCHEMA_FILE} AMSIM_SCENARIO_SCHEMA)
 configure_file(io/schema.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/schema.cpp @ONLY)
+# The version string, from PROJECT_VERSION.
+configure_file(version/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/amsim/version.hpp @ONLY)
+add_library(amsim_version INTERFACE)
+target_include_directories(amsim_version INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+
 add_library(amsim_io STATIC
   io/json_read.cpp
   io/scenario_json.cpp
   io/presets.cpp
   io/result_json.cpp
+  io/sample_set.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/schema.cpp)
 target_include_directories(amsim_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_io PUBLIC amsim_sim nlohmann_json::nlohmann_json)
+target_link_libraries(amsim_io PUBLIC amsim_sim amsim_version nlohmann_json::nlohmann_json)
 
 # Command-line front end: run, compare, model, presets, schema.
 add_library(amsim_cli STATIC
@@ -30,26 +36,29 @@ add_library(amsim_log STATIC log/log.cpp)
 target_include_directories(amsim_log PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(amsim_log PUBLIC nlohmann_json::nlohmann_json PRIVATE spdlog::spdlog)
 
-# DDS publishing and `amsim dds-echo` (issue 4).
+# DDS publishing and `amsim dds-echo`.
 add_subdirectory(dds)
 target_link_libraries(amsim PRIVATE amsim_dds)
 
-# The server (issue 3): the session engine, the pure API layer (router, /api/ws protocol,
+# The server: the session engine, the pure API layer (router, /api/ws protocol,
 # static files), the Beast front (only net/http_server.cpp includes Beast) and `amsim serve`.
 find_package(Threads REQUIRED)
 add_library(amsim_engine STATIC
+  engine/archive_feed.cpp
   engine/client_channel.cpp
+  engine/command_log.cpp
   engine/frame_writer.cpp
   engine/lateness_histogram.cpp
   engine/run_options.cpp
-  engine/sample_query.cpp
+  engine/sample_history.cpp
   engine/session.cpp
+  engine/session_views.cpp
   engine/session_manager.cpp
   engine/simulation_pool.cpp)
 target_include_directories(amsim_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(amsim_engine PUBLIC amsim_io amsim_log Threads::Threads)
 
-# The run archive (issue 6): SQLite through SQLiteCpp, behind engine::RunArchive, and
+# The run archive: SQLite through SQLiteCpp, behind engine::RunArchive, and
 # `amsim runs` reading it.
 find_package(SQLiteCpp REQUIRED)
 add_library(amsim_archive STATIC
@@ -61,6 +70,7 @@ add_library(amsim_runs_cli STATIC cli/runs_command.cpp)
 target_link_libraries(amsim_runs_cli PUBLIC amsim_archive CLI11::CLI11)
 target_link_libraries(amsim PRIVATE amsim_runs_cli)
 add_library(amsim_api STATIC
+  net/api_error.cpp
   net/control_protocol.cpp
   net/json_body.cpp
   net/metrics_text.cpp

@@ -1,6 +1,7 @@
 // amsim: one binary, several subcommands (run, compare, model, presets, schema, serve, runs, dds-echo).
 // Each subcommand registers itself with CLI11; a failing one throws CLI::RuntimeError with
 // its exit code after printing its own message.
+#include "amsim/version.hpp"
 #include "server/cli/run_commands.hpp"
 #include "server/cli/runs_command.hpp"
 #include "server/dds/echo_command.hpp"
@@ -11,7 +12,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"amsim: aerial manipulator simulation (ANFTSMC+NDO, NFTSMC, SMC)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "amsim 0.1.0");
+  app.set_version_flag("--version", "amsim " + std::string(amsim::kVersion));
   amsim::cli::addRunCommands(app);
   amsim::dds::addEchoCommand(app);
   amsim::server::addServeCommand(app);

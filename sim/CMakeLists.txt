@@ -10,4 +10,4 @@ add_library(amsim_sim STATIC
   metrics.cpp
   runner.cpp)
 target_include_directories(amsim_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_sim PUBLIC amsim_control Eigen3::Eigen Boost::headers)
+target_link_libraries(amsim_sim PUBLIC amsim_core amsim_control Eigen3::Eigen Boost::headers)

@@ -3,7 +3,7 @@
 // without state and replays exactly.
 #pragma once
 
-#include "control/types.hpp"
+#include "sim/core/types.hpp"
 
 #include <array>
 #include <cstdint>

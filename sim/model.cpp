@@ -1,6 +1,6 @@
 #include "sim/model.hpp"
 
-#include "control/spd_solve.hpp"
+#include "sim/core/spd_solve.hpp"
 
 #include <Eigen/Geometry>
 
@@ -11,15 +11,15 @@ namespace amsim::sim {
 namespace {
 
 void requireFinite(const std::string& field, double v) {
-  if (!std::isfinite(v)) throw ConfigError(field, field + " must be finite");
+  if (!std::isfinite(v)) throw rangeError(field, field + " must be finite");
 }
 void requirePositive(const std::string& field, double v) {
   requireFinite(field, v);
-  if (!(v > 0.0)) throw ConfigError(field, field + " must be > 0, got " + std::to_string(v));
+  if (!(v > 0.0)) throw rangeError(field, field + " must be > 0, got " + std::to_string(v));
 }
 void requireNonNegative(const std::string& field, double v) {
   requireFinite(field, v);
-  if (!(v >= 0.0)) throw ConfigError(field, field + " must be >= 0, got " + std::to_string(v));
+  if (!(v >= 0.0)) throw rangeError(field, field + " must be >= 0, got " + std::to_string(v));
 }
 
 // The arm's kinematics relative to the base frame at joint angles q and rates q_dot:
@@ -130,7 +130,7 @@ Model::Model(const ModelParams& params) : params_(params) {
     const std::string axis = "joint_axes." + std::to_string(j);
     for (int i = 0; i < 3; ++i) requireFinite(axis + "." + std::to_string(i), params_.joint_axes[j][i]);
     const double n = params_.joint_axes[j].norm();
-    if (!(n > 1e-9)) throw ConfigError(axis, axis + " must be a non-zero vector");
+    if (!(n > 1e-9)) throw rangeError(axis, axis + " must be a non-zero vector");
     params_.joint_axes[j] /= n;
     const std::string link = "links." + std::to_string(j);
     const LinkParams& l = params_.links[j];
@@ -139,7 +139,7 @@ Model::Model(const ModelParams& params) : params_(params) {
     for (int i = 0; i < 3; ++i) requireNonNegative(link + ".inertia." + std::to_string(i), l.inertia[i]);
     requireFinite(link + ".com_fraction", l.com_fraction);
     if (l.com_fraction < 0.0 || l.com_fraction > 1.0)
-      throw ConfigError(link + ".com_fraction", link + ".com_fraction must be in [0, 1], got " +
+      throw rangeError(link + ".com_fraction", link + ".com_fraction must be in [0, 1], got " +
                                                    std::to_string(l.com_fraction));
   }
   total_mass_ = params_.base_mass + params_.links[0].mass + params_.links[1].mass;

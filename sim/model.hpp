@@ -3,8 +3,8 @@
 // Immutable once built; share it by const reference between any number of sessions.
 #pragma once
 
-#include "control/types.hpp"
-#include "sim/config_error.hpp"
+#include "sim/core/types.hpp"
+#include "sim/core/error.hpp"
 #include "sim/model_params.hpp"
 
 
@@ -49,7 +49,7 @@ struct VehiclePose {
 
 class Model {
  public:
-  // Throws ConfigError naming the field (relative to the model: "links.1.length") when a
+  // Throws an Error (kInvalidInput) naming the field (relative to the model: "links.1.length") when a
   // parameter is non-finite or out of range.
   explicit Model(const ModelParams& params = ModelParams{});
 

@@ -2,7 +2,7 @@
 // Table 1 (Xu et al. 2023); every value is settable from a scenario.
 #pragma once
 
-#include "control/types.hpp"
+#include "sim/core/types.hpp"
 
 #include <array>
 

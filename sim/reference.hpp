@@ -2,7 +2,7 @@
 // second derivatives (the controllers feed forward xi_ddot_d).
 #pragma once
 
-#include "control/types.hpp"
+#include "sim/core/types.hpp"
 
 #include <array>
 

@@ -1,6 +1,6 @@
 #include "sim/runner.hpp"
 
-#include "sim/config_error.hpp"
+#include "sim/core/error.hpp"
 #include "sim/simulation.hpp"
 
 #include <cmath>
@@ -9,7 +9,7 @@ namespace amsim::sim {
 
 RunResult runScenario(const Scenario& scenario, const RunCallbacks& callbacks) {
   if (!std::isfinite(scenario.duration))
-    throw ConfigError("duration", "a batch run needs a finite duration");
+    throw rangeError("duration", "a batch run needs a finite duration");
   Simulation sim(scenario);
   MetricsAccumulator metrics(scenario.metrics);
   const std::uint64_t total = scenario.totalSteps();

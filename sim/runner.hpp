@@ -27,7 +27,7 @@ struct RunCallbacks {
   std::function<void(double fraction_done)> on_progress;          // now and then
 };
 
-// Throws ConfigError when the scenario is invalid or runs until stopped (no duration).
+// Throws an Error (kInvalidInput) when the scenario is invalid or runs until stopped (no duration).
 RunResult runScenario(const Scenario& scenario, const RunCallbacks& callbacks = {});
 
 }  // namespace amsim::sim

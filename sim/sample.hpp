@@ -2,7 +2,7 @@
 // control that is applied (held) from t until the next sample.
 #pragma once
 
-#include "control/types.hpp"
+#include "sim/core/types.hpp"
 
 #include <cstdint>
 

@@ -1,6 +1,6 @@
 #include "sim/scenario.hpp"
 
-#include "sim/config_error.hpp"
+#include "sim/core/error.hpp"
 #include "sim/model.hpp"
 
 #include <cmath>
@@ -18,11 +18,11 @@ std::string str(double v) {
 
 void requirePositiveFinite(const std::string& field, double v) {
   if (!std::isfinite(v) || !(v > 0.0))
-    throw ConfigError(field, field + " must be a finite number > 0, got " + str(v));
+    throw rangeError(field, field + " must be a finite number > 0, got " + str(v));
 }
 
 void requireFinite(const std::string& field, double v) {
-  if (!std::isfinite(v)) throw ConfigError(field, field + " must be finite, got " + str(v));
+  if (!std::isfinite(v)) throw rangeError(field, field + " must be finite, got " + str(v));
 }
 
 const char* kCoordFieldSuffix(int i) { return kCoordinateNames[i].data(); }
@@ -42,23 +42,23 @@ std::uint64_t Scenario::totalSteps() const {
 void validateScenario(const Scenario& s) {
   requirePositiveFinite("dt", s.dt);
   if (std::isnan(s.duration) || !(s.duration > 0.0))
-    throw ConfigError("duration", "duration must be > 0 (or omitted to run until stopped), got " +
+    throw rangeError("duration", "duration must be > 0 (or omitted to run until stopped), got " +
                                       str(s.duration));
   if (std::isfinite(s.duration) && s.duration < s.dt)
-    throw ConfigError("duration", "duration (" + str(s.duration) + " s) is shorter than dt (" +
+    throw rangeError("duration", "duration (" + str(s.duration) + " s) is shorter than dt (" +
                                       str(s.dt) + " s)");
 
   try {
     Model model(s.model);
-  } catch (const ConfigError& e) {
-    throw ConfigError("model." + e.field(), std::string("model.") + e.what());
+  } catch (const Error& e) {
+    throw Error(e.kind(), e.code(), std::string("model.") + e.what(), "model." + e.path());
   }
 
   requirePositiveFinite("uncertainty.M_scale", s.nominal.M_scale);
   if (!std::isfinite(s.nominal.C_scale) || s.nominal.C_scale < 0.0)
-    throw ConfigError("uncertainty.C_scale", "uncertainty.C_scale must be finite and >= 0");
+    throw rangeError("uncertainty.C_scale", "uncertainty.C_scale must be finite and >= 0");
   if (!std::isfinite(s.nominal.G_scale) || s.nominal.G_scale < 0.0)
-    throw ConfigError("uncertainty.G_scale", "uncertainty.G_scale must be finite and >= 0");
+    throw rangeError("uncertainty.G_scale", "uncertainty.G_scale must be finite and >= 0");
 
   for (int i = 0; i < kDof; ++i) {
     requireFinite(std::string("initial.xi.") + kCoordFieldSuffix(i), s.xi0[i]);
@@ -73,7 +73,7 @@ void validateScenario(const Scenario& s) {
   }
 
   if (s.disturbance.count < 0 || s.disturbance.count > Disturbance::kMaxTerms)
-    throw ConfigError("disturbance", "disturbance has at most " +
+    throw rangeError("disturbance", "disturbance has at most " +
                                          std::to_string(Disturbance::kMaxTerms) + " terms");
   for (int k = 0; k < s.disturbance.count; ++k) {
     const DisturbanceTerm& d = s.disturbance.terms[k];
@@ -85,7 +85,7 @@ void validateScenario(const Scenario& s) {
     }
     requireFinite(base + ".start", d.start);
     if (std::isnan(d.end) || d.end < d.start)
-      throw ConfigError(base + ".end", base + ".end must be >= start");
+      throw rangeError(base + ".end", base + ".end must be >= start");
     if (d.kind == DisturbanceTerm::Kind::kGust)
       requirePositiveFinite(base + ".correlation_time", d.correlation_time);
   }
@@ -94,14 +94,14 @@ void validateScenario(const Scenario& s) {
     requirePositiveFinite("integrator.rtol", s.integrator.rtol);
     requirePositiveFinite("integrator.atol", s.integrator.atol);
     if (s.integrator.max_substeps < 1)
-      throw ConfigError("integrator.max_substeps", "integrator.max_substeps must be >= 1");
+      throw rangeError("integrator.max_substeps", "integrator.max_substeps must be >= 1");
   }
 
   // Gains: constructing the law validates them.
   try {
-    Controller controller(s.controller.gains);
-  } catch (const GainError& e) {
-    throw ConfigError("controller.gains." + e.gain(), std::string("controller.") + e.what());
+    control::Controller controller(s.controller.gains);
+  } catch (const Error& e) {
+    throw Error(e.kind(), e.code(), std::string("controller.") + e.what(), e.under("controller.gains").path());
   }
   const ObserverSettings& obs = s.controller.observer;
   if (obs.enabled) {
@@ -111,18 +111,18 @@ void validateScenario(const Scenario& s) {
   }
   const double Ts = s.controller.sample_period;
   if (!std::isfinite(Ts) || Ts < 0.0)
-    throw ConfigError("controller.sample_period",
+    throw rangeError("controller.sample_period",
                       "controller.sample_period must be >= 0 (0: every step), got " + str(Ts));
   if (Ts > 0.0) {
     const double ratio = Ts / s.dt;
     if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6 * ratio)
-      throw ConfigError("controller.sample_period",
+      throw rangeError("controller.sample_period",
                         "controller.sample_period (" + str(Ts) +
                             " s) must be a whole multiple of dt (" + str(s.dt) + " s)");
   }
 
   if (!(s.divergence.max_abs_state > 0.0))
-    throw ConfigError("divergence.max_abs_state", "divergence.max_abs_state must be > 0");
+    throw rangeError("divergence.max_abs_state", "divergence.max_abs_state must be > 0");
   requireFinite("metrics.chattering_window_start", s.metrics.chattering_window_start);
 }
 

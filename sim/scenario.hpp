@@ -29,7 +29,7 @@ struct ObserverSettings {
 };
 
 struct ControllerSettings {
-  ControllerGains gains = Anftsmc::Gains{};
+  control::ControllerGains gains = control::Anftsmc::Gains{};
   ObserverSettings observer;
   double sample_period = 0.0;  // s; 0 means every integration step (zero-order hold)
 };
@@ -59,14 +59,14 @@ struct Scenario {
   MetricsSettings metrics;
   DivergenceSettings divergence;
 
-  ControllerType controllerType() const { return gainsType(controller.gains); }
+  control::ControllerType controllerType() const { return control::gainsType(controller.gains); }
   // Integration steps per controller sample (>= 1).
   int stepsPerControl() const;
   // Steps to reach `duration` (0 when it runs until stopped).
   std::uint64_t totalSteps() const;
 };
 
-// Checks every value's range and consistency; throws ConfigError with the field's path.
+// Checks every value's range and consistency; throws an Error with the field's path.
 void validateScenario(const Scenario& scenario);
 
 }  // namespace amsim::sim

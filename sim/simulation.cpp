@@ -7,12 +7,12 @@ namespace amsim::sim {
 
 namespace {
 
-DisturbanceObserver makeObserver(const Scenario& s, const Model& model) {
+control::DisturbanceObserver makeObserver(const Scenario& s, const Model& model) {
   const ObserverSettings& o = s.controller.observer;
-  if (o.Y) return DisturbanceObserver(*o.Y);
+  if (o.Y) return control::DisturbanceObserver(*o.Y);
   Dynamics d;
   model.evaluate(s.xi0, s.xi_dot0, d);
-  return DisturbanceObserver(DisturbanceObserver::gainForBandwidth(s.nominal.M_scale * d.M, o.bandwidth));
+  return control::DisturbanceObserver(control::DisturbanceObserver::gainForBandwidth(s.nominal.M_scale * d.M, o.bandwidth));
 }
 
 const Scenario& validated(const Scenario& s) {
@@ -55,7 +55,7 @@ void Simulation::sampleNow(bool control_instant) {
   sample_.f = disturbance_.at(t);
   if (!control_instant) return;  // zero-order hold: u, f_hat, s, c_hat stay as they were
 
-  ControlInput in;
+  control::ControlInput in;
   in.xi = xi;
   in.xi_dot = xi_dot;
   in.ref = ref;
@@ -63,7 +63,7 @@ void Simulation::sampleNow(bool control_instant) {
   in.nominal.C_xidot = scenario_.nominal.C_scale * dyn_.C_xidot;
   in.nominal.G = scenario_.nominal.G_scale * dyn_.G;
   const double Ts = steps_per_control_ * scenario_.dt;
-  const ControlOutput out = controller_.update(in, Ts);
+  const control::ControlOutput out = controller_.update(in, Ts);
   sample_.s = out.s;
   sample_.c_hat = out.c_hat;
   if (observer_enabled_) {

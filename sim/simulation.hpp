@@ -22,7 +22,7 @@ namespace amsim::sim {
 
 class Simulation {
  public:
-  // Throws ConfigError when the scenario is invalid.
+  // Throws an Error (kInvalidInput) when the scenario is invalid.
   explicit Simulation(const Scenario& scenario);
   Simulation(Scenario&&) = delete;  // it keeps a reference: a temporary would dangle
 
@@ -41,23 +41,23 @@ class Simulation {
 
   // Changes applied at the start of the next sample (see the header comment). Callers
   // validate first (Controller's rules); a later call before the next advance() wins.
-  void queueGains(const ControllerGains& gains) { pending_gains_ = gains; }
+  void queueGains(const control::ControllerGains& gains) { pending_gains_ = gains; }
   void queueDisturbance(const Disturbance& disturbance) { pending_disturbance_ = disturbance; }
   // What the last advance() applied.
   bool appliedGains() const { return applied_gains_; }
   bool appliedDisturbance() const { return applied_disturbance_; }
 
   // The gains and disturbance in force, and those that will be after queued changes.
-  ControllerGains gains() const { return controller_.gains(); }
+  control::ControllerGains gains() const { return controller_.gains(); }
   const Disturbance& disturbance() const { return disturbance_; }
-  ControllerGains gainsAfterQueued() const {
+  control::ControllerGains gainsAfterQueued() const {
     return pending_gains_ ? *pending_gains_ : controller_.gains();
   }
   const Disturbance& disturbanceAfterQueued() const {
     return pending_disturbance_ ? *pending_disturbance_ : disturbance_;
   }
 
-  const DisturbanceObserver& observer() const { return observer_; }
+  const control::DisturbanceObserver& observer() const { return observer_; }
 
  private:
   void sampleNow(bool control_instant);
@@ -65,8 +65,8 @@ class Simulation {
 
   const Scenario& scenario_;
   Model model_;
-  Controller controller_;
-  DisturbanceObserver observer_;
+  control::Controller controller_;
+  control::DisturbanceObserver observer_;
   bool observer_enabled_;
   Disturbance disturbance_;
   PlantIntegrator integrator_;
@@ -75,7 +75,7 @@ class Simulation {
   Dynamics dyn_{};      // true M, C xi_dot, G at the last control instant
   Sample sample_;
   int steps_per_control_;
-  std::optional<ControllerGains> pending_gains_;
+  std::optional<control::ControllerGains> pending_gains_;
   std::optional<Disturbance> pending_disturbance_;
   bool applied_gains_ = false;
   bool applied_disturbance_ = false;

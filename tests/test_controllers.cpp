@@ -14,7 +14,7 @@
 #include <limits>
 #include <string>
 
-namespace amsim {
+namespace amsim::control {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -328,7 +328,7 @@ TEST(Controllers, AnftsmcAdaptiveGainsStayZeroOnTheSurface) {
 // -------------------------------------------------------------- gain validation
 
 // Each gain of the law's table, set to each bad value on one coordinate (or as the
-// scalar), makes the constructor and setGains throw GainError naming that gain.
+// scalar), makes the constructor and setGains throw an Error naming that gain.
 template <class Law>
 void expectEveryGainValidated(const char* law_name) {
   using Gains = typename Law::Gains;
@@ -344,8 +344,8 @@ void expectEveryGainValidated(const char* law_name) {
       try {
         Law law(gains);
         ADD_FAILURE() << where << " was accepted";
-      } catch (const GainError& e) {
-        EXPECT_EQ(e.gain(), field.name) << where;
+      } catch (const Error& e) {
+        EXPECT_EQ(e.path(), field.name) << where;
         EXPECT_NE(std::string(e.what()).find("'" + std::string(field.name) + "'"), std::string::npos)
             << where << ": " << e.what();
         if (field.per_coordinate) {
@@ -353,7 +353,7 @@ void expectEveryGainValidated(const char* law_name) {
         }
       }
       Law law;
-      EXPECT_THROW(law.setGains(gains), GainError) << where;
+      EXPECT_THROW(law.setGains(gains), Error) << where;
     }
     if (field.rule == GainRule::kNonNegative) {
       Gains gains;
@@ -376,8 +376,8 @@ void expectNftsmcRejects(const std::function<void(NftsmcGains&)>& change, const 
   try {
     Nftsmc law(g);
     ADD_FAILURE() << "accepted; expected an error naming " << gain;
-  } catch (const GainError& e) {
-    EXPECT_EQ(e.gain(), gain) << e.what();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.path(), gain) << e.what();
     EXPECT_NE(std::string(e.what()).find("'" + gain + "'"), std::string::npos) << e.what();
   }
 }
@@ -406,7 +406,7 @@ TEST(Controllers, RejectedGainsLeaveTheOldOnesInForce) {
   AnftsmcGains bad = g;
   bad.k[1] = -1.0;
   bad.alpha = Vec8::Constant(99.0);
-  EXPECT_THROW(law.setGains(bad), GainError);
+  EXPECT_THROW(law.setGains(bad), Error);
   EXPECT_EQ(law.gains().k, g.k);
   EXPECT_EQ(law.gains().alpha, g.alpha);
 }
@@ -444,7 +444,7 @@ TEST(Controllers, ControllerRejectsAnotherLawsGainsAndKeepsItsOwn) {
   try {
     controller.setGains(SmcGains{});
     ADD_FAILURE() << "SMC gains accepted by an ANFTSMC controller";
-  } catch (const GainError&) {
+  } catch (const Error&) {
     ADD_FAILURE() << "a law mismatch is not a bad gain value";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("smc"), std::string::npos) << e.what();
@@ -457,7 +457,7 @@ TEST(Controllers, ControllerRejectsAnotherLawsGainsAndKeepsItsOwn) {
   AnftsmcGains bad = g;
   bad.l[3] = 0.0;
   bad.beta = Vec8::Constant(1.0);
-  EXPECT_THROW(controller.setGains(bad), GainError);
+  EXPECT_THROW(controller.setGains(bad), Error);
   EXPECT_EQ(std::get<AnftsmcGains>(controller.gains()).beta, g.beta);
 
   AnftsmcGains next = g;
@@ -465,7 +465,7 @@ TEST(Controllers, ControllerRejectsAnotherLawsGainsAndKeepsItsOwn) {
   controller.setGains(next);
   EXPECT_EQ(std::get<AnftsmcGains>(controller.gains()).beta, next.beta);
 
-  EXPECT_THROW(Controller{SmcGains{.c = Vec8::Constant(-1.0)}}, GainError);
+  EXPECT_THROW(Controller{SmcGains{.c = Vec8::Constant(-1.0)}}, Error);
 }
 
 TEST(Controllers, ControllerResetClearsTheAdaptiveGains) {
@@ -480,4 +480,4 @@ TEST(Controllers, ControllerResetClearsTheAdaptiveGains) {
 }
 
 }  // namespace
-}  // namespace amsim
+}  // namespace amsim::control

@@ -202,18 +202,18 @@ TEST(Model, ForwardDynamicsSolvesTheEquationsOfMotion) {
 TEST(Model, RejectsInvalidParameters) {
   ModelParams p;
   p.base_mass = -1;
-  EXPECT_THROW({ Model m(p); }, ConfigError);
+  EXPECT_THROW({ Model m(p); }, Error);
   p = ModelParams{};
   p.links[1].length = std::nan("");
   try {
     Model m(p);
     FAIL();
-  } catch (const ConfigError& e) {
-    EXPECT_EQ(e.field(), "links.1.length");
+  } catch (const Error& e) {
+    EXPECT_EQ(e.path(), "links.1.length");
   }
   p = ModelParams{};
   p.joint_axes[0] = Vec3::Zero();
-  EXPECT_THROW({ Model m(p); }, ConfigError);
+  EXPECT_THROW({ Model m(p); }, Error);
 }
 
 }  // namespace

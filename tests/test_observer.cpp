@@ -14,7 +14,7 @@
 #include <limits>
 #include <string>
 
-namespace amsim {
+namespace amsim::control {
 namespace {
 
 // Decay rate of |err| between two times, from the log of its ratio.
@@ -137,14 +137,15 @@ TEST(Observer, RejectsAnInvalidGain) {
     try {
       DisturbanceObserver observer(Y);
       ADD_FAILURE() << "Y = " << bad << " accepted";
-    } catch (const std::invalid_argument& e) {
+    } catch (const Error& e) {
       EXPECT_NE(std::string(e.what()).find("q1"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("Y"), std::string::npos) << e.what();
+      EXPECT_EQ(e.path(), "Y");
+      EXPECT_EQ(e.code(), "out_of_range");
     }
-    EXPECT_THROW(DisturbanceObserver::gainForBandwidth(Mat8::Identity(), bad), std::invalid_argument);
+    EXPECT_THROW(DisturbanceObserver::gainForBandwidth(Mat8::Identity(), bad), Error);
   }
   EXPECT_EQ(DisturbanceObserver::gainForBandwidth(2.0 * Mat8::Identity(), 3.0), Vec8::Constant(6.0));
 }
 
 }  // namespace
-}  // namespace amsim
+}  // namespace amsim::control

@@ -25,26 +25,26 @@ TEST(ScenarioJson, EveryPresetRoundTripsThroughItsCanonicalForm) {
 
 TEST(ScenarioJson, PaperPresetIsTheModelDocumentsScenario) {
   const sim::Scenario s = scenarioFromJson({{"preset", "paper"}});
-  EXPECT_EQ(s.controllerType(), ControllerType::kAnftsmc);
-  const auto& g = std::get<AnftsmcGains>(s.controller.gains);
+  EXPECT_EQ(s.controllerType(), control::ControllerType::kAnftsmc);
+  const auto& g = std::get<control::AnftsmcGains>(s.controller.gains);
   EXPECT_EQ(g.a[0], 5.0);
   EXPECT_EQ(g.b[0], 15.0);
   EXPECT_EQ(s.model.links[1].length, 0.015);
   EXPECT_EQ(s.dt, 1e-4);
   EXPECT_EQ(s.duration, 10.0);
   EXPECT_TRUE(s.controller.observer.enabled);
-  EXPECT_EQ(std::get<AnftsmcGains>(presetScenario("paper-printed").controller.gains).a[0], 15.0);
+  EXPECT_EQ(std::get<control::AnftsmcGains>(presetScenario("paper-printed").controller.gains).a[0], 15.0);
   EXPECT_EQ(presetScenario("paper-l015").model.links[0].length, 0.15);
 }
 
 TEST(ScenarioJson, ChangingTheControllerTypeStartsFromThatLawsDefaults) {
   const sim::Scenario s = scenarioFromJson(Json::parse(R"({"preset": "paper-printed", "controller": {"type": "smc"}})"));
-  EXPECT_EQ(s.controllerType(), ControllerType::kSmc);
-  EXPECT_EQ(std::get<SmcGains>(s.controller.gains).c[0], 10.0);
+  EXPECT_EQ(s.controllerType(), control::ControllerType::kSmc);
+  EXPECT_EQ(std::get<control::SmcGains>(s.controller.gains).c[0], 10.0);
   EXPECT_FALSE(s.controller.observer.enabled);  // the paper's baselines have no observer
   const sim::Scenario t = scenarioFromJson(Json::parse(
       R"({"controller": {"type": "nftsmc", "gains": {"mu2": [1, 2, 3, 4, 5, 6, 7, 8]}, "observer": {"enabled": true}}})"));
-  EXPECT_EQ(std::get<NftsmcGains>(t.controller.gains).mu2[7], 8.0);
+  EXPECT_EQ(std::get<control::NftsmcGains>(t.controller.gains).mu2[7], 8.0);
   EXPECT_TRUE(t.controller.observer.enabled);
 }
 
@@ -68,7 +68,7 @@ TEST(ScenarioJson, OverridesMergeOntoThePreset) {
   EXPECT_EQ(s.reference.terms[6].kind, sim::ReferenceTerm::Kind::kStep);
   EXPECT_EQ(s.reference.terms[6].final_value, 1.0);
   EXPECT_EQ(s.xi0[7], 0.1);
-  const auto& g = std::get<AnftsmcGains>(s.controller.gains);
+  const auto& g = std::get<control::AnftsmcGains>(s.controller.gains);
   EXPECT_EQ(g.k[3], 60.0);
   EXPECT_EQ(g.alpha[7], 30.0);
   EXPECT_EQ(g.alpha[0], 20.0);
@@ -94,7 +94,7 @@ TEST(ScenarioJson, SetPathBuildsOverridesFromDottedPaths) {
   setPath(doc, "name", "my run");  // not JSON: taken as a string
   const sim::Scenario s = scenarioFromJson(doc);
   EXPECT_EQ(s.model.links[1].length, 0.15);
-  EXPECT_EQ(std::get<AnftsmcGains>(s.controller.gains).k[0], 60.0);
+  EXPECT_EQ(std::get<control::AnftsmcGains>(s.controller.gains).k[0], 60.0);
   EXPECT_EQ(s.duration, 2.0);
   EXPECT_EQ(s.reference.terms[2].value, 3.0);
   EXPECT_EQ(s.xi0[7], 0.1);
@@ -121,7 +121,7 @@ TEST_P(ScenarioJsonRejects, NamingThePathAndTheProblem) {
   try {
     scenarioFromJson(Json::parse(bad.document));
     FAIL() << "accepted " << bad.document;
-  } catch (const FieldError& e) {
+  } catch (const Error& e) {
     EXPECT_EQ(e.path(), bad.path) << e.what();
     EXPECT_EQ(e.code(), bad.code) << e.what();
     EXPECT_NE(std::string(e.what()).find(bad.message_part), std::string::npos) << e.what();
@@ -173,16 +173,16 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{R"({"divergence": {"max_abs_state": 0}})", "divergence.max_abs_state", "out_of_range", "> 0"}));
 
 TEST(GainsJson, PatchesValidateWithTheLawsRulesAndKeepTheBase) {
-  const ControllerGains base = defaultGains(ControllerType::kAnftsmc);
-  const ControllerGains patched = gainsFromJson(base, Json::parse(R"({"k": 70, "L1": 0.5})"), "gains");
-  EXPECT_EQ(std::get<AnftsmcGains>(patched).k[0], 70.0);
-  EXPECT_EQ(std::get<AnftsmcGains>(patched).L1, 0.5);
-  EXPECT_EQ(std::get<AnftsmcGains>(patched).alpha[0], 20.0);
+  const control::ControllerGains base = control::defaultGains(control::ControllerType::kAnftsmc);
+  const control::ControllerGains patched = gainsFromJson(base, Json::parse(R"({"k": 70, "L1": 0.5})"), "gains");
+  EXPECT_EQ(std::get<control::AnftsmcGains>(patched).k[0], 70.0);
+  EXPECT_EQ(std::get<control::AnftsmcGains>(patched).L1, 0.5);
+  EXPECT_EQ(std::get<control::AnftsmcGains>(patched).alpha[0], 20.0);
   EXPECT_EQ(gainsToJson(gainsFromJson(base, gainsToJson(base), "gains")), gainsToJson(base));
   try {
     gainsFromJson(base, Json::parse(R"({"L2": -1})"), "gains");
     FAIL();
-  } catch (const FieldError& e) {
+  } catch (const Error& e) {
     EXPECT_EQ(e.path(), "gains.L2");
   }
 }

@@ -1,6 +1,6 @@
 // The closed loop: determinism, queued commands and their replay, no heap use inside a
 // step, divergence detection, zero-order hold, and the paper's ranking of the laws.
-#include "sim/config_error.hpp"
+#include "sim/core/error.hpp"
 #include "sim/runner.hpp"
 #include "sim/simulation.hpp"
 
@@ -148,23 +148,23 @@ std::string firstDifference(const Sample& a, const Sample& b) {
   return "";
 }
 
-Scenario withController(ControllerType type, IntegratorType integrator, double duration) {
+Scenario withController(control::ControllerType type, IntegratorType integrator, double duration) {
   Scenario s;
-  s.controller.gains = defaultGains(type);
-  s.controller.observer.enabled = type == ControllerType::kAnftsmc;
+  s.controller.gains = control::defaultGains(type);
+  s.controller.observer.enabled = type == control::ControllerType::kAnftsmc;
   s.integrator.type = integrator;
   s.duration = duration;
   return s;
 }
 
 std::string label(const Scenario& s) {
-  return std::string(controllerName(s.controllerType())) +
+  return std::string(control::controllerName(s.controllerType())) +
          (s.integrator.type == IntegratorType::kRk4 ? "/rk4" : "/dopri5");
 }
 
 std::vector<Scenario> everyControllerAndIntegrator(double duration) {
   std::vector<Scenario> out;
-  for (ControllerType c : {ControllerType::kAnftsmc, ControllerType::kNftsmc, ControllerType::kSmc})
+  for (control::ControllerType c : {control::ControllerType::kAnftsmc, control::ControllerType::kNftsmc, control::ControllerType::kSmc})
     for (IntegratorType i : {IntegratorType::kRk4, IntegratorType::kDopri5})
       out.push_back(withController(c, i, duration));
   return out;
@@ -197,7 +197,7 @@ TEST(Simulation, EveryControllerAndIntegratorIsBitIdentical) {
 }
 
 TEST(Simulation, RunScenarioTwiceGivesTheSameSamplesAndMetrics) {
-  const Scenario scenario = withController(ControllerType::kAnftsmc, IntegratorType::kDopri5, 0.5);
+  const Scenario scenario = withController(control::ControllerType::kAnftsmc, IntegratorType::kDopri5, 0.5);
   std::vector<Sample> first;
   const RunResult r1 = runScenario(scenario, {.on_sample = [&](const Sample& s) { first.push_back(s); }, .on_progress = {}});
   std::size_t k = 0;
@@ -220,8 +220,8 @@ TEST(Simulation, RunScenarioTwiceGivesTheSameSamplesAndMetrics) {
 
 // --------------------------------------------------------------- commands
 
-AnftsmcGains changedGains() {
-  AnftsmcGains g;
+control::AnftsmcGains changedGains() {
+  control::AnftsmcGains g;
   g.k = Vec8::Constant(80.0);
   g.alpha = Vec8::Constant(25.0);
   return g;
@@ -238,31 +238,31 @@ Disturbance changedDisturbance() {
 // A queued command takes effect at the next sample: the plant's interval before it ran
 // with the old values (same state as without the command), the sample after uses the new.
 TEST(Simulation, QueuedGainsApplyAtTheNextSample) {
-  const Scenario scenario = withController(ControllerType::kAnftsmc, IntegratorType::kRk4, 0.05);
+  const Scenario scenario = withController(control::ControllerType::kAnftsmc, IntegratorType::kRk4, 0.05);
   Simulation with(scenario), without(scenario);
   for (int k = 0; k < 100; ++k) with.advance(), without.advance();
-  with.queueGains(AnftsmcGains{});          // superseded: a later call before advance() wins
+  with.queueGains(control::AnftsmcGains{});          // superseded: a later call before advance() wins
   with.queueGains(changedGains());
-  EXPECT_EQ(std::get<AnftsmcGains>(with.gains()).k, AnftsmcGains{}.k) << "applied too early";
-  EXPECT_EQ(std::get<AnftsmcGains>(with.gainsAfterQueued()).k, changedGains().k);
+  EXPECT_EQ(std::get<control::AnftsmcGains>(with.gains()).k, control::AnftsmcGains{}.k) << "applied too early";
+  EXPECT_EQ(std::get<control::AnftsmcGains>(with.gainsAfterQueued()).k, changedGains().k);
   with.advance(), without.advance();
   EXPECT_TRUE(with.appliedGains());
   EXPECT_FALSE(without.appliedGains());
-  EXPECT_EQ(std::get<AnftsmcGains>(with.gains()).k, changedGains().k);
+  EXPECT_EQ(std::get<control::AnftsmcGains>(with.gains()).k, changedGains().k);
   // Same state at sample 101 (the interval ran with u_100), different control from it on.
   EXPECT_TRUE(sameBytes(with.sample().xi, without.sample().xi));
   EXPECT_TRUE(sameBytes(with.sample().xi_dot, without.sample().xi_dot));
   EXPECT_FALSE(sameBytes(with.sample().u, without.sample().u));
   // s = e_dot + alpha e + beta phi(e): the new alpha is in it.
   const Vec8 ds = with.sample().s - without.sample().s;
-  const Vec8 expected_ds = (changedGains().alpha - AnftsmcGains{}.alpha).cwiseProduct(with.sample().e);
+  const Vec8 expected_ds = (changedGains().alpha - control::AnftsmcGains{}.alpha).cwiseProduct(with.sample().e);
   EXPECT_LT((ds - expected_ds).norm(), 1e-9 * (1 + expected_ds.norm()));
   with.advance();
   EXPECT_FALSE(with.appliedGains()) << "a command applies once";
 }
 
 TEST(Simulation, QueuedDisturbanceAppliesAtTheNextSample) {
-  const Scenario scenario = withController(ControllerType::kSmc, IntegratorType::kRk4, 0.05);
+  const Scenario scenario = withController(control::ControllerType::kSmc, IntegratorType::kRk4, 0.05);
   Simulation with(scenario), without(scenario);
   for (int k = 0; k < 50; ++k) with.advance(), without.advance();
   with.queueDisturbance(changedDisturbance());
@@ -278,7 +278,7 @@ TEST(Simulation, QueuedDisturbanceAppliesAtTheNextSample) {
 
 struct Command {
   std::uint64_t at_step;
-  std::optional<ControllerGains> gains;
+  std::optional<control::ControllerGains> gains;
   std::optional<Disturbance> disturbance;
 };
 
@@ -299,15 +299,15 @@ std::vector<Sample> runWithLog(const Scenario& scenario, const std::vector<Comma
 
 TEST(Simulation, TheSameCommandLogReplaysBitIdentically) {
   for (IntegratorType integrator : {IntegratorType::kRk4, IntegratorType::kDopri5}) {
-    const Scenario scenario = withController(ControllerType::kAnftsmc, integrator, 0.3);
-    AnftsmcGains soft;
+    const Scenario scenario = withController(control::ControllerType::kAnftsmc, integrator, 0.3);
+    control::AnftsmcGains soft;
     soft.k = Vec8::Constant(30.0);
     soft.L1 = 0.01;
     const std::vector<Command> log = {
         {100, changedGains(), std::nullopt},
         {101, std::nullopt, changedDisturbance()},
         {1500, soft, paperDisturbance()},
-        {2999, AnftsmcGains{}, std::nullopt},
+        {2999, control::AnftsmcGains{}, std::nullopt},
     };
     const std::vector<Sample> first = runWithLog(scenario, log);
     const std::vector<Sample> replay = runWithLog(scenario, log);
@@ -349,7 +349,7 @@ TEST(Simulation, AdvanceNeverAllocates) {
     EXPECT_EQ(allocations, 0) << label(scenario) << " over 500 steps";
 
     // Applying queued commands inside a step does not allocate either.
-    const ControllerGains gains = sim.gains();
+    const control::ControllerGains gains = sim.gains();
     const Disturbance disturbance = changedDisturbance();
     bool applied = false;
     {
@@ -370,7 +370,7 @@ TEST(Simulation, AdvanceNeverAllocates) {
 
 TEST(Simulation, ThePrintedGainsDivergeEarlyWithAClearMessage) {
   Scenario scenario;  // the paper scenario, dt = 1e-4, RK4
-  AnftsmcGains printed;
+  control::AnftsmcGains printed;
   printed.a = Vec8::Constant(15.0);
   printed.b = Vec8::Constant(5.0);
   scenario.controller.gains = printed;
@@ -390,7 +390,7 @@ TEST(Simulation, ThePrintedGainsDivergeEarlyWithAClearMessage) {
 
 TEST(Simulation, ADivergedSimulationStaysStopped) {
   Scenario scenario;
-  AnftsmcGains printed;
+  control::AnftsmcGains printed;
   printed.a = Vec8::Constant(15.0);
   printed.b = Vec8::Constant(5.0);
   scenario.controller.gains = printed;
@@ -411,8 +411,8 @@ TEST(Simulation, ANonFiniteInitialStateIsRejected) {
   try {
     Simulation sim(scenario);
     ADD_FAILURE() << "a NaN initial theta was accepted";
-  } catch (const ConfigError& e) {
-    EXPECT_EQ(e.field(), "initial.xi.theta");
+  } catch (const Error& e) {
+    EXPECT_EQ(e.path(), "initial.xi.theta");
     EXPECT_NE(std::string(e.what()).find("finite"), std::string::npos) << e.what();
   }
   scenario = Scenario{};
@@ -420,8 +420,8 @@ TEST(Simulation, ANonFiniteInitialStateIsRejected) {
   try {
     runScenario(scenario);
     ADD_FAILURE() << "an infinite initial q2 rate was accepted";
-  } catch (const ConfigError& e) {
-    EXPECT_EQ(e.field(), "initial.xi_dot.q2");
+  } catch (const Error& e) {
+    EXPECT_EQ(e.path(), "initial.xi_dot.q2");
   }
 }
 
@@ -429,7 +429,7 @@ TEST(Simulation, ANonFiniteInitialStateIsRejected) {
 
 TEST(Simulation, TheControlIsHeldBetweenControllerSamples) {
   // The paper's loop needs a control every 1e-4 s; integrate 5 times finer under it.
-  Scenario scenario = withController(ControllerType::kAnftsmc, IntegratorType::kRk4, 0.02);
+  Scenario scenario = withController(control::ControllerType::kAnftsmc, IntegratorType::kRk4, 0.02);
   scenario.dt = 2e-5;
   scenario.controller.sample_period = 5 * scenario.dt;
   ASSERT_EQ(scenario.stepsPerControl(), 5);
@@ -468,15 +468,15 @@ TEST(Simulation, ThePaperScenarioReproducesTheRanking) {
   ASSERT_EQ(paper.duration, 10.0);
   ASSERT_EQ(paper.dt, 1e-4);
   ASSERT_EQ(paper.integrator.type, IntegratorType::kRk4);
-  ASSERT_EQ(paper.controllerType(), ControllerType::kAnftsmc);
+  ASSERT_EQ(paper.controllerType(), control::ControllerType::kAnftsmc);
   ASSERT_TRUE(paper.controller.observer.enabled);
   ASSERT_EQ(paper.totalSteps(), 100000u);
 
   // The paper's baselines have no observer.
   Scenario nftsmc = paper, smc = paper;
-  nftsmc.controller.gains = NftsmcGains{};
+  nftsmc.controller.gains = control::NftsmcGains{};
   nftsmc.controller.observer.enabled = false;
-  smc.controller.gains = SmcGains{};
+  smc.controller.gains = control::SmcGains{};
   smc.controller.observer.enabled = false;
 
   const RunResult a = runScenario(paper), n = runScenario(nftsmc), s = runScenario(smc);

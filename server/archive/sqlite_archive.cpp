@@ -2,9 +2,8 @@
 
 #include "server/archive/sample_codec.hpp"
 #include "server/archive/schema.hpp"
-#include "server/engine/api_error.hpp"
-#include "server/engine/session.hpp"
-#include "server/engine/wall_clock.hpp"
+#include "server/io/json_text.hpp"
+#include "server/engine/run_record.hpp"
 #include "server/log/log.hpp"
 
 #include <SQLiteCpp/Database.h>
@@ -245,8 +244,15 @@ void SqliteArchive::commandChanged(const std::string& id, const json& command) {
   enqueue({Kind::kCommand, id, command, {}});
 }
 
-void SqliteArchive::stateChanged(const std::string& id, const json& transition) {
-  enqueue({Kind::kState, id, transition, {}});
+void SqliteArchive::stateChanged(const std::string& id, const engine::StateTransition& transition) {
+  // Stored as the JSON a transition list shows.
+  enqueue({Kind::kState, id,
+           {{"state", transition.state},
+            {"reason", transition.reason},
+            {"t", transition.t},
+            {"steps", transition.steps},
+            {"at", transition.at}},
+           {}});
 }
 
 bool SqliteArchive::appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) {
@@ -371,16 +377,16 @@ void SqliteArchive::apply(const Record& r) {
                    r.json.value("reason", ""),
                    r.json.value("t", 0.0),
                    r.json.value("steps", std::int64_t{0}),
-                   engine::toText(r.json),
+                   io::toText(r.json),
                    r.json.value("replay_of", ""),
-                   engine::toText(briefOf(r.json)));
+                   io::toText(briefOf(r.json)));
       q.exec();
       known_.insert(r.id);
       break;
     }
     case Kind::kCommand: {
       SQLite::Statement q(db, "INSERT OR REPLACE INTO commands (run_id, seq, command) VALUES (?, ?, ?)");
-      SQLite::bind(q, r.id, r.json.value("seq", std::int64_t{0}), engine::toText(r.json));
+      SQLite::bind(q, r.id, r.json.value("seq", std::int64_t{0}), io::toText(r.json));
       q.exec();
       break;
     }
@@ -426,13 +432,13 @@ void SqliteArchive::apply(const Record& r) {
       SQLite::Statement q(db,
                           "UPDATE runs SET describe = ?, state = ?, reason = ?, t = ?, steps = ?, ended_at = ?, brief = ? "
                           "WHERE id = ?");
-      SQLite::bind(q, engine::toText(r.json),
+      SQLite::bind(q, io::toText(r.json),
                    r.json.value("state", "finished"),
                    r.json.value("reason", ""),
                    r.json.value("t", 0.0),
                    r.json.value("steps", std::int64_t{0}),
                    unixNow(),
-                   engine::toText(briefOf(r.json)),
+                   io::toText(briefOf(r.json)),
                    r.id);
       q.exec();
       break;
@@ -648,7 +654,7 @@ std::optional<std::vector<sim::Sample>> SqliteArchive::loadSamples(const std::st
   return out;
 }
 
-std::optional<std::string> SqliteArchive::samples(const std::string& id, const engine::SampleQuery& query) const {
+std::optional<io::SampleSet> SqliteArchive::samples(const std::string& id, const engine::SampleQuery& query) const {
   auto run = runJson(id);
   if (!run) return std::nullopt;
   auto all = loadSamples(id, query.from, query.to);
@@ -663,15 +669,12 @@ std::optional<std::string> SqliteArchive::samples(const std::string& id, const e
   // memory; when that rate is not a multiple of the archive's, all that was archived.
   engine::SampleQuery effective = query;
   if (!query.full_archive && history_every % archive_every == 0) effective.step_multiple = history_every;
-  std::vector<sim::Sample> picked;
+  io::SampleSet set{"archive", archive.value("samples_stored", std::uint64_t{0}), std::nullopt,
+                    std::max(archive_every, effective.step_multiple), {}};
   engine::SamplePicker picker(effective);
   for (const auto& s : *all)
-    if (picker.wants(s)) picked.push_back(s);
-  return engine::renderSamples(id, picked, query,
-                               {{"source", "archive"},
-                                {"retained", archive.value("samples_stored", std::uint64_t{0})},
-                                {"capacity", nullptr},
-                                {"every_steps", std::max(archive_every, effective.step_multiple)}});
+    if (picker.wants(s)) set.samples.push_back(s);
+  return set;
 }
 
 bool SqliteArchive::remove(const std::string& id) {

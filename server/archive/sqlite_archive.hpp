@@ -1,4 +1,4 @@
-// The run archive on SQLite (issue 6): DIR/runs.db in WAL mode, written by one thread in
+// The run archive on SQLite: DIR/runs.db in WAL mode, written by one thread in
 // batched transactions from a bounded in-memory queue, read by the HTTP threads and by
 // `amsim runs` through their own connection. A server holds DIR/amsim.lock for as long as
 // it runs, so two servers never share a data dir and the CLI can tell whether a run in
@@ -70,7 +70,7 @@ class SqliteArchive final : public engine::RunArchive {
   // engine::RunArchive
   void runStarted(const std::string& id, const nlohmann::json& describe) override;
   void commandChanged(const std::string& id, const nlohmann::json& command) override;
-  void stateChanged(const std::string& id, const nlohmann::json& transition) override;
+  void stateChanged(const std::string& id, const engine::StateTransition& transition) override;
   bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) override;
   void runEnded(const std::string& id, const nlohmann::json& describe) override;
   nlohmann::json status(const std::string& id) const override;
@@ -78,7 +78,7 @@ class SqliteArchive final : public engine::RunArchive {
   std::optional<nlohmann::json> describe(const std::string& id) const override;
   bool contains(const std::string& id) const override;
   std::optional<nlohmann::json> commands(const std::string& id) const override;
-  std::optional<std::string> samples(const std::string& id, const engine::SampleQuery& query) const override;
+  std::optional<io::SampleSet> samples(const std::string& id, const engine::SampleQuery& query) const override;
   bool remove(const std::string& id) override;
   nlohmann::json stats() const override;
   engine::LatenessHistogram writeLatency() const override;

@@ -4,7 +4,6 @@
 #include "server/cli/progress.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
-#include "sim/config_error.hpp"
 #include "sim/model.hpp"
 #include "sim/runner.hpp"
 
@@ -75,7 +74,7 @@ Json scenarioDocument(const std::string& command, const ScenarioOptions& o) {
     }
     if (!o.controller.empty()) io::setPath(doc, "controller.type", "\"" + o.controller + "\"");
     if (o.dt > 0.0) doc["dt"] = o.dt;
-  } catch (const io::FieldError& e) {
+  } catch (const Error& e) {
     failInput(command, e.what());
   }
   return doc;
@@ -84,7 +83,7 @@ Json scenarioDocument(const std::string& command, const ScenarioOptions& o) {
 sim::Scenario parseScenario(const std::string& command, const Json& doc) {
   try {
     return io::scenarioFromJson(doc);
-  } catch (const io::FieldError& e) {
+  } catch (const Error& e) {
     failInput(command, std::string("invalid scenario: ") + e.what() +
                            (e.path().empty() ? "" : " [field " + e.path() + "]"));
   }
@@ -115,7 +114,7 @@ std::string fmt(double v) {
 std::string describe(const sim::Scenario& s) {
   std::ostringstream out;
   const bool observer = s.controller.observer.enabled;
-  out << "scenario " << s.name << ": " << controllerName(s.controllerType())
+  out << "scenario " << s.name << ": " << control::controllerName(s.controllerType())
       << (observer ? " with observer" : "") << ", "
       << (s.integrator.type == sim::IntegratorType::kRk4 ? "RK4" : "Dormand-Prince") << " dt = " << s.dt
       << " s, duration " << s.duration << " s";
@@ -195,7 +194,7 @@ void runCommand(const RunOptions& o) {
   if (o.json) {
     Json out = io::runResultToJson(r.result);
     out["scenario"] = scenario.name;
-    out["controller"] = controllerName(scenario.controllerType());
+    out["controller"] = control::controllerName(scenario.controllerType());
     std::cout << out.dump() << "\n";
   } else {
     printRunSummary(scenario, r.result, r.wall_s);
@@ -301,19 +300,19 @@ void modelCommand(const ScenarioOptions& o) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     try {
       const Json in = Json::parse(line, nullptr, false);
-      if (in.is_discarded()) throw io::FieldError("", "line is not valid JSON", "invalid_json");
-      if (!in.is_object()) throw io::FieldError("", "expected an object {\"xi\": [8], \"xi_dot\": [8]}", "invalid_type");
+      if (in.is_discarded()) throw fieldError("", "line is not valid JSON", "invalid_json");
+      if (!in.is_object()) throw fieldError("", "expected an object {\"xi\": [8], \"xi_dot\": [8]}", "invalid_type");
       for (const char* key : {"xi", "xi_dot"}) {
-        if (!in.contains(key)) throw io::FieldError(key, std::string(key) + ": missing (8 numbers)", "missing_field");
+        if (!in.contains(key)) throw fieldError(key, std::string(key) + ": missing (8 numbers)", "missing_field");
         if (!in[key].is_array() || in[key].size() != kDof)
-          throw io::FieldError(key, std::string(key) + ": expected an array of 8 numbers", "invalid_type");
+          throw fieldError(key, std::string(key) + ": expected an array of 8 numbers", "invalid_type");
       }
       Vec8 xi, xi_dot;
       for (int i = 0; i < kDof; ++i) {
         for (auto [key, v] : {std::pair{"xi", &xi}, std::pair{"xi_dot", &xi_dot}}) {
           const Json& e = in[key][i];
           if (!e.is_number() || !std::isfinite(e.get<double>()))
-            throw io::FieldError(std::string(key) + "." + std::to_string(i),
+            throw fieldError(std::string(key) + "." + std::to_string(i),
                                  std::string(key) + "." + std::to_string(i) + ": expected a finite number", "invalid_type");
           (*v)[i] = e.get<double>();
         }
@@ -329,7 +328,7 @@ void modelCommand(const ScenarioOptions& o) {
       Json C = Json::array(), G = Json::array();
       for (int i = 0; i < kDof; ++i) C.push_back(d.C_xidot[i]), G.push_back(d.G[i]);
       std::cout << Json{{"M", M}, {"C_xidot", C}, {"G", G}}.dump() << "\n";
-    } catch (const io::FieldError& e) {
+    } catch (const Error& e) {
       any_error = true;
       std::cerr << "amsim model: line " << line_number << ": " << e.what() << "\n";
       std::cout << Json{{"error", {{"code", e.code()}, {"message", e.what()}, {"path", e.path()}, {"line", line_number}}}}.dump()

@@ -1,7 +1,7 @@
 #include "server/cli/runs_command.hpp"
 
 #include "server/archive/sqlite_archive.hpp"
-#include "server/engine/api_error.hpp"
+#include "server/io/json_text.hpp"
 #include "server/engine/sample_query.hpp"
 
 #include <cmath>
@@ -60,14 +60,14 @@ std::string timeText(double unix_seconds) {
 std::string cell(const json& j, const char* key) {
   if (!j.contains(key) || j[key].is_null()) return "-";
   if (j[key].is_string()) return j[key].get<std::string>();
-  return engine::toText(j[key]);
+  return io::toText(j[key]);
 }
 
 void list(const RunsOptions& o) {
   auto store = openArchive(o, archive::OpenMode::kReadOnly);
   const auto runs = store->briefs();
   if (o.json_output) {
-    std::cout << engine::toText(json{{"runs", runs}, {"server_running", store->serverRunning()}}) << "\n";
+    std::cout << io::toText(json{{"runs", runs}, {"server_running", store->serverRunning()}}) << "\n";
     return;
   }
   std::printf("%-16s %-12s %-8s %-16s %10s %10s  %s\n", "ID", "STATE", "CTRL", "SCENARIO", "T [s]", "STEPS", "CREATED (UTC)");
@@ -99,13 +99,16 @@ void exportRun(const RunsOptions& o) {
   q.from = o.from;
   q.to = o.to;
   q.every = o.every;
-  q.csv = o.format == "csv";
   q.full_archive = true;  // an export is everything archived, at archive_hz
-  std::string body = *store->samples(id, q);
-  if (!q.csv) {
+  const io::SampleSet set = *store->samples(id, q);
+  std::string body;
+  if (o.format == "csv") {
+    body = io::sampleSetToCsv(set);
+  } else {
     // The JSON export is the whole record: description, command log and samples.
-    const json whole = engine::runExportDocument(*run, store->commands(id).value_or(json::array()), json::parse(body));
-    body = engine::toText(whole) + "\n";
+    const json whole =
+        io::runExportDocument(*run, store->commands(id).value_or(json::array()), io::sampleSetToJson(id, set));
+    body = io::toText(whole) + "\n";
   }
   if (o.output.empty() || o.output == "-") {
     std::cout << body;

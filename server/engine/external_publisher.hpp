@@ -1,4 +1,4 @@
-// Where sessions hand samples and lifecycle events to an external bus (DDS, issue 4),
+// Where sessions hand samples and lifecycle events to an external bus (DDS),
 // without the engine depending on it. serve_command adapts dds::DdsBridge to this; with
 // --no-dds there is none. Implementations must be thread-safe and never block.
 #pragma once

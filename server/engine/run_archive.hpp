@@ -1,4 +1,4 @@
-// Where sessions record themselves so that runs outlive the process (issue 6), and where
+// Where sessions record themselves so that runs outlive the process, and where
 // the engine finds runs of earlier server processes. The engine knows only this interface;
 // server/archive/ implements it on SQLite. Recording calls never block on the disk: they
 // queue and return (a full queue drops that chunk of samples and says so in the run's
@@ -6,7 +6,9 @@
 #pragma once
 
 #include "server/engine/lateness_histogram.hpp"
+#include "server/engine/run_record.hpp"
 #include "server/engine/sample_query.hpp"
+#include "server/io/sample_set.hpp"
 #include "sim/sample.hpp"
 
 #include <nlohmann/json.hpp>
@@ -27,8 +29,7 @@ class RunArchive {
   virtual void runStarted(const std::string& id, const nlohmann::json& describe) = 0;
   // A command log entry, when logged and again when its status changes (same seq).
   virtual void commandChanged(const std::string& id, const nlohmann::json& command) = 0;
-  // {"state", "reason", "t", "steps", "at" (unix s)}.
-  virtual void stateChanged(const std::string& id, const nlohmann::json& transition) = 0;
+  virtual void stateChanged(const std::string& id, const StateTransition& transition) = 0;
   // Consecutive recorded samples, in step order. Returns false when the archive dropped
   // them (queue full or archive failed).
   virtual bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) = 0;
@@ -47,8 +48,8 @@ class RunArchive {
   // Whether the archive has (or is about to write) a run with this id; cheaper than describe.
   virtual bool contains(const std::string& id) const = 0;
   virtual std::optional<nlohmann::json> commands(const std::string& id) const = 0;
-  // The samples endpoint's body (JSON or CSV) for an archived run; nullopt if unknown.
-  virtual std::optional<std::string> samples(const std::string& id, const SampleQuery& query) const = 0;
+  // The samples of an archived run that the query picks; nullopt if the run is unknown.
+  virtual std::optional<io::SampleSet> samples(const std::string& id, const SampleQuery& query) const = 0;
   // Deletes a run and its samples; false if the archive has no such run.
   virtual bool remove(const std::string& id) = 0;
 

@@ -1,12 +1,14 @@
 #include "server/engine/run_options.hpp"
 
-#include "server/engine/api_error.hpp"
-#include "server/io/field_error.hpp"
+#include "server/io/json_text.hpp"
+#include "sim/core/error.hpp"
+#include "server/engine/command_log.hpp"
+#include "server/engine/stream_rate.hpp"
 #include "server/io/scenario_json.hpp"
-#include "sim/config_error.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <string>
 
@@ -16,21 +18,23 @@ using nlohmann::json;
 
 namespace {
 
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
 double readNumber(const json& body, const char* key, double fallback, double min_exclusive,
                   double max_inclusive, bool allow_zero = false) {
   if (!body.contains(key)) return fallback;
   const json& v = body.at(key);
   if (!v.is_number())
-    throw ApiError(400, "invalid_type", std::string(key) + " must be a number, got " + toText(v), key);
+    throw Error(ErrorKind::kInvalidInput, "invalid_type", std::string(key) + " must be a number, got " + io::toText(v), key);
   const double x = v.get<double>();
   if (!std::isfinite(x))
-    throw ApiError(400, "out_of_range", std::string(key) + " must be finite", key);
+    throw Error(ErrorKind::kInvalidInput, "out_of_range", std::string(key) + " must be finite", key);
   const bool ok = (allow_zero && x == 0.0) || (x > min_exclusive && x <= max_inclusive);
   if (!ok)
-    throw ApiError(400, "out_of_range",
+    throw Error(ErrorKind::kInvalidInput, "out_of_range",
                    std::string(key) + " must be " + (allow_zero ? "0 or " : "") + "in (" +
                        std::to_string(min_exclusive) + ", " + std::to_string(max_inclusive) +
-                       "], got " + toText(v),
+                       "], got " + io::toText(v),
                    key);
   return x;
 }
@@ -38,24 +42,25 @@ double readNumber(const json& body, const char* key, double fallback, double min
 // Fills o.replay (and o.stop_step for a logged stop) from command log entries.
 void parseReplay(const json& entries, const sim::Scenario& scenario, RunOptions& o) {
   if (!entries.is_array())
-    throw ApiError(400, "invalid_type", "replay must be an array of command log entries", "replay");
+    throw Error(ErrorKind::kInvalidInput, "invalid_type", "replay must be an array of command log entries", "replay");
   std::vector<ScheduledChange> out;
-  ControllerGains gains = scenario.controller.gains;
+  control::ControllerGains gains = scenario.controller.gains;
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const std::string path = "replay." + std::to_string(i);
     const json& e = entries[i];
-    if (!e.is_object()) throw ApiError(400, "invalid_type", path + " must be an object", path);
+    if (!e.is_object()) throw Error(ErrorKind::kInvalidInput, "invalid_type", path + " must be an object", path);
     if (!e.contains("kind") || !e["kind"].is_string())
-      throw ApiError(400, "invalid_type", path + ".kind must be a string (gains, disturbance, pause, resume, stop)", path + ".kind");
-    const std::string kind = e["kind"].get<std::string>();
-    if (kind == "pause" || kind == "resume") continue;  // they do not change samples
-    if (kind != "gains" && kind != "disturbance" && kind != "stop")
-      throw ApiError(400, "invalid_value", path + ".kind must be gains, disturbance, pause, resume or stop, got \"" + kind + "\"", path + ".kind");
+      throw Error(ErrorKind::kInvalidInput, "invalid_type", path + ".kind must be a string (gains, disturbance, pause, resume, stop)", path + ".kind");
+    const std::string name = e["kind"].get<std::string>();
+    const std::optional<CommandKind> kind = commandKindFromName(name);
+    if (!kind)
+      throw Error(ErrorKind::kInvalidInput, "invalid_value", path + ".kind must be gains, disturbance, pause, resume or stop, got \"" + name + "\"", path + ".kind");
+    if (*kind == CommandKind::kPause || *kind == CommandKind::kResume) continue;  // they do not change samples
     // Changes discarded when the run ended never took effect.
-    if (e.contains("status") && e["status"] == "discarded") continue;
+    if (e.contains("status") && e["status"] == commandStatusName(CommandStatus::kDiscarded)) continue;
     if (!e.contains("step") || !e["step"].is_number_unsigned())
-      throw ApiError(400, "invalid_type", path + ".step must be a non-negative integer", path + ".step");
-    if (kind == "stop") {
+      throw Error(ErrorKind::kInvalidInput, "invalid_type", path + ".step must be a non-negative integer", path + ".step");
+    if (*kind == CommandKind::kStop) {
       // A stop takes effect at once, after the step it was logged at.
       const auto step = e["step"].get<std::uint64_t>();
       if (o.stop_step == 0 || step < o.stop_step) o.stop_step = step;
@@ -64,21 +69,15 @@ void parseReplay(const json& entries, const sim::Scenario& scenario, RunOptions&
     ScheduledChange change;
     change.step = e["step"].get<std::uint64_t>();
     if (change.step == 0)
-      throw ApiError(400, "out_of_range", path + ".step must be at least 1", path + ".step");
-    try {
-      if (kind == "gains") {
-        if (!e.contains("gains")) throw ApiError(400, "missing_field", path + ".gains is required", path + ".gains");
-        gains = io::gainsFromJson(gains, e["gains"], path + ".gains");
-        change.gains = gains;
-      } else {
-        if (!e.contains("disturbance"))
-          throw ApiError(400, "missing_field", path + ".disturbance is required", path + ".disturbance");
-        change.disturbance = io::disturbanceFromJson(e["disturbance"], path + ".disturbance");
-      }
-    } catch (const io::FieldError& err) {
-      throw ApiError(400, err.code(), err.what(), err.path());
-    } catch (const GainError& err) {
-      throw ApiError(400, "invalid_field", err.what(), path + ".gains." + err.gain());
+      throw Error(ErrorKind::kInvalidInput, "out_of_range", path + ".step must be at least 1", path + ".step");
+    if (*kind == CommandKind::kGains) {
+      if (!e.contains("gains")) throw Error(ErrorKind::kInvalidInput, "missing_field", path + ".gains is required", path + ".gains");
+      gains = io::gainsFromJson(gains, e["gains"], path + ".gains");
+      change.gains = gains;
+    } else {
+      if (!e.contains("disturbance"))
+        throw Error(ErrorKind::kInvalidInput, "missing_field", path + ".disturbance is required", path + ".disturbance");
+      change.disturbance = io::disturbanceFromJson(e["disturbance"], path + ".disturbance");
     }
     out.push_back(std::move(change));
   }
@@ -99,56 +98,54 @@ std::uint64_t decimationSteps(double hz, double dt) {
 
 SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
   if (!body.is_object())
-    throw ApiError(400, "invalid_type", "the request body must be a JSON object", "");
+    throw Error(ErrorKind::kInvalidInput, "invalid_type", "the request body must be a JSON object", "");
   static const std::set<std::string> known = {"scenario", "mode", "rate", "stream_hz",
                                               "dds_hz", "history_hz", "archive_hz", "replay",
                                               "replay_of"};
   for (const auto& [key, value] : body.items()) {
     if (!known.count(key))
-      throw ApiError(400, "unknown_field",
+      throw Error(ErrorKind::kInvalidInput, "unknown_field",
                      "unknown field '" + key +
                          "' (expected scenario, mode, rate, stream_hz, dds_hz, history_hz, archive_hz, replay, replay_of)",
                      key);
   }
   if (!body.contains("scenario"))
-    throw ApiError(400, "missing_field", "scenario is required (e.g. {\"preset\": \"paper\"})", "scenario");
+    throw Error(ErrorKind::kInvalidInput, "missing_field", "scenario is required (e.g. {\"preset\": \"paper\"})", "scenario");
   if (!body["scenario"].is_object())
-    throw ApiError(400, "invalid_type", "scenario must be an object", "scenario");
+    throw Error(ErrorKind::kInvalidInput, "invalid_type", "scenario must be an object", "scenario");
 
   SessionSpec spec;
   try {
     spec.scenario = std::make_unique<sim::Scenario>(io::scenarioFromJson(body["scenario"]));
-  } catch (const io::FieldError& e) {
-    const std::string path = e.path().empty() ? "scenario" : "scenario." + e.path();
-    throw ApiError(400, e.code(), e.what(), path);
-  } catch (const sim::ConfigError& e) {
-    throw ApiError(400, "invalid_field", e.what(), "scenario." + e.field());
+  } catch (const Error& e) {
+    throw e.under("scenario");  // the scenario reader names paths from the scenario's root
   }
 
   RunOptions& o = spec.options;
   if (body.contains("mode")) {
     const json& m = body["mode"];
     if (!m.is_string())
-      throw ApiError(400, "invalid_type", "mode must be \"realtime\" or \"fast\"", "mode");
+      throw Error(ErrorKind::kInvalidInput, "invalid_type", "mode must be \"realtime\" or \"fast\"", "mode");
     const std::string mode = m.get<std::string>();
     if (mode == "realtime") o.mode = RunMode::kRealtime;
     else if (mode == "fast") o.mode = RunMode::kFast;
-    else throw ApiError(400, "invalid_value", "mode must be \"realtime\" or \"fast\", got \"" + mode + "\"", "mode");
+    else throw Error(ErrorKind::kInvalidInput, "invalid_value", "mode must be \"realtime\" or \"fast\", got \"" + mode + "\"", "mode");
   }
   o.rate = readNumber(body, "rate", 1.0, 0.0, 1000.0);
-  o.stream_hz = readNumber(body, "stream_hz", defaults.stream_hz, 0.0, 100000.0);
+  o.stream_hz = defaults.stream_hz;
+  if (body.contains("stream_hz")) o.stream_hz = requireStreamHz(readNumber(body, "stream_hz", 0.0, -kInf, kInf), "stream_hz");
   o.dds_hz = readNumber(body, "dds_hz", defaults.dds_hz, 0.0, 1e6, true);
   o.history_hz = readNumber(body, "history_hz", defaults.history_hz, 0.0, 1e6);
   o.archive_hz = readNumber(body, "archive_hz", defaults.archive_hz, 0.0, 1e6, true);
   if (body.contains("replay_of")) {
     if (!body["replay_of"].is_string())
-      throw ApiError(400, "invalid_type", "replay_of must be the id of a run (string)", "replay_of");
+      throw Error(ErrorKind::kInvalidInput, "invalid_type", "replay_of must be the id of a run (string)", "replay_of");
     o.replay_of = body["replay_of"].get<std::string>();
   }
 
   const double duration = spec.scenario->duration;
   if (defaults.max_duration > 0.0 && !(duration <= defaults.max_duration))
-    throw ApiError(400, "out_of_range",
+    throw Error(ErrorKind::kInvalidInput, "out_of_range",
                    "scenario.duration must be at most " + std::to_string(defaults.max_duration) +
                        " s on this server" + (std::isfinite(duration) ? "" : " (open-ended runs are disabled)"),
                    "scenario.duration");

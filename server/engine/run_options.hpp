@@ -24,7 +24,7 @@ enum class RunMode { kRealtime, kFast };
 // command log replays.
 struct ScheduledChange {
   std::uint64_t step = 0;
-  std::optional<ControllerGains> gains;
+  std::optional<control::ControllerGains> gains;
   std::optional<sim::Disturbance> disturbance;
 };
 
@@ -54,7 +54,7 @@ struct SessionSpec {
   RunOptions options;
 };
 
-// Validates the whole body; throws ApiError (400) naming the field.
+// Validates the whole document; throws amsim::Error (kInvalidInput) naming the field.
 SessionSpec parseSessionSpec(const nlohmann::json& body, const ServerDefaults& defaults);
 
 const char* modeName(RunMode mode);

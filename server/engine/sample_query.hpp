@@ -1,15 +1,12 @@
-// A request for recorded samples (GET /api/sessions/{id}/samples, `amsim runs export`) and
-// the one renderer of its answer, so that live sessions and archived runs reply alike.
+// A request for recorded samples (GET /api/sessions/{id}/samples, `amsim runs export`):
+// a time window, a thinning and which store to read. Live sessions and archived runs pick
+// samples with the same SamplePicker and answer with an io::SampleSet.
 #pragma once
 
 #include "sim/sample.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <cstdint>
 #include <limits>
-#include <string>
-#include <vector>
 
 namespace amsim::engine {
 
@@ -17,7 +14,6 @@ struct SampleQuery {
   double from = -std::numeric_limits<double>::infinity();
   double to = std::numeric_limits<double>::infinity();
   std::uint64_t every = 1;  // every Nth retained sample
-  bool csv = false;
   // false: the samples at the run's history rate (history_hz), as a live session keeps
   // them; true: every sample the archive holds (archive_hz).
   bool full_archive = false;
@@ -37,13 +33,5 @@ class SamplePicker {
   const SampleQuery& query_;
   std::uint64_t index_ = 0;
 };
-
-// The whole record of a run (GET /api/sessions/{id}/export, `amsim runs export --format
-// json`): {"format": "amsim-run-export", "version": 1, "run", "commands", "samples"}.
-nlohmann::json runExportDocument(nlohmann::json run, nlohmann::json commands, nlohmann::json samples);
-
-// CSV (header row with units) or {"session", <header fields>, "count", "samples": [...]}.
-std::string renderSamples(const std::string& session_id, const std::vector<sim::Sample>& picked,
-                          const SampleQuery& query, const nlohmann::json& header_fields);
 
 }  // namespace amsim::engine

@@ -4,11 +4,14 @@
 // thread and takes the session's lock for a short, bounded time (never across I/O).
 #pragma once
 
+#include "server/engine/archive_feed.hpp"
 #include "server/engine/client_channel.hpp"
+#include "server/engine/command_log.hpp"
 #include "server/engine/external_publisher.hpp"
 #include "server/engine/lateness_histogram.hpp"
 #include "server/engine/run_archive.hpp"
 #include "server/engine/run_options.hpp"
+#include "server/engine/sample_history.hpp"
 #include "server/engine/sample_query.hpp"
 #include "sim/metrics.hpp"
 #include "sim/simulation.hpp"
@@ -38,20 +41,25 @@ struct SessionLimits {
   double tick = 1e-3;                    // s of wall time between real-time batches (at least)
 };
 
-// The fields of a description that GET /api/sessions lists (brief); archived runs are
-// listed with the same fields taken from their stored description.
-inline constexpr const char* kBriefFields[] = {"id",    "state",    "controller", "scenario_name",
-                                               "mode",  "rate",     "t",          "steps",
-                                               "duration", "lateness", "created_at", "reason",
-                                               "replay_of"};
+class Session;
 
-class Session {
+// Whatever advances sessions (the SimulationPool): a session that becomes runnable again
+// (resume) hands itself back, so no front end has to remember to.
+class SessionScheduler {
+ public:
+  virtual ~SessionScheduler() = default;
+  virtual void schedule(const std::shared_ptr<Session>& session) = 0;
+};
+
+class Session : public std::enable_shared_from_this<Session> {
  public:
   using Clock = std::chrono::steady_clock;
 
-  // Throws ApiError (400) when the scenario cannot be simulated.
+  // Throws amsim::Error (kInvalidInput, path under "scenario") when the scenario cannot be
+  // simulated.
   Session(std::string id, SessionSpec spec, const SessionLimits& limits,
-          ExternalPublisher* publisher, RunArchive* archive = nullptr);
+          ExternalPublisher* publisher, RunArchive* archive = nullptr,
+          SessionScheduler* scheduler = nullptr);
   ~Session();
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
@@ -67,7 +75,8 @@ class Session {
   // nullopt when it is not runnable. `steps_done` receives the steps advanced.
   std::optional<Clock::time_point> runBatch(Clock::duration budget, std::uint64_t& steps_done);
 
-  // Control side. Each throws ApiError (409 when the session has ended, 400 on bad input).
+  // Control side. Each throws amsim::Error (kConflict when the session has ended,
+  // kInvalidInput on bad input).
   nlohmann::json describe() const;
   nlohmann::json brief() const;
   nlohmann::json patchGains(const nlohmann::json& patch);
@@ -79,7 +88,7 @@ class Session {
   // What POST /api/sessions needs to run this session again from its command log:
   // {"scenario", "mode", "rate", "stream_hz", "dds_hz", "history_hz", "archive_hz", "replay"}.
   nlohmann::json replayBody() const;
-  std::string samples(const SampleQuery& query) const;
+  io::SampleSet samples(const SampleQuery& query) const;
 
   // Telemetry: every `hz` (0 = the session's stream_hz) a sample frame; events always.
   // The subscriber first receives a "state" event with the current state.
@@ -95,30 +104,21 @@ class Session {
     std::uint64_t every;      // steps between frames
     std::uint64_t next_step;  // next step to send
   };
-  struct Command {
-    std::uint64_t seq;
-    std::string kind;  // gains | disturbance | pause | resume | stop
-    double requested_t;
-    std::string status;  // queued | applied | discarded
-    double t;            // sim time it took effect at (or will, while queued)
-    std::uint64_t step;
-    nlohmann::json detail;  // patch + resulting gains, or the disturbance terms
-  };
 
   // All below run with mutex_ held.
   void stepOnce();
   void record(const sim::Sample& sample);
   void fanOut(const sim::Sample& sample);
-  void markApplied(const std::string& kind);
+  void markApplied(CommandKind kind);
   void enterState(SessionState state, const std::string& reason);
   void emitEvent(const nlohmann::json& event);
-  void flushArchiveChunk();
   nlohmann::json briefLocked() const;
   nlohmann::json describeLocked() const;
   nlohmann::json stateEvent() const;
-  nlohmann::json commandJson(const Command& c) const;
   nlohmann::json latenessJson() const;
-  Command& logCommand(const std::string& kind, nlohmann::json detail, bool immediate);
+  // Logs a command (and records it in the archive); returns its JSON form.
+  nlohmann::json logCommand(CommandKind kind, nlohmann::json detail, bool immediate);
+  void commandChanged(const Command& c);
   void requireLive(const char* what) const;
   Clock::time_point dueOf(std::uint64_t step) const;
 
@@ -128,11 +128,10 @@ class Session {
   const SessionLimits limits_;
   ExternalPublisher* const publisher_;
   RunArchive* const archive_;
+  SessionScheduler* const scheduler_;
   const double created_unix_;
   const std::uint64_t total_steps_;  // 0 = until stopped
-  const std::uint64_t history_every_;
   const std::uint64_t dds_every_;
-  const std::uint64_t archive_every_;
   const std::uint64_t steps_per_tick_;
 
   mutable std::mutex mutex_;
@@ -140,21 +139,15 @@ class Session {
   sim::MetricsAccumulator metrics_;
   std::atomic<SessionState> state_{SessionState::kRunning};
   std::string reason_;
-  std::vector<sim::Sample> history_;  // ring buffer, capacity limits_.history_capacity
-  std::size_t history_head_ = 0;      // index of the oldest sample once full
-  std::uint64_t history_recorded_ = 0;
+  SampleHistory history_;
   std::vector<Subscriber> subscribers_;
-  std::vector<Command> commands_;
+  CommandLog commands_;
   std::uint64_t event_seq_ = 0;
   std::size_t replay_next_ = 0;
   Clock::time_point anchor_wall_;
   std::uint64_t anchor_step_ = 0;
   LatenessHistogram lateness_;
-  // Samples waiting to go to the archive: handed over when full or every
-  // kArchiveFlushInterval of wall time, so a killed process loses at most about that much.
-  std::vector<sim::Sample> archive_chunk_;
-  Clock::time_point archive_flushed_at_;
-  std::uint64_t archive_samples_dropped_ = 0;
+  std::optional<ArchiveFeed> archive_feed_;  // when there is an archive
 };
 
 }  // namespace amsim::engine

@@ -1,7 +1,9 @@
 #include "server/engine/session_manager.hpp"
 
-#include "server/engine/api_error.hpp"
+#include "amsim/version.hpp"
+#include "server/io/json_text.hpp"
 #include "server/log/log.hpp"
+#include "sim/core/error.hpp"
 
 #include <algorithm>
 #include <random>
@@ -71,7 +73,7 @@ std::shared_ptr<Session> SessionManager::create(const json& body) {
         return isTerminal(sessions_.at(id)->state());
       });
       if (ended == order_.end())
-        throw ApiError(429, "too_many_sessions",
+        throw Error(ErrorKind::kLimitReached, "too_many_sessions",
                        "the server holds its maximum of " + std::to_string(config_.max_sessions) +
                            " sessions and none has ended; stop or delete one",
                        "");
@@ -82,7 +84,7 @@ std::shared_ptr<Session> SessionManager::create(const json& body) {
     std::string id = newId();
     // Ids carry a random per-process prefix; skip any an earlier process archived.
     while (archive_ && archive_->contains(id)) id = newId();
-    session = std::make_shared<Session>(id, std::move(spec), config_.limits, publisher_, archive_);
+    session = std::make_shared<Session>(id, std::move(spec), config_.limits, publisher_, archive_, &pool_);
     sessions_.emplace(id, session);
     order_.push_back(id);
   }
@@ -93,8 +95,8 @@ std::shared_ptr<Session> SessionManager::create(const json& body) {
 
 namespace {
 
-ApiError unknownSession(const std::string& id) {
-  return ApiError(404, "unknown_session", "no session with id '" + id + "'", "id");
+Error unknownSession(const std::string& id) {
+  return Error(ErrorKind::kNotFound, "unknown_session", "no session with id '" + id + "'", "id");
 }
 
 }  // namespace
@@ -103,7 +105,7 @@ std::shared_ptr<Session> SessionManager::get(const std::string& id) const {
   if (auto session = findLive(id)) return session;
   if (archive_) {
     if (auto run = archive_->describe(id))
-      throw ApiError(409, "session_archived",
+      throw Error(ErrorKind::kConflict, "session_archived",
                      "session " + id + " is archived (" + run->value("state", "ended") +
                          "); it can be read, exported, replayed or deleted, not controlled",
                      "id");
@@ -131,19 +133,19 @@ json SessionManager::commandLog(const std::string& id) const {
   throw unknownSession(id);
 }
 
-std::string SessionManager::samples(const std::string& id, const SampleQuery& query) const {
+io::SampleSet SessionManager::samples(const std::string& id, const SampleQuery& query) const {
   if (auto session = findLive(id)) {
     // An ended run that the archive holds whole ("complete": its last record is committed)
     // is answered from the archive, so its samples read the same before and after a
     // restart (and beyond the memory ring); source=archive reads what is written so far.
     const bool archived_whole = archive_ && archive_->status(id).value("state", "") == "complete";
     if (archive_ && (query.full_archive || (isTerminal(session->state()) && archived_whole))) {
-      if (auto body = archive_->samples(id, query)) return *body;
+      if (auto set = archive_->samples(id, query)) return *std::move(set);
     }
     return session->samples(query);
   }
   if (archive_)
-    if (auto body = archive_->samples(id, query)) return *body;
+    if (auto set = archive_->samples(id, query)) return *std::move(set);
   throw unknownSession(id);
 }
 
@@ -152,12 +154,12 @@ json SessionManager::exportRun(const std::string& id) const {
   json commands = commandLog(id)["commands"];
   SampleQuery all;
   all.full_archive = archive_ != nullptr;
-  return runExportDocument(std::move(run), std::move(commands), json::parse(this->samples(id, all)));
+  return io::runExportDocument(std::move(run), std::move(commands), io::sampleSetToJson(id, this->samples(id, all)));
 }
 
 std::shared_ptr<Session> SessionManager::replay(const std::string& id, const json& overrides) {
   if (!overrides.is_object())
-    throw ApiError(400, "invalid_type", "the request body must be a JSON object (or empty)", "");
+    throw Error(ErrorKind::kInvalidInput, "invalid_type", "the request body must be a JSON object (or empty)", "");
   json body;
   if (auto session = findLive(id)) body = session->replayBody();
   if (body.is_null()) {
@@ -171,7 +173,7 @@ std::shared_ptr<Session> SessionManager::replay(const std::string& id, const jso
   static const std::set<std::string> allowed = {"mode", "rate", "stream_hz", "dds_hz", "history_hz", "archive_hz"};
   for (const auto& [key, value] : overrides.items()) {
     if (!allowed.count(key))
-      throw ApiError(400, "unknown_field",
+      throw Error(ErrorKind::kInvalidInput, "unknown_field",
                      "unknown field '" + key + "' (a replay may set mode, rate, stream_hz, dds_hz, history_hz, archive_hz)", key);
     body[key] = value;
   }
@@ -194,7 +196,7 @@ void SessionManager::remove(const std::string& id) {
   if (session) {
     try {
       if (!isTerminal(session->state())) session->stop();
-    } catch (const ApiError&) {
+    } catch (const Error&) {
       // it ended on its own in the meantime
     }
     if (publisher_) publisher_->forgetSession(id);
@@ -236,7 +238,7 @@ json SessionManager::health() const {
     n = sessions_.size();
   }
   const double uptime = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-  return {{"status", "ok"}, {"version", "0.1.0"}, {"uptime", uptime}, {"sessions", n}};
+  return {{"status", "ok"}, {"version", std::string(kVersion)}, {"uptime", uptime}, {"sessions", n}};
 }
 
 json SessionManager::stats() const {
@@ -306,7 +308,7 @@ void SessionManager::shutdown() {
     if (!isTerminal(s->state())) {
       try {
         s->stop();
-      } catch (const ApiError&) {
+      } catch (const Error&) {
         // ended in the meantime
       }
     }

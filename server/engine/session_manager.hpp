@@ -1,5 +1,5 @@
 // All sessions of a server: creation under the session limit, lookup by id, deletion, and
-// server-wide statistics. Front ends (HTTP router, /api/ws protocol) call only this.
+// server-wide statistics. Front ends (the HTTP router, the /api/ws protocol) call only this.
 #pragma once
 
 #include "server/engine/client_channel.hpp"
@@ -32,27 +32,27 @@ class SessionManager {
   SessionManager(const EngineConfig& config, ExternalPublisher* publisher, RunArchive* archive = nullptr);
   ~SessionManager();
 
-  // Throws ApiError: 400 for a bad body, 429 when the session limit is reached.
+  // Throws amsim::Error: kInvalidInput for a bad body, kLimitReached when the session limit
+  // is reached.
   std::shared_ptr<Session> create(const nlohmann::json& body);
-  // A live session (one of this process). Throws ApiError 404 for an unknown id and 409
-  // for a run that exists only in the archive (it has ended; it cannot be controlled).
+  // A live session (one of this process). Throws amsim::Error kNotFound for an unknown id
+  // and kConflict for a run that exists only in the archive (it has ended; it cannot be
+  // controlled).
   std::shared_ptr<Session> get(const std::string& id) const;
-  // Deletes a session from memory and from the archive; 404 if neither has it.
+  // Deletes a session from memory and from the archive; 404 if neither has it (kNotFound).
   void remove(const std::string& id);
   // Sessions of this process and archived runs, oldest first; archived ones carry
   // "archived": true.
   nlohmann::json list() const;
-  // Reading a run, live or archived (404 if unknown).
+  // Reading a run, live or archived (kNotFound if unknown).
   nlohmann::json describe(const std::string& id) const;
   nlohmann::json commandLog(const std::string& id) const;
-  std::string samples(const std::string& id, const SampleQuery& query) const;
+  io::SampleSet samples(const std::string& id, const SampleQuery& query) const;
   // {"run": describe, "commands": [...], "samples": [...]}: everything stored of a run.
   nlohmann::json exportRun(const std::string& id) const;
   // Starts a new session from a run's scenario, run options and command log. `overrides`
-  // may set mode, rate, stream_hz, dds_hz, history_hz, archive_hz. 400/404 as create().
+  // may set mode, rate, stream_hz, dds_hz, history_hz, archive_hz. Errors as create() and get()..
   std::shared_ptr<Session> replay(const std::string& id, const nlohmann::json& overrides);
-  // Makes a resumed session run again.
-  void wake(const std::shared_ptr<Session>& session) { pool_.schedule(session); }
 
   nlohmann::json stats() const;
   // Real-time lateness of every real-time session in memory, merged.

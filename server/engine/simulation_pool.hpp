@@ -27,15 +27,15 @@ struct PoolSettings {
   std::chrono::microseconds realtime_budget{2000};       // cap per real-time batch
 };
 
-class SimulationPool {
+class SimulationPool final : public SessionScheduler {
  public:
   explicit SimulationPool(const PoolSettings& settings);
-  ~SimulationPool();  // stops and joins the workers
+  ~SimulationPool() override;  // stops and joins the workers
   SimulationPool(const SimulationPool&) = delete;
   SimulationPool& operator=(const SimulationPool&) = delete;
 
   // Makes a runnable session run (no-op when already scheduled or running).
-  void schedule(const std::shared_ptr<Session>& session);
+  void schedule(const std::shared_ptr<Session>& session) override;
   void stop();
 
   int workers() const { return static_cast<int>(threads_.size()); }

@@ -19,7 +19,7 @@ std::string showValue(const Json& value) {
 }
 
 void failField(const std::string& path, const std::string& message, const std::string& code) {
-  throw FieldError(path, path.empty() ? message : path + ": " + message, code);
+  throw fieldError(path, path.empty() ? message : path + ": " + message, code);
 }
 
 namespace {

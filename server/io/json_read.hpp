@@ -1,9 +1,9 @@
 // Strict readers for client JSON: each checks the type and range of one value and throws
-// FieldError with the value's dotted path, the value itself and what was expected.
+// amsim::Error (fieldError) with the value's dotted path, the value itself and what was expected.
 #pragma once
 
 #include "control/types.hpp"
-#include "server/io/field_error.hpp"
+#include "sim/core/error.hpp"
 
 #include <nlohmann/json.hpp>
 

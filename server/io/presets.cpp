@@ -28,7 +28,7 @@ sim::Scenario paperPrinted() {
   s.description =
       "the paper scenario with the gains exactly as printed (a = 15, b = 5, r = 3); diverges "
       "within milliseconds under the 20% model error (see docs/reproduction.md)";
-  auto& g = std::get<AnftsmcGains>(s.controller.gains);
+  auto& g = std::get<control::AnftsmcGains>(s.controller.gains);
   g.a = Vec8::Constant(15.0);
   g.b = Vec8::Constant(5.0);
   return s;
@@ -67,7 +67,7 @@ bool isPreset(const std::string& name) { return find(name) != nullptr; }
 
 sim::Scenario presetScenario(const std::string& name) {
   const Preset* p = find(name);
-  if (!p) throw FieldError("preset", "unknown preset '" + name + "'", "unknown_preset");
+  if (!p) throw fieldError("preset", "unknown preset '" + name + "'", "unknown_preset");
   return p->make();
 }
 

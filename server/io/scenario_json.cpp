@@ -1,7 +1,6 @@
 #include "server/io/scenario_json.hpp"
 
 #include "server/io/json_read.hpp"
-#include "sim/config_error.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -34,7 +33,7 @@ typename Law::Gains patchGains(typename Law::Gains gains, const Json& patch, con
   requireObject(patch, path);
   const auto& table = Law::gainTable();
   for (const auto& [key, value] : patch.items()) {
-    const auto* field = [&]() -> const GainField<typename Law::Gains>* {
+    const auto* field = [&]() -> const control::GainField<typename Law::Gains>* {
       for (const auto& f : table)
         if (f.name == key) return &f;
       return nullptr;
@@ -57,8 +56,8 @@ typename Law::Gains patchGains(typename Law::Gains gains, const Json& patch, con
   }
   try {
     Law law(gains);  // the law's own rules (positivity, 1 < p/q < 2, ...)
-  } catch (const GainError& e) {
-    failField(joinPath(path, e.gain()), e.what(), "out_of_range");
+  } catch (const Error& e) {
+    failField(joinPath(path, e.path()), e.what(), "out_of_range");
   }
   return gains;
 }
@@ -71,7 +70,7 @@ Json gainTableJson() {
     Json g = {{"name", f.name},
               {"symbol", f.symbol},
               {"description", f.description},
-              {"rule", f.rule == GainRule::kPositive ? "positive" : "non_negative"},
+              {"rule", f.rule == control::GainRule::kPositive ? "positive" : "non_negative"},
               {"per_coordinate", f.per_coordinate != nullptr}};
     g["default"] = f.per_coordinate ? compactVec8(defaults.*(f.per_coordinate)) : Json(defaults.*(f.scalar));
     gains.push_back(std::move(g));
@@ -313,15 +312,15 @@ Json modelToJson(const sim::ModelParams& m) {
 
 // ---------------------------------------------------------------- controller
 
-sim::ObserverSettings defaultObserver(ControllerType type) {
+sim::ObserverSettings defaultObserver(control::ControllerType type) {
   sim::ObserverSettings o;
-  o.enabled = type == ControllerType::kAnftsmc;  // the paper's baselines have no observer
+  o.enabled = type == control::ControllerType::kAnftsmc;  // the paper's baselines have no observer
   return o;
 }
 
-ControllerType controllerTypeFromJson(const Json& v, const std::string& path) {
+control::ControllerType controllerTypeFromJson(const Json& v, const std::string& path) {
   const std::string name = readString(v, path);
-  if (auto type = controllerFromName(name)) return *type;
+  if (auto type = control::controllerFromName(name)) return *type;
   failField(path, "unknown controller '" + name + "'; expected anftsmc, nftsmc or smc", "unknown_controller");
 }
 
@@ -329,10 +328,10 @@ void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::st
   requireObject(j, path);
   rejectUnknownKeys(j, path, {"type", "gains", "observer", "sample_period"});
   if (j.contains("type")) {
-    const ControllerType type = controllerTypeFromJson(j["type"], joinPath(path, "type"));
-    if (type != gainsType(c.gains)) {  // another law: start from its defaults
+    const control::ControllerType type = controllerTypeFromJson(j["type"], joinPath(path, "type"));
+    if (type != control::gainsType(c.gains)) {  // another law: start from its defaults
       c = sim::ControllerSettings{};
-      c.gains = defaultGains(type);
+      c.gains = control::defaultGains(type);
       c.observer = defaultObserver(type);
     }
   }
@@ -357,24 +356,24 @@ void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::st
 
 // ---------------------------------------------------------------- public
 
-Json gainsToJson(const ControllerGains& gains) {
+Json gainsToJson(const control::ControllerGains& gains) {
   return std::visit(
       [](const auto& g) -> Json {
         using G = std::decay_t<decltype(g)>;
-        if constexpr (std::is_same_v<G, AnftsmcGains>) return gainsOf<Anftsmc>(g);
-        else if constexpr (std::is_same_v<G, NftsmcGains>) return gainsOf<Nftsmc>(g);
-        else return gainsOf<Smc>(g);
+        if constexpr (std::is_same_v<G, control::AnftsmcGains>) return gainsOf<control::Anftsmc>(g);
+        else if constexpr (std::is_same_v<G, control::NftsmcGains>) return gainsOf<control::Nftsmc>(g);
+        else return gainsOf<control::Smc>(g);
       },
       gains);
 }
 
-ControllerGains gainsFromJson(const ControllerGains& base, const Json& patch, const std::string& path) {
+control::ControllerGains gainsFromJson(const control::ControllerGains& base, const Json& patch, const std::string& path) {
   return std::visit(
-      [&](const auto& g) -> ControllerGains {
+      [&](const auto& g) -> control::ControllerGains {
         using G = std::decay_t<decltype(g)>;
-        if constexpr (std::is_same_v<G, AnftsmcGains>) return patchGains<Anftsmc>(g, patch, path);
-        else if constexpr (std::is_same_v<G, NftsmcGains>) return patchGains<Nftsmc>(g, patch, path);
-        else return patchGains<Smc>(g, patch, path);
+        if constexpr (std::is_same_v<G, control::AnftsmcGains>) return patchGains<control::Anftsmc>(g, patch, path);
+        else if constexpr (std::is_same_v<G, control::NftsmcGains>) return patchGains<control::Nftsmc>(g, patch, path);
+        else return patchGains<control::Smc>(g, patch, path);
       },
       base);
 }
@@ -394,13 +393,13 @@ Json controllersJson() {
   return Json::array({
       {{"type", "anftsmc"}, {"label", "ANFTSMC+NDO"},
        {"description", "adaptive nonsingular fast terminal sliding mode control (Xu et al. 2023)"},
-       {"observer_default", true}, {"gains", gainTableJson<Anftsmc>()}},
+       {"observer_default", true}, {"gains", gainTableJson<control::Anftsmc>()}},
       {{"type", "nftsmc"}, {"label", "NFTSMC"},
        {"description", "nonsingular fast terminal sliding mode control (the paper's baseline [20])"},
-       {"observer_default", false}, {"gains", gainTableJson<Nftsmc>()}},
+       {"observer_default", false}, {"gains", gainTableJson<control::Nftsmc>()}},
       {{"type", "smc"}, {"label", "SMC"},
        {"description", "conventional sliding mode control (the paper's baseline [21])"},
-       {"observer_default", false}, {"gains", gainTableJson<Smc>()}},
+       {"observer_default", false}, {"gains", gainTableJson<control::Smc>()}},
   });
 }
 
@@ -486,11 +485,7 @@ sim::Scenario scenarioFromJson(const Json& doc) {
     if (j.contains("max_abs_state")) s.divergence.max_abs_state = readNumber(j["max_abs_state"], "divergence.max_abs_state");
   }
 
-  try {
-    sim::validateScenario(s);
-  } catch (const sim::ConfigError& e) {
-    throw FieldError(e.field(), e.what(), "out_of_range");
-  }
+  sim::validateScenario(s);  // throws rangeError (code "out_of_range") naming the field
   return s;
 }
 
@@ -515,7 +510,7 @@ Json scenarioToJson(const sim::Scenario& s) {
       {"reference", reference},
       {"initial", {{"xi", vec8Array(s.xi0)}, {"xi_dot", vec8Array(s.xi_dot0)}}},
       {"controller",
-       {{"type", controllerName(s.controllerType())},
+       {{"type", control::controllerName(s.controllerType())},
         {"gains", gainsToJson(s.controller.gains)},
         {"observer", observer},
         {"sample_period", s.controller.sample_period}}},

@@ -6,7 +6,7 @@
 // coordinates, coordinate names ("q2") patches single elements.
 #pragma once
 
-#include "server/io/field_error.hpp"
+#include "sim/core/error.hpp"
 #include "sim/scenario.hpp"
 
 #include <nlohmann/json.hpp>
@@ -18,7 +18,7 @@ namespace amsim::io {
 
 using Json = nlohmann::json;
 
-// Parses and fully validates a scenario document. Throws FieldError naming the path, the
+// Parses and fully validates a scenario document. Throws an amsim::Error naming the path, the
 // offending value and what was expected.
 sim::Scenario scenarioFromJson(const Json& document);
 
@@ -29,15 +29,15 @@ Json scenarioToJson(const sim::Scenario& scenario);
 // Built-in presets: "paper", "paper-printed", "paper-l015".
 std::vector<std::string> presetNames();
 bool isPreset(const std::string& name);
-sim::Scenario presetScenario(const std::string& name);  // throws FieldError for an unknown name
+sim::Scenario presetScenario(const std::string& name);  // throws an Error for an unknown name
 std::string presetDescription(const std::string& name);
 
 // Controller gains as JSON: every gain; a per-coordinate gain is a number when all eight
 // are equal and an array of 8 otherwise.
-Json gainsToJson(const ControllerGains& gains);
+Json gainsToJson(const control::ControllerGains& gains);
 // Applies a partial gains object to `base` (same law) and validates the result with the
 // law's own rules. `path` prefixes error paths (e.g. "controller.gains" or "gains").
-ControllerGains gainsFromJson(const ControllerGains& base, const Json& patch, const std::string& path);
+control::ControllerGains gainsFromJson(const control::ControllerGains& base, const Json& patch, const std::string& path);
 
 // The disturbance as a JSON array of terms, and back (a whole replacement).
 Json disturbanceToJson(const sim::Disturbance& disturbance);

@@ -1,14 +1,14 @@
 #include "server/net/control_protocol.hpp"
 
-#include "server/engine/api_error.hpp"
-#include "server/io/field_error.hpp"
+#include "server/engine/stream_rate.hpp"
+#include "server/io/json_text.hpp"
+#include "server/net/api_error.hpp"
 #include "server/net/json_body.hpp"
 
 #include <cmath>
 
 namespace amsim::net {
 
-using engine::ApiError;
 using nlohmann::json;
 
 namespace {
@@ -16,12 +16,20 @@ const char* kOps =
     "start, get, list, stats, set_gains, set_disturbance, pause, resume, stop, delete, "
     "commands, subscribe, unsubscribe";
 
+// A subscription's rate: 0 (the session's stream_hz) unless "hz" is given.
 double hzOf(const json& request) {
   if (!request.contains("hz")) return 0.0;
   const json& v = request["hz"];
-  if (!v.is_number() || !std::isfinite(v.get<double>()) || !(v.get<double>() > 0.0) || v.get<double>() > 100000.0)
-    throw ApiError(400, "out_of_range", "hz must be a number in (0, 100000]", "hz");
-  return v.get<double>();
+  if (!v.is_number()) throw fieldError("hz", "hz must be a number in (0, 100000]", "invalid_type");
+  return engine::requireStreamHz(v.get<double>(), "hz");
+}
+
+// {"type": "error", "id", "status", "error": {...}}: the reply to a request that failed.
+std::string errorReply(const json& id, int status, json error) {
+  error["type"] = "error";
+  error["id"] = id;
+  error["status"] = status;
+  return io::toText(error);
 }
 }  // namespace
 
@@ -33,7 +41,7 @@ ControlProtocol::~ControlProtocol() {
   for (const auto& id : subscribed_) {
     try {
       sessions_.get(id)->unsubscribe(channel_->id());
-    } catch (const ApiError&) {
+    } catch (const Error&) {
       // deleted meanwhile
     }
   }
@@ -41,9 +49,9 @@ ControlProtocol::~ControlProtocol() {
 
 std::string ControlProtocol::sessionIdOf(const json& request) {
   if (!request.contains("session"))
-    throw ApiError(400, "missing_field", "this op needs \"session\": the session id", "session");
+    throw Error(ErrorKind::kInvalidInput, "missing_field", "this op needs \"session\": the session id", "session");
   if (!request["session"].is_string())
-    throw ApiError(400, "invalid_type", "session must be a string id", "session");
+    throw Error(ErrorKind::kInvalidInput, "invalid_type", "session must be a string id", "session");
   return request["session"].get<std::string>();
 }
 
@@ -55,35 +63,21 @@ std::string ControlProtocol::handle(std::string_view text) {
   json id = nullptr;
   try {
     const json request = parseJsonBody(text);
-    if (!request.is_object()) throw ApiError(400, "invalid_type", "a request must be a JSON object", "");
+    if (!request.is_object()) throw Error(ErrorKind::kInvalidInput, "invalid_type", "a request must be a JSON object", "");
     if (!request.contains("id"))
-      throw ApiError(400, "missing_field", "every request needs an \"id\" (echoed in the reply)", "id");
+      throw Error(ErrorKind::kInvalidInput, "missing_field", "every request needs an \"id\" (echoed in the reply)", "id");
     id = request["id"];
     if (!id.is_number() && !id.is_string())
-      throw ApiError(400, "invalid_type", "id must be a number or a string", "id");
+      throw Error(ErrorKind::kInvalidInput, "invalid_type", "id must be a number or a string", "id");
     if (!request.contains("op") || !request["op"].is_string())
-      throw ApiError(400, "missing_field", std::string("every request needs an \"op\": one of ") + kOps, "op");
+      throw Error(ErrorKind::kInvalidInput, "missing_field", std::string("every request needs an \"op\": one of ") + kOps, "op");
     const std::string op = request["op"].get<std::string>();
     json result = dispatch(op, request);
-    return engine::toText(json{{"type", "reply"}, {"id", id}, {"op", op}, {"result", std::move(result)}});
-  } catch (const ApiError& e) {
-    json err = engine::errorJson(e.code(), e.what(), e.path());
-    err["type"] = "error";
-    err["id"] = id;
-    err["status"] = e.status();
-    return engine::toText(err);
-  } catch (const io::FieldError& e) {
-    json err = engine::errorJson(e.code(), e.what(), e.path());
-    err["type"] = "error";
-    err["id"] = id;
-    err["status"] = 400;
-    return engine::toText(err);
+    return io::toText(json{{"type", "reply"}, {"id", id}, {"op", op}, {"result", std::move(result)}});
+  } catch (const Error& e) {
+    return errorReply(id, httpStatus(e.kind()), errorJson(e));
   } catch (const std::exception& e) {
-    json err = engine::errorJson("internal_error", e.what(), "");
-    err["type"] = "error";
-    err["id"] = id;
-    err["status"] = 500;
-    return engine::toText(err);
+    return errorReply(id, 500, errorJson("internal_error", e.what(), ""));
   }
 }
 
@@ -99,12 +93,11 @@ json ControlProtocol::dispatch(const std::string& op, const json& request) {
       body.erase("subscribe");
       if (s.is_boolean()) {
         subscribe = s.get<bool>();
-      } else if (s.is_number() && std::isfinite(s.get<double>()) && s.get<double>() > 0.0 &&
-                 s.get<double>() <= 100000.0) {
+      } else if (s.is_number()) {
         subscribe = true;
-        hz = s.get<double>();
+        hz = engine::requireStreamHz(s.get<double>(), "subscribe");
       } else {
-        throw ApiError(400, "invalid_type", "subscribe must be a boolean or a rate in Hz", "subscribe");
+        throw Error(ErrorKind::kInvalidInput, "invalid_type", "subscribe must be a boolean or a rate in Hz", "subscribe");
       }
     }
     auto session = sessions_.create(body);
@@ -120,19 +113,18 @@ json ControlProtocol::dispatch(const std::string& op, const json& request) {
   if (op == "commands") return sessions_.commandLog(sessionIdOf(request));
   if (op == "set_gains") {
     auto session = sessionOf(request);
-    if (!request.contains("gains")) throw ApiError(400, "missing_field", "set_gains needs \"gains\"", "gains");
+    if (!request.contains("gains")) throw Error(ErrorKind::kInvalidInput, "missing_field", "set_gains needs \"gains\"", "gains");
     return {{"id", session->id()}, {"command", session->patchGains(request["gains"])}};
   }
   if (op == "set_disturbance") {
     auto session = sessionOf(request);
     if (!request.contains("disturbance"))
-      throw ApiError(400, "missing_field", "set_disturbance needs \"disturbance\" (an array of terms)", "disturbance");
+      throw Error(ErrorKind::kInvalidInput, "missing_field", "set_disturbance needs \"disturbance\" (an array of terms)", "disturbance");
     return {{"id", session->id()}, {"command", session->patchDisturbance(request["disturbance"])}};
   }
   if (op == "pause" || op == "resume" || op == "stop") {
     auto session = sessionOf(request);
     json command = op == "pause" ? session->pause() : op == "stop" ? session->stop() : session->resume();
-    if (op == "resume") sessions_.wake(session);
     return {{"id", session->id()}, {"state", engine::stateName(session->state())}, {"command", command}};
   }
   if (op == "delete") {
@@ -140,7 +132,7 @@ json ControlProtocol::dispatch(const std::string& op, const json& request) {
     if (subscribed_.count(id)) {
       try {
         sessions_.get(id)->unsubscribe(channel_->id());
-      } catch (const ApiError&) {
+      } catch (const Error&) {
         // already gone from memory
       }
       subscribed_.erase(id);
@@ -161,7 +153,7 @@ json ControlProtocol::dispatch(const std::string& op, const json& request) {
     subscribed_.erase(session->id());
     return {{"session", session->id()}, {"subscribed", false}};
   }
-  throw ApiError(400, "unknown_op", "unknown op '" + op + "' (expected one of " + kOps + ")", "op");
+  throw Error(ErrorKind::kInvalidInput, "unknown_op", "unknown op '" + op + "' (expected one of " + kOps + ")", "op");
 }
 
 }  // namespace amsim::net

@@ -3,7 +3,9 @@
 // with the unbounded send queue replaced by engine::ClientChannel.
 #include "server/net/http_server.hpp"
 
-#include "server/engine/api_error.hpp"
+#include "amsim/version.hpp"
+#include "server/io/json_text.hpp"
+#include "server/net/api_error.hpp"
 #include "server/net/control_protocol.hpp"
 
 #include <boost/asio/dispatch.hpp>
@@ -63,7 +65,7 @@ HttpRequest toPlain(const http::request<http::string_body>& req) {
 
 http::response<http::string_body> toBeast(const HttpResponse& r, unsigned version, bool keep_alive, bool head) {
   http::response<http::string_body> res{static_cast<http::status>(r.status), version};
-  res.set(http::field::server, "amsim/0.1.0");
+  res.set(http::field::server, kServerName);
   res.set(http::field::content_type, r.content_type);
   for (const auto& [name, value] : r.headers) res.set(name, value);
   res.keep_alive(keep_alive);
@@ -101,7 +103,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     timeouts.keep_alive_pings = true;
     ws_.set_option(timeouts);
     ws_.set_option(websocket::stream_base::decorator(
-        [](websocket::response_type& res) { res.set(http::field::server, "amsim/0.1.0"); }));
+        [](websocket::response_type& res) { res.set(http::field::server, kServerName); }));
     ws_.read_message_max(shared_->config.max_ws_message);
     ws_.async_accept(req, beast::bind_front_handler(&WsSession::onAccept, shared_from_this()));
   }
@@ -137,10 +139,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       try {
         session_ = shared_->sessions.get(target_.session);
         session_->subscribe(channel_, target_.hz);
-      } catch (const engine::ApiError& e) {
-        nlohmann::json err = engine::errorJson(e.code(), e.what(), e.path());
+      } catch (const Error& e) {
+        nlohmann::json err = errorJson(e);
         err["type"] = "error";
-        channel_->pushEvent(std::make_shared<const std::string>(engine::toText(err)));
+        channel_->pushEvent(std::make_shared<const std::string>(io::toText(err)));
       }
     }
     armStallTimer();
@@ -163,7 +165,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       try {
         reply = control_->handle(beast::buffers_to_string(buffer_.data()));
       } catch (const std::exception& e) {
-        reply = engine::toText(engine::errorJson("internal_error", e.what(), ""));
+        reply = io::toText(errorJson("internal_error", e.what(), ""));
       }
       channel_->pushEvent(std::make_shared<const std::string>(std::move(reply)));
     }

@@ -1,6 +1,6 @@
 #include "server/net/json_body.hpp"
 
-#include "server/engine/api_error.hpp"
+#include "sim/core/error.hpp"
 
 namespace amsim::net {
 
@@ -28,14 +28,14 @@ int nestingDepth(std::string_view text) {
 
 nlohmann::json parseJsonBody(std::string_view text) {
   if (text.find_first_not_of(" \t\r\n") == std::string_view::npos)
-    throw engine::ApiError(400, "invalid_json", "the body is empty; a JSON document is required", "");
+    throw Error(ErrorKind::kInvalidInput, "invalid_json", "the body is empty; a JSON document is required", "");
   if (nestingDepth(text) > kMaxJsonDepth)
-    throw engine::ApiError(400, "invalid_json",
-                           "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels", "");
+    throw Error(ErrorKind::kInvalidInput, "invalid_json",
+                "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels", "");
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for 1e999
-    throw engine::ApiError(400, "invalid_json", std::string("malformed JSON: ") + e.what(), "");
+    throw Error(ErrorKind::kInvalidInput, "invalid_json", std::string("malformed JSON: ") + e.what(), "");
   }
 }
 

@@ -1,5 +1,6 @@
 // Parses a client's JSON text with a nesting limit (deep documents would exhaust the
-// stack when destroyed or printed). Throws engine::ApiError 400 "invalid_json".
+// stack when destroyed or printed). Throws amsim::Error (kInvalidInput,
+// code "invalid_json").
 #pragma once
 
 #include <nlohmann/json.hpp>

@@ -1,8 +1,11 @@
 #include "server/net/router.hpp"
 
-#include "server/engine/api_error.hpp"
+#include "server/engine/stream_rate.hpp"
+#include "server/io/json_text.hpp"
 #include "server/io/result_json.hpp"
+#include "server/io/sample_set.hpp"
 #include "server/io/scenario_json.hpp"
+#include "server/net/api_error.hpp"
 #include "server/net/json_body.hpp"
 #include "server/net/metrics_text.hpp"
 
@@ -11,7 +14,6 @@
 
 namespace amsim::net {
 
-using engine::ApiError;
 using nlohmann::json;
 
 namespace {
@@ -24,7 +26,7 @@ std::string percentDecode(const std::string& in) {
     } else if (in[i] == '%') {
       if (i + 2 >= in.size() || !std::isxdigit(static_cast<unsigned char>(in[i + 1])) ||
           !std::isxdigit(static_cast<unsigned char>(in[i + 2])))
-        throw ApiError(400, "invalid_query", "malformed percent-encoding in the request target", "");
+        throw HttpError(400, "invalid_query", "malformed percent-encoding in the request target", "");
       out += static_cast<char>(std::stoi(in.substr(i + 1, 2), nullptr, 16));
       i += 2;
     } else {
@@ -62,14 +64,14 @@ double queryNumber(const Target& t, const std::string& key, double fallback) {
     if (used != it->second.size() || !std::isfinite(v)) throw std::invalid_argument(key);
     return v;
   } catch (const std::exception&) {
-    throw ApiError(400, "invalid_query", key + " must be a finite number, got '" + it->second + "'", key);
+    throw HttpError(400, "invalid_query", key + " must be a finite number, got '" + it->second + "'", key);
   }
 }
 
 void rejectUnknownQuery(const Target& t, const std::set<std::string>& known) {
   for (const auto& [k, v] : t.query)
     if (k != "token" && !known.count(k))
-      throw ApiError(400, "unknown_query", "unknown query parameter '" + k + "'", k);
+      throw HttpError(400, "unknown_query", "unknown query parameter '" + k + "'", k);
 }
 
 bool equalConstantTime(const std::string& a, const std::string& b) {
@@ -95,7 +97,7 @@ Target parseTarget(const std::string& target) {
   const auto q = target.find('?');
   t.path = percentDecode(target.substr(0, q));
   if (t.path.empty() || t.path[0] != '/')
-    throw ApiError(400, "invalid_target", "the request target must be an absolute path", "");
+    throw HttpError(400, "invalid_target", "the request target must be an absolute path", "");
   if (q == std::string::npos) return t;
   const std::string query = target.substr(q + 1);
   std::size_t start = 0;
@@ -114,13 +116,15 @@ Target parseTarget(const std::string& target) {
 
 HttpResponse errorResponse(int status, const std::string& code, const std::string& message,
                            const std::string& path) {
-  return jsonResponse(status, engine::errorJson(code, message, path));
+  return jsonResponse(status, errorJson(code, message, path));
 }
+
+HttpResponse errorResponse(const Error& e) { return jsonResponse(httpStatus(e.kind()), errorJson(e)); }
 
 HttpResponse jsonResponse(int status, const json& body) {
   HttpResponse r;
   r.status = status;
-  r.body = engine::toText(body);
+  r.body = io::toText(body);
   return r;
 }
 
@@ -138,10 +142,10 @@ void Router::checkAccess(const HttpRequest& request, const Target& target) const
       if (it != target.query.end()) given = it->second;
     }
     if (given.empty())
-      throw ApiError(401, "unauthorized",
-                     "this server requires a token: send 'Authorization: Bearer <token>' or ?token=<token>", "token");
+      throw HttpError(401, "unauthorized",
+                      "this server requires a token: send 'Authorization: Bearer <token>' or ?token=<token>", "token");
     if (!equalConstantTime(given, access_.token))
-      throw ApiError(401, "unauthorized", "the token is not valid", "token");
+      throw HttpError(401, "unauthorized", "the token is not valid", "token");
   }
   // Browsers send Origin; only the server's own origin (and configured ones) may drive it.
   if (const std::string* origin = request.header("origin")) {
@@ -154,7 +158,7 @@ void Router::checkAccess(const HttpRequest& request, const Target& target) const
       allowed = originHost(*origin) == h;
     }
     if (!allowed)
-      throw ApiError(403, "forbidden_origin", "requests from origin '" + *origin + "' are not allowed", "origin");
+      throw HttpError(403, "forbidden_origin", "requests from origin '" + *origin + "' are not allowed", "origin");
   }
 }
 
@@ -178,10 +182,10 @@ HttpResponse Router::handle(const HttpRequest& request) {
       return methodNotAllowed(request.method, target.path, "GET, HEAD");
     if (auto file = files_.serve(target.path)) return *file;
     return errorResponse(404, "not_found", "no file at " + target.path, "");
-  } catch (const ApiError& e) {
+  } catch (const Error& e) {
+    return errorResponse(e);
+  } catch (const HttpError& e) {
     return errorResponse(e.status(), e.code(), e.what(), e.path());
-  } catch (const io::FieldError& e) {
-    return errorResponse(400, e.code(), e.what(), e.path());
   } catch (const json::exception& e) {
     return errorResponse(400, "invalid_type", std::string("wrong JSON type: ") + e.what(), "");
   } catch (const std::exception& e) {
@@ -189,152 +193,218 @@ HttpResponse Router::handle(const HttpRequest& request) {
   }
 }
 
-HttpResponse Router::route(const HttpRequest& req, const Target& target) {
-  const auto parts = splitPath(target.path);  // parts[0] == "api"
-  const std::string& m = req.method;
-  auto only = [&](const char* method) {
-    if (m != method) throw ApiError(405, "method_not_allowed", m + " is not allowed on " + target.path + " (allowed: " + method + ")");
+// The API's endpoints: a path pattern ("{id}" matches one segment), a method and what
+// answers it. A path that matches a pattern but not its method gets 405 with the methods
+// the pattern has in Allow; a path that matches none gets 404.
+struct Router::Endpoint {
+  std::string_view pattern;
+  std::string_view method;  // "" = any method (the handler decides)
+  HttpResponse (Router::*handler)(const HttpRequest&, const Target&, const std::string& id);
+};
+
+const std::vector<Router::Endpoint>& Router::endpoints() {
+  static const std::vector<Endpoint> table = {
+      {"/api/health", "GET", &Router::getHealth},
+      {"/api/presets", "GET", &Router::getPresets},
+      {"/api/schema", "GET", &Router::getSchema},
+      {"/api/controllers", "GET", &Router::getControllers},
+      {"/api/stats", "GET", &Router::getStats},
+      {"/api/sessions", "GET", &Router::listSessions},
+      {"/api/sessions", "POST", &Router::createSession},
+      {"/api/ws", "GET", &Router::upgradeRequired},
+      {"/api/sessions/{id}", "GET", &Router::describeSession},
+      {"/api/sessions/{id}", "DELETE", &Router::deleteSession},
+      {"/api/sessions/{id}/commands", "GET", &Router::getCommands},
+      {"/api/sessions/{id}/samples", "GET", &Router::getSamples},
+      {"/api/sessions/{id}/export", "GET", &Router::exportSession},
+      {"/api/sessions/{id}/replay", "POST", &Router::replaySession},
+      {"/api/sessions/{id}/stream", "", &Router::upgradeRequired},
+      {"/api/sessions/{id}/pause", "POST", &Router::pauseSession},
+      {"/api/sessions/{id}/resume", "POST", &Router::resumeSession},
+      {"/api/sessions/{id}/stop", "POST", &Router::stopSession},
+      {"/api/sessions/{id}/gains", "PATCH", &Router::patchGains},
+      {"/api/sessions/{id}/disturbance", "PATCH", &Router::setDisturbance},
+      {"/api/sessions/{id}/disturbance", "PUT", &Router::setDisturbance},
   };
-  if (parts.size() == 2) {
-    const std::string& what = parts[1];
-    if (what == "health") {
-      if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-      return jsonResponse(200, sessions_.health());
-    }
-    if (what == "presets") {
-      if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-      json list = json::array();
-      for (const auto& name : io::presetNames())
-        list.push_back({{"name", name},
-                        {"description", io::presetDescription(name)},
-                        {"scenario", io::scenarioToJson(io::presetScenario(name))}});
-      return jsonResponse(200, {{"presets", list}});
-    }
-    if (what == "schema") {
-      if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-      return jsonResponse(200, io::scenarioSchema());
-    }
-    if (what == "controllers") {
-      if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-      return jsonResponse(200, io::controllersJson());
-    }
-    if (what == "stats") {
-      if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-      return jsonResponse(200, sessions_.stats());
-    }
-    if (what == "sessions") {
-      if (m == "GET") return jsonResponse(200, sessions_.list());
-      if (m == "POST") {
-        auto session = sessions_.create(parseJsonBody(req.body));
-        HttpResponse r = jsonResponse(201, session->describe());
-        r.headers.emplace_back("Location", "/api/sessions/" + session->id());
-        return r;
-      }
-      return methodNotAllowed(m, target.path, "GET, POST");
-    }
-    if (what == "ws") {
-      only("GET");
-      throw ApiError(426, "upgrade_required", "/api/ws is a WebSocket endpoint", "");
-    }
+  return table;
+}
+
+namespace {
+
+// Whether `parts` (a path split at '/') matches `pattern`; the "{id}" segment's value goes
+// to `id`.
+bool matches(std::string_view pattern, const std::vector<std::string>& parts, std::string& id) {
+  std::size_t i = 0;
+  std::size_t start = 1;
+  while (start <= pattern.size()) {
+    std::size_t end = pattern.find('/', start);
+    if (end == std::string_view::npos) end = pattern.size();
+    const std::string_view segment = pattern.substr(start, end - start);
+    if (i >= parts.size()) return false;
+    if (segment == "{id}") id = parts[i];
+    else if (segment != parts[i]) return false;
+    ++i;
+    start = end + 1;
   }
-  if (parts.size() >= 3 && parts[1] == "sessions") return sessionRoute(req, target, parts);
+  return i == parts.size();
+}
+
+}  // namespace
+
+HttpResponse Router::route(const HttpRequest& req, const Target& target) {
+  const auto parts = splitPath(target.path);
+  std::string allow;
+  for (const Endpoint& e : endpoints()) {
+    std::string id;
+    if (!matches(e.pattern, parts, id)) continue;
+    if (e.method.empty() || e.method == req.method) return (this->*e.handler)(req, target, id);
+    if (!allow.empty()) allow += ", ";
+    allow += e.method;
+  }
+  if (!allow.empty()) return methodNotAllowed(req.method, target.path, allow);
   return errorResponse(404, "not_found", "no API endpoint at " + target.path, "");
 }
 
-HttpResponse Router::sessionRoute(const HttpRequest& req, const Target& target,
-                                  const std::vector<std::string>& parts) {
-  const std::string& m = req.method;
-  const std::string& id = parts[2];
-  // Reading, exporting, replaying and deleting work for live and archived runs alike.
-  if (parts.size() == 3) {
-    if (m == "GET") return jsonResponse(200, sessions_.describe(id));
-    if (m == "DELETE") {
-      sessions_.remove(id);
-      return jsonResponse(200, {{"id", id}, {"deleted", true}});
-    }
-    return methodNotAllowed(m, target.path, "GET, DELETE");
-  }
-  if (parts.size() != 4) return errorResponse(404, "not_found", "no API endpoint at " + target.path, "");
-  const std::string& action = parts[3];
-  if (action == "commands") {
-    if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-    return jsonResponse(200, sessions_.commandLog(id));
-  }
-  if (action == "samples") {
-    if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-    rejectUnknownQuery(target, {"from", "to", "every", "format", "source"});
-    engine::SampleQuery q;
-    q.from = queryNumber(target, "from", q.from);
-    q.to = queryNumber(target, "to", q.to);
-    const double every = queryNumber(target, "every", 1.0);
-    if (every < 1.0 || every != std::floor(every) || every > 1e9)
-      throw ApiError(400, "invalid_query", "every must be a positive integer (every Nth retained sample)", "every");
-    q.every = static_cast<std::uint64_t>(every);
-    if (auto it = target.query.find("format"); it != target.query.end()) {
-      if (it->second == "csv") q.csv = true;
-      else if (it->second != "json")
-        throw ApiError(400, "invalid_query", "format must be json or csv, got '" + it->second + "'", "format");
-    }
-    if (auto it = target.query.find("source"); it != target.query.end()) {
-      if (it->second == "archive") q.full_archive = true;
-      else if (it->second != "history")
-        throw ApiError(400, "invalid_query", "source must be history or archive, got '" + it->second + "'", "source");
-    }
-    HttpResponse r;
-    r.body = sessions_.samples(id, q);
-    if (q.csv) {
-      r.content_type = "text/csv; charset=utf-8";
-      r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + id + ".csv\"");
-    }
-    return r;
-  }
-  if (action == "export") {
-    if (m != "GET") return methodNotAllowed(m, target.path, "GET");
-    rejectUnknownQuery(target, {});
-    HttpResponse r = jsonResponse(200, sessions_.exportRun(id));
-    r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + id + ".json\"");
-    return r;
-  }
-  if (action == "replay") {
-    if (m != "POST") return methodNotAllowed(m, target.path, "POST");
-    const json overrides = req.body.empty() ? json::object() : parseJsonBody(req.body);
-    auto replayed = sessions_.replay(id, overrides);
-    HttpResponse r = jsonResponse(201, replayed->describe());
-    r.headers.emplace_back("Location", "/api/sessions/" + replayed->id());
-    return r;
-  }
-  if (action == "stream")
-    return errorResponse(426, "upgrade_required", "/stream is a WebSocket endpoint", "");
+HttpResponse Router::getHealth(const HttpRequest&, const Target&, const std::string&) {
+  return jsonResponse(200, sessions_.health());
+}
 
-  auto session = sessions_.get(id);  // 404 for unknown ids, 409 for archived runs
-  if (action == "pause" || action == "resume" || action == "stop") {
-    if (m != "POST") return methodNotAllowed(m, target.path, "POST");
-    json command;
-    if (action == "pause") command = session->pause();
-    else if (action == "stop") command = session->stop();
-    else {
-      command = session->resume();
-      sessions_.wake(session);
-    }
-    return jsonResponse(200, {{"id", session->id()}, {"state", engine::stateName(session->state())}, {"command", command}});
+HttpResponse Router::getPresets(const HttpRequest&, const Target&, const std::string&) {
+  json list = json::array();
+  for (const auto& name : io::presetNames())
+    list.push_back({{"name", name},
+                    {"description", io::presetDescription(name)},
+                    {"scenario", io::scenarioToJson(io::presetScenario(name))}});
+  return jsonResponse(200, {{"presets", list}});
+}
+
+HttpResponse Router::getSchema(const HttpRequest&, const Target&, const std::string&) {
+  return jsonResponse(200, io::scenarioSchema());
+}
+
+HttpResponse Router::getControllers(const HttpRequest&, const Target&, const std::string&) {
+  return jsonResponse(200, io::controllersJson());
+}
+
+HttpResponse Router::getStats(const HttpRequest&, const Target&, const std::string&) {
+  return jsonResponse(200, sessions_.stats());
+}
+
+HttpResponse Router::listSessions(const HttpRequest&, const Target&, const std::string&) {
+  return jsonResponse(200, sessions_.list());
+}
+
+HttpResponse Router::createSession(const HttpRequest& req, const Target&, const std::string&) {
+  auto session = sessions_.create(parseJsonBody(req.body));
+  HttpResponse r = jsonResponse(201, session->describe());
+  r.headers.emplace_back("Location", "/api/sessions/" + session->id());
+  return r;
+}
+
+HttpResponse Router::upgradeRequired(const HttpRequest&, const Target& target, const std::string&) {
+  const std::string endpoint = target.path == "/api/ws" ? target.path : "/stream";
+  return errorResponse(426, "upgrade_required", endpoint + " is a WebSocket endpoint", "");
+}
+
+// Reading, exporting, replaying and deleting work for live and archived runs alike.
+HttpResponse Router::describeSession(const HttpRequest&, const Target&, const std::string& id) {
+  return jsonResponse(200, sessions_.describe(id));
+}
+
+HttpResponse Router::deleteSession(const HttpRequest&, const Target&, const std::string& id) {
+  sessions_.remove(id);
+  return jsonResponse(200, {{"id", id}, {"deleted", true}});
+}
+
+HttpResponse Router::getCommands(const HttpRequest&, const Target&, const std::string& id) {
+  return jsonResponse(200, sessions_.commandLog(id));
+}
+
+HttpResponse Router::getSamples(const HttpRequest&, const Target& target, const std::string& id) {
+  rejectUnknownQuery(target, {"from", "to", "every", "format", "source"});
+  engine::SampleQuery q;
+  q.from = queryNumber(target, "from", q.from);
+  q.to = queryNumber(target, "to", q.to);
+  const double every = queryNumber(target, "every", 1.0);
+  if (every < 1.0 || every != std::floor(every) || every > 1e9)
+    throw HttpError(400, "invalid_query", "every must be a positive integer (every Nth retained sample)", "every");
+  q.every = static_cast<std::uint64_t>(every);
+  bool csv = false;
+  if (auto it = target.query.find("format"); it != target.query.end()) {
+    if (it->second == "csv") csv = true;
+    else if (it->second != "json")
+      throw HttpError(400, "invalid_query", "format must be json or csv, got '" + it->second + "'", "format");
   }
-  if (action == "gains") {
-    if (m != "PATCH") return methodNotAllowed(m, target.path, "PATCH");
-    const json patch = parseJsonBody(req.body);
-    return jsonResponse(200, {{"id", session->id()}, {"command", session->patchGains(patch)}});
+  if (auto it = target.query.find("source"); it != target.query.end()) {
+    if (it->second == "archive") q.full_archive = true;
+    else if (it->second != "history")
+      throw HttpError(400, "invalid_query", "source must be history or archive, got '" + it->second + "'", "source");
   }
-  if (action == "disturbance") {
-    if (m != "PATCH" && m != "PUT") return methodNotAllowed(m, target.path, "PATCH, PUT");
-    json body = parseJsonBody(req.body);
-    if (body.is_object()) {
-      if (body.size() != 1 || !body.contains("disturbance"))
-        throw ApiError(400, "invalid_type",
-                       "the body must be an array of disturbance terms or {\"disturbance\": [...]}", "disturbance");
-      body = body["disturbance"];
-    }
-    return jsonResponse(200, {{"id", session->id()}, {"command", session->patchDisturbance(body)}});
+  const io::SampleSet set = sessions_.samples(id, q);
+  if (!csv) return jsonResponse(200, io::sampleSetToJson(id, set));
+  HttpResponse r;
+  r.body = io::sampleSetToCsv(set);
+  r.content_type = "text/csv; charset=utf-8";
+  r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + id + ".csv\"");
+  return r;
+}
+
+HttpResponse Router::exportSession(const HttpRequest&, const Target& target, const std::string& id) {
+  rejectUnknownQuery(target, {});
+  HttpResponse r = jsonResponse(200, sessions_.exportRun(id));
+  r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + id + ".json\"");
+  return r;
+}
+
+HttpResponse Router::replaySession(const HttpRequest& req, const Target&, const std::string& id) {
+  const json overrides = req.body.empty() ? json::object() : parseJsonBody(req.body);
+  auto replayed = sessions_.replay(id, overrides);
+  HttpResponse r = jsonResponse(201, replayed->describe());
+  r.headers.emplace_back("Location", "/api/sessions/" + replayed->id());
+  return r;
+}
+
+namespace {
+
+// {"id", "state", "command"}: what pause, resume and stop answer.
+HttpResponse lifecycleReply(const engine::Session& session, json command) {
+  return jsonResponse(200, {{"id", session.id()}, {"state", engine::stateName(session.state())}, {"command", std::move(command)}});
+}
+
+}  // namespace
+
+// Controlling needs a live session: get() answers 404 for unknown ids, 409 for archived runs.
+HttpResponse Router::pauseSession(const HttpRequest&, const Target&, const std::string& id) {
+  auto session = sessions_.get(id);
+  return lifecycleReply(*session, session->pause());
+}
+
+HttpResponse Router::resumeSession(const HttpRequest&, const Target&, const std::string& id) {
+  auto session = sessions_.get(id);
+  return lifecycleReply(*session, session->resume());
+}
+
+HttpResponse Router::stopSession(const HttpRequest&, const Target&, const std::string& id) {
+  auto session = sessions_.get(id);
+  return lifecycleReply(*session, session->stop());
+}
+
+HttpResponse Router::patchGains(const HttpRequest& req, const Target&, const std::string& id) {
+  auto session = sessions_.get(id);
+  const json patch = parseJsonBody(req.body);
+  return jsonResponse(200, {{"id", session->id()}, {"command", session->patchGains(patch)}});
+}
+
+HttpResponse Router::setDisturbance(const HttpRequest& req, const Target&, const std::string& id) {
+  auto session = sessions_.get(id);
+  json body = parseJsonBody(req.body);
+  if (body.is_object()) {
+    if (body.size() != 1 || !body.contains("disturbance"))
+      throw fieldError("disturbance", "the body must be an array of disturbance terms or {\"disturbance\": [...]}",
+                       "invalid_type");
+    body = body["disturbance"];
   }
-  return errorResponse(404, "not_found", "no API endpoint at " + target.path, "");
+  return jsonResponse(200, {{"id", session->id()}, {"command", session->patchDisturbance(body)}});
 }
 
 std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& request) {
@@ -349,13 +419,14 @@ std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& r
     if (parts.size() == 4 && parts[0] == "api" && parts[1] == "sessions" && parts[3] == "stream") {
       rejectUnknownQuery(target, {"hz"});
       auto session = sessions_.get(parts[2]);
-      const double hz = queryNumber(target, "hz", 0.0);
-      if (target.query.count("hz") && !(hz > 0.0 && hz <= 100000.0))
-        throw ApiError(400, "invalid_query", "hz must be in (0, 100000]", "hz");
+      double hz = 0.0;  // the session's stream_hz
+      if (target.query.count("hz")) hz = engine::requireStreamHz(queryNumber(target, "hz", 0.0), "hz");
       return WsTarget{WsTarget::Kind::kStream, session->id(), hz};
     }
     return errorResponse(404, "not_found", "no WebSocket endpoint at " + target.path, "");
-  } catch (const ApiError& e) {
+  } catch (const Error& e) {
+    return errorResponse(e);
+  } catch (const HttpError& e) {
     return errorResponse(e.status(), e.code(), e.what(), e.path());
   } catch (const std::exception& e) {
     return errorResponse(500, "internal_error", e.what(), "");

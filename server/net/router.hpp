@@ -4,6 +4,7 @@
 #pragma once
 
 #include "server/engine/session_manager.hpp"
+#include "server/net/api_error.hpp"
 #include "server/net/http_types.hpp"
 #include "server/net/static_files.hpp"
 
@@ -25,11 +26,13 @@ struct Target {
   std::string path;
   std::map<std::string, std::string> query;
 };
-// Throws engine::ApiError 400 on a malformed query.
+// Throws HttpError 400 on a malformed target.
 Target parseTarget(const std::string& target);
 
 HttpResponse errorResponse(int status, const std::string& code, const std::string& message,
                            const std::string& path = "");
+// The one conversion of an amsim::Error into a response (status from its kind).
+HttpResponse errorResponse(const Error& e);
 HttpResponse jsonResponse(int status, const nlohmann::json& body);
 
 // What a WebSocket upgrade asks for.
@@ -48,10 +51,32 @@ class Router {
   std::variant<WsTarget, HttpResponse> resolveUpgrade(const HttpRequest& request);
 
  private:
+  struct Endpoint;
+  static const std::vector<Endpoint>& endpoints();
   HttpResponse route(const HttpRequest& request, const Target& target);
-  HttpResponse sessionRoute(const HttpRequest& request, const Target& target,
-                            const std::vector<std::string>& parts);
-  // Throws ApiError 401/403.
+
+  // One handler per endpoint (see endpoints() in router.cpp); `id` is the {id} segment.
+  HttpResponse getHealth(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse getPresets(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse getSchema(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse getControllers(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse getStats(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse listSessions(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse createSession(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse upgradeRequired(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse describeSession(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse deleteSession(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse getCommands(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse getSamples(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse exportSession(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse replaySession(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse pauseSession(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse resumeSession(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse stopSession(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse patchGains(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse setDisturbance(const HttpRequest&, const Target&, const std::string& id);
+
+  // Throws HttpError 401/403.
   void checkAccess(const HttpRequest& request, const Target& target) const;
 
   engine::SessionManager& sessions_;

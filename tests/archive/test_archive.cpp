@@ -144,7 +144,7 @@ TEST(Archive, RecordsARunAndReadsItBackBitForBit) {
       all.insert(all.end(), part.begin(), part.end());
       ASSERT_TRUE(archive.appendSamples("r-1", std::move(part)));
     }
-    archive.stateChanged("r-1", {{"state", "finished"}, {"reason", ""}, {"t", all.back().t}, {"steps", 200}, {"at", 2.0}});
+    archive.stateChanged("r-1", {"finished", "", all.back().t, 200, 2.0});
     json final_describe = describeAtStart("r-1");
     final_describe["state"] = "finished";
     final_describe["steps"] = 200;
@@ -253,7 +253,7 @@ TEST(Archive, RetentionDeletesTheOldestEndedRunsFirst) {
       archive.runStarted(id, d);
       archive.appendSamples(id, chunk(rng, 1, 1500));
       d["state"] = "finished";
-      archive.stateChanged(id, {{"state", "finished"}, {"reason", ""}, {"t", 0.15}, {"steps", 1500}, {"at", 1.0}});
+      archive.stateChanged(id, {"finished", "", 0.15, 1500, 1.0});
       archive.runEnded(id, d);
       archive.flush();
     }

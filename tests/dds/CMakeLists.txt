@@ -1,4 +1,4 @@
-# DDS tests (issue 4): real participants in separate processes on loopback. A Fast DDS
+# DDS tests: real participants in separate processes on loopback. A Fast DDS
 # publisher (the DdsBridge in dds_test_publisher, or `amsim serve`), `amsim dds-echo`, and a
 # second vendor's reader (Cyclone DDS, C API, idlc on the same IDL), driven by Node tests.
 enable_language(C)

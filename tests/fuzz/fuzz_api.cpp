@@ -6,7 +6,6 @@
 // Every input must come back as a response (never a crash, hang, leak or UB); 5xx answers
 // abort, since they mean an exception escaped validation.
 #include "server/archive/sqlite_archive.hpp"
-#include "server/engine/api_error.hpp"
 #include "server/engine/client_channel.hpp"
 #include "server/engine/run_options.hpp"
 #include "server/engine/session_manager.hpp"
@@ -91,14 +90,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 2:
       try {
         (void)io::scenarioFromJson(net::parseJsonBody(text));
-      } catch (const engine::ApiError&) {
-      } catch (const io::FieldError&) {
+      } catch (const Error&) {
       }
       break;
     case 3:
       try {
         (void)engine::parseSessionSpec(net::parseJsonBody(text), engine::ServerDefaults{});
-      } catch (const engine::ApiError&) {
+      } catch (const Error&) {
       }
       break;
   }

@@ -2,7 +2,7 @@
 // path}} naming the problem, and the server stays healthy after all of them.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { startServer, api, createSession, rawRequest, openSocket } from './harness.mjs';
+import { AMSIM, startServer, api, createSession, rawRequest, openSocket } from './harness.mjs';
 
 let server;
 let live;
@@ -139,4 +139,38 @@ test('invalid UTF-8 in names the server echoes back gets a 4xx, not a crash', as
   assert.equal(reply.type, 'error');
   await sock.close();
   assert.equal((await api(server, 'GET', '/api/health')).status, 200);
+});
+
+test('every 405 names the allowed methods in Allow, the same list as its message', async () => {
+  const cases = [
+    // [method, path, the methods the endpoint has]
+    ['PUT', '/api/sessions', 'GET, POST'],
+    ['POST', '/api/health', 'GET'],
+    ['DELETE', '/api/presets', 'GET'],
+    ['POST', '/api/ws', 'GET'],
+    ['GET', `/api/sessions/${live.id}/pause`, 'POST'],
+    ['POST', `/api/sessions/${live.id}`, 'GET, DELETE'],
+    ['GET', `/api/sessions/${live.id}/gains`, 'PATCH'],
+    ['GET', `/api/sessions/${live.id}/disturbance`, 'PATCH, PUT'],
+    ['POST', `/api/sessions/${live.id}/samples`, 'GET'],
+    ['GET', `/api/sessions/${live.id}/replay`, 'POST'],
+    ['POST', '/metrics', 'GET, HEAD'],
+    ['POST', '/index.html', 'GET, HEAD'],
+  ];
+  for (const [method, path, allow] of cases) {
+    const r = await api(server, method, path, method === 'GET' ? undefined : '{}');
+    assert.equal(r.status, 405, `${method} ${path}: ${JSON.stringify(r.body)}`);
+    assert.equal(r.headers.get('allow'), allow, `${method} ${path}: Allow header`);
+    assert.equal(r.body.error.code, 'method_not_allowed');
+    assert.ok(r.body.error.message.endsWith(`(allowed: ${allow})`), `${method} ${path}: ${r.body.error.message}`);
+  }
+});
+
+test('the server names the version CMake builds it as, in Server and /api/health', async () => {
+  const r = await api(server, 'GET', '/api/health');
+  const { execFileSync } = await import('node:child_process');
+  const printed = execFileSync(AMSIM, ['--version']).toString().trim();
+  assert.match(r.body.version, /^\d+\.\d+\.\d+$/);
+  assert.equal(printed, `amsim ${r.body.version}`);
+  assert.equal(r.headers.get('server'), `amsim/${r.body.version}`);
 });

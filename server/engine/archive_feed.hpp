@@ -1,0 +1,42 @@
+// A session's samples on their way to the RunArchive: every `every_steps`-th step is
+// collected into a chunk that is handed over when full or when it has waited
+// kFlushInterval of wall time, so a killed process loses at most about that much. The
+// archive queues and returns; a chunk it cannot take is counted here, never waited for.
+#pragma once
+
+#include "server/engine/run_archive.hpp"
+#include "sim/sample.hpp"
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace amsim::engine {
+
+class ArchiveFeed {
+ public:
+  using Clock = std::chrono::steady_clock;
+  static constexpr auto kFlushInterval = std::chrono::milliseconds(500);
+  static constexpr std::size_t kChunkSamples = 512;
+
+  ArchiveFeed(RunArchive& archive, std::string run_id, std::uint64_t every_steps);
+
+  void record(const sim::Sample& s);
+  // Hands over a partial chunk that has waited long enough.
+  void flushIfDue(Clock::time_point now);
+  void flush();
+
+  std::uint64_t everySteps() const { return every_steps_; }
+  std::uint64_t dropped() const { return dropped_; }
+
+ private:
+  RunArchive& archive_;
+  const std::string run_id_;
+  const std::uint64_t every_steps_;
+  std::vector<sim::Sample> chunk_;
+  Clock::time_point flushed_at_;
+  std::uint64_t dropped_ = 0;
+};
+
+}  // namespace amsim::engine

@@ -16,6 +16,7 @@ import { ReconnectingStream } from './stream.js';
 import { showStatus } from './server_status.js';
 import { VehicleView, webglSupport } from './view3d.js';
 import { controllerOf, lateSeconds, replayAndOpen } from './sessions_view.js';
+import { appliedTime } from './commands.js';
 import { archiveStatusText, canReplay, csvQuery, hasEnded, isArchived, isReadOnly, readOnlyNote, recordedSamplesQuery } from './run_state.js';
 
 const RING_CAPACITY = 16384; // > 4 min at 60 Hz; older samples stay on the server
@@ -23,16 +24,6 @@ const WINDOWS = [['5', 5], ['10', 10], ['20', 20], ['60', 60], ['all', Infinity]
 // An ended run's samples loaded at once: a few per pixel to zoom into, well under the ring.
 const RECORDED_POINTS = 6000;
 const LOG_LINES = 200;
-
-// Sim time a command took effect, from a PATCH reply or an event.
-export function appliedTime(message) {
-  if (!message || typeof message !== 'object') return undefined;
-  for (const key of ['applied_t', 'applied_at', 't_applied', 't']) {
-    if (typeof message[key] === 'number') return message[key];
-  }
-  if (message.command) return appliedTime(message.command);
-  return undefined;
-}
 
 export async function renderLiveView(app, id, requestedHz) {
   const ring = new ColumnRing(CHANNEL_COUNT, RING_CAPACITY);

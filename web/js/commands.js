@@ -1,0 +1,13 @@
+// Reading the server's command log entries ({"seq", "kind", "requested_t", "status", "t",
+// "step", ...}, docs/api.md). An entry reaches the page bare (GET .../commands), wrapped as
+// {"id", "command"} (the PATCH .../gains and .../disturbance replies) and as a `command`
+// event on the stream ({"type": "command", "session", "command"}).
+
+// The sim time a command takes or took effect at: its entry's `t` (the frame at `t` is the
+// first computed with the change). `requested_t` is only when it was asked for. A wrapper's
+// own `t`, where it has one (a state event), is another time, so a nested entry wins.
+export function appliedTime(message) {
+  if (!message || typeof message !== 'object') return undefined;
+  const entry = message.command && typeof message.command === 'object' ? message.command : message;
+  return typeof entry.t === 'number' ? entry.t : undefined;
+}

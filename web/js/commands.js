@@ -11,3 +11,28 @@ export function appliedTime(message) {
   const entry = message.command && typeof message.command === 'object' ? message.command : message;
   return typeof entry.t === 'number' ? entry.t : undefined;
 }
+
+// The command entries the stream has reported, by seq, and who waits for the next ones: a
+// tuning reply and the stream's event for the same change arrive in either order, so the
+// tuning panel looks here first and else listens.
+export class CommandFeed {
+  constructor() {
+    this.reported = new Map();
+    this.listeners = new Set();
+  }
+
+  report(entry) {
+    this.reported.set(entry.seq, entry);
+    this.listeners.forEach((listener) => listener(entry));
+  }
+
+  reportedEntry(seq) {
+    return this.reported.get(seq);
+  }
+
+  // Returns the unsubscribe function.
+  subscribe(listener) {
+    this.listeners.add(listener);
+    return () => this.listeners.delete(listener);
+  }
+}

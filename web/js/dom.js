@@ -32,3 +32,10 @@ export function downloadBlob(filename, content, type) {
   link.remove();
   setTimeout(() => URL.revokeObjectURL(url), 1000);
 }
+
+// A request's outcome next to the button that made it: green when it went through, red
+// with the reason when not.
+export function showResult(node, ok, text) {
+  node.className = `status-line ${ok ? 'ok' : 'error'}`;
+  node.textContent = text;
+}

@@ -1,23 +1,23 @@
 // One session at /?session=<id>: plots, metrics, 3D view, live tuning, export, and a
 // telemetry socket that reconnects when it drops or the server restarts. An ended or
-// archived run is shown read only from its recorded samples, with Replay.
+// archived run is shown read only from its recorded samples, with Replay. The tuning
+// panel is live_tuning.js.
 
 import { api } from './api.js';
 import { ColumnRing } from './ring_buffer.js';
 import { CHANNEL_COUNT, COORDINATES, TIME_CHANNEL } from './channels.js';
-import { el, setText, downloadBlob } from './dom.js';
+import { el, setText, downloadBlob, showResult } from './dom.js';
 import { classifyMessage, sampleProblem, storeSample } from './frames.js';
 import { sampleList } from './samples.js';
 import { formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
-import { normaliseControllers } from './gains.js';
-import { disturbanceEditor, gainFromErrorPath, gainsGrid } from './forms.js';
 import { LivePlots } from './plots.js';
 import { ReconnectingStream } from './stream.js';
 import { showStatus } from './server_status.js';
 import { VehicleView, webglSupport } from './view3d.js';
 import { controllerOf, lateSeconds, replayAndOpen } from './sessions_view.js';
-import { appliedTime } from './commands.js';
+import { CommandFeed } from './commands.js';
 import { archiveStatusText, canReplay, csvQuery, hasEnded, isArchived, isReadOnly, readOnlyNote, recordedSamplesQuery } from './run_state.js';
+import { buildTuning } from './live_tuning.js';
 
 const RING_CAPACITY = 16384; // > 4 min at 60 Hz; older samples stay on the server
 const WINDOWS = [['5', 5], ['10', 10], ['20', 20], ['60', 60], ['all', Infinity]];
@@ -162,8 +162,8 @@ export async function renderLiveView(app, id, requestedHz) {
     plots.addMarker(t, label);
   }
 
-  // Tuning replies say when a change is queued for; the stream's command event confirms it.
-  const commands = { listeners: new Set(), seen: new Map() };
+  // The stream reports applied commands here; the tuning panel waits on it for its own.
+  const commands = new CommandFeed();
   let tuningLocked = false;
   const lockTuning = () => {
     for (const input of tuningNode.querySelectorAll('input, textarea, select, button')) input.disabled = true;
@@ -231,8 +231,7 @@ export async function renderLiveView(app, id, requestedHz) {
     if (event.type === 'command' && event.command) {
       const c = event.command;
       if (c.status === 'applied' && (c.kind === 'gains' || c.kind === 'disturbance')) markApplied(c.t, c.kind);
-      commands.seen.set(c.seq, c);
-      commands.listeners.forEach((listener) => listener(c));
+      commands.report(c);
       log(`${c.kind} #${c.seq} ${c.status} at t = ${formatNumber(c.t)}`);
       return;
     }
@@ -418,93 +417,4 @@ function metricsTableView(node) {
       rows.forEach((r, i) => r.cells.forEach((text, k) => setText(cells.rows[i][k], text)));
     },
   };
-}
-
-// Shows a tuning command's progress: queued for a sim time, then applied (from the event).
-function trackCommand(resultNode, commands, markApplied, reply, what) {
-  const reported = reply?.command ?? reply;
-  // The stream's event can arrive before the HTTP reply.
-  const command = commands.seen.get(reported?.seq) ?? reported;
-  const t = appliedTime(command);
-  if (command?.status === 'applied') {
-    showResult(resultNode, true, `${what} applied at t = ${formatSimTime(t)}`);
-    markApplied(t, command.kind);
-    return;
-  }
-  showResult(resultNode, true, `${what} queued, takes effect at t = ${formatSimTime(t)}`);
-  const listener = (c) => {
-    if (c.seq !== command?.seq) return;
-    if (c.status === 'applied') showResult(resultNode, true, `${what} applied at t = ${formatSimTime(c.t)}`);
-    else showResult(resultNode, false, `${what} ${c.status}`);
-    commands.listeners.delete(listener);
-  };
-  commands.listeners.add(listener);
-}
-
-async function buildTuning(node, session, id, { log, markApplied, commands }) {
-  let controllers = [];
-  try {
-    controllers = normaliseControllers(await api.controllers());
-  } catch (e) {
-    node.append(el('p', { class: 'error' }, `gain table unavailable: ${e.message}`));
-    return;
-  }
-  const type = controllerOf(session);
-  const entry = controllers.find((c) => c.type === type);
-  const grid = gainsGrid(entry ? entry.gains : [], session.gains ?? {});
-  const gainsResult = el('div', { id: 'gains-result', class: 'status-line' });
-  const applyGains = el('button', { id: 'apply-gains' }, 'apply gains');
-  applyGains.addEventListener('click', async () => {
-    const { patch, errors } = grid.read();
-    if (Object.keys(errors).length) {
-      showResult(gainsResult, false, 'Fix the marked gains.');
-      return;
-    }
-    if (Object.keys(patch).length === 0) {
-      showResult(gainsResult, false, 'No gain changed.');
-      return;
-    }
-    try {
-      const reply = await api.patchGains(id, patch);
-      grid.acceptValues(patch);
-      grid.showErrors({});
-      trackCommand(gainsResult, commands, markApplied, reply, Object.keys(patch).join(', '));
-      log(`gains ${JSON.stringify(patch)} sent`);
-    } catch (e) {
-      showResult(gainsResult, false, `rejected: ${e.describe ? e.describe() : e.message}`);
-      const gain = gainFromErrorPath(e.path);
-      if (gain) grid.showErrors({ [gain]: e.message });
-    }
-  });
-
-  const disturbance = disturbanceEditor(session.disturbance ?? session.scenario?.disturbance ?? []);
-  const disturbanceResult = el('div', { id: 'disturbance-result', class: 'status-line' });
-  const applyDisturbance = el('button', { id: 'apply-disturbance' }, 'apply disturbance');
-  applyDisturbance.addEventListener('click', async () => {
-    const parsed = disturbance.read();
-    if (parsed.error) {
-      showResult(disturbanceResult, false, parsed.error);
-      return;
-    }
-    try {
-      const reply = await api.patchDisturbance(id, parsed.value);
-      trackCommand(disturbanceResult, commands, markApplied, reply, 'disturbance');
-      log('disturbance sent');
-    } catch (e) {
-      showResult(disturbanceResult, false, `rejected: ${e.describe ? e.describe() : e.message}`);
-    }
-  });
-
-  node.replaceChildren(
-    el('p', { class: 'muted' }, `${type}: changed gains are sent as a partial object and applied between steps.`),
-    grid.node,
-    el('div', { class: 'row', style: 'margin:.5rem 0' }, applyGains, gainsResult),
-    el('h3', {}, 'Disturbance (replaces the whole disturbance)'),
-    disturbance.node,
-    el('div', { class: 'row', style: 'margin-top:.5rem' }, applyDisturbance, disturbanceResult));
-}
-
-function showResult(node, ok, text) {
-  node.className = `status-line ${ok ? 'ok' : 'error'}`;
-  node.textContent = text;
 }

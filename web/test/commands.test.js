@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { appliedTime } from '../js/commands.js';
+import { CommandFeed, appliedTime } from '../js/commands.js';
 
 // As docs/api.md shows them.
 const entry = { seq: 1, kind: 'gains', status: 'queued', requested_t: 0.212, t: 0.213, step: 213, patch: { c: 15 }, gains: { c: 15, eps: 10, kappa: 20 } };
@@ -32,4 +32,17 @@ test('anything without a numeric t gives undefined', () => {
   for (const message of [undefined, null, 3, 'text', {}, { t: null }, { t: '0.2' }, { command: null }]) {
     assert.equal(appliedTime(message), undefined, JSON.stringify(message));
   }
+});
+
+test('the command feed keeps reported entries by seq and tells its listeners until they leave', () => {
+  const feed = new CommandFeed();
+  const heard = [];
+  const unsubscribe = feed.subscribe((c) => heard.push(c.seq));
+  feed.report({ ...entry, status: 'applied' });
+  assert.equal(feed.reportedEntry(1).status, 'applied');
+  assert.equal(feed.reportedEntry(2), undefined);
+  unsubscribe();
+  feed.report({ ...entry, seq: 2 });
+  assert.deepEqual(heard, [1]);
+  assert.equal(feed.reportedEntry(2).seq, 2);
 });

@@ -12,6 +12,12 @@ export function appliedTime(message) {
   return typeof entry.t === 'number' ? entry.t : undefined;
 }
 
+// Changes to the controlled system (gains, disturbance) are drawn on the plots; pause,
+// resume and stop are not, the state line shows those.
+export function marksPlots(entry) {
+  return entry?.kind === 'gains' || entry?.kind === 'disturbance';
+}
+
 // The command entries the stream has reported, by seq, and who waits for the next ones: a
 // tuning reply and the stream's event for the same change arrive in either order, so the
 // tuning panel looks here first and else listens.

@@ -1,23 +1,24 @@
-// One session at /?session=<id>: plots, metrics, 3D view, live tuning, export, and a
-// telemetry socket that reconnects when it drops or the server restarts. An ended or
-// archived run is shown read only from its recorded samples, with Replay. The tuning
-// panel is live_tuning.js.
+// One session at /?session=<id>: header and run controls, plots, metrics, 3D view, live
+// tuning, events and export. A running or paused session's telemetry comes from
+// telemetry_controller.js, through the `view` hooks below; an ended or archived run is
+// shown read only from its recorded samples, with Replay. The tuning panel is
+// live_tuning.js.
 
 import { api } from './api.js';
 import { ColumnRing } from './ring_buffer.js';
 import { CHANNEL_COUNT, COORDINATES, TIME_CHANNEL } from './channels.js';
 import { el, setText, downloadBlob, showResult } from './dom.js';
-import { classifyMessage, sampleProblem, storeSample } from './frames.js';
+import { sampleProblem, storeSample } from './frames.js';
 import { sampleList } from './samples.js';
 import { formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
 import { LivePlots } from './plots.js';
-import { ReconnectingStream } from './stream.js';
-import { showStatus } from './server_status.js';
 import { VehicleView, webglSupport } from './view3d.js';
 import { controllerOf, lateSeconds, replayAndOpen } from './sessions_view.js';
+import { showStatus } from './server_status.js';
 import { CommandFeed } from './commands.js';
-import { archiveStatusText, canReplay, csvQuery, hasEnded, isArchived, isReadOnly, readOnlyNote, recordedSamplesQuery } from './run_state.js';
+import { archiveStatusText, canReplay, csvQuery, isArchived, isReadOnly, readOnlyNote, recordedSamplesQuery } from './run_state.js';
 import { buildTuning } from './live_tuning.js';
+import { TelemetryController } from './telemetry_controller.js';
 
 const RING_CAPACITY = 16384; // > 4 min at 60 Hz; older samples stay on the server
 const WINDOWS = [['5', 5], ['10', 10], ['20', 20], ['60', 60], ['all', Infinity]];
@@ -37,6 +38,8 @@ export async function renderLiveView(app, id, requestedHz) {
   // A run that has ended (or that only the archive still holds) cannot change: its samples
   // are loaded once and nothing streams or polls.
   const readOnly = isReadOnly(session);
+  // Only a live run has one.
+  let telemetry = null;
 
   // Header: identity, state and controls.
   const fields = {
@@ -53,7 +56,7 @@ export async function renderLiveView(app, id, requestedHz) {
     onclick: async () => {
       try {
         await api.control(id, action);
-        refreshSession();
+        if (telemetry) telemetry.refreshSession();
       } catch (e) {
         log(`${action} rejected: ${e.describe ? e.describe() : e.message}`);
       }
@@ -162,7 +165,7 @@ export async function renderLiveView(app, id, requestedHz) {
     plots.addMarker(t, label);
   }
 
-  // The stream reports applied commands here; the tuning panel waits on it for its own.
+  // The telemetry reports applied commands here; the tuning panel waits on it for its own.
   const commands = new CommandFeed();
   let tuningLocked = false;
   const lockTuning = () => {
@@ -186,9 +189,13 @@ export async function renderLiveView(app, id, requestedHz) {
     csvLink.href = api.samplesUrl(id, csvQuery(current));
   }
 
+  function showStateBadge(state) {
+    setText(fields.state, state);
+    fields.state.dataset.state = state;
+  }
+
   function showState(current) {
-    setText(fields.state, current.state ?? '');
-    fields.state.dataset.state = current.state ?? '';
+    showStateBadge(current.state ?? '');
     setText(fields.reason, current.reason ? `(${current.reason})` : '');
     setText(fields.archive, archiveStatusText(current.archive));
     const late = current.lateness;
@@ -197,46 +204,29 @@ export async function renderLiveView(app, id, requestedHz) {
 
   // Teardown when the page switches to the archived view of this run.
   let tornDown = false;
-  let stream = null;
-  let refreshTimer = null;
   let frameRequest = 0;
   function switchToArchived() {
     if (tornDown) return;
     tornDown = true;
-    if (stream) stream.stop();
-    clearInterval(refreshTimer);
+    if (telemetry) telemetry.close();
     cancelAnimationFrame(frameRequest);
     plots.destroy();
     if (vehicle) vehicle.destroy();
     renderLiveView(app, id, requestedHz);
   }
 
-  // Telemetry.
-  let lostFrames = 0;
-  function handleEvent(event) {
-    if (event.type === 'lost') {
-      // The server reports this client's running total.
-      lostFrames = typeof event.lost === 'number' ? event.lost : lostFrames;
-      setText(fields.lost, String(lostFrames));
-      return;
-    }
-    if (event.type === 'state' && typeof event.state === 'string') {
-      setText(fields.state, event.state);
-      fields.state.dataset.state = event.state;
-      log(`state → ${event.state} at t = ${formatNumber(event.t)}${event.reason ? `: ${event.reason}` : ''}`);
-      if (event.metrics) metricsView.update(event.metrics);
-      if (hasEnded(event)) refreshSession();
-      return;
-    }
-    if (event.type === 'command' && event.command) {
-      const c = event.command;
-      if (c.status === 'applied' && (c.kind === 'gains' || c.kind === 'disturbance')) markApplied(c.t, c.kind);
-      commands.report(c);
-      log(`${c.kind} #${c.seq} ${c.status} at t = ${formatNumber(c.t)}`);
-      return;
-    }
-    log(`${event.type}${event.message || event.reason ? `: ${event.message ?? event.reason}` : ''}`);
-  }
+  // What the telemetry may do to the page.
+  const view = {
+    log,
+    markApplied,
+    showReadOnly,
+    showState,
+    showStateBadge,
+    switchToArchived,
+    samplesArrived: () => plots.samplesArrived(),
+    showMetrics: (metrics) => metricsView.update(metrics),
+    showLostFrames: (count) => setText(fields.lost, String(count)),
+  };
 
   showState(session);
   if (readOnly) {
@@ -256,50 +246,17 @@ export async function renderLiveView(app, id, requestedHz) {
     }
     await showCommandLog(id, { log, markApplied }).catch((e) => log(`command log unavailable: ${e.message}`));
   } else {
-    // The stream rate: ?hz= in the page address, else the session's own default.
-    const hz = Number(requestedHz) > 0 ? Number(requestedHz) : session.stream_hz ?? 30;
-    stream = new ReconnectingStream(api.streamUrl(id, hz), {
-      onMessage: (text) => {
-        const message = classifyMessage(text);
-        if (message.kind === 'sample') {
-          if (storeSample(ring, message.frame)) plots.samplesArrived();
-        } else if (message.kind === 'event') handleEvent(message.event);
-        else log(`ignored a message: ${message.reason}`);
-      },
-      onStatus: (s, text) => showStatus(s, text),
-      shouldReconnect: async () => {
-        try {
-          const current = await api.session(id, 3000);
-          if (isArchived(current)) {
-            // A restarted server that kept the data dir still has the run, in its archive.
-            log(`session ${id} is now an archived run (${current.state})`);
-            switchToArchived();
-            return false;
-          }
-          if (hasEnded(current)) {
-            showStatus('ok', `stream: ended (session ${current.state})`);
-            return false;
-          }
-          return true;
-        } catch (e) {
-          if (e.status === 404) {
-            showStatus('bad', `session ${id} no longer exists (server restarted?)`);
-            log(`session ${id} is gone from the server: ${e.message}`);
-            return false;
-          }
-          return true;
-        }
-      },
-    });
-    // What happened before the page opened (or while it was away): the newest minute of the
-    // server's retained history, thinned to the stream rate, then the live stream on top.
-    await backfill(ring, id, session, hz).catch((e) => log(`history unavailable: ${e.message}`));
-    plots.samplesArrived();
-    stream.start();
+    telemetry = new TelemetryController({ id, session, ring, requestedHz, view, commands });
+    await telemetry.start();
   }
 
   // Handles for the browser tests and for inspecting a run from the devtools console.
-  window.amsimLive = { ring, plots, vehicle, session: () => session, lostFrames: () => lostFrames, readOnly, streaming: () => stream !== null && !stream.stopped };
+  window.amsimLive = {
+    ring, plots, vehicle, readOnly,
+    session: () => (telemetry ? telemetry.session : session),
+    lostFrames: () => (telemetry ? telemetry.lostFrames : 0),
+    streaming: () => telemetry !== null && telemetry.streaming,
+  };
 
   // Render loop: all drawing happens here, once per frame.
   let previousFrame = performance.now();
@@ -319,42 +276,7 @@ export async function renderLiveView(app, id, requestedHz) {
   }
   frameRequest = requestAnimationFrame(frame);
 
-  // Metrics, state and lateness from the session resource, once a second. It goes on after
-  // the run ended: that is how the page learns that a restarted server forgot the run (404)
-  // or holds it in its archive (switch to the archived view).
-  let endedShown = false;
-  async function refreshSession() {
-    if (tornDown) return;
-    try {
-      session = await api.session(id);
-      if (tornDown) return;
-      if (isArchived(session)) {
-        switchToArchived();
-        return;
-      }
-      showState(session);
-      if (session.metrics) metricsView.update(session.metrics);
-      // The stream decides for itself when to stop (it asks before each reconnect): a
-      // server shutting down ends its sessions first, and the page must still say that the
-      // server went away rather than only that the session ended.
-      if (hasEnded(session) && !endedShown) {
-        endedShown = true;
-        showReadOnly(session);
-      }
-    } catch (e) {
-      if (e.status === 404) {
-        setText(fields.state, 'gone');
-        fields.state.dataset.state = 'gone';
-        showStatus('bad', `session ${id} no longer exists (server restarted?)`);
-        if (stream) stream.stop();
-        clearInterval(refreshTimer);
-      }
-    }
-  }
-  if (!readOnly) {
-    refreshTimer = setInterval(refreshSession, 1000);
-    refreshSession();
-  }
+  if (telemetry) telemetry.startPolling();
 
   async function exportSummary() {
     try {
@@ -384,19 +306,6 @@ async function showCommandLog(id, { log, markApplied }) {
   for (const c of entries) {
     if (c.kind === 'gains' || c.kind === 'disturbance') markApplied(c.t, c.kind);
     log(`${c.kind}${c.seq !== undefined ? ` #${c.seq}` : ''}${c.status ? ` ${c.status}` : ''} at t = ${formatNumber(c.t)}`);
-  }
-}
-
-async function backfill(ring, id, session, hz) {
-  const everySteps = session.history?.every_steps;
-  const dt = session.dt;
-  if (!(everySteps > 0 && dt > 0 && session.t > 0)) return;
-  const historyHz = 1 / (everySteps * dt);
-  const every = Math.max(1, Math.round(historyHz / hz));
-  const from = Math.max(0, session.t - 60);
-  const reply = await api.samples(id, { from, every, format: 'json' });
-  for (const sample of sampleList(reply)) {
-    if (!sampleProblem(sample)) storeSample(ring, sample);
   }
 }
 

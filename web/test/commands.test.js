@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { CommandFeed, appliedTime } from '../js/commands.js';
+import { CommandFeed, appliedTime, marksPlots } from '../js/commands.js';
 
 // As docs/api.md shows them.
 const entry = { seq: 1, kind: 'gains', status: 'queued', requested_t: 0.212, t: 0.213, step: 213, patch: { c: 15 }, gains: { c: 15, eps: 10, kappa: 20 } };
@@ -32,6 +32,13 @@ test('anything without a numeric t gives undefined', () => {
   for (const message of [undefined, null, 3, 'text', {}, { t: null }, { t: '0.2' }, { command: null }]) {
     assert.equal(appliedTime(message), undefined, JSON.stringify(message));
   }
+});
+
+test('gain and disturbance changes are drawn on the plots, run controls are not', () => {
+  assert.equal(marksPlots({ kind: 'gains' }), true);
+  assert.equal(marksPlots({ kind: 'disturbance' }), true);
+  for (const kind of ['pause', 'resume', 'stop']) assert.equal(marksPlots({ kind }), false, kind);
+  assert.equal(marksPlots(undefined), false);
 });
 
 test('the command feed keeps reported entries by seq and tells its listeners until they leave', () => {

@@ -1,29 +1,25 @@
 // One session at /?session=<id>: header and run controls, plots, metrics, 3D view, live
-// tuning, events and export. A running or paused session's telemetry comes from
-// telemetry_controller.js, through the `view` hooks below; an ended or archived run is
-// shown read only from its recorded samples, with Replay. The tuning panel is
-// live_tuning.js.
+// tuning, events and export. This file builds the page and draws it; what feeds it lives
+// elsewhere: a running or paused session's telemetry in telemetry_controller.js, an ended
+// or archived run's recorded samples in recorded_run_loader.js, the tuning panel in
+// live_tuning.js. Both feeders talk to the page through the same `view` hooks.
 
 import { api } from './api.js';
 import { ColumnRing } from './ring_buffer.js';
 import { CHANNEL_COUNT, COORDINATES, TIME_CHANNEL } from './channels.js';
 import { el, setText, downloadBlob, showResult } from './dom.js';
-import { sampleProblem, storeSample } from './frames.js';
-import { sampleList } from './samples.js';
 import { formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
 import { LivePlots } from './plots.js';
 import { VehicleView, webglSupport } from './view3d.js';
 import { controllerOf, lateSeconds, replayAndOpen } from './sessions_view.js';
-import { showStatus } from './server_status.js';
 import { CommandFeed } from './commands.js';
-import { archiveStatusText, canReplay, csvQuery, isArchived, isReadOnly, readOnlyNote, recordedSamplesQuery } from './run_state.js';
+import { archiveStatusText, canReplay, csvQuery, isArchived, isReadOnly, readOnlyNote } from './run_state.js';
 import { buildTuning } from './live_tuning.js';
 import { TelemetryController } from './telemetry_controller.js';
+import { loadRecordedRun } from './recorded_run_loader.js';
 
 const RING_CAPACITY = 16384; // > 4 min at 60 Hz; older samples stay on the server
 const WINDOWS = [['5', 5], ['10', 10], ['20', 20], ['60', 60], ['all', Infinity]];
-// An ended run's samples loaded at once: a few per pixel to zoom into, well under the ring.
-const RECORDED_POINTS = 6000;
 const LOG_LINES = 200;
 
 export async function renderLiveView(app, id, requestedHz) {
@@ -215,7 +211,7 @@ export async function renderLiveView(app, id, requestedHz) {
     renderLiveView(app, id, requestedHz);
   }
 
-  // What the telemetry may do to the page.
+  // What the telemetry and the recorded-run loader may do to the page.
   const view = {
     log,
     markApplied,
@@ -224,27 +220,15 @@ export async function renderLiveView(app, id, requestedHz) {
     showStateBadge,
     switchToArchived,
     samplesArrived: () => plots.samplesArrived(),
+    traceRecorded: () => { if (vehicle) vehicle.traceRecorded(); },
     showMetrics: (metrics) => metricsView.update(metrics),
+    showNoMetrics: (text) => metricsNode.replaceChildren(el('p', { class: 'muted' }, text)),
     showLostFrames: (count) => setText(fields.lost, String(count)),
   };
 
   showState(session);
   if (readOnly) {
-    showReadOnly(session);
-    if (session.metrics) metricsView.update(session.metrics);
-    else metricsNode.replaceChildren(el('p', { class: 'muted' }, session.state === 'interrupted' ? 'no metrics: the run was interrupted before it could compute them' : 'no metrics recorded'));
-    showStatus('warn', `${isArchived(session) ? 'archived run' : `session ${session.state}`}: loading samples`);
-    try {
-      const loaded = await loadRecorded(ring, id, session);
-      plots.samplesArrived();
-      if (vehicle) vehicle.traceRecorded();
-      showStatus('ok', `${isArchived(session) ? 'archived run' : `session ${session.state}`}: ${loaded} samples (read only)`);
-      log(`loaded ${loaded} recorded samples`);
-    } catch (e) {
-      showStatus('bad', `samples unavailable: ${e.message}`);
-      log(`samples unavailable: ${e.describe ? e.describe() : e.message}`);
-    }
-    await showCommandLog(id, { log, markApplied }).catch((e) => log(`command log unavailable: ${e.message}`));
+    await loadRecordedRun({ id, session, ring, view });
   } else {
     telemetry = new TelemetryController({ id, session, ring, requestedHz, view, commands });
     await telemetry.start();
@@ -285,27 +269,6 @@ export async function renderLiveView(app, id, requestedHz) {
     } catch (e) {
       log(`export failed: ${e.message}`);
     }
-  }
-}
-
-// An ended run's samples, fetched once and thinned to what the ring and the charts hold;
-// returns how many were stored.
-async function loadRecorded(ring, id, session) {
-  const reply = await api.samples(id, recordedSamplesQuery(session, RECORDED_POINTS));
-  let stored = 0;
-  for (const sample of sampleList(reply)) {
-    if (!sampleProblem(sample) && storeSample(ring, sample)) stored += 1;
-  }
-  return stored;
-}
-
-// The command log of an ended run: applied changes as plot markers and in the events.
-async function showCommandLog(id, { log, markApplied }) {
-  const reply = await api.commands(id);
-  const entries = Array.isArray(reply) ? reply : reply?.commands ?? [];
-  for (const c of entries) {
-    if (c.kind === 'gains' || c.kind === 'disturbance') markApplied(c.t, c.kind);
-    log(`${c.kind}${c.seq !== undefined ? ` #${c.seq}` : ''}${c.status ? ` ${c.status}` : ''} at t = ${formatNumber(c.t)}`);
   }
 }
 

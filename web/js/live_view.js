@@ -1,38 +1,26 @@
-// One session at /?session=<id>: plots, metrics, 3D view, live tuning, export, and a
-// telemetry socket that reconnects when it drops or the server restarts. An ended or
-// archived run is shown read only from its recorded samples, with Replay.
+// One session at /?session=<id>: header and run controls, plots, metrics, 3D view, live
+// tuning, events and export. This file builds the page and draws it; what feeds it lives
+// elsewhere: a running or paused session's telemetry in telemetry_controller.js, an ended
+// or archived run's recorded samples in recorded_run_loader.js, the tuning panel in
+// live_tuning.js. Both feeders talk to the page through the same `view` hooks.
 
 import { api } from './api.js';
 import { ColumnRing } from './ring_buffer.js';
 import { CHANNEL_COUNT, COORDINATES, TIME_CHANNEL } from './channels.js';
-import { el, setText, downloadBlob } from './dom.js';
-import { classifyMessage, sampleProblem, storeSample } from './frames.js';
-import { sampleList } from './samples.js';
+import { el, setText, downloadBlob, showResult } from './dom.js';
 import { formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
-import { normaliseControllers } from './gains.js';
-import { disturbanceEditor, gainFromErrorPath, gainsGrid } from './forms.js';
 import { LivePlots } from './plots.js';
-import { ReconnectingStream } from './stream.js';
-import { showStatus } from './server_status.js';
 import { VehicleView, webglSupport } from './view3d.js';
 import { controllerOf, lateSeconds, replayAndOpen } from './sessions_view.js';
-import { archiveStatusText, canReplay, csvQuery, hasEnded, isArchived, isReadOnly, readOnlyNote, recordedSamplesQuery } from './run_state.js';
+import { CommandFeed } from './commands.js';
+import { archiveStatusText, canReplay, csvQuery, isArchived, isReadOnly, readOnlyNote } from './run_state.js';
+import { buildTuning } from './live_tuning.js';
+import { TelemetryController } from './telemetry_controller.js';
+import { loadRecordedRun } from './recorded_run_loader.js';
 
 const RING_CAPACITY = 16384; // > 4 min at 60 Hz; older samples stay on the server
 const WINDOWS = [['5', 5], ['10', 10], ['20', 20], ['60', 60], ['all', Infinity]];
-// An ended run's samples loaded at once: a few per pixel to zoom into, well under the ring.
-const RECORDED_POINTS = 6000;
 const LOG_LINES = 200;
-
-// Sim time a command took effect, from a PATCH reply or an event.
-export function appliedTime(message) {
-  if (!message || typeof message !== 'object') return undefined;
-  for (const key of ['applied_t', 'applied_at', 't_applied', 't']) {
-    if (typeof message[key] === 'number') return message[key];
-  }
-  if (message.command) return appliedTime(message.command);
-  return undefined;
-}
 
 export async function renderLiveView(app, id, requestedHz) {
   const ring = new ColumnRing(CHANNEL_COUNT, RING_CAPACITY);
@@ -46,6 +34,8 @@ export async function renderLiveView(app, id, requestedHz) {
   // A run that has ended (or that only the archive still holds) cannot change: its samples
   // are loaded once and nothing streams or polls.
   const readOnly = isReadOnly(session);
+  // Only a live run has one.
+  let telemetry = null;
 
   // Header: identity, state and controls.
   const fields = {
@@ -62,7 +52,7 @@ export async function renderLiveView(app, id, requestedHz) {
     onclick: async () => {
       try {
         await api.control(id, action);
-        refreshSession();
+        if (telemetry) telemetry.refreshSession();
       } catch (e) {
         log(`${action} rejected: ${e.describe ? e.describe() : e.message}`);
       }
@@ -171,8 +161,8 @@ export async function renderLiveView(app, id, requestedHz) {
     plots.addMarker(t, label);
   }
 
-  // Tuning replies say when a change is queued for; the stream's command event confirms it.
-  const commands = { listeners: new Set(), seen: new Map() };
+  // The telemetry reports applied commands here; the tuning panel waits on it for its own.
+  const commands = new CommandFeed();
   let tuningLocked = false;
   const lockTuning = () => {
     for (const input of tuningNode.querySelectorAll('input, textarea, select, button')) input.disabled = true;
@@ -195,9 +185,13 @@ export async function renderLiveView(app, id, requestedHz) {
     csvLink.href = api.samplesUrl(id, csvQuery(current));
   }
 
+  function showStateBadge(state) {
+    setText(fields.state, state);
+    fields.state.dataset.state = state;
+  }
+
   function showState(current) {
-    setText(fields.state, current.state ?? '');
-    fields.state.dataset.state = current.state ?? '';
+    showStateBadge(current.state ?? '');
     setText(fields.reason, current.reason ? `(${current.reason})` : '');
     setText(fields.archive, archiveStatusText(current.archive));
     const late = current.lateness;
@@ -206,110 +200,47 @@ export async function renderLiveView(app, id, requestedHz) {
 
   // Teardown when the page switches to the archived view of this run.
   let tornDown = false;
-  let stream = null;
-  let refreshTimer = null;
   let frameRequest = 0;
   function switchToArchived() {
     if (tornDown) return;
     tornDown = true;
-    if (stream) stream.stop();
-    clearInterval(refreshTimer);
+    if (telemetry) telemetry.close();
     cancelAnimationFrame(frameRequest);
     plots.destroy();
     if (vehicle) vehicle.destroy();
     renderLiveView(app, id, requestedHz);
   }
 
-  // Telemetry.
-  let lostFrames = 0;
-  function handleEvent(event) {
-    if (event.type === 'lost') {
-      // The server reports this client's running total.
-      lostFrames = typeof event.lost === 'number' ? event.lost : lostFrames;
-      setText(fields.lost, String(lostFrames));
-      return;
-    }
-    if (event.type === 'state' && typeof event.state === 'string') {
-      setText(fields.state, event.state);
-      fields.state.dataset.state = event.state;
-      log(`state → ${event.state} at t = ${formatNumber(event.t)}${event.reason ? `: ${event.reason}` : ''}`);
-      if (event.metrics) metricsView.update(event.metrics);
-      if (hasEnded(event)) refreshSession();
-      return;
-    }
-    if (event.type === 'command' && event.command) {
-      const c = event.command;
-      if (c.status === 'applied' && (c.kind === 'gains' || c.kind === 'disturbance')) markApplied(c.t, c.kind);
-      commands.seen.set(c.seq, c);
-      commands.listeners.forEach((listener) => listener(c));
-      log(`${c.kind} #${c.seq} ${c.status} at t = ${formatNumber(c.t)}`);
-      return;
-    }
-    log(`${event.type}${event.message || event.reason ? `: ${event.message ?? event.reason}` : ''}`);
-  }
+  // What the telemetry and the recorded-run loader may do to the page.
+  const view = {
+    log,
+    markApplied,
+    showReadOnly,
+    showState,
+    showStateBadge,
+    switchToArchived,
+    samplesArrived: () => plots.samplesArrived(),
+    traceRecorded: () => { if (vehicle) vehicle.traceRecorded(); },
+    showMetrics: (metrics) => metricsView.update(metrics),
+    showNoMetrics: (text) => metricsNode.replaceChildren(el('p', { class: 'muted' }, text)),
+    showLostFrames: (count) => setText(fields.lost, String(count)),
+  };
 
   showState(session);
   if (readOnly) {
-    showReadOnly(session);
-    if (session.metrics) metricsView.update(session.metrics);
-    else metricsNode.replaceChildren(el('p', { class: 'muted' }, session.state === 'interrupted' ? 'no metrics: the run was interrupted before it could compute them' : 'no metrics recorded'));
-    showStatus('warn', `${isArchived(session) ? 'archived run' : `session ${session.state}`}: loading samples`);
-    try {
-      const loaded = await loadRecorded(ring, id, session);
-      plots.samplesArrived();
-      if (vehicle) vehicle.traceRecorded();
-      showStatus('ok', `${isArchived(session) ? 'archived run' : `session ${session.state}`}: ${loaded} samples (read only)`);
-      log(`loaded ${loaded} recorded samples`);
-    } catch (e) {
-      showStatus('bad', `samples unavailable: ${e.message}`);
-      log(`samples unavailable: ${e.describe ? e.describe() : e.message}`);
-    }
-    await showCommandLog(id, { log, markApplied }).catch((e) => log(`command log unavailable: ${e.message}`));
+    await loadRecordedRun({ id, session, ring, view });
   } else {
-    // The stream rate: ?hz= in the page address, else the session's own default.
-    const hz = Number(requestedHz) > 0 ? Number(requestedHz) : session.stream_hz ?? 30;
-    stream = new ReconnectingStream(api.streamUrl(id, hz), {
-      onMessage: (text) => {
-        const message = classifyMessage(text);
-        if (message.kind === 'sample') {
-          if (storeSample(ring, message.frame)) plots.samplesArrived();
-        } else if (message.kind === 'event') handleEvent(message.event);
-        else log(`ignored a message: ${message.reason}`);
-      },
-      onStatus: (s, text) => showStatus(s, text),
-      shouldReconnect: async () => {
-        try {
-          const current = await api.session(id, 3000);
-          if (isArchived(current)) {
-            // A restarted server that kept the data dir still has the run, in its archive.
-            log(`session ${id} is now an archived run (${current.state})`);
-            switchToArchived();
-            return false;
-          }
-          if (hasEnded(current)) {
-            showStatus('ok', `stream: ended (session ${current.state})`);
-            return false;
-          }
-          return true;
-        } catch (e) {
-          if (e.status === 404) {
-            showStatus('bad', `session ${id} no longer exists (server restarted?)`);
-            log(`session ${id} is gone from the server: ${e.message}`);
-            return false;
-          }
-          return true;
-        }
-      },
-    });
-    // What happened before the page opened (or while it was away): the newest minute of the
-    // server's retained history, thinned to the stream rate, then the live stream on top.
-    await backfill(ring, id, session, hz).catch((e) => log(`history unavailable: ${e.message}`));
-    plots.samplesArrived();
-    stream.start();
+    telemetry = new TelemetryController({ id, session, ring, requestedHz, view, commands });
+    await telemetry.start();
   }
 
   // Handles for the browser tests and for inspecting a run from the devtools console.
-  window.amsimLive = { ring, plots, vehicle, session: () => session, lostFrames: () => lostFrames, readOnly, streaming: () => stream !== null && !stream.stopped };
+  window.amsimLive = {
+    ring, plots, vehicle, readOnly,
+    session: () => (telemetry ? telemetry.session : session),
+    lostFrames: () => (telemetry ? telemetry.lostFrames : 0),
+    streaming: () => telemetry !== null && telemetry.streaming,
+  };
 
   // Render loop: all drawing happens here, once per frame.
   let previousFrame = performance.now();
@@ -329,42 +260,7 @@ export async function renderLiveView(app, id, requestedHz) {
   }
   frameRequest = requestAnimationFrame(frame);
 
-  // Metrics, state and lateness from the session resource, once a second. It goes on after
-  // the run ended: that is how the page learns that a restarted server forgot the run (404)
-  // or holds it in its archive (switch to the archived view).
-  let endedShown = false;
-  async function refreshSession() {
-    if (tornDown) return;
-    try {
-      session = await api.session(id);
-      if (tornDown) return;
-      if (isArchived(session)) {
-        switchToArchived();
-        return;
-      }
-      showState(session);
-      if (session.metrics) metricsView.update(session.metrics);
-      // The stream decides for itself when to stop (it asks before each reconnect): a
-      // server shutting down ends its sessions first, and the page must still say that the
-      // server went away rather than only that the session ended.
-      if (hasEnded(session) && !endedShown) {
-        endedShown = true;
-        showReadOnly(session);
-      }
-    } catch (e) {
-      if (e.status === 404) {
-        setText(fields.state, 'gone');
-        fields.state.dataset.state = 'gone';
-        showStatus('bad', `session ${id} no longer exists (server restarted?)`);
-        if (stream) stream.stop();
-        clearInterval(refreshTimer);
-      }
-    }
-  }
-  if (!readOnly) {
-    refreshTimer = setInterval(refreshSession, 1000);
-    refreshSession();
-  }
+  if (telemetry) telemetry.startPolling();
 
   async function exportSummary() {
     try {
@@ -373,40 +269,6 @@ export async function renderLiveView(app, id, requestedHz) {
     } catch (e) {
       log(`export failed: ${e.message}`);
     }
-  }
-}
-
-// An ended run's samples, fetched once and thinned to what the ring and the charts hold;
-// returns how many were stored.
-async function loadRecorded(ring, id, session) {
-  const reply = await api.samples(id, recordedSamplesQuery(session, RECORDED_POINTS));
-  let stored = 0;
-  for (const sample of sampleList(reply)) {
-    if (!sampleProblem(sample) && storeSample(ring, sample)) stored += 1;
-  }
-  return stored;
-}
-
-// The command log of an ended run: applied changes as plot markers and in the events.
-async function showCommandLog(id, { log, markApplied }) {
-  const reply = await api.commands(id);
-  const entries = Array.isArray(reply) ? reply : reply?.commands ?? [];
-  for (const c of entries) {
-    if (c.kind === 'gains' || c.kind === 'disturbance') markApplied(c.t, c.kind);
-    log(`${c.kind}${c.seq !== undefined ? ` #${c.seq}` : ''}${c.status ? ` ${c.status}` : ''} at t = ${formatNumber(c.t)}`);
-  }
-}
-
-async function backfill(ring, id, session, hz) {
-  const everySteps = session.history?.every_steps;
-  const dt = session.dt;
-  if (!(everySteps > 0 && dt > 0 && session.t > 0)) return;
-  const historyHz = 1 / (everySteps * dt);
-  const every = Math.max(1, Math.round(historyHz / hz));
-  const from = Math.max(0, session.t - 60);
-  const reply = await api.samples(id, { from, every, format: 'json' });
-  for (const sample of sampleList(reply)) {
-    if (!sampleProblem(sample)) storeSample(ring, sample);
   }
 }
 
@@ -427,93 +289,4 @@ function metricsTableView(node) {
       rows.forEach((r, i) => r.cells.forEach((text, k) => setText(cells.rows[i][k], text)));
     },
   };
-}
-
-// Shows a tuning command's progress: queued for a sim time, then applied (from the event).
-function trackCommand(resultNode, commands, markApplied, reply, what) {
-  const reported = reply?.command ?? reply;
-  // The stream's event can arrive before the HTTP reply.
-  const command = commands.seen.get(reported?.seq) ?? reported;
-  const t = appliedTime(command);
-  if (command?.status === 'applied') {
-    showResult(resultNode, true, `${what} applied at t = ${formatSimTime(t)}`);
-    markApplied(t, command.kind);
-    return;
-  }
-  showResult(resultNode, true, `${what} queued, takes effect at t = ${formatSimTime(t)}`);
-  const listener = (c) => {
-    if (c.seq !== command?.seq) return;
-    if (c.status === 'applied') showResult(resultNode, true, `${what} applied at t = ${formatSimTime(c.t)}`);
-    else showResult(resultNode, false, `${what} ${c.status}`);
-    commands.listeners.delete(listener);
-  };
-  commands.listeners.add(listener);
-}
-
-async function buildTuning(node, session, id, { log, markApplied, commands }) {
-  let controllers = [];
-  try {
-    controllers = normaliseControllers(await api.controllers());
-  } catch (e) {
-    node.append(el('p', { class: 'error' }, `gain table unavailable: ${e.message}`));
-    return;
-  }
-  const type = controllerOf(session);
-  const entry = controllers.find((c) => c.type === type);
-  const grid = gainsGrid(entry ? entry.gains : [], session.gains ?? {});
-  const gainsResult = el('div', { id: 'gains-result', class: 'status-line' });
-  const applyGains = el('button', { id: 'apply-gains' }, 'apply gains');
-  applyGains.addEventListener('click', async () => {
-    const { patch, errors } = grid.read();
-    if (Object.keys(errors).length) {
-      showResult(gainsResult, false, 'Fix the marked gains.');
-      return;
-    }
-    if (Object.keys(patch).length === 0) {
-      showResult(gainsResult, false, 'No gain changed.');
-      return;
-    }
-    try {
-      const reply = await api.patchGains(id, patch);
-      grid.acceptValues(patch);
-      grid.showErrors({});
-      trackCommand(gainsResult, commands, markApplied, reply, Object.keys(patch).join(', '));
-      log(`gains ${JSON.stringify(patch)} sent`);
-    } catch (e) {
-      showResult(gainsResult, false, `rejected: ${e.describe ? e.describe() : e.message}`);
-      const gain = gainFromErrorPath(e.path);
-      if (gain) grid.showErrors({ [gain]: e.message });
-    }
-  });
-
-  const disturbance = disturbanceEditor(session.disturbance ?? session.scenario?.disturbance ?? []);
-  const disturbanceResult = el('div', { id: 'disturbance-result', class: 'status-line' });
-  const applyDisturbance = el('button', { id: 'apply-disturbance' }, 'apply disturbance');
-  applyDisturbance.addEventListener('click', async () => {
-    const parsed = disturbance.read();
-    if (parsed.error) {
-      showResult(disturbanceResult, false, parsed.error);
-      return;
-    }
-    try {
-      const reply = await api.patchDisturbance(id, parsed.value);
-      trackCommand(disturbanceResult, commands, markApplied, reply, 'disturbance');
-      log('disturbance sent');
-    } catch (e) {
-      showResult(disturbanceResult, false, `rejected: ${e.describe ? e.describe() : e.message}`);
-    }
-  });
-
-  node.replaceChildren(
-    el('p', { class: 'muted' }, `${type}: changed gains are sent as a partial object and applied between steps.`),
-    grid.node,
-    el('div', { class: 'row', style: 'margin:.5rem 0' }, applyGains, gainsResult),
-    el('h3', {}, 'Disturbance (replaces the whole disturbance)'),
-    disturbance.node,
-    el('div', { class: 'row', style: 'margin-top:.5rem' }, applyDisturbance, disturbanceResult));
-}
-
-function showResult(node, ok, text) {
-  node.className = `status-line ${ok ? 'ok' : 'error'}`;
-  node.textContent = text;
 }

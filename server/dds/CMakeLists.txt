@@ -16,13 +16,14 @@ target_include_directories(amsim_dds_types PUBLIC ${AMSIM_FASTDDS_GEN_ROOT})
 target_link_libraries(amsim_dds_types PUBLIC fastrtps fastcdr)
 
 add_library(amsim_dds STATIC
+  participant.cpp
   dds_bridge.cpp
   qos.cpp
   echo_command.cpp)
 target_include_directories(amsim_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(amsim_dds
   PUBLIC amsim_sim amsim_dds_types CLI11::CLI11 nlohmann_json::nlohmann_json
-  PRIVATE Threads::Threads)
+  PRIVATE amsim_log Threads::Threads)
 
 # The shipped profiles (loopback) are found by tests next to the sources.
 set(AMSIM_DDS_LOOPBACK_PROFILE ${CMAKE_CURRENT_SOURCE_DIR}/profiles/loopback.xml

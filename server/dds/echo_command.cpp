@@ -1,14 +1,15 @@
 #include "server/dds/echo_command.hpp"
 
 #include "server/dds/convert.hpp"
+#include "server/dds/participant.hpp"
 #include "server/dds/qos.hpp"
 #include "server/dds/topics.hpp"
+#include "server/log/log.hpp"
 
 #include "amsim_idl/amsimPubSubTypes.h"
 #include "amsim_idl/amsim_ros2PubSubTypes.h"
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -88,16 +89,6 @@ class EchoListener : public fdds::DataReaderListener {
   std::atomic<std::uint64_t> printed_{0};
 };
 
-// Owns the participant and tears it down with everything it contains.
-struct Participant {
-  fdds::DomainParticipant* handle = nullptr;
-  ~Participant() {
-    if (handle == nullptr) return;
-    handle->delete_contained_entities();
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(handle);
-  }
-};
-
 template <class T>
 int echo(const EchoOptions& options, fdds::TypeSupport type, const char* topic_name,
          const fdds::DataReaderQos& builtin_qos, const char* profile,
@@ -105,18 +96,18 @@ int echo(const EchoOptions& options, fdds::TypeSupport type, const char* topic_n
   std::string note;
   const auto participant_qos = participantQos(options.profile, "amsim dds-echo", note);
   if (!note.empty()) std::fprintf(stderr, "%s\n", note.c_str());
-  Participant participant;
-  participant.handle = fdds::DomainParticipantFactory::get_instance()->create_participant(
-      static_cast<fdds::DomainId_t>(options.domain), participant_qos);
-  if (participant.handle == nullptr) {
+  // Deletes the reader, subscriber and topic, then the participant, when echo() returns.
+  Participant participant =
+      Participant::create(static_cast<fdds::DomainId_t>(options.domain), participant_qos);
+  if (!participant) {
     throw std::runtime_error("cannot create a DDS participant on domain " +
                              std::to_string(options.domain));
   }
-  type.register_type(participant.handle);
+  type.register_type(participant.get());
   fdds::Topic* topic =
-      participant.handle->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+      participant->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   fdds::Subscriber* subscriber =
-      participant.handle->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+      participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (topic == nullptr || subscriber == nullptr) {
     throw std::runtime_error(std::string("cannot create the DDS topic ") + topic_name);
   }
@@ -218,9 +209,12 @@ void addEchoCommand(CLI::App& app) {
     try {
       code = runEcho(*options);
     } catch (const std::exception& e) {
+      log::shutdown();
       std::cerr << "amsim dds-echo: " << e.what() << "\n";
       throw CLI::RuntimeError(1);
     }
+    // The participant is gone: a failed teardown step it logged reaches stderr before exit.
+    log::shutdown();
     if (code != 0) throw CLI::RuntimeError(code);
   });
 }

@@ -1,6 +1,7 @@
 #include "server/dds/dds_bridge.hpp"
 
 #include "server/dds/convert.hpp"
+#include "server/dds/participant.hpp"
 #include "server/dds/qos.hpp"
 #include "server/dds/sample_queue.hpp"
 #include "server/dds/topics.hpp"
@@ -9,7 +10,6 @@
 #include "amsim_idl/amsim_ros2PubSubTypes.h"
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
@@ -61,7 +61,8 @@ eprosima::fastrtps::Duration_t toDdsDuration(std::chrono::steady_clock::duration
 }  // namespace
 
 struct DdsBridge::Impl {
-  fdds::DomainParticipant* participant = nullptr;
+  // Owns the publisher, the writers and the topics below (deleted with the participant).
+  Participant participant;
   fdds::Publisher* publisher = nullptr;
   fdds::DataWriter* state_writer = nullptr;
   fdds::DataWriter* torque_writer = nullptr;
@@ -103,16 +104,21 @@ struct DdsBridge::Impl {
       queue.close();
       writer_thread.join();
     }
-    if (participant == nullptr) return;
-    // Give reliable readers a bounded chance to acknowledge the tail of every session.
+    if (!participant) return;
+    // Give reliable readers a bounded chance to acknowledge the tail of every session (a
+    // RETCODE_TIMEOUT here is the budget doing its job, not a failure).
     for (fdds::DataWriter* writer : writers()) {
       const auto left = deadline - std::chrono::steady_clock::now();
       if (left <= std::chrono::steady_clock::duration::zero()) break;
-      writer->wait_for_acknowledgments(toDdsDuration(left));
+      const ReturnCode_t code = writer->wait_for_acknowledgments(toDdsDuration(left));
+      if (code != ReturnCode_t::RETCODE_OK && code != ReturnCode_t::RETCODE_TIMEOUT) {
+        logTeardownFailure("wait_for_acknowledgments", participant.get(), code,
+                           writer->get_topic()->get_name());
+      }
     }
-    unmatchReaders();
-    participant->delete_contained_entities();
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+    if (publisher != nullptr) unmatchReaders();
+    // Deletes the writers, the publisher and the topics, then the participant.
+    participant.close();
   }
 
   // Makes every matched reader unmatch before the writers are deleted. A reader that lags
@@ -124,7 +130,9 @@ struct DdsBridge::Impl {
     fdds::PublisherQos qos = publisher->get_qos();
     qos.partition().clear();
     qos.partition().push_back(kClosingPartition);
-    publisher->set_qos(qos);
+    const ReturnCode_t code = publisher->set_qos(qos);
+    // The entities are deleted anyway; only that deletion may then be slow.
+    if (code != ReturnCode_t::RETCODE_OK) logTeardownFailure("unmatch_readers", participant.get(), code);
   }
 
   std::vector<fdds::DataWriter*> writers() const {
@@ -138,7 +146,7 @@ struct DdsBridge::Impl {
 
   fdds::DataWriter* makeWriter(fdds::TypeSupport type, const char* topic_name,
                                const char* profile, const fdds::DataWriterQos& builtin) {
-    if (type.register_type(participant) != ReturnCode_t::RETCODE_OK) {
+    if (type.register_type(participant.get()) != ReturnCode_t::RETCODE_OK) {
       throw std::runtime_error(std::string("DDS: cannot register type ") + type.get_type_name());
     }
     fdds::Topic* topic =
@@ -289,9 +297,9 @@ std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
   auto impl = std::make_unique<Impl>(options.queue_capacity);
 
   const auto participant_qos = participantQos(options.profile_file, "amsim", impl->note);
-  impl->participant = fdds::DomainParticipantFactory::get_instance()->create_participant(
-      static_cast<fdds::DomainId_t>(options.domain), participant_qos);
-  if (impl->participant == nullptr) {
+  impl->participant =
+      Participant::create(static_cast<fdds::DomainId_t>(options.domain), participant_qos);
+  if (!impl->participant) {
     throw std::runtime_error("DDS: cannot create a participant on domain " +
                              std::to_string(options.domain));
   }

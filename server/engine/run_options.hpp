@@ -1,7 +1,8 @@
-// How a session runs, parsed from the body of POST /api/sessions (or a "start" op on
-// /api/ws): {"scenario": {...}, "mode": "realtime"|"fast", "rate": 1.0, "stream_hz": 30,
-// "dds_hz": 100, "history_hz": 1000, "archive_hz": 1000, "replay": [command log entries],
-// "replay_of": "<id>"}.
+// How a session runs, read from its run document: {"scenario": {...}, "mode":
+// "realtime"|"fast", "rate": 1.0, "stream_hz": 30, "dds_hz": 100, "history_hz": 1000,
+// "archive_hz": 1000, "replay": [command log entries], "replay_of": "<id>"}. It is what a
+// client sends to create a session and what a stored run is replayed from, so the engine
+// reads it itself; the front ends only hand it over.
 #pragma once
 
 #include "control/controller.hpp"

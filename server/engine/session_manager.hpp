@@ -39,7 +39,7 @@ class SessionManager {
   // and kConflict for a run that exists only in the archive (it has ended; it cannot be
   // controlled).
   std::shared_ptr<Session> get(const std::string& id) const;
-  // Deletes a session from memory and from the archive; 404 if neither has it (kNotFound).
+  // Deletes a session from memory and from the archive; kNotFound if neither has it.
   void remove(const std::string& id);
   // Sessions of this process and archived runs, oldest first; archived ones carry
   // "archived": true.

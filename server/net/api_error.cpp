@@ -2,8 +2,9 @@
 
 namespace amsim::net {
 
-int httpStatus(ErrorKind kind) {
-  switch (kind) {
+int httpStatus(const Error& e) {
+  if (const auto* http = dynamic_cast<const HttpError*>(&e)) return http->status();
+  switch (e.kind()) {
     case ErrorKind::kInvalidInput: return 400;
     case ErrorKind::kNotFound: return 404;
     case ErrorKind::kConflict: return 409;

@@ -9,31 +9,25 @@
 
 #include <nlohmann/json.hpp>
 
-#include <stdexcept>
 #include <string>
 
 namespace amsim::net {
 
-class HttpError : public std::runtime_error {
+class HttpError : public Error {
  public:
   HttpError(int status, std::string code, const std::string& message, std::string path = "")
-      : std::runtime_error(message), status_(status), code_(std::move(code)), path_(std::move(path)) {}
+      : Error(ErrorKind::kInvalidInput, std::move(code), message, std::move(path)), status_(status) {}
   int status() const { return status_; }
-  const std::string& code() const { return code_; }
-  const std::string& path() const { return path_; }
 
  private:
   int status_;
-  std::string code_;
-  std::string path_;
 };
 
-// The HTTP status an engine error maps to.
-int httpStatus(ErrorKind kind);
+// The HTTP status an error maps to: an HttpError's own, else its kind's (400, 404, 409, 429).
+int httpStatus(const Error& e);
 
 // {"error": {"code", "message", "path"}}
 nlohmann::json errorJson(const std::string& code, const std::string& message, const std::string& path);
 inline nlohmann::json errorJson(const Error& e) { return errorJson(e.code(), e.what(), e.path()); }
-inline nlohmann::json errorJson(const HttpError& e) { return errorJson(e.code(), e.what(), e.path()); }
 
 }  // namespace amsim::net

@@ -75,7 +75,7 @@ std::string ControlProtocol::handle(std::string_view text) {
     json result = dispatch(op, request);
     return io::toText(json{{"type", "reply"}, {"id", id}, {"op", op}, {"result", std::move(result)}});
   } catch (const Error& e) {
-    return errorReply(id, httpStatus(e.kind()), errorJson(e));
+    return errorReply(id, httpStatus(e), errorJson(e));
   } catch (const std::exception& e) {
     return errorReply(id, 500, errorJson("internal_error", e.what(), ""));
   }

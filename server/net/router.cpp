@@ -119,7 +119,21 @@ HttpResponse errorResponse(int status, const std::string& code, const std::strin
   return jsonResponse(status, errorJson(code, message, path));
 }
 
-HttpResponse errorResponse(const Error& e) { return jsonResponse(httpStatus(e.kind()), errorJson(e)); }
+HttpResponse errorResponse(const Error& e) { return jsonResponse(httpStatus(e), errorJson(e)); }
+
+HttpResponse errorResponseForCurrentException() {
+  try {
+    throw;
+  } catch (const Error& e) {
+    return errorResponse(e);
+  } catch (const json::exception& e) {
+    return errorResponse(400, "invalid_type", std::string("wrong JSON type: ") + e.what(), "");
+  } catch (const std::exception& e) {
+    return errorResponse(500, "internal_error", e.what(), "");
+  } catch (...) {
+    return errorResponse(500, "internal_error", "unknown error", "");
+  }
+}
 
 HttpResponse jsonResponse(int status, const json& body) {
   HttpResponse r;
@@ -182,14 +196,8 @@ HttpResponse Router::handle(const HttpRequest& request) {
       return methodNotAllowed(request.method, target.path, "GET, HEAD");
     if (auto file = files_.serve(target.path)) return *file;
     return errorResponse(404, "not_found", "no file at " + target.path, "");
-  } catch (const Error& e) {
-    return errorResponse(e);
-  } catch (const HttpError& e) {
-    return errorResponse(e.status(), e.code(), e.what(), e.path());
-  } catch (const json::exception& e) {
-    return errorResponse(400, "invalid_type", std::string("wrong JSON type: ") + e.what(), "");
-  } catch (const std::exception& e) {
-    return errorResponse(500, "internal_error", e.what(), "");
+  } catch (...) {
+    return errorResponseForCurrentException();
   }
 }
 
@@ -424,12 +432,8 @@ std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& r
       return WsTarget{WsTarget::Kind::kStream, session->id(), hz};
     }
     return errorResponse(404, "not_found", "no WebSocket endpoint at " + target.path, "");
-  } catch (const Error& e) {
-    return errorResponse(e);
-  } catch (const HttpError& e) {
-    return errorResponse(e.status(), e.code(), e.what(), e.path());
-  } catch (const std::exception& e) {
-    return errorResponse(500, "internal_error", e.what(), "");
+  } catch (...) {
+    return errorResponseForCurrentException();
   }
 }
 

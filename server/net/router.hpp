@@ -31,8 +31,12 @@ Target parseTarget(const std::string& target);
 
 HttpResponse errorResponse(int status, const std::string& code, const std::string& message,
                            const std::string& path = "");
-// The one conversion of an amsim::Error into a response (status from its kind).
+// The one conversion of an amsim::Error into a response (status from its kind, or an
+// HttpError's own status).
 HttpResponse errorResponse(const Error& e);
+// Inside a catch block: the response for the exception being handled (an Error, a JSON type
+// error, anything else as a 500).
+HttpResponse errorResponseForCurrentException();
 HttpResponse jsonResponse(int status, const nlohmann::json& body);
 
 // What a WebSocket upgrade asks for.

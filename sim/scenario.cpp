@@ -10,6 +10,11 @@ namespace amsim::sim {
 
 namespace {
 
+// 2^53: every step count up to it is exact in a double.
+constexpr double kMaxSteps = 9007199254740992.0;
+// stepsPerControl() is an int.
+constexpr double kMaxStepsPerControl = 1e9;
+
 std::string str(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -47,6 +52,11 @@ void validateScenario(const Scenario& s) {
   if (std::isfinite(s.duration) && s.duration < s.dt)
     throw rangeError("duration", "duration (" + str(s.duration) + " s) is shorter than dt (" +
                                       str(s.dt) + " s)");
+  // A step count must be exact in a double and far from the 64-bit counters' limit, or
+  // totalSteps() could not represent it (converting a larger double is undefined).
+  if (std::isfinite(s.duration) && !(s.duration / s.dt <= kMaxSteps))
+    throw rangeError("duration", "duration / dt = " + str(s.duration / s.dt) + " steps; at most " + str(kMaxSteps) +
+                                     " steps can be run (lower duration or raise dt)");
 
   try {
     Model model(s.model);
@@ -115,6 +125,9 @@ void validateScenario(const Scenario& s) {
                       "controller.sample_period must be >= 0 (0: every step), got " + str(Ts));
   if (Ts > 0.0) {
     const double ratio = Ts / s.dt;
+    if (!(ratio <= kMaxStepsPerControl))
+      throw rangeError("controller.sample_period", "controller.sample_period (" + str(Ts) + " s) is more than " +
+                                                      str(kMaxStepsPerControl) + " steps of dt (" + str(s.dt) + " s)");
     if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6 * ratio)
       throw rangeError("controller.sample_period",
                         "controller.sample_period (" + str(Ts) +

@@ -139,6 +139,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{R"({"dt": "fast"})", "dt", "invalid_type", "expected a number"},
         BadField{R"({"dt": true})", "dt", "invalid_type", "expected a number"},
         BadField{R"({"duration": 0})", "duration", "out_of_range", "duration"},
+        // Step counts that do not fit (a double too large for the counter it becomes).
+        BadField{R"({"duration": 1e308})", "duration", "out_of_range", "steps can be run"},
+        BadField{R"({"duration": 1e12, "dt": 1e-5})", "duration", "out_of_range", "steps can be run"},
+        BadField{R"({"controller": {"sample_period": 1e300}})", "controller.sample_period", "out_of_range", "steps of dt"},
         BadField{R"({"controller": {"type": "pid"}})", "controller.type", "unknown_controller", "anftsmc, nftsmc or smc"},
         BadField{R"({"controller": {"gains": {"k": -5}}})", "controller.gains.k", "out_of_range", "> 0"},
         BadField{R"({"controller": {"gains": {"kk": 5}}})", "controller.gains.kk", "unknown_field", "did you mean 'k'"},

@@ -14,6 +14,7 @@
 #include "server/net/json_body.hpp"
 #include "server/net/router.hpp"
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -60,6 +61,21 @@ void checkNot5xx(const std::string& reply, const std::string& what) {
   }
 }
 
+// An accepted scenario's step counts must stand for its durations: a count that overflowed
+// (a double too large for the integer it becomes) would run forever or not at all.
+void checkStepCounts(const sim::Scenario& s) {
+  const bool total_ok = !std::isfinite(s.duration) ||
+                        static_cast<double>(s.totalSteps()) == std::round(s.duration / s.dt);
+  const bool control_ok = !(s.controller.sample_period > 0.0) ||
+                          static_cast<double>(s.stepsPerControl()) == std::round(s.controller.sample_period / s.dt);
+  if (!total_ok || !control_ok) {
+    std::fprintf(stderr, "step counts overflow: duration %.17g, sample_period %.17g, dt %.17g -> %llu, %d\n",
+                 s.duration, s.controller.sample_period, s.dt, static_cast<unsigned long long>(s.totalSteps()),
+                 s.stepsPerControl());
+    std::abort();
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -89,13 +105,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       break;
     case 2:
       try {
-        (void)io::scenarioFromJson(net::parseJsonBody(text));
+        checkStepCounts(io::scenarioFromJson(net::parseJsonBody(text)));
       } catch (const Error&) {
       }
       break;
     case 3:
       try {
-        (void)engine::parseSessionSpec(net::parseJsonBody(text), engine::ServerDefaults{});
+        checkStepCounts(*engine::parseSessionSpec(net::parseJsonBody(text), engine::ServerDefaults{}).scenario);
       } catch (const Error&) {
       }
       break;

@@ -36,6 +36,7 @@ const table = (g = Object.keys(live.gains).find((k) => typeof live.gains[k] === 
   ['unknown controller', 'POST', '/api/sessions', { scenario: { ...ok, controller: { type: 'pid' } } }, 400, null, 'controller'],
   ['duration over the server limit', 'POST', '/api/sessions', { scenario: { ...ok, duration: 1000 } }, 400, 'out_of_range', 'duration'],
   ['open-ended when limited', 'POST', '/api/sessions', { scenario: { ...ok, duration: null } }, 400, 'out_of_range', 'duration'],
+  ['step count does not fit', 'POST', '/api/sessions', { scenario: { ...ok, duration: 1e308 } }, 400, 'out_of_range', 'scenario.duration'],
   ['oversized body', 'POST', '/api/sessions', JSON.stringify({ scenario: ok, pad: 'x'.repeat(10000) }), 413, 'body_too_large', null],
   ['deeply nested JSON', 'POST', '/api/sessions', '['.repeat(200) + ']'.repeat(200), 400, 'invalid_json', null],
   ['unknown session', 'GET', '/api/sessions/nope', undefined, 404, 'unknown_session', 'id'],

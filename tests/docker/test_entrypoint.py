@@ -196,9 +196,13 @@ class EntrypointErrors(unittest.TestCase):
             setpriv = shutil.which("setpriv")
             if setpriv is None:
                 self.skipTest("running as root without setpriv to drop privileges")
+            # The clone may sit under a folder that user cannot enter (a 0700 temp dir): give it
+            # copies of the entry script and the binary in a folder it can read.
             os.chmod(self.tmp, 0o755)
-            env = clean_env(AMSIM_LISTEN="127.0.0.1:0", AMSIM_NO_DDS="1", AMSIM_DATA_DIR=path)
-            r = subprocess.run([setpriv, "--reuid=65534", "--regid=65534", "--clear-groups", ENTRYPOINT],
+            entrypoint = shutil.copy(ENTRYPOINT, os.path.join(self.tmp, "entrypoint.sh"))
+            binary = shutil.copy(AMSIM, os.path.join(self.tmp, "amsim"))
+            env = clean_env(AMSIM_LISTEN="127.0.0.1:0", AMSIM_NO_DDS="1", AMSIM_DATA_DIR=path, AMSIM_BIN=binary)
+            r = subprocess.run([setpriv, "--reuid=65534", "--regid=65534", "--clear-groups", entrypoint],
                                env=env, capture_output=True, text=True, timeout=30)
             uid = 65534
         else:

@@ -34,6 +34,13 @@ const quantile = (xs, q) => {
   const s = Float64Array.from(xs).sort();
   return s[Math.min(s.length - 1, Math.ceil(q * s.length) - 1)];
 };
+// The largest value by a loop: Math.max(...xs) passes every value as an argument and
+// overflows the call stack at a few hundred thousand (1000 clients x 60 Hz x 10 s).
+const maxOf = (xs) => {
+  let m = -Infinity;
+  for (const x of xs) if (x > m) m = x;
+  return xs.length ? m : null;
+};
 
 async function startServer(extra) {
   // No archive unless the run asks for one (-- --data-dir DIR): the archive's own cost is
@@ -88,9 +95,9 @@ async function realtime(n, seconds) {
   const result = {
     scenario: 'realtime', sessions: n, seconds: elapsed,
     sessions_p99_under_1ms: p99s.filter((p) => p < 1e-3).length,
-    lateness_p99_median: quantile(p99s, 0.5), lateness_p99_worst: Math.max(...p99s),
+    lateness_p99_median: quantile(p99s, 0.5), lateness_p99_worst: maxOf(p99s),
     lateness_server_p99: stats.lateness.p99, lateness_server_max: stats.lateness.max,
-    sim_behind_wall_max_s: Math.max(...behind),
+    sim_behind_wall_max_s: maxOf(behind),
     steps_per_second: stats.steps_per_second,
     frames_per_second_received: (frames - f0) / elapsed, frames_dropped: stats.frames_dropped, lost_notices: lost,
     server_rss_mib: rssKiB(server.proc.pid) / 1024,
@@ -123,7 +130,7 @@ async function fanout(m, seconds) {
   const result = {
     scenario: 'fanout', clients: m, hz: 60, seconds,
     frames_received: latencies.length, expected_frames: Math.round(m * 60 * seconds),
-    latency_ms_p50: quantile(latencies, 0.5), latency_ms_p99: quantile(latencies, 0.99), latency_ms_max: Math.max(...latencies),
+    latency_ms_p50: quantile(latencies, 0.5), latency_ms_p99: quantile(latencies, 0.99), latency_ms_max: maxOf(latencies),
     frames_dropped: stats.frames_dropped, session_lateness_p99: info.lateness.p99,
     server_rss_mib: rssKiB(server.proc.pid) / 1024,
   };
@@ -201,7 +208,7 @@ async function archiveLoad(n, seconds) {
   return {
     scenario: 'archive', sessions: n, seconds: elapsed, archive: Boolean(a),
     sessions_p99_under_1ms: p99s.filter((p) => p < 1e-3).length,
-    lateness_p99_median: quantile(p99s, 0.5), lateness_p99_worst: Math.max(...p99s),
+    lateness_p99_median: quantile(p99s, 0.5), lateness_p99_worst: maxOf(p99s),
     lateness_server_p99: stats.lateness.p99,
     steps_per_second: stats.steps_per_second,
     server_cpu_cores: cpu / elapsed,

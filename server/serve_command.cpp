@@ -48,7 +48,8 @@ struct ServeOptions {
   std::string data_dir = "data";
   bool no_archive = false;
   double archive_hz = 1000.0;
-  double archive_max_mb = 0.0;
+  // Bounded by default: a server left running for months must not fill its disk.
+  double archive_max_mb = 2048.0;
   std::size_t archive_queue = 262144;
   std::string log_level = "info";
   std::string log_format = "text";

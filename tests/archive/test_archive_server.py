@@ -328,6 +328,8 @@ class Metrics(ArchiveTestCase):
         self.assertEqual(buckets[-1].labels["le"], "+Inf")
         counts = [b.value for b in buckets]
         self.assertEqual(counts, sorted(counts))  # cumulative
+        # The archive is bounded unless told otherwise (--archive-max-mb, default 2 GiB).
+        self.assertEqual(s.get("/api/stats")["archive"]["max_bytes"], 2048 * 1024 * 1024)
         self.assertGreater(counts[-1], 0)
         self.assertEqual(s.stop(), 0)
 

@@ -62,6 +62,7 @@ target_link_libraries(amsim_engine PUBLIC amsim_io amsim_log Threads::Threads)
 # `amsim runs` reading it.
 find_package(SQLiteCpp REQUIRED)
 add_library(amsim_archive STATIC
+  archive/data_dir_lock.cpp
   archive/sample_codec.cpp
   archive/schema.cpp
   archive/sqlite_archive.cpp)

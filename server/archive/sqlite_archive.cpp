@@ -1,5 +1,6 @@
 #include "server/archive/sqlite_archive.hpp"
 
+#include "server/archive/data_dir_lock.hpp"
 #include "server/archive/sample_codec.hpp"
 #include "server/archive/schema.hpp"
 #include "server/io/json_text.hpp"
@@ -12,11 +13,6 @@
 #include <SQLiteCpp/VariadicBind.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <cstring>
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
 
 namespace amsim::archive {
 
@@ -37,8 +33,6 @@ json briefOf(const json& describe) {
     if (describe.contains(key)) brief[key] = describe[key];
   return brief;
 }
-
-std::string describeErrno(int err) { return std::strerror(err); }
 
 // What a run's row says of where it is; newer than its stored description until the run
 // has ended (the final description is written last).
@@ -86,36 +80,18 @@ SqliteArchive::SqliteArchive(const ArchiveOptions& options) : options_(options) 
     if (!fs::is_directory(options_.dir)) throw ArchiveError("the data dir " + dir + " is not a directory");
   }
 
-  // The lock tells servers apart from readers: a server holds it exclusively until it exits
-  // (the kernel releases it even after kill -9).
-  const std::string lock_path = (options_.dir / "amsim.lock").string();
   if (options_.mode == OpenMode::kServer) {
-    lock_fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (lock_fd_ < 0)
-      throw ArchiveError("cannot write in the data dir " + dir + ": " + describeErrno(errno) +
-                         " (choose a writable --data-dir, or --no-archive)");
-    if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-      ::close(lock_fd_);
-      lock_fd_ = -1;
-      throw ArchiveError("the data dir " + dir + " is in use by another amsim serve; give this one its own --data-dir");
-    }
+    lock_ = std::make_unique<DataDirLock>(DataDirLock::acquire(options_.dir));
     server_running_ = true;
-    checkWritable();
   } else {
-    const int fd = ::open(lock_path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd >= 0) {
-      server_running_ = ::flock(fd, LOCK_SH | LOCK_NB) != 0;
-      ::close(fd);
-    }
+    server_running_ = DataDirLock::heldByServer(options_.dir);
   }
 
   try {
     openDatabase();
   } catch (const SQLite::Exception& e) {
-    if (lock_fd_ >= 0) ::close(lock_fd_);
     throw ArchiveError("cannot open the archive " + databasePath(options_.dir).string() + ": " + e.what());
   } catch (const std::runtime_error& e) {
-    if (lock_fd_ >= 0) ::close(lock_fd_);
     throw ArchiveError("cannot open the archive " + databasePath(options_.dir).string() + ": " + e.what());
   }
   if (options_.mode == OpenMode::kServer) writer_ = std::thread([this] { writerLoop(); });
@@ -135,28 +111,6 @@ SqliteArchive::~SqliteArchive() {
     std::lock_guard lock(reader_mutex_);
     reader_db_.reset();
   }
-  if (lock_fd_ >= 0) ::close(lock_fd_);
-}
-
-void SqliteArchive::checkWritable() const {
-  // SQLite reports a full disk only when a page must be written; a probe of a few pages
-  // says so at start, where the operator sees it, rather than at a session's first chunk.
-  const auto probe = options_.dir / ".write-probe";
-  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0)
-    throw ArchiveError("cannot write in the data dir " + options_.dir.string() + ": " + describeErrno(errno) +
-                       " (choose a writable --data-dir, or --no-archive)");
-  std::string block(256 * 1024, '\0');
-  const ssize_t n = ::write(fd, block.data(), block.size());
-  const int err = errno;
-  const bool synced = n == static_cast<ssize_t>(block.size()) && ::fsync(fd) == 0;
-  ::close(fd);
-  ::unlink(probe.c_str());
-  if (!synced)
-    throw ArchiveError("cannot write in the data dir " + options_.dir.string() + ": " +
-                       (n >= 0 && n < static_cast<ssize_t>(block.size()) ? std::string("no space left on device")
-                                                                         : describeErrno(err)) +
-                       " (free space, choose another --data-dir, or --no-archive)");
 }
 
 void SqliteArchive::openDatabase() {

@@ -26,6 +26,8 @@ class Database;
 
 namespace amsim::archive {
 
+class DataDirLock;
+
 class SqliteArchive final : public engine::RunArchive {
  public:
   // Throws ArchiveError with a message naming the directory and the cause (read-only,
@@ -81,7 +83,6 @@ class SqliteArchive final : public engine::RunArchive {
   };
 
   void openDatabase();
-  void checkWritable() const;
   void markInterrupted();
   void enqueue(Record record);
   void writerLoop();
@@ -94,7 +95,8 @@ class SqliteArchive final : public engine::RunArchive {
                             std::uint64_t dropped, const std::string& error) const;
 
   const ArchiveOptions options_;
-  int lock_fd_ = -1;
+  // Declared first so that it is released last, after the database is closed.
+  std::unique_ptr<DataDirLock> lock_;  // held by a server
   bool server_running_ = false;
   std::size_t interrupted_at_open_ = 0;
 

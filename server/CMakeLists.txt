@@ -62,7 +62,12 @@ target_link_libraries(amsim_engine PUBLIC amsim_io amsim_log Threads::Threads)
 # `amsim runs` reading it.
 find_package(SQLiteCpp REQUIRED)
 add_library(amsim_archive STATIC
+  archive/archive_writer.cpp
   archive/data_dir_lock.cpp
+  archive/database.cpp
+  archive/retention.cpp
+  archive/run_store.cpp
+  archive/run_views.cpp
   archive/sample_codec.cpp
   archive/schema.cpp
   archive/sqlite_archive.cpp)

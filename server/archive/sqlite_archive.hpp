@@ -3,30 +3,28 @@
 // `amsim runs` through their own connection. A server holds DIR/amsim.lock for as long as
 // it runs, so two servers never share a data dir and the CLI can tell whether a run in
 // state "running" is live or was interrupted.
+//
+// SqliteArchive puts together the parts, one concern each: the data dir's lock
+// (data_dir_lock), opening and migrating the database (database, schema), the queue and
+// its writer thread (archive_writer), the SQL mapping of runs (run_store), retention
+// (retention) and the JSON an archived run reads back as (run_views).
 #pragma once
 
 #include "server/archive/archive_options.hpp"
 #include "server/engine/run_archive.hpp"
 
-#include <chrono>
-#include <condition_variable>
-#include <cstdint>
-#include <deque>
 #include <filesystem>
-#include <map>
 #include <memory>
 #include <mutex>
-#include <set>
+#include <optional>
 #include <string>
-#include <thread>
-
-namespace SQLite {
-class Database;
-}
+#include <vector>
 
 namespace amsim::archive {
 
+class ArchiveWriter;
 class DataDirLock;
+class RunStore;
 
 class SqliteArchive final : public engine::RunArchive {
  public:
@@ -68,31 +66,7 @@ class SqliteArchive final : public engine::RunArchive {
   std::optional<std::vector<sim::Sample>> loadSamples(const std::string& id, double from, double to) const;
 
  private:
-  enum class Kind { kStart, kCommand, kState, kSamples, kEnd, kRemove };
-  struct Record {
-    Kind kind;
-    std::string id;
-    nlohmann::json json;
-    std::vector<sim::Sample> samples;
-  };
-  struct RunStatus {
-    std::uint64_t stored = 0;
-    std::uint64_t dropped = 0;
-    bool end_written = false;  // the final description is committed: the run is whole
-    std::string error;         // non-empty once a write for this run failed
-  };
-
-  void openDatabase();
-  void markInterrupted();
-  void enqueue(Record record);
-  void writerLoop();
-  void writeBatch(std::deque<Record>& batch);
-  void apply(const Record& record);
-  void failBatch(const std::deque<Record>& batch, const std::string& message);
-  void enforceRetention();
   std::optional<nlohmann::json> runJson(const std::string& id) const;
-  nlohmann::json statusJson(const std::string& db_state, const RunStatus* live, std::uint64_t stored,
-                            std::uint64_t dropped, const std::string& error) const;
 
   const ArchiveOptions options_;
   // Declared first so that it is released last, after the database is closed.
@@ -100,29 +74,11 @@ class SqliteArchive final : public engine::RunArchive {
   bool server_running_ = false;
   std::size_t interrupted_at_open_ = 0;
 
-  std::unique_ptr<SQLite::Database> writer_db_;  // the writer thread's (server mode)
+  std::unique_ptr<RunStore> maintenance_store_;  // kMaintain: remove() writes through it at once
   mutable std::mutex reader_mutex_;
-  std::unique_ptr<SQLite::Database> reader_db_;
-
-  mutable std::mutex mutex_;  // guards everything below
-  std::condition_variable wake_writer_;
-  std::condition_variable written_;
-  std::deque<Record> queue_;
-  std::size_t queued_samples_ = 0;
-  std::uint64_t enqueued_ = 0;  // records ever queued
-  std::uint64_t done_ = 0;      // records written or failed
-  bool stopping_ = false;
-  std::uint64_t flush_requested_ = 0;  // records to write without waiting for the interval
-  std::map<std::string, RunStatus> live_;  // runs recorded by this process
-  std::set<std::string> deleted_;          // removal queued, not yet written
-  std::uint64_t samples_written_ = 0, samples_dropped_ = 0, batches_ = 0, errors_ = 0;
-  std::uint64_t retention_deleted_ = 0;
-  std::string last_error_;
-  engine::LatenessHistogram write_latency_;
-
-  std::set<std::string> known_;  // writer thread only: runs present in the database
-  std::chrono::steady_clock::time_point retention_checked_{};
-  std::thread writer_;
+  std::unique_ptr<RunStore> reader_;
+  // Declared last so that it is stopped (and everything queued written) first.
+  std::unique_ptr<ArchiveWriter> writer_;
 };
 
 }  // namespace amsim::archive

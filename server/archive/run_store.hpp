@@ -1,0 +1,97 @@
+// The SQL mapping of runs: how a run's records become rows of runs, commands, transitions
+// and sample_chunks (schema.cpp), and how they are read back. One RunStore per
+// connection; it is not thread-safe (the writer thread owns the writing one, readers share
+// theirs under a mutex). Statements that run once per record or per read are prepared
+// once and reused.
+#pragma once
+
+#include "server/archive/cached_statement.hpp"
+#include "sim/sample.hpp"
+
+#include <nlohmann/json.hpp>
+#include <SQLiteCpp/Database.h>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace amsim::archive {
+
+// What a run's row says of where it is; newer than its stored description until the run
+// has ended (the final description is written last).
+struct RunPosition {
+  std::string state, reason;
+  double t = 0.0;
+  std::int64_t steps = 0;
+  bool ended = false;  // the final description is stored
+};
+
+// A run's row as a description read needs it.
+struct StoredRun {
+  std::string describe;  // the stored description, JSON text
+  RunPosition position;
+  std::int64_t samples_stored = 0, samples_dropped = 0;
+  std::string archive_error;
+  std::int64_t commands = 0;  // command log entries stored
+};
+
+// A run's row as a listing needs it.
+struct StoredBrief {
+  std::string id;
+  std::string brief;  // JSON text; empty for runs archived before schema version 3
+  RunPosition position;
+};
+
+class RunStore {
+ public:
+  explicit RunStore(std::unique_ptr<SQLite::Database> db);
+  ~RunStore();
+  RunStore(const RunStore&) = delete;
+  RunStore& operator=(const RunStore&) = delete;
+
+  // For transactions around several writes.
+  SQLite::Database& database() { return *db_; }
+
+  // ---- writing ----
+  void insertRun(const std::string& id, const nlohmann::json& describe);
+  void putCommand(const std::string& id, const nlohmann::json& command);
+  // `transition` as a transition list shows it; the run's row takes its state and reason.
+  void addTransition(const std::string& id, const nlohmann::json& transition);
+  void addSampleChunk(const std::string& id, const std::vector<sim::Sample>& samples);
+  void endRun(const std::string& id, const nlohmann::json& describe);
+  // The one way a run leaves the archive: its commands, transitions and samples go with
+  // it (ON DELETE CASCADE). The freed pages stay in the file until releaseFreePages().
+  void deleteRun(const std::string& id);
+  void releaseFreePages();
+  // Runs still running or paused belong to a process that died (the caller holds the
+  // lock): they end, interrupted, at their last stored sample. Returns how many.
+  std::size_t markLiveRunsInterrupted();
+  std::set<std::string> runIds();
+  // The ended run created first, the one retention deletes next.
+  std::optional<std::string> oldestEndedRun();
+
+  // ---- reading ----
+  bool hasRun(const std::string& id);
+  std::optional<StoredRun> run(const std::string& id);
+  std::vector<StoredBrief> briefs();  // oldest first
+  std::vector<std::string> commandTexts(const std::string& id);  // in seq order, JSON text
+  // Every stored sample of the run in the chunks that overlap [from, to], in step order.
+  std::vector<sim::Sample> samplesBetween(const std::string& id, double from, double to);
+
+  std::uint64_t fileBytes();  // every page of the database
+  std::uint64_t usedBytes();  // pages that hold data (free pages not counted)
+  std::int64_t runCount();
+
+ private:
+  std::int64_t pragma(const char* name);
+
+  // Declared first so that it outlives the statements prepared on it.
+  std::unique_ptr<SQLite::Database> db_;
+  CachedStatement insert_run_, put_command_, add_transition_, set_state_, add_chunk_, set_position_, end_run_,
+      delete_run_, oldest_ended_, has_run_, read_run_, read_briefs_, read_commands_, read_chunks_;
+};
+
+}  // namespace amsim::archive

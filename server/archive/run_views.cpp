@@ -1,0 +1,102 @@
+#include "server/archive/run_views.hpp"
+
+namespace amsim::archive {
+
+using nlohmann::json;
+
+namespace {
+
+// Why a run shown to a reader without a server is interrupted although its row says live.
+constexpr const char* kNoServerReason =
+    "the server stopped while the run was live (no server holds the data dir now)";
+
+bool isLiveState(const std::string& state) { return state == "running" || state == "paused"; }
+
+// Overlays the row's position on a stored description (or brief) when that is older than
+// the row, or the run was interrupted. Returns whether the run counts as interrupted.
+bool overlayPosition(json& run, const RunPosition& row, bool server_running) {
+  const bool interrupted = row.state == "interrupted" || (isLiveState(row.state) && !server_running);
+  if (!interrupted && row.ended) return false;
+  run["state"] = interrupted ? "interrupted" : row.state;
+  const std::string& reason = interrupted && row.reason.empty() ? std::string(kNoServerReason) : row.reason;
+  if (!reason.empty()) run["reason"] = reason;
+  run["t"] = row.t;
+  run["steps"] = row.steps;
+  return interrupted;
+}
+
+// Stored JSON that does not parse still names its run.
+json parseStored(const std::string& text, const std::string& id) {
+  json run = json::parse(text, nullptr, false);
+  if (run.is_discarded()) run = {{"id", id}};
+  return run;
+}
+
+}  // namespace
+
+json briefOf(const json& describe) {
+  json brief = json::object();
+  for (const char* key : engine::kBriefFields)
+    if (describe.contains(key)) brief[key] = describe[key];
+  return brief;
+}
+
+json transitionJson(const engine::StateTransition& transition) {
+  return {{"state", transition.state},
+          {"reason", transition.reason},
+          {"t", transition.t},
+          {"steps", transition.steps},
+          {"at", transition.at}};
+}
+
+json archiveStatus(const std::string& db_state, const RecordingStatus* recording, std::uint64_t stored,
+                   std::uint64_t dropped, const std::string& error, bool server_running) {
+  std::string state;
+  if (recording && !recording->error.empty()) state = "failed";
+  else if (!error.empty()) state = "failed";
+  else if (recording && !recording->end_written) state = "recording";
+  else if (db_state == "interrupted" || (isLiveState(db_state) && !server_running)) state = "interrupted";
+  else if (isLiveState(db_state)) state = "recording";
+  else state = "complete";
+  json j = {{"state", state}, {"samples_stored", stored}, {"samples_dropped", dropped}};
+  const std::string& message = recording && !recording->error.empty() ? recording->error : error;
+  if (!message.empty()) j["error"] = message;
+  return j;
+}
+
+json describeStoredRun(const std::string& id, const StoredRun& row, const RecordingStatus* recording,
+                       bool server_running) {
+  json run = parseStored(row.describe, id);
+  // Without a final description (the run is live, or the process died first) the run is
+  // what its rows say, up to its last stored sample.
+  const bool interrupted = overlayPosition(run, row.position, server_running);
+  if (interrupted || !row.position.ended) run["commands"] = row.commands;
+  if (interrupted) run["metrics"] = nullptr;
+  const std::uint64_t every = run.contains("archive") && run["archive"].is_object()
+                                  ? run["archive"].value("every_steps", std::uint64_t{1})
+                                  : 1;
+  json status = archiveStatus(row.position.state, recording, static_cast<std::uint64_t>(row.samples_stored),
+                              static_cast<std::uint64_t>(row.samples_dropped), row.archive_error, server_running);
+  status["every_steps"] = every;
+  run["archive"] = std::move(status);
+  // Sessions of an earlier process lose their live-only fields when they become archived.
+  run["archived"] = true;
+  run["subscribers"] = 0;
+  return run;
+}
+
+std::optional<json> listStoredBrief(const StoredBrief& row, bool server_running) {
+  if (row.brief.empty()) return std::nullopt;
+  json brief = parseStored(row.brief, row.id);
+  overlayPosition(brief, row.position, server_running);
+  brief["archived"] = true;
+  return brief;
+}
+
+json briefOfDescribed(const json& described) {
+  json brief = briefOf(described);
+  brief["archived"] = true;
+  return brief;
+}
+
+}  // namespace amsim::archive

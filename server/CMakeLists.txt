@@ -20,12 +20,21 @@ add_library(amsim_io STATIC
 target_include_directories(amsim_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(amsim_io PUBLIC amsim_sim amsim_version nlohmann_json::nlohmann_json)
 
-# Command-line front end: run, compare, model, presets, schema.
+# Studies: spec expansion and the results table (no threads, no files).
+add_library(amsim_study STATIC
+  study/study_spec.cpp
+  study/study_table.cpp)
+target_include_directories(amsim_study PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(amsim_study PUBLIC amsim_io)
+
+# Command-line front end: run, compare, model, presets, schema, study.
+find_package(Threads REQUIRED)
 add_library(amsim_cli STATIC
   cli/run_commands.cpp
+  cli/study_command.cpp
   cli/progress.cpp)
 target_include_directories(amsim_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_cli PUBLIC amsim_io CLI11::CLI11)
+target_link_libraries(amsim_cli PUBLIC amsim_io amsim_study CLI11::CLI11 Threads::Threads)
 
 add_executable(amsim main.cpp)
 target_link_libraries(amsim PRIVATE amsim_cli)

@@ -1,9 +1,10 @@
-// amsim: one binary, several subcommands (run, compare, model, presets, schema, serve, runs, dds-echo).
+// amsim: one binary, several subcommands (run, compare, model, presets, schema, study, serve, runs, dds-echo).
 // Each subcommand registers itself with CLI11; a failing one throws CLI::RuntimeError with
 // its exit code after printing its own message.
 #include "amsim/version.hpp"
 #include "server/cli/run_commands.hpp"
 #include "server/cli/runs_command.hpp"
+#include "server/cli/study_command.hpp"
 #include "server/dds/echo_command.hpp"
 #include "server/serve_command.hpp"
 
@@ -14,6 +15,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "amsim " + std::string(amsim::kVersion));
   amsim::cli::addRunCommands(app);
+  amsim::cli::addStudyCommand(app);
   amsim::dds::addEchoCommand(app);
   amsim::server::addServeCommand(app);
   amsim::cli::addRunsCommand(app);

@@ -36,6 +36,12 @@ add_dependencies(test_model_cli amsim)
 # The CLI end to end (python3 unittest driving build/amsim).
 add_test(NAME cli COMMAND python3 -m unittest -v test_cli WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 set_tests_properties(cli PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 300)
+# amsim study: grid = run calls, shards merged = unsharded, resume after SIGKILL, bad specs.
+add_test(NAME cli_study COMMAND python3 -m unittest -v test_study WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+set_tests_properties(cli_study PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 300)
+# deploy/slurm/study.sbatch on a private single-node Slurm (munged, slurmctld, slurmd).
+add_test(NAME slurm_study COMMAND python3 -m unittest -v test_slurm WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/slurm)
+set_tests_properties(slurm_study PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 600)
 add_subdirectory(browser)
 add_subdirectory(dds)
 add_subdirectory(docker)

@@ -6,14 +6,15 @@
 
 namespace amsim::cli {
 
-ProgressBar::ProgressBar(std::string label, int parts)
-    : label_(std::move(label)), enabled_(isatty(STDERR_FILENO) == 1), fractions_(parts, 0.0) {}
+ProgressBar::ProgressBar(std::string label, int parts, std::string unit)
+    : label_(std::move(label)), unit_(std::move(unit)), enabled_(isatty(STDERR_FILENO) == 1), fractions_(parts, 0.0) {}
 
 ProgressBar::~ProgressBar() { finish(); }
 
 void ProgressBar::update(int part, double fraction_done) {
   if (!enabled_) return;
   std::lock_guard lock(mutex_);
+  if (fraction_done >= 1.0 && fractions_[part] < 1.0) ++done_;
   fractions_[part] = fraction_done;
   const auto now = std::chrono::steady_clock::now();
   if (now - last_draw_ < std::chrono::milliseconds(100)) return;  // keep the terminal calm
@@ -27,7 +28,19 @@ void ProgressBar::draw() {
   const int filled = static_cast<int>(total * kWidth + 0.5);
   std::string bar(filled, '#');
   bar.resize(kWidth, '.');
-  std::fprintf(stderr, "\r%s [%s] %3.0f%%", label_.c_str(), bar.c_str(), total * 100.0);
+  std::string counts;
+  if (!unit_.empty()) {
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    char buf[128];
+    std::snprintf(buf, sizeof buf, " %d/%zu %s, %.3g %s/s", done_, fractions_.size(), unit_.c_str(),
+                  elapsed > 0 ? done_ / elapsed : 0.0, unit_.c_str());
+    counts = buf;
+    if (total > 0.0 && elapsed > 1.0) {
+      std::snprintf(buf, sizeof buf, ", ETA %.0f s   ", elapsed * (1.0 - total) / total);
+      counts += buf;
+    }
+  }
+  std::fprintf(stderr, "\r%s [%s] %3.0f%%%s", label_.c_str(), bar.c_str(), total * 100.0, counts.c_str());
   std::fflush(stderr);
 }
 
@@ -36,7 +49,7 @@ void ProgressBar::finish() {
   std::lock_guard lock(mutex_);
   if (finished_) return;
   finished_ = true;
-  std::fprintf(stderr, "\r%*s\r", static_cast<int>(label_.size()) + 40, "");
+  std::fprintf(stderr, "\r%*s\r", static_cast<int>(label_.size()) + (unit_.empty() ? 40 : 110), "");
   std::fflush(stderr);
 }
 

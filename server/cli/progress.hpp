@@ -12,8 +12,9 @@ namespace amsim::cli {
 
 class ProgressBar {
  public:
-  // `parts` runs contribute equally to the bar.
-  ProgressBar(std::string label, int parts);
+  // `parts` runs contribute equally to the bar. With a `unit` ("runs"), the bar also shows
+  // how many parts are done, the rate and the time left: "12/200 runs, 3.1 runs/s, ETA 61 s".
+  ProgressBar(std::string label, int parts, std::string unit = "");
   ~ProgressBar();
 
   bool enabled() const { return enabled_; }
@@ -24,7 +25,10 @@ class ProgressBar {
   void draw();
 
   std::string label_;
+  std::string unit_;
   bool enabled_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  int done_ = 0;
   std::mutex mutex_;
   std::vector<double> fractions_;
   std::chrono::steady_clock::time_point last_draw_{};

@@ -1,0 +1,264 @@
+"""amsim study end to end: a grid study equals the equivalent `amsim run` calls, shards
+merged equal the unsharded study byte for byte, a study killed with SIGKILL resumes
+without recomputing its finished runs, and bad specs get errors naming the field."""
+import csv
+import io
+import json
+import os
+import signal
+import subprocess
+import tempfile
+import time
+import unittest
+
+AMSIM = os.environ.get("AMSIM_BINARY", os.path.join(os.path.dirname(__file__), "../../build/amsim"))
+COORDS = ["x", "y", "z", "phi", "theta", "psi", "q1", "q2"]
+METRICS = ["rms", "max_abs", "final", "peak_u", "chattering"]
+OUTPUTS = ["spec.json", "results.csv", "summary.json"]
+
+
+def amsim(*args, env=None, timeout=300):
+    return subprocess.run([AMSIM, *args], capture_output=True, text=True, timeout=timeout,
+                          env=None if env is None else {**os.environ, **env})
+
+
+def write_spec(folder, spec, name="spec.json"):
+    path = os.path.join(folder, name)
+    with open(path, "w") as f:
+        json.dump(spec, f)
+    return path
+
+
+def read_results(folder):
+    with open(os.path.join(folder, "results.csv")) as f:
+        first = f.readline()
+        return first, list(csv.DictReader(f))
+
+
+def read_bytes(folder, name):
+    with open(os.path.join(folder, name), "rb") as f:
+        return f.read()
+
+
+# Monte Carlo on a grid: 2 controllers x 2 grid points x 3 draws = 12 short runs.
+MONTE_CARLO = {
+    "base": {"preset": "paper", "duration": 0.1},
+    "controllers": ["anftsmc", "smc"],
+    "grid": {"uncertainty.M_scale": [0.7, 0.9]},
+    "random": {"initial.xi[2]": {"dist": "uniform", "low": -0.1, "high": 0.1},
+               "disturbance[0].amplitude": {"dist": "normal", "mean": 1.0, "std": 0.2}},
+    "samples": 3,
+    "seed": 7,
+}
+
+
+class GridStudy(unittest.TestCase):
+    def test_rows_equal_the_equivalent_run_calls(self):
+        spec = {"base": "paper", "controllers": ["anftsmc", "smc"],
+                "grid": {"duration": [0.15], "uncertainty.M_scale": [0.7, 0.9], "initial.xi[2]": [0, 0.05]}}
+        with tempfile.TemporaryDirectory() as tmp:
+            out = os.path.join(tmp, "out")
+            r = amsim("study", write_spec(tmp, spec), "--out", out, "--jobs", "2")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            first, rows = read_results(out)
+            self.assertTrue(first.startswith("# amsim study "), first)
+            self.assertEqual(len(rows), 8)
+            self.assertEqual([int(row["index"]) for row in rows], list(range(8)))
+            header = list(rows[0].keys())
+            self.assertEqual(header[:5], ["index", "controller", "duration", "initial.xi[2]", "uncertainty.M_scale"])
+            self.assertEqual(header[5:7], ["status", "t_end"])
+            self.assertEqual(header[7:], [f"{m}.{c}" for m in METRICS for c in COORDS])
+            for row in rows:
+                run = amsim("run", "--scenario", "paper", "--controller", row["controller"],
+                            "--set", "duration=" + row["duration"],
+                            "--set", "uncertainty.M_scale=" + row["uncertainty.M_scale"],
+                            "--set", "initial.xi[2]=" + row["initial.xi[2]"], "--json")
+                self.assertEqual(run.returncode, 0, run.stderr)
+                expected = json.loads(run.stdout)
+                self.assertEqual(row["status"], expected["status"])
+                self.assertEqual(float(row["t_end"]), expected["t_end"])
+                for m in METRICS:
+                    for c in COORDS:
+                        self.assertEqual(float(row[f"{m}.{c}"]), expected[m][c], (row["index"], m, c))
+            summary = json.loads(read_bytes(out, "summary.json"))
+            self.assertEqual(summary["spec_hash"], first.split()[-1])
+            self.assertEqual(summary["total_runs"], 8)
+            self.assertEqual(len(summary["groups"]), 8)  # one run per controller and grid point
+            g = summary["groups"][0]
+            self.assertEqual(g["controller"], "anftsmc")
+            self.assertEqual(g["grid"], {"duration": 0.15, "initial.xi[2]": 0, "uncertainty.M_scale": 0.7})
+            self.assertEqual(g["count"], 1)
+            self.assertEqual(g["diverged_fraction"], 0)
+            self.assertEqual(g["rms"]["q2"]["mean"], float(rows[0]["rms.q2"]))
+            self.assertIn("rms q2", r.stdout)  # the summary table
+
+    def test_set_takes_list_indices(self):
+        by_index = amsim("run", "--set", "duration=0.05", "--set", "initial.xi[2]=0.1",
+                         "--set", "disturbance[0].amplitude=2", "--json")
+        dotted = amsim("run", "--set", "duration=0.05", "--set", "initial.xi.2=0.1",
+                       "--set", "disturbance.0.amplitude=2", "--json")
+        plain = amsim("run", "--set", "duration=0.05", "--json")
+        self.assertEqual(by_index.returncode, 0, by_index.stderr)
+        self.assertEqual(by_index.stdout, dotted.stdout)
+        self.assertNotEqual(by_index.stdout, plain.stdout)
+        out_of_range = amsim("run", "--set", "disturbance[4].amplitude=2")
+        self.assertEqual(out_of_range.returncode, 2)
+        self.assertIn("disturbance.4", out_of_range.stderr)
+
+
+class ShardsAndMerge(unittest.TestCase):
+    def test_four_shards_merged_equal_the_unsharded_study(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            spec = write_spec(tmp, MONTE_CARLO)
+            whole = os.path.join(tmp, "whole")
+            r = amsim("study", spec, "--out", whole, "--jobs", "2")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            shards = []
+            for i in range(4):
+                d = os.path.join(tmp, f"shard-{i}")
+                if i == 3:  # the Slurm array variables stand in for --shard
+                    r = amsim("study", spec, "--out", d, "--jobs", "1",
+                              env={"SLURM_ARRAY_TASK_ID": "3", "SLURM_ARRAY_TASK_COUNT": "4"})
+                else:
+                    r = amsim("study", spec, "--out", d, "--jobs", "1", "--shard", f"{i}/4")
+                self.assertEqual(r.returncode, 0, r.stderr)
+                _, rows = read_results(d)
+                self.assertEqual([int(row["index"]) for row in rows], list(range(i, 12, 4)))
+                shards.append(d)
+            merged = os.path.join(tmp, "merged")
+            r = amsim("study", "merge", "--out", merged, *shards)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            for name in OUTPUTS:
+                self.assertEqual(read_bytes(merged, name), read_bytes(whole, name), name)
+
+            # Missing shards are named by their run indices; nothing is written.
+            partial = os.path.join(tmp, "partial")
+            r = amsim("study", "merge", "--out", partial, *shards[:3])
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("3 of 12 runs are missing (indices 3, 7, 11)", r.stderr)
+            self.assertFalse(os.path.exists(os.path.join(partial, "results.csv")))
+
+            # A shard of another study is refused.
+            other = write_spec(tmp, {**MONTE_CARLO, "seed": 8}, "other.json")
+            other_dir = os.path.join(tmp, "other-shard")
+            r = amsim("study", other, "--out", other_dir, "--shard", "3/4")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            r = amsim("study", "merge", "--out", partial, *shards[:3], other_dir)
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("refusing to merge different studies", r.stderr)
+
+    def test_random_draws_depend_on_the_run_only(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            spec = write_spec(tmp, MONTE_CARLO)
+            a, b = os.path.join(tmp, "a"), os.path.join(tmp, "b")
+            self.assertEqual(amsim("study", spec, "--out", a, "--jobs", "2").returncode, 0)
+            self.assertEqual(amsim("study", spec, "--out", b, "--jobs", "1").returncode, 0)
+            self.assertEqual(read_bytes(a, "results.csv"), read_bytes(b, "results.csv"))
+            _, rows = read_results(a)
+            draws = {(r["uncertainty.M_scale"], r["initial.xi[2]"]) for r in rows}
+            self.assertEqual(len(draws), 6)  # 2 grid points x 3 samples; both controllers share them
+            for r in rows:
+                self.assertTrue(-0.1 <= float(r["initial.xi[2]"]) <= 0.1)
+
+
+class Resume(unittest.TestCase):
+    def test_a_killed_study_resumes_and_gives_identical_output(self):
+        spec_doc = {"base": {"preset": "paper", "duration": 0.2}, "controllers": ["nftsmc"],
+                    "random": {"uncertainty.M_scale": {"dist": "uniform", "low": 0.7, "high": 0.9}},
+                    "samples": 24, "seed": 3}
+        with tempfile.TemporaryDirectory() as tmp:
+            spec = write_spec(tmp, spec_doc)
+            out = os.path.join(tmp, "killed")
+            journal = os.path.join(out, "runs.journal")
+            proc = subprocess.Popen([AMSIM, "study", spec, "--out", out, "--jobs", "1"],
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            deadline = time.monotonic() + 120
+            done = 0
+            while time.monotonic() < deadline and proc.poll() is None:
+                if os.path.exists(journal):
+                    with open(journal) as f:
+                        done = sum(1 for line in f if line.endswith("\n")) - 1
+                    if done >= 4:
+                        break
+                time.sleep(0.02)
+            self.assertIsNone(proc.poll(), "the study finished before it could be killed")
+            proc.send_signal(signal.SIGKILL)
+            proc.wait()
+            self.assertFalse(os.path.exists(os.path.join(out, "results.csv")))
+            with open(journal) as f:
+                kept = sum(1 for line in f if line.endswith("\n")) - 1
+            self.assertGreaterEqual(kept, 4)
+
+            r = amsim("study", spec, "--out", out, "--jobs", "2")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn(f"{kept} already done, {24 - kept} to run", r.stderr)
+            self.assertFalse(os.path.exists(journal))
+
+            fresh = os.path.join(tmp, "fresh")
+            self.assertEqual(amsim("study", spec, "--out", fresh, "--jobs", "2").returncode, 0)
+            for name in OUTPUTS:
+                self.assertEqual(read_bytes(out, name), read_bytes(fresh, name), name)
+
+            again = amsim("study", spec, "--out", out)
+            self.assertEqual(again.returncode, 0, again.stderr)
+            self.assertIn("24 already done, 0 to run", again.stderr)
+            self.assertEqual(read_bytes(out, "results.csv"), read_bytes(fresh, "results.csv"))
+
+            # Another spec never reuses (or overwrites) that folder.
+            other = write_spec(tmp, {**spec_doc, "seed": 4}, "other.json")
+            r = amsim("study", other, "--out", out)
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("holds another study", r.stderr)
+
+
+class BadSpecs(unittest.TestCase):
+    CASES = [
+        # (spec fields over a valid base, the field the error must name)
+        ({"grid": {"controller.gains.kk": [1]}}, "grid.controller.gains.kk"),
+        ({"grid": {"uncertainty.M_scal": [0.8]}}, "grid.uncertainty.M_scal"),
+        ({"grid": {"duration": []}}, "grid.duration"),
+        ({"grid": {"duration": [1, 1e999]}}, "grid.duration.1"),
+        ({"samples": 0}, "samples"),
+        ({"samples": 1.5}, "samples"),
+        ({"grid": {"initial.xi[9]": [0.1]}}, "grid.initial.xi[9]"),
+        ({"grid": {"disturbance[3].amplitude": [1]}}, "grid.disturbance[3].amplitude"),
+        ({"grid": {"initial.xi[2": [0.1]}}, "grid.initial.xi[2"),
+        ({"random": {"uncertainty.M_scale": {"dist": "cauchy"}}}, "random.uncertainty.M_scale.dist"),
+        ({"random": {"uncertainty.M_scale": {"dist": "uniform", "low": 1, "high": 0.5}}},
+         "random.uncertainty.M_scale.high"),
+        ({"random": {"uncertainty.M_scale": {"dist": "normal", "mean": 0.8}}}, "random.uncertainty.M_scale.std"),
+        ({"random": {"dt": {"dist": "loguniform", "low": 0, "high": 1e-3}}}, "random.dt.low"),
+        ({"grid": {"dt": [1e-4]}, "random": {"dt": {"dist": "uniform", "low": 1e-5, "high": 1e-4}}}, "random.dt"),
+        ({"controllers": ["anftsmc", "pid"]}, "controllers.1"),
+        ({"controllers": []}, "controllers"),
+        ({"grid": {"controller.type": ["smc"]}}, "grid.controller.type"),
+        ({"grid": {"controller.gains.k": [-1]}}, "grid.controller.gains.k"),
+        ({"samplez": 3}, "samplez"),
+        ({"base": {"preset": "paper", "duration": None}}, "base"),
+        ({"base": "no-such-file.json"}, "base"),
+    ]
+
+    def test_bad_specs_name_the_field(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            for fields, field in self.CASES:
+                with self.subTest(field=field, spec=fields):
+                    spec = {"base": {"preset": "paper", "duration": 0.05}, **fields}
+                    r = amsim("study", write_spec(tmp, spec), "--out", os.path.join(tmp, "out"))
+                    self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+                    self.assertIn(f"[field {field}]", r.stderr)
+                    self.assertFalse(os.path.exists(os.path.join(tmp, "out")))
+
+    def test_bad_flags(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            spec = write_spec(tmp, {"base": {"preset": "paper", "duration": 0.05}})
+            for shard in ["4/4", "1", "a/b", "0/0"]:
+                r = amsim("study", spec, "--shard", shard, "--out", os.path.join(tmp, "o"))
+                self.assertEqual(r.returncode, 2, shard)
+                self.assertIn("--shard", r.stderr)
+            r = amsim("study", os.path.join(tmp, "missing.json"))
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("cannot read study spec", r.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()

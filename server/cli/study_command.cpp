@@ -42,9 +42,12 @@ constexpr const char* kJournal = "runs.journal";
 Json readJsonFile(const std::string& command, const fs::path& path, const std::string& what) {
   std::ifstream in(path);
   if (!in) fail(command, "cannot read " + what + " '" + path.string() + "'");
-  Json doc = Json::parse(in, nullptr, false);
-  if (doc.is_discarded()) fail(command, what + " '" + path.string() + "' is not valid JSON");
-  return doc;
+  try {
+    return Json::parse(in);
+  } catch (const Json::exception& e) {
+    // JSON has no NaN or infinity: 1e999 is a number overflow, reported with its place.
+    fail(command, what + " '" + path.string() + "' is not valid JSON: " + e.what());
+  }
 }
 
 StudySpec parseSpec(const std::string& command, const Json& doc, const fs::path& relative_to) {

@@ -23,9 +23,10 @@ def amsim(*args, env=None, timeout=300):
 
 
 def write_spec(folder, spec, name="spec.json"):
+    """Writes the spec; the string "1e999" becomes that number (infinity once parsed)."""
     path = os.path.join(folder, name)
     with open(path, "w") as f:
-        json.dump(spec, f)
+        f.write(json.dumps(spec).replace('"1e999"', "1e999"))
     return path
 
 
@@ -79,7 +80,8 @@ class GridStudy(unittest.TestCase):
                 self.assertEqual(float(row["t_end"]), expected["t_end"])
                 for m in METRICS:
                     for c in COORDS:
-                        self.assertEqual(float(row[f"{m}.{c}"]), expected[m][c], (row["index"], m, c))
+                        cell = row[f"{m}.{c}"]  # null in run --json (NaN) is an empty cell
+                        self.assertEqual(float(cell) if cell else None, expected[m][c], (row["index"], m, c))
             summary = json.loads(read_bytes(out, "summary.json"))
             self.assertEqual(summary["spec_hash"], first.split()[-1])
             self.assertEqual(summary["total_runs"], 8)
@@ -217,7 +219,6 @@ class BadSpecs(unittest.TestCase):
         ({"grid": {"controller.gains.kk": [1]}}, "grid.controller.gains.kk"),
         ({"grid": {"uncertainty.M_scal": [0.8]}}, "grid.uncertainty.M_scal"),
         ({"grid": {"duration": []}}, "grid.duration"),
-        ({"grid": {"duration": [1, 1e999]}}, "grid.duration.1"),
         ({"samples": 0}, "samples"),
         ({"samples": 1.5}, "samples"),
         ({"grid": {"initial.xi[9]": [0.1]}}, "grid.initial.xi[9]"),
@@ -247,6 +248,14 @@ class BadSpecs(unittest.TestCase):
                     self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
                     self.assertIn(f"[field {field}]", r.stderr)
                     self.assertFalse(os.path.exists(os.path.join(tmp, "out")))
+
+    def test_non_finite_numbers_are_refused_with_their_place(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            spec = write_spec(tmp, {"base": {"preset": "paper", "duration": 0.05}, "grid": {"duration": [1, "1e999"]}})
+            r = amsim("study", spec, "--out", os.path.join(tmp, "out"))
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("not valid JSON", r.stderr)
+            self.assertIn("1e999", r.stderr)
 
     def test_bad_flags(self):
         with tempfile.TemporaryDirectory() as tmp:

@@ -107,6 +107,33 @@ TEST(ScenarioJson, SetPathBuildsOverridesFromDottedPaths) {
   EXPECT_EQ(scenarioFromJson(file).disturbance.terms[0].amplitude[0], 3.0);
 }
 
+TEST(ScenarioJson, SetPathTakesListIndicesInBrackets) {
+  Json bracketed = {{"preset", "paper"}}, dotted = bracketed;
+  setPath(bracketed, "initial.xi[2]", "1");
+  setPath(bracketed, "disturbance[0].amplitude", "2");
+  setPath(bracketed, "model.links[1].length", "0.15");
+  setPath(dotted, "initial.xi.2", "1");
+  setPath(dotted, "disturbance.0.amplitude", "2");
+  setPath(dotted, "model.links.1.length", "0.15");
+  EXPECT_EQ(bracketed, dotted);
+  EXPECT_EQ(scenarioFromJson(bracketed).xi0[2], 1.0);
+  EXPECT_EQ(splitSetPath("a[1][2].b"), (std::vector<std::string>{"a", "1", "2", "b"}));
+
+  for (const char* bad : {"", "a..b", "a[", "a[x]", "[0]", "a[1]b", "a.", "a[1]."}) {
+    Json doc = Json::object();
+    EXPECT_THROW(setPath(doc, bad, "1"), Error) << bad;
+  }
+  // Into a list the document holds, the index must exist.
+  Json file = Json::parse(R"({"disturbance": [{"type": "constant", "amplitude": 1}]})");
+  try {
+    setPath(file, "disturbance[1].amplitude", "3");
+    FAIL() << "an index past the document's list was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.path(), "disturbance.1");
+    EXPECT_EQ(e.code(), "out_of_range");
+  }
+}
+
 struct BadField {
   const char* document;
   const char* path;

@@ -171,7 +171,10 @@ PartitionName=debug Nodes={host} Default=YES MaxTime=INFINITE State=UP
         r = subprocess.run(["sbatch", "--wait", "--array=0-3", f"--output={work}/slurm-%A_%a.out",
                             SBATCH_SCRIPT, spec, shards],
                            cwd=submit_dir, env=self.env, capture_output=True, text=True, timeout=600)
-        task_logs = "".join(open(os.path.join(work, n)).read() for n in sorted(os.listdir(work)) if n.startswith("slurm-"))
+        task_logs = ""
+        for name in sorted(n for n in os.listdir(work) if n.startswith("slurm-")):
+            with open(os.path.join(work, name), errors="replace") as f:
+                task_logs += f"--- {name}\n" + f.read()
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr + task_logs + self.log_tail("slurmd.log"))
         self.assertEqual(sorted(os.listdir(shards)), [f"shard-{i}" for i in range(4)])
 

@@ -35,7 +35,7 @@ void ProgressBar::draw() {
     std::snprintf(buf, sizeof buf, " %d/%zu %s, %.3g %s/s", done_, fractions_.size(), unit_.c_str(),
                   elapsed > 0 ? done_ / elapsed : 0.0, unit_.c_str());
     counts = buf;
-    if (total > 0.0 && elapsed > 1.0) {
+    if (total > 0.0 && elapsed > 0.2) {  // a rate needs a moment of history
       std::snprintf(buf, sizeof buf, ", ETA %.0f s   ", elapsed * (1.0 - total) / total);
       counts += buf;
     }

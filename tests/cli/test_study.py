@@ -7,6 +7,7 @@ import json
 import os
 import signal
 import subprocess
+import shutil
 import tempfile
 import time
 import unittest
@@ -106,6 +107,23 @@ class GridStudy(unittest.TestCase):
         out_of_range = amsim("run", "--set", "disturbance[4].amplitude=2")
         self.assertEqual(out_of_range.returncode, 2)
         self.assertIn("disturbance.4", out_of_range.stderr)
+
+
+    def test_progress_shows_runs_rate_and_eta_on_a_terminal_only(self):
+        spec_doc = {"base": {"preset": "paper", "duration": 3}, "controllers": ["anftsmc"], "samples": 6,
+                    "random": {"uncertainty.M_scale": {"dist": "uniform", "low": 0.7, "high": 0.9}}}
+        with tempfile.TemporaryDirectory() as tmp:
+            spec = write_spec(tmp, spec_doc)
+            piped = amsim("study", spec, "--out", os.path.join(tmp, "piped"), "--jobs", "1")
+            self.assertEqual(piped.returncode, 0, piped.stderr)
+            self.assertNotIn("runs/s", piped.stderr)
+            if shutil.which("script"):
+                out = os.path.join(tmp, "tty")
+                tty = subprocess.run(["script", "-qec", f"{AMSIM} study {spec} --out {out} --jobs 1", "/dev/null"],
+                                     capture_output=True, text=True, timeout=120)
+                self.assertIn("/6 runs, ", tty.stdout)
+                self.assertIn(" runs/s", tty.stdout)
+                self.assertIn("ETA", tty.stdout)
 
 
 class ShardsAndMerge(unittest.TestCase):

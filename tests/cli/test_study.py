@@ -275,6 +275,24 @@ class BadSpecs(unittest.TestCase):
             self.assertIn("not valid JSON", r.stderr)
             self.assertIn("1e999", r.stderr)
 
+    def test_a_rejected_draw_is_an_invalid_row_not_a_failed_study(self):
+        spec_doc = {"base": {"preset": "paper", "duration": 0.05}, "samples": 8, "seed": 5,
+                    "random": {"controller.gains.k": {"dist": "normal", "mean": 1, "std": 5}}}
+        with tempfile.TemporaryDirectory() as tmp:
+            out = os.path.join(tmp, "out")
+            r = amsim("study", write_spec(tmp, spec_doc), "--out", out)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            _, rows = read_results(out)
+            invalid = [row for row in rows if row["status"] == "invalid"]
+            self.assertTrue(invalid and len(invalid) < 8, [row["controller.gains.k"] for row in rows])
+            for row in invalid:
+                self.assertLessEqual(float(row["controller.gains.k"]), 0)
+                self.assertEqual(row["rms.x"], "")
+            self.assertIn(f"{len(invalid)} runs were not run", r.stderr)
+            summary = json.loads(read_bytes(out, "summary.json"))
+            self.assertEqual(summary["groups"][0]["invalid"], len(invalid))
+            self.assertEqual(summary["groups"][0]["count"], 8)
+
     def test_bad_flags(self):
         with tempfile.TemporaryDirectory() as tmp:
             spec = write_spec(tmp, {"base": {"preset": "paper", "duration": 0.05}})

@@ -181,6 +181,27 @@ class ShardsAndMerge(unittest.TestCase):
                 self.assertTrue(-0.1 <= float(r["initial.xi[2]"]) <= 0.1)
 
 
+class Schema(unittest.TestCase):
+    def test_the_schema_accepts_the_specs_used_here_and_refuses_bad_ones(self):
+        try:
+            import jsonschema
+        except ImportError:
+            self.skipTest("python3-jsonschema is not installed")
+        with open(os.path.join(os.path.dirname(__file__), "../../docs/study.schema.json")) as f:
+            schema = json.load(f)
+        jsonschema.Draft202012Validator.check_schema(schema)
+        validator = jsonschema.Draft202012Validator(schema)
+        for spec in [MONTE_CARLO, {"base": "paper"}, {},
+                     {"grid": {"initial.xi[2]": [0, 0.1], "model.links[1].length": [0.15]}}]:
+            self.assertEqual(list(validator.iter_errors(spec)), [], spec)
+        # What the schema alone can tell (paths, ranges and value checks need amsim itself).
+        for spec in [{"grid": {"duration": []}}, {"samples": 0}, {"samples": 1.5}, {"grid": {"initial.xi[2": [0.1]}},
+                     {"random": {"dt": {"dist": "cauchy"}}}, {"random": {"dt": {"dist": "normal", "mean": 0.8}}},
+                     {"controllers": ["pid"]}, {"controllers": []}, {"grid": {"controller.type": ["smc"]}},
+                     {"samplez": 3}, {"seed": -1}]:
+            self.assertNotEqual(list(validator.iter_errors(spec)), [], spec)
+
+
 class Resume(unittest.TestCase):
     def test_a_killed_study_resumes_and_gives_identical_output(self):
         spec_doc = {"base": {"preset": "paper", "duration": 0.2}, "controllers": ["nftsmc"],

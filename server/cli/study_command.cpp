@@ -9,6 +9,7 @@
 
 #include <fcntl.h>
 #include <sched.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -190,6 +191,11 @@ void studyCommand(const StudyOptions& o) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) fail(command, "cannot create --out '" + dir.string() + "': " + ec.message());
+  // One writer per folder: a second study (a Slurm task resubmitted while the first still
+  // runs) would interleave its journal with the first one's.
+  const int lock = ::open((dir / ".lock").c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+  if (lock < 0 || ::flock(lock, LOCK_EX | LOCK_NB) != 0)
+    fail(command, "another amsim study is writing to --out '" + dir.string() + "'");
   if (fs::exists(dir / "spec.json")) {
     const Json previous = readJsonFile(command, dir / "spec.json", "spec");
     if (previous != spec.canonical)

@@ -223,6 +223,9 @@ class Resume(unittest.TestCase):
                         break
                 time.sleep(0.02)
             self.assertIsNone(proc.poll(), "the study finished before it could be killed")
+            busy = amsim("study", spec, "--out", out)
+            self.assertEqual(busy.returncode, 2)
+            self.assertIn("another amsim study is writing", busy.stderr)
             proc.send_signal(signal.SIGKILL)
             proc.wait()
             self.assertFalse(os.path.exists(os.path.join(out, "results.csv")))

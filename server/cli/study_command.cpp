@@ -233,17 +233,17 @@ void studyCommand(const StudyOptions& o) {
   const int journal = ::open(journal_path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (journal < 0) fail(command, "cannot open '" + journal_path.string() + "': " + std::strerror(errno));
 
-  ProgressBar progress("study", static_cast<int>(pending.size()), "runs");
+  ProgressBar progress("study", pending.size(), static_cast<int>(jobs), "runs");
   std::mutex mutex;
   std::atomic<std::size_t> next{0};
   std::atomic<bool> write_failed{false};
   std::uint64_t invalid = 0;
   std::string first_invalid;
-  auto worker = [&] {
+  auto worker = [&](int slot) {
     for (std::size_t k = next++; k < pending.size(); k = next++) {
       const std::uint64_t index = pending[k];
       sim::RunCallbacks callbacks;
-      callbacks.on_progress = [&, k](double f) { progress.update(static_cast<int>(k), std::min(f, 0.999)); };
+      callbacks.on_progress = [&, slot](double f) { progress.update(slot, std::min(f, 1.0)); };
       const study::RunOutcome outcome = study::runStudyRun(spec, index, callbacks);
       const std::string text = study::resultRow(spec, study::runPoint(spec, index), outcome);
       auto row = study::parseRow(spec, text);
@@ -252,12 +252,12 @@ void studyCommand(const StudyOptions& o) {
       if (::write(journal, line.data(), line.size()) != static_cast<ssize_t>(line.size())) write_failed = true;
       rows.emplace(index, std::move(*row));
       if (!outcome.result && invalid++ == 0) first_invalid = "run " + std::to_string(index) + ": " + outcome.invalid_reason;
-      progress.update(static_cast<int>(k), 1.0);
+      progress.complete(slot);
     }
   };
   {
     std::vector<std::jthread> threads;
-    for (unsigned t = 0; t < jobs; ++t) threads.emplace_back(worker);
+    for (unsigned t = 0; t < jobs; ++t) threads.emplace_back(worker, static_cast<int>(t));
   }
   progress.finish();
   ::close(journal);

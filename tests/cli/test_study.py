@@ -95,6 +95,22 @@ class GridStudy(unittest.TestCase):
             self.assertEqual(g["rms"]["q2"]["mean"], float(rows[0]["rms.q2"]))
             self.assertIn("rms q2", r.stdout)  # the summary table
 
+    def test_a_base_file_is_read_relative_to_the_spec_and_inlined(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            os.mkdir(os.path.join(tmp, "specs"))
+            with open(os.path.join(tmp, "specs", "scenario.json"), "w") as f:
+                json.dump({"preset": "paper-l015", "duration": 0.05, "controller": {"type": "smc"}}, f)
+            spec = write_spec(os.path.join(tmp, "specs"), {"base": "scenario.json", "grid": {"dt": [1e-4, 2e-4]}})
+            out = os.path.join(tmp, "out")
+            r = amsim("study", spec, "--out", out)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            canonical = json.loads(read_bytes(out, "spec.json"))
+            self.assertEqual(canonical["base"]["preset"], "paper-l015")
+            self.assertEqual(canonical["controllers"], ["smc"])  # the base's controller by default
+            self.assertEqual((canonical["samples"], canonical["seed"]), (1, 0))
+            _, rows = read_results(out)
+            self.assertEqual([(row["controller"], float(row["dt"])) for row in rows], [("smc", 1e-4), ("smc", 2e-4)])
+
     def test_set_takes_list_indices(self):
         by_index = amsim("run", "--set", "duration=0.05", "--set", "initial.xi[2]=0.1",
                          "--set", "disturbance[0].amplitude=2", "--json")

@@ -5,6 +5,7 @@ add_library(amsim_sim STATIC
   disturbance.cpp
   scenario.cpp
   plant.cpp
+  actuators.cpp
   integrator.cpp
   simulation.cpp
   metrics.cpp

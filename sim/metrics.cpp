@@ -5,7 +5,8 @@
 
 namespace amsim::sim {
 
-MetricsAccumulator::MetricsAccumulator(const MetricsSettings& settings) : settings_(settings) {}
+MetricsAccumulator::MetricsAccumulator(const MetricsSettings& settings, const Vec8& saturation_limits)
+    : settings_(settings), saturation_limits_(saturation_limits) {}
 
 void MetricsAccumulator::add(const Sample& s) {
   if (n_ == 0) {
@@ -24,6 +25,7 @@ void MetricsAccumulator::add(const Sample& s) {
     else if (inside_since_[i] < 0.0) inside_since_[i] = s.t;
     const double au = std::abs(s.u[i]);
     if (std::isnan(au) || au > peak_u_[i]) peak_u_[i] = au;
+    if (au >= saturation_limits_[i]) saturated_count_[i] += 1.0;
   }
   last_e_ = s.e;
   last_u_ = s.u;
@@ -49,6 +51,7 @@ MetricsSummary MetricsAccumulator::summary() const {
     u.peak_abs = peak_u_[i];
     u.integral_sq = integral_u_sq_[i];
     u.chattering = window > 0.0 ? variation_u_[i] / window : kNaN;
+    u.saturated_fraction = saturated_count_[i] / static_cast<double>(n_);
   }
   return out;
 }

@@ -23,6 +23,8 @@ struct InputMetrics {
   double integral_sq = 0.0;   // integral of u^2 dt (u is held between samples)
   double chattering = 0.0;    // total variation of u per second after the window start;
                               // NaN when the run has not reached past it
+  double saturated_fraction = 0.0;  // share of the samples at which |u| is at its
+                                    // actuator limit (0 without a limit)
 };
 
 struct MetricsSummary {
@@ -35,13 +37,18 @@ struct MetricsSummary {
 
 class MetricsAccumulator {
  public:
-  explicit MetricsAccumulator(const MetricsSettings& settings);
+  // `saturation_limits`: the actuators' limits (infinity: none); a sample whose |u_i|
+  // reaches limit i counts as saturated on input i.
+  explicit MetricsAccumulator(const MetricsSettings& settings,
+                              const Vec8& saturation_limits = ActuatorSettings{}.limits);
 
   void add(const Sample& sample);
   MetricsSummary summary() const;
 
  private:
   MetricsSettings settings_;
+  Vec8 saturation_limits_;
+  Vec8 saturated_count_ = Vec8::Zero();
   std::uint64_t n_ = 0;
   double t_first_ = 0.0, t_last_ = 0.0;
   Vec8 sum_sq_e_ = Vec8::Zero();

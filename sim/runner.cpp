@@ -11,7 +11,7 @@ RunResult runScenario(const Scenario& scenario, const RunCallbacks& callbacks) {
   if (!std::isfinite(scenario.duration))
     throw rangeError("duration", "a batch run needs a finite duration");
   Simulation sim(scenario);
-  MetricsAccumulator metrics(scenario.metrics);
+  MetricsAccumulator metrics(scenario.metrics, scenario.actuators.limits);
   const std::uint64_t total = scenario.totalSteps();
   const std::uint64_t progress_every = total / 100 + 1;
 

@@ -121,6 +121,20 @@ void validateScenario(const Scenario& s) {
                             " s) must be a whole multiple of dt (" + str(s.dt) + " s)");
   }
 
+  // Limits: > 0 or infinity (none); time constants: finite and >= 0 (0: no lag).
+  for (int i = 0; i < kDof; ++i) {
+    const std::string c = kCoordFieldSuffix(i);
+    const ActuatorSettings& a = s.actuators;
+    if (std::isnan(a.limits[i]) || !(a.limits[i] > 0.0))
+      throw rangeError("actuators.limits." + c, "actuators.limits." + c + " must be > 0 (or null for none), got " + str(a.limits[i]));
+    if (std::isnan(a.rate_limits[i]) || !(a.rate_limits[i] > 0.0))
+      throw rangeError("actuators.rate_limits." + c,
+                       "actuators.rate_limits." + c + " must be > 0 (or null for none), got " + str(a.rate_limits[i]));
+    if (!std::isfinite(a.time_constants[i]) || a.time_constants[i] < 0.0)
+      throw rangeError("actuators.time_constants." + c,
+                       "actuators.time_constants." + c + " must be finite and >= 0 (0: no lag), got " + str(a.time_constants[i]));
+  }
+
   if (!(s.divergence.max_abs_state > 0.0))
     throw rangeError("divergence.max_abs_state", "divergence.max_abs_state must be > 0");
   requireFinite("metrics.chattering_window_start", s.metrics.chattering_window_start);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "control/controller.hpp"
+#include "sim/actuators.hpp"
 #include "sim/disturbance.hpp"
 #include "sim/model_params.hpp"
 #include "sim/reference.hpp"
@@ -56,6 +57,7 @@ struct Scenario {
   double dt = 1e-4;        // s; integration step and sample spacing
   IntegratorSettings integrator;
   ControllerSettings controller;
+  ActuatorSettings actuators;  // between the law's output and the plant
   MetricsSettings metrics;
   DivergenceSettings divergence;
 

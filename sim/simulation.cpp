@@ -28,6 +28,8 @@ Simulation::Simulation(const Scenario& scenario)
       controller_(scenario.controller.gains),
       observer_(makeObserver(scenario, model_)),
       observer_enabled_(scenario.controller.observer.enabled),
+      actuators_(scenario.actuators),
+      actuators_active_(scenario.actuators.active()),
       disturbance_(scenario.disturbance),
       integrator_(scenario.integrator),
       steps_per_control_(scenario.stepsPerControl()) {
@@ -35,6 +37,7 @@ Simulation::Simulation(const Scenario& scenario)
   Eigen::Map<Vec8>(x_.data() + kDof) = scenario.xi_dot0;
   observer_.reset(scenario.xi_dot0);
   controller_.reset();
+  actuators_.reset();
   sample_.step = 0;
   sample_.t = 0.0;
   model_.computeTerms(scenario.xi0, scenario.xi_dot0, terms_);
@@ -66,12 +69,15 @@ void Simulation::sampleNow(bool control_instant) {
   const control::ControlOutput out = controller_.update(in, Ts);
   sample_.s = out.s;
   sample_.c_hat = out.c_hat;
+  // The observer is fed the input the plant receives (the actuators' output), so a
+  // saturated or lagging input is not mistaken for a disturbance.
   if (observer_enabled_) {
     sample_.f_hat = observer_.estimate(xi_dot);
     sample_.u = out.tau - sample_.f_hat;
+    if (actuators_active_) sample_.u = actuators_.apply(sample_.u, Ts);
     observer_.update(xi_dot, in.nominal, sample_.u, Ts);
   } else {
-    sample_.u = out.tau;
+    sample_.u = actuators_active_ ? actuators_.apply(out.tau, Ts) : out.tau;
   }
 }
 

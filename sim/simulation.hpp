@@ -10,6 +10,7 @@
 
 #include "control/controller.hpp"
 #include "control/observer.hpp"
+#include "sim/actuators.hpp"
 #include "sim/integrator.hpp"
 #include "sim/model.hpp"
 #include "sim/sample.hpp"
@@ -68,6 +69,8 @@ class Simulation {
   control::Controller controller_;
   control::DisturbanceObserver observer_;
   bool observer_enabled_;
+  Actuators actuators_;
+  bool actuators_active_;
   Disturbance disturbance_;
   PlantIntegrator integrator_;
   PlantState x_{};

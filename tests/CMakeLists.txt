@@ -22,6 +22,7 @@ amsim_unit_test(test_observer)
 amsim_unit_test(test_integrator)
 amsim_unit_test(test_metrics)
 amsim_unit_test(test_simulation)
+amsim_unit_test(test_actuators)
 add_subdirectory(server)
 add_subdirectory(archive)
 

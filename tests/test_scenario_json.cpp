@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <functional>
 #include <sstream>
@@ -132,7 +133,7 @@ INSTANTIATE_TEST_SUITE_P(
     Table, ScenarioJsonRejects,
     ::testing::Values(
         BadField{R"([1, 2])", "", "invalid_type", "expected an object"},
-        BadField{R"({"preset": "papr"})", "preset", "unknown_preset", "paper, paper-printed, paper-l015"},
+        BadField{R"({"preset": "papr"})", "preset", "unknown_preset", "paper, paper-printed, paper-l015, paper-converged"},
         BadField{R"({"preset": 3})", "preset", "invalid_type", "expected a string"},
         BadField{R"({"controler": {}})", "controler", "unknown_field", "did you mean 'controller'"},
         BadField{R"({"dt": -1})", "dt", "out_of_range", "> 0"},
@@ -170,7 +171,44 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{R"({"disturbance": {"5": {}}})", "disturbance.5", "unknown_field", "term index"},
         BadField{R"({"disturbance": 1})", "disturbance", "invalid_type", "array of disturbance terms"},
         BadField{R"({"metrics": {"settling_tolerance": -1}})", "metrics.settling_tolerance", "out_of_range", "> 0"},
-        BadField{R"({"divergence": {"max_abs_state": 0}})", "divergence.max_abs_state", "out_of_range", "> 0"}));
+        BadField{R"({"divergence": {"max_abs_state": 0}})", "divergence.max_abs_state", "out_of_range", "> 0"},
+        BadField{R"({"actuators": {"limit": 5}})", "actuators.limit", "unknown_field", "did you mean 'limits'"},
+        BadField{R"({"actuators": []})", "actuators", "invalid_type", "expected an object"},
+        BadField{R"({"actuators": {"limits": -5}})", "actuators.limits.x", "out_of_range", "> 0"},
+        BadField{R"({"actuators": {"limits": [1, 2]}})", "actuators.limits", "invalid_length", "8 values"},
+        BadField{R"({"actuators": {"limits": "big"}})", "actuators.limits", "invalid_type", "expected null, a number"},
+        BadField{R"({"actuators": {"rate_limits": {"q3": 1}}})", "actuators.rate_limits.q3", "unknown_field", "unknown input"},
+        BadField{R"({"actuators": {"rate_limits": [1, 1, 1, 1, 1, 1, 1, 0]}})", "actuators.rate_limits.q2", "out_of_range", "> 0"},
+        BadField{R"({"actuators": {"time_constants": {"q2": -0.1}}})", "actuators.time_constants.q2", "out_of_range", ">= 0"},
+        BadField{R"({"actuators": {"time_constants": [0, 0, 0, 0, 0, 0, 0, "x"]}})", "actuators.time_constants.7", "invalid_type", "expected a number"}));
+
+TEST(ScenarioJson, ActuatorsReadNullAsNoneAndRoundTrip) {
+  const sim::Scenario none = scenarioFromJson({{"preset", "paper"}});
+  EXPECT_FALSE(none.actuators.active());
+  EXPECT_EQ(scenarioToJson(none)["actuators"], Json::parse(R"({"limits": null, "rate_limits": null, "time_constants": null})"));
+
+  const sim::Scenario s = scenarioFromJson(Json::parse(
+      R"({"actuators": {"limits": [40, 40, 60, 2, 2, 1, null, 0.5], "rate_limits": 1000, "time_constants": {"q2": 0.02}}})"));
+  EXPECT_EQ(s.actuators.limits[0], 40.0);
+  EXPECT_TRUE(std::isinf(s.actuators.limits[6]));
+  EXPECT_EQ(s.actuators.limits[7], 0.5);
+  EXPECT_EQ(s.actuators.rate_limits[3], 1000.0);
+  EXPECT_EQ(s.actuators.time_constants[7], 0.02);
+  EXPECT_EQ(s.actuators.time_constants[0], 0.0);
+  const Json j = scenarioToJson(s)["actuators"];
+  EXPECT_EQ(j["limits"], Json::parse("[40, 40, 60, 2, 2, 1, null, 0.5]"));
+  EXPECT_EQ(j["rate_limits"], 1000.0);
+  EXPECT_EQ(j["time_constants"], Json::parse("[null, null, null, null, null, null, null, 0.02]"));
+  const sim::Scenario back = scenarioFromJson(scenarioToJson(s));
+  EXPECT_EQ(scenarioToJson(back), scenarioToJson(s));
+
+  Json doc = {{"preset", "paper"}};
+  setPath(doc, "actuators.limits.z", "60");
+  setPath(doc, "actuators.limits.x", "null");
+  const sim::Scenario patched = scenarioFromJson(doc);
+  EXPECT_EQ(patched.actuators.limits[2], 60.0);
+  EXPECT_TRUE(std::isinf(patched.actuators.limits[0]));
+}
 
 TEST(GainsJson, PatchesValidateWithTheLawsRulesAndKeepTheBase) {
   const control::ControllerGains base = control::defaultGains(control::ControllerType::kAnftsmc);
@@ -222,7 +260,8 @@ TEST(ResultJson, RunResultHasTheFieldsOfRunJson) {
   const Json r = runResultToJson(sim::runScenario(s));
   EXPECT_EQ(r["status"], "finished");
   EXPECT_EQ(r["steps"], 100);
-  for (const char* key : {"rms", "max_abs", "final", "chattering", "peak_u", "settling_time", "integral_u_sq"}) {
+  for (const char* key :
+       {"rms", "max_abs", "final", "chattering", "peak_u", "settling_time", "integral_u_sq", "saturated_fraction"}) {
     ASSERT_TRUE(r.contains(key)) << key;
     EXPECT_EQ(r[key].size(), 8u) << key;
     EXPECT_TRUE(r[key].contains("q2")) << key;

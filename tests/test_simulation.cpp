@@ -336,7 +336,13 @@ TEST(Simulation, AdvanceNeverAllocates) {
     EXPECT_GE(counter.count(), 3);
     (void)v;
   }
-  for (const Scenario& scenario : everyControllerAndIntegrator(1.0)) {
+  std::vector<Scenario> scenarios = everyControllerAndIntegrator(1.0);
+  Scenario limited = withController(control::ControllerType::kAnftsmc, IntegratorType::kRk4, 1.0);
+  limited.actuators.limits = Vec8::Constant(50.0);
+  limited.actuators.rate_limits = Vec8::Constant(1e4);
+  limited.actuators.time_constants = Vec8::Constant(0.01);
+  scenarios.push_back(limited);  // the actuator stage adds no allocation either
+  for (const Scenario& scenario : scenarios) {
     Simulation sim(scenario);
     long allocations = 0;
     bool ok = true;

@@ -1,5 +1,7 @@
 #include "server/engine/session.hpp"
 
+#include "server/engine/convergence.hpp"
+
 #include "server/engine/frame_writer.hpp"
 #include "server/engine/run_record.hpp"
 #include "server/io/json_text.hpp"
@@ -56,7 +58,7 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
       steps_per_tick_(std::max<std::uint64_t>(
           1, static_cast<std::uint64_t>(limits.tick * options_.rate / scenario_->dt))),
       sim_(makeSimulation(*scenario_)),
-      metrics_(scenario_->metrics),
+      metrics_(scenario_->metrics, scenario_->actuators.limits),
       history_(limits.history_capacity, decimationSteps(options_.history_hz, scenario_->dt)) {
   anchor_wall_ = Clock::now();
   std::lock_guard lock(mutex_);
@@ -70,9 +72,32 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
                           std::string(control::controllerName(scenario_->controllerType())), "created", ""};
     publisher_->publishEvent(info);
   }
+  if (options_.convergence) startConvergenceCheck();
+}
+
+void Session::startConvergenceCheck() {
+  // Its own threads, beside the pool: the check is three batch runs of the submitted
+  // scenario, independent of this session's live commands.
+  convergence_worker_ = std::jthread([this] {
+    json result;
+    try {
+      ConvergenceCallbacks callbacks;
+      callbacks.cancelled = [this] { return convergence_cancelled_.load(); };
+      const ConvergenceReport report = checkConvergence(*scenario_, {}, callbacks);
+      result = convergenceToJson(report);
+    } catch (const ConvergenceCancelled&) {
+      return;
+    } catch (const std::exception& e) {
+      result = {{"error", e.what()}};
+    }
+    std::lock_guard lock(mutex_);
+    convergence_ = std::move(result);
+  });
 }
 
 Session::~Session() {
+  convergence_cancelled_ = true;
+  if (convergence_worker_.joinable()) convergence_worker_.join();
   std::lock_guard lock(mutex_);
   for (auto& sub : subscribers_) {
     json gone = {{"type", "deleted"}, {"session", id_}};

@@ -46,6 +46,7 @@ Json metricsToJson(const sim::MetricsSummary& m) {
       {"chattering", perCoordinate([&](int i) { return u[i].chattering; })},
       {"peak_u", perCoordinate([&](int i) { return u[i].peak_abs; })},
       {"integral_u_sq", perCoordinate([&](int i) { return u[i].integral_sq; })},
+      {"saturated_fraction", perCoordinate([&](int i) { return u[i].saturated_fraction; })},
   };
 }
 

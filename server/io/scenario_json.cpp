@@ -352,6 +352,49 @@ void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::st
     c.sample_period = readNumber(j["sample_period"], joinPath(path, "sample_period"));
 }
 
+// A per-input actuator value where null means "none" (`none`: infinity for a limit,
+// 0 for a time constant): null, one number, 8 values (each a number or null), or an
+// object patching single inputs by coordinate name or index.
+Vec8 readActuatorVec8(const Vec8& base, const Json& value, const std::string& path, double none) {
+  auto one = [&](const Json& v, const std::string& p) { return v.is_null() ? none : readNumber(v, p); };
+  if (value.is_null()) return Vec8::Constant(none);
+  if (value.is_number()) return Vec8::Constant(readNumber(value, path));
+  Vec8 out = base;
+  if (value.is_array()) {
+    if (value.size() != kDof)
+      failField(path, "expected 8 values (x, y, z, phi, theta, psi, q1, q2; null for none), got an array of " +
+                          std::to_string(value.size()),
+                "invalid_length");
+    for (int i = 0; i < kDof; ++i) out[i] = one(value[i], joinPath(path, std::to_string(i)));
+    return out;
+  }
+  if (value.is_object()) {
+    for (const auto& [key, v] : value.items()) {
+      const int i = coordinateIndex(key);
+      if (i < 0)
+        failField(joinPath(path, key), "unknown input '" + key + "'; expected x, y, z, phi, theta, psi, q1, q2 or 0-7",
+                  "unknown_field");
+      out[i] = one(v, joinPath(path, key));
+    }
+    return out;
+  }
+  failField(path, "expected null, a number, an array of 8 numbers (or nulls) or an object keyed by coordinate, got " +
+                      showValue(value),
+            "invalid_type");
+}
+
+// The inverse: null when no input has one, one number when all are equal, else 8 values
+// with null for none.
+Json actuatorVec8ToJson(const Vec8& v, double none) {
+  bool any = false;
+  for (int i = 0; i < kDof; ++i) any = any || v[i] != none;
+  if (!any) return nullptr;
+  if (v.isConstant(v[0])) return v[0];
+  Json out = Json::array();
+  for (int i = 0; i < kDof; ++i) out.push_back(v[i] == none ? Json(nullptr) : Json(v[i]));
+  return out;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- public
@@ -406,8 +449,8 @@ Json controllersJson() {
 sim::Scenario scenarioFromJson(const Json& doc) {
   requireObject(doc, "");
   rejectUnknownKeys(doc, "", {"preset", "name", "description", "duration", "dt", "integrator", "model",
-                              "uncertainty", "disturbance", "reference", "initial", "controller", "metrics",
-                              "divergence"});
+                              "uncertainty", "disturbance", "reference", "initial", "controller", "actuators",
+                              "metrics", "divergence"});
   const std::string preset = doc.contains("preset") ? readString(doc["preset"], "preset") : "paper";
   if (!isPreset(preset)) {
     std::string names;
@@ -469,6 +512,17 @@ sim::Scenario scenarioFromJson(const Json& doc) {
     if (j.contains("xi_dot")) s.xi_dot0 = readVec8(s.xi_dot0, j["xi_dot"], "initial.xi_dot");
   }
   if (doc.contains("controller")) controllerFromJson(s.controller, doc["controller"], "controller");
+  if (doc.contains("actuators")) {
+    const Json& j = doc["actuators"];
+    requireObject(j, "actuators");
+    rejectUnknownKeys(j, "actuators", {"limits", "rate_limits", "time_constants"});
+    sim::ActuatorSettings& a = s.actuators;
+    if (j.contains("limits")) a.limits = readActuatorVec8(a.limits, j["limits"], "actuators.limits", kInf);
+    if (j.contains("rate_limits"))
+      a.rate_limits = readActuatorVec8(a.rate_limits, j["rate_limits"], "actuators.rate_limits", kInf);
+    if (j.contains("time_constants"))
+      a.time_constants = readActuatorVec8(a.time_constants, j["time_constants"], "actuators.time_constants", 0.0);
+  }
   if (doc.contains("metrics")) {
     const Json& j = doc["metrics"];
     requireObject(j, "metrics");
@@ -514,6 +568,10 @@ Json scenarioToJson(const sim::Scenario& s) {
         {"gains", gainsToJson(s.controller.gains)},
         {"observer", observer},
         {"sample_period", s.controller.sample_period}}},
+      {"actuators",
+       {{"limits", actuatorVec8ToJson(s.actuators.limits, kInf)},
+        {"rate_limits", actuatorVec8ToJson(s.actuators.rate_limits, kInf)},
+        {"time_constants", actuatorVec8ToJson(s.actuators.time_constants, 0.0)}}},
       {"metrics",
        {{"chattering_window_start", s.metrics.chattering_window_start},
         {"settling_tolerance", compactVec8(s.metrics.settling_tolerance)}}},

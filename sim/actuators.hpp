@@ -1,0 +1,50 @@
+// What stands between the law's output and the plant on a real vehicle: each input's
+// first-order lag (rotor and servo dynamics), its rate limit and its saturation. With no
+// limits and no lag (the default) the stage is skipped and the law's output is applied
+// unchanged, bit for bit.
+//
+// Per control instant, with y the output held over the previous sample period Ts and c
+// the law's new command, for each input i:
+//   lagged    = y + (1 - exp(-Ts / time_constant)) (c - y)   (c when time_constant = 0)
+//   limited   = y + clamp(lagged - y, -rate_limit Ts, rate_limit Ts)
+//   y_new     = clamp(limited, -limit, limit)
+// The lag is the exact response of dy/dt = (c - y)/time_constant to c held over Ts; the
+// saturation comes last because it bounds what the actuator can deliver. Clamping towards
+// an interval that holds y keeps the step within the rate limit, so both limits hold
+// exactly (as computed in floating point: |y_new| <= limit and |y_new - y| <= rate Ts) on
+// the output. The output starts at zero (rotors and servos at rest).
+#pragma once
+
+#include "sim/core/types.hpp"
+
+#include <limits>
+
+namespace amsim::sim {
+
+struct ActuatorSettings {
+  // N for x, y, z; N m for phi, theta, psi, q1, q2. Infinity = no limit.
+  Vec8 limits = Vec8::Constant(std::numeric_limits<double>::infinity());
+  // N/s or N m/s. Infinity = no limit.
+  Vec8 rate_limits = Vec8::Constant(std::numeric_limits<double>::infinity());
+  // s. Zero = no lag.
+  Vec8 time_constants = Vec8::Zero();
+
+  // False when the stage would change nothing, so the simulation skips it.
+  bool active() const;
+};
+
+class Actuators {
+ public:
+  explicit Actuators(const ActuatorSettings& settings);
+
+  void reset() { output_.setZero(); }
+  // The output over the next sample period Ts for the law's command.
+  const Vec8& apply(const Vec8& command, double Ts);
+  const Vec8& output() const { return output_; }
+
+ private:
+  ActuatorSettings settings_;
+  Vec8 output_ = Vec8::Zero();
+};
+
+}  // namespace amsim::sim

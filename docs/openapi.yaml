@@ -69,6 +69,22 @@ components:
         chattering: {$ref: '#/components/schemas/PerCoordinate'}
         peak_u: {$ref: '#/components/schemas/PerCoordinate'}
         integral_u_sq: {$ref: '#/components/schemas/PerCoordinate'}
+        saturated_fraction: {$ref: '#/components/schemas/PerCoordinate'}
+    ConvergenceEntry:
+      type: object
+      properties:
+        relative_change: {type: number, nullable: true, description: '|m(dt/2) - m(dt)| / |m(dt/2)|'}
+        order: {type: number, nullable: true, description: observed order log2(|m(dt) - m(dt/2)| / |m(dt/2) - m(dt/4)|)}
+        error_estimate: {type: number, nullable: true, description: Richardson estimate of the dt-run's discretization error (null outside the asymptotic range)}
+        converged: {type: boolean, description: error_estimate within 1% of the value}
+    Convergence:
+      type: object
+      nullable: true
+      description: The discretization check (dt, dt/2, dt/4) of `amsim run --convergence --json`; null until it is done.
+      additionalProperties:
+        type: object
+        description: one metric (rms, max_abs, final, peak_u, integral_u_sq), keyed by coordinate
+        additionalProperties: {$ref: '#/components/schemas/ConvergenceEntry'}
     Lateness:
       type: object
       nullable: true
@@ -101,6 +117,7 @@ components:
           description: Command log entries (GET .../commands) applied at their recorded steps; a stop entry stops the replay at its step.
           items: {$ref: '#/components/schemas/Command'}
         replay_of: {type: string, description: id of the run this one replays}
+        convergence: {type: boolean, default: false, description: 'fast sessions only, not with a replay: also run the discretization check (dt, dt/2, dt/4)'}
     SessionBrief:
       type: object
       required: [id, state, t, steps]
@@ -142,6 +159,7 @@ components:
             dt: {type: number}
             total_steps: {type: integer, nullable: true}
             metrics: {$ref: '#/components/schemas/Metrics'}
+            convergence: {$ref: '#/components/schemas/Convergence'}
             gains: {type: object, additionalProperties: true}
             disturbance: {type: array, items: {type: object}}
             scenario: {type: object, description: the complete effective scenario}

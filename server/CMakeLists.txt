@@ -20,12 +20,19 @@ add_library(amsim_io STATIC
 target_include_directories(amsim_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(amsim_io PUBLIC amsim_sim amsim_version nlohmann_json::nlohmann_json)
 
+# The discretization check (dt, dt/2, dt/4 in parallel), shared by the CLI, fast
+# sessions and study runners.
+find_package(Threads REQUIRED)
+add_library(amsim_convergence STATIC engine/convergence.cpp)
+target_include_directories(amsim_convergence PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(amsim_convergence PUBLIC amsim_sim nlohmann_json::nlohmann_json Threads::Threads)
+
 # Command-line front end: run, compare, model, presets, schema.
 add_library(amsim_cli STATIC
   cli/run_commands.cpp
   cli/progress.cpp)
 target_include_directories(amsim_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_cli PUBLIC amsim_io CLI11::CLI11)
+target_link_libraries(amsim_cli PUBLIC amsim_io amsim_convergence CLI11::CLI11)
 
 add_executable(amsim main.cpp)
 target_link_libraries(amsim PRIVATE amsim_cli)
@@ -56,7 +63,7 @@ add_library(amsim_engine STATIC
   engine/session_manager.cpp
   engine/simulation_pool.cpp)
 target_include_directories(amsim_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_engine PUBLIC amsim_io amsim_log Threads::Threads)
+target_link_libraries(amsim_engine PUBLIC amsim_io amsim_convergence amsim_log Threads::Threads)
 
 # The run archive: SQLite through SQLiteCpp, behind engine::RunArchive, and
 # `amsim runs` reading it.

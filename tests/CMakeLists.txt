@@ -29,6 +29,8 @@ add_subdirectory(archive)
 # The scenario JSON format and the CLI's model command (real binary) against MuJoCo.
 amsim_unit_test(test_scenario_json)
 target_link_libraries(test_scenario_json PRIVATE amsim_io)
+amsim_unit_test(test_convergence)
+target_link_libraries(test_convergence PRIVATE amsim_convergence amsim_io)
 amsim_unit_test(test_model_cli)
 target_link_libraries(test_model_cli PRIVATE amsim_io)
 target_compile_definitions(test_model_cli PRIVATE AMSIM_BINARY="$<TARGET_FILE:amsim>")

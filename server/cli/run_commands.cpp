@@ -2,18 +2,23 @@
 #include "server/cli/run_commands.hpp"
 
 #include "server/cli/progress.hpp"
+#include "server/engine/convergence.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
 #include "sim/model.hpp"
 #include "sim/runner.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <iostream>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -40,7 +45,7 @@ struct ScenarioOptions {
 };
 
 void addScenarioOptions(CLI::App* cmd, ScenarioOptions& o, bool with_controller) {
-  cmd->add_option("--scenario", o.scenario, "a preset (paper, paper-printed, paper-l015) or a scenario JSON file")
+  cmd->add_option("--scenario", o.scenario, "a preset (amsim presets lists them) or a scenario JSON file")
       ->capture_default_str();
   if (with_controller)
     cmd->add_option("--controller", o.controller, "override the controller: anftsmc, nftsmc or smc")
@@ -159,8 +164,22 @@ TimedResult timedRun(const sim::Scenario& s, const sim::RunCallbacks& callbacks)
 struct RunOptions {
   ScenarioOptions scenario;
   std::string out_csv;
+  double out_hz = 0.0;  // CSV rows per simulated second; 0 = every step
   bool json = false;
+  bool convergence = false;
 };
+
+engine::ConvergenceReport timedConvergence(const std::string& command, const sim::Scenario& s,
+                                           const engine::ConvergenceCallbacks& callbacks, double& wall_s) {
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    engine::ConvergenceReport report = engine::checkConvergence(s, {}, callbacks);
+    wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return report;
+  } catch (const Error& e) {
+    failInput(command, std::string("--convergence: ") + e.what() + (e.path().empty() ? "" : " [field " + e.path() + "]"));
+  }
+}
 
 void runCommand(const RunOptions& o) {
   const Json doc = scenarioDocument("run", o.scenario);
@@ -174,16 +193,31 @@ void runCommand(const RunOptions& o) {
     if (!csv) failInput("run", "cannot write --out '" + o.out_csv + "'");
     csv << io::csvHeader();
   }
-  ProgressBar progress("run " + scenario.name, 1);
-  sim::RunCallbacks callbacks;
-  callbacks.on_progress = [&](double f) { progress.update(0, f); };
+  ProgressBar progress("run " + scenario.name, o.convergence ? 3 : 1);
+  std::function<void(const sim::Sample&)> on_sample;
   if (csv.is_open()) {
-    callbacks.on_sample = [&](const sim::Sample& s) {
+    const std::uint64_t every =
+        o.out_hz > 0.0 ? std::max<std::uint64_t>(1, std::llround(1.0 / (o.out_hz * scenario.dt))) : 1;
+    on_sample = [&, every](const sim::Sample& s) {
+      if (s.step % every != 0) return;
       io::appendCsvRow(buffer, s);
       if (buffer.size() > (1 << 20)) csv << buffer, buffer.clear();
     };
   }
-  const TimedResult r = timedRun(scenario, callbacks);
+  TimedResult r;
+  std::optional<engine::ConvergenceReport> convergence;
+  if (o.convergence) {
+    engine::ConvergenceCallbacks callbacks;
+    callbacks.on_progress = [&](int run, double f) { progress.update(run, f); };
+    callbacks.on_dt_sample = on_sample;
+    convergence = timedConvergence("run", scenario, callbacks, r.wall_s);
+    r.result = convergence->runs[0];
+  } else {
+    sim::RunCallbacks callbacks;
+    callbacks.on_progress = [&](double f) { progress.update(0, f); };
+    callbacks.on_sample = on_sample;
+    r = timedRun(scenario, callbacks);
+  }
   progress.finish();
   if (csv.is_open()) {
     csv << buffer;
@@ -195,9 +229,11 @@ void runCommand(const RunOptions& o) {
     Json out = io::runResultToJson(r.result);
     out["scenario"] = scenario.name;
     out["controller"] = control::controllerName(scenario.controllerType());
+    if (convergence) out["convergence"] = engine::convergenceToJson(*convergence);
     std::cout << out.dump() << "\n";
   } else {
     printRunSummary(scenario, r.result, r.wall_s);
+    if (convergence) std::printf("\n%s", engine::convergenceTable(*convergence).c_str());
   }
   if (r.result.status == sim::RunStatus::kDiverged) throw CLI::RuntimeError(kExitDiverged);
 }
@@ -208,6 +244,7 @@ struct CompareOptions {
   ScenarioOptions scenario;
   std::string out_report;
   bool json = false;
+  bool convergence = false;
 };
 
 std::string compareReport(const std::string& base_name, const std::array<sim::Scenario, 3>& scenarios,
@@ -254,11 +291,27 @@ void compareCommand(const CompareOptions& o) {
   const bool with_paper = preset.rfind("paper", 0) == 0;
 
   std::array<TimedResult, 3> results;
-  ProgressBar progress("compare " + scenarios[0].name, 3);
+  std::array<std::optional<engine::ConvergenceReport>, 3> convergence;
+  std::array<std::exception_ptr, 3> failures;
+  ProgressBar progress("compare " + scenarios[0].name, o.convergence ? 9 : 3);
   {
     std::array<std::jthread, 3> workers;
     for (int c = 0; c < 3; ++c) {
       workers[c] = std::jthread([&, c] {
+        if (o.convergence) {
+          engine::ConvergenceCallbacks callbacks;
+          callbacks.on_progress = [&, c](int run, double f) { progress.update(3 * c + run, f); };
+          const auto start = std::chrono::steady_clock::now();
+          try {
+            convergence[c] = engine::checkConvergence(scenarios[c], {}, callbacks);
+          } catch (...) {  // reported from the main thread, after every worker ended
+            failures[c] = std::current_exception();
+            return;
+          }
+          results[c].wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          results[c].result = convergence[c]->runs[0];
+          return;
+        }
         sim::RunCallbacks callbacks;
         callbacks.on_progress = [&, c](double f) { progress.update(c, f); };
         results[c] = timedRun(scenarios[c], callbacks);
@@ -266,6 +319,14 @@ void compareCommand(const CompareOptions& o) {
     }
   }
   progress.finish();
+  for (const std::exception_ptr& failure : failures) {
+    if (!failure) continue;
+    try {
+      std::rethrow_exception(failure);
+    } catch (const Error& e) {
+      failInput("compare", std::string("--convergence: ") + e.what() + (e.path().empty() ? "" : " [field " + e.path() + "]"));
+    }
+  }
 
   const std::string report = compareReport(scenarios[0].name, scenarios, results, with_paper);
   if (!o.out_report.empty()) {
@@ -279,11 +340,14 @@ void compareCommand(const CompareOptions& o) {
       Json r = io::runResultToJson(results[c].result);
       r["scenario"] = scenarios[c].name;
       r["controller"] = kCompareControllers[c];
+      if (convergence[c]) r["convergence"] = engine::convergenceToJson(*convergence[c]);
       out[kCompareControllers[c]] = std::move(r);
     }
     std::cout << out.dump() << "\n";
   } else {
     std::cout << report;
+    for (int c = 0; c < 3; ++c)
+      if (convergence[c]) std::cout << "\n" << kCompareLabels[c] << " " << engine::convergenceTable(*convergence[c]);
   }
 }
 
@@ -345,7 +409,11 @@ void addRunCommands(CLI::App& app) {
   CLI::App* run = app.add_subcommand("run", "run one scenario and print its metrics");
   addScenarioOptions(run, run_options->scenario, true);
   run->add_option("--out", run_options->out_csv, "write every sample to this CSV file");
+  run->add_option("--out-hz", run_options->out_hz, "with --out: rows per simulated second (default: every step)")
+      ->check(CLI::PositiveNumber);
   run->add_flag("--json", run_options->json, "print one JSON object instead of the table");
+  run->add_flag("--convergence", run_options->convergence,
+                "also run at dt/2 and dt/4 (in parallel) and report each metric's discretization error");
   run->callback([run_options] { runCommand(*run_options); });
 
   auto compare_options = std::make_shared<CompareOptions>();
@@ -353,6 +421,8 @@ void addRunCommands(CLI::App& app) {
   addScenarioOptions(compare, compare_options->scenario, false);
   compare->add_option("--out", compare_options->out_report, "also write the report as Markdown to this file");
   compare->add_flag("--json", compare_options->json, "print one JSON object keyed by controller");
+  compare->add_flag("--convergence", compare_options->convergence,
+                    "also run each law at dt/2 and dt/4 (in parallel) and report each metric's discretization error");
   compare->callback([compare_options] { compareCommand(*compare_options); });
 
   auto model_options = std::make_shared<ScenarioOptions>();

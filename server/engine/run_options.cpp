@@ -3,6 +3,7 @@
 #include "server/io/json_text.hpp"
 #include "sim/core/error.hpp"
 #include "server/engine/command_log.hpp"
+#include "server/engine/convergence.hpp"
 #include "server/engine/stream_rate.hpp"
 #include "server/io/scenario_json.hpp"
 
@@ -101,12 +102,12 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
     throw Error(ErrorKind::kInvalidInput, "invalid_type", "the request body must be a JSON object", "");
   static const std::set<std::string> known = {"scenario", "mode", "rate", "stream_hz",
                                               "dds_hz", "history_hz", "archive_hz", "replay",
-                                              "replay_of"};
+                                              "replay_of", "convergence"};
   for (const auto& [key, value] : body.items()) {
     if (!known.count(key))
       throw Error(ErrorKind::kInvalidInput, "unknown_field",
                      "unknown field '" + key +
-                         "' (expected scenario, mode, rate, stream_hz, dds_hz, history_hz, archive_hz, replay, replay_of)",
+                         "' (expected scenario, mode, rate, stream_hz, dds_hz, history_hz, archive_hz, replay, replay_of, convergence)",
                      key);
   }
   if (!body.contains("scenario"))
@@ -150,6 +151,24 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
                        " s on this server" + (std::isfinite(duration) ? "" : " (open-ended runs are disabled)"),
                    "scenario.duration");
   if (body.contains("replay")) parseReplay(body["replay"], *spec.scenario, o);
+  if (body.contains("convergence")) {
+    const json& c = body["convergence"];
+    if (!c.is_boolean())
+      throw Error(ErrorKind::kInvalidInput, "invalid_type", "convergence must be true or false", "convergence");
+    o.convergence = c.get<bool>();
+  }
+  if (o.convergence) {
+    if (o.mode != RunMode::kFast)
+      throw Error(ErrorKind::kInvalidInput, "invalid_value", "convergence needs \"mode\": \"fast\"", "convergence");
+    if (!o.replay.empty() || o.stop_step != 0 || !o.replay_of.empty())
+      throw Error(ErrorKind::kInvalidInput, "invalid_value",
+                  "convergence checks the scenario as submitted and cannot be combined with a replay", "convergence");
+    try {
+      validateForConvergence(*spec.scenario);
+    } catch (const Error& e) {
+      throw e.under("scenario");
+    }
+  }
   return spec;
 }
 

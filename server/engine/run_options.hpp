@@ -1,7 +1,7 @@
 // How a session runs, parsed from the body of POST /api/sessions (or a "start" op on
 // /api/ws): {"scenario": {...}, "mode": "realtime"|"fast", "rate": 1.0, "stream_hz": 30,
 // "dds_hz": 100, "history_hz": 1000, "archive_hz": 1000, "replay": [command log entries],
-// "replay_of": "<id>"}.
+// "replay_of": "<id>", "convergence": false}.
 #pragma once
 
 #include "control/controller.hpp"
@@ -47,6 +47,9 @@ struct RunOptions {
   // A replayed command log's stop: the session stops after this step (0 = no stop).
   std::uint64_t stop_step = 0;
   std::string replay_of;  // id of the run this one replays ("" = none)
+  // Fast sessions only: also run the submitted scenario at dt, dt/2 and dt/4 in the
+  // background and report the convergence table in the session's description.
+  bool convergence = false;
 };
 
 struct SessionSpec {

@@ -26,6 +26,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace amsim::engine {
@@ -107,6 +108,7 @@ class Session : public std::enable_shared_from_this<Session> {
 
   // All below run with mutex_ held.
   void stepOnce();
+  void startConvergenceCheck();
   void record(const sim::Sample& sample);
   void fanOut(const sim::Sample& sample);
   void markApplied(CommandKind kind);
@@ -148,6 +150,11 @@ class Session : public std::enable_shared_from_this<Session> {
   std::uint64_t anchor_step_ = 0;
   LatenessHistogram lateness_;
   std::optional<ArchiveFeed> archive_feed_;  // when there is an archive
+
+  // The convergence check (RunOptions::convergence): its table once done, or why not.
+  std::optional<nlohmann::json> convergence_;
+  std::atomic<bool> convergence_cancelled_{false};
+  std::jthread convergence_worker_;  // last: joined before the members it reads go away
 };
 
 }  // namespace amsim::engine

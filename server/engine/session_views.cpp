@@ -73,6 +73,8 @@ json Session::describeLocked() const {
   j["dt"] = scenario_->dt;
   j["total_steps"] = total_steps_ > 0 ? json(total_steps_) : json(nullptr);
   j["metrics"] = io::metricsToJson(metrics_.summary());
+  // With the convergence option: null until the check has run.
+  if (options_.convergence) j["convergence"] = convergence_ ? *convergence_ : json(nullptr);
   j["gains"] = io::gainsToJson(sim_.gains());
   j["disturbance"] = io::disturbanceToJson(sim_.disturbance());
   j["scenario"] = io::scenarioToJson(*scenario_);

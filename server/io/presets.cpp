@@ -1,5 +1,8 @@
 // The built-in scenarios: the paper's (model.md's reading), its gains exactly as printed,
-// and its geometry with 0.15 m links.
+// its geometry with 0.15 m links, both at a converged step, and the paper scenario on a
+// vehicle with actuator limits. The interactive presets keep dt = 1e-4 s so real-time
+// sessions stay possible; the converged ones use the step docs/reproduction.md chose with
+// the convergence check.
 #include "server/io/scenario_json.hpp"
 
 #include <algorithm>
@@ -43,10 +46,48 @@ sim::Scenario paperL015() {
   return s;
 }
 
+// The step at which every RMS above 1e-4 moves by less than 1% when dt is refined
+// (docs/reproduction.md shows the check).
+constexpr double kConvergedDt = 5e-6;
+
+sim::Scenario paperConverged() {
+  sim::Scenario s = paper();
+  s.name = "paper-converged";
+  s.description = "the paper scenario at dt = 5e-6 s, where its metrics are converged (batch runs; 20x "
+                  "slower than the interactive paper preset)";
+  s.dt = kConvergedDt;
+  return s;
+}
+
+sim::Scenario paperL015Converged() {
+  sim::Scenario s = paperL015();
+  s.name = "paper-l015-converged";
+  s.description = "the paper scenario with 0.15 m links at dt = 5e-6 s, where its metrics are converged";
+  s.dt = kConvergedDt;
+  return s;
+}
+
+// Limits of a 2 kg quadrotor with a small two-servo arm (the reasoning is in
+// docs/reproduction.md): thrust-to-weight 2, a 30 degree tilt for lateral force, 0.225 m
+// rotor arms, a rotor torque-to-thrust ratio of 0.016 m, 1.5 N m servos; rotor lag 30 ms.
+sim::Scenario paperLimited() {
+  sim::Scenario s = paper();
+  s.name = "paper-limited";
+  s.description = "the paper scenario on a vehicle with actuator limits: |u_x|, |u_y| <= 20 N, |u_z| <= 41 N, "
+                  "roll/pitch 2.3 N m, yaw 0.33 N m, joints 1.5 N m, rotor lag 30 ms";
+  s.actuators.limits << 20.0, 20.0, 41.0, 2.3, 2.3, 0.33, 1.5, 1.5;
+  s.actuators.rate_limits << 400.0, 400.0, 400.0, 46.0, 46.0, 6.6, 150.0, 150.0;
+  s.actuators.time_constants << 0.03, 0.03, 0.03, 0.03, 0.03, 0.03, 0.005, 0.005;
+  return s;
+}
+
 constexpr Preset kPresets[] = {
     {"paper", paper},
     {"paper-printed", paperPrinted},
     {"paper-l015", paperL015},
+    {"paper-converged", paperConverged},
+    {"paper-l015-converged", paperL015Converged},
+    {"paper-limited", paperLimited},
 };
 
 const Preset* find(const std::string& name) {

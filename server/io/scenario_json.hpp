@@ -26,7 +26,8 @@ sim::Scenario scenarioFromJson(const Json& document);
 // the same scenario.
 Json scenarioToJson(const sim::Scenario& scenario);
 
-// Built-in presets: "paper", "paper-printed", "paper-l015".
+// Built-in presets: "paper", "paper-printed", "paper-l015", their converged-step forms
+// "paper-converged" and "paper-l015-converged", and "paper-limited".
 std::vector<std::string> presetNames();
 bool isPreset(const std::string& name);
 sim::Scenario presetScenario(const std::string& name);  // throws an Error for an unknown name

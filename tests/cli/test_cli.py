@@ -114,6 +114,48 @@ class BadInput(unittest.TestCase):
 
 
 class CompareCommand(unittest.TestCase):
+    def test_convergence_check_on_run_and_compare(self):
+        r = amsim("run", "--scenario", "paper", "--set", "duration=0.5", "--convergence", "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        out = json.loads(r.stdout)
+        conv = out["convergence"]
+        self.assertEqual(sorted(conv), sorted(["rms", "max_abs", "final", "peak_u", "integral_u_sq"]))
+        for metric in conv.values():
+            self.assertEqual(sorted(metric), sorted(COORDS))
+            for entry in metric.values():
+                self.assertEqual(sorted(entry), ["converged", "error_estimate", "order", "relative_change"])
+        for c in ["q2", "x", "phi"]:  # the interactive step is too coarse for these
+            self.assertFalse(conv["rms"][c]["converged"], c)
+        plain = json.loads(amsim("run", "--scenario", "paper", "--set", "duration=0.5", "--json").stdout)
+        self.assertEqual(plain["rms"], out["rms"])  # the dt-run is the plain run
+
+        text = amsim("run", "--scenario", "paper", "--set", "duration=0.1", "--convergence")
+        self.assertEqual(text.returncode, 0, text.stderr)
+        self.assertIn("convergence: dt = 0.0001, 5e-05, 2.5e-05 s", text.stdout)
+        self.assertIn("error est.", text.stdout)
+
+        both = amsim("compare", "--scenario", "paper", "--set", "duration=0.05", "--convergence", "--json")
+        self.assertEqual(both.returncode, 0, both.stderr)
+        for law in json.loads(both.stdout).values():
+            self.assertIn("q2", law["convergence"]["rms"])
+
+        bad = amsim("run", "--scenario", "paper", "--set", "duration=0.1", "--set", "controller.sample_period=0.0001",
+                    "--dt", "0.0001", "--convergence")
+        self.assertEqual(bad.returncode, 0, bad.stderr)  # a sample period of dt is a whole multiple of dt/4
+        bad = amsim("run", "--scenario", "paper", "--set", "duration=0.1", "--set", "actuators.limits=-1", "--convergence")
+        self.assertEqual(bad.returncode, 2)
+        self.assertIn("actuators.limits.x", bad.stderr)
+
+    def test_actuator_limits_hold_and_saturation_is_reported(self):
+        r = amsim("run", "--scenario", "paper-limited", "--set", "duration=0.3", "--json")
+        self.assertIn(r.returncode, (0, 3), r.stderr)
+        out = json.loads(r.stdout)
+        self.assertLessEqual(out["peak_u"]["z"], 41.0)
+        self.assertLessEqual(out["peak_u"]["q2"], 1.5)
+        self.assertGreater(out["saturated_fraction"]["z"], 0.0)
+        self.assertEqual(json.loads(amsim("run", "--scenario", "paper", "--set", "duration=0.1", "--json").stdout)
+                         ["saturated_fraction"]["z"], 0.0)
+
     def test_paper_ranking(self):
         r = amsim("compare", "--scenario", "paper", "--json")
         self.assertEqual(r.returncode, 0, r.stderr)
@@ -146,7 +188,8 @@ class OtherCommands(unittest.TestCase):
         r = amsim("presets", "--json")
         self.assertEqual(r.returncode, 0)
         presets = json.loads(r.stdout)
-        self.assertEqual(sorted(presets), ["paper", "paper-l015", "paper-printed"])
+        self.assertEqual(sorted(presets), ["paper", "paper-converged", "paper-l015", "paper-l015-converged",
+                                           "paper-limited", "paper-printed"])
         self.assertEqual(presets["paper-l015"]["model"]["links"][1]["length"], 0.15)
         schema = json.loads(amsim("schema").stdout)
         self.assertIn("controller", schema["properties"])

@@ -10,6 +10,7 @@ import { CHANNEL_COUNT, COORDINATES, TIME_CHANNEL } from './channels.js';
 import { el, setText, downloadBlob, showResult } from './dom.js';
 import { formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
 import { LivePlots } from './plots.js';
+import { actuatorLimits } from './saturation.js';
 import { VehicleView, webglSupport } from './view3d.js';
 import { controllerOf, lateSeconds, replayAndOpen } from './sessions_view.js';
 import { CommandFeed } from './commands.js';
@@ -132,6 +133,7 @@ export async function renderLiveView(app, id, requestedHz) {
 
   const plots = new LivePlots(plotsNode, ring, {
     windowSeconds: initialWindow,
+    inputLimits: actuatorLimits(session.scenario),
     onPauseChange: (paused) => { freeze.textContent = paused ? 'resume live plots' : 'pause plots'; },
   });
   windowSelect.addEventListener('change', () => {

@@ -1,12 +1,14 @@
 // The live plots: uPlot charts fed from the session's ring buffer, redrawn at most once
 // per animation frame and only when new samples arrived, scrolled over an adjustable time
 // window. Pausing freezes the view on the whole buffer so it can be zoomed (drag to zoom,
-// double-click to zoom out); applied commands are drawn as vertical markers.
+// double-click to zoom out); applied commands are drawn as vertical markers, and on the
+// input plot the actuator limits as dotted lines and the saturated instants as shading.
 
 import uPlot from 'uplot';
 import { COORDINATES, COORDINATE_UNITS, TIME_CHANNEL, channelOf } from './channels.js';
 import { decimateColumns } from './decimate.js';
 import { formatTicks } from './format.js';
+import { hasLimits, saturatedIntervals } from './saturation.js';
 
 const MIN_CHART_HZ = 10;
 const COLORS = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf', '#8c564b', '#e377c2'];
@@ -73,6 +75,40 @@ function markerPlugin(markers) {
   };
 }
 
+// Shades the stretches where an input is at its actuator limit and draws the finite
+// limits; `limits` are eight numbers (Infinity: none). The input columns are the panel's
+// series 1..8.
+function saturationPlugin(limits) {
+  return {
+    hooks: {
+      draw: (u) => {
+        const { ctx, bbox } = u;
+        ctx.save();
+        ctx.fillStyle = 'rgba(214, 39, 40, 0.12)';
+        for (const [t0, t1] of saturatedIntervals(u.data[0], u.data.slice(1, 9), limits)) {
+          const x0 = u.valToPos(t0, 'x', true);
+          const x1 = Math.max(u.valToPos(t1, 'x', true), x0 + devicePixelRatio);
+          ctx.fillRect(x0, bbox.top, x1 - x0, bbox.height);
+        }
+        ctx.strokeStyle = '#d62728';
+        ctx.lineWidth = devicePixelRatio;
+        ctx.setLineDash([2 * devicePixelRatio, 3 * devicePixelRatio]);
+        for (const limit of new Set(limits.filter((l) => Number.isFinite(l)))) {
+          for (const v of [limit, -limit]) {
+            if (v < u.scales.y.min || v > u.scales.y.max) continue;
+            const y = Math.round(u.valToPos(v, 'y', true));
+            ctx.beginPath();
+            ctx.moveTo(bbox.left, y);
+            ctx.lineTo(bbox.left + bbox.width, y);
+            ctx.stroke();
+          }
+        }
+        ctx.restore();
+      },
+    },
+  };
+}
+
 export class LivePlots {
   constructor(container, ring, options = {}) {
     this.ring = ring;
@@ -83,6 +119,7 @@ export class LivePlots {
     this.panelsPerFrame = 4;
     this.redraws = 0; // chart redraws so far (the measurement reports redraws per second)
     this.markers = [];
+    this.inputLimits = options.inputLimits ?? new Array(8).fill(Infinity);
     this.onPauseChange = options.onPauseChange ?? (() => {});
     this.panels = panelDefinitions().map((definition) => this.createPanel(container, definition));
     this.visible = new Set(this.panels);
@@ -121,7 +158,8 @@ export class LivePlots {
         ...definition.series.map((s) => ({ label: s.label, stroke: s.color, width: 1.25, dash: s.dash, points: { show: false } })),
       ],
       axes: [{ size: 30 }, { size: 72, values: (u, splits) => formatTicks(splits) }],
-      plugins: [markerPlugin(this.markers)],
+      plugins: [markerPlugin(this.markers),
+        ...(definition.id === 'u' && hasLimits(this.inputLimits) ? [saturationPlugin(this.inputLimits)] : [])],
       hooks: {
         // A drag selection zooms; zooming a live chart only makes sense frozen.
         setSelect: [(u) => { if (u.select.width > 0 && !this.paused) this.setPaused(true); }],

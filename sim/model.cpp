@@ -326,6 +326,8 @@ VehiclePose Model::pose(const Vec8& xi) const {
   out.tip = out.joint2 + out.R_IB * arm.rot[1] * (params_.links[1].length * kDown);
   out.link1_com = out.base + out.R_IB * arm.com[0];
   out.link2_com = out.base + out.R_IB * arm.com[1];
+  out.R_link1 = out.R_IB * arm.rot[0];
+  out.R_link2 = out.R_IB * arm.rot[1];
   return out;
 }
 

@@ -45,6 +45,8 @@ struct VehiclePose {
   Vec3 tip;        // end of link 2
   Vec3 link1_com;
   Vec3 link2_com;
+  Mat3 R_link1;    // link 1's orientation in the inertial frame (R_IB R_B,link1)
+  Mat3 R_link2;    // link 2's orientation in the inertial frame
 };
 
 class Model {

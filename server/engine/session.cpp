@@ -74,10 +74,9 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
 
 Session::~Session() {
   std::lock_guard lock(mutex_);
-  for (auto& sub : subscribers_) {
-    json gone = {{"type", "deleted"}, {"session", id_}};
-    sub.channel->pushEvent(std::make_shared<const std::string>(io::toText(gone)));
-  }
+  const json gone = {{"type", "deleted"}, {"session", id_}};
+  const Frame text = std::make_shared<const std::string>(io::toText(gone));
+  for (auto& sub : subscribers_) deliverEvent(sub, gone, text);
 }
 
 Session::Clock::time_point Session::dueOf(std::uint64_t step) const {
@@ -164,13 +163,17 @@ void Session::fanOut(const sim::Sample& s) {
       continue;
     }
     if (s.step < sub.next_step) continue;
+    sub.next_step = (s.step / sub.every + 1) * sub.every;
+    if (sub.encoder) {
+      sub.encoder->sample(s, *sub.channel);
+      continue;
+    }
     if (!frame) {
       std::string text;
       writeSampleFrame(text, s, id_, unixNow());
       frame = std::make_shared<const std::string>(std::move(text));
     }
     sub.channel->pushTelemetry(frame);
-    sub.next_step = (s.step / sub.every + 1) * sub.every;
   }
   if (any_closed)
     std::erase_if(subscribers_, [](const Subscriber& sub) { return sub.channel->closed(); });
@@ -214,7 +217,12 @@ void Session::enterState(SessionState state, const std::string& reason) {
 void Session::emitEvent(const json& event) {
   if (subscribers_.empty()) return;
   auto frame = std::make_shared<const std::string>(io::toText(event));
-  for (auto& sub : subscribers_) sub.channel->pushEvent(frame);
+  for (auto& sub : subscribers_) deliverEvent(sub, event, frame);
+}
+
+void Session::deliverEvent(Subscriber& sub, const json& event, const Frame& text) {
+  if (sub.encoder) sub.encoder->event(event, sim_.time(), *sub.channel);
+  else sub.channel->pushEvent(text);
 }
 
 void Session::requireLive(const char* what) const {
@@ -285,12 +293,24 @@ json Session::stop() {
   return out;
 }
 
-void Session::subscribe(const std::shared_ptr<ClientChannel>& channel, double hz) {
+void Session::subscribe(const std::shared_ptr<ClientChannel>& channel, double hz,
+                        std::shared_ptr<FrameEncoder> encoder) {
   std::lock_guard lock(mutex_);
   const std::uint64_t every = decimationSteps(hz > 0.0 ? hz : options_.stream_hz, scenario_->dt);
   std::erase_if(subscribers_, [&](const Subscriber& s) { return s.channel->id() == channel->id(); });
-  subscribers_.push_back({channel, every, (sim_.steps() / every + 1) * every});
-  channel->pushEvent(std::make_shared<const std::string>(io::toText(stateEvent())));
+  subscribers_.push_back({channel, std::move(encoder), every, (sim_.steps() / every + 1) * every});
+  const json state = stateEvent();
+  deliverEvent(subscribers_.back(), state, std::make_shared<const std::string>(io::toText(state)));
+}
+
+control::ControllerGains Session::gains() const {
+  std::lock_guard lock(mutex_);
+  return sim_.gainsAfterQueued();
+}
+
+double Session::simTime() const {
+  std::lock_guard lock(mutex_);
+  return sim_.time();
 }
 
 void Session::unsubscribe(std::uint64_t channel_id) {

@@ -8,6 +8,7 @@
 #include "server/engine/client_channel.hpp"
 #include "server/engine/command_log.hpp"
 #include "server/engine/external_publisher.hpp"
+#include "server/engine/frame_encoder.hpp"
 #include "server/engine/lateness_histogram.hpp"
 #include "server/engine/run_archive.hpp"
 #include "server/engine/run_options.hpp"
@@ -91,16 +92,25 @@ class Session : public std::enable_shared_from_this<Session> {
   io::SampleSet samples(const SampleQuery& query) const;
 
   // Telemetry: every `hz` (0 = the session's stream_hz) a sample frame; events always.
-  // The subscriber first receives a "state" event with the current state.
-  void subscribe(const std::shared_ptr<ClientChannel>& channel, double hz);
+  // The subscriber first receives a "state" event with the current state. With an
+  // encoder, the encoder turns samples and events into the subscriber's frames.
+  void subscribe(const std::shared_ptr<ClientChannel>& channel, double hz,
+                 std::shared_ptr<FrameEncoder> encoder = nullptr);
   void unsubscribe(std::uint64_t channel_id);
   std::size_t subscriberCount() const;
 
   LatenessHistogram lateness() const;
 
+  // The scenario as validated (immutable: shared read-only).
+  const sim::Scenario& scenario() const { return *scenario_; }
+  // The gains the next sample will use (the queued change if one is pending).
+  control::ControllerGains gains() const;
+  double simTime() const;
+
  private:
   struct Subscriber {
     std::shared_ptr<ClientChannel> channel;
+    std::shared_ptr<FrameEncoder> encoder;  // null: the stream's JSON frames
     std::uint64_t every;      // steps between frames
     std::uint64_t next_step;  // next step to send
   };
@@ -112,6 +122,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void markApplied(CommandKind kind);
   void enterState(SessionState state, const std::string& reason);
   void emitEvent(const nlohmann::json& event);
+  void deliverEvent(Subscriber& sub, const nlohmann::json& event, const Frame& text);
   nlohmann::json briefLocked() const;
   nlohmann::json describeLocked() const;
   nlohmann::json stateEvent() const;

@@ -181,6 +181,14 @@ std::shared_ptr<Session> SessionManager::replay(const std::string& id, const jso
   return create(body);
 }
 
+std::vector<std::shared_ptr<Session>> SessionManager::live() const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::shared_ptr<Session>> all;
+  all.reserve(order_.size());
+  for (const auto& id : order_) all.push_back(sessions_.at(id));
+  return all;
+}
+
 void SessionManager::remove(const std::string& id) {
   std::shared_ptr<Session> session;
   {

@@ -39,6 +39,8 @@ class SessionManager {
   // and kConflict for a run that exists only in the archive (it has ended; it cannot be
   // controlled).
   std::shared_ptr<Session> get(const std::string& id) const;
+  // The sessions of this process, oldest first.
+  std::vector<std::shared_ptr<Session>> live() const;
   // Deletes a session from memory and from the archive; 404 if neither has it (kNotFound).
   void remove(const std::string& id);
   // Sessions of this process and archived runs, oldest first; archived ones carry

@@ -40,9 +40,10 @@ CMD ["-i", "0", "-p", "11811"]
 FROM debian:12-slim AS runtime
 # The shared libraries build/amsim links (ldd + dpkg -S; tests/docker checks the list):
 # Fast DDS and Fast CDR (which bring tinyxml2, foonathan-memory, OpenSSL), SQLite for the
-# run archive, spdlog (and fmt) for the logs; the C++ runtime is in the base image.
+# run archive, spdlog (and fmt) for the logs, zstd and zlib for the MCAP export; the C++
+# runtime is in the base image.
 RUN apt-get update -q \
- && apt-get install -y -q --no-install-recommends libfastrtps2.9 libfastcdr1 libsqlite3-0 libspdlog1.10 \
+ && apt-get install -y -q --no-install-recommends libfastrtps2.9 libfastcdr1 libsqlite3-0 libspdlog1.10 libzstd1 zlib1g \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --home-dir /var/lib/amsim --no-create-home \
       --shell /usr/sbin/nologin amsim \

@@ -426,13 +426,17 @@ paths:
         '400': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
   /api/sessions/{id}/export:
-    parameters: [{$ref: '#/components/parameters/SessionId'}]
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+      - {name: format, in: query, schema: {type: string, enum: [json, mcap], default: json}, description: "json: the export document; mcap: an MCAP file for Foxglove (docs/foxglove.md)"}
     get:
       summary: Everything stored of a run (description, command log, every archived sample)
       responses:
         '200':
-          description: the export document
+          description: the export document (format=json) or an MCAP file (format=mcap)
           content:
+            application/octet-stream:
+              schema: {type: string, format: binary}
             application/json:
               schema:
                 type: object
@@ -442,6 +446,7 @@ paths:
                   run: {$ref: '#/components/schemas/Session'}
                   commands: {type: array, items: {$ref: '#/components/schemas/Command'}}
                   samples: {type: object}
+        '400': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
   /api/sessions/{id}/replay:
     parameters: [{$ref: '#/components/parameters/SessionId'}]
@@ -491,6 +496,24 @@ paths:
         {"type":"lost","lost":N}, the running count of frames this client lost. See docs/api.md.
       responses:
         '101': {description: switching protocols}
+        '401': {$ref: '#/components/responses/Error'}
+        '403': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+        '426': {$ref: '#/components/responses/Error'}
+  /foxglove:
+    parameters:
+      - {name: session, in: query, schema: {type: string}, description: "bind to one session (Time on its sim clock); default: every live session"}
+      - {name: hz, in: query, schema: {type: number}, description: "state/control/tf rate (default: the session's stream_hz)"}
+    get:
+      summary: Foxglove WebSocket protocol (foxglove.websocket.v1 or foxglove.sdk.v1)
+      description: |
+        Upgrade to WebSocket with Sec-WebSocket-Protocol foxglove.websocket.v1 or
+        foxglove.sdk.v1. Channels /amsim/<id>/state, control, events, scene, reference_path
+        and /tf (json, jsonschema); gains as parameters /amsim/<id>/gains/<name>. See
+        docs/foxglove.md.
+      responses:
+        '101': {description: switching protocols}
+        '400': {$ref: '#/components/responses/Error'}
         '401': {$ref: '#/components/responses/Error'}
         '403': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}

@@ -16,9 +16,16 @@ add_library(amsim_io STATIC
   io/presets.cpp
   io/result_json.cpp
   io/sample_set.cpp
+  io/foxglove_messages.cpp
+  io/mcap_export.cpp
+  io/mcap_writer.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/schema.cpp)
 target_include_directories(amsim_io PUBLIC ${PROJECT_SOURCE_DIR})
+# MCAP chunks are zstd-compressed and CRC-32 checked (zlib).
+find_package(zstd REQUIRED)
+find_package(ZLIB REQUIRED)
 target_link_libraries(amsim_io PUBLIC amsim_sim amsim_version nlohmann_json::nlohmann_json)
+target_link_libraries(amsim_io PRIVATE zstd::libzstd_shared ZLIB::ZLIB)
 
 # Command-line front end: run, compare, model, presets, schema.
 add_library(amsim_cli STATIC
@@ -72,6 +79,8 @@ target_link_libraries(amsim PRIVATE amsim_runs_cli)
 add_library(amsim_api STATIC
   net/api_error.cpp
   net/control_protocol.cpp
+  net/foxglove_channels.cpp
+  net/foxglove_protocol.cpp
   net/json_body.cpp
   net/metrics_text.cpp
   net/router.cpp

@@ -24,6 +24,7 @@ namespace {
 
 struct ServeOptions {
   std::string listen = "127.0.0.1:8080";
+  std::string foxglove_listen;  // empty: Foxglove only on /foxglove of --listen
   int workers = 0;
   int io_threads = 2;
   std::size_t max_sessions = 1000;
@@ -89,17 +90,25 @@ void serve(const ServeOptions& o) {
     std::cerr << "amsim serve: --log-level/--log-format: " << e.what() << "\n";
     throw CLI::RuntimeError(2);
   }
-  const auto colon = o.listen.rfind(':');
-  if (colon == std::string::npos) failInput("--listen must be HOST:PORT, got '" + o.listen + "'");
+  // HOST:PORT ([v6]:PORT) of a listen option.
+  auto hostPort = [](const std::string& option, const std::string& value, std::string& host, unsigned short& port) {
+    const auto colon = value.rfind(':');
+    if (colon == std::string::npos) failInput(option + " must be HOST:PORT, got '" + value + "'");
+    host = value.substr(0, colon);
+    if (host.size() > 2 && host.front() == '[') host = host.substr(1, host.size() - 2);
+    try {
+      const int p = std::stoi(value.substr(colon + 1));
+      if (p < 0 || p > 65535) throw std::out_of_range("port");
+      port = static_cast<unsigned short>(p);
+    } catch (const std::exception&) {
+      failInput(option + " port must be 0-65535, got '" + value.substr(colon + 1) + "'");
+    }
+  };
   net::ServerConfig net_config;
-  net_config.host = o.listen.substr(0, colon);
-  if (net_config.host.size() > 2 && net_config.host.front() == '[') net_config.host = net_config.host.substr(1, net_config.host.size() - 2);
-  try {
-    const int port = std::stoi(o.listen.substr(colon + 1));
-    if (port < 0 || port > 65535) throw std::out_of_range("port");
-    net_config.port = static_cast<unsigned short>(port);
-  } catch (const std::exception&) {
-    failInput("--listen port must be 0-65535, got '" + o.listen.substr(colon + 1) + "'");
+  hostPort("--listen", o.listen, net_config.host, net_config.port);
+  if (!o.foxglove_listen.empty()) {
+    net_config.foxglove_listen = true;
+    hostPort("--foxglove-listen", o.foxglove_listen, net_config.foxglove_host, net_config.foxglove_port);
   }
   net_config.io_threads = o.io_threads;
   net_config.max_body = o.max_body;
@@ -172,6 +181,8 @@ void serve(const ServeOptions& o) {
       failInput(e.what());
     }
     std::cout << "listening on " << net_config.host << ":" << server.port() << std::endl;
+    if (net_config.foxglove_listen)
+      std::cout << "foxglove on " << net_config.foxglove_host << ":" << server.foxglovePort() << std::endl;
     log::info("listening", {{"host", net_config.host},
                             {"port", server.port()},
                             {"dashboard", files.root().string()},
@@ -205,6 +216,8 @@ void addServeCommand(CLI::App& app) {
   // scripts/serve passes defaults first; a later --listen or --web-root wins.
   cmd->add_option("--listen", o->listen, "HOST:PORT to bind (port 0 = any free port)")
       ->capture_default_str()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  cmd->add_option("--foxglove-listen", o->foxglove_listen,
+                  "HOST:PORT of a second listener for the Foxglove WebSocket only (Foxglove's default port is 8765)");
   cmd->add_option("--workers", o->workers, "simulation worker threads (0 = one per core)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--io-threads", o->io_threads, "network I/O threads")->check(CLI::Range(1, 64))->capture_default_str();
   cmd->add_option("--max-sessions", o->max_sessions, "sessions kept at once (the oldest ended one is evicted)")

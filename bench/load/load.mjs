@@ -6,6 +6,10 @@
 //                          streamed at 30 Hz to its own client; per-session lateness p99
 //   fanout M [seconds]     one real-time session, M clients at 60 Hz; sample-to-client
 //                          latency (client receive time - server serialize time) p50/p99
+//   foxglove M [seconds]   one real-time session, M Foxglove clients (/foxglove?hz=60)
+//                          subscribed to every channel; latency = client receive time -
+//                          the sample's due wall time (session start + sim time), so it
+//                          includes the simulation's own lateness
 //   memory N M             server RSS per idle session (N sessions) and per stalled
 //                          client (M clients that stop reading)
 //   archive N [s]          N real-time sessions recording at full rate into the archive:
@@ -95,6 +99,61 @@ async function realtime(n, seconds) {
     frames_per_second_received: (frames - f0) / elapsed, frames_dropped: stats.frames_dropped, lost_notices: lost,
     server_rss_mib: rssKiB(server.proc.pid) / 1024,
     loadgen_cpu_s: (process.cpuUsage(cpu0).user + process.cpuUsage(cpu0).system) / 1e6,
+  };
+  for (const c of clients) c.terminate();
+  server.proc.kill('SIGTERM');
+  return result;
+}
+
+// A Foxglove client reduced to what the measurement needs: subscribe to every advertised
+// channel, read the binary header (op, subscription, timestamp) of each message.
+function foxgloveClient(server, id, onMessage) {
+  return new Promise((resolve, reject) => {
+    const ws = new WebSocket(`ws://127.0.0.1:${server.port}/foxglove?session=${id}&hz=60`, ['foxglove.websocket.v1'], { perMessageDeflate: false });
+    let nextSub = 0;
+    ws.on('message', (data, isBinary) => {
+      if (isBinary) return onMessage(data);
+      const msg = JSON.parse(data.toString());
+      if (msg.op === 'advertise') {
+        ws.send(JSON.stringify({ op: 'subscribe', subscriptions: msg.channels.map((c) => ({ id: nextSub++, channelId: c.id })) }));
+        resolve(ws);
+      }
+    });
+    ws.on('error', reject);
+  });
+}
+
+async function foxglove(m, seconds) {
+  const server = await startServer([]);
+  const s = await post(server, '/api/sessions', { scenario });
+  const startMs = s.created_at * 1000;
+  const latencies = [];
+  const perClient = new Array(m).fill(0);
+  let others = 0;
+  let measuring = false;
+  const clients = [];
+  for (let i = 0; i < m; i++) {
+    clients.push(await foxgloveClient(server, s.id, (d) => {
+      if (!measuring) return;
+      if (d[0] !== 1) { others++; return; }  // Time messages
+      const t = Number(d.readBigUInt64LE(5)) / 1e6;  // ms of sim time
+      latencies.push(nowEpochMs() - (startMs + t));
+      perClient[i]++;
+    }));
+  }
+  await sleep(1000);
+  measuring = true;
+  await sleep(seconds * 1000);
+  measuring = false;
+  const stats = await get(server, '/api/stats');
+  const info = await get(server, `/api/sessions/${s.id}`);
+  const result = {
+    scenario: 'foxglove', clients: m, hz: 60, seconds, channels_per_client: 6,
+    messages_received: latencies.length, time_messages: others,
+    per_client_min: Math.min(...perClient), per_client_max: Math.max(...perClient),
+    latency_ms_p50: quantile(latencies, 0.5), latency_ms_p99: quantile(latencies, 0.99), latency_ms_max: Math.max(...latencies),
+    frames_dropped: stats.frames_dropped, session_lateness_p99: info.lateness.p99,
+    server_rss_mib: rssKiB(server.proc.pid) / 1024,
   };
   for (const c of clients) c.terminate();
   server.proc.kill('SIGTERM');
@@ -220,6 +279,7 @@ const runs = {
   archive: () => archiveLoad(Number(a1 || 100), Number(a2 || 15)),
   realtime: () => realtime(Number(a1 || 100), Number(a2 || 15)),
   fanout: () => fanout(Number(a1 || 100), Number(a2 || 10)),
+  foxglove: () => foxglove(Number(a1 || 100), Number(a2 || 10)),
   memory: () => memory(Number(a1 || 200), Number(a2 || 20)),
 };
 if (!runs[scenarioName]) {

@@ -2,6 +2,7 @@
 
 #include "server/archive/sqlite_archive.hpp"
 #include "server/io/json_text.hpp"
+#include "server/io/mcap_export.hpp"
 #include "server/engine/sample_query.hpp"
 
 #include <cmath>
@@ -90,7 +91,8 @@ void show(const RunsOptions& o) {
 }
 
 void exportRun(const RunsOptions& o) {
-  if (o.format != "csv" && o.format != "json") fail("--format must be csv or json, got '" + o.format + "'");
+  if (o.format != "csv" && o.format != "json" && o.format != "mcap")
+    fail("--format must be csv, json or mcap, got '" + o.format + "'");
   auto store = openArchive(o, archive::OpenMode::kReadOnly);
   const std::string& id = o.ids.front();
   auto run = store->describe(id);
@@ -104,6 +106,9 @@ void exportRun(const RunsOptions& o) {
   std::string body;
   if (o.format == "csv") {
     body = io::sampleSetToCsv(set);
+  } else if (o.format == "mcap") {
+    // The channels a Foxglove client of the live run sees, for Foxglove or Lichtblick.
+    body = io::runToMcap(*run, store->commands(id).value_or(json::array()), set);
   } else {
     // The JSON export is the whole record: description, command log and samples.
     const json whole =
@@ -156,9 +161,9 @@ void addRunsCommand(CLI::App& app) {
   sh->add_option("id", o->ids, "run id")->required()->expected(1);
   sh->callback([o] { show(*o); });
 
-  CLI::App* ex = runs->add_subcommand("export", "write one run's samples as CSV (header with units) or the whole run as JSON");
+  CLI::App* ex = runs->add_subcommand("export", "write one run's samples as CSV (header with units), the whole run as JSON, or as an MCAP file");
   ex->add_option("id", o->ids, "run id")->required()->expected(1);
-  ex->add_option("--format", o->format, "csv or json")->capture_default_str();
+  ex->add_option("--format", o->format, "csv, json or mcap (Foxglove/Lichtblick)")->capture_default_str();
   ex->add_option("--output,-o", o->output, "file to write (default: standard output)");
   ex->add_option("--from", o->from, "first sample time [s]");
   ex->add_option("--to", o->to, "last sample time [s]");

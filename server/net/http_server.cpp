@@ -7,6 +7,7 @@
 #include "server/io/json_text.hpp"
 #include "server/net/api_error.hpp"
 #include "server/net/control_protocol.hpp"
+#include "server/net/foxglove_protocol.hpp"
 
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/io_context.hpp>
@@ -19,6 +20,7 @@
 #include <boost/beast/websocket.hpp>
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -45,6 +47,7 @@ struct Shared {
   const ServerConfig config;
   Router& router;
   engine::SessionManager& sessions;
+  foxglove::ChannelRegistry foxglove_channels;
   std::mutex mutex;
   std::map<const WsSession*, std::weak_ptr<WsSession>> websockets;
   bool stopping = false;
@@ -102,8 +105,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     timeouts.idle_timeout = shared_->config.stall_timeout;
     timeouts.keep_alive_pings = true;
     ws_.set_option(timeouts);
-    ws_.set_option(websocket::stream_base::decorator(
-        [](websocket::response_type& res) { res.set(http::field::server, kServerName); }));
+    ws_.set_option(websocket::stream_base::decorator([subprotocol = target_.subprotocol](websocket::response_type& res) {
+      res.set(http::field::server, kServerName);
+      if (!subprotocol.empty()) res.set(http::field::sec_websocket_protocol, subprotocol);
+    }));
     ws_.read_message_max(shared_->config.max_ws_message);
     ws_.async_accept(req, beast::bind_front_handler(&WsSession::onAccept, shared_from_this()));
   }
@@ -135,6 +140,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         });
     if (target_.kind == WsTarget::Kind::kControl) {
       control_ = std::make_unique<ControlProtocol>(shared_->sessions, channel_);
+    } else if (target_.kind == WsTarget::Kind::kFoxglove) {
+      foxglove_ = std::make_unique<FoxgloveProtocol>(shared_->foxglove_channels, shared_->sessions, channel_,
+                                                     target_.session, target_.hz);
+      foxglove_->start();
     } else {
       try {
         session_ = shared_->sessions.get(target_.session);
@@ -169,12 +178,21 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       }
       channel_->pushEvent(std::make_shared<const std::string>(std::move(reply)));
     }
+    if (foxglove_) {
+      if (ws_.got_text()) {
+        foxglove_->handle(beast::buffers_to_string(buffer_.data()));
+      } else {
+        channel_->pushEvent(std::make_shared<const std::string>(
+            FoxgloveProtocol::statusMessage(2, "this server does not offer clientPublish: binary messages are ignored")));
+      }
+    }
     buffer_.consume(buffer_.size());
     doRead();
   }
 
   void writeNext() {
     if (writing_ || closed_ || !channel_) return;
+    if (foxglove_) return writeNextFoxglove();
     auto frame = channel_->pop();
     if (!frame) return;
     writing_ = std::move(*frame);
@@ -182,6 +200,48 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     ws_.text(true);
     ws_.async_write(asio::buffer(*writing_),
                     beast::bind_front_handler(&WsSession::onWrite, shared_from_this()));
+  }
+
+  // Foxglove frames carry the server's channel id: write them with this client's
+  // subscription id (skipping channels it has left), the payload shared, not copied.
+  void writeNextFoxglove() {
+    for (;;) {
+      auto frame = channel_->pop();
+      if (!frame) return;
+      const std::string& f = **frame;
+      write_started_ = std::chrono::steady_clock::now();
+      if (!f.empty() && static_cast<unsigned char>(f[0]) == foxglove::kMessageData && f.size() >= foxglove::kMessageHeader) {
+        std::uint32_t channel = 0;
+        for (int i = 0; i < 4; ++i) channel |= static_cast<std::uint32_t>(static_cast<unsigned char>(f[1 + i])) << (8 * i);
+        const auto subscription = foxglove_->subscriptionOf(channel);
+        if (!subscription) continue;
+        std::copy(f.begin(), f.begin() + foxglove::kMessageHeader, header_.begin());
+        for (int i = 0; i < 4; ++i) header_[1 + i] = static_cast<char>((*subscription >> (8 * i)) & 0xff);
+        writing_ = std::move(*frame);
+        const std::array<asio::const_buffer, 2> buffers{
+            asio::buffer(header_), asio::buffer(writing_->data() + foxglove::kMessageHeader,
+                                                writing_->size() - foxglove::kMessageHeader)};
+        ws_.binary(true);
+        ws_.async_write(buffers, beast::bind_front_handler(&WsSession::onWrite, shared_from_this()));
+        return;
+      }
+      if (!f.empty() && static_cast<unsigned char>(f[0]) == foxglove::kTime) {
+        writing_ = std::move(*frame);
+        ws_.binary(true);
+      } else if (f.rfind("{\"type\":\"lost\"", 0) == 0) {
+        // ClientChannel's loss notice, in this protocol's words.
+        const std::uint64_t lost = channel_->lost();
+        writing_ = std::make_shared<const std::string>(FoxgloveProtocol::statusMessage(
+            1, "Send buffer limit reached: " + std::to_string(lost) + " telemetry messages dropped so far",
+            "amsim-send-buffer"));
+        ws_.text(true);
+      } else {
+        writing_ = std::move(*frame);
+        ws_.text(true);
+      }
+      ws_.async_write(asio::buffer(*writing_), beast::bind_front_handler(&WsSession::onWrite, shared_from_this()));
+      return;
+    }
   }
 
   void onWrite(beast::error_code ec, std::size_t) {
@@ -203,6 +263,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         self->cleanup();
         return;
       }
+      if (self->foxglove_) self->foxglove_->refresh();
       self->armStallTimer();
     });
   }
@@ -214,6 +275,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (channel_) channel_->close();
     if (session_) session_->unsubscribe(channel_->id());
     control_.reset();
+    foxglove_.reset();
     session_.reset();
   }
 
@@ -223,6 +285,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   WsTarget target_;
   std::shared_ptr<engine::ClientChannel> channel_;
   std::unique_ptr<ControlProtocol> control_;
+  std::unique_ptr<FoxgloveProtocol> foxglove_;
+  std::array<char, foxglove::kMessageHeader> header_{};
   std::shared_ptr<engine::Session> session_;
   engine::Frame writing_;
   std::chrono::steady_clock::time_point write_started_;
@@ -233,8 +297,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 // ---------------------------------------------------------------------------------------
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, std::shared_ptr<Shared> shared)
-      : stream_(std::move(socket)), shared_(std::move(shared)) {}
+  // `foxglove_only`: the --foxglove-listen port, where every upgrade is a Foxglove client.
+  HttpSession(tcp::socket&& socket, std::shared_ptr<Shared> shared, bool foxglove_only = false)
+      : stream_(std::move(socket)), shared_(std::move(shared)), foxglove_only_(foxglove_only) {}
 
   void run() {
     asio::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::doRead, shared_from_this()));
@@ -262,8 +327,17 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     if (ec) return doClose();
 
     auto& req = parser_->get();
+    if (foxglove_only_ && !websocket::is_upgrade(req))
+      return sendClosing(errorResponse(404, "not_found",
+                                       "this port serves only the Foxglove WebSocket (ws://host:port/?session=ID)", ""));
     if (websocket::is_upgrade(req)) {
-      auto resolved = shared_->router.resolveUpgrade(toPlain(req));
+      HttpRequest plain = toPlain(req);
+      if (foxglove_only_) {
+        // Any path is the Foxglove endpoint here; the query (session, hz, token) stays.
+        const auto q = plain.target.find('?');
+        plain.target = "/foxglove" + (q == std::string::npos ? std::string() : plain.target.substr(q));
+      }
+      auto resolved = shared_->router.resolveUpgrade(plain);
       if (auto* refused = std::get_if<HttpResponse>(&resolved)) return sendClosing(*refused);
       {
         std::lock_guard lock(shared_->mutex);
@@ -330,6 +404,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::optional<http::request_parser<http::string_body>> parser_;
   http::response<http::string_body> response_;
   bool draining_ = false;
+  const bool foxglove_only_;
   std::vector<char> drain_buffer_;
   std::size_t drained_ = 0;
 };
@@ -341,24 +416,41 @@ struct HttpServer::Impl {
   Impl(const ServerConfig& config, Router& router, engine::SessionManager& sessions)
       : shared(std::make_shared<Shared>(config, router, sessions)),
         ioc(std::max(1, config.io_threads)),
-        acceptor(asio::make_strand(ioc)) {}
+        acceptor(asio::make_strand(ioc)),
+        foxglove_acceptor(asio::make_strand(ioc)) {}
 
-  void doAccept() {
-    acceptor.async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
+  void doAccept(tcp::acceptor& from, bool foxglove_only) {
+    from.async_accept(asio::make_strand(ioc), [this, &from, foxglove_only](beast::error_code ec, tcp::socket socket) {
       if (ec) {
-        if (ec == asio::error::operation_aborted || !acceptor.is_open()) return;
+        if (ec == asio::error::operation_aborted || !from.is_open()) return;
       } else {
         beast::error_code ignored;
         socket.set_option(tcp::no_delay(true), ignored);
-        std::make_shared<HttpSession>(std::move(socket), shared)->run();
+        std::make_shared<HttpSession>(std::move(socket), shared, foxglove_only)->run();
       }
-      doAccept();
+      doAccept(from, foxglove_only);
     });
+  }
+
+  // Binds and listens; throws std::runtime_error naming the address when it cannot.
+  static unsigned short listen(tcp::acceptor& acceptor, const std::string& host, unsigned short port) {
+    beast::error_code ec;
+    const auto address = asio::ip::make_address(host, ec);
+    if (ec) throw std::runtime_error("invalid listen address '" + host + "': " + ec.message());
+    const tcp::endpoint endpoint{address, port};
+    acceptor.open(endpoint.protocol(), ec);
+    if (!ec) acceptor.set_option(asio::socket_base::reuse_address(true), ec);
+    if (!ec) acceptor.bind(endpoint, ec);
+    if (!ec) acceptor.listen(asio::socket_base::max_listen_connections, ec);
+    if (ec) throw std::runtime_error("cannot listen on " + host + ":" + std::to_string(port) + ": " + ec.message());
+    return acceptor.local_endpoint().port();
   }
 
   std::shared_ptr<Shared> shared;
   asio::io_context ioc;
   tcp::acceptor acceptor;
+  tcp::acceptor foxglove_acceptor;
+  unsigned short foxglove_port = 0;
   std::vector<std::thread> threads;
   unsigned short port = 0;
 };
@@ -370,24 +462,17 @@ HttpServer::~HttpServer() { stop(); }
 
 void HttpServer::start() {
   const ServerConfig& config = impl_->shared->config;
-  beast::error_code ec;
-  const auto address = asio::ip::make_address(config.host, ec);
-  if (ec) throw std::runtime_error("invalid listen address '" + config.host + "': " + ec.message());
-  const tcp::endpoint endpoint{address, config.port};
-  auto& acceptor = impl_->acceptor;
-  acceptor.open(endpoint.protocol(), ec);
-  if (!ec) acceptor.set_option(asio::socket_base::reuse_address(true), ec);
-  if (!ec) acceptor.bind(endpoint, ec);
-  if (!ec) acceptor.listen(asio::socket_base::max_listen_connections, ec);
-  if (ec)
-    throw std::runtime_error("cannot listen on " + config.host + ":" + std::to_string(config.port) + ": " + ec.message());
-  impl_->port = acceptor.local_endpoint().port();
-  impl_->doAccept();
+  impl_->port = Impl::listen(impl_->acceptor, config.host, config.port);
+  if (config.foxglove_listen)
+    impl_->foxglove_port = Impl::listen(impl_->foxglove_acceptor, config.foxglove_host, config.foxglove_port);
+  impl_->doAccept(impl_->acceptor, false);
+  if (config.foxglove_listen) impl_->doAccept(impl_->foxglove_acceptor, true);
   for (int i = 0; i < std::max(1, config.io_threads); ++i)
     impl_->threads.emplace_back([this] { impl_->ioc.run(); });
 }
 
 unsigned short HttpServer::port() const { return impl_->port; }
+unsigned short HttpServer::foxglovePort() const { return impl_->foxglove_port; }
 
 void HttpServer::stop() {
   if (impl_->threads.empty()) return;
@@ -401,6 +486,10 @@ void HttpServer::stop() {
   asio::post(impl_->acceptor.get_executor(), [this] {
     beast::error_code ignored;
     impl_->acceptor.close(ignored);
+  });
+  asio::post(impl_->foxglove_acceptor.get_executor(), [this] {
+    beast::error_code ignored;
+    impl_->foxglove_acceptor.close(ignored);
   });
   for (auto& s : open) s->close();
   open.clear();

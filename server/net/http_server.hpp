@@ -1,5 +1,5 @@
 // The network front: a TCP listener, HTTP sessions (keep-alive, size limits, read
-// timeouts) and WebSocket sessions for /api/sessions/{id}/stream and /api/ws, on a small
+// timeouts) and WebSocket sessions for /api/sessions/{id}/stream, /api/ws and /foxglove, on a small
 // pool of I/O threads separate from the simulation workers. Beast lives only in
 // http_server.cpp; this header is Beast-free.
 #pragma once
@@ -23,6 +23,11 @@ struct ServerConfig {
   std::chrono::milliseconds read_timeout{30000};   // an HTTP request must arrive within this
   std::chrono::milliseconds stall_timeout{10000};  // a WebSocket write may hang this long
   std::size_t client_queue = 256;         // telemetry frames queued per WebSocket client
+  // A second listener that serves only the Foxglove WebSocket (any path, typically
+  // ws://HOST:8765/?session=ID), with the same token and Origin rules.
+  bool foxglove_listen = false;
+  std::string foxglove_host = "127.0.0.1";
+  unsigned short foxglove_port = 8765;  // 0 = any free port (see HttpServer::foxglovePort())
 };
 
 class HttpServer {
@@ -35,6 +40,7 @@ class HttpServer {
   // Binds and starts the I/O threads; throws std::runtime_error when it cannot bind.
   void start();
   unsigned short port() const;
+  unsigned short foxglovePort() const;  // 0 without foxglove_listen
   // Closes the listener and every connection (WebSockets get a close frame), then joins
   // the I/O threads.
   void stop();

@@ -2,6 +2,7 @@
 
 #include "server/engine/stream_rate.hpp"
 #include "server/io/json_text.hpp"
+#include "server/io/mcap_export.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/sample_set.hpp"
 #include "server/io/scenario_json.hpp"
@@ -9,6 +10,7 @@
 #include "server/net/json_body.hpp"
 #include "server/net/metrics_text.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -178,6 +180,9 @@ HttpResponse Router::handle(const HttpRequest& request) {
       r.body = prometheusMetrics(sessions_);
       return r;
     }
+    if (target.path == "/foxglove")
+      return errorResponse(426, "upgrade_required",
+                           "/foxglove is the Foxglove WebSocket endpoint (ws://host:port/foxglove?session=ID)", "");
     if (request.method != "GET" && request.method != "HEAD")
       return methodNotAllowed(request.method, target.path, "GET, HEAD");
     if (auto file = files_.serve(target.path)) return *file;
@@ -350,7 +355,19 @@ HttpResponse Router::getSamples(const HttpRequest&, const Target& target, const 
 }
 
 HttpResponse Router::exportSession(const HttpRequest&, const Target& target, const std::string& id) {
-  rejectUnknownQuery(target, {});
+  rejectUnknownQuery(target, {"format"});
+  const auto format = target.query.find("format");
+  if (format != target.query.end() && format->second != "json" && format->second != "mcap")
+    throw HttpError(400, "invalid_query", "format must be json or mcap, got '" + format->second + "'", "format");
+  if (format != target.query.end() && format->second == "mcap") {
+    engine::SampleQuery all;
+    all.full_archive = sessions_.archive() != nullptr;
+    HttpResponse r;
+    r.content_type = "application/octet-stream";
+    r.body = io::runToMcap(sessions_.describe(id), sessions_.commandLog(id)["commands"], sessions_.samples(id, all));
+    r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + id + ".mcap\"");
+    return r;
+  }
   HttpResponse r = jsonResponse(200, sessions_.exportRun(id));
   r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + id + ".json\"");
   return r;
@@ -407,6 +424,31 @@ HttpResponse Router::setDisturbance(const HttpRequest& req, const Target&, const
   return jsonResponse(200, {{"id", session->id()}, {"command", session->patchDisturbance(body)}});
 }
 
+namespace {
+// foxglove.websocket.v1 when the client offers it, else foxglove.sdk.v1 (which newer
+// clients offer first); a client that offers neither does not speak the protocol.
+std::string foxgloveSubprotocol(const HttpRequest& request) {
+  const std::string* offered = request.header("sec-websocket-protocol");
+  std::vector<std::string> names;
+  if (offered) {
+    std::string name;
+    for (char c : *offered + ",") {
+      if (c == ',') {
+        if (!name.empty()) names.push_back(name);
+        name.clear();
+      } else if (c != ' ' && c != '\t') {
+        name += c;
+      }
+    }
+  }
+  for (const char* wanted : {"foxglove.websocket.v1", "foxglove.sdk.v1"})
+    if (std::find(names.begin(), names.end(), wanted) != names.end()) return wanted;
+  throw HttpError(400, "unsupported_subprotocol",
+                  "the Foxglove endpoint needs Sec-WebSocket-Protocol foxglove.websocket.v1 or foxglove.sdk.v1",
+                  "sec-websocket-protocol");
+}
+}  // namespace
+
 std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& request) {
   try {
     const Target target = parseTarget(request.target);
@@ -414,6 +456,13 @@ std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& r
     if (target.path == "/api/ws") {
       rejectUnknownQuery(target, {});
       return WsTarget{WsTarget::Kind::kControl, "", 0.0};
+    }
+    if (target.path == "/foxglove") {
+      rejectUnknownQuery(target, {"session", "hz"});
+      WsTarget fox{WsTarget::Kind::kFoxglove, "", 0.0, foxgloveSubprotocol(request)};
+      if (target.query.count("session")) fox.session = sessions_.get(target.query.at("session"))->id();
+      if (target.query.count("hz")) fox.hz = engine::requireStreamHz(queryNumber(target, "hz", 0.0), "hz");
+      return fox;
     }
     const auto parts = splitPath(target.path);
     if (parts.size() == 4 && parts[0] == "api" && parts[1] == "sessions" && parts[3] == "stream") {

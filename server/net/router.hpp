@@ -37,9 +37,10 @@ HttpResponse jsonResponse(int status, const nlohmann::json& body);
 
 // What a WebSocket upgrade asks for.
 struct WsTarget {
-  enum class Kind { kStream, kControl } kind;
-  std::string session;  // for kStream
-  double hz = 0.0;      // for kStream; 0 = the session's stream_hz
+  enum class Kind { kStream, kControl, kFoxglove } kind;
+  std::string session;  // for kStream; for kFoxglove the bound session (empty: all)
+  double hz = 0.0;      // for kStream and kFoxglove; 0 = the session's stream_hz
+  std::string subprotocol;  // the Sec-WebSocket-Protocol chosen (kFoxglove)
 };
 
 class Router {

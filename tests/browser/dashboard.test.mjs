@@ -348,6 +348,7 @@ test('a run kept in the archive reads back after a restart and replays', async (
   assert.match(await viewer.page.textContent('#read-only-note'), /archived run - read only/);
   assert.ok(await viewer.page.locator('#metrics table').count() === 1, 'metrics table');
   assert.equal(await viewer.page.getAttribute('#export-run', 'href'), `/api/sessions/${finished.id}/export`);
+  assert.equal(await viewer.page.getAttribute('#export-mcap', 'href'), `/api/sessions/${finished.id}/export?format=mcap`);
   assert.match(await viewer.page.getAttribute('#export-csv', 'href'), /source=archive/);
   await shot(viewer.page, 'archived-finished');
 

@@ -2,7 +2,7 @@
 # 127.0.0.1 port and talks to it with Node's fetch and the `ws` package (installed from
 # package-lock.json by scripts/bootstrap).
 find_program(AMSIM_NODE node REQUIRED)
-set(server_tests lifecycle telemetry control_socket errors access determinism shutdown)
+set(server_tests lifecycle telemetry control_socket errors access determinism shutdown foxglove mcap_export)
 foreach(name IN LISTS server_tests)
   add_test(NAME server_${name}
            COMMAND ${AMSIM_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs)
@@ -27,3 +27,8 @@ endif()
 add_executable(test_frame_writer test_frame_writer.cpp)
 target_link_libraries(test_frame_writer PRIVATE amsim_engine GTest::gtest_main)
 gtest_discover_tests(test_frame_writer DISCOVERY_TIMEOUT 60)
+
+# Unit test of the Foxglove payload builders against the model's kinematics.
+add_executable(test_foxglove_messages test_foxglove_messages.cpp)
+target_link_libraries(test_foxglove_messages PRIVATE amsim_io GTest::gtest_main)
+gtest_discover_tests(test_foxglove_messages DISCOVERY_TIMEOUT 60)

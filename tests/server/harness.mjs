@@ -23,7 +23,9 @@ export async function startServer(extraArgs = []) {
     stdio: ['ignore', 'pipe', 'pipe'],
   });
   let stderr = '';
+  let stdout = '';
   proc.stderr.on('data', (d) => { stderr += d; });
+  proc.stdout.on('data', (d) => { stdout += d; });
   const port = await new Promise((resolve, reject) => {
     let out = '';
     const timer = setTimeout(() => reject(new Error(`server did not start in 10 s; stderr: ${stderr}`)), 10000);
@@ -38,6 +40,7 @@ export async function startServer(extraArgs = []) {
   const server = {
     proc, port, base,
     get stderr() { return stderr; },
+    get stdout() { return stdout; },
     // Stops with SIGTERM and resolves to the exit code (null if it had to be killed).
     async stop(signal = 'SIGTERM') {
       if (proc.exitCode === null && proc.signalCode === null) {

@@ -73,7 +73,7 @@ export const api = {
   commands: (id) => request('GET', `${session(id)}/commands`),
   // Reruns a run's scenario and command log as a new session; body {mode?, rate?}.
   replay: (id, body) => request('POST', `${session(id)}/replay`, body ?? {}),
-  exportUrl: (id) => `${session(id)}/export`,
+  exportUrl: (id, format) => `${session(id)}/export${format ? `?format=${format}` : ''}`,
   streamUrl: (id, hz) => {
     const scheme = location.protocol === 'https:' ? 'wss' : 'ws';
     return `${scheme}://${location.host}${session(id)}/stream?hz=${hz}`;

@@ -83,6 +83,8 @@ export async function renderLiveView(app, id, requestedHz) {
   const summaryButton = el('button', { class: 'secondary', id: 'export-summary', onclick: exportSummary }, 'summary (JSON)');
   // The whole run in one file (description, command log, every archived sample).
   const runExport = el('a', { href: api.exportUrl(id), download: `amsim-run-${id}.json`, id: 'export-run', class: 'status-line', hidden: true }, 'export run (JSON)');
+  // The same run for Foxglove or Lichtblick (docs/foxglove.md).
+  const mcapExport = el('a', { href: api.exportUrl(id, 'mcap'), download: `amsim-run-${id}.mcap`, id: 'export-mcap', class: 'status-line', hidden: true }, 'MCAP');
   const archivedTag = el('span', { class: 'tag', id: 'archived-tag', hidden: !isArchived(session) }, 'archived');
   const header = el('section', { class: 'card' },
     el('div', { class: 'toolbar' },
@@ -108,7 +110,7 @@ export async function renderLiveView(app, id, requestedHz) {
       el('label', { style: 'flex-direction:row;align-items:center;gap:.4rem' }, 'time window', windowSelect),
       freeze,
       el('span', { class: 'spacer' }),
-      csvLink, runExport, summaryButton),
+      csvLink, runExport, mcapExport, summaryButton),
     el('p', { class: 'muted', style: 'margin:-.4rem 0 .5rem;font-size:.8rem' }, 'On a plot: drag to zoom (pauses the plots), double-click to zoom out, click a legend entry to hide that series.'),
     plotsNode);
 
@@ -182,6 +184,7 @@ export async function renderLiveView(app, id, requestedHz) {
     for (const button of controls) button.disabled = true;
     replayActions.hidden = !canReplay(current);
     runExport.hidden = false;
+    mcapExport.hidden = false;
     csvLink.href = api.samplesUrl(id, csvQuery(current));
   }
 

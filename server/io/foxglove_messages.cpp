@@ -1,0 +1,380 @@
+#include "server/io/foxglove_messages.hpp"
+
+#include "control/anftsmc.hpp"
+#include "control/nftsmc.hpp"
+#include "control/smc.hpp"
+#include "server/io/json_text.hpp"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace amsim::io::foxglove {
+
+// Ordered, so coordinates read x, y, z, phi, ... in Foxglove's message and schema views.
+using json = nlohmann::ordered_json;
+
+namespace {
+
+std::string toText(const json& value) { return value.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+// --- schemas --------------------------------------------------------------------------
+
+json number() { return {{"type", "number"}}; }
+json integer() { return {{"type", "integer"}}; }
+json string() { return {{"type", "string"}}; }
+json boolean() { return {{"type", "boolean"}}; }
+json object(json properties, const char* description = nullptr) {
+  json o = {{"type", "object"}, {"properties", std::move(properties)}};
+  if (description) o["description"] = description;
+  return o;
+}
+json arrayOf(json items) { return {{"type", "array"}, {"items", std::move(items)}}; }
+
+json coordinates(const char* description) {
+  json p = json::object();
+  for (auto name : kCoordinateNames) p[std::string(name)] = number();
+  return object(std::move(p), description);
+}
+json timeSchema() { return object({{"sec", integer()}, {"nsec", integer()}}); }
+json vector3() { return object({{"x", number()}, {"y", number()}, {"z", number()}}); }
+json quaternion() { return object({{"x", number()}, {"y", number()}, {"z", number()}, {"w", number()}}); }
+json poseSchema() { return object({{"position", vector3()}, {"orientation", quaternion()}}); }
+json colorSchema() { return object({{"r", number()}, {"g", number()}, {"b", number()}, {"a", number()}}); }
+
+json schemaDocument(const char* title, json properties) {
+  json s = object(std::move(properties));
+  s["$schema"] = "https://json-schema.org/draft/2020-12/schema";
+  s["title"] = title;
+  return s;
+}
+
+json stateSchema() {
+  return schemaDocument("amsim.State",
+                        {{"t", number()},
+                         {"step", integer()},
+                         {"xi", coordinates("generalized coordinates (m, rad)")},
+                         {"xi_dot", coordinates("their rates")},
+                         {"xi_ref", coordinates("the reference")},
+                         {"e", coordinates("tracking error xi - xi_ref")}});
+}
+
+json controlSchema() {
+  return schemaDocument("amsim.Control",
+                        {{"t", number()},
+                         {"step", integer()},
+                         {"u", coordinates("applied generalized force")},
+                         {"f_hat", coordinates("observer estimate of the disturbance")},
+                         {"f", coordinates("the true disturbance")},
+                         {"s", coordinates("sliding variables")},
+                         {"c_hat", object({{"c1", number()}, {"c2", number()}, {"c3", number()}},
+                                          "adaptive gains (ANFTSMC; zeros otherwise)")}});
+}
+
+json transformsSchema() {
+  return schemaDocument(
+      "foxglove.FrameTransforms",
+      {{"transforms", arrayOf(object({{"timestamp", timeSchema()},
+                                      {"parent_frame_id", string()},
+                                      {"child_frame_id", string()},
+                                      {"translation", vector3()},
+                                      {"rotation", quaternion()}}))}});
+}
+
+json sceneSchema() {
+  const json primitive = object({{"pose", poseSchema()}, {"size", vector3()}, {"color", colorSchema()}});
+  const json cylinder = object({{"pose", poseSchema()},
+                                {"size", vector3()},
+                                {"bottom_scale", number()},
+                                {"top_scale", number()},
+                                {"color", colorSchema()}});
+  const json arrow = object({{"pose", poseSchema()},
+                             {"shaft_length", number()},
+                             {"shaft_diameter", number()},
+                             {"head_length", number()},
+                             {"head_diameter", number()},
+                             {"color", colorSchema()}});
+  const json keyValue = object({{"key", string()}, {"value", string()}});
+  const json entity = object({{"timestamp", timeSchema()},
+                              {"frame_id", string()},
+                              {"id", string()},
+                              {"lifetime", timeSchema()},
+                              {"frame_locked", boolean()},
+                              {"metadata", arrayOf(keyValue)},
+                              {"cubes", arrayOf(primitive)},
+                              {"spheres", arrayOf(primitive)},
+                              {"cylinders", arrayOf(cylinder)},
+                              {"arrows", arrayOf(arrow)}});
+  const json deletion = object({{"timestamp", timeSchema()}, {"type", integer()}, {"id", string()}});
+  return schemaDocument("foxglove.SceneUpdate", {{"deletions", arrayOf(deletion)}, {"entities", arrayOf(entity)}});
+}
+
+json posesSchema() {
+  return schemaDocument("foxglove.PosesInFrame",
+                        {{"timestamp", timeSchema()}, {"frame_id", string()}, {"poses", arrayOf(poseSchema())}});
+}
+
+json logSchema() {
+  json level = integer();
+  level["description"] = "1 debug, 2 info, 3 warning, 4 error, 5 fatal";
+  return schemaDocument("foxglove.Log", {{"timestamp", timeSchema()},
+                                         {"level", level},
+                                         {"message", string()},
+                                         {"name", string()},
+                                         {"file", string()},
+                                         {"line", integer()}});
+}
+
+// --- payloads -------------------------------------------------------------------------
+
+// A finite number, or nothing: JSON has no NaN and Lichtblick rejects null.
+void put(json& o, const char* key, double v) {
+  if (std::isfinite(v)) o[key] = v;
+}
+
+json coordinatesOf(const Vec8& v) {
+  json o = json::object();
+  for (int i = 0; i < kDof; ++i) put(o, kCoordinateNames[i].data(), v[i]);
+  return o;
+}
+
+json stamp(double t) {
+  const std::uint64_t ns = simTimeNs(t);
+  return {{"sec", ns / 1000000000ull}, {"nsec", ns % 1000000000ull}};
+}
+
+json vec3(const Vec3& v) {
+  json o = json::object();
+  put(o, "x", v.x());
+  put(o, "y", v.y());
+  put(o, "z", v.z());
+  return o;
+}
+
+json quat(const Mat3& R) {
+  Eigen::Quaterniond q(R);
+  q.normalize();
+  json o = json::object();
+  put(o, "x", q.x());
+  put(o, "y", q.y());
+  put(o, "z", q.z());
+  put(o, "w", q.w());
+  return o;
+}
+
+json pose(const Vec3& p, const Mat3& R = Mat3::Identity()) { return {{"position", vec3(p)}, {"orientation", quat(R)}}; }
+
+json color(double r, double g, double b, double a) { return {{"r", r}, {"g", g}, {"b", b}, {"a", a}}; }
+
+json transform(double t, const std::string& parent, const std::string& child, const Vec3& p, const Mat3& R) {
+  return {{"timestamp", stamp(t)}, {"parent_frame_id", parent}, {"child_frame_id", child},
+          {"translation", vec3(p)}, {"rotation", quat(R)}};
+}
+
+json entity(double t, const std::string& frame, const std::string& id) {
+  return {{"timestamp", stamp(t)},
+          {"frame_id", frame},
+          {"id", id},
+          {"lifetime", {{"sec", 0}, {"nsec", 0}}},
+          {"frame_locked", true},
+          {"metadata", json::array()},
+          {"cubes", json::array()},
+          {"spheres", json::array()},
+          {"cylinders", json::array()},
+          {"arrows", json::array()}};
+}
+
+json cylinder(const Vec3& centre, double diameter, double length, json rgba) {
+  return {{"pose", pose(centre)},
+          {"size", vec3(Vec3(diameter, diameter, length))},
+          {"bottom_scale", 1.0},
+          {"top_scale", 1.0},
+          {"color", std::move(rgba)}};
+}
+
+std::string frameOf(std::string_view session_id, const char* frame) {
+  return std::string(session_id) + "/" + frame;
+}
+
+template <class Law>
+std::vector<GainParameter> parametersOf(const typename Law::Gains& gains) {
+  std::vector<GainParameter> out;
+  for (const auto& field : Law::gainTable()) {
+    GainParameter p{std::string(field.name), field.per_coordinate != nullptr, {}};
+    if (field.per_coordinate) {
+      const Vec8& v = gains.*(field.per_coordinate);
+      p.values.assign(v.data(), v.data() + kDof);
+    } else {
+      p.values.push_back(gains.*(field.scalar));
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string topicName(Topic topic, std::string_view id) {
+  const std::string base = "/amsim/" + std::string(id);
+  switch (topic) {
+    case Topic::kState: return base + "/state";
+    case Topic::kControl: return base + "/control";
+    case Topic::kEvents: return base + "/events";
+    case Topic::kScene: return base + "/scene";
+    case Topic::kReferencePath: return base + "/reference_path";
+    case Topic::kTransforms: return "/tf";
+  }
+  return base;
+}
+
+const char* schemaName(Topic topic) {
+  switch (topic) {
+    case Topic::kState: return "amsim.State";
+    case Topic::kControl: return "amsim.Control";
+    case Topic::kEvents: return "foxglove.Log";
+    case Topic::kScene: return "foxglove.SceneUpdate";
+    case Topic::kReferencePath: return "foxglove.PosesInFrame";
+    case Topic::kTransforms: return "foxglove.FrameTransforms";
+  }
+  return "";
+}
+
+const std::string& schemaText(Topic topic) {
+  static const std::string texts[] = {toText(stateSchema()), toText(controlSchema()), toText(logSchema()),
+                                      toText(sceneSchema()), toText(posesSchema()),  toText(transformsSchema())};
+  return texts[static_cast<int>(topic)];
+}
+
+std::uint64_t simTimeNs(double t) {
+  if (!(t > 0.0)) return 0;
+  return static_cast<std::uint64_t>(std::llround(t * 1e9));
+}
+
+std::string statePayload(const sim::Sample& s) {
+  json o = {{"step", s.step}};
+  put(o, "t", s.t);
+  o["xi"] = coordinatesOf(s.xi);
+  o["xi_dot"] = coordinatesOf(s.xi_dot);
+  o["xi_ref"] = coordinatesOf(s.xi_ref);
+  o["e"] = coordinatesOf(s.e);
+  return toText(o);
+}
+
+std::string controlPayload(const sim::Sample& s) {
+  json o = {{"step", s.step}};
+  put(o, "t", s.t);
+  o["u"] = coordinatesOf(s.u);
+  o["f_hat"] = coordinatesOf(s.f_hat);
+  o["f"] = coordinatesOf(s.f);
+  o["s"] = coordinatesOf(s.s);
+  json c = json::object();
+  put(c, "c1", s.c_hat[0]);
+  put(c, "c2", s.c_hat[1]);
+  put(c, "c3", s.c_hat[2]);
+  o["c_hat"] = std::move(c);
+  return toText(o);
+}
+
+std::string transformsPayload(const sim::Model& model, const sim::Sample& s, std::string_view id) {
+  const sim::VehiclePose p = model.pose(s.xi);
+  const std::string base = frameOf(id, "base_link"), link1 = frameOf(id, "link1"), link2 = frameOf(id, "link2");
+  // Each child relative to its parent, so composing them gives back the model's pose.
+  json transforms = json::array();
+  transforms.push_back(transform(s.t, "world", base, p.base, p.R_IB));
+  transforms.push_back(transform(s.t, base, link1, p.R_IB.transpose() * (p.joint1 - p.base),
+                                 p.R_IB.transpose() * p.R_link1));
+  transforms.push_back(transform(s.t, link1, link2, p.R_link1.transpose() * (p.joint2 - p.joint1),
+                                 p.R_link1.transpose() * p.R_link2));
+  return toText(json{{"transforms", std::move(transforms)}});
+}
+
+std::string scenePayload(const sim::Scenario& scenario, std::string_view id, double t) {
+  const sim::ModelParams& m = scenario.model;
+  // The model has no body geometry; the drawing uses a typical 0.5 m frame.
+  const double arm = 0.25, rotor = 0.12, plate = 0.06;
+  json body = entity(t, frameOf(id, "base_link"), frameOf(id, "body"));
+  body["cubes"].push_back({{"pose", pose(Vec3::Zero())},
+                           {"size", vec3(Vec3(2 * arm * 0.5, 2 * arm * 0.5, plate))},
+                           {"color", color(0.35, 0.38, 0.42, 1.0)}});
+  for (int i = 0; i < 4; ++i) {
+    const double a = M_PI / 4 + i * M_PI / 2;
+    body["cylinders"].push_back(
+        cylinder(Vec3(arm * std::cos(a), arm * std::sin(a), plate), 2 * rotor, 0.01, color(0.1, 0.1, 0.1, 0.6)));
+  }
+  json entities = json::array();
+  entities.push_back(std::move(body));
+  const char* frames[2] = {"link1", "link2"};
+  for (int i = 0; i < 2; ++i) {
+    const double length = m.links[i].length;
+    const double diameter = std::max(0.01, 0.3 * length);
+    json link = entity(t, frameOf(id, frames[i]), frameOf(id, frames[i]));
+    // Each link frame sits at its joint; the link hangs along its -z.
+    link["cylinders"].push_back(cylinder(Vec3(0, 0, -length / 2), diameter, length, color(0.95, 0.55, 0.1, 1.0)));
+    entities.push_back(std::move(link));
+  }
+  const ReferencePoint ref = scenario.reference.at(t);
+  json marker = entity(t, "world", frameOf(id, "reference"));
+  marker["spheres"].push_back({{"pose", pose(ref.pos.head<3>())},
+                               {"size", vec3(Vec3(0.08, 0.08, 0.08))},
+                               {"color", color(0.2, 0.8, 0.3, 0.8)}});
+  entities.push_back(std::move(marker));
+  return toText(json{{"deletions", json::array()}, {"entities", std::move(entities)}});
+}
+
+std::string referencePathPayload(const sim::Scenario& scenario, double t) {
+  const double end = std::isfinite(scenario.duration) ? scenario.duration : 60.0;
+  const int points = 500;
+  json poses = json::array();
+  for (int k = 0; k <= points; ++k) {
+    const ReferencePoint r = scenario.reference.at(end * k / points);
+    poses.push_back(pose(r.pos.head<3>(), sim::rotationZYX(r.pos[3], r.pos[4], r.pos[5])));
+  }
+  return toText(json{{"timestamp", stamp(t)}, {"frame_id", "world"}, {"poses", std::move(poses)}});
+}
+
+std::string logPayload(const nlohmann::json& event, std::string_view id, double t) {
+  const std::string type = event.value("type", "");
+  int level = 2;
+  std::string message;
+  if (type == "state") {
+    const std::string state = event.value("state", "");
+    message = "session " + std::string(id) + " is " + state;
+    if (event.contains("reason") && event["reason"].is_string() && !event["reason"].get<std::string>().empty())
+      message += ": " + event["reason"].get<std::string>();
+    if (state == "diverged" || state == "failed") level = 4;
+  } else if (type == "command") {
+    const nlohmann::json& c = event["command"];
+    message = "command " + c.value("kind", std::string("?")) + " " + c.value("status", std::string("?")) +
+              " at t=" + std::to_string(c.value("t", 0.0));
+    if (c.contains("patch")) message += " " + io::toText(c["patch"]);
+    if (c.contains("disturbance")) message += " " + io::toText(c["disturbance"]);
+  } else if (type == "deleted") {
+    message = "session " + std::string(id) + " deleted";
+    level = 3;
+  } else {
+    message = io::toText(event);
+  }
+  return toText(json{{"timestamp", stamp(t)},
+                     {"level", level},
+                     {"message", message},
+                     {"name", "amsim/" + std::string(id)},
+                     {"file", ""},
+                     {"line", 0}});
+}
+
+std::vector<GainParameter> gainParameters(const control::ControllerGains& gains) {
+  return std::visit(
+      [](const auto& g) {
+        using G = std::decay_t<decltype(g)>;
+        if constexpr (std::is_same_v<G, control::AnftsmcGains>) return parametersOf<control::Anftsmc>(g);
+        else if constexpr (std::is_same_v<G, control::NftsmcGains>) return parametersOf<control::Nftsmc>(g);
+        else return parametersOf<control::Smc>(g);
+      },
+      gains);
+}
+
+std::string parameterPrefix(std::string_view id) { return "/amsim/" + std::string(id) + "/gains/"; }
+
+}  // namespace amsim::io::foxglove

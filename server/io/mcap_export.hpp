@@ -1,0 +1,18 @@
+// A whole run as an MCAP file: the channels, schemas and messages a Foxglove connection
+// bound to the run would see (/amsim/<id>/state, control, events, scene, reference_path
+// and /tf), every sample given, each message stamped with its sim time.
+#pragma once
+
+#include "server/io/sample_set.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace amsim::io {
+
+// `run` is the run's description (GET /api/sessions/{id}: id, scenario, state, t, ...),
+// `commands` its command log. Throws amsim::Error when the stored scenario cannot be read.
+std::string runToMcap(const nlohmann::json& run, const nlohmann::json& commands, const SampleSet& samples);
+
+}  // namespace amsim::io

@@ -1,0 +1,322 @@
+#include "server/net/foxglove_protocol.hpp"
+
+#include "amsim/version.hpp"
+#include "server/io/json_text.hpp"
+
+#include <algorithm>
+#include <set>
+
+namespace amsim::net {
+
+using nlohmann::json;
+namespace io_fg = io::foxglove;
+using foxglove::Topic;
+
+namespace {
+constexpr int kError = 2;  // status levels: 0 info, 1 warning, 2 error
+
+std::uint32_t idField(const json& o, const char* key) {
+  if (!o.is_object() || !o.contains(key) || !o[key].is_number_unsigned() || o[key].get<std::uint64_t>() > 0xffffffffull)
+    throw std::invalid_argument(std::string("\"") + key + "\" must be an unsigned 32-bit integer");
+  return o[key].get<std::uint32_t>();
+}
+
+std::vector<std::string> namesOf(const json& request, const char* key) {
+  std::vector<std::string> names;
+  if (!request.contains(key)) return names;
+  if (!request[key].is_array()) throw std::invalid_argument(std::string("\"") + key + "\" must be an array of names");
+  for (const auto& n : request[key]) {
+    if (!n.is_string()) throw std::invalid_argument(std::string("\"") + key + "\" must hold strings");
+    names.push_back(n.get<std::string>());
+  }
+  return names;
+}
+}  // namespace
+
+FoxgloveProtocol::FoxgloveProtocol(foxglove::ChannelRegistry& registry, engine::SessionManager& sessions,
+                                   std::shared_ptr<engine::ClientChannel> channel, std::string bound_session,
+                                   double hz)
+    : registry_(registry), sessions_(sessions), channel_(std::move(channel)), bound_(std::move(bound_session)), hz_(hz) {}
+
+FoxgloveProtocol::~FoxgloveProtocol() {
+  for (auto& [id, o] : offered_) o.session->unsubscribe(channel_->id());
+}
+
+std::string FoxgloveProtocol::statusMessage(int level, const std::string& message, const std::string& id) {
+  json s = {{"op", "status"}, {"level", level}, {"message", message}};
+  if (!id.empty()) s["id"] = id;
+  return io::toText(s);
+}
+
+void FoxgloveProtocol::send(const json& message) {
+  channel_->pushEvent(std::make_shared<const std::string>(io::toText(message)));
+}
+
+void FoxgloveProtocol::start() {
+  json capabilities = {"parameters", "parametersSubscribe"};
+  if (!bound_.empty()) capabilities.push_back("time");
+  json info = {{"op", "serverInfo"},
+               {"name", "amsim " + std::string(kVersion)},
+               {"capabilities", capabilities},
+               {"supportedEncodings", {"json"}},
+               {"metadata", {{"version", std::string(kVersion)}}}};
+  // A bound connection's sessionId is the session's: a new session or a replay (a new
+  // session) makes Foxglove reset its state.
+  if (!bound_.empty()) {
+    info["sessionId"] = bound_;
+    info["metadata"]["session"] = bound_;
+  } else {
+    info["sessionId"] = "amsim-" + std::to_string(channel_->id());
+  }
+  send(info);
+  json channels = json::array();
+  channels.push_back({{"id", foxglove::kTransformsChannel},
+                      {"topic", io_fg::topicName(Topic::kTransforms, "")},
+                      {"encoding", "json"},
+                      {"schemaName", io_fg::schemaName(Topic::kTransforms)},
+                      {"schema", io_fg::schemaText(Topic::kTransforms)},
+                      {"schemaEncoding", "jsonschema"}});
+  channels_[foxglove::kTransformsChannel] = {"", Topic::kTransforms};
+  if (!bound_.empty()) {
+    try {
+      offer(sessions_.get(bound_), channels);
+    } catch (const Error& e) {
+      channel_->pushEvent(std::make_shared<const std::string>(statusMessage(kError, e.what())));
+    }
+  } else {
+    for (const auto& s : sessions_.live()) offer(s, channels);
+  }
+  send({{"op", "advertise"}, {"channels", std::move(channels)}});
+}
+
+void FoxgloveProtocol::refresh() {
+  std::set<std::string> live;
+  json added = json::array();
+  if (!bound_.empty()) {
+    for (const auto& s : sessions_.live())
+      if (s->id() == bound_) live.insert(s->id());
+  } else {
+    for (const auto& s : sessions_.live()) {
+      live.insert(s->id());
+      if (!offered_.count(s->id())) offer(s, added);
+    }
+  }
+  json removed = json::array();
+  std::vector<std::string> gone;
+  for (const auto& [id, o] : offered_)
+    if (!live.count(id)) gone.push_back(id);
+  for (const auto& id : gone) withdraw(id, removed);
+  if (!added.empty()) send({{"op", "advertise"}, {"channels", std::move(added)}});
+  if (!removed.empty()) send({{"op", "unadvertise"}, {"channelIds", std::move(removed)}});
+}
+
+void FoxgloveProtocol::offer(const std::shared_ptr<engine::Session>& session, json& channels) {
+  auto frames = registry_.framesOf(session->id(), session->scenario());
+  auto encoder = std::make_shared<foxglove::FoxgloveEncoder>(frames, session->id() == bound_,
+                                                             io_fg::gainParameters(session->gains()));
+  if (by_channel_.count(foxglove::kTransformsChannel)) encoder->setSubscribed(Topic::kTransforms, true);
+  for (Topic topic : io_fg::kSessionTopics) {
+    const std::uint32_t id = frames->channelOf(topic);
+    channels.push_back({{"id", id},
+                        {"topic", io_fg::topicName(topic, session->id())},
+                        {"encoding", "json"},
+                        {"schemaName", io_fg::schemaName(topic)},
+                        {"schema", io_fg::schemaText(topic)},
+                        {"schemaEncoding", "jsonschema"}});
+    channels_[id] = {session->id(), topic};
+  }
+  offered_[session->id()] = {session, encoder};
+  session->subscribe(channel_, hz_, encoder);
+}
+
+void FoxgloveProtocol::withdraw(const std::string& id, json& channel_ids) {
+  auto it = offered_.find(id);
+  if (it == offered_.end()) return;
+  it->second.session->unsubscribe(channel_->id());
+  for (Topic topic : io_fg::kSessionTopics) {
+    const std::uint32_t ch = it->second.encoder->frames().channelOf(topic);
+    channel_ids.push_back(ch);
+    channels_.erase(ch);
+    if (auto sub = by_channel_.find(ch); sub != by_channel_.end()) {
+      subscriptions_.erase(sub->second);
+      by_channel_.erase(sub);
+    }
+  }
+  offered_.erase(it);
+  registry_.forget(id);
+}
+
+std::optional<std::uint32_t> FoxgloveProtocol::subscriptionOf(std::uint32_t channel_id) const {
+  auto it = by_channel_.find(channel_id);
+  if (it == by_channel_.end()) return std::nullopt;
+  return it->second;
+}
+
+void FoxgloveProtocol::handle(std::string_view text) {
+  std::string op;
+  try {
+    const json request = json::parse(text);
+    if (!request.is_object() || !request.contains("op") || !request["op"].is_string())
+      throw std::invalid_argument("a message must be a JSON object with a string \"op\"");
+    op = request["op"].get<std::string>();
+    if (op == "subscribe") subscribe(request);
+    else if (op == "unsubscribe") unsubscribe(request);
+    else if (op == "getParameters") getParameters(request);
+    else if (op == "setParameters") setParameters(request);
+    else if (op == "subscribeParameterUpdates") watchParameters(request, true);
+    else if (op == "unsubscribeParameterUpdates") watchParameters(request, false);
+    else
+      throw std::invalid_argument("unsupported op '" + op +
+                                  "' (this server offers subscribe, unsubscribe, getParameters, setParameters, "
+                                  "subscribeParameterUpdates, unsubscribeParameterUpdates)");
+  } catch (const json::exception& e) {
+    channel_->pushEvent(std::make_shared<const std::string>(statusMessage(kError, std::string("malformed message: ") + e.what())));
+  } catch (const std::exception& e) {
+    channel_->pushEvent(std::make_shared<const std::string>(
+        statusMessage(kError, (op.empty() ? std::string() : op + ": ") + e.what())));
+  }
+}
+
+void FoxgloveProtocol::subscribe(const json& request) {
+  if (!request.contains("subscriptions") || !request["subscriptions"].is_array())
+    throw std::invalid_argument("\"subscriptions\" must be an array of {id, channelId}");
+  std::vector<std::string> problems;
+  for (const auto& s : request["subscriptions"]) {
+    try {
+      const std::uint32_t sub = idField(s, "id");
+      const std::uint32_t ch = idField(s, "channelId");
+      if (subscriptions_.count(sub))
+        throw std::invalid_argument("subscription id " + std::to_string(sub) + " is already in use");
+      if (!channels_.count(ch)) throw std::invalid_argument("no channel " + std::to_string(ch) + " is advertised");
+      if (by_channel_.count(ch))
+        throw std::invalid_argument("channel " + std::to_string(ch) + " is already subscribed");
+      subscriptions_[sub] = ch;
+      by_channel_[ch] = sub;
+      subscribeTopic(ch, true);
+    } catch (const std::invalid_argument& e) {
+      problems.push_back(e.what());
+    }
+  }
+  if (!problems.empty()) {
+    std::string message = "subscribe: ";
+    for (std::size_t i = 0; i < problems.size(); ++i) message += (i ? "; " : "") + problems[i];
+    channel_->pushEvent(std::make_shared<const std::string>(statusMessage(kError, message)));
+  }
+}
+
+void FoxgloveProtocol::unsubscribe(const json& request) {
+  if (!request.contains("subscriptionIds") || !request["subscriptionIds"].is_array())
+    throw std::invalid_argument("\"subscriptionIds\" must be an array of subscription ids");
+  for (const auto& v : request["subscriptionIds"]) {
+    if (!v.is_number_unsigned()) throw std::invalid_argument("subscription ids must be unsigned integers");
+    auto it = subscriptions_.find(v.get<std::uint32_t>());
+    if (it == subscriptions_.end()) continue;  // unknown or already gone with its channel
+    const std::uint32_t ch = it->second;
+    subscriptions_.erase(it);
+    by_channel_.erase(ch);
+    subscribeTopic(ch, false);
+  }
+}
+
+void FoxgloveProtocol::subscribeTopic(std::uint32_t channel_id, bool on) {
+  const ChannelRef ref = channels_.at(channel_id);
+  if (ref.topic == Topic::kTransforms) {
+    for (auto& [id, o] : offered_) o.encoder->setSubscribed(Topic::kTransforms, on);
+    return;
+  }
+  Offered& o = offered_.at(ref.session);
+  o.encoder->setSubscribed(ref.topic, on);
+  if (!on) return;
+  // One-shot topics: the whole message on subscribe, queued as an event (never dropped).
+  const double t = o.session->simTime();
+  if (ref.topic == Topic::kScene)
+    channel_->pushEvent(foxglove::messageFrame(channel_id, io_fg::simTimeNs(t),
+                                               io_fg::scenePayload(o.session->scenario(), ref.session, t)));
+  if (ref.topic == Topic::kReferencePath)
+    channel_->pushEvent(foxglove::messageFrame(channel_id, io_fg::simTimeNs(t),
+                                               io_fg::referencePathPayload(o.session->scenario(), t)));
+}
+
+std::optional<std::pair<const FoxgloveProtocol::Offered*, std::string>> FoxgloveProtocol::parameterOf(
+    const std::string& name) const {
+  for (const auto& [id, o] : offered_) {
+    const std::string prefix = io_fg::parameterPrefix(id);
+    if (name.size() > prefix.size() && name.compare(0, prefix.size(), prefix) == 0)
+      return std::make_pair(&o, name.substr(prefix.size()));
+  }
+  return std::nullopt;
+}
+
+json FoxgloveProtocol::parameterValues(const std::vector<std::string>& names) const {
+  const std::set<std::string> wanted(names.begin(), names.end());
+  json out = json::array();
+  for (const auto& [id, o] : offered_) {
+    const std::string prefix = io_fg::parameterPrefix(id);
+    for (const auto& p : io_fg::gainParameters(o.session->gains())) {
+      const std::string name = prefix + p.name;
+      if (!wanted.empty() && !wanted.count(name)) continue;
+      if (p.per_coordinate) out.push_back({{"name", name}, {"value", p.values}, {"type", "float64_array"}});
+      else out.push_back({{"name", name}, {"value", p.values[0]}, {"type", "float64"}});
+    }
+  }
+  return out;
+}
+
+void FoxgloveProtocol::getParameters(const json& request) {
+  json reply = {{"op", "parameterValues"}, {"parameters", parameterValues(namesOf(request, "parameterNames"))}};
+  if (request.contains("id")) reply["id"] = request["id"];
+  send(reply);
+}
+
+void FoxgloveProtocol::setParameters(const json& request) {
+  if (!request.contains("parameters") || !request["parameters"].is_array())
+    throw std::invalid_argument("\"parameters\" must be an array of {name, value}");
+  // One gains patch per session, so a change of several gains is one command.
+  std::map<const Offered*, json> patches;
+  std::vector<std::string> names;
+  for (const auto& p : request["parameters"]) {
+    if (!p.is_object() || !p.contains("name") || !p["name"].is_string())
+      throw std::invalid_argument("every parameter needs a string \"name\"");
+    const std::string name = p["name"].get<std::string>();
+    const auto target = parameterOf(name);
+    if (!target) throw std::invalid_argument("parameter '" + name + "' is not a gain of an offered session");
+    if (!p.contains("value"))
+      throw std::invalid_argument("parameter '" + name + "' has no value (gains cannot be deleted)");
+    const json& v = p["value"];
+    const bool numbers = v.is_array() && std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number(); });
+    if (!v.is_number() && !numbers)
+      throw std::invalid_argument("parameter '" + name + "' must be a number or an array of 8 numbers");
+    patches[target->first][target->second] = v;
+    names.push_back(name);
+  }
+  for (auto& [offered, patch] : patches) {
+    try {
+      offered->session->patchGains(patch);
+    } catch (const Error& e) {
+      // The law names the gain in the path ("gains.k"); say which parameter that is (or,
+      // for a session that refuses any change, which ones were asked for).
+      std::string gain = e.path();
+      if (gain.rfind("gains.", 0) == 0) gain = gain.substr(6);
+      const auto dot = gain.find('.');
+      if (dot != std::string::npos) gain = gain.substr(0, dot);
+      std::string name;
+      if (gain.empty() || gain == "gains") {
+        for (const auto& [key, value] : patch.items())
+          name += (name.empty() ? "" : ", ") + io_fg::parameterPrefix(offered->session->id()) + key;
+      } else {
+        name = io_fg::parameterPrefix(offered->session->id()) + gain;
+      }
+      channel_->pushEvent(std::make_shared<const std::string>(
+          statusMessage(kError, "setParameters " + name + ": " + e.what() + " (" + e.code() + ")")));
+    }
+  }
+  if (request.contains("id"))
+    send({{"op", "parameterValues"}, {"parameters", parameterValues(names)}, {"id", request["id"]}});
+}
+
+void FoxgloveProtocol::watchParameters(const json& request, bool on) {
+  const auto names = namesOf(request, "parameterNames");
+  for (auto& [id, o] : offered_) o.encoder->watchParameters(names, on);
+}
+
+}  // namespace amsim::net

@@ -1,0 +1,77 @@
+// The Foxglove WebSocket protocol (foxglove.websocket.v1) of one connection, without
+// sockets: serverInfo and advertise on start, subscribe/unsubscribe, parameters
+// (getParameters, setParameters through the same validation and command log as
+// PATCH /gains, subscribeParameterUpdates), and advertise/unadvertise as sessions come
+// and go (refresh()). Everything it sends goes through the connection's ClientChannel;
+// all methods run on the connection's strand.
+#pragma once
+
+#include "server/engine/client_channel.hpp"
+#include "server/engine/session_manager.hpp"
+#include "server/net/foxglove_channels.hpp"
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace amsim::net {
+
+class FoxgloveProtocol {
+ public:
+  // `bound_session` empty: every live session is offered; otherwise only that one, and
+  // the connection gets Time messages from its sim clock. `hz` 0 = each session's
+  // stream_hz.
+  FoxgloveProtocol(foxglove::ChannelRegistry& registry, engine::SessionManager& sessions,
+                   std::shared_ptr<engine::ClientChannel> channel, std::string bound_session, double hz);
+  ~FoxgloveProtocol();  // unsubscribes from every session
+
+  // serverInfo, then the advertise of every channel.
+  void start();
+  // Advertises sessions that appeared and unadvertises those deleted since the last call.
+  void refresh();
+  // One client text message (never throws; problems go back as status messages).
+  void handle(std::string_view text);
+  // The client's subscription id for a server channel; nullopt when not subscribed.
+  std::optional<std::uint32_t> subscriptionOf(std::uint32_t channel_id) const;
+
+  static std::string statusMessage(int level, const std::string& message, const std::string& id = "");
+
+ private:
+  struct Offered {
+    std::shared_ptr<engine::Session> session;
+    std::shared_ptr<foxglove::FoxgloveEncoder> encoder;
+  };
+  struct ChannelRef {
+    std::string session;  // empty for /tf
+    foxglove::Topic topic;
+  };
+
+  void send(const nlohmann::json& message);
+  void offer(const std::shared_ptr<engine::Session>& session, nlohmann::json& channels);
+  void withdraw(const std::string& session_id, nlohmann::json& channel_ids);
+  void subscribe(const nlohmann::json& request);
+  void unsubscribe(const nlohmann::json& request);
+  void subscribeTopic(std::uint32_t channel_id, bool on);
+  void getParameters(const nlohmann::json& request);
+  void setParameters(const nlohmann::json& request);
+  void watchParameters(const nlohmann::json& request, bool on);
+  nlohmann::json parameterValues(const std::vector<std::string>& names) const;
+  // The session a parameter name belongs to and the gain's name; nullopt when it is no
+  // gain of an offered session.
+  std::optional<std::pair<const Offered*, std::string>> parameterOf(const std::string& name) const;
+
+  foxglove::ChannelRegistry& registry_;
+  engine::SessionManager& sessions_;
+  std::shared_ptr<engine::ClientChannel> channel_;
+  const std::string bound_;
+  const double hz_;
+  std::map<std::string, Offered> offered_;
+  std::map<std::uint32_t, ChannelRef> channels_;           // advertised, by server channel id
+  std::map<std::uint32_t, std::uint32_t> subscriptions_;   // client subscription id -> channel id
+  std::map<std::uint32_t, std::uint32_t> by_channel_;      // channel id -> client subscription id
+};
+
+}  // namespace amsim::net

@@ -1,0 +1,110 @@
+// The Foxglove payload builders: composing /tf's transforms gives back the model's pose
+// (for a non-planar arm with a mount offset too), non-finite numbers are left out, and
+// every schema is a JSON object typed as Lichtblick expects.
+#include "server/io/foxglove_messages.hpp"
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace fg = amsim::io::foxglove;
+using amsim::Mat3;
+using amsim::Vec3;
+using nlohmann::json;
+
+namespace {
+
+struct Pose {
+  Vec3 p;
+  Mat3 R;
+};
+
+Pose poseOf(const json& t) {
+  const json& q = t["rotation"];
+  const Eigen::Quaterniond quat(q["w"].get<double>(), q["x"].get<double>(), q["y"].get<double>(), q["z"].get<double>());
+  return {Vec3(t["translation"]["x"], t["translation"]["y"], t["translation"]["z"]), quat.toRotationMatrix()};
+}
+
+Pose compose(const Pose& a, const Pose& b) { return {a.p + a.R * b.p, a.R * b.R}; }
+
+void expectNear(const Vec3& a, const Vec3& b) { EXPECT_LT((a - b).norm(), 1e-12) << a.transpose() << " vs " << b.transpose(); }
+void expectNear(const Mat3& a, const Mat3& b) { EXPECT_LT((a - b).norm(), 1e-12); }
+
+void checkTransforms(const amsim::sim::ModelParams& params) {
+  const amsim::sim::Model model(params);
+  amsim::sim::Sample s;
+  s.step = 1234;
+  s.t = 1.234;
+  s.xi << 0.3, -1.2, 6.1, 0.2, -0.15, 1.1, 0.7, -0.4;
+  const json tf = json::parse(fg::transformsPayload(model, s, "abc"));
+  ASSERT_EQ(tf["transforms"].size(), 3u);
+  EXPECT_EQ(tf["transforms"][0]["timestamp"], (json{{"sec", 1}, {"nsec", 234000000}}));
+  const Pose base = poseOf(tf["transforms"][0]);
+  const Pose link1 = compose(base, poseOf(tf["transforms"][1]));
+  const Pose link2 = compose(link1, poseOf(tf["transforms"][2]));
+  const amsim::sim::VehiclePose expected = model.pose(s.xi);
+  expectNear(base.p, expected.base);
+  expectNear(base.R, expected.R_IB);
+  expectNear(link1.p, expected.joint1);
+  expectNear(link1.R, expected.R_link1);
+  expectNear(link2.p, expected.joint2);
+  expectNear(link2.R, expected.R_link2);
+  // The links hang along their frames' -z, as the scene draws them.
+  expectNear(link2.p + link2.R * Vec3(0, 0, -params.links[1].length), expected.tip);
+}
+
+void checkSchema(const json& s, const std::string& where) {
+  ASSERT_TRUE(s.contains("type") && s["type"].is_string()) << where;
+  const std::string type = s["type"];
+  if (type == "object") {
+    ASSERT_TRUE(s.contains("properties") && s["properties"].is_object()) << where;
+    for (const auto& [k, v] : s["properties"].items()) checkSchema(v, where + "." + k);
+  } else if (type == "array") {
+    checkSchema(s["items"], where + "[]");
+  } else {
+    EXPECT_TRUE(type == "number" || type == "integer" || type == "string" || type == "boolean") << where;
+  }
+}
+
+}  // namespace
+
+TEST(FoxgloveMessages, TransformsComposeToTheModelsPose) { checkTransforms(amsim::sim::ModelParams{}); }
+
+TEST(FoxgloveMessages, TransformsFollowJointAxesAndMountOffset) {
+  amsim::sim::ModelParams p;
+  p.mount_offset = Vec3(0.02, -0.01, -0.05);
+  p.joint_axes = {Vec3(1, 0, 0), Vec3(0.0, 0.6, 0.8)};
+  p.links[0].length = 0.3;
+  p.links[1].length = 0.2;
+  checkTransforms(p);
+}
+
+TEST(FoxgloveMessages, NonFiniteNumbersAreLeftOut) {
+  amsim::sim::Sample s;
+  s.t = 0.5;
+  s.xi[2] = std::numeric_limits<double>::quiet_NaN();
+  s.u[0] = std::numeric_limits<double>::infinity();
+  const json state = json::parse(fg::statePayload(s));
+  EXPECT_FALSE(state["xi"].contains("z"));
+  EXPECT_TRUE(state["xi"].contains("x"));
+  const json control = json::parse(fg::controlPayload(s));
+  EXPECT_FALSE(control["u"].contains("x"));
+  EXPECT_EQ(control["c_hat"].size(), 3u);
+}
+
+TEST(FoxgloveMessages, SchemasTypeEveryObject) {
+  for (auto topic : {fg::Topic::kState, fg::Topic::kControl, fg::Topic::kEvents, fg::Topic::kScene,
+                     fg::Topic::kReferencePath, fg::Topic::kTransforms}) {
+    const json schema = json::parse(fg::schemaText(topic));
+    EXPECT_EQ(schema["title"], fg::schemaName(topic));
+    checkSchema(schema, fg::schemaName(topic));
+  }
+}
+
+TEST(FoxgloveMessages, GainsBecomeTypedParameters) {
+  const auto params = fg::gainParameters(amsim::control::defaultGains(amsim::control::ControllerType::kAnftsmc));
+  ASSERT_FALSE(params.empty());
+  for (const auto& p : params) EXPECT_EQ(p.values.size(), p.per_coordinate ? 8u : 1u) << p.name;
+}

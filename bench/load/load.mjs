@@ -8,8 +8,8 @@
 //                          latency (client receive time - server serialize time) p50/p99
 //   foxglove M [seconds]   one real-time session, M Foxglove clients (/foxglove?hz=60)
 //                          subscribed to every channel; latency = client receive time -
-//                          the sample's due wall time (session start + sim time), so it
-//                          includes the simulation's own lateness
+//                          the server time the sample was fanned out (the `wall` of the
+//                          same sample on a /stream client), as in fanout
 //   memory N M             server RSS per idle session (N sessions) and per stalled
 //                          client (M clients that stop reading)
 //   archive N [s]          N real-time sessions recording at full rate into the archive:
@@ -126,8 +126,15 @@ function foxgloveClient(server, id, onMessage) {
 async function foxglove(m, seconds) {
   const server = await startServer([]);
   const s = await post(server, '/api/sessions', { scenario });
-  const startMs = s.created_at * 1000;
-  const latencies = [];
+  // When each sample was fanned out: the `wall` of the same sample on a /stream client
+  // (written in the same loop that hands the sample to the Foxglove encoders).
+  const wallAt = new Map();  // sim time in us -> server wall ms
+  const reference = await stream(server, s.id, 60, (d) => {
+    const text = d.toString();
+    const i = text.indexOf('"t":');
+    if (i >= 0) wallAt.set(Math.round(parseFloat(text.slice(i + 4)) * 1e6), wallOf(d) * 1000);
+  });
+  const received = [];  // [sim time us, receive ms]
   const perClient = new Array(m).fill(0);
   let others = 0;
   let measuring = false;
@@ -136,26 +143,36 @@ async function foxglove(m, seconds) {
     clients.push(await foxgloveClient(server, s.id, (d) => {
       if (!measuring) return;
       if (d[0] !== 1) { others++; return; }  // Time messages
-      const t = Number(d.readBigUInt64LE(5)) / 1e6;  // ms of sim time
-      latencies.push(nowEpochMs() - (startMs + t));
+      received.push([Math.round(Number(d.readBigUInt64LE(5)) / 1e3), nowEpochMs()]);
       perClient[i]++;
     }));
   }
   await sleep(1000);
+  const serverCpu0 = cpuSeconds(server.proc.pid);
+  const clientCpu0 = process.cpuUsage();
   measuring = true;
   await sleep(seconds * 1000);
   measuring = false;
+  await sleep(200);  // the reference stream's last frames
+  const serverCpu = cpuSeconds(server.proc.pid) - serverCpu0;
+  const clientCpu = process.cpuUsage(clientCpu0);
+  const latencies = [];
+  for (const [t, at] of received) if (wallAt.has(t)) latencies.push(at - wallAt.get(t));
   const stats = await get(server, '/api/stats');
   const info = await get(server, `/api/sessions/${s.id}`);
   const result = {
     scenario: 'foxglove', clients: m, hz: 60, seconds, channels_per_client: 6,
-    messages_received: latencies.length, time_messages: others,
+    messages_received: received.length, latencies_matched: latencies.length, time_messages: others,
     per_client_min: Math.min(...perClient), per_client_max: Math.max(...perClient),
-    latency_ms_p50: quantile(latencies, 0.5), latency_ms_p99: quantile(latencies, 0.99), latency_ms_max: Math.max(...latencies),
+    // (a loop: 100 clients x 3 channels x 60 Hz is too many values to spread into Math.max)
+    latency_ms_p50: quantile(latencies, 0.5), latency_ms_p99: quantile(latencies, 0.99),
+    latency_ms_max: latencies.reduce((a, b) => Math.max(a, b), -Infinity),
     frames_dropped: stats.frames_dropped, session_lateness_p99: info.lateness.p99,
+    server_cpu_cores: serverCpu / seconds, loadgen_cpu_cores: (clientCpu.user + clientCpu.system) / 1e6 / seconds,
     server_rss_mib: rssKiB(server.proc.pid) / 1024,
   };
   for (const c of clients) c.terminate();
+  reference.terminate();
   server.proc.kill('SIGTERM');
   return result;
 }

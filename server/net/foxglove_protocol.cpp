@@ -13,7 +13,7 @@ namespace io_fg = io::foxglove;
 using foxglove::Topic;
 
 namespace {
-constexpr int kError = 2;  // status levels: 0 info, 1 warning, 2 error
+constexpr int kInfo = 0, kError = 2;  // status levels: 0 info, 1 warning, 2 error
 
 std::uint32_t idField(const json& o, const char* key) {
   if (!o.is_object() || !o.contains(key) || !o[key].is_number_unsigned() || o[key].get<std::uint64_t>() > 0xffffffffull)
@@ -291,7 +291,14 @@ void FoxgloveProtocol::setParameters(const json& request) {
   }
   for (auto& [offered, patch] : patches) {
     try {
-      offered->session->patchGains(patch);
+      const json command = offered->session->patchGains(patch);
+      // When it takes effect, as PATCH /gains reports it (the command log has the same).
+      std::string names_set;
+      for (const auto& [key, value] : patch.items())
+        names_set += (names_set.empty() ? "" : ", ") + io_fg::parameterPrefix(offered->session->id()) + key;
+      channel_->pushEvent(std::make_shared<const std::string>(statusMessage(
+          kInfo, "setParameters " + names_set + ": command " + std::to_string(command.value("seq", 0)) +
+                     " takes effect at t = " + io::toText(command.value("t", json(0.0))) + " s")));
     } catch (const Error& e) {
       // The law names the gain in the path ("gains.k"); say which parameter that is (or,
       // for a session that refuses any change, which ones were asked for).

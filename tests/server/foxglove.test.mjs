@@ -195,6 +195,10 @@ test('gains are parameters: get, set through the command log, bad values named, 
     return c && c.status === 'applied' ? c : null;
   }, 3000, 'the gains command to be applied');
   assert.deepEqual(log.patch, { L1: 0 });
+  const info = fox.statuses.find((st) => st.level === 0 && /setParameters/.test(st.message));
+  const [, seq, at] = info.message.match(/command (\d+) takes effect at t = (\S+) s/);
+  assert.equal(Number(seq), log.seq);
+  assert.equal(Number(at), log.t, 'the reported time is the command log\'s');
   // In the telemetry: with L1 = 0, c1 stops adapting after the applied time.
   await waitFor(() => fox.on(`/amsim/${s.id}/control`).filter((m) => m.json.t > log.t).length >= 5, 3000, 'control after the change');
   const after = fox.on(`/amsim/${s.id}/control`).filter((m) => m.json.t > log.t);

@@ -33,6 +33,8 @@ inline constexpr std::uint32_t kTransformsChannel = 1;
 inline constexpr std::uint8_t kMessageData = 0x01;
 inline constexpr std::uint8_t kTime = 0x02;
 inline constexpr std::size_t kMessageHeader = 1 + 4 + 8;
+// Telemetry messages a sample can bring one client: Time, state, control, tf.
+inline constexpr std::size_t kMessagesPerSample = 4;
 
 // [0x01][u32 channel][u64 ns][payload].
 engine::Frame messageFrame(std::uint32_t channel, std::uint64_t ns, std::string_view payload);

@@ -132,8 +132,12 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (ec) return cleanup();
     std::weak_ptr<WsSession> weak = weak_from_this();
     auto executor = ws_.get_executor();
+    // --client-queue counts samples: a Foxglove client gets up to four messages per sample
+    // (Time, state, control, tf), so its queue holds as many samples as a stream client's.
+    const std::size_t queue = shared_->config.client_queue *
+                              (target_.kind == WsTarget::Kind::kFoxglove ? foxglove::kMessagesPerSample : 1);
     channel_ = std::make_shared<engine::ClientChannel>(
-        shared_->config.client_queue, shared_->sessions.telemetry(), [weak, executor] {
+        queue, shared_->sessions.telemetry(), [weak, executor] {
           asio::post(executor, [weak] {
             if (auto self = weak.lock()) self->writeNext();
           });

@@ -292,11 +292,12 @@ std::string transformsPayload(const sim::Model& model, const sim::Sample& s, std
 
 std::string scenePayload(const sim::Scenario& scenario, std::string_view id, double t) {
   const sim::ModelParams& m = scenario.model;
-  // The model has no body geometry; the drawing uses a typical 0.5 m frame.
-  const double arm = 0.25, rotor = 0.12, plate = 0.06;
+  // The model has no body geometry; the drawing is a typical quadrotor: rotors 0.25 m from
+  // the centre on the diagonals, a 0.25 m hub.
+  const double arm = 0.25, rotor = 0.12, plate = 0.06, hub = 0.25;
   json body = entity(t, frameOf(id, "base_link"), frameOf(id, "body"));
   body["cubes"].push_back({{"pose", pose(Vec3::Zero())},
-                           {"size", vec3(Vec3(2 * arm * 0.5, 2 * arm * 0.5, plate))},
+                           {"size", vec3(Vec3(hub, hub, plate))},
                            {"color", color(0.35, 0.38, 0.42, 1.0)}});
   for (int i = 0; i < 4; ++i) {
     const double a = M_PI / 4 + i * M_PI / 2;

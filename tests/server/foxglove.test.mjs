@@ -223,7 +223,7 @@ test('gains are parameters: get, set through the command log, bad values named, 
   await api(server, 'DELETE', `/api/sessions/${s.id}`);
 });
 
-test('a stalled client loses its own telemetry with a warning, the other keeps its rate', async () => {
+test('a slow client loses its own telemetry with a warning, the other keeps its rate; a stalled one is cut off', async () => {
   const s = await createSession(server, { scenario });
   const healthy = await openFoxglove(server, `session=${s.id}&hz=100`);
   const slow = await openFoxglove(server, `session=${s.id}&hz=5000`);
@@ -247,6 +247,16 @@ test('a stalled client loses its own telemetry with a warning, the other keeps i
   for (let i = 1; i < frames.length; i++) assert.ok(close(frames[i].json.t - frames[i - 1].json.t, 0.01), `gap at ${frames[i].json.t}`);
   await healthy.close();
   await slow.close();
+
+  // One that stays stalled past --stall-timeout (3 s) is cut off.
+  const stalled = await openFoxglove(server, `session=${s.id}&hz=5000`);
+  await api(server, 'POST', `/api/sessions/${s.id}/resume`);
+  stalled.subscribe(`/amsim/${s.id}/state`);
+  await new Promise((r) => setTimeout(r, 200));
+  stalled.ws._socket.pause();
+  await waitFor(async () => (await api(server, 'GET', '/api/stats')).body.clients === 0, 8000, 'the server to drop the stalled client');
+  stalled.ws._socket.resume();
+  await waitFor(() => stalled.closed, 5000, 'the stalled client to see the close');
   await api(server, 'DELETE', `/api/sessions/${s.id}`);
 });
 

@@ -6,6 +6,10 @@
 //                          streamed at 30 Hz to its own client; per-session lateness p99
 //   fanout M [seconds]     one real-time session, M clients at 60 Hz; sample-to-client
 //                          latency (client receive time - server serialize time) p50/p99
+//   foxglove M [seconds]   one real-time session, M Foxglove clients (/foxglove?hz=60)
+//                          subscribed to every channel; latency = client receive time -
+//                          the server time the sample was fanned out (the `wall` of the
+//                          same sample on a /stream client), as in fanout
 //   memory N M             server RSS per idle session (N sessions) and per stalled
 //                          client (M clients that stop reading)
 //   archive N [s]          N real-time sessions recording at full rate into the archive:
@@ -104,6 +108,78 @@ async function realtime(n, seconds) {
     loadgen_cpu_s: (process.cpuUsage(cpu0).user + process.cpuUsage(cpu0).system) / 1e6,
   };
   for (const c of clients) c.terminate();
+  server.proc.kill('SIGTERM');
+  return result;
+}
+
+// A Foxglove client reduced to what the measurement needs: subscribe to every advertised
+// channel, read the binary header (op, subscription, timestamp) of each message.
+function foxgloveClient(server, id, onMessage) {
+  return new Promise((resolve, reject) => {
+    const ws = new WebSocket(`ws://127.0.0.1:${server.port}/foxglove?session=${id}&hz=60`, ['foxglove.websocket.v1'], { perMessageDeflate: false });
+    let nextSub = 0;
+    ws.on('message', (data, isBinary) => {
+      if (isBinary) return onMessage(data);
+      const msg = JSON.parse(data.toString());
+      if (msg.op === 'advertise') {
+        ws.send(JSON.stringify({ op: 'subscribe', subscriptions: msg.channels.map((c) => ({ id: nextSub++, channelId: c.id })) }));
+        resolve(ws);
+      }
+    });
+    ws.on('error', reject);
+  });
+}
+
+async function foxglove(m, seconds) {
+  const server = await startServer([]);
+  const s = await post(server, '/api/sessions', { scenario });
+  // When each sample was fanned out: the `wall` of the same sample on a /stream client
+  // (written in the same loop that hands the sample to the Foxglove encoders).
+  const wallAt = new Map();  // sim time in us -> server wall ms
+  const reference = await stream(server, s.id, 60, (d) => {
+    const text = d.toString();
+    const i = text.indexOf('"t":');
+    if (i >= 0) wallAt.set(Math.round(parseFloat(text.slice(i + 4)) * 1e6), wallOf(d) * 1000);
+  });
+  const received = [];  // [sim time us, receive ms]
+  const perClient = new Array(m).fill(0);
+  let others = 0;
+  let measuring = false;
+  const clients = [];
+  for (let i = 0; i < m; i++) {
+    clients.push(await foxgloveClient(server, s.id, (d) => {
+      if (!measuring) return;
+      if (d[0] !== 1) { others++; return; }  // Time messages
+      received.push([Math.round(Number(d.readBigUInt64LE(5)) / 1e3), nowEpochMs()]);
+      perClient[i]++;
+    }));
+  }
+  await sleep(1000);
+  const serverCpu0 = cpuSeconds(server.proc.pid);
+  const clientCpu0 = process.cpuUsage();
+  measuring = true;
+  await sleep(seconds * 1000);
+  measuring = false;
+  await sleep(200);  // the reference stream's last frames
+  const serverCpu = cpuSeconds(server.proc.pid) - serverCpu0;
+  const clientCpu = process.cpuUsage(clientCpu0);
+  const latencies = [];
+  for (const [t, at] of received) if (wallAt.has(t)) latencies.push(at - wallAt.get(t));
+  const stats = await get(server, '/api/stats');
+  const info = await get(server, `/api/sessions/${s.id}`);
+  const result = {
+    scenario: 'foxglove', clients: m, hz: 60, seconds, channels_per_client: 6,
+    messages_received: received.length, latencies_matched: latencies.length, time_messages: others,
+    per_client_min: Math.min(...perClient), per_client_max: Math.max(...perClient),
+    // (a loop: 100 clients x 3 channels x 60 Hz is too many values to spread into Math.max)
+    latency_ms_p50: quantile(latencies, 0.5), latency_ms_p99: quantile(latencies, 0.99),
+    latency_ms_max: latencies.reduce((a, b) => Math.max(a, b), -Infinity),
+    frames_dropped: stats.frames_dropped, session_lateness_p99: info.lateness.p99,
+    server_cpu_cores: serverCpu / seconds, loadgen_cpu_cores: (clientCpu.user + clientCpu.system) / 1e6 / seconds,
+    server_rss_mib: rssKiB(server.proc.pid) / 1024,
+  };
+  for (const c of clients) c.terminate();
+  reference.terminate();
   server.proc.kill('SIGTERM');
   return result;
 }
@@ -227,6 +303,7 @@ const runs = {
   archive: () => archiveLoad(Number(a1 || 100), Number(a2 || 15)),
   realtime: () => realtime(Number(a1 || 100), Number(a2 || 15)),
   fanout: () => fanout(Number(a1 || 100), Number(a2 || 10)),
+  foxglove: () => foxglove(Number(a1 || 100), Number(a2 || 10)),
   memory: () => memory(Number(a1 || 200), Number(a2 || 20)),
 };
 if (!runs[scenarioName]) {

@@ -44,9 +44,12 @@ target_link_libraries(amsim PRIVATE amsim_dds)
 # static files), the Beast front (only net/http_server.cpp includes Beast) and `amsim serve`.
 find_package(Threads REQUIRED)
 add_library(amsim_engine STATIC
+  engine/applied_control.cpp
   engine/archive_feed.cpp
   engine/client_channel.cpp
   engine/command_log.cpp
+  engine/control_link.cpp
+  engine/control_request_writer.cpp
   engine/frame_writer.cpp
   engine/lateness_histogram.cpp
   engine/run_options.cpp
@@ -72,12 +75,13 @@ target_link_libraries(amsim PRIVATE amsim_runs_cli)
 add_library(amsim_api STATIC
   net/api_error.cpp
   net/control_protocol.cpp
+  net/controller_protocol.cpp
   net/json_body.cpp
   net/metrics_text.cpp
   net/router.cpp
   net/static_files.cpp)
 target_link_libraries(amsim_api PUBLIC amsim_engine)
-add_library(amsim_net STATIC net/http_server.cpp)
+add_library(amsim_net STATIC net/http_server.cpp net/controller_client.cpp)
 target_link_libraries(amsim_net PUBLIC amsim_api Boost::headers)
 add_library(amsim_serve STATIC serve_command.cpp)
 target_link_libraries(amsim_serve PUBLIC amsim_net amsim_archive CLI11::CLI11)
@@ -86,3 +90,8 @@ if(TARGET amsim_dds)
   target_compile_definitions(amsim_serve PRIVATE AMSIM_HAVE_DDS)
 endif()
 target_link_libraries(amsim PRIVATE amsim_serve)
+# `amsim controller`: a built-in law as an external controller (the client end of the
+# controller socket).
+add_library(amsim_controller_cli STATIC cli/controller_command.cpp)
+target_link_libraries(amsim_controller_cli PUBLIC amsim_net CLI11::CLI11)
+target_link_libraries(amsim PRIVATE amsim_controller_cli)

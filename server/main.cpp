@@ -1,7 +1,8 @@
-// amsim: one binary, several subcommands (run, compare, model, presets, schema, serve, runs, dds-echo).
+// amsim: one binary, several subcommands (run, compare, model, presets, schema, serve, runs, controller, dds-echo).
 // Each subcommand registers itself with CLI11; a failing one throws CLI::RuntimeError with
 // its exit code after printing its own message.
 #include "amsim/version.hpp"
+#include "server/cli/controller_command.hpp"
 #include "server/cli/run_commands.hpp"
 #include "server/cli/runs_command.hpp"
 #include "server/dds/echo_command.hpp"
@@ -17,6 +18,7 @@ int main(int argc, char** argv) {
   amsim::dds::addEchoCommand(app);
   amsim::server::addServeCommand(app);
   amsim::cli::addRunsCommand(app);
+  amsim::cli::addControllerCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -10,6 +10,11 @@ namespace amsim::sim {
 RunResult runScenario(const Scenario& scenario, const RunCallbacks& callbacks) {
   if (!std::isfinite(scenario.duration))
     throw rangeError("duration", "a batch run needs a finite duration");
+  if (scenario.externalControl())
+    throw fieldError("controller.type",
+                     "controller.type \"external\" needs a controller in the loop: run it on the server "
+                     "(amsim serve) and attach one (amsim controller)",
+                     "external_needs_server");
   Simulation sim(scenario);
   MetricsAccumulator metrics(scenario.metrics);
   const std::uint64_t total = scenario.totalSteps();

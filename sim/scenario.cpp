@@ -121,6 +121,13 @@ void validateScenario(const Scenario& s) {
                             " s) must be a whole multiple of dt (" + str(s.dt) + " s)");
   }
 
+  if (s.controller.external) {
+    const double timeout = s.controller.external->timeout;
+    if (!std::isfinite(timeout) || !(timeout > 0.0) || timeout > 3600.0)
+      throw rangeError("controller.external.timeout",
+                       "controller.external.timeout must be in (0, 3600] s, got " + str(timeout));
+  }
+
   if (!(s.divergence.max_abs_state > 0.0))
     throw rangeError("divergence.max_abs_state", "divergence.max_abs_state must be > 0");
   requireFinite("metrics.chattering_window_start", s.metrics.chattering_window_start);

@@ -9,6 +9,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 
 namespace amsim::sim {
 
@@ -28,8 +29,27 @@ struct ObserverSettings {
   std::optional<Vec8> Y;
 };
 
+// A control law outside the process: the simulation hands each control instant's request
+// to whoever drives it and takes u back (sim::Simulation's external mode). These are the
+// scenario's settings; the transports live in the server.
+enum class ControlTransport { kWebSocket, kDds };
+enum class ControlSync {
+  kLockstep,  // each control instant waits for the command answering it
+  kLatest,    // never waits: the most recent command received is applied
+};
+enum class ControlTimeoutAction { kStop, kHold };
+
+struct ExternalControlSettings {
+  ControlTransport transport = ControlTransport::kWebSocket;
+  ControlSync sync = ControlSync::kLockstep;
+  double timeout = 5.0;  // wall s a lockstep instant waits for its command
+  ControlTimeoutAction on_timeout = ControlTimeoutAction::kStop;
+};
+
 struct ControllerSettings {
+  // The built-in law's gains; unused (and left at their defaults) for an external law.
   control::ControllerGains gains = control::Anftsmc::Gains{};
+  std::optional<ExternalControlSettings> external;  // set: the law runs outside
   ObserverSettings observer;
   double sample_period = 0.0;  // s; 0 means every integration step (zero-order hold)
 };
@@ -60,6 +80,11 @@ struct Scenario {
   DivergenceSettings divergence;
 
   control::ControllerType controllerType() const { return control::gainsType(controller.gains); }
+  bool externalControl() const { return controller.external.has_value(); }
+  // "external" or the built-in law's name.
+  std::string_view controllerName() const {
+    return externalControl() ? std::string_view("external") : control::controllerName(controllerType());
+  }
   // Integration steps per controller sample (>= 1).
   int stepsPerControl() const;
   // Steps to reach `duration` (0 when it runs until stopped).

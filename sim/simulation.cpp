@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 namespace amsim::sim {
 
@@ -30,7 +31,8 @@ Simulation::Simulation(const Scenario& scenario)
       observer_enabled_(scenario.controller.observer.enabled),
       disturbance_(scenario.disturbance),
       integrator_(scenario.integrator),
-      steps_per_control_(scenario.stepsPerControl()) {
+      steps_per_control_(scenario.stepsPerControl()),
+      external_(scenario.externalControl()) {
   Eigen::Map<Vec8>(x_.data()) = scenario.xi0;
   Eigen::Map<Vec8>(x_.data() + kDof) = scenario.xi_dot0;
   observer_.reset(scenario.xi_dot0);
@@ -55,27 +57,43 @@ void Simulation::sampleNow(bool control_instant) {
   sample_.f = disturbance_.at(t);
   if (!control_instant) return;  // zero-order hold: u, f_hat, s, c_hat stay as they were
 
-  control::ControlInput in;
+  control::ControlInput& in = request_;
   in.xi = xi;
   in.xi_dot = xi_dot;
   in.ref = ref;
   in.nominal.M = scenario_.nominal.M_scale * dyn_.M;
   in.nominal.C_xidot = scenario_.nominal.C_scale * dyn_.C_xidot;
   in.nominal.G = scenario_.nominal.G_scale * dyn_.G;
-  const double Ts = steps_per_control_ * scenario_.dt;
-  const control::ControlOutput out = controller_.update(in, Ts);
+  if (external_) {
+    awaiting_control_ = true;  // applyControl() finishes the sample
+    return;
+  }
+  const control::ControlOutput out = controller_.update(in, controlPeriod());
   sample_.s = out.s;
   sample_.c_hat = out.c_hat;
+  finishControl(out.tau);
+}
+
+void Simulation::finishControl(const Vec8& tau) {
   if (observer_enabled_) {
+    const Vec8 xi_dot = request_.xi_dot;
     sample_.f_hat = observer_.estimate(xi_dot);
-    sample_.u = out.tau - sample_.f_hat;
-    observer_.update(xi_dot, in.nominal, sample_.u, Ts);
+    sample_.u = tau - sample_.f_hat;
+    observer_.update(xi_dot, request_.nominal, sample_.u, controlPeriod());
   } else {
-    sample_.u = out.tau;
+    sample_.u = tau;
   }
 }
 
+bool Simulation::applyControl(const Vec8& u_external) {
+  if (!awaiting_control_) throw std::logic_error("Simulation::applyControl without a pending control instant");
+  awaiting_control_ = false;
+  finishControl(u_external);
+  return checkDivergence();
+}
+
 bool Simulation::advance() {
+  if (awaiting_control_) throw std::logic_error("Simulation::advance while a control instant awaits its command");
   if (diverged()) return false;
   applied_gains_ = applied_disturbance_ = false;
   const double dt = scenario_.dt;

@@ -59,9 +59,23 @@ class Simulation {
 
   const control::DisturbanceObserver& observer() const { return observer_; }
 
+  // External mode (scenario.controller.external): at each control instant, advance() (and
+  // the constructor, for instant 0) stops short of the control: the state of the new
+  // sample is set, the request is ready and awaitingControl() is true. The caller gets u
+  // from outside and hands it to applyControl(), which finishes the sample (observer on
+  // top when enabled: u = u_ext - f_hat); advance() must not be called in between.
+  bool externalControl() const { return external_; }
+  bool awaitingControl() const { return awaiting_control_; }
+  // What the controller is given at the awaited instant (seq = sample().step).
+  const control::ControlInput& controlRequest() const { return request_; }
+  double controlPeriod() const { return steps_per_control_ * scenario_.dt; }
+  // Returns false (and sets divergenceReason) when the resulting u is not finite.
+  bool applyControl(const Vec8& u_external);
+
  private:
   void sampleNow(bool control_instant);
   bool checkDivergence();
+  void finishControl(const Vec8& tau);
 
   const Scenario& scenario_;
   Model model_;
@@ -80,6 +94,9 @@ class Simulation {
   bool applied_gains_ = false;
   bool applied_disturbance_ = false;
   std::string divergence_;
+  bool external_;
+  bool awaiting_control_ = false;
+  control::ControlInput request_{};
 };
 
 }  // namespace amsim::sim

@@ -490,5 +490,57 @@ TEST(Simulation, ThePaperScenarioReproducesTheRanking) {
     EXPECT_LT(rms(a, i), rms(s, i)) << kCoordinateNames[i] << ": ANFTSMC+NDO against SMC";
 }
 
+
+// ---------------------------------------------------------------- external control
+
+// An external law fed from controlRequest() by the same law in the test gives the built-in
+// law's samples bit for bit (s and c_hat, the law's internals, are not carried), with and
+// without the observer on top; and its steps allocate nothing either.
+TEST(Simulation, AnExternalLawGetsTheBuiltInLawsInputsAndGivesItsSamples) {
+  for (control::ControllerType type : {control::ControllerType::kSmc, control::ControllerType::kAnftsmc}) {
+    Scenario builtin = withController(type, IntegratorType::kRk4, 0.2);
+    Scenario external = builtin;
+    external.controller.gains = control::Anftsmc::Gains{};
+    external.controller.external.emplace();
+    Simulation a(builtin), b(external);
+    control::Controller law(builtin.controller.gains);
+    long allocations = 0;
+    std::uint64_t instants = 0;
+    auto serve = [&] {
+      if (!b.awaitingControl()) return;
+      ++instants;
+      ASSERT_EQ(b.controlRequest().xi, b.sample().xi);
+      const control::ControlOutput out = law.update(b.controlRequest(), b.controlPeriod());
+      ASSERT_TRUE(b.applyControl(out.tau));
+    };
+    serve();
+    while (a.steps() < builtin.totalSteps()) {
+      AllocationCounter counter;
+      ASSERT_TRUE(a.advance()) << a.divergenceReason();
+      ASSERT_TRUE(b.advance());
+      serve();
+      allocations += counter.count();
+      Sample sa = a.sample(), sb = b.sample();
+      sa.s = sb.s;
+      sa.c_hat = sb.c_hat;
+      ASSERT_EQ(firstDifference(sa, sb), "") << control::controllerName(type) << " step " << a.steps();
+    }
+    EXPECT_EQ(instants, builtin.totalSteps() + 1);
+    EXPECT_EQ(allocations, 0);
+  }
+}
+
+TEST(Simulation, AnExternalScenarioIsRefusedByTheBatchRunner) {
+  Scenario s;
+  s.duration = 0.01;
+  s.controller.external.emplace();
+  try {
+    runScenario(s);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), "external_needs_server");
+  }
+}
+
 }  // namespace
 }  // namespace amsim::sim

@@ -101,12 +101,12 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
     throw Error(ErrorKind::kInvalidInput, "invalid_type", "the request body must be a JSON object", "");
   static const std::set<std::string> known = {"scenario", "mode", "rate", "stream_hz",
                                               "dds_hz", "history_hz", "archive_hz", "replay",
-                                              "replay_of"};
+                                              "replay_of", "controls"};
   for (const auto& [key, value] : body.items()) {
     if (!known.count(key))
       throw Error(ErrorKind::kInvalidInput, "unknown_field",
                      "unknown field '" + key +
-                         "' (expected scenario, mode, rate, stream_hz, dds_hz, history_hz, archive_hz, replay, replay_of)",
+                         "' (expected scenario, mode, rate, stream_hz, dds_hz, history_hz, archive_hz, replay, replay_of, controls)",
                      key);
   }
   if (!body.contains("scenario"))
@@ -150,6 +150,21 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
                        " s on this server" + (std::isfinite(duration) ? "" : " (open-ended runs are disabled)"),
                    "scenario.duration");
   if (body.contains("replay")) parseReplay(body["replay"], *spec.scenario, o);
+  if (body.contains("controls")) {
+    if (!spec.scenario->externalControl())
+      throw Error(ErrorKind::kInvalidInput, "invalid_value",
+                  "controls (an applied-control log) replays only a scenario with controller.type = \"external\"", "controls");
+    const json& entries = body["controls"];
+    if (!entries.is_array())
+      throw Error(ErrorKind::kInvalidInput, "invalid_type", "controls must be an array of {step, seq, u}", "controls");
+    std::vector<AppliedControl> controls;
+    controls.reserve(entries.size());
+    for (std::size_t i = 0; i < entries.size(); ++i)
+      controls.push_back(appliedControlFromJson(entries[i], "controls." + std::to_string(i)));
+    std::stable_sort(controls.begin(), controls.end(),
+                     [](const AppliedControl& a, const AppliedControl& b) { return a.step < b.step; });
+    o.replay_controls = std::move(controls);
+  }
   return spec;
 }
 

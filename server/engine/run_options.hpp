@@ -1,10 +1,11 @@
 // How a session runs, parsed from the body of POST /api/sessions (or a "start" op on
 // /api/ws): {"scenario": {...}, "mode": "realtime"|"fast", "rate": 1.0, "stream_hz": 30,
 // "dds_hz": 100, "history_hz": 1000, "archive_hz": 1000, "replay": [command log entries],
-// "replay_of": "<id>"}.
+// "replay_of": "<id>", "controls": [applied-control log entries]}.
 #pragma once
 
 #include "control/controller.hpp"
+#include "server/engine/applied_control.hpp"
 #include "sim/disturbance.hpp"
 #include "sim/scenario.hpp"
 
@@ -47,6 +48,9 @@ struct RunOptions {
   // A replayed command log's stop: the session stops after this step (0 = no stop).
   std::uint64_t stop_step = 0;
   std::string replay_of;  // id of the run this one replays ("" = none)
+  // An external-controller run replayed from its applied-control log ("controls"): the
+  // logged u are applied at their steps and no controller is attached.
+  std::optional<std::vector<AppliedControl>> replay_controls;  // sorted by step
 };
 
 struct SessionSpec {

@@ -1,5 +1,6 @@
 #include "server/engine/session.hpp"
 
+#include "server/engine/control_request_writer.hpp"
 #include "server/engine/frame_writer.hpp"
 #include "server/engine/run_record.hpp"
 #include "server/io/json_text.hpp"
@@ -10,6 +11,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 
 namespace amsim::engine {
 
@@ -59,15 +62,20 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
       metrics_(scenario_->metrics),
       history_(limits.history_capacity, decimationSteps(options_.history_hz, scenario_->dt)) {
   anchor_wall_ = Clock::now();
+  if (scenario_->externalControl()) {
+    if (!options_.replay_controls) link_.emplace(*scenario_->controller.external);
+    const std::uint64_t instants = total_steps_ / static_cast<std::uint64_t>(scenario_->stepsPerControl()) + 1;
+    applied_.reserve(std::min<std::uint64_t>(instants, std::uint64_t{1} << 20));
+  }
   std::lock_guard lock(mutex_);
   if (archive_) {
     archive_feed_.emplace(*archive_, id_, decimationSteps(options_.archive_hz, scenario_->dt));
     archive_->runStarted(id_, describeLocked());
   }
-  record(sim_.sample());
+  if (!sim_.awaitingControl()) record(sim_.sample());  // else sample 0 waits for its u
   if (publisher_) {
     SessionEventInfo info{id_, event_seq_, sim_.time(), "running",
-                          std::string(control::controllerName(scenario_->controllerType())), "created", ""};
+                          std::string(scenario_->controllerName()), "created", ""};
     publisher_->publishEvent(info);
   }
 }
@@ -99,8 +107,14 @@ std::optional<Session::Clock::time_point> Session::runBatch(Clock::duration budg
   }
   const std::uint64_t first_step = sim_.steps() + 1;
   Clock::time_point first_done{};
+  Clock::time_point wait_until{};
   try {
-    while (sim_.steps() < target && state_.load() == SessionState::kRunning) {
+    while (state_.load() == SessionState::kRunning) {
+      if (sim_.awaitingControl()) {
+        if (!serveControl(wait_until)) break;
+        continue;
+      }
+      if (sim_.steps() >= target) break;
       stepOnce();
       ++steps_done;
       if (steps_done == 1 && options_.mode == RunMode::kRealtime) first_done = Clock::now();
@@ -112,6 +126,7 @@ std::optional<Session::Clock::time_point> Session::runBatch(Clock::duration budg
   if (state_.load() != SessionState::kRunning) return std::nullopt;
   const auto end = Clock::now();
   if (archive_feed_) archive_feed_->flushIfDue(end);
+  if (waiting_) return wait_until;  // or sooner: the command's arrival wakes it
   if (options_.mode == RunMode::kFast) return Clock::time_point::min();
 
   if (steps_done > 0) {
@@ -137,6 +152,10 @@ void Session::stepOnce() {
     enterState(SessionState::kDiverged, sim_.divergenceReason());
     return;
   }
+  if (!sim_.awaitingControl()) completeStep();  // else serveControl() completes it
+}
+
+void Session::completeStep() {
   if (sim_.appliedGains()) markApplied(CommandKind::kGains);
   if (sim_.appliedDisturbance()) markApplied(CommandKind::kDisturbance);
   record(sim_.sample());
@@ -190,9 +209,13 @@ void Session::enterState(SessionState state, const std::string& reason) {
   if (state == SessionState::kRunning) {
     anchor_wall_ = Clock::now();
     anchor_step_ = sim_.steps();
+    if (link_ && link_->request_open) link_->requested_at = anchor_wall_;  // a pause does not count
   }
+  if (isTerminal(state)) waiting_ = false;
   if (isTerminal(state)) commands_.discardQueued([&](const Command& c) { commandChanged(c); });
   emitEvent(stateEvent());
+  if (link_ && link_->connected())
+    link_->controller->pushEvent(std::make_shared<const std::string>(io::toText(stateEvent())));
   if (isTerminal(state))
     log::info("session_ended", {{"id", id_}, {"state", stateName(state)}, {"t", sim_.time()},
                                 {"steps", sim_.steps()}, {"reason", reason}});
@@ -205,7 +228,7 @@ void Session::enterState(SessionState state, const std::string& reason) {
   }
   if (publisher_) {
     SessionEventInfo info{id_, ++event_seq_, sim_.time(), stateName(state),
-                          std::string(control::controllerName(scenario_->controllerType())), reason, ""};
+                          std::string(scenario_->controllerName()), reason, ""};
     if (isTerminal(state)) info.metrics_json = io::toText(io::metricsToJson(metrics_.summary()));
     publisher_->publishEvent(info);
   }
@@ -237,6 +260,9 @@ void Session::commandChanged(const Command& c) {
 json Session::patchGains(const json& patch) {
   if (!patch.is_object())
     throw Error(ErrorKind::kInvalidInput, "invalid_type", "gains must be an object of gain names to values", "gains");
+  if (scenario_->externalControl())
+    throw Error(ErrorKind::kInvalidInput, "not_built_in",
+                "session " + id_ + " runs an external controller: its gains are the controller's own", "gains");
   std::lock_guard lock(mutex_);
   requireLive("change gains");
   const control::ControllerGains gains = io::gainsFromJson(sim_.gainsAfterQueued(), patch, "gains");
@@ -301,6 +327,213 @@ void Session::unsubscribe(std::uint64_t channel_id) {
 std::size_t Session::subscriberCount() const {
   std::lock_guard lock(mutex_);
   return subscribers_.size();
+}
+
+// ------------------------------------------------------------------ external control
+
+bool Session::serveControl(Clock::time_point& wait_until) {
+  const std::uint64_t seq = sim_.steps();
+  if (!link_) {  // replayed: the logged u at its step, else the last one held
+    const auto& log = *options_.replay_controls;
+    while (control_replay_next_ < log.size() && log[control_replay_next_].step < seq) ++control_replay_next_;
+    std::uint64_t answered = seq;
+    if (control_replay_next_ < log.size() && log[control_replay_next_].step == seq) {
+      replayed_u_ = log[control_replay_next_].u;
+      answered = log[control_replay_next_].seq;
+      ++control_replay_next_;
+    }
+    applyExternal(replayed_u_, answered);
+    return true;
+  }
+  ControlLink& link = *link_;
+  const auto now = Clock::now();
+  if (!link.request_open || link.awaited != seq) publishRequest(seq, now);
+
+  if (link.settings.sync == sim::ControlSync::kLatest) {
+    applyExternal(link.have_latest ? link.latest_u : link.last_u, link.have_latest ? link.latest_seq : seq);
+    return true;
+  }
+  if (link.answer) {
+    link.round_trip.add(std::chrono::duration<double>(now - link.requested_at).count());
+    const Vec8 u = *link.answer;
+    link.answer.reset();
+    link.request_open = false;
+    if (waiting_) {
+      waiting_ = false;
+      anchor_wall_ = now;  // sim time stood still while it waited
+      anchor_step_ = seq;
+    }
+    applyExternal(u, seq);
+    return true;
+  }
+  const auto deadline = link.requested_at + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(link.settings.timeout));
+  if (now < deadline) {
+    waiting_ = true;
+    wait_until = deadline;
+    return false;
+  }
+  ++link.counters.timeouts;
+  waiting_ = false;
+  char reason[200];
+  std::snprintf(reason, sizeof reason, "no control command for seq %llu within %g s (controller.external.timeout)",
+                static_cast<unsigned long long>(seq), link.settings.timeout);
+  emitEvent({{"type", "control_timeout"}, {"session", id_}, {"seq", seq}, {"t", sim_.time()},
+             {"action", link.settings.on_timeout == sim::ControlTimeoutAction::kHold ? "hold" : "stop"}});
+  if (link.settings.on_timeout == sim::ControlTimeoutAction::kStop) {
+    enterState(SessionState::kFailed, reason);
+    return false;
+  }
+  link.request_open = false;
+  anchor_wall_ = now;
+  anchor_step_ = seq;
+  const std::uint64_t held_from = applied_.empty() ? seq : applied_.back().seq;
+  applyExternal(link.last_u, held_from);
+  return true;
+}
+
+void Session::publishRequest(std::uint64_t seq, Clock::time_point now) {
+  ControlLink& link = *link_;
+  // Latest mode: the previous instant's command should have come by now.
+  if (link.settings.sync == sim::ControlSync::kLatest && link.request_open &&
+      !(link.have_latest && link.latest_seq >= link.awaited))
+    ++link.counters.late;
+  std::string text;
+  writeControlRequest(text, id_, seq, sim_.time(), sim_.controlPeriod(), sim_.controlRequest());
+  link.pending_request = std::make_shared<const std::string>(std::move(text));
+  link.awaited = seq;
+  link.request_open = true;
+  link.requested_at = now;
+  link.answer.reset();
+  ++link.counters.requests;
+  if (link.connected()) {
+    // Lockstep requests are never dropped; in latest mode a slow controller loses old ones.
+    if (link.settings.sync == sim::ControlSync::kLockstep) link.controller->pushEvent(link.pending_request);
+    else link.controller->pushTelemetry(link.pending_request);
+  }
+}
+
+void Session::applyExternal(const Vec8& u, std::uint64_t answered_seq) {
+  if (link_) link_->last_u = u;
+  applied_.push_back({sim_.steps(), answered_seq, u});
+  if (!sim_.applyControl(u)) {
+    enterState(SessionState::kDiverged, sim_.divergenceReason());
+    return;
+  }
+  completeStep();
+}
+
+void Session::attachController(const std::shared_ptr<ClientChannel>& channel) {
+  std::lock_guard lock(mutex_);
+  if (!link_)
+    throw Error(ErrorKind::kInvalidInput, "not_external",
+                "session " + id_ + (options_.replay_controls ? " replays its controls from a log"
+                                                             : " runs the built-in " + std::string(scenario_->controllerName()) + " law") +
+                    ": it takes no external controller",
+                "");
+  requireLive("attach a controller");
+  if (link_->settings.transport != sim::ControlTransport::kWebSocket)
+    throw Error(ErrorKind::kInvalidInput, "wrong_transport",
+                "session " + id_ + " takes its controller over DDS (controller.external.transport)", "");
+  if (link_->connected())
+    throw Error(ErrorKind::kConflict, "controller_connected",
+                "session " + id_ + " already has a controller connected (one per session)", "");
+  link_->controller = channel;
+  ++link_->counters.connects;
+  channel->pushEvent(std::make_shared<const std::string>(io::toText(stateEvent())));
+  if (link_->request_open && link_->pending_request) channel->pushEvent(link_->pending_request);
+  emitEvent({{"type", "controller"}, {"session", id_}, {"connected", true}});
+}
+
+void Session::detachController(std::uint64_t channel_id) {
+  std::lock_guard lock(mutex_);
+  if (!link_ || !link_->controller || link_->controller->id() != channel_id) return;
+  link_->controller.reset();
+  emitEvent({{"type", "controller"}, {"session", id_}, {"connected", false}});
+}
+
+json Session::submitControl(std::uint64_t seq, const double* u, std::size_t n) {
+  bool wake = false;
+  json result;
+  {
+    std::lock_guard lock(mutex_);
+    if (!link_)
+      throw Error(ErrorKind::kInvalidInput, "not_external", "session " + id_ + " takes no external controller", "");
+    requireLive("apply a control command");
+    ControlLink& link = *link_;
+    auto reject = [&](Error error) {
+      ++link.counters.rejected;
+      emitEvent({{"type", "control_rejected"}, {"session", id_}, {"seq", seq}, {"error", error.what()}});
+      throw error;
+    };
+    if (n != static_cast<std::size_t>(kDof))
+      reject(fieldError("u", "u must be an array of 8 numbers (one per coordinate), got " + std::to_string(n), "invalid_length"));
+    Vec8 v;
+    for (int i = 0; i < kDof; ++i) {
+      if (!std::isfinite(u[i]))
+        reject(rangeError("u." + std::to_string(i), "u[" + std::to_string(i) + "] (" + std::string(kCoordinateNames[i]) +
+                                                         ") must be a finite number"));
+      v[i] = u[i];
+    }
+    const bool latest = link.settings.sync == sim::ControlSync::kLatest;
+    const bool awaited = latest ? link.request_open && seq <= link.awaited && !(link.have_latest && seq <= link.latest_seq)
+                                : link.request_open && seq == link.awaited && !link.answer;
+    if (!awaited) {
+      ++link.counters.ignored;
+      return {{"accepted", false},
+              {"awaited", link.request_open ? json(link.awaited) : json(nullptr)},
+              {"reason", "seq " + std::to_string(seq) + " is not the awaited seq"}};
+    }
+    ++link.counters.commands;
+    if (latest) {
+      if (seq == link.awaited)
+        link.round_trip.add(std::chrono::duration<double>(Clock::now() - link.requested_at).count());
+      link.latest_u = v;
+      link.latest_seq = seq;
+      link.have_latest = true;
+    } else {
+      link.answer = v;
+      wake = waiting_;
+    }
+    result = {{"accepted", true}, {"seq", seq}};
+  }
+  // Outside the lock: the pool may hand the session to a worker at once.
+  if (wake && scheduler_) scheduler_->wake(shared_from_this());
+  return result;
+}
+
+json Session::submitControl(const json& command) {
+  if (!command.is_object()) throw fieldError("", "a control command is an object {\"seq\": k, \"u\": [8]}", "invalid_type");
+  if (!command.contains("seq") || !command["seq"].is_number_unsigned())
+    throw fieldError("seq", "seq must be the non-negative integer of the request answered", "invalid_type");
+  if (!command.contains("u") || !command["u"].is_array())
+    throw fieldError("u", "u must be an array of 8 numbers", "invalid_type");
+  const json& u = command["u"];
+  double values[kDof + 1] = {};
+  const std::size_t n = std::min<std::size_t>(u.size(), kDof + 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    // JSON has no NaN: null (how NaN prints) or a non-number counts as not finite.
+    values[i] = u[i].is_number() ? u[i].get<double>() : std::numeric_limits<double>::quiet_NaN();
+  }
+  return submitControl(command["seq"].get<std::uint64_t>(), values, u.size());
+}
+
+json Session::controllerLink() const {
+  std::lock_guard lock(mutex_);
+  return controllerLinkLocked();
+}
+
+LatenessHistogram Session::controlRoundTrip() const {
+  std::lock_guard lock(mutex_);
+  return link_ ? link_->round_trip : LatenessHistogram{};
+}
+
+json Session::controllerLinkLocked() const {
+  if (link_) return link_->toJson(waiting_, applied_.size());
+  if (options_.replay_controls)
+    return {{"transport", "replay"}, {"connected", false}, {"replayed_controls", options_.replay_controls->size()},
+            {"applied", applied_.size()}};
+  return nullptr;
 }
 
 LatenessHistogram Session::lateness() const {

@@ -7,6 +7,7 @@
 #include "server/engine/archive_feed.hpp"
 #include "server/engine/client_channel.hpp"
 #include "server/engine/command_log.hpp"
+#include "server/engine/control_link.hpp"
 #include "server/engine/external_publisher.hpp"
 #include "server/engine/lateness_histogram.hpp"
 #include "server/engine/run_archive.hpp"
@@ -49,6 +50,9 @@ class SessionScheduler {
  public:
   virtual ~SessionScheduler() = default;
   virtual void schedule(const std::shared_ptr<Session>& session) = 0;
+  // Runs a session now even if it is queued for later (a lockstep session whose command
+  // just arrived is queued at its timeout).
+  virtual void wake(const std::shared_ptr<Session>& session) = 0;
 };
 
 class Session : public std::enable_shared_from_this<Session> {
@@ -98,6 +102,25 @@ class Session : public std::enable_shared_from_this<Session> {
 
   LatenessHistogram lateness() const;
 
+  // External control law (scenario.controller.type = "external"). Each throws amsim::Error:
+  // kInvalidInput "not_external" when the session runs a built-in law.
+  bool externalControl() const { return scenario_->externalControl(); }
+  // The WebSocket controller's channel receives the control requests and the session's
+  // state events; the pending request is sent at once. kConflict "controller_connected"
+  // when another controller is attached, "session_ended" when the run is over.
+  void attachController(const std::shared_ptr<ClientChannel>& channel);
+  void detachController(std::uint64_t channel_id);
+  // A command answering request `seq`: {"accepted": true} or, for a seq that is not
+  // awaited, {"accepted": false, "reason", "awaited"} (counted as ignored). A u that is not
+  // 8 finite numbers throws kInvalidInput ("invalid_length", "out_of_range", path "u...")
+  // and counts as no answer.
+  nlohmann::json submitControl(std::uint64_t seq, const double* u, std::size_t n);
+  // The same from a JSON command {"seq": k, "u": [8]} (the WebSocket "control" op).
+  nlohmann::json submitControl(const nlohmann::json& command);
+  // controller_link as in the description; null for a built-in law.
+  nlohmann::json controllerLink() const;
+  LatenessHistogram controlRoundTrip() const;  // empty for a built-in law
+
  private:
   struct Subscriber {
     std::shared_ptr<ClientChannel> channel;
@@ -107,6 +130,14 @@ class Session : public std::enable_shared_from_this<Session> {
 
   // All below run with mutex_ held.
   void stepOnce();
+  void completeStep();
+  // At an instant awaiting its u: applies it (true) or must wait until `wait_until`
+  // (false; also false when the session ended on a timeout).
+  bool serveControl(Clock::time_point& wait_until);
+  void publishRequest(std::uint64_t seq, Clock::time_point now);
+  void applyExternal(const Vec8& u, std::uint64_t answered_seq);
+  nlohmann::json controllerLinkLocked() const;
+  nlohmann::json appliedControlsJson() const;
   void record(const sim::Sample& sample);
   void fanOut(const sim::Sample& sample);
   void markApplied(CommandKind kind);
@@ -148,6 +179,11 @@ class Session : public std::enable_shared_from_this<Session> {
   std::uint64_t anchor_step_ = 0;
   LatenessHistogram lateness_;
   std::optional<ArchiveFeed> archive_feed_;  // when there is an archive
+  std::optional<ControlLink> link_;           // external law, unless replayed
+  std::vector<AppliedControl> applied_;       // external law: every applied u
+  std::size_t control_replay_next_ = 0;
+  Vec8 replayed_u_ = Vec8::Zero();
+  bool waiting_ = false;  // lockstep: the awaited instant's command has not come yet
 };
 
 }  // namespace amsim::engine

@@ -31,6 +31,17 @@ void SessionManager::retireDds(const std::string& id) {
     dds_retired_[key] = dds_retired_[key].get<std::uint64_t>() + c.value(key, std::uint64_t{0});
 }
 
+LatenessHistogram SessionManager::controlRoundTrip() const {
+  std::vector<std::shared_ptr<Session>> all;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, s] : sessions_) all.push_back(s);
+  }
+  LatenessHistogram merged;
+  for (const auto& s : all) merged.merge(s->controlRoundTrip());
+  return merged;
+}
+
 LatenessHistogram SessionManager::lateness() const {
   std::vector<std::shared_ptr<Session>> all;
   {
@@ -260,7 +271,18 @@ json SessionManager::stats() const {
                    {"stopped", 0}, {"diverged", 0}, {"failed", 0}};
   LatenessHistogram lateness;
   std::size_t subscribers = 0;
+  json link = {{"sessions", 0}, {"connected", 0}, {"waiting", 0}};
+  for (const char* key : {"requests", "commands", "late", "ignored", "rejected", "timeouts"}) link[key] = 0;
   for (const auto& s : all) {
+    if (s->externalControl()) {
+      const json l = s->controllerLink();
+      if (l.value("transport", "") == "replay") continue;
+      link["sessions"] = link["sessions"].get<std::uint64_t>() + 1;
+      link["connected"] = link["connected"].get<std::uint64_t>() + (l.value("connected", false) ? 1 : 0);
+      link["waiting"] = link["waiting"].get<std::uint64_t>() + (l.value("waiting", false) ? 1 : 0);
+      for (const char* key : {"requests", "commands", "late", "ignored", "rejected", "timeouts"})
+        link[key] = link[key].get<std::uint64_t>() + l.value(key, std::uint64_t{0});
+    }
     by_state[stateName(s->state())] = by_state[stateName(s->state())].get<int>() + 1;
     if (s->mode() == RunMode::kRealtime) lateness.merge(s->lateness());
     subscribers += s->subscriberCount();
@@ -293,6 +315,7 @@ json SessionManager::stats() const {
           {"frames_sent", telemetry_.frames_sent.load()},
           {"frames_dropped", telemetry_.frames_dropped.load()},
           {"events_sent", telemetry_.events_sent.load()},
+          {"controller_link", link},
           {"dds", dds},
           {"archive", archive_ ? archive_->stats() : json(nullptr)}};
 }

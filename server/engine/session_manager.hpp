@@ -57,6 +57,8 @@ class SessionManager {
   nlohmann::json stats() const;
   // Real-time lateness of every real-time session in memory, merged.
   LatenessHistogram lateness() const;
+  // External controllers' round trips (request published -> command applied), all sessions.
+  LatenessHistogram controlRoundTrip() const;
   RunArchive* archive() const { return archive_; }
   nlohmann::json health() const;
   TelemetryCounters& telemetry() { return telemetry_; }

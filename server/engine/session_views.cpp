@@ -20,19 +20,29 @@ json finiteOrNull(double x) { return std::isfinite(x) ? json(x) : json(nullptr);
 
 json Session::commandLog() const {
   std::lock_guard lock(mutex_);
-  return {{"session", id_}, {"commands", commands_.toJson()}};
+  json j = {{"session", id_}, {"commands", commands_.toJson()}};
+  if (scenario_->externalControl()) j["controls"] = appliedControlsJson();
+  return j;
+}
+
+json Session::appliedControlsJson() const {
+  json out = json::array();
+  for (const AppliedControl& c : applied_) out.push_back(appliedControlToJson(c));
+  return out;
 }
 
 json Session::replayBody() const {
   std::lock_guard lock(mutex_);
-  return {{"scenario", io::scenarioToJson(*scenario_)},
-          {"mode", modeName(options_.mode)},
-          {"rate", options_.rate},
-          {"stream_hz", options_.stream_hz},
-          {"dds_hz", options_.dds_hz},
-          {"history_hz", options_.history_hz},
-          {"archive_hz", options_.archive_hz},
-          {"replay", commands_.toJson()}};
+  json body = {{"scenario", io::scenarioToJson(*scenario_)},
+               {"mode", modeName(options_.mode)},
+               {"rate", options_.rate},
+               {"stream_hz", options_.stream_hz},
+               {"dds_hz", options_.dds_hz},
+               {"history_hz", options_.history_hz},
+               {"archive_hz", options_.archive_hz},
+               {"replay", commands_.toJson()}};
+  if (scenario_->externalControl()) body["controls"] = appliedControlsJson();
+  return body;
 }
 
 json Session::brief() const {
@@ -44,7 +54,7 @@ json Session::briefLocked() const {
   const SessionState s = state_.load();
   json j = {{"id", id_},
             {"state", stateName(s)},
-            {"controller", std::string(control::controllerName(scenario_->controllerType()))},
+            {"controller", std::string(scenario_->controllerName())},
             {"scenario_name", scenario_->name},
             {"mode", modeName(options_.mode)},
             {"rate", options_.rate},
@@ -73,7 +83,8 @@ json Session::describeLocked() const {
   j["dt"] = scenario_->dt;
   j["total_steps"] = total_steps_ > 0 ? json(total_steps_) : json(nullptr);
   j["metrics"] = io::metricsToJson(metrics_.summary());
-  j["gains"] = io::gainsToJson(sim_.gains());
+  j["gains"] = scenario_->externalControl() ? json(nullptr) : io::gainsToJson(sim_.gains());
+  j["controller_link"] = controllerLinkLocked();
   j["disturbance"] = io::disturbanceToJson(sim_.disturbance());
   j["scenario"] = io::scenarioToJson(*scenario_);
   j["subscribers"] = subscribers_.size();

@@ -27,16 +27,36 @@ void SimulationPool::stop() {
 }
 
 void SimulationPool::enqueueLocked(const std::shared_ptr<Session>& session, Clock::time_point when) {
-  if (when == Clock::time_point::min()) fast_.push_back(session);
-  else realtime_.push({when, order_++, session});
+  const std::uint64_t ticket = order_++;
+  scheduled_[session.get()].ticket = ticket;
+  if (when == Clock::time_point::min()) fast_.push_back({session, ticket});
+  else realtime_.push({when, ticket, session});
+}
+
+void SimulationPool::enqueueNowLocked(const std::shared_ptr<Session>& session) {
+  enqueueLocked(session, session->mode() == RunMode::kFast ? Clock::time_point::min() : Clock::now());
 }
 
 void SimulationPool::schedule(const std::shared_ptr<Session>& session) {
   {
     std::lock_guard lock(mutex_);
     if (stopping_ || !session->runnable()) return;
-    if (!scheduled_.insert(session.get()).second) return;
-    enqueueLocked(session, session->mode() == RunMode::kFast ? Clock::time_point::min() : Clock::now());
+    if (scheduled_.count(session.get())) return;
+    enqueueNowLocked(session);
+  }
+  wakeup_.notify_one();
+}
+
+void SimulationPool::wake(const std::shared_ptr<Session>& session) {
+  {
+    std::lock_guard lock(mutex_);
+    if (stopping_ || !session->runnable()) return;
+    auto it = scheduled_.find(session.get());
+    if (it != scheduled_.end() && it->second.running) {
+      it->second.wake_pending = true;
+      return;
+    }
+    enqueueNowLocked(session);  // a later entry (its timeout) becomes stale
   }
   wakeup_.notify_one();
 }
@@ -47,12 +67,15 @@ void SimulationPool::workerLoop() {
     std::shared_ptr<Session> session;
     Clock::duration budget{};
     const auto now = Clock::now();
+    std::uint64_t ticket = 0;
     if (!realtime_.empty() && realtime_.top().when <= now) {
       session = realtime_.top().session;
+      ticket = realtime_.top().order;
       realtime_.pop();
       budget = settings_.realtime_budget;
     } else if (!fast_.empty()) {
-      session = std::move(fast_.front());
+      session = std::move(fast_.front().session);
+      ticket = fast_.front().ticket;
       fast_.pop_front();
       budget = settings_.fast_slice;
     } else if (!realtime_.empty()) {
@@ -63,18 +86,31 @@ void SimulationPool::workerLoop() {
       continue;
     }
 
+    auto held = scheduled_.find(session.get());
+    if (held == scheduled_.end() || held->second.ticket != ticket || held->second.running)
+      continue;  // a stale entry: the session was queued again since
+    held->second.running = true;
+    held->second.wake_pending = false;
+
     lock.unlock();
     std::uint64_t steps = 0;
     const auto next = session->runBatch(budget, steps);
     steps_total_.fetch_add(steps, std::memory_order_relaxed);
     lock.lock();
-    // Re-check under the pool lock: a resume() between runBatch and here must not be lost.
-    if (next) {
+    held = scheduled_.find(session.get());
+    if (held == scheduled_.end()) continue;  // the pool stopped meanwhile
+    held->second.running = false;
+    // Re-check under the pool lock: a resume() or wake() during runBatch must not be lost.
+    if (stopping_) {
+      scheduled_.erase(held);
+    } else if (held->second.wake_pending && session->runnable()) {
+      enqueueNowLocked(session);
+    } else if (next) {
       enqueueLocked(session, *next);
-    } else if (session->runnable() && !stopping_) {
-      enqueueLocked(session, session->mode() == RunMode::kFast ? Clock::time_point::min() : Clock::now());
+    } else if (session->runnable()) {
+      enqueueNowLocked(session);
     } else {
-      scheduled_.erase(session.get());
+      scheduled_.erase(held);
     }
   }
 }

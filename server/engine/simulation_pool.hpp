@@ -16,7 +16,7 @@
 #include <mutex>
 #include <queue>
 #include <thread>
-#include <unordered_set>
+#include <unordered_map>
 #include <vector>
 
 namespace amsim::engine {
@@ -36,6 +36,7 @@ class SimulationPool final : public SessionScheduler {
 
   // Makes a runnable session run (no-op when already scheduled or running).
   void schedule(const std::shared_ptr<Session>& session) override;
+  void wake(const std::shared_ptr<Session>& session) override;
   void stop();
 
   int workers() const { return static_cast<int>(threads_.size()); }
@@ -45,19 +46,30 @@ class SimulationPool final : public SessionScheduler {
   using Clock = Session::Clock;
   struct Due {
     Clock::time_point when;
-    std::uint64_t order;
+    std::uint64_t order;  // also the ticket: only a session's latest queue entry is live
     std::shared_ptr<Session> session;
     bool operator>(const Due& o) const { return when != o.when ? when > o.when : order > o.order; }
   };
+  struct Turn {
+    std::shared_ptr<Session> session;
+    std::uint64_t ticket;
+  };
+  // A session the pool holds: queued under `ticket`, or being advanced by a worker.
+  struct Held {
+    std::uint64_t ticket = 0;
+    bool running = false;
+    bool wake_pending = false;  // woken while running: queue it to run now afterwards
+  };
   void workerLoop();
   void enqueueLocked(const std::shared_ptr<Session>& session, Clock::time_point when);
+  void enqueueNowLocked(const std::shared_ptr<Session>& session);
 
   PoolSettings settings_;
   std::mutex mutex_;
   std::condition_variable wakeup_;
   std::priority_queue<Due, std::vector<Due>, std::greater<Due>> realtime_;
-  std::deque<std::shared_ptr<Session>> fast_;
-  std::unordered_set<const Session*> scheduled_;  // queued or being advanced
+  std::deque<Turn> fast_;
+  std::unordered_map<const Session*, Held> scheduled_;  // queued or being advanced
   std::uint64_t order_ = 0;
   bool stopping_ = false;
   std::atomic<std::uint64_t> steps_total_{0};

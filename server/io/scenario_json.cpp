@@ -321,19 +321,57 @@ sim::ObserverSettings defaultObserver(control::ControllerType type) {
 control::ControllerType controllerTypeFromJson(const Json& v, const std::string& path) {
   const std::string name = readString(v, path);
   if (auto type = control::controllerFromName(name)) return *type;
-  failField(path, "unknown controller '" + name + "'; expected anftsmc, nftsmc or smc", "unknown_controller");
+  failField(path, "unknown controller '" + name + "'; expected anftsmc, nftsmc, smc or external", "unknown_controller");
+}
+
+// One of `names` (in order: the enum's values 0, 1, ...), or a field error listing them.
+template <class Enum>
+Enum readChoice(const Json& v, const std::string& path, std::initializer_list<const char*> names) {
+  const std::string name = readString(v, path);
+  int i = 0;
+  std::string listed;
+  for (const char* n : names) {
+    if (name == n) return static_cast<Enum>(i);
+    listed += (i ? ", " : "") + std::string("\"") + n + "\"";
+    ++i;
+  }
+  failField(path, path + " must be one of " + listed + ", got \"" + name + "\"", "invalid_value");
+}
+
+void externalFromJson(sim::ExternalControlSettings& x, const Json& j, const std::string& path) {
+  requireObject(j, path);
+  rejectUnknownKeys(j, path, {"transport", "sync", "timeout", "on_timeout"});
+  if (j.contains("transport"))
+    x.transport = readChoice<sim::ControlTransport>(j["transport"], joinPath(path, "transport"), {"websocket", "dds"});
+  if (j.contains("sync")) x.sync = readChoice<sim::ControlSync>(j["sync"], joinPath(path, "sync"), {"lockstep", "latest"});
+  if (j.contains("timeout")) x.timeout = readNumber(j["timeout"], joinPath(path, "timeout"));
+  if (j.contains("on_timeout"))
+    x.on_timeout = readChoice<sim::ControlTimeoutAction>(j["on_timeout"], joinPath(path, "on_timeout"), {"stop", "hold"});
 }
 
 void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::string& path) {
   requireObject(j, path);
-  rejectUnknownKeys(j, path, {"type", "gains", "observer", "sample_period"});
-  if (j.contains("type")) {
+  rejectUnknownKeys(j, path, {"type", "gains", "observer", "sample_period", "external"});
+  if (j.contains("type") && j["type"].is_string() && j["type"].get<std::string>() == "external") {
+    if (!c.external) {  // from a built-in law: the observer is off unless asked for
+      c = sim::ControllerSettings{};
+      c.observer.enabled = false;
+      c.external.emplace();
+    }
+    if (j.contains("gains"))
+      failField(joinPath(path, "gains"), "an external controller has no gains here: its law sets them", "unknown_field");
+  } else if (j.contains("type")) {
     const control::ControllerType type = controllerTypeFromJson(j["type"], joinPath(path, "type"));
-    if (type != control::gainsType(c.gains)) {  // another law: start from its defaults
+    if (c.external || type != control::gainsType(c.gains)) {  // another law: start from its defaults
       c = sim::ControllerSettings{};
       c.gains = control::defaultGains(type);
       c.observer = defaultObserver(type);
     }
+  }
+  if (j.contains("external")) {
+    if (!c.external)
+      failField(joinPath(path, "external"), "controller.external needs controller.type = \"external\"", "invalid_value");
+    externalFromJson(*c.external, j["external"], joinPath(path, "external"));
   }
   if (j.contains("gains")) c.gains = gainsFromJson(c.gains, j["gains"], joinPath(path, "gains"));
   if (j.contains("observer")) {
@@ -489,6 +527,27 @@ sim::Scenario scenarioFromJson(const Json& doc) {
   return s;
 }
 
+namespace {
+
+Json controllerToJson(const sim::ControllerSettings& c, Json observer) {
+  if (!c.external)
+    return {{"type", control::controllerName(control::gainsType(c.gains))},
+            {"gains", gainsToJson(c.gains)},
+            {"observer", std::move(observer)},
+            {"sample_period", c.sample_period}};
+  const sim::ExternalControlSettings& x = *c.external;
+  return {{"type", "external"},
+          {"external",
+           {{"transport", x.transport == sim::ControlTransport::kDds ? "dds" : "websocket"},
+            {"sync", x.sync == sim::ControlSync::kLatest ? "latest" : "lockstep"},
+            {"timeout", x.timeout},
+            {"on_timeout", x.on_timeout == sim::ControlTimeoutAction::kHold ? "hold" : "stop"}}},
+          {"observer", std::move(observer)},
+          {"sample_period", c.sample_period}};
+}
+
+}  // namespace
+
 Json scenarioToJson(const sim::Scenario& s) {
   Json reference = Json::object();
   for (int i = 0; i < kDof; ++i) reference[std::string(kCoordinateNames[i])] = referenceTermToJson(s.reference.terms[i]);
@@ -509,11 +568,7 @@ Json scenarioToJson(const sim::Scenario& s) {
       {"disturbance", disturbanceToJson(s.disturbance)},
       {"reference", reference},
       {"initial", {{"xi", vec8Array(s.xi0)}, {"xi_dot", vec8Array(s.xi_dot0)}}},
-      {"controller",
-       {{"type", control::controllerName(s.controllerType())},
-        {"gains", gainsToJson(s.controller.gains)},
-        {"observer", observer},
-        {"sample_period", s.controller.sample_period}}},
+      {"controller", controllerToJson(s.controller, observer)},
       {"metrics",
        {{"chattering_window_start", s.metrics.chattering_window_start},
         {"settling_tolerance", compactVec8(s.metrics.settling_tolerance)}}},

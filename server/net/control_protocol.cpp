@@ -14,7 +14,7 @@ using nlohmann::json;
 namespace {
 const char* kOps =
     "start, get, list, stats, set_gains, set_disturbance, pause, resume, stop, delete, "
-    "commands, subscribe, unsubscribe";
+    "commands, subscribe, unsubscribe, control_attach, control, control_detach";
 
 // A subscription's rate: 0 (the session's stream_hz) unless "hz" is given.
 double hzOf(const json& request) {
@@ -38,6 +38,13 @@ ControlProtocol::ControlProtocol(engine::SessionManager& sessions,
     : sessions_(sessions), channel_(std::move(channel)) {}
 
 ControlProtocol::~ControlProtocol() {
+  for (const auto& id : controlling_) {
+    try {
+      sessions_.get(id)->detachController(channel_->id());
+    } catch (const Error&) {
+      // deleted meanwhile
+    }
+  }
   for (const auto& id : subscribed_) {
     try {
       sessions_.get(id)->unsubscribe(channel_->id());
@@ -152,6 +159,27 @@ json ControlProtocol::dispatch(const std::string& op, const json& request) {
     session->unsubscribe(channel_->id());
     subscribed_.erase(session->id());
     return {{"session", session->id()}, {"subscribed", false}};
+  }
+  // The controller socket's operation on this socket: requests arrive here as
+  // {"type": "control_request", ...} frames once attached.
+  if (op == "control_attach") {
+    auto session = sessionOf(request);
+    session->attachController(channel_);
+    controlling_.insert(session->id());
+    return {{"session", session->id()}, {"attached", true}};
+  }
+  if (op == "control") {
+    auto session = sessionOf(request);
+    if (!controlling_.count(session->id()))
+      throw Error(ErrorKind::kConflict, "not_attached",
+                  "this socket is not the controller of session " + session->id() + " (send control_attach first)", "session");
+    return session->submitControl(request);
+  }
+  if (op == "control_detach") {
+    auto session = sessionOf(request);
+    session->detachController(channel_->id());
+    controlling_.erase(session->id());
+    return {{"session", session->id()}, {"attached", false}};
   }
   throw Error(ErrorKind::kInvalidInput, "unknown_op", "unknown op '" + op + "' (expected one of " + kOps + ")", "op");
 }

@@ -30,6 +30,7 @@ class ControlProtocol {
   engine::SessionManager& sessions_;
   std::shared_ptr<engine::ClientChannel> channel_;
   std::set<std::string> subscribed_;
+  std::set<std::string> controlling_;  // sessions this socket is the controller of
 };
 
 }  // namespace amsim::net

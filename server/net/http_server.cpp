@@ -7,6 +7,7 @@
 #include "server/io/json_text.hpp"
 #include "server/net/api_error.hpp"
 #include "server/net/control_protocol.hpp"
+#include "server/net/controller_protocol.hpp"
 
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/io_context.hpp>
@@ -135,6 +136,23 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         });
     if (target_.kind == WsTarget::Kind::kControl) {
       control_ = std::make_unique<ControlProtocol>(shared_->sessions, channel_);
+    } else if (target_.kind == WsTarget::Kind::kController) {
+      std::optional<std::string> refused;
+      try {
+        controller_ = std::make_unique<ControllerProtocol>(shared_->sessions.get(target_.session), channel_);
+        refused = controller_->attach();
+      } catch (const Error& e) {
+        nlohmann::json err = errorJson(e);
+        err["type"] = "error";
+        err["status"] = httpStatus(e.kind());
+        refused = io::toText(err);
+      }
+      if (refused) {
+        // Say why, then close once it is written.
+        controller_.reset();
+        close_when_flushed_ = true;
+        channel_->pushEvent(std::make_shared<const std::string>(std::move(*refused)));
+      }
     } else {
       try {
         session_ = shared_->sessions.get(target_.session);
@@ -168,15 +186,25 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         reply = io::toText(errorJson("internal_error", e.what(), ""));
       }
       channel_->pushEvent(std::make_shared<const std::string>(std::move(reply)));
+    } else if (controller_) {
+      if (auto reply = controller_->handle(beast::buffers_to_string(buffer_.data())))
+        channel_->pushEvent(std::make_shared<const std::string>(std::move(*reply)));
     }
     buffer_.consume(buffer_.size());
     doRead();
   }
 
   void writeNext() {
-    if (writing_ || closed_ || !channel_) return;
+    if (writing_ || closed_ || closing_ || !channel_) return;
     auto frame = channel_->pop();
-    if (!frame) return;
+    if (!frame) {
+      if (close_when_flushed_ && !closing_) {
+        closing_ = true;
+        ws_.async_close(websocket::close_code::policy_error,
+                        [self = shared_from_this()](beast::error_code) { self->cleanup(); });
+      }
+      return;
+    }
     writing_ = std::move(*frame);
     write_started_ = std::chrono::steady_clock::now();
     ws_.text(true);
@@ -214,6 +242,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (channel_) channel_->close();
     if (session_) session_->unsubscribe(channel_->id());
     control_.reset();
+    controller_.reset();
     session_.reset();
   }
 
@@ -223,6 +252,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   WsTarget target_;
   std::shared_ptr<engine::ClientChannel> channel_;
   std::unique_ptr<ControlProtocol> control_;
+  std::unique_ptr<ControllerProtocol> controller_;  // on /api/sessions/{id}/control
+  bool close_when_flushed_ = false;  // a refused controller: close after the error is written
+  bool closing_ = false;
   std::shared_ptr<engine::Session> session_;
   engine::Frame writing_;
   std::chrono::steady_clock::time_point write_started_;

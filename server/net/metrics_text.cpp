@@ -91,6 +91,16 @@ std::string prometheusMetrics(const engine::SessionManager& sessions) {
   w.single("amsim_frames_dropped_total", "counter", "Telemetry frames dropped for slow WebSocket clients.", num(stats, "frames_dropped"));
   w.single("amsim_events_sent_total", "counter", "Event frames written to WebSocket clients.", num(stats, "events_sent"));
 
+  const json& link = stats["controller_link"];
+  w.single("amsim_controller_link_sessions", "gauge", "External-controller sessions in memory.", num(link, "sessions"));
+  w.single("amsim_controller_link_connected", "gauge", "External-controller sessions with a controller connected.", num(link, "connected"));
+  w.single("amsim_controller_link_waiting", "gauge", "Lockstep sessions waiting for their command.", num(link, "waiting"));
+  w.family("amsim_controller_link_total", "counter", "External-control requests, commands and their failures (sessions in memory).");
+  for (const char* key : {"requests", "commands", "late", "ignored", "rejected", "timeouts"})
+    w.sample("amsim_controller_link_total", num(link, key), std::string("kind=\"") + key + "\"");
+  w.histogram("amsim_controller_round_trip_seconds",
+              "External-control round trip: request published to command applied.", sessions.controlRoundTrip());
+
   const json& dds = stats["dds"];
   w.family("amsim_dds_samples_total", "counter", "Samples written on DDS topics.");
   for (const char* topic : {"state", "torque"})

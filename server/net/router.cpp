@@ -423,6 +423,11 @@ std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& r
       if (target.query.count("hz")) hz = engine::requireStreamHz(queryNumber(target, "hz", 0.0), "hz");
       return WsTarget{WsTarget::Kind::kStream, session->id(), hz};
     }
+    if (parts.size() == 4 && parts[0] == "api" && parts[1] == "sessions" && parts[3] == "control") {
+      rejectUnknownQuery(target, {});
+      auto session = sessions_.get(parts[2]);
+      return WsTarget{WsTarget::Kind::kController, session->id(), 0.0};
+    }
     return errorResponse(404, "not_found", "no WebSocket endpoint at " + target.path, "");
   } catch (const Error& e) {
     return errorResponse(e);

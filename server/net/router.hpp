@@ -37,8 +37,8 @@ HttpResponse jsonResponse(int status, const nlohmann::json& body);
 
 // What a WebSocket upgrade asks for.
 struct WsTarget {
-  enum class Kind { kStream, kControl } kind;
-  std::string session;  // for kStream
+  enum class Kind { kStream, kControl, kController } kind;
+  std::string session;  // for kStream and kController
   double hz = 0.0;      // for kStream; 0 = the session's stream_hz
 };
 

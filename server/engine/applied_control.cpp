@@ -1,0 +1,31 @@
+#include "server/engine/applied_control.hpp"
+
+#include "server/io/json_read.hpp"
+#include "sim/core/error.hpp"
+
+namespace amsim::engine {
+
+using nlohmann::json;
+
+json appliedControlToJson(const AppliedControl& c) {
+  json u = json::array();
+  for (int i = 0; i < kDof; ++i) u.push_back(c.u[i]);
+  return {{"step", c.step}, {"seq", c.seq}, {"u", std::move(u)}};
+}
+
+AppliedControl appliedControlFromJson(const json& j, const std::string& path) {
+  if (!j.is_object()) throw fieldError(path, path + " must be an object {step, seq, u}", "invalid_type");
+  AppliedControl c;
+  for (const char* key : {"step", "seq"}) {
+    if (!j.contains(key) || !j[key].is_number_unsigned())
+      throw fieldError(path + "." + key, path + "." + key + " must be a non-negative integer", "invalid_type");
+  }
+  c.step = j["step"].get<std::uint64_t>();
+  c.seq = j["seq"].get<std::uint64_t>();
+  if (!j.contains("u") || !j["u"].is_array() || j["u"].size() != kDof)
+    throw fieldError(path + ".u", path + ".u must be an array of 8 numbers", "invalid_type");
+  c.u = io::readVec8(Vec8::Zero(), j["u"], path + ".u");
+  return c;
+}
+
+}  // namespace amsim::engine

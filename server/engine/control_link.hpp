@@ -1,0 +1,63 @@
+// The session's side of an external control law: which instant awaits a command, what
+// has arrived, what was applied (the applied-control log that replays the run) and the
+// counters and round-trip times that GET /api/sessions/{id} shows as "controller_link".
+// Plain state, guarded by the owning session's lock.
+#pragma once
+
+#include "server/engine/client_channel.hpp"
+#include "server/engine/lateness_histogram.hpp"
+#include "sim/core/types.hpp"
+#include "sim/scenario.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+namespace amsim::engine {
+
+struct ControlLinkCounters {
+  std::uint64_t requests = 0;   // control instants published
+  std::uint64_t commands = 0;   // commands accepted
+  std::uint64_t late = 0;       // latest mode: instants whose command had not arrived by the next
+  std::uint64_t ignored = 0;    // commands for a seq that was not awaited
+  std::uint64_t rejected = 0;   // non-finite or wrong-length u
+  std::uint64_t timeouts = 0;   // lockstep instants whose command did not come in time
+  std::uint64_t connects = 0;   // controller connections accepted
+};
+
+struct ControlLink {
+  using Clock = std::chrono::steady_clock;
+
+  explicit ControlLink(const sim::ExternalControlSettings& settings) : settings(settings) {}
+
+  sim::ExternalControlSettings settings;
+  std::shared_ptr<ClientChannel> controller;  // the attached WebSocket controller, if any
+  ControlLinkCounters counters;
+  LatenessHistogram round_trip;  // request published -> command applied (s)
+
+  // The instant awaiting its command (lockstep) or last published (latest).
+  bool request_open = false;     // a request for `awaited` was published
+  std::uint64_t awaited = 0;
+  Clock::time_point requested_at{};
+  Frame pending_request;         // sent again when a controller (re)connects
+  std::optional<Vec8> answer;    // lockstep: the command for `awaited`, once it came
+
+  // Latest mode: the newest command received.
+  bool have_latest = false;
+  std::uint64_t latest_seq = 0;
+  Vec8 latest_u = Vec8::Zero();
+  Clock::time_point latest_received_at{};
+
+  Vec8 last_u = Vec8::Zero();  // the last applied u (held on timeout, or until a command comes)
+
+  bool connected() const { return controller && !controller->closed(); }
+  // {"transport", "sync", "connected", "waiting", "requests", "commands", "late", "ignored",
+  //  "rejected", "timeouts", "connects", "applied", "round_trip": {"p50", "p99", "max", "count"}}
+  nlohmann::json toJson(bool waiting, std::size_t applied) const;
+};
+
+}  // namespace amsim::engine

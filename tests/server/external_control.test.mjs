@@ -1,0 +1,205 @@
+// External control law in the loop over the controller socket: `amsim controller` driving a
+// session gives the built-in law's samples bit for bit (lockstep), replay needs no
+// controller, and every error path has its documented outcome.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import { once } from 'node:events';
+import { startServer, api, createSession, waitForState, openSocket, AMSIM } from './harness.mjs';
+
+let server;
+before(async () => { server = await startServer(['--no-archive']); });
+after(async () => { await server.stop(); });
+
+const base = { preset: 'paper', duration: 0.3, dt: 0.001 };
+const external = (fields = {}, observer = { enabled: false }) => ({
+  ...base, controller: { type: 'external', external: { transport: 'websocket', ...fields }, observer },
+});
+
+// Runs `amsim controller` to its exit; resolves to {code, stderr}.
+async function runController(sessionId, law, extra = []) {
+  const proc = spawn(AMSIM, ['controller', '--transport', 'websocket', '--session', sessionId, '--law', law,
+    '--server', server.base, ...extra], { stdio: ['ignore', 'ignore', 'pipe'] });
+  let stderr = '';
+  proc.stderr.on('data', (d) => { stderr += d; });
+  const timer = setTimeout(() => proc.kill('SIGKILL'), 30000);
+  const [code] = await once(proc, 'exit');
+  clearTimeout(timer);
+  return { code, stderr };
+}
+
+const samplesOf = async (id) => (await api(server, 'GET', `/api/sessions/${id}/samples`)).body;
+const compared = ['t', 'xi', 'xi_dot', 'xi_ref', 'e', 'u', 'f_hat', 'f'];
+
+function assertSameSamples(a, b) {
+  for (const key of compared) assert.deepEqual(a[key] ?? a.samples?.map((s) => s[key]), b[key] ?? b.samples?.map((s) => s[key]), `${key} identical`);
+}
+
+async function builtIn(type, observer, dt) {
+  const s = await createSession(server, { scenario: { ...base, dt, controller: { type, observer } }, mode: 'fast' });
+  return waitForState(server, s.id, ['finished', 'diverged'], 30000);
+}
+
+// smc at dt = 1 ms (301 instants); anftsmc with the observer at the paper's dt = 0.1 ms (3001).
+for (const [law, observer, dt] of [['smc', { enabled: false }, 0.001], ['anftsmc', { enabled: true }, 0.0001]]) {
+  test(`amsim controller --law ${law} over WebSocket equals the built-in ${law} (lockstep)`, async () => {
+    const instants = Math.round(0.3 / dt) + 1;
+    const ext = await createSession(server, { scenario: { ...external({}, observer), dt }, mode: 'fast' });
+    assert.equal(ext.controller, 'external');
+    assert.equal(ext.controller_link.connected, false);
+    const { code, stderr } = await runController(ext.id, law);
+    assert.equal(code, 0, stderr);
+    const done = await waitForState(server, ext.id, 'finished');
+    const ref = await builtIn(law, observer, dt);
+    assert.equal(done.steps, ref.steps);
+    for (const key of ['rms', 'max_abs', 'final', 'settling_time', 'chattering', 'peak_u', 'integral_u_sq'])
+      assert.deepEqual(done.metrics[key], ref.metrics[key], `${key} identical`);
+    assertSameSamples(await samplesOf(ext.id), await samplesOf(ref.id));
+    const link = done.controller_link;
+    assert.equal(link.requests, instants);
+    assert.equal(link.commands, instants);
+    assert.equal(link.timeouts, 0);
+    assert.ok(link.round_trip.p50 > 0 && link.round_trip.p99 >= link.round_trip.p50);
+
+    // Replay: the logged u, no controller attached, the same samples.
+    const r = await api(server, 'POST', `/api/sessions/${ext.id}/replay`, { mode: 'fast' });
+    assert.equal(r.status, 201, JSON.stringify(r.body));
+    const replayed = await waitForState(server, r.body.id, 'finished');
+    assert.equal(replayed.controller_link.transport, 'replay');
+    assert.equal(replayed.controller_link.replayed_controls, instants);
+    assert.deepEqual(replayed.metrics, done.metrics);
+    assertSameSamples(await samplesOf(r.body.id), await samplesOf(ext.id));
+  });
+}
+
+// A hand-written controller on the socket: answers with `answer(request)` (null: no answer).
+// Requests that came before the handler was attached are in sock.messages: answer them too.
+function answerRequests(sock, reply) {
+  const onRequest = (m) => { if (m.type === 'control_request') reply(m); };
+  for (const m of sock.messages.splice(0)) onRequest(m);
+  sock.ws.on('message', (data) => onRequest(JSON.parse(data.toString())));
+}
+
+async function handController(id, answer = () => Array(8).fill(0)) {
+  const sock = await openSocket(server, `/api/sessions/${id}/control`);
+  answerRequests(sock, (m) => {
+    const u = answer(m);
+    if (u) sock.ws.send(JSON.stringify({ op: 'control', seq: m.seq, u }));
+  });
+  return sock;
+}
+
+test('wrong seq is ignored, NaN and 7-element u are rejected, a second controller gets 409', async () => {
+  const s = await createSession(server, { scenario: external({ timeout: 10 }), mode: 'fast' });
+  const sock = await openSocket(server, `/api/sessions/${s.id}/control`);
+  const req = await sock.next((m) => m.type === 'control_request');
+  assert.equal(req.seq, 0);
+  assert.equal(req.M0.length, 8);
+  assert.equal(req.M0[0].length, 8);
+  for (const key of ['t', 'Ts', 'xi', 'xi_dot', 'xi_ref', 'xi_ref_dot', 'xi_ref_ddot', 'e', 'e_dot', 'C0_xidot', 'G0'])
+    assert.ok(key in req, key);
+
+  sock.ws.send(JSON.stringify({ op: 'control', seq: 5, u: Array(8).fill(0) }));
+  const ignored = await sock.next((m) => m.type === 'control_ignored');
+  assert.equal(ignored.seq, 5);
+  assert.equal(ignored.awaited, 0);
+
+  sock.ws.send(JSON.stringify({ op: 'control', seq: 0, u: [0, 0, 0, null, 0, 0, 0, 0] }));
+  const nan = await sock.next((m) => m.type === 'error');
+  assert.equal(nan.error.code, 'out_of_range');
+  assert.equal(nan.error.path, 'u.3');
+
+  sock.ws.send(JSON.stringify({ op: 'control', seq: 0, u: Array(7).fill(0) }));
+  const short = await sock.next((m) => m.type === 'error');
+  assert.equal(short.error.code, 'invalid_length');
+  assert.equal(short.error.path, 'u');
+
+  const second = await openSocket(server, `/api/sessions/${s.id}/control`);
+  const refused = await second.next((m) => m.type === 'error');
+  assert.equal(refused.status, 409);
+  assert.equal(refused.error.code, 'controller_connected');
+  await once(second.ws, 'close');
+
+  const d = (await api(server, 'GET', `/api/sessions/${s.id}`)).body;
+  assert.equal(d.steps, 0, 'nothing was applied');
+  assert.equal(d.controller_link.ignored, 1);
+  assert.equal(d.controller_link.rejected, 2);
+  assert.equal(d.controller_link.connected, true);
+
+  // Disconnect, reconnect: the pending request comes again and the run resumes.
+  await sock.close();
+  const again = await handController(s.id);
+  await waitForState(server, s.id, 'finished');
+  const after = (await api(server, 'GET', `/api/sessions/${s.id}`)).body;
+  assert.equal(after.controller_link.connects, 2);
+  assert.equal(after.controller_link.commands, 301);
+  await again.close();
+});
+
+test('a controller that stops answering: failed naming the seq (stop), or held (hold)', async () => {
+  const stop = await createSession(server, { scenario: external({ timeout: 0.3 }), mode: 'fast' });
+  const a = await handController(stop.id, (m) => (m.seq < 50 ? Array(8).fill(0) : null));
+  const failed = await waitForState(server, stop.id, 'failed', 5000);
+  assert.match(failed.reason, /seq 50\b/);
+  assert.equal(failed.steps, 50);
+  assert.equal(failed.controller_link.timeouts, 1);
+  await a.close();
+
+  const hold = await createSession(server, { scenario: external({ timeout: 0.2, on_timeout: 'hold' }), mode: 'fast' });
+  const b = await handController(hold.id, (m) => (m.seq < 295 ? Array(8).fill(0) : null));
+  const held = await waitForState(server, hold.id, 'finished', 10000);
+  assert.equal(held.controller_link.timeouts, 6);
+  await b.close();
+  assert.equal((await api(server, 'GET', '/api/health')).status, 200);
+});
+
+test('latest mode with a slow controller counts late instants and never stalls', async () => {
+  const s = await createSession(server, {
+    scenario: { ...external({ sync: 'latest' }), duration: 0.5, controller: { type: 'external', sample_period: 0.01, external: { sync: 'latest' } } },
+    mode: 'realtime',
+  });
+  const started = Date.now();
+  const sock = await openSocket(server, `/api/sessions/${s.id}/control`);
+  answerRequests(sock, (m) => {
+    // Every other request (seq a multiple of 20 steps) is answered 25 ms late: more than the 10 ms period.
+    const delay = m.seq % 20 === 0 ? 25 : 0;
+    setTimeout(() => sock.ws.send(JSON.stringify({ op: 'control', seq: m.seq, u: Array(8).fill(0) })), delay);
+  });
+  const done = await waitForState(server, s.id, 'finished', 10000);
+  assert.ok(Date.now() - started < 2500, 'real time was kept');
+  assert.ok(done.controller_link.late >= 10, `late ${done.controller_link.late}`);
+  assert.equal(done.controller_link.timeouts, 0);
+  await sock.close();
+});
+
+test('/api/ws offers the same operation', async () => {
+  const s = await createSession(server, { scenario: external(), mode: 'fast' });
+  const sock = await openSocket(server, '/api/ws');
+  const attached = await sock.request('control_attach', { session: s.id });
+  assert.equal(attached.result.attached, true);
+  answerRequests(sock, (m) => sock.ws.send(JSON.stringify({ op: 'control', id: `c${m.seq}`, session: s.id, seq: m.seq, u: Array(8).fill(0) })));
+  await waitForState(server, s.id, 'finished');
+  await sock.close();
+  const notExternal = await createSession(server, { scenario: { ...base, controller: { type: 'smc' } }, mode: 'fast' });
+  const sock2 = await openSocket(server, '/api/ws');
+  const refused = await sock2.request('control_attach', { session: notExternal.id });
+  assert.equal(refused.error.code, 'not_external');
+  await sock2.close();
+});
+
+test('the Python computed-torque example finishes the paper scenario with bounded errors', async () => {
+  const s = await createSession(server, {
+    scenario: { preset: 'paper', duration: 2, dt: 0.001, controller: { type: 'external' } }, mode: 'fast',
+  });
+  const script = new URL('../../examples/computed_torque_pd.py', import.meta.url).pathname;
+  const proc = spawn('/usr/bin/python3', [script, '--server', `ws://127.0.0.1:${server.port}`, '--session', s.id],
+    { stdio: ['ignore', 'ignore', 'pipe'] });
+  let stderr = '';
+  proc.stderr.on('data', (d) => { stderr += d; });
+  const timer = setTimeout(() => proc.kill('SIGKILL'), 60000);
+  const [code] = await once(proc, 'exit');
+  clearTimeout(timer);
+  assert.equal(code, 0, stderr);
+  const done = await waitForState(server, s.id, 'finished');
+  for (const [name, rms] of Object.entries(done.metrics.rms)) assert.ok(Number.isFinite(rms) && rms < 10, `rms ${name} = ${rms}`);
+});

@@ -189,7 +189,7 @@ test('/api/ws offers the same operation', async () => {
 
 test('the Python computed-torque example finishes the paper scenario with bounded errors', async () => {
   const s = await createSession(server, {
-    scenario: { preset: 'paper', duration: 2, dt: 0.001, controller: { type: 'external' } }, mode: 'fast',
+    scenario: { preset: 'paper', duration: 0.5, controller: { type: 'external' } }, mode: 'fast',
   });
   const script = new URL('../../examples/computed_torque_pd.py', import.meta.url).pathname;
   const proc = spawn('/usr/bin/python3', [script, '--server', `ws://127.0.0.1:${server.port}`, '--session', s.id],
@@ -201,5 +201,5 @@ test('the Python computed-torque example finishes the paper scenario with bounde
   clearTimeout(timer);
   assert.equal(code, 0, stderr);
   const done = await waitForState(server, s.id, 'finished');
-  for (const [name, rms] of Object.entries(done.metrics.rms)) assert.ok(Number.isFinite(rms) && rms < 10, `rms ${name} = ${rms}`);
+  for (const [name, rms] of Object.entries(done.metrics.rms)) assert.ok(Number.isFinite(rms) && rms < 3, `rms ${name} = ${rms}`);
 });

@@ -10,6 +10,10 @@
 //                          client (M clients that stop reading)
 //   archive N [s]          N real-time sessions recording at full rate into the archive:
 //                          lateness, CPU, archive throughput, queue depth, batch latency
+//   lockstep [steps]       one fast external-controller session (lockstep, WebSocket)
+//                          driven by `amsim controller --law smc`: steps/s, round trip
+//   latest N [s]           N real-time external-controller sessions (latest, 1 kHz), each
+//                          answered by a Node client on its controller socket: late fraction
 // Usage: node bench/load/load.mjs realtime 500 15 [--amsim build/amsim] [-- extra serve args]
 import { spawn } from 'node:child_process';
 import { createRequire } from 'node:module';
@@ -216,14 +220,77 @@ async function archiveLoad(n, seconds) {
   };
 }
 
+async function lockstep(steps) {
+  const server = await startServer([]);
+  const dt = 1e-4;
+  const s = await post(server, '/api/sessions', {
+    scenario: { preset: 'paper', dt, duration: steps * dt, controller: { type: 'external', external: { sync: 'lockstep' } } },
+    mode: 'fast', history_hz: 100,
+  });
+  const t0 = Date.now();
+  const cpu0 = process.cpuUsage();
+  const ctl = spawn(amsim, ['controller', '--transport', 'websocket', '--session', s.id, '--law', 'smc', '--server', server.base], { stdio: 'inherit' });
+  const code = await new Promise((r) => ctl.on('exit', r));
+  const elapsed = (Date.now() - t0) / 1000;
+  const info = await get(server, `/api/sessions/${s.id}`);
+  server.proc.kill('SIGTERM');
+  return {
+    scenario: 'lockstep', transport: 'websocket', law: 'smc', controller_exit: code, state: info.state,
+    steps: info.steps, seconds: elapsed, steps_per_second: info.steps / elapsed,
+    round_trip_p50_s: info.controller_link.round_trip.p50, round_trip_p99_s: info.controller_link.round_trip.p99,
+    round_trip_max_s: info.controller_link.round_trip.max, timeouts: info.controller_link.timeouts,
+    loadgen_cpu_s: (process.cpuUsage(cpu0).user + process.cpuUsage(cpu0).system) / 1e6,
+  };
+}
+
+async function latest(n, seconds) {
+  const server = await startServer(['--history-samples', '1000', '--max-sessions', String(n + 10)]);
+  const ids = [];
+  const sockets = [];
+  const sc = { preset: 'paper', dt: 0.001, duration: null, controller: { type: 'external', external: { sync: 'latest' } } };
+  for (let i = 0; i < n; i++) {
+    const s = await post(server, '/api/sessions', { scenario: sc, stream_hz: 30 });
+    ids.push(s.id);
+    const ws = new WebSocket(`ws://127.0.0.1:${server.port}/api/sessions/${s.id}/control`, { perMessageDeflate: false });
+    ws.on('message', (d) => {
+      const m = JSON.parse(d.toString());
+      if (m.type === 'control_request') ws.send(JSON.stringify({ op: 'control', seq: m.seq, u: m.G0 }));
+    });
+    await new Promise((r, j) => { ws.once('open', r); ws.once('error', j); });
+    sockets.push(ws);
+  }
+  const before = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
+  const t0 = Date.now();
+  await sleep(seconds * 1000);
+  const elapsed = (Date.now() - t0) / 1000;
+  const after = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
+  const stats = await get(server, '/api/stats');
+  let requests = 0, late = 0;
+  const fractions = [];
+  after.forEach((a, i) => {
+    const r = a.controller_link.requests - before[i].controller_link.requests;
+    const l = a.controller_link.late - before[i].controller_link.late;
+    requests += r; late += l; fractions.push(r ? l / r : 1);
+  });
+  for (const ws of sockets) ws.terminate();
+  server.proc.kill('SIGTERM');
+  return {
+    scenario: 'latest', sessions: n, control_hz: 1000, seconds: elapsed, requests, late,
+    late_fraction: requests ? late / requests : null, late_fraction_worst_session: Math.max(...fractions),
+    requests_per_second: requests / elapsed, lateness_server_p99: stats.lateness.p99,
+  };
+}
+
 const runs = {
+  lockstep: () => lockstep(Number(a1 || 50000)),
+  latest: () => latest(Number(a1 || 50), Number(a2 || 10)),
   archive: () => archiveLoad(Number(a1 || 100), Number(a2 || 15)),
   realtime: () => realtime(Number(a1 || 100), Number(a2 || 15)),
   fanout: () => fanout(Number(a1 || 100), Number(a2 || 10)),
   memory: () => memory(Number(a1 || 200), Number(a2 || 20)),
 };
 if (!runs[scenarioName]) {
-  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] | memory N M | archive N [s] [--amsim PATH] [-- serve args]');
+  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] | memory N M | archive N [s] | lockstep [steps] | latest N [s] [--amsim PATH] [-- serve args]');
   process.exit(2);
 }
 console.log(JSON.stringify(await runs[scenarioName]()));

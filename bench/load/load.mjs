@@ -252,9 +252,13 @@ async function latest(n, seconds) {
     const s = await post(server, '/api/sessions', { scenario: sc, stream_hz: 30 });
     ids.push(s.id);
     const ws = new WebSocket(`ws://127.0.0.1:${server.port}/api/sessions/${s.id}/control`, { perMessageDeflate: false });
+    // Answers with u = 0 (the vehicle falls freely: nothing diverges within the run) and reads
+    // only the seq, so that the load generator's own JSON parsing does not dominate.
     ws.on('message', (d) => {
-      const m = JSON.parse(d.toString());
-      if (m.type === 'control_request') ws.send(JSON.stringify({ op: 'control', seq: m.seq, u: m.G0 }));
+      const text = d.toString();
+      if (!text.startsWith('{"type":"control_request"')) return;
+      const i = text.indexOf('"seq":') + 6;
+      ws.send(`{"op":"control","seq":${text.slice(i, text.indexOf(',', i))},"u":[0,0,0,0,0,0,0,0]}`);
     });
     await new Promise((r, j) => { ws.once('open', r); ws.once('error', j); });
     sockets.push(ws);

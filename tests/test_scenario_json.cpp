@@ -139,7 +139,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{R"({"dt": "fast"})", "dt", "invalid_type", "expected a number"},
         BadField{R"({"dt": true})", "dt", "invalid_type", "expected a number"},
         BadField{R"({"duration": 0})", "duration", "out_of_range", "duration"},
-        BadField{R"({"controller": {"type": "pid"}})", "controller.type", "unknown_controller", "anftsmc, nftsmc or smc"},
+        BadField{R"({"controller": {"type": "pid"}})", "controller.type", "unknown_controller", "anftsmc, nftsmc, smc or external"},
         BadField{R"({"controller": {"gains": {"k": -5}}})", "controller.gains.k", "out_of_range", "> 0"},
         BadField{R"({"controller": {"gains": {"kk": 5}}})", "controller.gains.kk", "unknown_field", "did you mean 'k'"},
         BadField{R"({"controller": {"gains": {"alpha": [1, 2]}}})", "controller.gains.alpha", "invalid_length", "8 numbers"},
@@ -258,6 +258,41 @@ TEST(SampleCsv, HeaderNamesEveryColumnWithItsUnitAndRowsRoundTripExactly) {
       EXPECT_EQ(values[2 + 4 * kDof + i], sample.u[i]);
     }
     EXPECT_EQ(values.back(), sample.c_hat[2]);
+  }
+}
+
+TEST(ScenarioJson, AnExternalControllerReadsItsSettingsAndRoundTrips) {
+  const sim::Scenario s = scenarioFromJson(Json::parse(R"({"controller": {"type": "external",
+      "external": {"sync": "latest", "timeout": 0.5, "on_timeout": "hold"}}})"));
+  ASSERT_TRUE(s.externalControl());
+  EXPECT_EQ(s.controllerName(), "external");
+  EXPECT_EQ(s.controller.external->transport, sim::ControlTransport::kWebSocket);
+  EXPECT_EQ(s.controller.external->sync, sim::ControlSync::kLatest);
+  EXPECT_EQ(s.controller.external->timeout, 0.5);
+  EXPECT_EQ(s.controller.external->on_timeout, sim::ControlTimeoutAction::kHold);
+  EXPECT_FALSE(s.controller.observer.enabled);  // off by default for an external law
+  const Json canonical = scenarioToJson(s);
+  EXPECT_EQ(canonical["controller"]["type"], "external");
+  EXPECT_FALSE(canonical["controller"].contains("gains"));
+  EXPECT_EQ(scenarioToJson(scenarioFromJson(canonical)), canonical);
+}
+
+TEST(ScenarioJson, ExternalControllerMistakesNameTheField) {
+  struct Case {
+    const char* doc;
+    const char* path;
+  };
+  for (const Case& c : {Case{R"({"controller": {"type": "external", "external": {"sync": "sometimes"}}})", "controller.external.sync"},
+                        Case{R"({"controller": {"type": "external", "external": {"transport": "udp"}}})", "controller.external.transport"},
+                        Case{R"({"controller": {"type": "external", "external": {"timeout": 0}}})", "controller.external.timeout"},
+                        Case{R"({"controller": {"type": "external", "gains": {"k": 1}}})", "controller.gains"},
+                        Case{R"({"controller": {"type": "smc", "external": {}}})", "controller.external"}}) {
+    try {
+      scenarioFromJson(Json::parse(c.doc));
+      ADD_FAILURE() << c.doc << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.path(), c.path) << c.doc << ": " << e.what();
+    }
   }
 }
 

@@ -495,13 +495,31 @@ paths:
         '403': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
         '426': {$ref: '#/components/responses/Error'}
+  /api/sessions/{id}/control:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    get:
+      summary: WebSocket controller socket of an external-controller session
+      description: |
+        Upgrade to WebSocket (controller.type = "external" only). Server messages:
+        {"type":"control_request","seq","t","Ts","xi",...,"M0","C0_xidot","G0"} at each
+        control instant and the session's state events; the client answers
+        {"op":"control","seq","u":[8]}. One controller per session: a second connection gets
+        {"type":"error","status":409,"error":{"code":"controller_connected",...}} and is
+        closed. See docs/external-control.md.
+      responses:
+        '101': {description: switching protocols}
+        '401': {$ref: '#/components/responses/Error'}
+        '403': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+        '426': {$ref: '#/components/responses/Error'}
   /api/ws:
     get:
       summary: WebSocket control socket
       description: |
         Upgrade to WebSocket. Requests {"op", "id", ...} with op in start, get, list, stats,
         set_gains, set_disturbance, pause, resume, stop, delete, commands, subscribe,
-        unsubscribe; each answered by {"type":"reply","id","op","result"} or
+        unsubscribe, control_attach, control, control_detach; each answered by {"type":"reply","id","op","result"} or
         {"type":"error","id","status","error":{...}}. Subscribed sessions' frames and events
         arrive on the same socket. See docs/api.md.
       responses:

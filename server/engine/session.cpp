@@ -100,18 +100,22 @@ std::optional<Session::Clock::time_point> Session::runBatch(Clock::duration budg
   if (state_.load() != SessionState::kRunning) return std::nullopt;
   const auto start = Clock::now();
   const auto deadline = start + budget;
-  std::uint64_t target = std::numeric_limits<std::uint64_t>::max();
-  if (options_.mode == RunMode::kRealtime) {
-    const double elapsed = std::chrono::duration<double>(start - anchor_wall_).count();
-    target = anchor_step_ + static_cast<std::uint64_t>(std::max(0.0, elapsed * options_.rate / scenario_->dt));
-  }
+  // The step the wall clock is at (real time); recomputed after a lockstep wait re-anchors it.
+  auto targetAt = [&](Clock::time_point now) {
+    if (options_.mode != RunMode::kRealtime) return std::numeric_limits<std::uint64_t>::max();
+    const double elapsed = std::chrono::duration<double>(now - anchor_wall_).count();
+    return anchor_step_ + static_cast<std::uint64_t>(std::max(0.0, elapsed * options_.rate / scenario_->dt));
+  };
+  std::uint64_t target = targetAt(start);
   const std::uint64_t first_step = sim_.steps() + 1;
   Clock::time_point first_done{};
   Clock::time_point wait_until{};
   try {
     while (state_.load() == SessionState::kRunning) {
       if (sim_.awaitingControl()) {
+        const auto anchored = anchor_wall_;
         if (!serveControl(wait_until)) break;
+        if (anchor_wall_ != anchored) target = targetAt(anchor_wall_);
         continue;
       }
       if (sim_.steps() >= target) break;

@@ -72,6 +72,19 @@ for (const [law, observer, dt] of [['smc', { enabled: false }, 0.001], ['anftsmc
   });
 }
 
+test('a realtime lockstep session keeps to the wall clock while its controller answers', async () => {
+  const ext = await createSession(server, {
+    scenario: { ...external(), duration: 0.3, controller: { type: 'external', sample_period: 0.005 } }, mode: 'realtime',
+  });
+  const started = Date.now();
+  const { code, stderr } = await runController(ext.id, 'smc');
+  assert.equal(code, 0, stderr);
+  const elapsed = Date.now() - started;
+  assert.ok(elapsed >= 290 && elapsed < 3000, `finished in ${elapsed} ms of wall time for 0.3 s`);
+  const done = await waitForState(server, ext.id, 'finished');
+  assert.equal(done.controller_link.commands, 61);
+});
+
 // A hand-written controller on the socket: answers with `answer(request)` (null: no answer).
 // Requests that came before the handler was attached are in sock.messages: answer them too.
 function answerRequests(sock, reply) {

@@ -60,3 +60,15 @@ export function formatTicks(splits) {
   const decimals = step > 0 ? Math.min(9, Math.max(0, Math.ceil(-Math.log10(step) - 1e-9))) : 0;
   return splits.map((v) => v.toFixed(decimals));
 }
+
+// An external-controller session's link, for the live view: "connected · round trip
+// 0.18 ms (p99 4.90 ms) · late 0 · timeouts 0", or "waiting for a controller" before one
+// connects; '' for a built-in law (no link).
+export function controllerLinkText(link) {
+  if (!link || typeof link !== 'object') return '';
+  if (link.transport === 'replay') return `replayed from its log (${link.replayed_controls ?? 0} controls)`;
+  const rt = link.round_trip ?? {};
+  const state = link.connected ? (link.waiting ? 'connected, waiting for its command' : 'connected') : 'waiting for a controller';
+  return `${link.transport} ${link.sync}: ${state} · round trip ${formatLateness(rt.p50)} (p99 ${formatLateness(rt.p99)})` +
+    ` · late ${link.late ?? 0} · timeouts ${link.timeouts ?? 0}`;
+}

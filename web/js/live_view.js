@@ -8,7 +8,7 @@ import { api } from './api.js';
 import { ColumnRing } from './ring_buffer.js';
 import { CHANNEL_COUNT, COORDINATES, TIME_CHANNEL } from './channels.js';
 import { el, setText, downloadBlob, showResult } from './dom.js';
-import { formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
+import { controllerLinkText, formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
 import { LivePlots } from './plots.js';
 import { VehicleView, webglSupport } from './view3d.js';
 import { controllerOf, lateSeconds, replayAndOpen } from './sessions_view.js';
@@ -46,6 +46,7 @@ export async function renderLiveView(app, id, requestedHz) {
     lost: el('span', { id: 'lost-frames' }, '0'),
     samples: el('span', { id: 'sample-count' }, '0'),
     archive: el('span', { class: 'muted status-line', id: 'archive-status' }),
+    controllerLink: el('span', { class: 'muted status-line', id: 'controller-link' }),
   };
   const control = (action, label) => el('button', {
     class: 'secondary', dataset: { action },
@@ -94,6 +95,7 @@ export async function renderLiveView(app, id, requestedHz) {
       el('span', { class: 'status-line' }, 't = ', fields.t),
       el('span', { class: 'status-line muted' }, 'lateness ', fields.lateness),
       el('span', { class: 'status-line muted' }, 'samples ', fields.samples, ' · lost ', fields.lost),
+      fields.controllerLink,
       el('span', { class: 'spacer' }),
       controls),
     el('div', { class: 'toolbar', style: 'margin:0' }, replayActions, el('span', { class: 'spacer' }), fields.archive));
@@ -194,6 +196,7 @@ export async function renderLiveView(app, id, requestedHz) {
     showStateBadge(current.state ?? '');
     setText(fields.reason, current.reason ? `(${current.reason})` : '');
     setText(fields.archive, archiveStatusText(current.archive));
+    setText(fields.controllerLink, controllerLinkText(current.controller_link));
     const late = current.lateness;
     setText(fields.lateness, late && typeof late === 'object' ? `${formatLateness(late.last)} (p99 ${formatLateness(late.p99)})` : formatLateness(lateSeconds(late)));
   }

@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { formatLateness, formatNumber, formatSimTime, formatTicks, metricsTable, perCoordinate } from '../js/format.js';
+import { controllerLinkText, formatLateness, formatNumber, formatSimTime, formatTicks, metricsTable, perCoordinate } from '../js/format.js';
 
 test('numbers get four significant digits without trailing zeros', () => {
   assert.equal(formatNumber(1.23456), '1.235');
@@ -51,4 +51,13 @@ test('tick labels keep neighbouring ticks apart', () => {
   assert.deepEqual(formatTicks([0, 2e5, 4e5]), ['0', '2.00e+5', '4.00e+5']);
   assert.deepEqual(formatTicks([1e-6, 2e-6]), ['1.00e-6', '2.00e-6']);
   assert.deepEqual(formatTicks([3]), ['3']);
+});
+
+test('an external controller link reads connected or waiting, round trip and late count', () => {
+  assert.equal(controllerLinkText(null), '');
+  const link = { transport: 'websocket', sync: 'lockstep', connected: true, waiting: false, late: 2, timeouts: 1,
+    round_trip: { p50: 0.00018, p99: 0.0049 } };
+  assert.equal(controllerLinkText(link), 'websocket lockstep: connected · round trip 0.18 ms (p99 4.90 ms) · late 2 · timeouts 1');
+  assert.match(controllerLinkText({ ...link, connected: false }), /waiting for a controller/);
+  assert.match(controllerLinkText({ transport: 'replay', replayed_controls: 5 }), /replayed from its log \(5 controls\)/);
 });

@@ -147,6 +147,12 @@ void validateScenario(const Scenario& s) {
       throw rangeError("actuators.time_constants." + c,
                        "actuators.time_constants." + c + " must be finite and >= 0 (0: no lag), got " + str(a.time_constants[i]));
   }
+  if (s.controller.external) {
+    const double timeout = s.controller.external->timeout;
+    if (!std::isfinite(timeout) || !(timeout > 0.0) || timeout > 3600.0)
+      throw rangeError("controller.external.timeout",
+                       "controller.external.timeout must be in (0, 3600] s, got " + str(timeout));
+  }
 
   if (!(s.divergence.max_abs_state > 0.0))
     throw rangeError("divergence.max_abs_state", "divergence.max_abs_state must be > 0");

@@ -1,11 +1,13 @@
 // How a session runs, read from its run document: {"scenario": {...}, "mode":
 // "realtime"|"fast", "rate": 1.0, "stream_hz": 30, "dds_hz": 100, "history_hz": 1000,
-// "archive_hz": 1000, "replay": [command log entries], "replay_of": "<id>", "convergence":
-// false}. It is what a client sends to create a session and what a stored run is replayed
-// from, so the engine reads it itself; the front ends only hand it over.
+// "archive_hz": 1000, "replay": [command log entries], "replay_of": "<id>", "controls":
+// [applied-control log entries], "convergence": false}. It is what a client sends to create
+// a session and what a stored run is replayed from, so the engine reads it itself; the
+// front ends only hand it over.
 #pragma once
 
 #include "control/controller.hpp"
+#include "server/engine/applied_control.hpp"
 #include "sim/disturbance.hpp"
 #include "sim/scenario.hpp"
 
@@ -51,6 +53,9 @@ struct RunOptions {
   // Fast sessions only: also run the submitted scenario at dt, dt/2 and dt/4 in the
   // background and report the convergence table in the session's description.
   bool convergence = false;
+  // An external-controller run replayed from its applied-control log ("controls"): the
+  // logged u are applied at their steps and no controller is attached.
+  std::optional<std::vector<AppliedControl>> replay_controls;  // sorted by step
 };
 
 struct SessionSpec {

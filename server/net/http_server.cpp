@@ -8,6 +8,7 @@
 #include "server/net/api_error.hpp"
 #include "server/net/control_protocol.hpp"
 #include "server/net/foxglove_protocol.hpp"
+#include "server/net/controller_protocol.hpp"
 
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/io_context.hpp>
@@ -148,6 +149,23 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       foxglove_ = std::make_unique<FoxgloveProtocol>(shared_->foxglove_channels, shared_->sessions, channel_,
                                                      target_.session, target_.hz);
       foxglove_->start();
+    } else if (target_.kind == WsTarget::Kind::kController) {
+      std::optional<std::string> refused;
+      try {
+        controller_ = std::make_unique<ControllerProtocol>(shared_->sessions.get(target_.session), channel_);
+        refused = controller_->attach();
+      } catch (const Error& e) {
+        nlohmann::json err = errorJson(e);
+        err["type"] = "error";
+        err["status"] = httpStatus(e);
+        refused = io::toText(err);
+      }
+      if (refused) {
+        // Say why, then close once it is written.
+        controller_.reset();
+        close_when_flushed_ = true;
+        channel_->pushEvent(std::make_shared<const std::string>(std::move(*refused)));
+      }
     } else {
       try {
         session_ = shared_->sessions.get(target_.session);
@@ -181,6 +199,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         reply = io::toText(errorJson("internal_error", e.what(), ""));
       }
       channel_->pushEvent(std::make_shared<const std::string>(std::move(reply)));
+    } else if (controller_) {
+      if (auto reply = controller_->handle(beast::buffers_to_string(buffer_.data())))
+        channel_->pushEvent(std::make_shared<const std::string>(std::move(*reply)));
     }
     if (foxglove_) {
       if (ws_.got_text()) {
@@ -195,10 +216,17 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   }
 
   void writeNext() {
-    if (writing_ || closed_ || !channel_) return;
+    if (writing_ || closed_ || closing_ || !channel_) return;
     if (foxglove_) return writeNextFoxglove();
     auto frame = channel_->pop();
-    if (!frame) return;
+    if (!frame) {
+      if (close_when_flushed_ && !closing_) {
+        closing_ = true;
+        ws_.async_close(websocket::close_code::policy_error,
+                        [self = shared_from_this()](beast::error_code) { self->cleanup(); });
+      }
+      return;
+    }
     writing_ = std::move(*frame);
     write_started_ = std::chrono::steady_clock::now();
     ws_.text(true);
@@ -280,6 +308,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (session_) session_->unsubscribe(channel_->id());
     control_.reset();
     foxglove_.reset();
+    controller_.reset();
     session_.reset();
   }
 
@@ -291,6 +320,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::unique_ptr<ControlProtocol> control_;
   std::unique_ptr<FoxgloveProtocol> foxglove_;
   std::array<char, foxglove::kMessageHeader> header_{};
+  std::unique_ptr<ControllerProtocol> controller_;  // on /api/sessions/{id}/control
+  bool close_when_flushed_ = false;  // a refused controller: close after the error is written
+  bool closing_ = false;
   std::shared_ptr<engine::Session> session_;
   engine::Frame writing_;
   std::chrono::steady_clock::time_point write_started_;

@@ -41,8 +41,8 @@ HttpResponse jsonResponse(int status, const nlohmann::json& body);
 
 // What a WebSocket upgrade asks for.
 struct WsTarget {
-  enum class Kind { kStream, kControl, kFoxglove } kind;
-  std::string session;  // for kStream; for kFoxglove the bound session (empty: all)
+  enum class Kind { kStream, kControl, kFoxglove, kController } kind;
+  std::string session;  // for kStream and kController; for kFoxglove the bound session (empty: all)
   double hz = 0.0;      // for kStream and kFoxglove; 0 = the session's stream_hz
   std::string subprotocol;  // the Sec-WebSocket-Protocol chosen (kFoxglove)
 };

@@ -32,7 +32,7 @@ add_library(amsim_study STATIC
   study/study_spec.cpp
   study/study_table.cpp)
 target_include_directories(amsim_study PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_study PUBLIC amsim_io)
+target_link_libraries(amsim_study PUBLIC amsim_io amsim_convergence)
 
 # The discretization check (dt, dt/2, dt/4 in parallel), shared by the CLI, fast
 # sessions and study runners.

@@ -157,7 +157,7 @@ std::vector<std::string> StudySpec::parameterPaths() const {
 
 StudySpec parseStudySpec(const Json& doc, const BaseLoader& load_base) {
   io::requireObject(doc, "");
-  io::rejectUnknownKeys(doc, "", {"base", "controllers", "grid", "random", "samples", "seed"});
+  io::rejectUnknownKeys(doc, "", {"base", "controllers", "grid", "random", "samples", "seed", "convergence"});
   StudySpec spec;
   spec.base = resolveBase(doc, load_base);
   requireFinite(spec.base, "base");
@@ -228,6 +228,10 @@ StudySpec parseStudySpec(const Json& doc, const BaseLoader& load_base) {
     if (s < 0) failField("seed", "seed must be a whole number >= 0", "out_of_range");
     spec.seed = static_cast<std::uint64_t>(s);
   }
+  if (doc.contains("convergence")) {
+    if (!doc["convergence"].is_boolean()) failField("convergence", "convergence must be true or false", "invalid_type");
+    spec.convergence = doc["convergence"].get<bool>();
+  }
   {
     long double runs = static_cast<long double>(spec.controllers.size()) * spec.samples;
     for (const auto& axis : spec.grid) runs *= axis.values.size();
@@ -269,6 +273,8 @@ StudySpec parseStudySpec(const Json& doc, const BaseLoader& load_base) {
   for (const auto& axis : spec.random) random[axis.path] = randomAxisToJson(axis);
   spec.canonical = {{"base", spec.base},     {"controllers", spec.controllers}, {"grid", grid},
                     {"random", random},      {"samples", spec.samples},         {"seed", spec.seed}};
+  // Only when on, so the hash of a spec without it is what it always was.
+  if (spec.convergence) spec.canonical["convergence"] = true;
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(spec.canonical.dump())));
   spec.hash = hex;

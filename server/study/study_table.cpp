@@ -1,5 +1,6 @@
 #include "server/study/study_table.hpp"
 
+#include "server/engine/convergence.hpp"
 #include "server/io/scenario_json.hpp"
 
 #include <algorithm>
@@ -13,6 +14,28 @@ namespace amsim::study {
 namespace {
 
 constexpr std::array<const char*, 5> kMetricGroups = {"rms", "max_abs", "final", "peak_u", "chattering"};
+constexpr std::array<const char*, 3> kConvergenceColumns = {"converged", "convergence.worst", "convergence.worst_error"};
+// An RMS at or below this is numerically negligible: its relative error says nothing.
+constexpr double kNegligibleRms = 1e-4;
+
+std::size_t extraColumns(const StudySpec& spec) { return spec.convergence ? kConvergenceColumns.size() : 0; }
+
+// The study's view of a convergence report: RMS entries only, the negligible ones aside.
+void summarizeConvergence(const engine::ConvergenceReport& report, RunOutcome& outcome) {
+  bool converged = true;
+  for (int i = 0; i < kDof; ++i) {
+    if (!(std::abs(report.value(0, 0, i)) > kNegligibleRms)) continue;  // the row's own RMS
+    const double finest = std::abs(report.value(2, 0, i));
+    const engine::ConvergenceEntry& e = report.entries[0][i];
+    converged = converged && e.converged;
+    const double relative = std::isfinite(e.error_estimate) ? e.error_estimate / finest : HUGE_VAL;
+    if (outcome.worst.empty() || relative > outcome.worst_error) {
+      outcome.worst = "rms." + std::string(kCoordinateNames[i]);
+      outcome.worst_error = relative;
+    }
+  }
+  outcome.converged = converged;
+}
 
 // Shortest text that reads back to the same double; empty for NaN and infinities (null in
 // `amsim run --json`).
@@ -77,7 +100,24 @@ RunOutcome runStudyRun(const StudySpec& spec, std::uint64_t index, const sim::Ru
     outcome.invalid_reason = std::string(e.what()) + (e.path().empty() ? "" : " [field " + e.path() + "]");
     return outcome;
   }
-  outcome.result = sim::runScenario(scenario, callbacks);
+  if (!spec.convergence) {
+    outcome.result = sim::runScenario(scenario, callbacks);
+    return outcome;
+  }
+  engine::ConvergenceCallbacks check;
+  if (callbacks.on_progress)
+    check.on_progress = [&](int run, double f) {
+      if (run == 2) callbacks.on_progress(f);  // the dt/4 run takes longest
+    };
+  try {
+    engine::validateForConvergence(scenario);
+  } catch (const Error& e) {
+    outcome.invalid_reason = std::string(e.what()) + (e.path().empty() ? "" : " [field " + e.path() + "]");
+    return outcome;
+  }
+  const engine::ConvergenceReport report = engine::checkConvergence(scenario, {}, check);
+  outcome.result = report.runs[0];
+  summarizeConvergence(report, outcome);
   return outcome;
 }
 
@@ -97,6 +137,11 @@ std::string resultsHeader(const StudySpec& spec) {
       h += '.';
       h += name;
     }
+  if (spec.convergence)
+    for (const char* column : kConvergenceColumns) {
+      h += ',';
+      h += column;
+    }
   h += '\n';
   return h;
 }
@@ -111,7 +156,7 @@ std::string resultRow(const StudySpec& spec, const RunPoint& point, const RunOut
   }
   if (!outcome.result) {
     row += ",invalid,";
-    for (std::size_t k = 0; k < kMetricGroups.size() * kDof; ++k) row += ',';
+    for (std::size_t k = 0; k < kMetricGroups.size() * kDof + extraColumns(spec); ++k) row += ',';
     return row;
   }
   const sim::RunResult& r = *outcome.result;
@@ -122,6 +167,12 @@ std::string resultRow(const StudySpec& spec, const RunPoint& point, const RunOut
       row += ',';
       appendNumber(row, metricOf(r.metrics, g, i));
     }
+  if (spec.convergence) {
+    row += outcome.converged.value_or(false) ? ",true," : ",false,";
+    row += outcome.worst;
+    row += ',';
+    appendNumber(row, outcome.worst_error);
+  }
   return row;
 }
 
@@ -148,7 +199,7 @@ std::vector<std::string> splitCsv(const std::string& line) {
 std::optional<ParsedRow> parseRow(const StudySpec& spec, const std::string& line) {
   const std::vector<std::string> fields = splitCsv(line);
   const std::size_t metrics = firstMetricColumn(spec);
-  if (fields.size() != metrics + kMetricGroups.size() * kDof) return std::nullopt;
+  if (fields.size() != metrics + kMetricGroups.size() * kDof + extraColumns(spec)) return std::nullopt;
   ParsedRow row;
   const auto& index = fields[0];
   if (index.empty() || std::from_chars(index.data(), index.data() + index.size(), row.index).ptr != index.data() + index.size())

@@ -19,13 +19,20 @@ namespace amsim::study {
 struct RunOutcome {
   std::optional<sim::RunResult> result;
   std::string invalid_reason;
+  // With spec.convergence: whether every coordinate's RMS is converged to 1% (those at or
+  // below 1e-4, numerically negligible, aside), and the RMS entry with the largest
+  // estimated relative discretization error ("rms.q2") and that error.
+  std::optional<bool> converged;
+  std::string worst;
+  double worst_error = 0.0;
 };
 
 // Runs `index` of the spec in the calling thread.
 RunOutcome runStudyRun(const StudySpec& spec, std::uint64_t index, const sim::RunCallbacks& callbacks = {});
 
 // "# amsim study <hash>\n" then the header row: index, controller, the parameter paths,
-// status, t_end, rms.x .. rms.q2, max_abs.*, final.*, peak_u.*, chattering.*.
+// status, t_end, rms.x .. rms.q2, max_abs.*, final.*, peak_u.*, chattering.*, and with
+// spec.convergence converged, convergence.worst, convergence.worst_error.
 std::string resultsHeader(const StudySpec& spec);
 // The first line of results.csv and of a study's journal; holds the spec hash.
 std::string hashLine(const StudySpec& spec);

@@ -95,6 +95,38 @@ class GridStudy(unittest.TestCase):
             self.assertEqual(g["rms"]["q2"]["mean"], float(rows[0]["rms.q2"]))
             self.assertIn("rms q2", r.stdout)  # the summary table
 
+    def test_the_convergence_option_matches_run_convergence(self):
+        # ANFTSMC+NDO at the paper's dt = 1e-4 is not converged (its first milliseconds are
+        # stiff); a smooth loop (SMC without its switching term, started on the reference,
+        # as in tests/test_convergence.cpp) is.
+        smooth = {"preset": "paper-l015", "duration": 1, "dt": 0.0002,
+                  "controller": {"type": "smc", "gains": {"eps": 0}},
+                  "initial": {"xi": [0, 1, 6, 0, 0.1, 1, 0.5, 0.5]}}
+        cases = [({"preset": "paper", "duration": 0.2}, "anftsmc", "false"), (smooth, "smc", "true")]
+        with tempfile.TemporaryDirectory() as tmp:
+            for base, controller, converged in cases:
+                spec = {"base": base, "controllers": [controller], "convergence": True}
+                out = os.path.join(tmp, controller)
+                r = amsim("study", write_spec(tmp, spec), "--out", out)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                _, rows = read_results(out)
+                self.assertEqual(list(rows[0].keys())[-3:], ["converged", "convergence.worst", "convergence.worst_error"])
+                row = rows[0]
+                self.assertEqual(row["converged"], converged, row)
+                with open(os.path.join(tmp, "base.json"), "w") as f:
+                    json.dump(base, f)
+                run = amsim("run", "--scenario", os.path.join(tmp, "base.json"), "--controller", controller,
+                            "--convergence", "--json")
+                self.assertEqual(run.returncode, 0, run.stderr)
+                expected = json.loads(run.stdout)
+                # The row's metrics are the dt-run's, as without the option, and its verdict
+                # is run --convergence's over the RMS values above 1e-4.
+                self.assertEqual(float(row["rms.q2"]), expected["rms"]["q2"])
+                rms = expected["convergence"]["rms"]
+                significant = [c for c in COORDS if abs(expected["rms"][c]) > 1e-4]
+                self.assertEqual(converged == "true", all(rms[c]["converged"] for c in significant))
+                self.assertIn(row["convergence.worst"], [f"rms.{c}" for c in significant])
+
     def test_a_base_file_is_read_relative_to_the_spec_and_inlined(self):
         with tempfile.TemporaryDirectory() as tmp:
             os.mkdir(os.path.join(tmp, "specs"))
@@ -293,6 +325,7 @@ class BadSpecs(unittest.TestCase):
         ({"grid": {"controller.type": ["smc"]}}, "grid.controller.type"),
         ({"grid": {"controller.gains.k": [-1]}}, "grid.controller.gains.k"),
         ({"samplez": 3}, "samplez"),
+        ({"convergence": "yes"}, "convergence"),
         ({"base": {"preset": "paper", "duration": None}}, "base"),
         ({"base": "no-such-file.json"}, "base"),
     ]

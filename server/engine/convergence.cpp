@@ -103,9 +103,11 @@ ConvergenceReport checkConvergence(const sim::Scenario& scenario, const Converge
   }
   std::array<std::exception_ptr, 3> failures;
   {
-    std::array<std::jthread, 3> workers;
+    // std::thread joined by hand: clang's C++20 with this libstdc++ (the fuzz build) has no
+    // std::jthread.
+    std::array<std::thread, 3> workers;
     for (int r = 0; r < 3; ++r) {
-      workers[r] = std::jthread([&, r] {
+      workers[r] = std::thread([&, r] {
         sim::RunCallbacks run_callbacks;
         if (callbacks.on_progress || callbacks.cancelled)
           run_callbacks.on_progress = [&, r](double f) {
@@ -120,6 +122,7 @@ ConvergenceReport checkConvergence(const sim::Scenario& scenario, const Converge
         }
       });
     }
+    for (auto& worker : workers) worker.join();
   }
   for (const std::exception_ptr& failure : failures)
     if (failure) std::rethrow_exception(failure);

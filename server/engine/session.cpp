@@ -86,7 +86,7 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
 void Session::startConvergenceCheck() {
   // Its own threads, beside the pool: the check is three batch runs of the submitted
   // scenario, independent of this session's live commands.
-  convergence_worker_ = std::jthread([this] {
+  convergence_worker_ = std::thread([this] {
     json result;
     try {
       ConvergenceCallbacks callbacks;

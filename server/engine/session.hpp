@@ -200,7 +200,9 @@ class Session : public std::enable_shared_from_this<Session> {
   // The convergence check (RunOptions::convergence): its table once done, or why not.
   std::optional<nlohmann::json> convergence_;
   std::atomic<bool> convergence_cancelled_{false};
-  std::jthread convergence_worker_;  // last: joined before the members it reads go away
+  // Last: joined (in ~Session) before the members it reads go away. A std::thread, not a
+  // jthread: clang's C++20 with this libstdc++ (the fuzz build) has no std::jthread.
+  std::thread convergence_worker_;
 };
 
 }  // namespace amsim::engine

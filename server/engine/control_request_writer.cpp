@@ -1,39 +1,8 @@
 #include "server/engine/control_request_writer.hpp"
 
-#include <charconv>
-#include <cmath>
+#include "server/engine/json_append.hpp"
 
 namespace amsim::engine {
-
-namespace {
-
-void number(std::string& out, double x) {
-  if (!std::isfinite(x)) {
-    out += "null";
-    return;
-  }
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  out.append(buf, r.ptr);
-}
-
-void vec(std::string& out, const Vec8& v) {
-  out += '[';
-  for (int i = 0; i < kDof; ++i) {
-    if (i) out += ',';
-    number(out, v[i]);
-  }
-  out += ']';
-}
-
-void field(std::string& out, const char* key, const Vec8& v) {
-  out += ",\"";
-  out += key;
-  out += "\":";
-  vec(out, v);
-}
-
-}  // namespace
 
 void writeControlRequest(std::string& out, std::string_view session_id, std::uint64_t seq, double t,
                          double Ts, const control::ControlInput& in) {
@@ -45,24 +14,24 @@ void writeControlRequest(std::string& out, std::string_view session_id, std::uin
   const auto r = std::to_chars(buf, buf + sizeof buf, seq);
   out.append(buf, r.ptr);
   out += ",\"t\":";
-  number(out, t);
+  appendJsonNumber(out, t);
   out += ",\"Ts\":";
-  number(out, Ts);
-  field(out, "xi", in.xi);
-  field(out, "xi_dot", in.xi_dot);
-  field(out, "xi_ref", in.ref.pos);
-  field(out, "xi_ref_dot", in.ref.vel);
-  field(out, "xi_ref_ddot", in.ref.acc);
-  field(out, "e", in.xi - in.ref.pos);
-  field(out, "e_dot", in.xi_dot - in.ref.vel);
+  appendJsonNumber(out, Ts);
+  appendJsonField(out, "xi", in.xi);
+  appendJsonField(out, "xi_dot", in.xi_dot);
+  appendJsonField(out, "xi_ref", in.ref.pos);
+  appendJsonField(out, "xi_ref_dot", in.ref.vel);
+  appendJsonField(out, "xi_ref_ddot", in.ref.acc);
+  appendJsonField(out, "e", in.xi - in.ref.pos);
+  appendJsonField(out, "e_dot", in.xi_dot - in.ref.vel);
   out += ",\"M0\":[";
   for (int i = 0; i < kDof; ++i) {
     if (i) out += ',';
-    vec(out, in.nominal.M.row(i).transpose());
+    appendJsonArray(out, in.nominal.M.row(i).transpose());
   }
   out += ']';
-  field(out, "C0_xidot", in.nominal.C_xidot);
-  field(out, "G0", in.nominal.G);
+  appendJsonField(out, "C0_xidot", in.nominal.C_xidot);
+  appendJsonField(out, "G0", in.nominal.G);
   out += '}';
 }
 

@@ -1,35 +1,8 @@
 #include "server/engine/frame_writer.hpp"
 
-#include <charconv>
-#include <cmath>
+#include "server/engine/json_append.hpp"
 
 namespace amsim::engine {
-
-namespace {
-
-void number(std::string& out, double x) {
-  if (!std::isfinite(x)) {
-    out += "null";
-    return;
-  }
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  out.append(buf, r.ptr);
-}
-
-template <class Vec>
-void array(std::string& out, const char* key, const Vec& v) {
-  out += ",\"";
-  out += key;
-  out += "\":[";
-  for (int i = 0; i < v.size(); ++i) {
-    if (i) out += ',';
-    number(out, v[i]);
-  }
-  out += ']';
-}
-
-}  // namespace
 
 void writeSampleFrame(std::string& out, const sim::Sample& s, std::string_view session_id,
                       double wall_unix_seconds) {
@@ -42,18 +15,18 @@ void writeSampleFrame(std::string& out, const sim::Sample& s, std::string_view s
   const auto r = std::to_chars(buf, buf + sizeof buf, s.step);
   out.append(buf, r.ptr);
   out += ",\"t\":";
-  number(out, s.t);
+  appendJsonNumber(out, s.t);
   out += ",\"wall\":";
-  number(out, wall_unix_seconds);
-  array(out, "xi", s.xi);
-  array(out, "xi_dot", s.xi_dot);
-  array(out, "xi_ref", s.xi_ref);
-  array(out, "e", s.e);
-  array(out, "u", s.u);
-  array(out, "f_hat", s.f_hat);
-  array(out, "f", s.f);
-  array(out, "s", s.s);
-  array(out, "c_hat", s.c_hat);
+  appendJsonNumber(out, wall_unix_seconds);
+  appendJsonField(out, "xi", s.xi);
+  appendJsonField(out, "xi_dot", s.xi_dot);
+  appendJsonField(out, "xi_ref", s.xi_ref);
+  appendJsonField(out, "e", s.e);
+  appendJsonField(out, "u", s.u);
+  appendJsonField(out, "f_hat", s.f_hat);
+  appendJsonField(out, "f", s.f);
+  appendJsonField(out, "s", s.s);
+  appendJsonField(out, "c_hat", s.c_hat);
   out += '}';
 }
 

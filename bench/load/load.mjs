@@ -19,9 +19,13 @@
 //   latest N [s]           N real-time external-controller sessions (latest, 1 kHz), each
 //                          answered by a Node client on its controller socket: late fraction
 // Usage: node bench/load/load.mjs realtime 500 15 [--amsim build/amsim] [-- extra serve args]
+// The server has the archive and DDS on unless the serve args say --no-archive / --no-dds;
+// every JSON line ends with "archive" and "dds" saying which.
 import { spawn } from 'node:child_process';
 import { createRequire } from 'node:module';
 import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
 
 const require = createRequire(new URL('../../tests/server/package.json', import.meta.url));
 const WebSocket = require('ws');
@@ -50,11 +54,22 @@ const maxOf = (xs) => {
   return xs.length ? m : null;
 };
 
+// The server runs with the defaults a user gets: the archive on (in a fresh temp folder,
+// removed on exit) and DDS on (on a domain of its own, so that other DDS programs on the
+// machine neither see nor load it). `-- --no-archive` and `-- --no-dds` measure without them.
+const conditions = { archive: !serveExtra.includes('--no-archive'), dds: !serveExtra.includes('--no-dds') };
+const tempDirs = [];
+process.on('exit', () => { for (const d of tempDirs) fs.rmSync(d, { recursive: true, force: true }); });
 async function startServer(extra) {
-  // No archive unless the run asks for one (-- --data-dir DIR): the archive's own cost is
-  // measured by bench/archive.
-  const archive = [...extra, ...serveExtra].includes('--data-dir') ? [] : ['--no-archive'];
-  const proc = spawn(amsim, ['serve', '--listen', '127.0.0.1:0', '--no-dds', ...archive, ...extra, ...serveExtra], { stdio: ['ignore', 'pipe', 'inherit'] });
+  const all = [...extra, ...serveExtra];
+  const defaults = [];
+  if (conditions.archive && !all.includes('--data-dir')) {
+    const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-load-'));
+    tempDirs.push(dir);
+    defaults.push('--data-dir', dir);
+  }
+  if (conditions.dds && !all.includes('--dds-domain')) defaults.push('--dds-domain', String(100 + (process.pid % 100)));
+  const proc = spawn(amsim, ['serve', '--listen', '127.0.0.1:0', ...defaults, ...all], { stdio: ['ignore', 'pipe', 'inherit'] });
   const port = await new Promise((resolve, reject) => {
     let out = '';
     proc.stdout.on('data', (d) => { out += d; const m = out.match(/listening on [\d.]+:(\d+)/); if (m) resolve(Number(m[1])); });
@@ -260,8 +275,8 @@ const cpuSeconds = (pid) => {
   return (Number(fields[11]) + Number(fields[12])) / 100;  // utime, stime in clock ticks
 };
 
-// N real-time 1 kHz sessions recording every step into the archive (`-- --data-dir DIR
-// --archive-hz 0`) or not (no serve args: --no-archive), no telemetry clients: what the
+// N real-time 1 kHz sessions recording into the archive (at its default rate, or every
+// step with `-- --archive-hz 0`) or not (`-- --no-archive`), no telemetry clients: what the
 // archive costs the simulation, and whether it keeps up.
 async function archiveLoad(n, seconds) {
   const server = await startServer(['--history-samples', '1000', '--max-sessions', String(n + 10)]);
@@ -286,7 +301,7 @@ async function archiveLoad(n, seconds) {
   await exited;
   const a = stats.archive;
   return {
-    scenario: 'archive', sessions: n, seconds: elapsed, archive: Boolean(a),
+    scenario: 'archive', sessions: n, seconds: elapsed,
     sessions_p99_under_1ms: p99s.filter((p) => p < 1e-3).length,
     lateness_p99_median: quantile(p99s, 0.5), lateness_p99_worst: maxOf(p99s),
     lateness_server_p99: stats.lateness.p99,
@@ -381,5 +396,5 @@ if (!runs[scenarioName]) {
   console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] | memory N M | archive N [s] | lockstep [steps] | latest N [s] [--amsim PATH] [-- serve args]');
   process.exit(2);
 }
-console.log(JSON.stringify(await runs[scenarioName]()));
+console.log(JSON.stringify({ ...(await runs[scenarioName]()), ...conditions }));
 process.exit(0);

@@ -363,7 +363,9 @@ async function latest(n, seconds) {
   }
   const before = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
   const t0 = Date.now();
+  const serverCpu0 = cpuSeconds(server.proc.pid), loadCpu0 = process.cpuUsage();
   await sleep(seconds * 1000);
+  const serverCpu = cpuSeconds(server.proc.pid) - serverCpu0, loadCpu = process.cpuUsage(loadCpu0);
   const elapsed = (Date.now() - t0) / 1000;
   const after = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
   const stats = await get(server, '/api/stats');
@@ -380,6 +382,7 @@ async function latest(n, seconds) {
     scenario: 'latest', sessions: n, control_hz: 1000, seconds: elapsed, requests, late,
     late_fraction: requests ? late / requests : null, late_fraction_worst_session: Math.max(...fractions),
     requests_per_second: requests / elapsed, lateness_server_p99: stats.lateness.p99,
+    server_cpu_cores: serverCpu / elapsed, loadgen_cpu_cores: (loadCpu.user + loadCpu.system) / 1e6 / elapsed,
   };
 }
 

@@ -368,6 +368,11 @@ double Session::simTime() const {
   return sim_.time();
 }
 
+json Session::currentStateEvent() const {
+  std::lock_guard lock(mutex_);
+  return stateEvent();
+}
+
 void Session::unsubscribe(std::uint64_t channel_id) {
   std::lock_guard lock(mutex_);
   std::erase_if(subscribers_, [&](const Subscriber& s) { return s.channel->id() == channel_id; });

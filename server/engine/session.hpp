@@ -111,6 +111,9 @@ class Session : public std::enable_shared_from_this<Session> {
   // The gains the next sample will use (the queued change if one is pending).
   control::ControllerGains gains() const;
   double simTime() const;
+  // {"type": "state", ...} as subscribers get it on every state change: what a client
+  // that starts listening to events late is told first.
+  nlohmann::json currentStateEvent() const;
   // External control law (scenario.controller.type = "external"). Each throws amsim::Error:
   // kInvalidInput "not_external" when the session runs a built-in law.
   bool externalControl() const { return scenario_->externalControl(); }

@@ -125,6 +125,11 @@ void FoxgloveProtocol::offer(const std::shared_ptr<engine::Session>& session, js
                         {"schemaEncoding", "jsonschema"}});
     channels_[id] = {session->id(), topic};
   }
+  const std::string prefix = io_fg::parameterPrefix(session->id());
+  std::vector<std::string> watched;
+  for (const auto& name : watched_parameters_)
+    if (name.compare(0, prefix.size(), prefix) == 0) watched.push_back(name);
+  if (!watched.empty()) encoder->watchParameters(watched, true);
   offered_[session->id()] = {session, encoder};
   session->subscribe(channel_, hz_, encoder);
 }
@@ -229,6 +234,11 @@ void FoxgloveProtocol::subscribeTopic(std::uint32_t channel_id, bool on) {
   if (!on) return;
   // One-shot topics: the whole message on subscribe, queued as an event (never dropped).
   const double t = o.session->simTime();
+  // The session's state was announced when it was offered, before this subscription: a
+  // late subscriber gets it first, as a stream client does on connect.
+  if (ref.topic == Topic::kEvents)
+    channel_->pushEvent(foxglove::messageFrame(channel_id, io_fg::simTimeNs(t),
+                                               io_fg::logPayload(o.session->currentStateEvent(), ref.session, t)));
   if (ref.topic == Topic::kScene)
     channel_->pushEvent(foxglove::messageFrame(channel_id, io_fg::simTimeNs(t),
                                                io_fg::scenePayload(o.session->scenario(), ref.session, t)));
@@ -323,6 +333,10 @@ void FoxgloveProtocol::setParameters(const json& request) {
 
 void FoxgloveProtocol::watchParameters(const json& request, bool on) {
   const auto names = namesOf(request, "parameterNames");
+  for (const auto& n : names) {
+    if (on) watched_parameters_.insert(n);
+    else watched_parameters_.erase(n);
+  }
   for (auto& [id, o] : offered_) o.encoder->watchParameters(names, on);
 }
 

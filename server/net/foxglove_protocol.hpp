@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 
@@ -72,6 +73,9 @@ class FoxgloveProtocol {
   std::map<std::uint32_t, ChannelRef> channels_;           // advertised, by server channel id
   std::map<std::uint32_t, std::uint32_t> subscriptions_;   // client subscription id -> channel id
   std::map<std::uint32_t, std::uint32_t> by_channel_;      // channel id -> client subscription id
+  // Parameter names the client asked updates of, kept for sessions offered later too
+  // (an unbound connection may name a session's gains before that session is advertised).
+  std::set<std::string> watched_parameters_;
 };
 
 }  // namespace amsim::net

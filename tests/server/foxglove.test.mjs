@@ -275,6 +275,31 @@ test('without ?session every live session is offered; deleting one unadvertises 
   await fox.close();
 });
 
+test('a late /events subscriber is told the state first; watched gains of a session advertised later are pushed', async () => {
+  const fox = await openFoxglove(server);
+  const a = await createSession(server, { scenario });
+  await waitFor(() => fox.topic(`/amsim/${a.id}/events`), 3000, 'the session advertised');
+  await new Promise((r) => setTimeout(r, 200));  // it has been running a while
+  fox.subscribe(`/amsim/${a.id}/events`);
+  const first = await waitFor(() => fox.on(`/amsim/${a.id}/events`)[0], 3000, 'a first event');
+  assert.match(first.json.message, /running/, 'the current state, although it was announced before the subscription');
+
+  // The client names the gains of the next session (ids are <prefix>-<counter>) before that
+  // session exists; when it is advertised, changes to those gains reach the client.
+  const [, prefix, n] = a.id.match(/^(.*)-(\d+)$/);
+  const next = `${prefix}-${Number(n) + 1}`;
+  fox.client.subscribeParameterUpdates([`/amsim/${next}/gains/L2`]);
+  await new Promise((r) => setTimeout(r, 100));
+  const b = await createSession(server, { scenario });
+  assert.equal(b.id, next, 'session ids count up');
+  await waitFor(() => fox.topic(`/amsim/${b.id}/state`), 3000, 'the second session advertised');
+  assert.equal((await api(server, 'PATCH', `/api/sessions/${b.id}/gains`, { L2: 0.25 })).status, 200);
+  const pushed = await waitFor(() => fox.parameterValues.find((p) => p.id === undefined), 3000, 'a pushed update');
+  assert.deepEqual(pushed.parameters, [{ name: `/amsim/${b.id}/gains/L2`, value: 0.25, type: 'float64' }]);
+  await fox.close();
+  for (const s of [a, b]) await api(server, 'DELETE', `/api/sessions/${s.id}`);
+});
+
 test('the token is required when set, on /foxglove and on --foxglove-listen', async () => {
   const guarded = await startServer(['--token', 'fox-token', '--foxglove-listen', '127.0.0.1:0']);
   try {

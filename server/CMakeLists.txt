@@ -88,6 +88,7 @@ target_link_libraries(amsim_engine PUBLIC amsim_io amsim_convergence amsim_log T
 find_package(SQLiteCpp REQUIRED)
 add_library(amsim_archive STATIC
   archive/archive_writer.cpp
+  archive/control_codec.cpp
   archive/data_dir_lock.cpp
   archive/database.cpp
   archive/retention.cpp

@@ -58,6 +58,17 @@ void ArchiveWriter::stateChanged(const std::string& id, const json& transition) 
   enqueue({Kind::kState, id, transition, {}});
 }
 
+void ArchiveWriter::appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk) {
+  {
+    std::lock_guard lock(mutex_);
+    Record record{Kind::kControls, id, nullptr, {}};
+    record.controls = std::move(chunk);
+    queue_.push_back(std::move(record));
+    ++enqueued_;
+  }
+  wake_writer_.notify_one();
+}
+
 bool ArchiveWriter::appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) {
   const std::size_t n = chunk.size();
   {
@@ -192,6 +203,9 @@ void ArchiveWriter::apply(const Record& r) {
       break;
     case Kind::kSamples:
       store_->addSampleChunk(r.id, r.samples);
+      break;
+    case Kind::kControls:
+      store_->addControlChunk(r.id, r.controls);
       break;
     case Kind::kEnd:
       store_->endRun(r.id, r.json);

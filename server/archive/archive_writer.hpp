@@ -53,6 +53,9 @@ class ArchiveWriter {
   void stateChanged(const std::string& id, const nlohmann::json& transition);
   // False when the chunk is dropped: the queue is full or the run's archive has failed.
   bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk);
+  // Never dropped while the run records: a replay needs every applied u (80 bytes an
+  // instant, so a run's whole log is a few MB at most).
+  void appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk);
   void runEnded(const std::string& id, const nlohmann::json& describe);
   // Stops recording the run and queues its deletion.
   void remove(const std::string& id);
@@ -68,12 +71,13 @@ class ArchiveWriter {
   engine::LatenessHistogram writeLatency() const;
 
  private:
-  enum class Kind { kStart, kCommand, kState, kSamples, kEnd, kRemove };
+  enum class Kind { kStart, kCommand, kState, kSamples, kControls, kEnd, kRemove };
   struct Record {
     Kind kind;
     std::string id;
     nlohmann::json json;
     std::vector<sim::Sample> samples;
+    std::vector<engine::AppliedControl> controls;
   };
 
   void enqueue(Record record);

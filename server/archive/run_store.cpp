@@ -1,5 +1,6 @@
 #include "server/archive/run_store.hpp"
 
+#include "server/archive/control_codec.hpp"
 #include "server/archive/run_views.hpp"
 #include "server/archive/sample_codec.hpp"
 #include "server/engine/run_record.hpp"
@@ -38,7 +39,9 @@ RunStore::RunStore(std::unique_ptr<SQLite::Database> db)
       read_briefs_(*db_, "SELECT id, brief, state, reason, t, steps, ended_at IS NOT NULL FROM runs ORDER BY created_at"),
       read_commands_(*db_, "SELECT command FROM commands WHERE run_id = ? ORDER BY seq"),
       read_chunks_(*db_,
-                   "SELECT data FROM sample_chunks WHERE run_id = ? AND t_last >= ? AND t_first <= ? ORDER BY first_step") {}
+                   "SELECT data FROM sample_chunks WHERE run_id = ? AND t_last >= ? AND t_first <= ? ORDER BY first_step"),
+      add_control_chunk_(*db_, "INSERT OR REPLACE INTO control_chunks (run_id, first_step, count, data) VALUES (?, ?, ?, ?)"),
+      read_control_chunks_(*db_, "SELECT data FROM control_chunks WHERE run_id = ? ORDER BY first_step") {}
 
 RunStore::~RunStore() = default;
 
@@ -205,6 +208,27 @@ std::vector<std::string> RunStore::commandTexts(const std::string& id) {
   auto q = read_commands_.use();
   q->bind(1, id);
   while (q->executeStep()) out.push_back(q->getColumn(0).getString());
+  return out;
+}
+
+void RunStore::addControlChunk(const std::string& id, const std::vector<engine::AppliedControl>& controls) {
+  if (controls.empty()) return;
+  std::string blob;
+  encodeControls(controls, blob);
+  auto q = add_control_chunk_.use();
+  SQLite::bind(*q, id, static_cast<std::int64_t>(controls.front().step), static_cast<std::int64_t>(controls.size()));
+  q->bind(4, blob.data(), static_cast<int>(blob.size()));
+  q->exec();
+}
+
+std::vector<engine::AppliedControl> RunStore::controls(const std::string& id) {
+  std::vector<engine::AppliedControl> out;
+  auto q = read_control_chunks_.use();
+  q->bind(1, id);
+  while (q->executeStep()) {
+    const SQLite::Column data = q->getColumn(0);
+    decodeControls(data.getBlob(), static_cast<std::size_t>(data.getBytes()), out);
+  }
   return out;
 }
 

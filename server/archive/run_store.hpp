@@ -6,6 +6,7 @@
 #pragma once
 
 #include "server/archive/cached_statement.hpp"
+#include "server/engine/applied_control.hpp"
 #include "sim/sample.hpp"
 
 #include <nlohmann/json.hpp>
@@ -61,6 +62,7 @@ class RunStore {
   // `transition` as a transition list shows it; the run's row takes its state and reason.
   void addTransition(const std::string& id, const nlohmann::json& transition);
   void addSampleChunk(const std::string& id, const std::vector<sim::Sample>& samples);
+  void addControlChunk(const std::string& id, const std::vector<engine::AppliedControl>& controls);
   void endRun(const std::string& id, const nlohmann::json& describe);
   // The one way a run leaves the archive: its commands, transitions and samples go with
   // it (ON DELETE CASCADE). The freed pages stay in the file until releaseFreePages().
@@ -80,6 +82,8 @@ class RunStore {
   std::vector<std::string> commandTexts(const std::string& id);  // in seq order, JSON text
   // Every stored sample of the run in the chunks that overlap [from, to], in step order.
   std::vector<sim::Sample> samplesBetween(const std::string& id, double from, double to);
+  // The run's applied-control log, in step order (empty for a built-in law's run).
+  std::vector<engine::AppliedControl> controls(const std::string& id);
 
   std::uint64_t fileBytes();  // every page of the database
   std::uint64_t usedBytes();  // pages that hold data (free pages not counted)
@@ -91,7 +95,8 @@ class RunStore {
   // Declared first so that it outlives the statements prepared on it.
   std::unique_ptr<SQLite::Database> db_;
   CachedStatement insert_run_, put_command_, add_transition_, set_state_, add_chunk_, set_position_, end_run_,
-      delete_run_, oldest_ended_, has_run_, read_run_, read_briefs_, read_commands_, read_chunks_;
+      delete_run_, oldest_ended_, has_run_, read_run_, read_briefs_, read_commands_, read_chunks_, add_control_chunk_,
+      read_control_chunks_;
 };
 
 }  // namespace amsim::archive

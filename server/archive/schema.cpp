@@ -64,6 +64,17 @@ constexpr const char* kMigrations[] = {
     R"sql(
     ALTER TABLE runs ADD COLUMN brief TEXT NOT NULL DEFAULT '';
     )sql",
+    // 4: the applied-control log of external-controller runs (control_codec.hpp), in
+    // chunks like the samples, so an archived external run replays with no controller.
+    R"sql(
+    CREATE TABLE control_chunks (
+      run_id TEXT NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+      first_step INTEGER NOT NULL,
+      count INTEGER NOT NULL,
+      data BLOB NOT NULL
+    );
+    CREATE UNIQUE INDEX control_chunks_by_run ON control_chunks(run_id, first_step);
+    )sql",
 };
 static_assert(std::size(kMigrations) == kSchemaVersion);
 

@@ -71,6 +71,10 @@ bool SqliteArchive::appendSamples(const std::string& id, std::vector<sim::Sample
   return writer_->appendSamples(id, std::move(chunk));
 }
 
+void SqliteArchive::appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk) {
+  writer_->appendControls(id, std::move(chunk));
+}
+
 void SqliteArchive::runEnded(const std::string& id, const json& describe) { writer_->runEnded(id, describe); }
 
 void SqliteArchive::flush() { writer_->flush(); }
@@ -137,6 +141,12 @@ std::optional<json> SqliteArchive::commands(const std::string& id) const {
   std::lock_guard lock(reader_mutex_);
   for (const auto& text : reader_->commandTexts(id)) list.push_back(json::parse(text, nullptr, false));
   return list;
+}
+
+std::optional<std::vector<engine::AppliedControl>> SqliteArchive::controls(const std::string& id) const {
+  if (!runJson(id)) return std::nullopt;
+  std::lock_guard lock(reader_mutex_);
+  return reader_->controls(id);
 }
 
 std::optional<std::vector<sim::Sample>> SqliteArchive::loadSamples(const std::string& id, double from,

@@ -51,12 +51,14 @@ class SqliteArchive final : public engine::RunArchive {
   void commandChanged(const std::string& id, const nlohmann::json& command) override;
   void stateChanged(const std::string& id, const engine::StateTransition& transition) override;
   bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) override;
+  void appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk) override;
   void runEnded(const std::string& id, const nlohmann::json& describe) override;
   nlohmann::json status(const std::string& id) const override;
   std::vector<nlohmann::json> briefs() const override;
   std::optional<nlohmann::json> describe(const std::string& id) const override;
   bool contains(const std::string& id) const override;
   std::optional<nlohmann::json> commands(const std::string& id) const override;
+  std::optional<std::vector<engine::AppliedControl>> controls(const std::string& id) const override;
   std::optional<io::SampleSet> samples(const std::string& id, const engine::SampleQuery& query) const override;
   bool remove(const std::string& id) override;
   nlohmann::json stats() const override;

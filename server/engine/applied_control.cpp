@@ -13,6 +13,12 @@ json appliedControlToJson(const AppliedControl& c) {
   return {{"step", c.step}, {"seq", c.seq}, {"u", std::move(u)}};
 }
 
+json appliedControlsToJson(const std::vector<AppliedControl>& log) {
+  json out = json::array();
+  for (const AppliedControl& c : log) out.push_back(appliedControlToJson(c));
+  return out;
+}
+
 AppliedControl appliedControlFromJson(const json& j, const std::string& path) {
   if (!j.is_object()) throw fieldError(path, path + " must be an object {step, seq, u}", "invalid_type");
   AppliedControl c;

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace amsim::engine {
 
@@ -22,6 +23,8 @@ struct AppliedControl {
 
 // {"step", "seq", "u": [8]}; and back (throws amsim::Error naming `path`).
 nlohmann::json appliedControlToJson(const AppliedControl& c);
+// The whole log as the command log's "controls" array.
+nlohmann::json appliedControlsToJson(const std::vector<AppliedControl>& log);
 AppliedControl appliedControlFromJson(const nlohmann::json& j, const std::string& path);
 
 }  // namespace amsim::engine

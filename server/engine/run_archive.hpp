@@ -5,6 +5,7 @@
 // archive status).
 #pragma once
 
+#include "server/engine/applied_control.hpp"
 #include "server/engine/lateness_histogram.hpp"
 #include "server/engine/run_record.hpp"
 #include "server/engine/sample_query.hpp"
@@ -33,6 +34,9 @@ class RunArchive {
   // Consecutive recorded samples, in step order. Returns false when the archive dropped
   // them (queue full or archive failed).
   virtual bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) = 0;
+  // Consecutive entries of an external-controller run's applied-control log, in step
+  // order; never dropped while the run records (a replay needs all of them).
+  virtual void appendControls(const std::string& id, std::vector<AppliedControl>&& chunk) = 0;
   // The final description (state, metrics, ...), after the run's last samples.
   virtual void runEnded(const std::string& id, const nlohmann::json& describe) = 0;
   // {"state": "recording"|"complete"|"failed"|"interrupted", "samples_stored",
@@ -48,6 +52,9 @@ class RunArchive {
   // Whether the archive has (or is about to write) a run with this id; cheaper than describe.
   virtual bool contains(const std::string& id) const = 0;
   virtual std::optional<nlohmann::json> commands(const std::string& id) const = 0;
+  // The applied-control log of an archived run (empty for a built-in law's run); nullopt
+  // if the run is unknown.
+  virtual std::optional<std::vector<AppliedControl>> controls(const std::string& id) const = 0;
   // The samples of an archived run that the query picks; nullopt if the run is unknown.
   virtual std::optional<io::SampleSet> samples(const std::string& id, const SampleQuery& query) const = 0;
   // Deletes a run and its samples; false if the archive has no such run.

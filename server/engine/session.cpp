@@ -470,6 +470,7 @@ void Session::publishRequest(std::uint64_t seq, Clock::time_point now) {
 void Session::applyExternal(const Vec8& u, std::uint64_t answered_seq) {
   if (link_) link_->last_u = u;
   applied_.push_back({sim_.steps(), answered_seq, u});
+  if (archive_feed_) archive_feed_->recordControl(applied_.back());
   if (!sim_.applyControl(u)) {
     enterState(SessionState::kDiverged, sim_.divergenceReason());
     return;

@@ -140,7 +140,13 @@ json SessionManager::describe(const std::string& id) const {
 json SessionManager::commandLog(const std::string& id) const {
   if (auto session = findLive(id)) return session->commandLog();
   if (archive_)
-    if (auto commands = archive_->commands(id)) return {{"session", id}, {"commands", *commands}};
+    if (auto commands = archive_->commands(id)) {
+      json log = {{"session", id}, {"commands", *commands}};
+      // An external law's run: its applied u (a built-in law's run has none).
+      if (auto controls = archive_->controls(id); controls && !controls->empty())
+        log["controls"] = appliedControlsToJson(*controls);
+      return log;
+    }
   throw unknownSession(id);
 }
 
@@ -178,6 +184,10 @@ std::shared_ptr<Session> SessionManager::replay(const std::string& id, const jso
     if (!run) throw unknownSession(id);
     auto commands = archive_->commands(id);
     body = {{"scenario", (*run)["scenario"]}, {"replay", commands ? *commands : json::array()}};
+    // An external law's run replays its applied u with no controller attached.
+    const json& controller = (*run)["scenario"].value("controller", json::object());
+    if (controller.is_object() && controller.value("type", "") == "external")
+      if (auto controls = archive_->controls(id)) body["controls"] = appliedControlsToJson(*controls);
     for (const char* key : {"mode", "rate", "stream_hz", "dds_hz", "history_hz", "archive_hz"})
       if (run->contains(key)) body[key] = (*run)[key];
   }

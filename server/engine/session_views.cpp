@@ -25,11 +25,7 @@ json Session::commandLog() const {
   return j;
 }
 
-json Session::appliedControlsJson() const {
-  json out = json::array();
-  for (const AppliedControl& c : applied_) out.push_back(appliedControlToJson(c));
-  return out;
-}
+json Session::appliedControlsJson() const { return appliedControlsToJson(applied_); }
 
 json Session::replayBody() const {
   std::lock_guard lock(mutex_);

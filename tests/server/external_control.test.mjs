@@ -5,7 +5,8 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
 import { once } from 'node:events';
-import { startServer, api, createSession, waitForState, openSocket, AMSIM } from './harness.mjs';
+import fs from 'node:fs';
+import { startServer, api, createSession, waitForState, openSocket, tempDataDir, AMSIM } from './harness.mjs';
 
 let server;
 before(async () => { server = await startServer(['--no-archive']); });
@@ -17,9 +18,9 @@ const external = (fields = {}, observer = { enabled: false }) => ({
 });
 
 // Runs `amsim controller` to its exit; resolves to {code, stderr}.
-async function runController(sessionId, law, extra = []) {
+async function runController(sessionId, law, extra = [], on = server) {
   const proc = spawn(AMSIM, ['controller', '--transport', 'websocket', '--session', sessionId, '--law', law,
-    '--server', server.base, ...extra], { stdio: ['ignore', 'ignore', 'pipe'] });
+    '--server', on.base, ...extra], { stdio: ['ignore', 'ignore', 'pipe'] });
   let stderr = '';
   proc.stderr.on('data', (d) => { stderr += d; });
   const timer = setTimeout(() => proc.kill('SIGKILL'), 30000);
@@ -28,7 +29,7 @@ async function runController(sessionId, law, extra = []) {
   return { code, stderr };
 }
 
-const samplesOf = async (id) => (await api(server, 'GET', `/api/sessions/${id}/samples`)).body;
+const samplesOf = async (id, on = server) => (await api(on, 'GET', `/api/sessions/${id}/samples`)).body;
 const compared = ['t', 'xi', 'xi_dot', 'xi_ref', 'e', 'u', 'f_hat', 'f'];
 
 function assertSameSamples(a, b) {
@@ -71,6 +72,39 @@ for (const [law, observer, dt] of [['smc', { enabled: false }, 0.001], ['anftsmc
     assertSameSamples(await samplesOf(r.body.id), await samplesOf(ext.id));
   });
 }
+
+test('an archived external run replays from the archive after a restart, bit for bit, with no controller', async () => {
+  const dir = tempDataDir();
+  try {
+    let srv = await startServer(['--data-dir', dir]);
+    // With the observer on top, the replay must also rebuild f_hat from the same u.
+    const ext = await createSession(srv, { scenario: external({ sync: 'lockstep' }, { enabled: true }), mode: 'fast' });
+    const { code, stderr } = await runController(ext.id, 'smc', [], srv);
+    assert.equal(code, 0, stderr);
+    const done = await waitForState(srv, ext.id, 'finished');
+    const original = await samplesOf(ext.id, srv);
+    const log = (await api(srv, 'GET', `/api/sessions/${ext.id}/commands`)).body;
+    assert.equal(log.controls.length, 301);
+    await srv.stop();
+
+    srv = await startServer(['--data-dir', dir]);
+    try {
+      const archived = (await api(srv, 'GET', `/api/sessions/${ext.id}/commands`)).body;
+      assert.deepEqual(archived.controls, log.controls, 'the applied-control log is in the archive');
+      const r = await api(srv, 'POST', `/api/sessions/${ext.id}/replay`, { mode: 'fast' });
+      assert.equal(r.status, 201, JSON.stringify(r.body));
+      const replayed = await waitForState(srv, r.body.id, 'finished');
+      assert.equal(replayed.controller_link.transport, 'replay');
+      assert.equal(replayed.controller_link.replayed_controls, 301);
+      assert.deepEqual(replayed.metrics, done.metrics);
+      assertSameSamples(await samplesOf(r.body.id, srv), original);
+    } finally {
+      await srv.stop();
+    }
+  } finally {
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
+});
 
 test('a realtime lockstep session keeps to the wall clock while its controller answers', async () => {
   const ext = await createSession(server, {
@@ -214,5 +248,23 @@ test('the Python computed-torque example finishes the paper scenario with bounde
   clearTimeout(timer);
   assert.equal(code, 0, stderr);
   const done = await waitForState(server, s.id, 'finished');
+  for (const [name, rms] of Object.entries(done.metrics.rms)) assert.ok(Number.isFinite(rms) && rms < 3, `rms ${name} = ${rms}`);
+});
+
+test('the Node PD example (examples/pd_controller.mjs, its own ws from examples/package.json) finishes the paper scenario', async () => {
+  const s = await createSession(server, {
+    scenario: { preset: 'paper', duration: 0.5, controller: { type: 'external' } }, mode: 'fast',
+  });
+  const script = new URL('../../examples/pd_controller.mjs', import.meta.url).pathname;
+  const proc = spawn(process.execPath, [script, `ws://127.0.0.1:${server.port}`, s.id], { stdio: ['ignore', 'ignore', 'pipe'] });
+  let stderr = '';
+  proc.stderr.on('data', (d) => { stderr += d; });
+  const timer = setTimeout(() => proc.kill('SIGKILL'), 60000);
+  const [code] = await once(proc, 'exit');
+  clearTimeout(timer);
+  assert.equal(code, 0, stderr);
+  const done = await waitForState(server, s.id, 'finished');
+  assert.equal(done.controller_link.timeouts, 0);
+  assert.equal(done.controller_link.commands, done.controller_link.requests, 'every request answered');
   for (const [name, rms] of Object.entries(done.metrics.rms)) assert.ok(Number.isFinite(rms) && rms < 3, `rms ${name} = ${rms}`);
 });

@@ -481,6 +481,15 @@ Json controllersJson() {
       {{"type", "smc"}, {"label", "SMC"},
        {"description", "conventional sliding mode control (the paper's baseline [21])"},
        {"observer_default", false}, {"gains", gainTableJson<control::Smc>()}},
+      // Your own law, out of process (docs/external-control.md): no gains of its own here,
+      // the settings of controller.external instead, with their defaults.
+      {{"type", "external"}, {"label", "external controller"},
+       {"description", "your own law over the controller socket or DDS, in lockstep or latest mode"},
+       {"observer_default", false}, {"gains", Json::array()},
+       {"external", {{"transport", {{"values", {"websocket", "dds"}}, {"default", "websocket"}}},
+                     {"sync", {{"values", {"lockstep", "latest"}}, {"default", "lockstep"}}},
+                     {"timeout", {{"default", 5.0}, {"min_exclusive", 0.0}, {"max", 3600.0}, {"unit", "s"}}},
+                     {"on_timeout", {{"values", {"stop", "hold"}}, {"default", "stop"}}}}}},
   });
 }
 

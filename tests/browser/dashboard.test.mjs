@@ -9,7 +9,9 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { artifactDir, launchBrowser, startServer, watchConsole } from './harness.mjs';
+import { spawn } from 'node:child_process';
+import { once } from 'node:events';
+import { amsimBinary, artifactDir, launchBrowser, startServer, watchConsole } from './harness.mjs';
 
 let server;
 let browser;
@@ -86,6 +88,40 @@ test('starts a session from the form and the plots scroll', async (t) => {
   await shot(page, 'live-view');
   assert.deepEqual(consoleWatch.problems, []);
   await page.close();
+});
+
+test('starts an external-controller session from the form; the live view says where to connect; amsim controller drives it', async (t) => {
+  const { page, consoleWatch } = await openPage(t);
+  await page.goto(`${server.base}/`);
+  await page.waitForSelector('#start-session');
+  await page.selectOption('select[name=controller]', 'external');
+  await page.waitForSelector('#external-settings');
+  assert.equal(await page.locator('input[name^="gain-"]').count(), 0, 'an external law has no gains here');
+  await page.selectOption('select[name="external.sync"]', 'lockstep');
+  await page.fill('input[name="external.timeout"]', '20');
+  await page.check('input[name="observer.enabled"]');
+  await page.selectOption('select[name=mode]', 'fast');
+  await page.fill('input[name=duration]', '0.2');
+  await page.click('#start-session');
+  await page.waitForURL(/\?session=/);
+  const id = new URL(page.url()).searchParams.get('session');
+  const session = await getJson(`${server.base}/api/sessions/${id}`);
+  assert.equal(session.controller, 'external');
+  assert.deepEqual(session.scenario.controller.external, { transport: 'websocket', sync: 'lockstep', timeout: 20, on_timeout: 'stop' });
+  assert.equal(session.scenario.controller.observer.enabled, true);
+  // Until a controller connects, the live view says where it connects.
+  await page.waitForSelector('#controller-hint:not([hidden])', { timeout: 10000 });
+  const hint = await page.textContent('#controller-hint');
+  assert.ok(hint.includes(`/api/sessions/${id}/control`), hint);
+  assert.match(await page.textContent('#controller-link'), /waiting for a controller/);
+  const controller = spawn(amsimBinary(), ['controller', '--transport', 'websocket', '--session', id, '--law', 'smc', '--server', server.base], { stdio: 'ignore' });
+  const timer = setTimeout(() => controller.kill('SIGKILL'), 60000);
+  const [code] = await once(controller, 'exit');
+  clearTimeout(timer);
+  assert.equal(code, 0, 'amsim controller exits 0 when its session ends');
+  await page.waitForFunction(() => document.querySelector('#session-state')?.dataset.state === 'finished', null, { timeout: 15000 });
+  await page.waitForSelector('#controller-hint[hidden]', { state: 'attached', timeout: 10000 });
+  assert.deepEqual(consoleWatch.problems, []);
 });
 
 test('changes a gain live, sees when it applied, and sees a rejected value', async (t) => {

@@ -64,6 +64,22 @@ export function formatTicks(splits) {
 // An external-controller session's link, for the live view: "connected · round trip
 // 0.18 ms (p99 4.90 ms) · late 0 · timeouts 0", or "waiting for a controller" before one
 // connects; '' for a built-in law (no link).
+// Where an external-controller session that has no controller yet takes one: the
+// controller socket on this server (WebSocket) or the DDS topics; '' otherwise.
+export function controllerHint(session, loc) {
+  const link = session?.controller_link;
+  if (!link || link.transport === 'replay' || link.connected) return '';
+  if (session.state !== 'running' && session.state !== 'paused') return '';
+  if (link.transport === 'dds') {
+    return 'Waiting for a controller on DDS: it reads amsim/control_request and writes amsim/control_command ' +
+      `(amsim controller --transport dds --session ${session.id} --law smc).`;
+  }
+  const scheme = loc?.protocol === 'https:' ? 'wss' : 'ws';
+  const url = `${scheme}://${loc?.host ?? '127.0.0.1:8080'}/api/sessions/${session.id}/control`;
+  return `Waiting for a controller: connect it to ${url} ` +
+    `(amsim controller --transport websocket --session ${session.id} --law smc --server ${loc?.origin ?? `http://${loc?.host}`}).`;
+}
+
 export function controllerLinkText(link) {
   if (!link || typeof link !== 'object') return '';
   if (link.transport === 'replay') return `replayed from its log (${link.replayed_controls ?? 0} controls)`;

@@ -28,6 +28,43 @@ export function controllerSelect(controllers, selected) {
   return el('select', { name: 'controller' }, controllers.map((c) => el('option', { value: c.type, selected: c.type === selected }, c.type)));
 }
 
+// The settings of controller.external (GET /api/controllers describes them: values and
+// defaults) and the observer switch, for a session whose law runs outside the server.
+// read() gives the scenario's controller object; its fields carry the names the server's
+// errors use (controller.external.timeout ...).
+export function externalControllerEditor(entry) {
+  const spec = entry?.external ?? {};
+  const choice = (name, fallback) => {
+    const values = spec[name]?.values ?? fallback;
+    const initial = spec[name]?.default ?? values[0];
+    return el('select', { name: `external.${name}` }, values.map((v) => el('option', { value: v, selected: v === initial }, v)));
+  };
+  const transport = choice('transport', ['websocket', 'dds']);
+  const sync = choice('sync', ['lockstep', 'latest']);
+  const onTimeout = choice('on_timeout', ['stop', 'hold']);
+  const timeout = el('input', { name: 'external.timeout', type: 'number', step: 'any', min: '0', value: String(spec.timeout?.default ?? 5), style: 'width:5rem' });
+  const observer = el('input', { type: 'checkbox', name: 'observer.enabled' });
+  const node = el('div', { id: 'external-settings' },
+    el('h3', {}, 'External controller'),
+    el('p', { class: 'muted' }, 'The session waits for your controller: connect it to the controller socket shown on the live view (or run amsim controller).'),
+    el('div', { class: 'row' },
+      el('label', {}, 'transport', transport),
+      el('label', {}, 'sync', sync),
+      el('label', {}, 'timeout (s)', timeout),
+      el('label', {}, 'on timeout', onTimeout),
+      el('label', { style: 'flex-direction:row;gap:.4rem' }, observer, 'disturbance observer on top (u = u_ext − f̂)')));
+  return {
+    node,
+    read() {
+      return {
+        type: 'external',
+        external: { transport: transport.value, sync: sync.value, timeout: Number(timeout.value), on_timeout: onTimeout.value },
+        observer: { enabled: observer.checked },
+      };
+    },
+  };
+}
+
 // A grid with one input per gain: symbol, name, rule and description from the gain table;
 // starts at `values` (falls back to each gain's default). Returns {node, read(), showErrors()}.
 export function gainsGrid(fields, values = {}) {

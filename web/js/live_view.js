@@ -8,7 +8,7 @@ import { api } from './api.js';
 import { ColumnRing } from './ring_buffer.js';
 import { CHANNEL_COUNT, COORDINATES, TIME_CHANNEL } from './channels.js';
 import { el, setText, downloadBlob, showResult } from './dom.js';
-import { controllerLinkText, formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
+import { controllerHint, controllerLinkText, formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
 import { LivePlots } from './plots.js';
 import { actuatorLimits } from './saturation.js';
 import { VehicleView, webglSupport } from './view3d.js';
@@ -48,6 +48,7 @@ export async function renderLiveView(app, id, requestedHz) {
     samples: el('span', { id: 'sample-count' }, '0'),
     archive: el('span', { class: 'muted status-line', id: 'archive-status' }),
     controllerLink: el('span', { class: 'muted status-line', id: 'controller-link' }),
+    controllerHint: el('div', { class: 'muted', id: 'controller-hint', hidden: true }),
   };
   const control = (action, label) => el('button', {
     class: 'secondary', dataset: { action },
@@ -101,7 +102,8 @@ export async function renderLiveView(app, id, requestedHz) {
       fields.controllerLink,
       el('span', { class: 'spacer' }),
       controls),
-    el('div', { class: 'toolbar', style: 'margin:0' }, replayActions, el('span', { class: 'spacer' }), fields.archive));
+    el('div', { class: 'toolbar', style: 'margin:0' }, replayActions, el('span', { class: 'spacer' }), fields.archive),
+    fields.controllerHint);
 
   // Plot toolbar. A read-only run opens on all of it, a live one on the newest seconds.
   const initialWindow = readOnly ? Infinity : 10;
@@ -202,6 +204,9 @@ export async function renderLiveView(app, id, requestedHz) {
     setText(fields.reason, current.reason ? `(${current.reason})` : '');
     setText(fields.archive, archiveStatusText(current.archive));
     setText(fields.controllerLink, controllerLinkText(current.controller_link));
+    const hint = controllerHint({ ...current, id }, location);
+    fields.controllerHint.hidden = !hint;
+    setText(fields.controllerHint, hint);
     const late = current.lateness;
     setText(fields.lateness, late && typeof late === 'object' ? `${formatLateness(late.last)} (p99 ${formatLateness(late.p99)})` : formatLateness(lateSeconds(late)));
   }

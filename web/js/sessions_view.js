@@ -4,7 +4,7 @@ import { api } from './api.js';
 import { el, setText } from './dom.js';
 import { formatLateness, formatSimTime } from './format.js';
 import { normaliseControllers } from './gains.js';
-import { controllerSelect, disturbanceEditor, gainFromErrorPath, gainsGrid, normalisePresets, presetSelect } from './forms.js';
+import { controllerSelect, disturbanceEditor, externalControllerEditor, gainFromErrorPath, gainsGrid, normalisePresets, presetSelect } from './forms.js';
 import { showStatus } from './server_status.js';
 import { canReplay, hasEnded, isArchived } from './run_state.js';
 
@@ -70,9 +70,17 @@ function buildNewSessionForm(card, presets, controllers) {
   const gainsHolder = el('div');
   const message = el('div', { class: 'error', id: 'form-error' });
   let grid;
+  let external = null;  // the external controller's settings, when that is the choice
 
   function showGains() {
     const entry = controllers.find((c) => c.type === controller.value);
+    if (controller.value === 'external') {
+      external = externalControllerEditor(entry);
+      grid = gainsGrid([], {});
+      gainsHolder.replaceChildren(external.node);
+      return;
+    }
+    external = null;
     grid = gainsGrid(entry ? entry.gains : [], presetGains(chosenPreset(), controller.value));
     gainsHolder.replaceChildren(el('h3', {}, `Gains of ${controller.value}${entry?.label && entry.label !== entry.type ? ` (${entry.label})` : ''}`), grid.node);
   }
@@ -109,7 +117,7 @@ function buildNewSessionForm(card, presets, controllers) {
       message.textContent = 'Fix the marked gains.';
       return;
     }
-    const scenario = { preset: preset.value, controller: { type: controller.value, gains: gains.patch } };
+    const scenario = { preset: preset.value, controller: external ? external.read() : { type: controller.value, gains: gains.patch } };
     // An empty duration is null: the session runs until stopped.
     scenario.duration = duration.value.trim() === '' ? null : Number(duration.value);
     if (customDisturbance.checked) {

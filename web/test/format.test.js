@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { controllerLinkText, formatLateness, formatNumber, formatSimTime, formatTicks, metricsTable, perCoordinate } from '../js/format.js';
+import { controllerHint, controllerLinkText, formatLateness, formatNumber, formatSimTime, formatTicks, metricsTable, perCoordinate } from '../js/format.js';
 
 test('numbers get four significant digits without trailing zeros', () => {
   assert.equal(formatNumber(1.23456), '1.235');
@@ -60,4 +60,16 @@ test('an external controller link reads connected or waiting, round trip and lat
   assert.equal(controllerLinkText(link), 'websocket lockstep: connected · round trip 0.18 ms (p99 4.90 ms) · late 2 · timeouts 1');
   assert.match(controllerLinkText({ ...link, connected: false }), /waiting for a controller/);
   assert.match(controllerLinkText({ transport: 'replay', replayed_controls: 5 }), /replayed from its log \(5 controls\)/);
+});
+
+test('controllerHint says where a waiting external session takes its controller', () => {
+  const loc = { protocol: 'http:', host: '127.0.0.1:8080', origin: 'http://127.0.0.1:8080' };
+  const waiting = { id: 'a-1', state: 'running', controller_link: { transport: 'websocket', connected: false } };
+  assert.match(controllerHint(waiting, loc), /ws:\/\/127\.0\.0\.1:8080\/api\/sessions\/a-1\/control/);
+  assert.match(controllerHint(waiting, { ...loc, protocol: 'https:' }), /^Waiting for a controller: connect it to wss:/);
+  assert.match(controllerHint({ ...waiting, controller_link: { transport: 'dds', connected: false } }, loc), /amsim\/control_request/);
+  assert.equal(controllerHint({ ...waiting, controller_link: { transport: 'websocket', connected: true } }, loc), '');
+  assert.equal(controllerHint({ ...waiting, state: 'finished' }, loc), '');
+  assert.equal(controllerHint({ id: 'b', state: 'running', controller_link: null }, loc), '');
+  assert.equal(controllerHint({ ...waiting, controller_link: { transport: 'replay' } }, loc), '');
 });

@@ -234,29 +234,14 @@ test('/api/ws offers the same operation', async () => {
   await sock2.close();
 });
 
-test('the Python computed-torque example finishes the paper scenario with bounded errors', async () => {
+// Runs an example controller (argsFor(server URL, session id) gives its command line) on a
+// fresh 0.5 s paper session to its exit, and checks what each example must do: exit 0 when
+// the session ends, every request answered, bounded errors.
+async function runExample(interpreter, argsFor) {
   const s = await createSession(server, {
     scenario: { preset: 'paper', duration: 0.5, controller: { type: 'external' } }, mode: 'fast',
   });
-  const script = new URL('../../examples/computed_torque_pd.py', import.meta.url).pathname;
-  const proc = spawn('/usr/bin/python3', [script, '--server', `ws://127.0.0.1:${server.port}`, '--session', s.id],
-    { stdio: ['ignore', 'ignore', 'pipe'] });
-  let stderr = '';
-  proc.stderr.on('data', (d) => { stderr += d; });
-  const timer = setTimeout(() => proc.kill('SIGKILL'), 60000);
-  const [code] = await once(proc, 'exit');
-  clearTimeout(timer);
-  assert.equal(code, 0, stderr);
-  const done = await waitForState(server, s.id, 'finished');
-  for (const [name, rms] of Object.entries(done.metrics.rms)) assert.ok(Number.isFinite(rms) && rms < 3, `rms ${name} = ${rms}`);
-});
-
-test('the Node PD example (examples/pd_controller.mjs, its own ws from examples/package.json) finishes the paper scenario', async () => {
-  const s = await createSession(server, {
-    scenario: { preset: 'paper', duration: 0.5, controller: { type: 'external' } }, mode: 'fast',
-  });
-  const script = new URL('../../examples/pd_controller.mjs', import.meta.url).pathname;
-  const proc = spawn(process.execPath, [script, `ws://127.0.0.1:${server.port}`, s.id], { stdio: ['ignore', 'ignore', 'pipe'] });
+  const proc = spawn(interpreter, argsFor(`ws://127.0.0.1:${server.port}`, s.id), { stdio: ['ignore', 'ignore', 'pipe'] });
   let stderr = '';
   proc.stderr.on('data', (d) => { stderr += d; });
   const timer = setTimeout(() => proc.kill('SIGKILL'), 60000);
@@ -267,4 +252,13 @@ test('the Node PD example (examples/pd_controller.mjs, its own ws from examples/
   assert.equal(done.controller_link.timeouts, 0);
   assert.equal(done.controller_link.commands, done.controller_link.requests, 'every request answered');
   for (const [name, rms] of Object.entries(done.metrics.rms)) assert.ok(Number.isFinite(rms) && rms < 3, `rms ${name} = ${rms}`);
+}
+const example = (name) => new URL(`../../examples/${name}`, import.meta.url).pathname;
+
+test('the Python computed-torque example finishes the paper scenario with bounded errors', async () => {
+  await runExample('/usr/bin/python3', (url, id) => [example('computed_torque_pd.py'), '--server', url, '--session', id]);
+});
+
+test('the Node PD example (examples/pd_controller.mjs, its own ws from examples/package.json) finishes the paper scenario', async () => {
+  await runExample(process.execPath, (url, id) => [example('pd_controller.mjs'), url, id]);
 });

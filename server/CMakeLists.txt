@@ -30,7 +30,8 @@ target_link_libraries(amsim_io PRIVATE zstd::libzstd_shared ZLIB::ZLIB)
 # Studies: spec expansion and the results table (no threads, no files).
 add_library(amsim_study STATIC
   study/study_spec.cpp
-  study/study_table.cpp)
+  study/study_table.cpp
+  study/study_run_stepper.cpp)
 target_include_directories(amsim_study PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(amsim_study PUBLIC amsim_io amsim_convergence)
 

@@ -89,18 +89,47 @@ void validateForConvergence(const sim::Scenario& scenario) {
   }
 }
 
-ConvergenceReport checkConvergence(const sim::Scenario& scenario, const ConvergenceOptions& options,
-                                   const ConvergenceCallbacks& callbacks) {
+std::array<sim::Scenario, 3> convergenceScenarios(const sim::Scenario& scenario) {
+  std::array<sim::Scenario, 3> scenarios{scenario, scenario, scenario};
+  for (int r = 0; r < 3; ++r) scenarios[r].dt = std::ldexp(scenario.dt, -r);  // dt, dt/2, dt/4, exactly
+  return scenarios;
+}
+
+namespace {
+
+void checkTolerance(const ConvergenceOptions& options) {
   if (!(options.tolerance > 0.0) || !std::isfinite(options.tolerance))
     throw rangeError("convergence.tolerance", "the convergence tolerance must be a finite number > 0");
-  validateForConvergence(scenario);
-  std::array<sim::Scenario, 3> scenarios{scenario, scenario, scenario};
+}
+
+}  // namespace
+
+ConvergenceReport convergenceReport(const sim::Scenario& scenario, std::array<sim::RunResult, 3> runs,
+                                    const ConvergenceOptions& options) {
+  checkTolerance(options);
   ConvergenceReport report;
   report.tolerance = options.tolerance;
-  for (int r = 0; r < 3; ++r) {
-    scenarios[r].dt = std::ldexp(scenario.dt, -r);  // dt, dt/2, dt/4, exactly
-    report.dt[r] = scenarios[r].dt;
-  }
+  for (int r = 0; r < 3; ++r) report.dt[r] = std::ldexp(scenario.dt, -r);
+  report.runs = std::move(runs);
+  const bool all_finished = report.runs[0].status == sim::RunStatus::kFinished &&
+                            report.runs[1].status == sim::RunStatus::kFinished &&
+                            report.runs[2].status == sim::RunStatus::kFinished;
+  for (int m = 0; m < kConvergenceMetricCount; ++m)
+    for (int i = 0; i < kDof; ++i) {
+      ConvergenceEntry e = convergenceEntry(report.value(0, m, i), report.value(1, m, i), report.value(2, m, i),
+                                            options.tolerance);
+      if (!all_finished) e.converged = false;  // a diverged run's metrics cover another window
+      report.entries[m][i] = e;
+    }
+  return report;
+}
+
+ConvergenceReport checkConvergence(const sim::Scenario& scenario, const ConvergenceOptions& options,
+                                   const ConvergenceCallbacks& callbacks) {
+  checkTolerance(options);
+  validateForConvergence(scenario);
+  const std::array<sim::Scenario, 3> scenarios = convergenceScenarios(scenario);
+  std::array<sim::RunResult, 3> runs;
   std::array<std::exception_ptr, 3> failures;
   {
     // std::thread joined by hand: clang's C++20 with this libstdc++ (the fuzz build) has no
@@ -116,7 +145,7 @@ ConvergenceReport checkConvergence(const sim::Scenario& scenario, const Converge
           };
         if (r == 0) run_callbacks.on_sample = callbacks.on_dt_sample;
         try {
-          report.runs[r] = sim::runScenario(scenarios[r], run_callbacks);
+          runs[r] = sim::runScenario(scenarios[r], run_callbacks);
         } catch (...) {  // rethrown from the calling thread once every run has ended
           failures[r] = std::current_exception();
         }
@@ -126,17 +155,7 @@ ConvergenceReport checkConvergence(const sim::Scenario& scenario, const Converge
   }
   for (const std::exception_ptr& failure : failures)
     if (failure) std::rethrow_exception(failure);
-  const bool all_finished = report.runs[0].status == sim::RunStatus::kFinished &&
-                            report.runs[1].status == sim::RunStatus::kFinished &&
-                            report.runs[2].status == sim::RunStatus::kFinished;
-  for (int m = 0; m < kConvergenceMetricCount; ++m)
-    for (int i = 0; i < kDof; ++i) {
-      ConvergenceEntry e = convergenceEntry(report.value(0, m, i), report.value(1, m, i), report.value(2, m, i),
-                                            options.tolerance);
-      if (!all_finished) e.converged = false;  // a diverged run's metrics cover another window
-      report.entries[m][i] = e;
-    }
-  return report;
+  return convergenceReport(scenario, std::move(runs), options);
 }
 
 nlohmann::json convergenceToJson(const ConvergenceReport& report) {

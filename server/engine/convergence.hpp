@@ -72,6 +72,14 @@ struct ConvergenceCancelled : std::exception {
 // field (e.g. a controller.sample_period that is not a whole multiple of dt/4).
 void validateForConvergence(const sim::Scenario& scenario);
 
+// The scenario at dt, dt/2 and dt/4 exactly (controller.sample_period kept).
+std::array<sim::Scenario, 3> convergenceScenarios(const sim::Scenario& scenario);
+
+// The report from the three runs of convergenceScenarios(), however they were run (in
+// parallel threads here, sliced on the server's workers for a study).
+ConvergenceReport convergenceReport(const sim::Scenario& scenario, std::array<sim::RunResult, 3> runs,
+                                    const ConvergenceOptions& options = {});
+
 // Runs the three steps in parallel threads. controller.sample_period is kept (a physical
 // property of the controller), so it must be a whole multiple of dt/4. Throws
 // amsim::Error when the scenario is invalid at any of the steps or has no finite duration.

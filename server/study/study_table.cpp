@@ -20,8 +20,9 @@ constexpr double kNegligibleRms = 1e-4;
 
 std::size_t extraColumns(const StudySpec& spec) { return spec.convergence ? kConvergenceColumns.size() : 0; }
 
-// The study's view of a convergence report: RMS entries only, the negligible ones aside.
-void summarizeConvergence(const engine::ConvergenceReport& report, RunOutcome& outcome) {
+}  // namespace
+
+void applyConvergence(const engine::ConvergenceReport& report, RunOutcome& outcome) {
   bool converged = true;
   for (int i = 0; i < kDof; ++i) {
     if (!(std::abs(report.value(0, 0, i)) > kNegligibleRms)) continue;  // the row's own RMS
@@ -36,6 +37,12 @@ void summarizeConvergence(const engine::ConvergenceReport& report, RunOutcome& o
   }
   outcome.converged = converged;
 }
+
+std::string invalidReason(const Error& e) {
+  return std::string(e.what()) + (e.path().empty() ? "" : " [field " + e.path() + "]");
+}
+
+namespace {
 
 // Shortest text that reads back to the same double; empty for NaN and infinities (null in
 // `amsim run --json`).
@@ -97,7 +104,7 @@ RunOutcome runStudyRun(const StudySpec& spec, std::uint64_t index, const sim::Ru
   try {
     scenario = io::scenarioFromJson(runDocument(spec, point));
   } catch (const Error& e) {
-    outcome.invalid_reason = std::string(e.what()) + (e.path().empty() ? "" : " [field " + e.path() + "]");
+    outcome.invalid_reason = invalidReason(e);
     return outcome;
   }
   if (!spec.convergence) {
@@ -112,12 +119,12 @@ RunOutcome runStudyRun(const StudySpec& spec, std::uint64_t index, const sim::Ru
   try {
     engine::validateForConvergence(scenario);
   } catch (const Error& e) {
-    outcome.invalid_reason = std::string(e.what()) + (e.path().empty() ? "" : " [field " + e.path() + "]");
+    outcome.invalid_reason = invalidReason(e);
     return outcome;
   }
   const engine::ConvergenceReport report = engine::checkConvergence(scenario, {}, check);
   outcome.result = report.runs[0];
-  summarizeConvergence(report, outcome);
+  applyConvergence(report, outcome);
   return outcome;
 }
 

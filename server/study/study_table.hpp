@@ -4,6 +4,7 @@
 // give the same bytes.
 #pragma once
 
+#include "server/engine/convergence.hpp"
 #include "server/study/study_spec.hpp"
 #include "sim/runner.hpp"
 
@@ -26,6 +27,13 @@ struct RunOutcome {
   std::string worst;
   double worst_error = 0.0;
 };
+
+// The study's view of a convergence report: converged when every coordinate's RMS is
+// (the negligible ones aside), and the worst RMS entry. Shared by runStudyRun and the
+// server's sliced runs, so their rows agree.
+void applyConvergence(const engine::ConvergenceReport& report, RunOutcome& outcome);
+// The invalid_reason of a run whose scenario was rejected.
+std::string invalidReason(const Error& e);
 
 // Runs `index` of the spec in the calling thread.
 RunOutcome runStudyRun(const StudySpec& spec, std::uint64_t index, const sim::RunCallbacks& callbacks = {});

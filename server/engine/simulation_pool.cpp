@@ -5,6 +5,7 @@ namespace amsim::engine {
 SimulationPool::SimulationPool(const PoolSettings& settings) : settings_(settings) {
   int n = settings.workers;
   if (n <= 0) n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  worker_count_ = n;
   for (int i = 0; i < n; ++i) threads_.emplace_back([this] { workerLoop(); });
 }
 
@@ -23,6 +24,7 @@ void SimulationPool::stop() {
   std::lock_guard lock(mutex_);
   while (!realtime_.empty()) realtime_.pop();
   fast_.clear();
+  background_.clear();
   scheduled_.clear();
 }
 
@@ -61,19 +63,51 @@ void SimulationPool::wake(const std::shared_ptr<Session>& session) {
   wakeup_.notify_one();
 }
 
+void SimulationPool::submit(std::shared_ptr<BackgroundTask> task) {
+  {
+    std::lock_guard lock(mutex_);
+    if (stopping_) return;
+    background_.push_back(std::move(task));
+  }
+  wakeup_.notify_one();
+}
+
 void SimulationPool::workerLoop() {
   std::unique_lock lock(mutex_);
+  const int workers = worker_count_;
   while (!stopping_) {
     std::shared_ptr<Session> session;
     Clock::duration budget{};
     const auto now = Clock::now();
     std::uint64_t ticket = 0;
+    // While real-time sessions exist, background tasks leave one worker free for them: an
+    // idle worker sleeping until the next due batch is woken on time even on a loaded
+    // machine, where a worker busy with a slice would wait for the OS to run it again.
+    const bool realtime_present = !realtime_.empty() || realtime_running_ > 0;
+    const int background_cap = realtime_present && workers > 1 ? workers - 1 : workers;
+    const bool background_ready = !background_.empty() && background_running_ < background_cap;
+    bool realtime = false;
     if (!realtime_.empty() && realtime_.top().when <= now) {
       session = realtime_.top().session;
       ticket = realtime_.top().order;
       realtime_.pop();
       budget = settings_.realtime_budget;
+      realtime = true;
+    } else if (background_ready && (fast_.empty() || background_turn_)) {
+      // A background slice: as short as a fast turn, so a due real-time batch waits at
+      // most one slice for it.
+      background_turn_ = false;
+      auto task = std::move(background_.front());
+      background_.pop_front();
+      ++background_running_;
+      lock.unlock();
+      const bool more = task->runSlice(settings_.fast_slice);
+      lock.lock();
+      --background_running_;
+      if (more && !stopping_) background_.push_back(std::move(task));
+      continue;
     } else if (!fast_.empty()) {
+      background_turn_ = true;
       session = std::move(fast_.front().session);
       ticket = fast_.front().ticket;
       fast_.pop_front();
@@ -92,11 +126,13 @@ void SimulationPool::workerLoop() {
     held->second.running = true;
     held->second.wake_pending = false;
 
+    if (realtime) ++realtime_running_;
     lock.unlock();
     std::uint64_t steps = 0;
     const auto next = session->runBatch(budget, steps);
     steps_total_.fetch_add(steps, std::memory_order_relaxed);
     lock.lock();
+    if (realtime) --realtime_running_;
     held = scheduled_.find(session.get());
     if (held == scheduled_.end()) continue;  // the pool stopped meanwhile
     held->second.running = false;

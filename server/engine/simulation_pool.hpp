@@ -2,7 +2,9 @@
 // that advance sessions. Real-time sessions sit in a deadline heap and run when their next
 // batch is due; fast sessions take turns in a round-robin queue, each for a short slice,
 // so they share the cores fairly and never delay a due real-time batch by more than one
-// slice.
+// slice. Background tasks (study runs) take slices too, at a lower priority than due
+// real-time batches, alternating with fast sessions when both wait, and on one worker
+// fewer than the pool has while real-time sessions exist.
 #pragma once
 
 #include "server/engine/session.hpp"
@@ -27,6 +29,15 @@ struct PoolSettings {
   std::chrono::microseconds realtime_budget{2000};       // cap per real-time batch
 };
 
+// Work that is not a session but shares the workers in slices (a study's run slot).
+class BackgroundTask {
+ public:
+  virtual ~BackgroundTask() = default;
+  // Works for about `budget` of wall time; false when it has nothing more to do (the pool
+  // then forgets it).
+  virtual bool runSlice(std::chrono::steady_clock::duration budget) = 0;
+};
+
 class SimulationPool final : public SessionScheduler {
  public:
   explicit SimulationPool(const PoolSettings& settings);
@@ -37,9 +48,11 @@ class SimulationPool final : public SessionScheduler {
   // Makes a runnable session run (no-op when already scheduled or running).
   void schedule(const std::shared_ptr<Session>& session) override;
   void wake(const std::shared_ptr<Session>& session) override;
+  // Queues a background task; it runs slice after slice until it says it is done.
+  void submit(std::shared_ptr<BackgroundTask> task);
   void stop();
 
-  int workers() const { return static_cast<int>(threads_.size()); }
+  int workers() const { return worker_count_; }
   std::uint64_t stepsTotal() const { return steps_total_.load(std::memory_order_relaxed); }
 
  private:
@@ -69,6 +82,11 @@ class SimulationPool final : public SessionScheduler {
   std::condition_variable wakeup_;
   std::priority_queue<Due, std::vector<Due>, std::greater<Due>> realtime_;
   std::deque<Turn> fast_;
+  std::deque<std::shared_ptr<BackgroundTask>> background_;
+  bool background_turn_ = false;  // alternates fast sessions and background tasks
+  int background_running_ = 0;    // background slices being run
+  int realtime_running_ = 0;      // real-time batches being run
+  int worker_count_ = 0;          // set before the threads start
   std::unordered_map<const Session*, Held> scheduled_;  // queued or being advanced
   std::uint64_t order_ = 0;
   bool stopping_ = false;

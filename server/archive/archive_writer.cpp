@@ -13,7 +13,10 @@ using nlohmann::json;
 
 ArchiveWriter::ArchiveWriter(const ArchiveOptions& options, std::unique_ptr<RunStore> store)
     : options_(options), store_(std::move(store)) {
-  if (store_) known_ = store_->runIds();
+  if (store_) {
+    known_ = store_->runIds();
+    studies_ = std::make_unique<StudyStore>(store_->database());
+  }
 }
 
 void ArchiveWriter::start() {
@@ -80,6 +83,26 @@ bool ArchiveWriter::appendSamples(const std::string& id, std::vector<sim::Sample
 
 void ArchiveWriter::runEnded(const std::string& id, const json& describe) {
   enqueue({Kind::kEnd, id, describe, {}});
+}
+
+void ArchiveWriter::studySaved(const engine::StudyRecord& study) {
+  Record r{Kind::kStudy, study.id, nullptr, {}};
+  r.study = study;
+  enqueue(std::move(r));
+}
+
+void ArchiveWriter::studyRowsAdded(const std::string& id, std::vector<engine::StudyRow>&& rows) {
+  Record r{Kind::kStudyRows, id, nullptr, {}};
+  r.rows = std::move(rows);
+  enqueue(std::move(r));
+}
+
+void ArchiveWriter::studyRemoved(const std::string& id) {
+  {
+    std::lock_guard lock(mutex_);
+    removal_pending_.insert(id);
+  }
+  enqueue({Kind::kStudyRemove, id, nullptr, {}});
 }
 
 void ArchiveWriter::remove(const std::string& id) {
@@ -153,7 +176,7 @@ void ArchiveWriter::writeBatch(const std::deque<Record>& batch) {
     if (it != recording_.end()) it->second.stored += r.samples.size();
   }
   for (const auto& r : batch)
-    if (r.kind == Kind::kRemove) removal_pending_.erase(r.id);
+    if (r.kind == Kind::kRemove || r.kind == Kind::kStudyRemove) removal_pending_.erase(r.id);
 }
 
 void ArchiveWriter::failBatch(const std::deque<Record>& batch, const std::string& message) {
@@ -171,6 +194,19 @@ void ArchiveWriter::failBatch(const std::deque<Record>& batch, const std::string
 }
 
 void ArchiveWriter::apply(const Record& r) {
+  switch (r.kind) {  // studies: no recording status, no sample queue
+    case Kind::kStudy:
+      studies_->save(r.study);
+      return;
+    case Kind::kStudyRows:
+      for (const auto& row : r.rows) studies_->addRow(r.id, row);
+      return;
+    case Kind::kStudyRemove:
+      studies_->remove(r.id);
+      return;
+    default:
+      break;
+  }
   if (r.kind != Kind::kStart && r.kind != Kind::kRemove && !known_.count(r.id)) return;
   {
     // Records of a run whose earlier writes failed are dropped: no half-recorded runs
@@ -199,6 +235,8 @@ void ArchiveWriter::apply(const Record& r) {
     case Kind::kRemove:
       store_->deleteRun(r.id);
       known_.erase(r.id);
+      break;
+    default:
       break;
   }
 }

@@ -8,6 +8,7 @@
 #include "server/archive/archive_options.hpp"
 #include "server/archive/run_store.hpp"
 #include "server/archive/run_views.hpp"
+#include "server/archive/study_store.hpp"
 #include "server/engine/lateness_histogram.hpp"
 #include "sim/sample.hpp"
 
@@ -54,6 +55,10 @@ class ArchiveWriter {
   // False when the chunk is dropped: the queue is full or the run's archive has failed.
   bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk);
   void runEnded(const std::string& id, const nlohmann::json& describe);
+  // Studies: queued in the same batches as runs.
+  void studySaved(const engine::StudyRecord& study);
+  void studyRowsAdded(const std::string& id, std::vector<engine::StudyRow>&& rows);
+  void studyRemoved(const std::string& id);
   // Stops recording the run and queues its deletion.
   void remove(const std::string& id);
   // Blocks until every record queued before the call is written (or failed).
@@ -68,12 +73,14 @@ class ArchiveWriter {
   engine::LatenessHistogram writeLatency() const;
 
  private:
-  enum class Kind { kStart, kCommand, kState, kSamples, kEnd, kRemove };
+  enum class Kind { kStart, kCommand, kState, kSamples, kEnd, kRemove, kStudy, kStudyRows, kStudyRemove };
   struct Record {
     Kind kind;
     std::string id;
     nlohmann::json json;
     std::vector<sim::Sample> samples;
+    engine::StudyRecord study{};
+    std::vector<engine::StudyRow> rows{};
   };
 
   void enqueue(Record record);
@@ -85,6 +92,7 @@ class ArchiveWriter {
 
   const ArchiveOptions options_;
   std::unique_ptr<RunStore> store_;  // writer thread only
+  std::unique_ptr<StudyStore> studies_;  // on store_'s connection; writer thread only
 
   mutable std::mutex mutex_;  // guards everything below, up to the writer thread's own state
   std::condition_variable wake_writer_;

@@ -64,6 +64,26 @@ constexpr const char* kMigrations[] = {
     R"sql(
     ALTER TABLE runs ADD COLUMN brief TEXT NOT NULL DEFAULT '';
     )sql",
+    // 4: studies (amsim study on the server): the canonical spec, state and timestamps,
+    // and one results.csv row per computed run.
+    R"sql(
+    CREATE TABLE studies (
+      id TEXT PRIMARY KEY,
+      created_at REAL NOT NULL,
+      finished_at REAL,
+      state TEXT NOT NULL,
+      reason TEXT NOT NULL DEFAULT '',
+      spec_hash TEXT NOT NULL,
+      spec TEXT NOT NULL
+    );
+    CREATE INDEX studies_by_creation ON studies(created_at);
+    CREATE TABLE study_rows (
+      study_id TEXT NOT NULL REFERENCES studies(id) ON DELETE CASCADE,
+      idx INTEGER NOT NULL,
+      row TEXT NOT NULL,
+      PRIMARY KEY (study_id, idx)
+    ) WITHOUT ROWID;
+    )sql",
 };
 static_assert(std::size(kMigrations) == kSchemaVersion);
 

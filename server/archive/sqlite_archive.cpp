@@ -5,6 +5,7 @@
 #include "server/archive/database.hpp"
 #include "server/archive/run_store.hpp"
 #include "server/archive/run_views.hpp"
+#include "server/archive/study_store.hpp"
 
 #include <SQLiteCpp/Exception.h>
 
@@ -45,6 +46,7 @@ SqliteArchive::SqliteArchive(const ArchiveOptions& options) : options_(options) 
       if (options_.mode == OpenMode::kServer) interrupted_at_open_ = writer_store->markLiveRunsInterrupted();
     }
     reader_ = std::make_unique<RunStore>(openForReading(file, options_.mode == OpenMode::kReadOnly));
+    study_reader_ = std::make_unique<StudyStore>(reader_->database());
     if (options_.mode == OpenMode::kMaintain) maintenance_store_ = std::move(writer_store);
     writer_ = std::make_unique<ArchiveWriter>(options_, std::move(writer_store));
   } catch (const SQLite::Exception& e) {
@@ -55,7 +57,10 @@ SqliteArchive::SqliteArchive(const ArchiveOptions& options) : options_(options) 
   writer_->start();
 }
 
-SqliteArchive::~SqliteArchive() = default;
+SqliteArchive::~SqliteArchive() {
+  writer_.reset();        // writes everything queued
+  study_reader_.reset();  // its statements before reader_'s connection
+}
 
 // ---- recording ------------------------------------------------------------------------
 
@@ -213,5 +218,38 @@ json SqliteArchive::stats() const {
 }
 
 engine::LatenessHistogram SqliteArchive::writeLatency() const { return writer_->writeLatency(); }
+
+// ---- studies ----------------------------------------------------------------------------
+
+void SqliteArchive::studySaved(const engine::StudyRecord& study) { writer_->studySaved(study); }
+
+void SqliteArchive::studyRowsAdded(const std::string& id, std::vector<engine::StudyRow>&& rows) {
+  writer_->studyRowsAdded(id, std::move(rows));
+}
+
+void SqliteArchive::studyRemoved(const std::string& id) { writer_->studyRemoved(id); }
+
+std::vector<engine::StudyRecord> SqliteArchive::studies() const {
+  std::vector<engine::StudyRecord> all;
+  {
+    std::lock_guard lock(reader_mutex_);
+    all = study_reader_->list();
+  }
+  const std::set<std::string> removed = writer_->pendingRemovals();
+  std::erase_if(all, [&](const engine::StudyRecord& s) { return removed.count(s.id) > 0; });
+  return all;
+}
+
+std::optional<engine::StudyRecord> SqliteArchive::study(const std::string& id) const {
+  if (writer_->removalPending(id)) return std::nullopt;
+  std::lock_guard lock(reader_mutex_);
+  return study_reader_->find(id);
+}
+
+std::vector<engine::StudyRow> SqliteArchive::studyRows(const std::string& id) const {
+  if (writer_->removalPending(id)) return {};
+  std::lock_guard lock(reader_mutex_);
+  return study_reader_->rows(id);
+}
 
 }  // namespace amsim::archive

@@ -25,6 +25,7 @@ namespace amsim::archive {
 class ArchiveWriter;
 class DataDirLock;
 class RunStore;
+class StudyStore;
 
 class SqliteArchive final : public engine::RunArchive {
  public:
@@ -61,6 +62,12 @@ class SqliteArchive final : public engine::RunArchive {
   bool remove(const std::string& id) override;
   nlohmann::json stats() const override;
   engine::LatenessHistogram writeLatency() const override;
+  void studySaved(const engine::StudyRecord& study) override;
+  void studyRowsAdded(const std::string& id, std::vector<engine::StudyRow>&& rows) override;
+  void studyRemoved(const std::string& id) override;
+  std::vector<engine::StudyRecord> studies() const override;
+  std::optional<engine::StudyRecord> study(const std::string& id) const override;
+  std::vector<engine::StudyRow> studyRows(const std::string& id) const override;
 
   // Every archived sample of a run in [from, to], in step order (the CLI's export).
   std::optional<std::vector<sim::Sample>> loadSamples(const std::string& id, double from, double to) const;
@@ -77,6 +84,7 @@ class SqliteArchive final : public engine::RunArchive {
   std::unique_ptr<RunStore> maintenance_store_;  // kMaintain: remove() writes through it at once
   mutable std::mutex reader_mutex_;
   std::unique_ptr<RunStore> reader_;
+  std::unique_ptr<StudyStore> study_reader_;  // on reader_'s connection
   // Declared last so that it is stopped (and everything queued written) first.
   std::unique_ptr<ArchiveWriter> writer_;
 };

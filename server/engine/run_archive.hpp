@@ -13,11 +13,31 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace amsim::engine {
+
+// A study as the archive keeps it: what StudyService needs to list it, serve its
+// results and resume it after a restart.
+struct StudyRecord {
+  std::string id;
+  std::string state;   // running, finished, cancelled, failed
+  std::string reason;  // why it failed or was cancelled; may be empty
+  double created = 0.0;    // unix seconds
+  double finished = 0.0;   // unix seconds; 0 while running
+  std::string spec_hash;
+  nlohmann::json spec;     // the canonical spec
+  std::uint64_t rows = 0;  // rows stored (when listed)
+};
+
+// One results.csv row of a study's run, without its line end.
+struct StudyRow {
+  std::uint64_t index = 0;
+  std::string text;
+};
 
 class RunArchive {
  public:
@@ -52,6 +72,18 @@ class RunArchive {
   virtual std::optional<io::SampleSet> samples(const std::string& id, const SampleQuery& query) const = 0;
   // Deletes a run and its samples; false if the archive has no such run.
   virtual bool remove(const std::string& id) = 0;
+
+  // --- studies (queued like runs; thread-safe, non-blocking) ---
+  // Inserts the study or updates its state, reason and finished time.
+  virtual void studySaved(const StudyRecord& study) = 0;
+  virtual void studyRowsAdded(const std::string& id, std::vector<StudyRow>&& rows) = 0;
+  // Deletes the study and its rows.
+  virtual void studyRemoved(const std::string& id) = 0;
+  // Every archived study, oldest first, with its stored row count.
+  virtual std::vector<StudyRecord> studies() const = 0;
+  virtual std::optional<StudyRecord> study(const std::string& id) const = 0;
+  // Its rows in index order; empty for an unknown study.
+  virtual std::vector<StudyRow> studyRows(const std::string& id) const = 0;
 
   // Archive-wide figures for /metrics and /api/stats, and the distribution of the time
   // one batch of writes (a transaction) took.

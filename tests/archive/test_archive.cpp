@@ -289,6 +289,48 @@ TEST(Archive, DeletedRunsAreGoneAtOnceAndFromDisk) {
   EXPECT_EQ(db.execAndGet("SELECT COUNT(*) FROM sample_chunks").getInt(), 0);
 }
 
+TEST(Archive, StudiesAndTheirRowsOutliveTheServerAndDeleteWithTheirRows) {
+  TempDir dir;
+  const json spec = {{"samples", 3}, {"seed", 1}};
+  {
+    SqliteArchive archive({dir.path(), OpenMode::kServer});
+    archive.studySaved({"st-1", "running", "", 10.0, 0.0, "0123456789abcdef", spec, 0});
+    archive.studyRowsAdded("st-1", {{2, "2,anftsmc,x"}, {0, "0,anftsmc,y"}});
+    archive.studySaved({"st-2", "running", "", 11.0, 0.0, "fedcba9876543210", spec, 0});
+    archive.studySaved({"st-2", "cancelled", "by a client", 11.0, 12.5, "fedcba9876543210", spec, 0});
+    archive.flush();
+    const auto listed = archive.studies();
+    ASSERT_EQ(listed.size(), 2u);
+    EXPECT_EQ(listed[0].id, "st-1");
+    EXPECT_EQ(listed[0].rows, 2u);
+  }
+  {
+    SqliteArchive archive({dir.path(), OpenMode::kServer});
+    const auto one = archive.study("st-1");
+    ASSERT_TRUE(one);
+    EXPECT_EQ(one->state, "running");
+    EXPECT_EQ(one->spec, spec);
+    EXPECT_EQ(one->spec_hash, "0123456789abcdef");
+    EXPECT_EQ(one->finished, 0.0);
+    const auto rows = archive.studyRows("st-1");
+    ASSERT_EQ(rows.size(), 2u);
+    EXPECT_EQ(rows[0].index, 0u);
+    EXPECT_EQ(rows[1].text, "2,anftsmc,x");
+    const auto two = archive.study("st-2");
+    ASSERT_TRUE(two);
+    EXPECT_EQ(two->state, "cancelled");
+    EXPECT_EQ(two->reason, "by a client");
+    EXPECT_EQ(two->finished, 12.5);
+    archive.studyRemoved("st-1");
+    EXPECT_FALSE(archive.study("st-1"));  // at once, before the write
+    archive.flush();
+    EXPECT_TRUE(archive.studyRows("st-1").empty());
+    EXPECT_EQ(archive.studies().size(), 1u);
+  }
+  SQLite::Database db((dir.path() / "runs.db").string());
+  EXPECT_EQ(db.execAndGet("SELECT COUNT(*) FROM study_rows").getInt(), 0);
+}
+
 TEST(Archive, ADataDirThatIsAFileIsAClearError) {
   TempDir dir;
   const auto file = dir.path() / "not-a-dir";

@@ -79,10 +79,11 @@ add_library(amsim_engine STATIC
   engine/sample_history.cpp
   engine/session.cpp
   engine/session_views.cpp
+  engine/study_service.cpp
   engine/session_manager.cpp
   engine/simulation_pool.cpp)
 target_include_directories(amsim_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_engine PUBLIC amsim_io amsim_convergence amsim_log Threads::Threads)
+target_link_libraries(amsim_engine PUBLIC amsim_io amsim_convergence amsim_study amsim_log Threads::Threads)
 
 # The run archive: SQLite through SQLiteCpp, behind engine::RunArchive, and
 # `amsim runs` reading it.
@@ -96,7 +97,8 @@ add_library(amsim_archive STATIC
   archive/run_views.cpp
   archive/sample_codec.cpp
   archive/schema.cpp
-  archive/sqlite_archive.cpp)
+  archive/sqlite_archive.cpp
+  archive/study_store.cpp)
 target_link_libraries(amsim_archive PUBLIC amsim_engine SQLiteCpp)
 add_library(amsim_runs_cli STATIC cli/runs_command.cpp)
 target_link_libraries(amsim_runs_cli PUBLIC amsim_archive CLI11::CLI11)

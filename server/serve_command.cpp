@@ -28,6 +28,8 @@ struct ServeOptions {
   int workers = 0;
   int io_threads = 2;
   std::size_t max_sessions = 1000;
+  std::size_t max_studies = 100;
+  std::uint64_t max_study_runs = 100000;
   std::string web_root;
   std::string token;
   std::vector<std::string> allowed_origins;
@@ -120,6 +122,8 @@ void serve(const ServeOptions& o) {
 
   engine::EngineConfig engine_config;
   engine_config.max_sessions = o.max_sessions;
+  engine_config.studies.max_studies = o.max_studies;
+  engine_config.studies.max_runs = o.max_study_runs;
   engine_config.defaults.stream_hz = o.stream_hz;
   engine_config.defaults.dds_hz = o.dds_hz;
   engine_config.defaults.history_hz = o.history_hz;
@@ -221,6 +225,9 @@ void addServeCommand(CLI::App& app) {
                   "HOST:PORT of a second listener for the Foxglove WebSocket only (Foxglove's default port is 8765)");
   cmd->add_option("--workers", o->workers, "simulation worker threads (0 = one per core)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--io-threads", o->io_threads, "network I/O threads")->check(CLI::Range(1, 64))->capture_default_str();
+  cmd->add_option("--max-studies", o->max_studies, "studies kept in memory (the oldest ended one is evicted; it stays archived)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-study-runs", o->max_study_runs, "runs one study may have")->check(CLI::PositiveNumber);
   cmd->add_option("--max-sessions", o->max_sessions, "sessions kept at once (the oldest ended one is evicted)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
   cmd->add_option("--web-root", o->web_root, "directory of the dashboard (default: the repository's web/)")

@@ -56,6 +56,9 @@ struct RunOptions {
   // An external-controller run replayed from its applied-control log ("controls"): the
   // logged u are applied at their steps and no controller is attached.
   std::optional<std::vector<AppliedControl>> replay_controls;  // sorted by step
+  // {"id", "run"} of the study run this session was started from (never read from a
+  // client's body: StudyService sets it); null otherwise.
+  nlohmann::json study;
 };
 
 struct SessionSpec {

@@ -20,7 +20,11 @@ SessionManager::SessionManager(const EngineConfig& config, ExternalPublisher* pu
       archive_(archive),
       pool_(config.pool),
       started_(std::chrono::steady_clock::now()),
-      rate_at_(started_) {}
+      rate_at_(started_) {
+  studies_ = std::make_unique<StudyService>(pool_, archive_, config_.studies, [this](const json& body, const json& study) {
+    return create(body, study)->describe();
+  });
+}
 
 SessionManager::~SessionManager() { shutdown(); }
 
@@ -66,8 +70,9 @@ std::string SessionManager::newId() {
   return prefix + "-" + std::to_string(++counter_);
 }
 
-std::shared_ptr<Session> SessionManager::create(const json& body) {
+std::shared_ptr<Session> SessionManager::create(const json& body, const json& study) {
   SessionSpec spec = parseSessionSpec(body, config_.defaults);
+  spec.options.study = study;
   std::shared_ptr<Session> session;
   bool full = false;
   {
@@ -325,10 +330,12 @@ json SessionManager::stats() const {
           {"events_sent", telemetry_.events_sent.load()},
           {"controller_link", link},
           {"dds", dds},
-          {"archive", archive_ ? archive_->stats() : json(nullptr)}};
+          {"archive", archive_ ? archive_->stats() : json(nullptr)},
+          {"studies", studies_->stats()}};
 }
 
 void SessionManager::shutdown() {
+  studies_->shutdown();
   pool_.stop();
   std::vector<std::shared_ptr<Session>> all;
   {

@@ -7,6 +7,7 @@
 #include "server/engine/run_archive.hpp"
 #include "server/engine/session.hpp"
 #include "server/engine/simulation_pool.hpp"
+#include "server/engine/study_service.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -24,6 +25,7 @@ struct EngineConfig {
   ServerDefaults defaults;
   SessionLimits limits;
   PoolSettings pool;
+  StudyLimits studies;
 };
 
 class SessionManager {
@@ -34,7 +36,9 @@ class SessionManager {
 
   // Throws amsim::Error: kInvalidInput for a bad body, kLimitReached when the session limit
   // is reached.
-  std::shared_ptr<Session> create(const nlohmann::json& body);
+  // `study` ({"id", "run"}) tags a session started from a study's run (its description
+  // carries it); null for others.
+  std::shared_ptr<Session> create(const nlohmann::json& body, const nlohmann::json& study = nullptr);
   // A live session (one of this process). Throws amsim::Error kNotFound for an unknown id
   // and kConflict for a run that exists only in the archive (it has ended; it cannot be
   // controlled).
@@ -62,6 +66,8 @@ class SessionManager {
   // External controllers' round trips (request published -> command applied), all sessions.
   LatenessHistogram controlRoundTrip() const;
   RunArchive* archive() const { return archive_; }
+  // The server's studies; they run on this manager's workers.
+  StudyService& studies() { return *studies_; }
   nlohmann::json health() const;
   TelemetryCounters& telemetry() { return telemetry_; }
   const EngineConfig& config() const { return config_; }
@@ -79,6 +85,9 @@ class SessionManager {
   RunArchive* archive_;
   TelemetryCounters telemetry_;
   SimulationPool pool_;
+  // After pool_, so it is destroyed first; shutdown() stops the pool (and the slots that
+  // refer to it) before.
+  std::unique_ptr<StudyService> studies_;
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::vector<std::string> order_;  // ids in creation order

@@ -65,6 +65,7 @@ json Session::briefLocked() const {
             {"created_at", created_unix_}};
   if (!reason_.empty()) j["reason"] = reason_;
   if (!options_.replay_of.empty()) j["replay_of"] = options_.replay_of;
+  if (!options_.study.is_null()) j["study"] = options_.study;
   j["archived"] = false;
   return j;
 }

@@ -14,7 +14,20 @@ using nlohmann::json;
 namespace {
 const char* kOps =
     "start, get, list, stats, set_gains, set_disturbance, pause, resume, stop, delete, "
-    "commands, subscribe, unsubscribe, control_attach, control, control_detach";
+    "commands, subscribe, unsubscribe, control_attach, control, control_detach, study_start, study_get, "
+    "study_list, study_cancel, study_subscribe, study_unsubscribe";
+
+// The "study" field of a study op: an id (or "*" where `star` allows it).
+std::string studyIdOf(const json& request, bool star = false) {
+  if (!request.contains("study"))
+    throw Error(ErrorKind::kInvalidInput, "missing_field",
+                std::string("this op needs \"study\": the study id") + (star ? " or \"*\"" : ""), "study");
+  if (!request["study"].is_string())
+    throw Error(ErrorKind::kInvalidInput, "invalid_type", "study must be a string id", "study");
+  std::string id = request["study"].get<std::string>();
+  if (id == "*" && !star) throw Error(ErrorKind::kInvalidInput, "invalid_value", "this op needs one study id, not \"*\"", "study");
+  return id;
+}
 
 // A subscription's rate: 0 (the session's stream_hz) unless "hz" is given.
 double hzOf(const json& request) {
@@ -38,6 +51,7 @@ ControlProtocol::ControlProtocol(engine::SessionManager& sessions,
     : sessions_(sessions), channel_(std::move(channel)) {}
 
 ControlProtocol::~ControlProtocol() {
+  sessions_.studies().unsubscribeAll(channel_->id());
   for (const auto& id : controlling_) {
     try {
       sessions_.get(id)->detachController(channel_->id());
@@ -180,6 +194,30 @@ json ControlProtocol::dispatch(const std::string& op, const json& request) {
     session->detachController(channel_->id());
     controlling_.erase(session->id());
     return {{"session", session->id()}, {"attached", false}};
+  }
+  if (op.rfind("study_", 0) == 0) return dispatchStudy(op, request);
+  throw Error(ErrorKind::kInvalidInput, "unknown_op", "unknown op '" + op + "' (expected one of " + kOps + ")", "op");
+}
+
+json ControlProtocol::dispatchStudy(const std::string& op, const json& request) {
+  engine::StudyService& studies = sessions_.studies();
+  if (op == "study_start") {
+    if (!request.contains("spec"))
+      throw Error(ErrorKind::kInvalidInput, "missing_field", "study_start needs \"spec\": the study spec", "spec");
+    return studies.create(request["spec"]);
+  }
+  if (op == "study_list") return studies.list();
+  if (op == "study_get") return studies.describe(studyIdOf(request));
+  if (op == "study_cancel") return studies.cancel(studyIdOf(request));
+  if (op == "study_subscribe") {
+    const std::string id = studyIdOf(request, true);
+    studies.subscribe(channel_, id);
+    return {{"study", id}, {"subscribed", true}};
+  }
+  if (op == "study_unsubscribe") {
+    const std::string id = studyIdOf(request, true);
+    studies.unsubscribe(channel_->id(), id);
+    return {{"study", id}, {"subscribed", false}};
   }
   throw Error(ErrorKind::kInvalidInput, "unknown_op", "unknown op '" + op + "' (expected one of " + kOps + ")", "op");
 }

@@ -24,6 +24,7 @@ class ControlProtocol {
 
  private:
   nlohmann::json dispatch(const std::string& op, const nlohmann::json& request);
+  nlohmann::json dispatchStudy(const std::string& op, const nlohmann::json& request);
   static std::string sessionIdOf(const nlohmann::json& request);
   std::shared_ptr<engine::Session> sessionOf(const nlohmann::json& request);
 

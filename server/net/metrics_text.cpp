@@ -109,6 +109,10 @@ std::string prometheusMetrics(const engine::SessionManager& sessions) {
   w.single("amsim_dds_dropped_total", "counter", "Samples the DDS bridge dropped (its queue was full).", num(dds, "dropped"));
   w.single("amsim_dds_enabled", "gauge", "1 when the server publishes on DDS.", dds.is_null() ? 0.0 : 1.0);
 
+  const json& studies = stats["studies"];
+  w.single("amsim_studies_running", "gauge", "Studies computing runs.", num(studies, "running"));
+  w.single("amsim_study_runs_total", "counter", "Study runs computed by this process.", num(studies, "runs_done"));
+
   const json& archive = stats["archive"];
   w.single("amsim_archive_enabled", "gauge", "1 when the server records runs in its archive.", archive.is_null() ? 0.0 : 1.0);
   if (!archive.is_null()) {

@@ -238,6 +238,13 @@ const std::vector<Router::Endpoint>& Router::endpoints() {
       {"/api/sessions/{id}/gains", "PATCH", &Router::patchGains},
       {"/api/sessions/{id}/disturbance", "PATCH", &Router::setDisturbance},
       {"/api/sessions/{id}/disturbance", "PUT", &Router::setDisturbance},
+      {"/api/studies", "GET", &Router::listStudies},
+      {"/api/studies", "POST", &Router::createStudy},
+      {"/api/studies/{id}", "GET", &Router::describeStudy},
+      {"/api/studies/{id}", "DELETE", &Router::deleteStudy},
+      {"/api/studies/{id}/results", "GET", &Router::getStudyResults},
+      {"/api/studies/{id}/cancel", "POST", &Router::cancelStudy},
+      {"/api/studies/{id}/runs/{run}/session", "POST", &Router::startStudyRunSession},
   };
   return table;
 }
@@ -245,7 +252,7 @@ const std::vector<Router::Endpoint>& Router::endpoints() {
 namespace {
 
 // Whether `parts` (a path split at '/') matches `pattern`; the "{id}" segment's value goes
-// to `id`.
+// to `id`. Any other "{...}" segment matches one segment; its handler reads it from the path.
 bool matches(std::string_view pattern, const std::vector<std::string>& parts, std::string& id) {
   std::size_t i = 0;
   std::size_t start = 1;
@@ -255,7 +262,9 @@ bool matches(std::string_view pattern, const std::vector<std::string>& parts, st
     const std::string_view segment = pattern.substr(start, end - start);
     if (i >= parts.size()) return false;
     if (segment == "{id}") id = parts[i];
-    else if (segment != parts[i]) return false;
+    else if (segment.empty() || segment.front() != '{') {
+      if (segment != parts[i]) return false;
+    }
     ++i;
     start = end + 1;
   }
@@ -430,6 +439,78 @@ HttpResponse Router::setDisturbance(const HttpRequest& req, const Target&, const
     body = body["disturbance"];
   }
   return jsonResponse(200, {{"id", session->id()}, {"command", session->patchDisturbance(body)}});
+}
+
+// ---- studies ---------------------------------------------------------------------------
+
+HttpResponse Router::listStudies(const HttpRequest&, const Target& target, const std::string&) {
+  rejectUnknownQuery(target, {});
+  return jsonResponse(200, sessions_.studies().list());
+}
+
+HttpResponse Router::createStudy(const HttpRequest& req, const Target&, const std::string&) {
+  const json study = sessions_.studies().create(parseJsonBody(req.body));
+  HttpResponse r = jsonResponse(201, study);
+  r.headers.emplace_back("Location", "/api/studies/" + study["id"].get<std::string>());
+  return r;
+}
+
+HttpResponse Router::describeStudy(const HttpRequest&, const Target&, const std::string& id) {
+  return jsonResponse(200, sessions_.studies().describe(id));
+}
+
+HttpResponse Router::getStudyResults(const HttpRequest&, const Target& target, const std::string& id) {
+  rejectUnknownQuery(target, {"format"});
+  bool csv = false;
+  if (auto it = target.query.find("format"); it != target.query.end()) {
+    if (it->second == "csv") csv = true;
+    else if (it->second != "json")
+      throw HttpError(400, "invalid_query", "format must be json or csv, got '" + it->second + "'", "format");
+  }
+  engine::StudyResults results = sessions_.studies().results(id);
+  if (csv) {
+    HttpResponse r;
+    r.body = std::move(results.csv);
+    r.content_type = "text/csv; charset=utf-8";
+    r.headers.emplace_back("Content-Disposition", "attachment; filename=\"study-" + id + ".csv\"");
+    return r;
+  }
+  // Numbers as JSON numbers, empty cells null, status and controller as strings.
+  json rows = json::array();
+  for (const auto& fields : results.rows) {
+    json row = json::array();
+    for (std::size_t k = 0; k < fields.size(); ++k) {
+      const std::string& f = fields[k];
+      const std::string& column = k < results.columns.size() ? results.columns[k] : std::string();
+      if (f.empty()) row.push_back(nullptr);
+      else if (column == "controller" || column == "status" || column == "convergence.worst") row.push_back(f);
+      else if (column == "converged") row.push_back(f == "true");
+      else row.push_back(json::parse(f, nullptr, false).is_discarded() ? json(f) : json::parse(f));
+    }
+    rows.push_back(std::move(row));
+  }
+  return jsonResponse(200, {{"spec_hash", results.spec_hash}, {"columns", results.columns}, {"rows", rows}});
+}
+
+HttpResponse Router::cancelStudy(const HttpRequest&, const Target&, const std::string& id) {
+  return jsonResponse(200, sessions_.studies().cancel(id));
+}
+
+HttpResponse Router::deleteStudy(const HttpRequest&, const Target&, const std::string& id) {
+  sessions_.studies().remove(id);
+  HttpResponse r;
+  r.status = 204;
+  r.content_type.clear();
+  return r;
+}
+
+HttpResponse Router::startStudyRunSession(const HttpRequest& req, const Target& target, const std::string& id) {
+  const std::string run = splitPath(target.path)[4];  // /api/studies/{id}/runs/{run}/session
+  const json body = req.body.empty() ? json::object() : parseJsonBody(req.body);
+  const json session = sessions_.studies().startRunSession(id, run, body);
+  HttpResponse r = jsonResponse(201, session);
+  r.headers.emplace_back("Location", "/api/sessions/" + session["id"].get<std::string>());
+  return r;
 }
 
 namespace {

@@ -80,6 +80,13 @@ class Router {
   HttpResponse stopSession(const HttpRequest&, const Target&, const std::string& id);
   HttpResponse patchGains(const HttpRequest&, const Target&, const std::string& id);
   HttpResponse setDisturbance(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse listStudies(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse createStudy(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse describeStudy(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse getStudyResults(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse cancelStudy(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse deleteStudy(const HttpRequest&, const Target&, const std::string& id);
+  HttpResponse startStudyRunSession(const HttpRequest&, const Target&, const std::string& id);
 
   // Throws HttpError 401/403.
   void checkAccess(const HttpRequest& request, const Target& target) const;

@@ -28,6 +28,11 @@ components:
       in: path
       required: true
       schema: {type: string}
+    StudyId:
+      name: id
+      in: path
+      required: true
+      schema: {type: string}
   responses:
     Error:
       description: Client error ({"error":{"code","message","path"}})
@@ -46,6 +51,59 @@ components:
             code: {type: string, example: out_of_range}
             message: {type: string}
             path: {type: string, description: 'dotted path of the offending field; empty for the whole request'}
+    StudyState:
+      type: string
+      enum: [running, finished, cancelled, failed]
+    StudySpec:
+      type: object
+      description: The spec of `amsim study` (docs/studies.md, docs/study.schema.json). A string base must be a preset name.
+      properties:
+        base: {description: 'a scenario object or a preset name', oneOf: [{type: object}, {type: string}]}
+        controllers: {type: array, items: {type: string}}
+        grid: {type: object, additionalProperties: {type: array}}
+        random: {type: object, additionalProperties: {type: object}}
+        samples: {type: integer, minimum: 1}
+        seed: {type: integer}
+        convergence: {type: boolean}
+    StudyBrief:
+      type: object
+      required: [id, state, created, runs_done, runs_total, spec_hash, controllers, parameters]
+      properties:
+        id: {type: string}
+        state: {$ref: '#/components/schemas/StudyState'}
+        created: {type: number, description: unix seconds}
+        runs_done: {type: integer}
+        runs_total: {type: integer}
+        spec_hash: {type: string, description: 16 hex digits of the canonical spec}
+        controllers: {type: array, items: {type: string}}
+        parameters: {type: array, items: {type: string}, description: 'the varied paths, grid axes first'}
+    Study:
+      allOf:
+        - {$ref: '#/components/schemas/StudyBrief'}
+        - type: object
+          properties:
+            reason: {type: string, description: 'why it was cancelled or failed'}
+            finished: {type: number, description: 'unix seconds; once ended'}
+            spec: {type: object, description: 'the canonical spec (base resolved, defaults filled in)'}
+            grid:
+              type: array
+              items: {type: object, properties: {path: {type: string}, values: {type: array, items: {}}}}
+            random:
+              type: array
+              items: {type: object, description: '{path, dist, low, high} or {path, dist, mean, std}'}
+            samples: {type: integer}
+            runs_failed: {type: integer, description: 'rows of status invalid'}
+            rate: {type: number, description: 'runs per second over the last 5 s'}
+            eta: {type: number, nullable: true, description: 's; null when unknown, 0 once ended'}
+            summary: {type: object, description: 'summary.json of the rows so far'}
+    StudyResults:
+      type: object
+      properties:
+        spec_hash: {type: string}
+        columns: {type: array, items: {type: string}, description: 'as in the CSV header'}
+        rows:
+          type: array
+          items: {type: array, items: {nullable: true}, description: 'numbers as numbers, controller/status strings, null for an empty cell'}
     PerCoordinate:
       type: object
       description: One value per generalized coordinate; null where undefined (NaN).
@@ -136,6 +194,10 @@ components:
         created_at: {type: number, description: Unix time (s)}
         archived: {type: boolean, description: served from the run archive (not in this process's memory)}
         replay_of: {type: string}
+        study:
+          type: object
+          description: 'the study run it was started from (POST /api/studies/{id}/runs/{run}/session)'
+          properties: {id: {type: string}, run: {type: integer}}
     ArchiveStatus:
       type: object
       nullable: true
@@ -550,15 +612,97 @@ paths:
         '403': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
         '426': {$ref: '#/components/responses/Error'}
+  /api/studies:
+    get:
+      summary: All studies, newest first (archived ones included)
+      responses:
+        '200':
+          description: studies
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  studies: {type: array, items: {$ref: '#/components/schemas/StudyBrief'}}
+    post:
+      summary: Start a study
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/StudySpec'}
+      responses:
+        '201':
+          description: created (Location header names it)
+          content: {application/json: {schema: {$ref: '#/components/schemas/Study'}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '429': {$ref: '#/components/responses/Error'}
+  /api/studies/{id}:
+    parameters: [{$ref: '#/components/parameters/StudyId'}]
+    get:
+      summary: One study with its progress and summary so far
+      responses:
+        '200': {description: study, content: {application/json: {schema: {$ref: '#/components/schemas/Study'}}}}
+        '404': {$ref: '#/components/responses/Error'}
+    delete:
+      summary: Cancel (if running) and forget a study, in memory and in the archive
+      responses:
+        '204': {description: deleted}
+        '404': {$ref: '#/components/responses/Error'}
+  /api/studies/{id}/results:
+    parameters:
+      - {$ref: '#/components/parameters/StudyId'}
+      - {name: format, in: query, schema: {type: string, enum: [json, csv], default: json}}
+    get:
+      summary: The rows so far, by index (csv is exactly amsim study's results.csv)
+      responses:
+        '200':
+          description: results
+          content:
+            application/json: {schema: {$ref: '#/components/schemas/StudyResults'}}
+            text/csv: {schema: {type: string}}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+  /api/studies/{id}/cancel:
+    parameters: [{$ref: '#/components/parameters/StudyId'}]
+    post:
+      summary: Cancel a running study (its finished rows are kept)
+      responses:
+        '200': {description: study, content: {application/json: {schema: {$ref: '#/components/schemas/Study'}}}}
+        '404': {$ref: '#/components/responses/Error'}
+        '409': {$ref: '#/components/responses/Error'}
+  /api/studies/{id}/runs/{run}/session:
+    parameters:
+      - {$ref: '#/components/parameters/StudyId'}
+      - {name: run, in: path, required: true, schema: {type: integer, minimum: 0}}
+    post:
+      summary: Start a session with run `run`'s scenario
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              type: object
+              properties:
+                mode: {type: string, enum: [realtime, fast], default: realtime}
+                speed: {type: number, description: 'sim seconds per wall second (the session rate)'}
+      responses:
+        '201':
+          description: 'the session, with "study": {"id", "run"}'
+          content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
   /api/ws:
     get:
       summary: WebSocket control socket
       description: |
         Upgrade to WebSocket. Requests {"op", "id", ...} with op in start, get, list, stats,
         set_gains, set_disturbance, pause, resume, stop, delete, commands, subscribe,
-        unsubscribe, control_attach, control, control_detach; each answered by {"type":"reply","id","op","result"} or
+        unsubscribe, control_attach, control, control_detach, study_start, study_get, study_list,
+        study_cancel, study_subscribe, study_unsubscribe; each answered by {"type":"reply","id","op","result"} or
         {"type":"error","id","status","error":{...}}. Subscribed sessions' frames and events
-        arrive on the same socket. See docs/api.md.
+        arrive on the same socket, and subscribed studies' {"type":"study"} progress and
+        {"type":"study_deleted"} events. See docs/api.md.
       responses:
         '101': {description: switching protocols}
         '401': {$ref: '#/components/responses/Error'}

@@ -88,7 +88,7 @@ class StudyService::Slot final : public BackgroundTask {
     } catch (const std::exception& e) {
       // A run that throws (a bug, or memory) must not take the worker down.
       log::error("study_run_failed", {{"index", index_}, {"error", e.what()}});
-      if (stepper_) drop();
+      if (study_) drop();
     }
     return true;
   }
@@ -199,6 +199,14 @@ json StudyService::create(const json& document) {
   s->created = unixNow();
   std::vector<std::pair<std::shared_ptr<ClientChannel>, Frame>> out;
   json described;
+  bool full = false;
+  {
+    std::lock_guard lock(mutex_);
+    full = studies_.size() >= limits_.max_studies;
+  }
+  // A study evicted from memory is read back from the archive: let it have all the rows
+  // first (outside the lock; eviction is rare).
+  if (full && archive_) archive_->flush();
   {
     std::lock_guard lock(mutex_);
     if (stopping_) throw Error(ErrorKind::kConflict, "shutting_down", "the server is shutting down", "");
@@ -318,6 +326,20 @@ json StudyService::briefLocked(const Study& s) const {
           {"parameters", s.spec.parameterPaths()}};
 }
 
+StudyService::Progress StudyService::progressLocked(const Study& s) const {
+  // Rate: runs over the last kRateWindow (or since the study started, when younger).
+  const auto now = Clock::now();
+  const double window = std::min(std::chrono::duration<double>(kRateWindow).count(),
+                                 std::chrono::duration<double>(now - s.started).count());
+  std::size_t recent = 0;
+  for (auto t : s.completions) recent += now - t <= kRateWindow;
+  Progress p;
+  p.rate = s.running() && window > 0.0 ? static_cast<double>(recent) / window : 0.0;
+  const std::uint64_t left = s.spec.runCount() - s.rows.size();
+  p.eta = !s.running() ? json(0.0) : p.rate > 0.0 ? json(static_cast<double>(left) / p.rate) : json(nullptr);
+  return p;
+}
+
 json StudyService::describeLocked(const Study& s) const {
   json j = briefLocked(s);
   if (!s.reason.empty()) j["reason"] = s.reason;
@@ -335,16 +357,9 @@ json StudyService::describeLocked(const Study& s) const {
   j["random"] = random;
   j["samples"] = s.spec.samples;
   j["runs_failed"] = s.failed;
-  // Rate: runs over the last kRateWindow (or since the study started, when younger).
-  const auto now = Clock::now();
-  const double window = std::min(std::chrono::duration<double>(kRateWindow).count(),
-                                 std::chrono::duration<double>(now - s.started).count());
-  std::size_t recent = 0;
-  for (auto t : s.completions) recent += now - t <= kRateWindow;
-  const double rate = s.running() && window > 0.0 ? static_cast<double>(recent) / window : 0.0;
-  j["rate"] = rate;
-  const std::uint64_t left = s.spec.runCount() - s.rows.size();
-  j["eta"] = !s.running() ? json(0.0) : rate > 0.0 ? json(static_cast<double>(left) / rate) : json(nullptr);
+  const Progress progress = progressLocked(s);
+  j["rate"] = progress.rate;
+  j["eta"] = progress.eta;
   std::vector<study::ParsedRow> rows;
   rows.reserve(s.rows.size());
   for (const auto& [index, row] : s.rows) rows.push_back(row);
@@ -469,15 +484,15 @@ json StudyService::startRunSession(const std::string& id, const std::string& run
 
 void StudyService::eventLocked(Study& s, std::vector<std::pair<std::shared_ptr<ClientChannel>, Frame>>& out) {
   s.last_event = Clock::now();
-  json d = describeLocked(s);
+  const Progress progress = progressLocked(s);
   const Frame frame = std::make_shared<const std::string>(io::toText(json{{"type", "study"},
                                                                            {"study", s.id},
                                                                            {"state", s.state},
                                                                            {"runs_done", s.rows.size()},
                                                                            {"runs_total", s.spec.runCount()},
                                                                            {"runs_failed", s.failed},
-                                                                           {"rate", d["rate"]},
-                                                                           {"eta", d["eta"]}}));
+                                                                           {"rate", progress.rate},
+                                                                           {"eta", progress.eta}}));
   for (auto it = subscribers_.begin(); it != subscribers_.end();) {
     auto channel = it->second.channel.lock();
     if (!channel || channel->closed()) {

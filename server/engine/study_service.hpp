@@ -91,6 +91,11 @@ class StudyService {
   void releaseRun(const std::shared_ptr<Study>& study);  // a run dropped (cancelled)
   void endLocked(Study& study, const std::string& state, const std::string& reason);
   void saveLocked(const Study& study);
+  struct Progress {
+    double rate = 0.0;           // runs/s over the last seconds
+    nlohmann::json eta = nullptr;  // s; null when unknown
+  };
+  Progress progressLocked(const Study& study) const;
   nlohmann::json describeLocked(const Study& study) const;
   nlohmann::json briefLocked(const Study& study) const;
   // The event of a study's progress, and who gets it.

@@ -245,7 +245,8 @@ test('after a restart on the same data dir the study is listed and its results s
     await waitForStudy(server, finished.id, 'finished');
     const before = (await csvOf(server, finished.id)).text;
     // A longer one, stopped by the shutdown while running.
-    const running = await createStudy(server, { base: { preset: 'paper', duration: 0.5 }, samples: 30, random: { 'initial.xi[2]': { dist: 'uniform', low: -0.05, high: 0.05 } } });
+    const longSpec = { base: { preset: 'paper', duration: 0.5 }, samples: 30, random: { 'initial.xi[2]': { dist: 'uniform', low: -0.05, high: 0.05 } } };
+    const running = await createStudy(server, longSpec);
     await waitFor(async () => (await api(server, 'GET', `/api/studies/${running.id}`)).body.runs_done >= 1, 30000, 'a first row');
     assert.equal(await server.stop(), 0);
 
@@ -256,6 +257,9 @@ test('after a restart on the same data dir the study is listed and its results s
       assert.equal((await csvOf(server, finished.id)).text, before);
       const resumed = await waitForStudy(server, running.id, 'finished', 60000);
       assert.equal(resumed.runs_done, 30);
+      const computedHere = (await api(server, 'GET', '/api/stats')).body.studies.runs_done;
+      assert.ok(computedHere < 30, `only the missing runs were computed (${computedHere})`);
+      assert.equal((await csvOf(server, running.id)).text, cliStudy(longSpec).csv);
     } finally {
       await server.stop();
     }
@@ -276,6 +280,24 @@ test('a real-time session stays on time while a study runs', async () => {
     assert.ok(during.runs_done > 0, 'the study made progress meanwhile');
     assert.equal(during.state, 'running', 'the study outlasted the session');
     assert.ok(session.lateness.p99 < 0.02, `p99 lateness ${session.lateness.p99} s`);
+  } finally {
+    await server.stop();
+  }
+});
+
+test('--max-studies evicts the oldest ended study from memory; it stays listed and readable from the archive', async () => {
+  const server = await startServer(['--max-studies', '1']);
+  try {
+    const first = await createStudy(server, SPEC);
+    await waitForStudy(server, first.id, 'finished');
+    const before = (await csvOf(server, first.id)).text;
+    const second = await createStudy(server, { ...SPEC, seed: 4 });
+    await waitForStudy(server, second.id, 'finished');
+    const list = (await api(server, 'GET', '/api/studies')).body.studies;
+    assert.deepEqual(list.map((s) => s.id), [second.id, first.id]);
+    assert.equal(list[1].runs_done, 8);
+    assert.equal((await csvOf(server, first.id)).text, before);
+    assert.equal((await api(server, 'GET', `/api/studies/${first.id}`)).body.state, 'finished');
   } finally {
     await server.stop();
   }

@@ -226,8 +226,9 @@ void addServeCommand(CLI::App& app) {
   cmd->add_option("--workers", o->workers, "simulation worker threads (0 = one per core)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--io-threads", o->io_threads, "network I/O threads")->check(CLI::Range(1, 64))->capture_default_str();
   cmd->add_option("--max-studies", o->max_studies, "studies kept in memory (the oldest ended one is evicted; it stays archived)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-study-runs", o->max_study_runs, "runs one study may have")->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd->add_option("--max-study-runs", o->max_study_runs, "runs one study may have")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--max-sessions", o->max_sessions, "sessions kept at once (the oldest ended one is evicted)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
   cmd->add_option("--web-root", o->web_root, "directory of the dashboard (default: the repository's web/)")

@@ -272,7 +272,10 @@ test('a real-time session stays on time while a study runs', async () => {
   const server = await startServer(['--no-archive']);
   try {
     // Enough runs to outlast the session (a run of 1 s takes a few ms).
+    const ws = await openSocket(server, '/api/ws');
+    await ws.request('study_subscribe', { study: '*' });
     const study = await createStudy(server, { base: { preset: 'paper', duration: 1.0 }, samples: 5000, random: { 'initial.xi[2]': { dist: 'uniform', low: -0.05, high: 0.05 } } });
+    const started = performance.now();
     const rt = await api(server, 'POST', '/api/sessions', { scenario: { preset: 'paper', duration: 2.0 }, mode: 'realtime' });
     assert.equal(rt.status, 201);
     const session = await waitForState(server, rt.body.id, 'finished', 20000);
@@ -280,6 +283,13 @@ test('a real-time session stays on time while a study runs', async () => {
     assert.ok(during.runs_done > 0, 'the study made progress meanwhile');
     assert.equal(during.state, 'running', 'the study outlasted the session');
     assert.ok(session.lateness.p99 < 0.02, `p99 lateness ${session.lateness.p99} s`);
+    // Progress events: throttled to at most 4 a second, but they come.
+    const elapsed = (performance.now() - started) / 1000;
+    const events = ws.messages.filter((m) => m.type === 'study' && m.study === study.id);
+    assert.ok(events.length >= 2, `${events.length} progress events`);
+    assert.ok(events.length <= Math.ceil(elapsed * 4) + 2, `${events.length} events in ${elapsed} s`);
+    assert.ok(events.at(-1).runs_done > events[0].runs_done);
+    await ws.close();
   } finally {
     await server.stop();
   }

@@ -57,6 +57,7 @@ export async function request(method, url, body, timeoutMs = 10000) {
 }
 
 const session = (id) => `/api/sessions/${encodeURIComponent(id)}`;
+const study = (id) => `/api/studies/${encodeURIComponent(id)}`;
 
 export const api = {
   presets: () => request('GET', '/api/presets'),
@@ -74,6 +75,16 @@ export const api = {
   // Reruns a run's scenario and command log as a new session; body {mode?, rate?}.
   replay: (id, body) => request('POST', `${session(id)}/replay`, body ?? {}),
   exportUrl: (id, format) => `${session(id)}/export${format ? `?format=${format}` : ''}`,
+  studies: () => request('GET', '/api/studies'),
+  study: (id) => request('GET', study(id)),
+  createStudy: (spec) => request('POST', '/api/studies', spec),
+  cancelStudy: (id) => request('POST', `${study(id)}/cancel`),
+  deleteStudy: (id) => request('DELETE', study(id)),
+  studyResults: (id) => request('GET', `${study(id)}/results?format=json`, undefined, 30000),
+  studyCsvUrl: (id) => `${study(id)}/results?format=csv`,
+  // Run i of a study as a new session (body {mode?, speed?}; default real time).
+  openStudyRun: (id, index, body) => request('POST', `${study(id)}/runs/${index}/session`, body ?? { mode: 'realtime' }),
+  controlSocketUrl: () => `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/api/ws`,
   streamUrl: (id, hz) => {
     const scheme = location.protocol === 'https:' ? 'wss' : 'ws';
     return `${scheme}://${location.host}${session(id)}/stream?hz=${hz}`;

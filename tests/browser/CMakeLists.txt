@@ -24,3 +24,14 @@ add_test(NAME browser_dashboard
 # Alone: its timing checks (reconnect, recovery) are about the page, not about sharing two
 # cores with the fuzz target's clang build.
 set_tests_properties(browser_dashboard PROPERTIES TIMEOUT 240 LABELS "browser" RESOURCE_LOCK chromium RUN_SERIAL TRUE)
+
+# The study page: a grid and a Monte Carlo study from the form, their plots read back from
+# the canvases, a cell opening its run's session, the CSV, errors at their fields.
+add_test(NAME browser_studies
+         COMMAND ${CMAKE_COMMAND} -E env
+                 AMSIM_BIN=$<TARGET_FILE:amsim>
+                 AMSIM_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts
+                 ${NODE_EXECUTABLE} --test --test-concurrency=1
+                 ${CMAKE_CURRENT_SOURCE_DIR}/studies.test.mjs
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser_studies PROPERTIES TIMEOUT 300 LABELS "browser" RESOURCE_LOCK chromium)

@@ -134,9 +134,9 @@ export function buildStudySpec(form) {
 }
 
 // Which form field a server error path names, given the form's axis paths:
-//   "grid.initial.xi[9]" -> "grid.<row>.path" (the row holding that path), "grid.k[2]"
+//   "grid.initial.xi[9]" -> "grid.<row>.path" (the row holding that path), "grid.k.2"
 //   (a value of it) -> "grid.<row>.values", "random.dt.low" -> "random.<row>.a",
-//   "samples", "seed", "controllers[1]" -> "controllers", "base.duration" -> "duration",
+//   "samples", "seed", "controllers.1" -> "controllers", "base.duration" -> "duration",
 //   anything else under base -> "preset". '' when nothing in the form matches.
 export function fieldOfErrorPath(path, form) {
   const p = String(path ?? '');

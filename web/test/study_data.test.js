@@ -66,6 +66,7 @@ test('a server error path names the form field', () => {
   assert.equal(fieldOfErrorPath('grid.initial.xi[2]', form), 'grid.0.path');
   assert.equal(fieldOfErrorPath('grid.initial.xi[20]', form), 'grid.1.path');
   assert.equal(fieldOfErrorPath('grid.initial.xi[2][1]', form), 'grid.0.values');
+  assert.equal(fieldOfErrorPath('grid.initial.xi[2].1', form), 'grid.0.values', 'a value as the server names it');
   assert.equal(fieldOfErrorPath('random.dt.low', form), 'random.0.a');
   assert.equal(fieldOfErrorPath('random.dt.high', form), 'random.0.b');
   assert.equal(fieldOfErrorPath('random.disturbance[0].amplitude.std', form), 'random.1.b');
@@ -74,6 +75,7 @@ test('a server error path names the form field', () => {
   assert.equal(fieldOfErrorPath('samples', form), 'samples');
   assert.equal(fieldOfErrorPath('seed', form), 'seed');
   assert.equal(fieldOfErrorPath('controllers[1]', form), 'controllers');
+  assert.equal(fieldOfErrorPath('controllers.1', form), 'controllers');
   assert.equal(fieldOfErrorPath('base.duration', form), 'duration');
   assert.equal(fieldOfErrorPath('base', form), 'preset');
   assert.equal(fieldOfErrorPath('grid.model.links', form), '');

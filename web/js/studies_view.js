@@ -347,12 +347,16 @@ class StudiesPage {
     if ((study.runs_done ?? 0) !== selected.resultsDone || (study.state !== 'running' && selected.resultsState !== study.state)) this.scheduleResults();
   }
 
-  // Results at most every RESULTS_EVERY_MS while runs land; at once when the study ended.
+  // Results at most every RESULTS_EVERY_MS (longer for big studies) while runs land; at
+// once when the study ended.
   scheduleResults() {
     const selected = this.selected;
     if (!selected || selected.resultsTimer) return;
     const ended = selected.study.state !== 'running';
-    const wait = ended ? 0 : Math.max(0, selected.resultsAt + RESULTS_EVERY_MS - Date.now());
+    // A big study's rows take a while to fetch and draw: never spend more than a fifth of
+    // the time on them.
+    const every = Math.max(RESULTS_EVERY_MS, 5 * (selected.resultsCost ?? 0));
+    const wait = ended ? 0 : Math.max(0, selected.resultsAt + every - Date.now());
     selected.resultsTimer = setTimeout(async () => {
       selected.resultsTimer = null;
       selected.resultsAt = Date.now();
@@ -365,6 +369,7 @@ class StudiesPage {
         selected.resultsDone = doneBefore;
         selected.resultsState = stateBefore;
         this.drawResults();
+        selected.resultsCost = Date.now() - selected.resultsAt;
       } catch (e) {
         if (this.selected === selected && selected.view) setText(selected.view.status, `could not load the results: ${e.message}`);
       }

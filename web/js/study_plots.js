@@ -11,6 +11,7 @@ export const CONTROLLER_COLOURS = { anftsmc: '#d62728', nftsmc: '#2458d3', smc: 
 const EMPTY_CELL = '#e4e8f0';
 const DIVERGED_MARK = '#c62828';
 const FONT = '11px system-ui, sans-serif';
+const MAX_POINTS = 1500; // per box
 
 // A canvas sized in CSS pixels, drawn at the screen's pixel density.
 function prepare(canvas, width, height) {
@@ -229,9 +230,12 @@ export function boxPlotCanvas(column, groups, { onPoint } = {}) {
       ctx.lineTo(centre + half / 2, yOf(box.low));
       ctx.stroke();
     }
-    // Points spread sideways by their run index (stable from one redraw to the next).
+    // Points spread sideways by their run index (stable from one redraw to the next). A
+    // big study shows an even subset of them (the box is over all).
     ctx.fillStyle = colour;
-    for (const point of group.points) {
+    const stride = Math.ceil(group.points.length / MAX_POINTS);
+    for (let k = 0; k < group.points.length; k += stride) {
+      const point = group.points[k];
       const jitter = ((point.index * 0.618034) % 1) - 0.5;
       const x = centre + jitter * half * 1.6;
       const y = yOf(point.value);

@@ -351,14 +351,21 @@ class StudiesPage {
 // once when the study ended.
   scheduleResults() {
     const selected = this.selected;
-    if (!selected || selected.resultsTimer) return;
+    // One request at a time: the check after it asks again if runs landed meanwhile.
+    if (!selected || selected.resultsLoading) return;
     const ended = selected.study.state !== 'running';
+    if (selected.resultsTimer) {
+      if (!ended) return;
+      clearTimeout(selected.resultsTimer); // the study ended: its last rows now
+    }
     // A big study's rows take a while to fetch and draw: never spend more than a fifth of
     // the time on them.
     const every = Math.max(RESULTS_EVERY_MS, 5 * (selected.resultsCost ?? 0));
-    const wait = ended ? 0 : Math.max(0, selected.resultsAt + every - Date.now());
+    // After a failed request, even an ended study's rows wait (no tight retry loop).
+    const wait = ended && !selected.resultsFailed ? 0 : Math.max(0, selected.resultsAt + every - Date.now());
     selected.resultsTimer = setTimeout(async () => {
       selected.resultsTimer = null;
+      selected.resultsLoading = true;
       selected.resultsAt = Date.now();
       const doneBefore = selected.study.runs_done ?? 0;
       const stateBefore = selected.study.state;
@@ -366,12 +373,17 @@ class StudiesPage {
         const results = await api.studyResults(selected.id);
         if (this.selected !== selected) return;
         selected.results = results;
+        if (selected.resultsFailed && selected.view) setText(selected.view.status, '');
+        selected.resultsFailed = false;
         selected.resultsDone = doneBefore;
         selected.resultsState = stateBefore;
         this.drawResults();
         selected.resultsCost = Date.now() - selected.resultsAt;
       } catch (e) {
+        selected.resultsFailed = true;
         if (this.selected === selected && selected.view) setText(selected.view.status, `could not load the results: ${e.message}`);
+      } finally {
+        selected.resultsLoading = false;
       }
       // Runs that landed while the request was on its way.
       if (this.selected === selected && ((selected.study.runs_done ?? 0) !== selected.resultsDone || selected.study.state !== selected.resultsState)) this.scheduleResults();

@@ -98,7 +98,8 @@ test('a 2-axis grid study from the form: live progress, heatmaps, a cell opens i
   await fillStudyForm(page, {
     duration: 0.3,
     controllers: ['anftsmc', 'smc'],
-    grid: [{ path: 'controller.gains.k', values: '5, 40' }, { path: 'uncertainty.M_scale', values: '0.5:1:3' }],
+    // Paths every chosen law has (smc has no gain k: the server would refuse it).
+    grid: [{ path: 'disturbance[0].amplitude', values: '0.5, 3' }, { path: 'uncertainty.M_scale', values: '0.5:1:3' }],
     samples: 1,
   });
   await shot(page, 'study-form');
@@ -122,7 +123,8 @@ test('a 2-axis grid study from the form: live progress, heatmaps, a cell opens i
   const results = await getJson(`${server.base}/api/studies/${id}/results?format=json`);
   const col = (name) => results.columns.indexOf(name);
   const [yAxis, xAxis] = study.grid; // the first axis (by path) varies slowest: the heatmap's rows
-  assert.deepEqual(study.grid.map((a) => a.path), ['controller.gains.k', 'uncertainty.M_scale']);
+  assert.deepEqual(study.grid.map((a) => a.path), ['disturbance[0].amplitude', 'uncertainty.M_scale']);
+  assert.deepEqual(study.grid[1].values, [0.5, 0.75, 1], 'start:stop:count');
   const finished = results.rows.filter((r) => r[col('status')] === 'finished');
   assert.ok(finished.length >= 2, 'some runs finished');
   const place = (r) => ({ controller: r[col('controller')], row: yAxis.values.indexOf(r[col(yAxis.path)]), col: xAxis.values.indexOf(r[col(xAxis.path)]) });
@@ -144,7 +146,7 @@ test('a 2-axis grid study from the form: live progress, heatmaps, a cell opens i
   const lines = fs.readFileSync(csvPath, 'utf8').trimEnd().split('\n');
   assert.equal(lines[0], `# amsim study ${study.spec_hash}`);
   assert.equal(lines[1], results.columns.join(','));
-  assert.match(lines[1], /^index,controller,controller\.gains\.k,uncertainty\.M_scale,status,t_end,rms\.x,/);
+  assert.match(lines[1], /^index,controller,disturbance\[0\]\.amplitude,uncertainty\.M_scale,status,t_end,rms\.x,/);
   assert.equal(lines.length - 2, study.runs_total);
 
   // A click on a cell opens that run as a session in the live view, with telemetry.

@@ -251,7 +251,8 @@ class StudiesPage {
         setText(cells.progress, `${b.runs_done ?? 0} / ${b.runs_total ?? 0}`);
         if (b.controllers) setText(cells.controllers, b.controllers.join(', '));
         if (b.parameters) setText(cells.parameters, b.parameters.join(', '));
-        if (b.created) setText(cells.created, new Date(b.created).toLocaleString());
+        // Unix seconds (an ISO text is read as well).
+        if (b.created) setText(cells.created, new Date(typeof b.created === 'number' ? b.created * 1000 : b.created).toLocaleString());
         cancel.disabled = b.state !== 'running';
         node.classList.toggle('selected', this.selected?.id === id);
       },

@@ -42,11 +42,13 @@ export function heatmapCanvas(heat, map, { log = false, onCell } = {}) {
   const cols = map.cells[0].length;
   const yLabels = heat.y ? heat.y.values.map(label) : [''];
   const xLabels = heat.x ? heat.x.values.map(label) : [''];
-  const left = heat.y ? 12 + Math.max(...yLabels.map((t) => t.length)) * 6.5 + 14 : 10;
-  const top = 8;
+  const left = heat.y ? Math.max(...yLabels.map((t) => t.length)) * 6.5 + 12 : 10;
+  // The first axis's name goes above the cells: rotated beside two rows it would not fit.
+  const top = heat.y ? 20 : 8;
   const cell = Math.max(18, Math.min(56, Math.floor(420 / Math.max(cols, rows))));
   const cellHeight = heat.y ? cell : Math.max(cell, 36);
-  const width = left + cols * cell + 10;
+  // Wide enough for the axis names too (about 6.5 px a character at this font).
+  const width = Math.max(left + cols * cell + 10, heat.y ? (heat.y.path.length + 2) * 6.5 + 6 : 0, heat.x ? heat.x.path.length * 6.5 + 10 : 0);
   const height = top + rows * cellHeight + 44;
   const ctx = prepare(canvas, width, height);
   const boxes = [];
@@ -88,12 +90,9 @@ export function heatmapCanvas(heat, map, { log = false, onCell } = {}) {
     yLabels.forEach((text, r) => {
       if (r % every === 0) ctx.fillText(text, left - 4, top + (rows - 1 - r) * cellHeight + cellHeight / 2);
     });
-    ctx.save();
-    ctx.translate(8, top + (rows * cellHeight) / 2);
-    ctx.rotate(-Math.PI / 2);
-    ctx.textAlign = 'center';
-    ctx.fillText(heat.y.path, 0, 0);
-    ctx.restore();
+    ctx.textAlign = 'left';
+    ctx.textBaseline = 'top';
+    ctx.fillText(`↑ ${heat.y.path}`, 2, 3);
   }
   const at = (event) => {
     const p = eventPoint(canvas, event);

@@ -2,7 +2,8 @@
 // started from the form runs to the end with live progress, its heatmaps are drawn (read
 // back from the canvas pixels), a cell click opens that run's session in the live view,
 // the CSV download matches the study; a Monte Carlo study gets its box plots and
-// divergence fractions; a bad value gets the server's error at its field.
+// divergence fractions, and a click on a point opens that run; a bad value gets the
+// server's error at its field.
 
 import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -216,6 +217,24 @@ test('a Monte Carlo study gets box plots of each coordinate\'s RMS and the diver
     const text = await page.textContent(`#divergence tr[data-controller="${controller}"] .fraction`);
     assert.equal(text, own.length ? `${((diverged / own.length) * 100).toFixed(1)} %` : '—');
   }
+
+  // A click on a box plot's point opens that run as a session.
+  const plot = plots.find((p) => p.hits.length > 0);
+  const hit = await page.evaluate((column) => {
+    const canvas = document.querySelector(`canvas.boxplot[data-column="${column}"]`);
+    const h = canvas.pointHits.at(-1);
+    // Points may overlap: any run drawn within the click radius (6 px) may be the one.
+    const under = canvas.pointHits.filter((o) => (o.x - h.x) ** 2 + (o.y - h.y) ** 2 <= 36).map((o) => o.point.index);
+    return { x: h.x, y: h.y, under };
+  }, plot.column);
+  await page.locator(`canvas.boxplot[data-column="${plot.column}"]`).click({ position: { x: hit.x, y: hit.y } });
+  await page.waitForURL(/\?session=/, { timeout: 10000 });
+  const sessionId = new URL(page.url()).searchParams.get('session');
+  const session = await getJson(`${server.base}/api/sessions/${sessionId}`);
+  assert.equal(session.study.id, study.id);
+  assert.ok(hit.under.includes(session.study.run), `run ${session.study.run} is one of the points under the click (${hit.under})`);
+  await page.waitForFunction(() => window.amsimLive && window.amsimLive.ring.length > 5, null, { timeout: 15000 });
+  await fetch(`${server.base}/api/sessions/${sessionId}`, { method: 'DELETE' });
   assert.deepEqual(consoleWatch.problems, []);
 });
 

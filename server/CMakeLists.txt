@@ -124,4 +124,8 @@ target_link_libraries(amsim PRIVATE amsim_serve)
 # controller socket).
 add_library(amsim_controller_cli STATIC cli/controller_command.cpp)
 target_link_libraries(amsim_controller_cli PUBLIC amsim_net CLI11::CLI11)
+if(TARGET amsim_dds)
+  target_link_libraries(amsim_controller_cli PRIVATE amsim_dds)
+  target_compile_definitions(amsim_controller_cli PRIVATE AMSIM_HAVE_DDS)
+endif()
 target_link_libraries(amsim PRIVATE amsim_controller_cli)

@@ -78,6 +78,21 @@ class DdsPublisher final : public engine::ExternalPublisher {
     return {{"state", c.state}, {"torque", c.torque}, {"events", c.events}, {"dropped", c.dropped}};
   }
   void forgetSession(const std::string& id) override { bridge_->forgetSession(id); }
+  bool publishControlRequest(const std::string& id, std::uint64_t seq, double t, double Ts,
+                             const control::ControlInput& request) override {
+    return bridge_->publishControlRequest(id, seq, t, Ts, request);
+  }
+  bool controllerMatched() const override { return bridge_->controllerMatched(); }
+
+  // Commands read from DDS go to the sessions; detach before the manager goes away.
+  void attach(engine::SessionManager& sessions) {
+    bridge_->setControlHandler(
+        {[&sessions](const std::string& id, std::uint64_t seq, const double* u, std::size_t n) {
+           sessions.busControlCommand(id, seq, u, n);
+         },
+         [&sessions](bool matched, bool joined) { sessions.busControllersChanged(matched, joined); }});
+  }
+  void detach() { bridge_->setControlHandler({}); }
 
  private:
   std::unique_ptr<dds::DdsBridge> bridge_;
@@ -139,12 +154,15 @@ void serve(const ServeOptions& o) {
 
   std::unique_ptr<engine::ExternalPublisher> publisher;
 #ifdef AMSIM_HAVE_DDS
+  DdsPublisher* dds_publisher = nullptr;
   if (!o.no_dds) {
     try {
       auto bridge = dds::DdsBridge::create({o.dds_domain, o.dds_profile, o.dds_ros2});
       if (!bridge->note().empty()) log::warn("dds_note", {{"note", bridge->note()}});
       log::info("dds_started", {{"domain", o.dds_domain}, {"profile", o.dds_profile}, {"ros2", o.dds_ros2}});
-      publisher = std::make_unique<DdsPublisher>(std::move(bridge));
+      auto adapter = std::make_unique<DdsPublisher>(std::move(bridge));
+      dds_publisher = adapter.get();
+      publisher = std::move(adapter);
     } catch (const std::exception& e) {
       failInput(std::string("cannot start DDS (use --no-dds to run without it): ") + e.what());
     }
@@ -173,6 +191,14 @@ void serve(const ServeOptions& o) {
 
   {
     engine::SessionManager sessions(engine_config, publisher.get(), store.get());
+#ifdef AMSIM_HAVE_DDS
+    // Detached (also when start() throws) before the manager goes: no DDS command reaches it after.
+    struct DetachDds {
+      DdsPublisher* publisher;
+      ~DetachDds() { if (publisher) publisher->detach(); }
+    } detach_dds{dds_publisher};
+    if (dds_publisher) dds_publisher->attach(sessions);
+#endif
     net::StaticFiles files(o.web_root.empty() ? net::StaticFiles::defaultRoot() : std::filesystem::path(o.web_root));
     net::Router router(sessions, {o.token, o.allowed_origins}, files);
     net::HttpServer server(net_config, router, sessions);

@@ -12,6 +12,10 @@
 #include "server/net/controller_client.hpp"
 #include "sim/core/error.hpp"
 
+#ifdef AMSIM_HAVE_DDS
+#include "server/dds/control_client.hpp"
+#endif
+
 #include <nlohmann/json.hpp>
 
 #include <iostream>
@@ -35,6 +39,7 @@ struct ControllerOptions {
   std::string server = "http://127.0.0.1:8080";
   std::string token;
   int dds_domain = 0;
+  std::string dds_profile;
 };
 
 [[noreturn]] void fail(int code, const std::string& message) {
@@ -121,6 +126,23 @@ void runWebSocket(const ControllerOptions& o, control::Controller& law) {
   }
 }
 
+void runDds(const ControllerOptions& o, control::Controller& law) {
+#ifdef AMSIM_HAVE_DDS
+  // The request carries the doubles themselves, so the law sees exactly what it would in process.
+  const auto answer = [&law](const dds::ControlRequestView& r) { return law.update(r.input, r.Ts).tau; };
+  std::string end;
+  try {
+    end = dds::runControlClient({o.dds_domain, o.dds_profile, o.session}, answer);
+  } catch (const std::exception& e) {
+    fail(kExitFailed, e.what());
+  }
+  std::cerr << "amsim controller: session " << o.session << " is " << end << "\n";
+#else
+  (void)o, (void)law;
+  fail(kExitBadInput, "this build has no DDS; use --transport websocket");
+#endif
+}
+
 }  // namespace
 
 void addControllerCommand(CLI::App& app) {
@@ -136,10 +158,12 @@ void addControllerCommand(CLI::App& app) {
   cmd->add_option("--server", o->server, "the server for --transport websocket")->capture_default_str();
   cmd->add_option("--token", o->token, "the server's API token, if it has one");
   cmd->add_option("--dds-domain", o->dds_domain, "the DDS domain for --transport dds")->check(CLI::Range(0, 232));
+  cmd->add_option("--dds-profile", o->dds_profile,
+                  "Fast DDS XML profile for --transport dds (default: FASTRTPS_DEFAULT_PROFILES_FILE)");
   cmd->callback([o] {
     control::Controller law(gainsOf(*o));
-    if (o->transport == "dds") fail(kExitBadInput, "--transport dds is not available in this build yet; use websocket");
-    runWebSocket(*o, law);
+    if (o->transport == "dds") runDds(*o, law);
+    else runWebSocket(*o, law);
   });
 }
 

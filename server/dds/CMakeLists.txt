@@ -19,7 +19,8 @@ add_library(amsim_dds STATIC
   participant.cpp
   dds_bridge.cpp
   qos.cpp
-  echo_command.cpp)
+  echo_command.cpp
+  control_client.cpp)
 target_include_directories(amsim_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(amsim_dds
   PUBLIC amsim_sim amsim_dds_types CLI11::CLI11 nlohmann_json::nlohmann_json

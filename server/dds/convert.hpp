@@ -3,6 +3,7 @@
 // lines that `amsim dds-echo` prints (same field names and array order as the HTTP API).
 #pragma once
 
+#include "control/types.hpp"
 #include "sim/sample.hpp"
 
 #include <nlohmann/json.hpp>
@@ -41,6 +42,45 @@ void fillTorque(TorqueType& out, const std::string& session_id, std::uint64_t se
   copyTo(out.f(), s.f);
   copyTo(out.s(), s.s);
   copyTo(out.c_hat(), s.c_hat);
+}
+
+// The request of one control instant: the same values as the WebSocket control_request
+// (engine/control_request_writer.cpp), M0 row-major.
+template <class RequestType>
+void fillControlRequest(RequestType& out, const std::string& session_id, std::uint64_t seq, double t,
+                        double Ts, const control::ControlInput& in) {
+  out.session_id(session_id);
+  out.seq(seq);
+  out.t(t);
+  out.Ts(Ts);
+  copyTo(out.xi(), in.xi);
+  copyTo(out.xi_dot(), in.xi_dot);
+  copyTo(out.xi_ref(), in.ref.pos);
+  copyTo(out.xi_ref_dot(), in.ref.vel);
+  copyTo(out.xi_ref_ddot(), in.ref.acc);
+  copyTo(out.e(), in.xi - in.ref.pos);
+  copyTo(out.e_dot(), in.xi_dot - in.ref.vel);
+  for (int i = 0; i < kDof; ++i)
+    for (int j = 0; j < kDof; ++j) out.M0()[static_cast<std::size_t>(kDof * i + j)] = in.nominal.M(i, j);
+  copyTo(out.C0_xidot(), in.nominal.C_xidot);
+  copyTo(out.G0(), in.nominal.G);
+}
+
+// What a controller rebuilds from a request: the ControlInput a built-in law sees.
+template <class RequestType>
+control::ControlInput controlInputOf(const RequestType& r) {
+  auto vec = [](const std::array<double, 8>& a) { return Vec8(Eigen::Map<const Vec8>(a.data())); };
+  control::ControlInput in;
+  in.xi = vec(r.xi());
+  in.xi_dot = vec(r.xi_dot());
+  in.ref.pos = vec(r.xi_ref());
+  in.ref.vel = vec(r.xi_ref_dot());
+  in.ref.acc = vec(r.xi_ref_ddot());
+  for (int i = 0; i < kDof; ++i)
+    for (int j = 0; j < kDof; ++j) in.nominal.M(i, j) = r.M0()[static_cast<std::size_t>(kDof * i + j)];
+  in.nominal.C_xidot = vec(r.C0_xidot());
+  in.nominal.G = vec(r.G0());
+  return in;
 }
 
 template <class StateType>

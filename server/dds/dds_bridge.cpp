@@ -11,13 +11,20 @@
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdio>
 #include <mutex>
+#include <shared_mutex>
 #include <stdexcept>
 #include <thread>
 #include <unordered_map>
@@ -61,9 +68,54 @@ eprosima::fastrtps::Duration_t toDdsDuration(std::chrono::steady_clock::duration
 }  // namespace
 
 struct DdsBridge::Impl {
+  // Counts the readers of the control-request writers and wakes the notifier thread (the
+  // handler is not called from here: Fast DDS calls this with its discovery locks held).
+  struct RequestReadersListener final : fdds::DataWriterListener {
+    Impl* impl = nullptr;
+    void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& status) override {
+      impl->requestReadersChanged(status.current_count_change > 0);
+    }
+  };
+
+  // Takes every ControlCommand there is (all sessions, in one loop, so that no session's
+  // commands wait behind another's) and hands each to the handler.
+  template <class CommandType>
+  struct CommandListener final : fdds::DataReaderListener {
+    Impl* impl = nullptr;
+    std::mutex take_mutex;  // Fast DDS may call from more than one receive thread
+    CommandType sample;
+    void on_data_available(fdds::DataReader* reader) override {
+      std::lock_guard take_lock(take_mutex);
+      std::shared_lock handler_lock(impl->handler_mutex);
+      fdds::SampleInfo info;
+      while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data || !impl->handler.command) continue;
+        impl->handler.command(sample.session_id(), sample.seq(), sample.u().data(), sample.u().size());
+      }
+    }
+  };
+
   // Owns the publisher, the writers and the topics below (deleted with the participant).
   Participant participant;
   fdds::Publisher* publisher = nullptr;
+  fdds::Subscriber* subscriber = nullptr;
+  fdds::DataWriter* request_writer = nullptr;
+  fdds::DataWriter* ros2_request_writer = nullptr;
+  fdds::DataReader* command_reader = nullptr;
+  fdds::DataReader* ros2_command_reader = nullptr;
+  RequestReadersListener request_listener;
+  CommandListener<amsim::ControlCommand> command_listener;
+  CommandListener<amsim::msg::dds_::ControlCommand_> ros2_command_listener;
+
+  // The control handler; shared by the command listeners, exclusive to replace it.
+  std::shared_mutex handler_mutex;
+  ControlHandler handler;
+  std::atomic<bool> controller_matched{false};
+  // Request-reader changes, handed from the listener to the notifier thread.
+  std::mutex notify_mutex;
+  std::condition_variable notify_cv;
+  bool notify_pending = false, notify_joined = false, notify_stop = false;
+  std::thread notifier_thread;
   fdds::DataWriter* state_writer = nullptr;
   fdds::DataWriter* torque_writer = nullptr;
   fdds::DataWriter* session_writer = nullptr;
@@ -92,9 +144,68 @@ struct DdsBridge::Impl {
   amsim::msg::dds_::TorqueSample_ ros2_torque;
   amsim::msg::dds_::SessionEvent_ ros2_event;
 
-  explicit Impl(std::size_t capacity) : queue(capacity) {}
+  explicit Impl(std::size_t capacity) : queue(capacity) {
+    request_listener.impl = this;
+    command_listener.impl = this;
+    ros2_command_listener.impl = this;
+  }
+
+  void requestReadersChanged(bool joined) {
+    {
+      std::lock_guard lock(notify_mutex);
+      notify_pending = true;
+      notify_joined = notify_joined || joined;
+    }
+    notify_cv.notify_one();
+  }
+
+  int requestReaders() const {
+    int count = 0;
+    for (fdds::DataWriter* writer : {request_writer, ros2_request_writer}) {
+      if (writer == nullptr) continue;
+      fdds::PublicationMatchedStatus status;
+      writer->get_publication_matched_status(status);
+      count += status.current_count;
+    }
+    return count;
+  }
+
+  void notifierLoop() {
+    std::unique_lock lock(notify_mutex);
+    for (;;) {
+      notify_cv.wait(lock, [&] { return notify_pending || notify_stop; });
+      if (notify_stop) return;
+      const bool joined = notify_joined;
+      notify_pending = notify_joined = false;
+      lock.unlock();
+      // Set before the handler runs, so a session created meanwhile reads the new value.
+      const bool matched = requestReaders() > 0;
+      controller_matched.store(matched);
+      {
+        std::shared_lock handler_lock(handler_mutex);
+        if (handler.readers_changed) handler.readers_changed(matched, joined);
+      }
+      lock.lock();
+    }
+  }
+
+  void stopControl() {
+    {
+      std::unique_lock handler_lock(handler_mutex);
+      handler = {};
+    }
+    if (notifier_thread.joinable()) {
+      {
+        std::lock_guard lock(notify_mutex);
+        notify_stop = true;
+      }
+      notify_cv.notify_one();
+      notifier_thread.join();
+    }
+  }
 
   ~Impl() {
+    stopControl();
     // Everything below shares one budget, so that shutting down stays bounded whatever the
     // readers do: a stalled or lagging reliable reader makes every one of these steps slow.
     const auto deadline = std::chrono::steady_clock::now() + kShutdownBudget;
@@ -138,14 +249,14 @@ struct DdsBridge::Impl {
   std::vector<fdds::DataWriter*> writers() const {
     std::vector<fdds::DataWriter*> all;
     for (fdds::DataWriter* w : {state_writer, torque_writer, session_writer, ros2_state_writer,
-                                ros2_torque_writer, ros2_session_writer}) {
+                                ros2_torque_writer, ros2_session_writer, request_writer,
+                                ros2_request_writer}) {
       if (w != nullptr) all.push_back(w);
     }
     return all;
   }
 
-  fdds::DataWriter* makeWriter(fdds::TypeSupport type, const char* topic_name,
-                               const char* profile, const fdds::DataWriterQos& builtin) {
+  fdds::Topic* makeTopic(fdds::TypeSupport type, const char* topic_name) {
     if (type.register_type(participant.get()) != ReturnCode_t::RETCODE_OK) {
       throw std::runtime_error(std::string("DDS: cannot register type ") + type.get_type_name());
     }
@@ -154,17 +265,40 @@ struct DdsBridge::Impl {
     if (topic == nullptr) {
       throw std::runtime_error(std::string("DDS: cannot create topic ") + topic_name);
     }
+    return topic;
+  }
+
+  fdds::DataWriter* makeWriter(fdds::TypeSupport type, const char* topic_name,
+                               const char* profile, const fdds::DataWriterQos& builtin,
+                               fdds::DataWriterListener* listener = nullptr) {
+    fdds::Topic* topic = makeTopic(type, topic_name);
     fdds::DataWriterQos qos = builtin;
     fdds::DataWriterQos from_profile;
     if (publisher->get_datawriter_qos_from_profile(profile, from_profile) == ReturnCode_t::RETCODE_OK) {
       qos = from_profile;
     }
-    fdds::DataWriter* writer = publisher->create_datawriter(topic, qos);
+    fdds::DataWriter* writer = publisher->create_datawriter(topic, qos, listener);
     if (writer == nullptr) {
       throw std::runtime_error(std::string("DDS: cannot create the writer of ") + topic_name +
                                " (inconsistent QoS in profile '" + profile + "'?)");
     }
     return writer;
+  }
+
+  fdds::DataReader* makeReader(fdds::TypeSupport type, const char* topic_name, const char* profile,
+                               const fdds::DataReaderQos& builtin, fdds::DataReaderListener* listener) {
+    fdds::Topic* topic = makeTopic(type, topic_name);
+    fdds::DataReaderQos qos = builtin;
+    fdds::DataReaderQos from_profile;
+    if (subscriber->get_datareader_qos_from_profile(profile, from_profile) == ReturnCode_t::RETCODE_OK) {
+      qos = from_profile;
+    }
+    fdds::DataReader* reader = subscriber->create_datareader(topic, qos, listener);
+    if (reader == nullptr) {
+      throw std::runtime_error(std::string("DDS: cannot create the reader of ") + topic_name +
+                               " (inconsistent QoS in profile '" + profile + "'?)");
+    }
+    return reader;
   }
 
   // Writes one sample; the first failure of each writer is reported once on stderr (a
@@ -275,6 +409,9 @@ struct DdsBridge::Impl {
     amsim::SessionEvent event_key;
     event_key.session_id(session_id);
     session_writer->unregister_instance(&event_key, fdds::HANDLE_NIL);
+    amsim::ControlRequest request_key;
+    request_key.session_id(session_id);
+    request_writer->unregister_instance(&request_key, fdds::HANDLE_NIL);
   }
 
   bool pastDiscardDeadline() const {
@@ -325,8 +462,31 @@ std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
         impl->makeWriter(fdds::TypeSupport(new ros2::SessionEvent_PubSubType()),
                          kRos2SessionTopic, kSessionWriterProfile, sessionWriterQos());
   }
+  // External control: requests written, commands read (docs/external-control.md).
+  impl->subscriber = impl->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (impl->subscriber == nullptr) throw std::runtime_error("DDS: cannot create the subscriber");
+  impl->request_writer =
+      impl->makeWriter(fdds::TypeSupport(new amsim::ControlRequestPubSubType()), kControlRequestTopic,
+                       kControlRequestWriterProfile, controlRequestWriterQos(kControlHistoryDepth),
+                       &impl->request_listener);
+  impl->command_reader =
+      impl->makeReader(fdds::TypeSupport(new amsim::ControlCommandPubSubType()), kControlCommandTopic,
+                       kControlCommandReaderProfile, controlCommandReaderQos(kControlHistoryDepth),
+                       &impl->command_listener);
+  if (options.ros2_mirror) {
+    namespace ros2 = amsim::msg::dds_;
+    impl->ros2_request_writer =
+        impl->makeWriter(fdds::TypeSupport(new ros2::ControlRequest_PubSubType()), kRos2ControlRequestTopic,
+                         kControlRequestWriterProfile, controlRequestWriterQos(kRos2ControlHistoryDepth),
+                         &impl->request_listener);
+    impl->ros2_command_reader =
+        impl->makeReader(fdds::TypeSupport(new ros2::ControlCommand_PubSubType()), kRos2ControlCommandTopic,
+                         kControlCommandReaderProfile, controlCommandReaderQos(kRos2ControlHistoryDepth),
+                         &impl->ros2_command_listener);
+  }
   Impl* raw = impl.get();
   impl->writer_thread = std::thread([raw] { raw->writerLoop(); });
+  impl->notifier_thread = std::thread([raw] { raw->notifierLoop(); });
   return std::unique_ptr<DdsBridge>(new DdsBridge(std::move(impl)));
 }
 
@@ -359,6 +519,27 @@ bool DdsBridge::publishEvent(const SessionEventInfo& event) {
   });
   if (!queued) impl_->countDrop(event.session_id);
   return queued;
+}
+
+bool DdsBridge::publishControlRequest(const std::string& session_id, std::uint64_t seq, double t,
+                                      double Ts, const control::ControlInput& in) {
+  // One sample per thread, reused: its string keeps its capacity, so a write allocates nothing.
+  thread_local amsim::ControlRequest request;
+  fillControlRequest(request, session_id, seq, t, Ts, in);
+  bool ok = impl_->request_writer->write(&request);
+  if (impl_->ros2_request_writer != nullptr) {
+    thread_local amsim::msg::dds_::ControlRequest_ ros2_request;
+    fillControlRequest(ros2_request, session_id, seq, t, Ts, in);
+    ok = impl_->ros2_request_writer->write(&ros2_request) && ok;
+  }
+  return ok;
+}
+
+bool DdsBridge::controllerMatched() const { return impl_->controller_matched.load(); }
+
+void DdsBridge::setControlHandler(ControlHandler handler) {
+  std::unique_lock lock(impl_->handler_mutex);
+  impl_->handler = std::move(handler);
 }
 
 DdsBridge::Counters DdsBridge::counters(const std::string& session_id) const {

@@ -1,14 +1,19 @@
 // Publishes simulation sessions on DDS (topics amsim/state, amsim/torque, amsim/session of
 // idl/amsim.idl; with ros2_mirror also the ROS 2 types on rt/amsim/...). One participant;
-// the DataWriters are driven by the bridge's own thread, fed through a bounded queue, so a
-// simulation worker calling publishSample never waits on the network.
+// the sample and event writers are driven by the bridge's own thread, fed through a bounded
+// queue, so a simulation worker calling publishSample never waits on the network.
+// External control: the bridge writes amsim/control_request (straight from the caller,
+// since lockstep latency matters and a keep-last write does not wait for readers) and
+// reads amsim/control_command, handing each command to a ControlHandler.
 #pragma once
 
+#include "control/types.hpp"
 #include "sim/sample.hpp"
 
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -29,6 +34,17 @@ struct SessionEventInfo {
   std::string metrics_json;  // "" when not final
 };
 
+// Where the bridge delivers what external controllers send. Both are called from Fast DDS
+// threads and must not block for long.
+struct ControlHandler {
+  // A ControlCommand arrived (amsim/control_command or its ROS 2 mirror): u has n elements.
+  std::function<void(const std::string& session_id, std::uint64_t seq, const double* u, std::size_t n)> command;
+  // The readers of amsim/control_request changed: `matched` is whether any is matched now,
+  // `joined` whether a new one came (pending requests should be written again for it).
+  // Called from the bridge's own notifier thread, never from inside Fast DDS.
+  std::function<void(bool matched, bool joined)> readers_changed;
+};
+
 class DdsBridge {
  public:
   // Creates the participant, topics and writers. Throws std::runtime_error naming the step
@@ -46,6 +62,17 @@ class DdsBridge {
   // when full). `seq` is the sample's index within its session.
   bool publishSample(const std::string& session_id, std::uint64_t seq, const sim::Sample& s);
   bool publishEvent(const SessionEventInfo& event);
+
+  // Writes the request of a control instant on amsim/control_request (and its ROS 2
+  // mirror) from the calling thread. Thread-safe; does not wait for readers (keep-last 1
+  // per session). False when the write failed.
+  bool publishControlRequest(const std::string& session_id, std::uint64_t seq, double t, double Ts,
+                             const control::ControlInput& in);
+  // True while a reader of amsim/control_request (or of its ROS 2 mirror) is matched.
+  bool controllerMatched() const;
+  // Installs the handler (an empty one detaches). When it returns, no call of the previous
+  // handler is running or will start.
+  void setControlHandler(ControlHandler handler);
 
   // Samples (and events) written per topic for one session; `dropped` counts queue
   // overflows and failed writes. Zeros for an unknown session.

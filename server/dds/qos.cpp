@@ -142,4 +142,41 @@ fdds::DataReaderQos sessionReaderQos() {
   return qos;
 }
 
+namespace {
+fdds::DataReaderQos reliableKeepLastReaderQos(fdds::DurabilityQosPolicyKind durability, int depth) {
+  fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
+  qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  qos.durability().kind = durability;
+  qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = depth;
+  perSessionLimits(qos.resource_limits(), depth);
+  return qos;
+}
+
+fdds::DataWriterQos controlWriterQos(fdds::DurabilityQosPolicyKind durability, int depth) {
+  // Heartbeats only matter when a packet was lost; 20 ms bounds that stall.
+  fdds::DataWriterQos qos = reliableKeepLastWriterQos(durability, depth, 20'000'000);
+  // Written by the thread that has the value (a simulation worker, a controller's
+  // listener): no hop through Fast DDS's asynchronous thread.
+  qos.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
+  return qos;
+}
+}  // namespace
+
+fdds::DataWriterQos controlRequestWriterQos(int depth) {
+  return controlWriterQos(fdds::TRANSIENT_LOCAL_DURABILITY_QOS, depth);
+}
+
+fdds::DataReaderQos controlRequestReaderQos(int depth) {
+  return reliableKeepLastReaderQos(fdds::TRANSIENT_LOCAL_DURABILITY_QOS, depth);
+}
+
+fdds::DataWriterQos controlCommandWriterQos(int depth) {
+  return controlWriterQos(fdds::VOLATILE_DURABILITY_QOS, depth);
+}
+
+fdds::DataReaderQos controlCommandReaderQos(int depth) {
+  return reliableKeepLastReaderQos(fdds::VOLATILE_DURABILITY_QOS, depth);
+}
+
 }  // namespace amsim::dds

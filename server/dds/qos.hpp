@@ -22,6 +22,12 @@ inline constexpr int kSampleHistoryDepth = 2000;
 inline constexpr int kPreallocatedSamples = 20000;
 // Last events per session kept for late joiners on amsim/session.
 inline constexpr int kSessionHistoryDepth = 8;
+// Control requests and commands per session: only the newest matters (lockstep answers
+// one request at a time; latest mode wants the newest).
+inline constexpr int kControlHistoryDepth = 1;
+// The ROS 2 mirrors of the control topics are unkeyed (one instance for every session), so
+// their history is shared: deep enough that sessions do not overwrite each other's request.
+inline constexpr int kRos2ControlHistoryDepth = 256;
 // Sessions (DDS instances) a writer or reader keeps history for at once; DdsBridge::
 // forgetSession releases one.
 inline constexpr int kMaxSessionInstances = 4096;
@@ -45,5 +51,13 @@ eprosima::fastdds::dds::DataWriterQos sampleWriterQos();
 eprosima::fastdds::dds::DataWriterQos sessionWriterQos();
 eprosima::fastdds::dds::DataReaderQos sampleReaderQos();
 eprosima::fastdds::dds::DataReaderQos sessionReaderQos();
+// External control, `depth` per instance (kControlHistoryDepth; the unkeyed ROS 2 mirrors
+// kRos2ControlHistoryDepth). Requests are transient-local, so a controller that joins late
+// gets the pending one; commands are volatile. All reliable, keep-last, written in the
+// caller's thread (synchronous), since lockstep latency is the point.
+eprosima::fastdds::dds::DataWriterQos controlRequestWriterQos(int depth);
+eprosima::fastdds::dds::DataReaderQos controlRequestReaderQos(int depth);
+eprosima::fastdds::dds::DataWriterQos controlCommandWriterQos(int depth);
+eprosima::fastdds::dds::DataReaderQos controlCommandReaderQos(int depth);
 
 }  // namespace amsim::dds

@@ -4,6 +4,7 @@
 // Plain state, guarded by the owning session's lock.
 #pragma once
 
+#include "control/types.hpp"
 #include "server/engine/client_channel.hpp"
 #include "server/engine/lateness_histogram.hpp"
 #include "sim/core/types.hpp"
@@ -36,6 +37,7 @@ struct ControlLink {
 
   sim::ExternalControlSettings settings;
   std::shared_ptr<ClientChannel> controller;  // the attached WebSocket controller, if any
+  bool dds_matched = false;  // transport "dds": a reader of amsim/control_request is matched
   ControlLinkCounters counters;
   LatenessHistogram round_trip;  // request published -> command applied (s)
 
@@ -43,7 +45,10 @@ struct ControlLink {
   bool request_open = false;     // a request for `awaited` was published
   std::uint64_t awaited = 0;
   Clock::time_point requested_at{};
-  Frame pending_request;         // sent again when a controller (re)connects
+  Frame pending_request;         // sent again when a controller (re)connects (WebSocket)
+  // DDS: the pending request's content, written again when a new DDS reader matches.
+  double pending_t = 0, pending_Ts = 0;
+  control::ControlInput pending_input;
   std::optional<Vec8> answer;    // lockstep: the command for `awaited`, once it came
 
   // Latest mode: the newest command received.
@@ -54,7 +59,7 @@ struct ControlLink {
 
   Vec8 last_u = Vec8::Zero();  // the last applied u (held on timeout, or until a command comes)
 
-  bool connected() const { return controller && !controller->closed(); }
+  bool connected() const { return dds_matched || (controller && !controller->closed()); }
   // {"transport", "sync", "connected", "waiting", "requests", "commands", "late", "ignored",
   //  "rejected", "timeouts", "connects", "applied", "round_trip": {"p50", "p99", "max", "count"}}
   nlohmann::json toJson(bool waiting, std::size_t applied) const;

@@ -65,7 +65,13 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
       history_(limits.history_capacity, decimationSteps(options_.history_hz, scenario_->dt)) {
   anchor_wall_ = Clock::now();
   if (scenario_->externalControl()) {
-    if (!options_.replay_controls) link_.emplace(*scenario_->controller.external);
+    if (!options_.replay_controls) {
+      link_.emplace(*scenario_->controller.external);
+      if (onBus() && publisher_->controllerMatched()) {
+        link_->dds_matched = true;
+        ++link_->counters.connects;
+      }
+    }
     const std::uint64_t instants = total_steps_ / static_cast<std::uint64_t>(scenario_->stepsPerControl()) + 1;
     applied_.reserve(std::min<std::uint64_t>(instants, std::uint64_t{1} << 20));
   }
@@ -246,7 +252,7 @@ void Session::enterState(SessionState state, const std::string& reason) {
   if (isTerminal(state)) waiting_ = false;
   if (isTerminal(state)) commands_.discardQueued([&](const Command& c) { commandChanged(c); });
   emitEvent(stateEvent());
-  if (link_ && link_->connected())
+  if (link_ && link_->controller && !link_->controller->closed())
     link_->controller->pushEvent(std::make_shared<const std::string>(io::toText(stateEvent())));
   if (isTerminal(state))
     log::info("session_ended", {{"id", id_}, {"state", stateName(state)}, {"t", sim_.time()},
@@ -447,15 +453,23 @@ void Session::publishRequest(std::uint64_t seq, Clock::time_point now) {
   if (link.settings.sync == sim::ControlSync::kLatest && link.request_open &&
       !(link.have_latest && link.latest_seq >= link.awaited))
     ++link.counters.late;
-  std::string text;
-  writeControlRequest(text, id_, seq, sim_.time(), sim_.controlPeriod(), sim_.controlRequest());
-  link.pending_request = std::make_shared<const std::string>(std::move(text));
   link.awaited = seq;
   link.request_open = true;
   link.requested_at = now;
   link.answer.reset();
   ++link.counters.requests;
-  if (link.connected()) {
+  if (onBus()) {
+    // Kept for a DDS reader that joins later (busControllersChanged).
+    link.pending_t = sim_.time();
+    link.pending_Ts = sim_.controlPeriod();
+    link.pending_input = sim_.controlRequest();
+    publisher_->publishControlRequest(id_, seq, link.pending_t, link.pending_Ts, link.pending_input);
+    return;
+  }
+  std::string text;
+  writeControlRequest(text, id_, seq, sim_.time(), sim_.controlPeriod(), sim_.controlRequest());
+  link.pending_request = std::make_shared<const std::string>(std::move(text));
+  if (link.controller && !link.controller->closed()) {
     // Lockstep requests are never dropped; in latest mode a slow controller loses old ones.
     if (link.settings.sync == sim::ControlSync::kLockstep) link.controller->pushEvent(link.pending_request);
     else link.controller->pushTelemetry(link.pending_request);
@@ -492,6 +506,26 @@ void Session::attachController(const std::shared_ptr<ClientChannel>& channel) {
   channel->pushEvent(std::make_shared<const std::string>(io::toText(stateEvent())));
   if (link_->request_open && link_->pending_request) channel->pushEvent(link_->pending_request);
   emitEvent({{"type", "controller"}, {"session", id_}, {"connected", true}});
+}
+
+bool Session::onBus() const {
+  return link_ && publisher_ && link_->settings.transport == sim::ControlTransport::kDds;
+}
+
+void Session::busControllersChanged(bool matched, bool joined) {
+  std::lock_guard lock(mutex_);
+  if (!onBus() || isTerminal(state_.load())) return;
+  ControlLink& link = *link_;
+  if (matched != link.dds_matched) {
+    link.dds_matched = matched;
+    if (matched) ++link.counters.connects;
+    emitEvent({{"type", "controller"}, {"session", id_}, {"connected", matched}});
+  }
+  // A reader that joined may have missed the pending request (depending on its durability
+  // and on which side discovered the other first): write it again. A reader that had it
+  // gets the same seq twice; its second answer is ignored.
+  if (matched && joined && link.request_open)
+    publisher_->publishControlRequest(id_, link.awaited, link.pending_t, link.pending_Ts, link.pending_input);
 }
 
 void Session::detachController(std::uint64_t channel_id) {

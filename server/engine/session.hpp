@@ -119,6 +119,10 @@ class Session : public std::enable_shared_from_this<Session> {
   // when another controller is attached, "session_ended" when the run is over.
   void attachController(const std::shared_ptr<ClientChannel>& channel);
   void detachController(std::uint64_t channel_id);
+  // Transport "dds": the readers of the control requests on the bus changed (`matched`: any
+  // is matched now; `joined`: a new one came, so the pending request is published again).
+  // controller_link.connected follows `matched`. Ignored by other sessions.
+  void busControllersChanged(bool matched, bool joined);
   // A command answering request `seq`: {"accepted": true} or, for a seq that is not
   // awaited, {"accepted": false, "reason", "awaited"} (counted as ignored). A u that is not
   // 8 finite numbers throws kInvalidInput ("invalid_length", "out_of_range", path "u...")
@@ -146,6 +150,7 @@ class Session : public std::enable_shared_from_this<Session> {
   // (false; also false when the session ended on a timeout).
   bool serveControl(Clock::time_point& wait_until);
   void publishRequest(std::uint64_t seq, Clock::time_point now);
+  bool onBus() const;  // an external law whose controller is on the ExternalPublisher (DDS)
   void applyExternal(const Vec8& u, std::uint64_t answered_seq);
   nlohmann::json controllerLinkLocked() const;
   nlohmann::json appliedControlsJson() const;

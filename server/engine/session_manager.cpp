@@ -104,6 +104,25 @@ std::shared_ptr<Session> SessionManager::create(const json& body) {
   return session;
 }
 
+void SessionManager::busControlCommand(const std::string& id, std::uint64_t seq, const double* u,
+                                       std::size_t n) noexcept {
+  try {
+    if (auto session = findLive(id)) session->submitControl(seq, u, n);
+  } catch (const Error&) {
+    // Rejected (counted and reported on the session) or the session has ended.
+  } catch (const std::exception& e) {
+    log::warn("bus_control_command_failed", {{"id", id}, {"seq", seq}, {"error", e.what()}});
+  }
+}
+
+void SessionManager::busControllersChanged(bool matched, bool joined) noexcept {
+  try {
+    for (const auto& session : live()) session->busControllersChanged(matched, joined);
+  } catch (const std::exception& e) {
+    log::warn("bus_controllers_changed_failed", {{"error", e.what()}});
+  }
+}
+
 namespace {
 
 Error unknownSession(const std::string& id) {

@@ -56,6 +56,13 @@ class SessionManager {
   // may set mode, rate, stream_hz, dds_hz, history_hz, archive_hz. Errors as create() and get()..
   std::shared_ptr<Session> replay(const std::string& id, const nlohmann::json& overrides);
 
+  // External control over the bus (DDS): a command for session `id` (unknown or ended
+  // sessions and rejected commands are dropped here; the session counts and reports what
+  // it rejects or ignores), and a change of the bus's controllers, passed to every live
+  // session (Session::busControllersChanged). Never throw.
+  void busControlCommand(const std::string& id, std::uint64_t seq, const double* u, std::size_t n) noexcept;
+  void busControllersChanged(bool matched, bool joined) noexcept;
+
   nlohmann::json stats() const;
   // Real-time lateness of every real-time session in memory, merged.
   LatenessHistogram lateness() const;

@@ -25,6 +25,12 @@ target_include_directories(amsim_cyclone_reader PRIVATE ${cyclone_gen})
 target_link_libraries(amsim_cyclone_reader PRIVATE CycloneDDS::ddsc)
 set_target_properties(amsim_cyclone_reader PROPERTIES C_STANDARD 11)
 
+# The Cyclone DDS external controller (answers amsim/control_request).
+add_executable(amsim_cyclone_controller cyclone_controller.c ${cyclone_gen}/amsim.c)
+target_include_directories(amsim_cyclone_controller PRIVATE ${cyclone_gen})
+target_link_libraries(amsim_cyclone_controller PRIVATE CycloneDDS::ddsc m)
+set_target_properties(amsim_cyclone_controller PROPERTIES C_STANDARD 11)
+
 add_executable(amsim_dds_test_publisher dds_test_publisher.cpp)
 target_link_libraries(amsim_dds_test_publisher PRIVATE amsim_dds)
 
@@ -32,9 +38,10 @@ set(dds_env
   "AMSIM_BIN=$<TARGET_FILE:amsim>"
   "AMSIM_DDS_PUBLISHER=$<TARGET_FILE:amsim_dds_test_publisher>"
   "AMSIM_CYCLONE_READER=$<TARGET_FILE:amsim_cyclone_reader>"
+  "AMSIM_CYCLONE_CONTROLLER=$<TARGET_FILE:amsim_cyclone_controller>"
   "AMSIM_DDS_PROFILE=${PROJECT_SOURCE_DIR}/server/dds/profiles/loopback.xml")
 # Each test file uses its own DDS domains, so they may run in parallel.
-foreach(name bridge_interop server_e2e server_shutdown)
+foreach(name bridge_interop server_e2e server_shutdown external_control)
   add_test(NAME dds_${name}
            COMMAND ${AMSIM_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs)
   set_tests_properties(dds_${name} PROPERTIES ENVIRONMENT "${dds_env}" TIMEOUT 120 LABELS dds)

@@ -8,6 +8,7 @@ const root = new URL('../../', import.meta.url).pathname;
 export const AMSIM = process.env.AMSIM_BIN || `${root}build/amsim`;
 export const PUBLISHER = process.env.AMSIM_DDS_PUBLISHER || `${root}build/tests/dds/amsim_dds_test_publisher`;
 export const CYCLONE = process.env.AMSIM_CYCLONE_READER || `${root}build/tests/dds/amsim_cyclone_reader`;
+export const CYCLONE_CONTROLLER = process.env.AMSIM_CYCLONE_CONTROLLER || `${root}build/tests/dds/amsim_cyclone_controller`;
 export const PROFILE = process.env.AMSIM_DDS_PROFILE || `${root}server/dds/profiles/loopback.xml`;
 
 // Starts a process; `stdout` and `stderr` accumulate, `lines()` parses stdout JSON lines.

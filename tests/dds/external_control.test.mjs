@@ -1,0 +1,119 @@
+// External control over DDS (docs/external-control.md): a real `amsim serve` with the
+// loopback profile; sessions with controller.external.transport = "dds" answered by
+// `amsim controller --transport dds` (bit for bit the built-in law, lockstep) and by a
+// Cyclone DDS C controller (another vendor, idlc types of the same IDL), including the
+// documented outcome of a wrong seq and a NaN u. Every controller starts after its session
+// was created, so each also shows that a late reader gets request 0.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { AMSIM, CYCLONE_CONTROLLER, PROFILE, start, api, waitFor } from './dds_harness.mjs';
+import { openSocket } from '../server/harness.mjs';
+
+const DOMAIN = 141;
+let server;
+let base;
+let port;
+
+before(async () => {
+  server = start(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--workers', '2', '--no-archive',
+    '--dds-profile', PROFILE, '--dds-domain', String(DOMAIN)]);
+  await waitFor(() => /listening on 127\.0\.0\.1:\d+/.test(server.stdout), 10000, `the server: ${server.stderr}`);
+  port = Number(server.stdout.match(/listening on 127\.0\.0\.1:(\d+)/)[1]);
+  base = `http://127.0.0.1:${port}`;
+});
+after(async () => { assert.equal(await server.stop(), 0, server.stderr); });
+
+const scenario = (controller, dt, duration = 0.3) => ({ preset: 'paper', dt, duration, controller });
+const external = (observer, fields = {}) => ({
+  type: 'external', external: { transport: 'dds', timeout: 20, ...fields }, observer,
+});
+
+async function create(body) {
+  const r = await api(base, 'POST', '/api/sessions', body);
+  assert.equal(r.status, 201, JSON.stringify(r.body));
+  return r.body;
+}
+
+async function finished(id, ms = 60000) {
+  let d;
+  await waitFor(async () => {
+    d = (await api(base, 'GET', `/api/sessions/${id}`)).body;
+    return !['running', 'paused'].includes(d.state);
+  }, ms, `session ${id} to end`);
+  return d;
+}
+
+const compared = ['t', 'xi', 'xi_dot', 'xi_ref', 'e', 'u', 'f_hat', 'f'];
+const samplesOf = async (id) => (await api(base, 'GET', `/api/sessions/${id}/samples`)).body;
+
+// smc at dt = 1 ms (301 instants); anftsmc with the observer at the paper's dt = 0.1 ms.
+for (const [law, observer, dt] of [['smc', { enabled: false }, 0.001], ['anftsmc', { enabled: true }, 0.0001]]) {
+  test(`amsim controller --transport dds --law ${law} equals the built-in ${law} (lockstep)`, async () => {
+    const instants = Math.round(0.3 / dt) + 1;
+    const ext = await create({ scenario: scenario(external(observer), dt), mode: 'fast' });
+    assert.equal(ext.controller_link.transport, 'dds');
+    assert.equal(ext.controller_link.connected, false, 'no controller on the bus yet');
+    const ctl = start(AMSIM, ['controller', '--transport', 'dds', '--dds-domain', String(DOMAIN),
+      '--dds-profile', PROFILE, '--session', ext.id, '--law', law]);
+    assert.equal(await ctl.wait(90000), 0, ctl.stderr);
+    assert.match(ctl.stderr, /is finished/);
+    const done = await finished(ext.id);
+    assert.equal(done.state, 'finished', done.reason);
+
+    const ref = await finished((await create({ scenario: scenario({ type: law, observer }, dt), mode: 'fast' })).id);
+    assert.equal(done.steps, ref.steps);
+    for (const key of ['rms', 'max_abs', 'final', 'settling_time', 'chattering', 'peak_u', 'integral_u_sq'])
+      assert.deepEqual(done.metrics[key], ref.metrics[key], `${key} identical`);
+    const [a, b] = [await samplesOf(ext.id), await samplesOf(ref.id)];
+    assert.ok(a.samples?.length > 10 || a.t?.length > 10, 'samples to compare');
+    for (const key of compared)
+      assert.deepEqual(a[key] ?? a.samples?.map((s) => s[key]), b[key] ?? b.samples?.map((s) => s[key]), `${key} identical`);
+
+    const link = done.controller_link;
+    assert.equal(link.requests, instants);
+    assert.equal(link.commands, instants);
+    assert.equal(link.applied, instants);
+    assert.equal(link.rejected, 0);
+    assert.equal(link.timeouts, 0);
+    assert.ok(link.connects >= 1, JSON.stringify(link));
+    assert.equal(link.round_trip.count, instants);
+  });
+}
+
+test('a Cyclone DDS controller drives a session to finished', async () => {
+  const s = await create({ scenario: scenario(external({ enabled: false }), 0.001, 0.2), mode: 'fast' });
+  const ctl = start(CYCLONE_CONTROLLER, ['--loopback', '--domain', String(DOMAIN), '--session', s.id, '--timeout', '60']);
+  assert.equal(await ctl.wait(70000), 0, ctl.stderr);
+  assert.match(ctl.stderr, /answered 201; session .* is finished/);
+  const done = await finished(s.id);
+  assert.equal(done.state, 'finished', done.reason);
+  assert.equal(done.controller_link.requests, 201);
+  assert.equal(done.controller_link.commands, 201);
+  assert.equal(done.controller_link.ignored, 0);
+  assert.ok(done.controller_link.connected, 'a DDS controller counts as connected');
+  // Bounded: the computed-torque PD law brings the vehicle and the first joint to the
+  // reference (from a 6 m start in z); the light second joint keeps the steady error a PD
+  // law leaves under the disturbance (as examples/computed_torque_pd.py does), still finite.
+  for (const [name, v] of Object.entries(done.metrics.final)) {
+    assert.ok(Number.isFinite(v), `${name} finite`);
+    if (name !== 'q2') assert.ok(Math.abs(v) < 0.05, `${name}: ${JSON.stringify(done.metrics.final)}`);
+  }
+});
+
+test('over DDS a wrong seq is ignored and a NaN u rejected: counted, reported on the session', async () => {
+  const s = await create({ scenario: scenario(external({ enabled: false }), 0.001, 0.05), mode: 'fast' });
+  const stream = await openSocket({ port }, `/api/sessions/${s.id}/stream`);
+  const ctl = start(CYCLONE_CONTROLLER, ['--loopback', '--domain', String(DOMAIN), '--session', s.id,
+    '--timeout', '60', '--wrong-seq-at', '5', '--nan-at', '10']);
+  assert.equal(await ctl.wait(70000), 0, ctl.stderr);
+  const done = await finished(s.id);
+  assert.equal(done.state, 'finished', done.reason);
+  const link = done.controller_link;
+  assert.equal(link.ignored, 1, JSON.stringify(link));
+  assert.equal(link.rejected, 1, JSON.stringify(link));
+  assert.equal(link.commands, 51);
+  const rejected = await stream.next((m) => m.type === 'control_rejected');
+  assert.equal(rejected.seq, 10);
+  assert.match(rejected.error, /u\[3\]/);
+  await stream.close();
+});

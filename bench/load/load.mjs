@@ -14,8 +14,10 @@
 //                          client (M clients that stop reading)
 //   archive N [s]          N real-time sessions recording at full rate into the archive:
 //                          lateness, CPU, archive throughput, queue depth, batch latency
-//   lockstep [steps]       one fast external-controller session (lockstep, WebSocket)
-//                          driven by `amsim controller --law smc`: steps/s, round trip
+//   lockstep [steps]       one fast external-controller session (lockstep) driven by
+//                          `amsim controller --law smc`: steps/s, round trip. With
+//                          --transport dds the controller is on DDS (same domain and
+//                          --dds-profile as the server), else on its WebSocket
 //   latest N [s]           N real-time external-controller sessions (latest, 1 kHz), each
 //                          answered by a Node client on its controller socket: late fraction
 // Usage: node bench/load/load.mjs realtime 500 15 [--amsim build/amsim] [-- extra serve args]
@@ -37,6 +39,9 @@ const args = dashdash >= 0 ? argv.slice(0, dashdash) : argv;
 let amsim = new URL('../../build/amsim', import.meta.url).pathname;
 const ai = args.indexOf('--amsim');
 if (ai >= 0) { amsim = args[ai + 1]; args.splice(ai, 2); }
+let transport = 'websocket';
+const ti = args.indexOf('--transport');
+if (ti >= 0) { transport = args[ti + 1]; args.splice(ti, 2); }
 const [scenarioName, a1, a2] = args;
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
@@ -60,6 +65,10 @@ const maxOf = (xs) => {
 const conditions = { archive: !serveExtra.includes('--no-archive'), dds: !serveExtra.includes('--no-dds') };
 const tempDirs = [];
 process.on('exit', () => { for (const d of tempDirs) fs.rmSync(d, { recursive: true, force: true }); });
+// The server's DDS domain and profile (a DDS controller must use the same).
+const serveOption = (name) => { const i = serveExtra.indexOf(name); return i >= 0 ? serveExtra[i + 1] : null; };
+const ddsDomain = Number(serveOption('--dds-domain') ?? 100 + (process.pid % 100));
+const ddsProfile = serveOption('--dds-profile');
 async function startServer(extra) {
   const all = [...extra, ...serveExtra];
   const defaults = [];
@@ -68,7 +77,7 @@ async function startServer(extra) {
     tempDirs.push(dir);
     defaults.push('--data-dir', dir);
   }
-  if (conditions.dds && !all.includes('--dds-domain')) defaults.push('--dds-domain', String(100 + (process.pid % 100)));
+  if (conditions.dds && !all.includes('--dds-domain')) defaults.push('--dds-domain', String(ddsDomain));
   const proc = spawn(amsim, ['serve', '--listen', '127.0.0.1:0', ...defaults, ...all], { stdio: ['ignore', 'pipe', 'inherit'] });
   const port = await new Promise((resolve, reject) => {
     let out = '';
@@ -322,18 +331,21 @@ async function lockstep(steps) {
   const server = await startServer([]);
   const dt = 1e-4;
   const s = await post(server, '/api/sessions', {
-    scenario: { preset: 'paper', dt, duration: steps * dt, controller: { type: 'external', external: { sync: 'lockstep' } } },
+    scenario: { preset: 'paper', dt, duration: steps * dt, controller: { type: 'external', external: { sync: 'lockstep', transport } } },
     mode: 'fast', history_hz: 100,
   });
   const t0 = Date.now();
   const cpu0 = process.cpuUsage();
-  const ctl = spawn(amsim, ['controller', '--transport', 'websocket', '--session', s.id, '--law', 'smc', '--server', server.base], { stdio: 'inherit' });
+  const link = transport === 'dds'
+    ? ['--dds-domain', String(ddsDomain), ...(ddsProfile ? ['--dds-profile', ddsProfile] : [])]
+    : ['--server', server.base];
+  const ctl = spawn(amsim, ['controller', '--transport', transport, '--session', s.id, '--law', 'smc', ...link], { stdio: 'inherit' });
   const code = await new Promise((r) => ctl.on('exit', r));
   const elapsed = (Date.now() - t0) / 1000;
   const info = await get(server, `/api/sessions/${s.id}`);
   server.proc.kill('SIGTERM');
   return {
-    scenario: 'lockstep', transport: 'websocket', law: 'smc', controller_exit: code, state: info.state,
+    scenario: 'lockstep', transport, law: 'smc', controller_exit: code, state: info.state,
     steps: info.steps, seconds: elapsed, steps_per_second: info.steps / elapsed,
     round_trip_p50_s: info.controller_link.round_trip.p50, round_trip_p99_s: info.controller_link.round_trip.p99,
     round_trip_max_s: info.controller_link.round_trip.max, timeouts: info.controller_link.timeouts,
@@ -383,6 +395,10 @@ async function latest(n, seconds) {
   };
 }
 
+if (!['websocket', 'dds'].includes(transport) || (transport === 'dds' && !conditions.dds)) {
+  console.error('--transport is websocket or dds (dds needs the server\'s DDS: no --no-dds)');
+  process.exit(2);
+}
 const runs = {
   lockstep: () => lockstep(Number(a1 || 50000)),
   latest: () => latest(Number(a1 || 50), Number(a2 || 10)),
@@ -393,7 +409,7 @@ const runs = {
   memory: () => memory(Number(a1 || 200), Number(a2 || 20)),
 };
 if (!runs[scenarioName]) {
-  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] | memory N M | archive N [s] | lockstep [steps] | latest N [s] [--amsim PATH] [-- serve args]');
+  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] | memory N M | archive N [s] | lockstep [steps] [--transport dds|websocket] | latest N [s] [--amsim PATH] [-- serve args]');
   process.exit(2);
 }
 console.log(JSON.stringify({ ...(await runs[scenarioName]()), ...conditions }));

@@ -9,6 +9,7 @@
 #include "amsim_idl/amsimPubSubTypes.h"
 #include "amsim_idl/amsim_ros2PubSubTypes.h"
 
+#include <fastdds/dds/core/LoanableSequence.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -77,20 +78,26 @@ struct DdsBridge::Impl {
     }
   };
 
-  // Takes every ControlCommand there is (all sessions, in one loop, so that no session's
-  // commands wait behind another's) and hands each to the handler.
+  // Takes every ControlCommand there is, all sessions' at once (loaned sequences: one take
+  // visits every instance of the keyed reader, so taking one sample at a time would cost
+  // a pass over all sessions per command and fall behind with many), and hands each to
+  // the handler.
   template <class CommandType>
   struct CommandListener final : fdds::DataReaderListener {
     Impl* impl = nullptr;
     std::mutex take_mutex;  // Fast DDS may call from more than one receive thread
-    CommandType sample;
+    fdds::LoanableSequence<CommandType> samples;
+    fdds::SampleInfoSeq infos;
     void on_data_available(fdds::DataReader* reader) override {
       std::lock_guard take_lock(take_mutex);
       std::shared_lock handler_lock(impl->handler_mutex);
-      fdds::SampleInfo info;
-      while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-        if (!info.valid_data || !impl->handler.command) continue;
-        impl->handler.command(sample.session_id(), sample.seq(), sample.u().data(), sample.u().size());
+      while (reader->take(samples, infos) == ReturnCode_t::RETCODE_OK) {
+        for (fdds::LoanableCollection::size_type i = 0; i < infos.length(); ++i) {
+          if (!infos[i].valid_data || !impl->handler.command) continue;
+          const CommandType& c = samples[i];
+          impl->handler.command(c.session_id(), c.seq(), c.u().data(), c.u().size());
+        }
+        reader->return_loan(samples, infos);
       }
     }
   };

@@ -45,6 +45,7 @@ struct ControlLink {
   bool request_open = false;     // a request for `awaited` was published
   std::uint64_t awaited = 0;
   Clock::time_point requested_at{};
+  Clock::time_point written_at{};  // DDS: when the pending request was last written
   Frame pending_request;         // sent again when a controller (re)connects (WebSocket)
   // DDS: the pending request's content, written again when a new DDS reader matches.
   double pending_t = 0, pending_Ts = 0;

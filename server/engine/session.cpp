@@ -22,6 +22,9 @@ using nlohmann::json;
 
 namespace {
 
+// How often a lockstep session waiting on a DDS controller writes its pending request again.
+constexpr std::chrono::seconds kBusRequestRepeat{1};
+
 // Builds the simulation before the members that depend on it; scenario problems are
 // rooted at "scenario" so a client sees the field.
 sim::Simulation makeSimulation(const sim::Scenario& scenario) {
@@ -426,6 +429,16 @@ bool Session::serveControl(Clock::time_point& wait_until) {
   if (now < deadline) {
     waiting_ = true;
     wait_until = deadline;
+    if (onBus()) {
+      // Written again while it waits: a VOLATILE DDS reader (Cyclone DDS's at least) drops
+      // what was written before it had itself matched the writer, which can be after the
+      // server matched it and re-published (busControllersChanged).
+      if (now - link.written_at >= kBusRequestRepeat) {
+        publisher_->publishControlRequest(id_, seq, link.pending_t, link.pending_Ts, link.pending_input);
+        link.written_at = now;
+      }
+      wait_until = std::min(deadline, link.written_at + kBusRequestRepeat);
+    }
     return false;
   }
   ++link.counters.timeouts;
@@ -464,6 +477,7 @@ void Session::publishRequest(std::uint64_t seq, Clock::time_point now) {
     link.pending_Ts = sim_.controlPeriod();
     link.pending_input = sim_.controlRequest();
     publisher_->publishControlRequest(id_, seq, link.pending_t, link.pending_Ts, link.pending_input);
+    link.written_at = now;
     return;
   }
   std::string text;
@@ -524,8 +538,10 @@ void Session::busControllersChanged(bool matched, bool joined) {
   // A reader that joined may have missed the pending request (depending on its durability
   // and on which side discovered the other first): write it again. A reader that had it
   // gets the same seq twice; its second answer is ignored.
-  if (matched && joined && link.request_open)
+  if (matched && joined && link.request_open) {
     publisher_->publishControlRequest(id_, link.awaited, link.pending_t, link.pending_Ts, link.pending_input);
+    link.written_at = Clock::now();
+  }
 }
 
 void Session::detachController(std::uint64_t channel_id) {

@@ -26,7 +26,7 @@ target_link_libraries(amsim_cyclone_reader PRIVATE CycloneDDS::ddsc)
 set_target_properties(amsim_cyclone_reader PROPERTIES C_STANDARD 11)
 
 # The Cyclone DDS external controller (answers amsim/control_request).
-add_executable(amsim_cyclone_controller cyclone_controller.c ${cyclone_gen}/amsim.c)
+add_executable(amsim_cyclone_controller cyclone_controller.c ${cyclone_sources})
 target_include_directories(amsim_cyclone_controller PRIVATE ${cyclone_gen})
 target_link_libraries(amsim_cyclone_controller PRIVATE CycloneDDS::ddsc m)
 set_target_properties(amsim_cyclone_controller PROPERTIES C_STANDARD 11)

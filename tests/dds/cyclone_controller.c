@@ -7,9 +7,15 @@
  * and a NaN u, each once, before its real answer.
  *
  * usage: amsim_cyclone_controller --session ID [--domain N] [--loopback] [--timeout S]
- *                                 [--wrong-seq-at SEQ] [--nan-at SEQ]
+ *                                 [--wrong-seq-at SEQ] [--nan-at SEQ] [--answers N]
+ *                                 [--volatile] [--ros2]
+ * --answers N leaves (exit 0) after N answers, as a controller that goes away; --volatile
+ * reads requests VOLATILE (a late joiner then gets the pending request only because the
+ * server writes it again on matching); --ros2 uses the unkeyed ROS 2 mirror topics
+ * rt/amsim/control_request and rt/amsim/control_command.
  * Prints "answered N" and the final state on stderr; exit 1 on timeout. */
 #include "amsim.h"
+#include "amsim_ros2.h"
 
 #include <dds/dds.h>
 
@@ -51,12 +57,17 @@ static int write_command(dds_entity_t writer, const char* session, unsigned long
   return dds_write(writer, &command);
 }
 
+/* The keyed types and their unkeyed ROS 2 mirrors have the same members in the same order,
+ * so one C struct reads and writes both. */
+_Static_assert(sizeof(amsim_ControlRequest) == sizeof(amsim_msg_dds__ControlRequest_), "same layout");
+_Static_assert(sizeof(amsim_ControlCommand) == sizeof(amsim_msg_dds__ControlCommand_), "same layout");
+
 static dds_entity_t make_reader(dds_entity_t participant, const dds_topic_descriptor_t* type,
-                                const char* name, int depth) {
+                                const char* name, int depth, int transient_local) {
   dds_qos_t* qos = dds_create_qos();
   /* The server's request writer is transient-local: a late joiner gets the pending one. */
   dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-  dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_durability(qos, transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
   dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, depth);
   dds_entity_t topic = dds_create_topic(participant, type, name, NULL, NULL);
   dds_entity_t reader = topic < 0 ? topic : dds_create_reader(participant, topic, qos, NULL);
@@ -68,11 +79,14 @@ int main(int argc, char** argv) {
   int domain = 0, loopback = 0;
   const char* session = NULL;
   double timeout_s = 60;
-  long long wrong_seq_at = -1, nan_at = -1;
+  long long wrong_seq_at = -1, nan_at = -1, max_answers = -1;
+  int volatile_requests = 0, ros2 = 0;
   for (int i = 1; i < argc; ++i) {
     const char* arg = argv[i];
     const char* value = (i + 1 < argc) ? argv[i + 1] : NULL;
     if (strcmp(arg, "--loopback") == 0) { loopback = 1; continue; }
+    if (strcmp(arg, "--volatile") == 0) { volatile_requests = 1; continue; }
+    if (strcmp(arg, "--ros2") == 0) { ros2 = 1; continue; }
     if (value == NULL) { fprintf(stderr, "cyclone-controller: %s needs a value\n", arg); return 2; }
     ++i;
     if (strcmp(arg, "--domain") == 0) domain = atoi(value);
@@ -80,6 +94,7 @@ int main(int argc, char** argv) {
     else if (strcmp(arg, "--timeout") == 0) timeout_s = atof(value);
     else if (strcmp(arg, "--wrong-seq-at") == 0) wrong_seq_at = atoll(value);
     else if (strcmp(arg, "--nan-at") == 0) nan_at = atoll(value);
+    else if (strcmp(arg, "--answers") == 0) max_answers = atoll(value);
     else { fprintf(stderr, "cyclone-controller: unknown option %s\n", arg); return 2; }
   }
   if (session == NULL) { fprintf(stderr, "cyclone-controller: --session is required\n"); return 2; }
@@ -97,11 +112,16 @@ int main(int argc, char** argv) {
   dds_qset_reliability(wqos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_history(wqos, DDS_HISTORY_KEEP_LAST, 1);
   dds_entity_t command_topic =
-      dds_create_topic(participant, &amsim_ControlCommand_desc, "amsim/control_command", NULL, NULL);
+      ros2 ? dds_create_topic(participant, &amsim_msg_dds__ControlCommand__desc, "rt/amsim/control_command", NULL, NULL)
+           : dds_create_topic(participant, &amsim_ControlCommand_desc, "amsim/control_command", NULL, NULL);
   dds_entity_t writer = command_topic < 0 ? command_topic : dds_create_writer(participant, command_topic, wqos, NULL);
   dds_delete_qos(wqos);
-  dds_entity_t events = make_reader(participant, &amsim_SessionEvent_desc, "amsim/session", 8);
-  dds_entity_t requests = make_reader(participant, &amsim_ControlRequest_desc, "amsim/control_request", 1);
+  dds_entity_t events = make_reader(participant, &amsim_SessionEvent_desc, "amsim/session", 8, 1);
+  /* The unkeyed mirror has one instance for all sessions: a deeper history. */
+  dds_entity_t requests =
+      ros2 ? make_reader(participant, &amsim_msg_dds__ControlRequest__desc, "rt/amsim/control_request", 256,
+                         !volatile_requests)
+           : make_reader(participant, &amsim_ControlRequest_desc, "amsim/control_request", 1, !volatile_requests);
   if (writer < 0 || events < 0 || requests < 0) {
     fprintf(stderr, "cyclone-controller: cannot create the endpoints\n");
     dds_delete(participant);
@@ -122,7 +142,7 @@ int main(int argc, char** argv) {
   unsigned long long last_seq = 0;
   char end_state[64] = "";
   int exit_code = 0;
-  while (!stop_requested && end_state[0] == '\0') {
+  while (!stop_requested && end_state[0] == '\0' && answered != max_answers) {
     if (dds_time() > deadline) {
       fprintf(stderr, "cyclone-controller: timed out after %lld answers\n", answered);
       exit_code = 1;
@@ -156,6 +176,7 @@ int main(int argc, char** argv) {
       }
       dds_return_loan(requests, &sample, 1);
       sample = NULL;
+      if (answered == max_answers) break;
     }
     while (dds_take(events, &sample, &info, 1, 1) > 0) {
       const amsim_SessionEvent* e = sample;
@@ -168,7 +189,7 @@ int main(int argc, char** argv) {
     }
   }
   fprintf(stderr, "cyclone-controller: answered %lld; session %s is %s\n", answered, session,
-          end_state[0] ? end_state : "(unknown)");
+          end_state[0] ? end_state : answered == max_answers ? "(left after --answers)" : "(unknown)");
   dds_delete(participant);
   return exit_code;
 }

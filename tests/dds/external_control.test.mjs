@@ -2,8 +2,9 @@
 // loopback profile; sessions with controller.external.transport = "dds" answered by
 // `amsim controller --transport dds` (bit for bit the built-in law, lockstep) and by a
 // Cyclone DDS C controller (another vendor, idlc types of the same IDL), including the
-// documented outcome of a wrong seq and a NaN u. Every controller starts after its session
-// was created, so each also shows that a late reader gets request 0.
+// documented outcome of a wrong seq and a NaN u, a controller that leaves and another that
+// takes over, and the ROS 2 mirror topics. Every controller starts after its session was
+// created, so each also shows that a late reader gets the pending request.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { AMSIM, CYCLONE_CONTROLLER, PROFILE, start, api, waitFor } from './dds_harness.mjs';
@@ -16,7 +17,7 @@ let port;
 
 before(async () => {
   server = start(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--workers', '2', '--no-archive',
-    '--dds-profile', PROFILE, '--dds-domain', String(DOMAIN)]);
+    '--dds-profile', PROFILE, '--dds-domain', String(DOMAIN), '--dds-ros2']);
   await waitFor(() => /listening on 127\.0\.0\.1:\d+/.test(server.stdout), 10000, `the server: ${server.stderr}`);
   port = Number(server.stdout.match(/listening on 127\.0\.0\.1:(\d+)/)[1]);
   base = `http://127.0.0.1:${port}`;
@@ -116,4 +117,38 @@ test('over DDS a wrong seq is ignored and a NaN u rejected: counted, reported on
   assert.equal(rejected.seq, 10);
   assert.match(rejected.error, /u\[3\]/);
   await stream.close();
+});
+
+const cyclone = (id, extra = []) =>
+  start(CYCLONE_CONTROLLER, ['--loopback', '--domain', String(DOMAIN), '--session', id, '--timeout', '60', ...extra]);
+
+test('a controller that leaves: the session waits, disconnected; the next one gets the pending request', async () => {
+  // The server sees a Cyclone participant leave only when its lease runs out (about 10 s).
+  const s = await create({ scenario: scenario(external({ enabled: false }, { timeout: 90 }), 0.001, 0.1), mode: 'fast' });
+  const first = cyclone(s.id, ['--answers', '40']);
+  assert.equal(await first.wait(70000), 0, first.stderr);
+  await waitFor(async () => !(await api(base, 'GET', `/api/sessions/${s.id}`)).body.controller_link.connected,
+    40000, 'the server to see the controller leave');
+  const waiting = (await api(base, 'GET', `/api/sessions/${s.id}`)).body;
+  assert.equal(waiting.state, 'running');
+  assert.ok(waiting.controller_link.commands >= 39 && waiting.controller_link.commands <= 40,
+    JSON.stringify(waiting.controller_link));
+  // VOLATILE: it gets the pending request only because the server writes it again on matching.
+  const second = cyclone(s.id, ['--volatile']);
+  assert.equal(await second.wait(70000), 0, second.stderr);
+  const done = await finished(s.id);
+  assert.equal(done.state, 'finished', done.reason);
+  assert.equal(done.controller_link.connects, 2);
+  assert.equal(done.controller_link.commands, 101);
+  assert.equal(done.controller_link.timeouts, 0);
+});
+
+test('the ROS 2 mirrors (rt/amsim/control_request, rt/amsim/control_command) drive a session', async () => {
+  const s = await create({ scenario: scenario(external({ enabled: false }), 0.001, 0.1), mode: 'fast' });
+  const ctl = cyclone(s.id, ['--ros2']);
+  assert.equal(await ctl.wait(70000), 0, ctl.stderr);
+  assert.match(ctl.stderr, /answered 101; session .* is finished/);
+  const done = await finished(s.id);
+  assert.equal(done.state, 'finished', done.reason);
+  assert.equal(done.controller_link.commands, 101);
 });

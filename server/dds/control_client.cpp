@@ -94,14 +94,19 @@ fdds::Topic* makeTopic(fdds::DomainParticipant* participant, fdds::TypeSupport t
   return topic;
 }
 
-// The session's final state once it has ended, or "" while it runs.
-std::string takeEnd(fdds::DataReader* reader, const std::string& session_id) {
+// After this long without an event of the session, say so once (wrong id or domain?).
+constexpr std::chrono::seconds kUnseenWarning{10};
+
+// The session's final state once it has ended, or "" while it runs; `seen` is set when an
+// event of the session was read.
+std::string takeEnd(fdds::DataReader* reader, const std::string& session_id, bool& seen) {
   amsim::SessionEvent event;
   fdds::SampleInfo info;
   std::string end;
   while (reader->take_next_sample(&event, &info) == ReturnCode_t::RETCODE_OK) {
     if (event.session_id() != session_id && info.valid_data) continue;
     if (info.valid_data) {
+      seen = true;
       if (event.state() != "running" && event.state() != "paused") end = event.state();
     } else if (info.instance_state != fdds::ALIVE_INSTANCE_STATE && end.empty()) {
       // The key of an invalid sample is not filled in: look it up from its instance.
@@ -159,8 +164,18 @@ std::string runControlClient(const ControlClientOptions& options,
                options.session_id.c_str());
 
   std::string end;
-  while ((end = takeEnd(session_reader, options.session_id)).empty())
+  bool seen = false, warned = false;
+  const auto started = std::chrono::steady_clock::now();
+  while ((end = takeEnd(session_reader, options.session_id, seen)).empty()) {
+    if (!seen && !warned && std::chrono::steady_clock::now() - started > kUnseenWarning) {
+      std::fprintf(stderr,
+                   "amsim controller: no event of session %s on %s yet: is it on DDS domain %d, "
+                   "with the same profile? (still waiting)\n",
+                   options.session_id.c_str(), kSessionTopic, options.domain);
+      warned = true;
+    }
     std::this_thread::sleep_for(kSessionPollPeriod);
+  }
   // No more answers once the session is over; then every entity goes with the participant.
   request_reader->set_listener(nullptr);
   answerer.stop();

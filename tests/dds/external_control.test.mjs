@@ -152,3 +152,18 @@ test('the ROS 2 mirrors (rt/amsim/control_request, rt/amsim/control_command) dri
   assert.equal(done.state, 'finished', done.reason);
   assert.equal(done.controller_link.commands, 101);
 });
+
+test('several DDS sessions at once, each with its own controller, all finish with every command', async () => {
+  const n = 3;
+  const sessions = [];
+  for (let i = 0; i < n; i++) sessions.push(await create({ scenario: scenario(external({ enabled: false }), 0.001, 0.2), mode: 'fast' }));
+  const controllers = sessions.map((s) => start(AMSIM, ['controller', '--transport', 'dds', '--dds-domain', String(DOMAIN),
+    '--dds-profile', PROFILE, '--session', s.id, '--law', 'smc']));
+  for (const c of controllers) assert.equal(await c.wait(90000), 0, c.stderr);
+  for (const s of sessions) {
+    const done = await finished(s.id);
+    assert.equal(done.state, 'finished', done.reason);
+    assert.equal(done.controller_link.commands, 201, JSON.stringify(done.controller_link));
+    assert.equal(done.controller_link.timeouts, 0);
+  }
+});

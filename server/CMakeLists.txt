@@ -77,6 +77,7 @@ add_library(amsim_engine STATIC
   engine/run_options.cpp
   engine/sample_history.cpp
   engine/session.cpp
+  engine/session_list.cpp
   engine/session_views.cpp
   engine/session_manager.cpp
   engine/simulation_pool.cpp)
@@ -90,6 +91,7 @@ add_library(amsim_archive STATIC
   archive/archive_writer.cpp
   archive/data_dir_lock.cpp
   archive/database.cpp
+  archive/listing_sql.cpp
   archive/retention.cpp
   archive/run_store.cpp
   archive/run_views.cpp
@@ -109,6 +111,7 @@ add_library(amsim_api STATIC
   net/json_body.cpp
   net/metrics_text.cpp
   net/router.cpp
+  net/session_list_params.cpp
   net/static_files.cpp)
 target_link_libraries(amsim_api PUBLIC amsim_engine)
 add_library(amsim_net STATIC net/http_server.cpp net/controller_client.cpp)

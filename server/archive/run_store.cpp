@@ -1,5 +1,6 @@
 #include "server/archive/run_store.hpp"
 
+#include "server/archive/listing_sql.hpp"
 #include "server/archive/run_views.hpp"
 #include "server/archive/sample_codec.hpp"
 #include "server/engine/run_record.hpp"
@@ -198,6 +199,29 @@ std::vector<StoredBrief> RunStore::briefs() {
   auto q = read_briefs_.use();
   while (q->executeStep()) out.push_back({q->getColumn(0).getString(), q->getColumn(1).getString(), positionAt(*q, 2)});
   return out;
+}
+
+std::vector<StoredBrief> RunStore::selectBriefs(const engine::SessionListQuery& query, const std::string& excluded_ids,
+                                                bool server_running) {
+  // Built per call (filters vary); preparing it costs far less than the rows it saves.
+  const ListingSql where = listingWhere(query.filter, query.after, query.newest_first, excluded_ids, server_running);
+  std::string text = "SELECT id, brief, state, reason, t, steps, ended_at IS NOT NULL FROM runs" + where.where +
+                     listingOrder(query.newest_first);
+  if (query.limit) text += " LIMIT " + std::to_string(*query.limit);
+  SQLite::Statement q(*db_, text);
+  where.bind(q);
+  std::vector<StoredBrief> out;
+  while (q.executeStep()) out.push_back({q.getColumn(0).getString(), q.getColumn(1).getString(), positionAt(q, 2)});
+  return out;
+}
+
+std::int64_t RunStore::countBriefs(const engine::SessionFilter& filter, const std::string& excluded_ids,
+                                   bool server_running) {
+  const ListingSql where = listingWhere(filter, std::nullopt, false, excluded_ids, server_running);
+  SQLite::Statement q(*db_, "SELECT COUNT(*) FROM runs" + where.where);
+  where.bind(q);
+  q.executeStep();
+  return q.getColumn(0).getInt64();
 }
 
 std::vector<std::string> RunStore::commandTexts(const std::string& id) {

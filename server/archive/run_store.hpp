@@ -6,6 +6,7 @@
 #pragma once
 
 #include "server/archive/cached_statement.hpp"
+#include "server/engine/session_list.hpp"
 #include "sim/sample.hpp"
 
 #include <nlohmann/json.hpp>
@@ -77,6 +78,14 @@ class RunStore {
   bool hasRun(const std::string& id);
   std::optional<StoredRun> run(const std::string& id);
   std::vector<StoredBrief> briefs();  // oldest first
+  // The rows of a listing page (engine/session_list.hpp): the query's filter, order,
+  // cursor and limit as one SQL query over the created_at index, without the runs named in
+  // `excluded_ids` (a JSON array of ids). `server_running` as in run_views: without a
+  // server, runs stored as live count as interrupted.
+  std::vector<StoredBrief> selectBriefs(const engine::SessionListQuery& query, const std::string& excluded_ids,
+                                        bool server_running);
+  // How many rows match that filter, wherever the cursor is.
+  std::int64_t countBriefs(const engine::SessionFilter& filter, const std::string& excluded_ids, bool server_running);
   std::vector<std::string> commandTexts(const std::string& id);  // in seq order, JSON text
   // Every stored sample of the run in the chunks that overlap [from, to], in step order.
   std::vector<sim::Sample> samplesBetween(const std::string& id, double from, double to);

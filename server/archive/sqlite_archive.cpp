@@ -131,6 +131,29 @@ std::vector<json> SqliteArchive::briefs() const {
   return out;
 }
 
+engine::ArchivedBriefs SqliteArchive::listBriefs(const engine::SessionListQuery& query,
+                                                 const std::set<std::string>& excluded) const {
+  // Runs being deleted are gone already for readers, like the live sessions for this half.
+  json left_out = json::array();
+  for (const auto& id : excluded) left_out.push_back(id);
+  for (const auto& id : writer_->pendingRemovals())
+    if (!excluded.count(id)) left_out.push_back(id);
+  const std::string left_out_text = left_out.dump();
+  std::vector<StoredBrief> rows;
+  engine::ArchivedBriefs page;
+  {
+    std::lock_guard lock(reader_mutex_);
+    rows = reader_->selectBriefs(query, left_out_text, server_running_);
+    page.total = static_cast<std::uint64_t>(reader_->countBriefs(query.filter, left_out_text, server_running_));
+  }
+  page.briefs.reserve(rows.size());
+  for (const auto& row : rows) {
+    if (auto brief = listStoredBrief(row, server_running_)) page.briefs.push_back(std::move(*brief));
+    else if (auto run = runJson(row.id)) page.briefs.push_back(briefOfDescribed(*run));  // archived before v3
+  }
+  return page;
+}
+
 std::optional<json> SqliteArchive::commands(const std::string& id) const {
   if (!runJson(id)) return std::nullopt;
   json list = json::array();

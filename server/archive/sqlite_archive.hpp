@@ -54,6 +54,8 @@ class SqliteArchive final : public engine::RunArchive {
   void runEnded(const std::string& id, const nlohmann::json& describe) override;
   nlohmann::json status(const std::string& id) const override;
   std::vector<nlohmann::json> briefs() const override;
+  engine::ArchivedBriefs listBriefs(const engine::SessionListQuery& query,
+                                    const std::set<std::string>& excluded) const override;
   std::optional<nlohmann::json> describe(const std::string& id) const override;
   bool contains(const std::string& id) const override;
   std::optional<nlohmann::json> commands(const std::string& id) const override;

@@ -8,12 +8,14 @@
 #include "server/engine/lateness_histogram.hpp"
 #include "server/engine/run_record.hpp"
 #include "server/engine/sample_query.hpp"
+#include "server/engine/session_list.hpp"
 #include "server/io/sample_set.hpp"
 #include "sim/sample.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -44,6 +46,11 @@ class RunArchive {
   // --- reading (runs of earlier processes and of this one) ---
   // Brief descriptions (as GET /api/sessions lists them) of every archived run, oldest first.
   virtual std::vector<nlohmann::json> briefs() const = 0;
+  // One page of the archived runs for GET /api/sessions: the briefs matching the query's
+  // filter (its `archived` and `offset` aside), in its order, after its cursor, at most its
+  // limit, and how many match in all; runs named in `excluded` (the live sessions, which
+  // the manager lists itself) are neither listed nor counted. Reads only that page's rows.
+  virtual ArchivedBriefs listBriefs(const SessionListQuery& query, const std::set<std::string>& excluded) const = 0;
   virtual std::optional<nlohmann::json> describe(const std::string& id) const = 0;
   // Whether the archive has (or is about to write) a run with this id; cheaper than describe.
   virtual bool contains(const std::string& id) const = 0;

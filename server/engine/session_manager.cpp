@@ -6,6 +6,7 @@
 #include "sim/core/error.hpp"
 
 #include <algorithm>
+#include <iterator>
 #include <random>
 #include <set>
 
@@ -224,30 +225,52 @@ void SessionManager::remove(const std::string& id) {
   if (!session && !archived) throw unknownSession(id);
 }
 
-json SessionManager::list() const {
-  std::vector<std::shared_ptr<Session>> all;
-  {
-    std::lock_guard lock(mutex_);
-    for (const auto& id : order_) all.push_back(sessions_.at(id));
+json SessionManager::list() const { return list(SessionListQuery{}); }
+
+json SessionManager::list(const SessionListQuery& query) const {
+  const bool newest = query.newest_first;
+  const auto before = [newest](const json& a, const json& b) {
+    return listedBefore(listPosition(a), listPosition(b), newest);
+  };
+  // The live half, in memory: at most max_sessions briefs.
+  std::set<std::string> live_ids;
+  std::vector<json> live_page;
+  std::uint64_t total = 0;
+  for (const auto& s : live()) {
+    json brief = s->brief();
+    live_ids.insert(s->id());
+    if (query.filter.archived == true || !passesFilter(brief, query.filter)) continue;
+    ++total;
+    if (!query.after || listedBefore(*query.after, listPosition(brief), newest)) live_page.push_back(std::move(brief));
   }
-  json out = json::array();
-  std::set<std::string> live;
-  for (const auto& s : all) {
-    out.push_back(s->brief());
-    live.insert(s->id());
+  std::sort(live_page.begin(), live_page.end(), before);
+
+  // Enough of each half to fill the page after the offset, and one more to know whether a
+  // next page exists.
+  std::optional<std::size_t> wanted;
+  if (query.limit) wanted = query.offset + *query.limit + 1;
+  if (wanted && live_page.size() > *wanted) live_page.resize(*wanted);
+  std::vector<json> archived_page;
+  if (archive_ && query.filter.archived != false) {
+    SessionListQuery archive_query = query;
+    archive_query.offset = 0;
+    archive_query.limit = wanted;
+    ArchivedBriefs archived = archive_->listBriefs(archive_query, live_ids);
+    total += archived.total;
+    archived_page = std::move(archived.briefs);
   }
-  if (archive_) {
-    std::vector<json> runs;
-    for (auto& brief : archive_->briefs())
-      if (!live.count(brief.value("id", ""))) runs.push_back(std::move(brief));
-    if (!runs.empty()) {
-      for (auto& r : runs) out.push_back(std::move(r));
-      std::stable_sort(out.begin(), out.end(), [](const json& a, const json& b) {
-        return a.value("created_at", 0.0) < b.value("created_at", 0.0);
-      });
-    }
-  }
-  return {{"sessions", out}};
+
+  std::vector<json> merged;
+  merged.reserve(live_page.size() + archived_page.size());
+  std::merge(std::make_move_iterator(live_page.begin()), std::make_move_iterator(live_page.end()),
+             std::make_move_iterator(archived_page.begin()), std::make_move_iterator(archived_page.end()),
+             std::back_inserter(merged), before);
+  json sessions = json::array();
+  const std::size_t end = query.limit ? std::min(merged.size(), query.offset + *query.limit) : merged.size();
+  for (std::size_t i = query.offset; i < end; ++i) sessions.push_back(std::move(merged[i]));
+  json next = nullptr;
+  if (query.limit && merged.size() > end && !sessions.empty()) next = encodeCursor(listPosition(sessions.back()));
+  return {{"sessions", std::move(sessions)}, {"total", total}, {"next_cursor", std::move(next)}};
 }
 
 json SessionManager::health() const {

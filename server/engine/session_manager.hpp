@@ -6,6 +6,7 @@
 #include "server/engine/external_publisher.hpp"
 #include "server/engine/run_archive.hpp"
 #include "server/engine/session.hpp"
+#include "server/engine/session_list.hpp"
 #include "server/engine/simulation_pool.hpp"
 
 #include <nlohmann/json.hpp>
@@ -44,8 +45,11 @@ class SessionManager {
   // Deletes a session from memory and from the archive; kNotFound if neither has it.
   void remove(const std::string& id);
   // Sessions of this process and archived runs, oldest first; archived ones carry
-  // "archived": true.
+  // "archived": true. A live session that is also archived is listed once, from memory.
   nlohmann::json list() const;
+  // The page of that listing a query picks: {"sessions": [...], "total": matching count,
+  // "next_cursor": cursor of the next page or null}.
+  nlohmann::json list(const SessionListQuery& query) const;
   // Reading a run, live or archived (kNotFound if unknown).
   nlohmann::json describe(const std::string& id) const;
   nlohmann::json commandLog(const std::string& id) const;

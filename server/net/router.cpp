@@ -9,6 +9,7 @@
 #include "server/net/api_error.hpp"
 #include "server/net/json_body.hpp"
 #include "server/net/metrics_text.hpp"
+#include "server/net/session_list_params.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -303,8 +304,8 @@ HttpResponse Router::getStats(const HttpRequest&, const Target&, const std::stri
   return jsonResponse(200, sessions_.stats());
 }
 
-HttpResponse Router::listSessions(const HttpRequest&, const Target&, const std::string&) {
-  return jsonResponse(200, sessions_.list());
+HttpResponse Router::listSessions(const HttpRequest&, const Target& target, const std::string&) {
+  return jsonResponse(200, sessions_.list(parseSessionListParams(target.query)));
 }
 
 HttpResponse Router::createSession(const HttpRequest& req, const Target&, const std::string&) {

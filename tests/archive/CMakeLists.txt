@@ -10,3 +10,8 @@ gtest_discover_tests(test_archive DISCOVERY_TIMEOUT 60)
 add_test(NAME archive_server COMMAND /usr/bin/python3 -m unittest -v test_archive_server
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(archive_server PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 400)
+
+# The archive's page query for GET /api/sessions over 10,000 synthetic runs.
+add_executable(test_archive_listing test_archive_listing.cpp)
+target_link_libraries(test_archive_listing PRIVATE amsim_archive GTest::gtest_main)
+gtest_discover_tests(test_archive_listing DISCOVERY_TIMEOUT 60)

@@ -24,3 +24,13 @@ add_test(NAME browser_dashboard
 # Alone: its timing checks (reconnect, recovery) are about the page, not about sharing two
 # cores with the fuzz target's clang build.
 set_tests_properties(browser_dashboard PROPERTIES TIMEOUT 240 LABELS "browser" RESOURCE_LOCK chromium RUN_SERIAL TRUE)
+
+# The sessions list's paging, search and filters, on a server of its own.
+add_test(NAME browser_sessions_list
+         COMMAND ${CMAKE_COMMAND} -E env
+                 AMSIM_BIN=$<TARGET_FILE:amsim>
+                 AMSIM_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts
+                 ${NODE_EXECUTABLE} --test --test-concurrency=1
+                 ${CMAKE_CURRENT_SOURCE_DIR}/sessions_list.test.mjs
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser_sessions_list PROPERTIES TIMEOUT 180 LABELS "browser" RESOURCE_LOCK chromium)

@@ -62,6 +62,8 @@ export const api = {
   presets: () => request('GET', '/api/presets'),
   controllers: () => request('GET', '/api/controllers'),
   sessions: () => request('GET', '/api/sessions'),
+  // One page of the list: params {limit, cursor?, offset?, order?, state?, controller?, archived?, q?}.
+  sessionsPage: (params) => request('GET', `/api/sessions?${new URLSearchParams(params)}`),
   session: (id, timeoutMs) => request('GET', session(id), undefined, timeoutMs),
   createSession: (body) => request('POST', '/api/sessions', body),
   deleteSession: (id) => request('DELETE', session(id)),

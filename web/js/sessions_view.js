@@ -1,4 +1,5 @@
-// The front page: every session with its state and controls, and the new-session form.
+// The front page: the sessions, one page at a time (newest first, searchable and filtered),
+// with their state and controls, and the new-session form.
 
 import { api } from './api.js';
 import { el, setText } from './dom.js';
@@ -7,6 +8,7 @@ import { normaliseControllers } from './gains.js';
 import { controllerSelect, disturbanceEditor, gainFromErrorPath, gainsGrid, normalisePresets, presetSelect } from './forms.js';
 import { showStatus } from './server_status.js';
 import { canReplay, hasEnded, isArchived } from './run_state.js';
+import { createPager, debounce, LISTED_STATES, listParams, pageText } from './session_list_query.js';
 
 // GET /api/sessions as an array whatever the container shape.
 export function normaliseSessions(response) {
@@ -28,20 +30,15 @@ export async function replayAndOpen(id, body) {
 
 export async function renderSessionsView(app) {
   const formCard = el('section', { class: 'card', id: 'new-session' }, el('h2', {}, 'New session'), el('p', { class: 'muted' }, 'loading presets and controllers…'));
-  const listBody = el('tbody');
-  const listError = el('div', { class: 'error', id: 'list-error' });
-  const listCard = el('section', { class: 'card' },
-    el('h2', {}, 'Sessions'),
-    listError,
-    el('table', { id: 'sessions' },
-      el('thead', {}, el('tr', {}, ['id', 'state', 'controller', 'mode', 'sim time', 'lateness', ''].map((h) => el('th', {}, h)))),
-      listBody));
-  app.replaceChildren(formCard, listCard);
+  const list = sessionList();
+  app.replaceChildren(formCard, list.card);
 
-  pollSessions(listBody, listError);
+  list.start();
   try {
     const [presets, controllers] = await Promise.all([api.presets(), api.controllers()]);
-    buildNewSessionForm(formCard, normalisePresets(presets), normaliseControllers(controllers));
+    const normalised = normaliseControllers(controllers);
+    list.offerControllers(normalised.map((c) => c.type));
+    buildNewSessionForm(formCard, normalisePresets(presets), normalised);
   } catch (e) {
     formCard.append(el('p', { class: 'error' }, `Could not load the form: ${e.message}. Reload when the server is up.`));
   }
@@ -137,36 +134,117 @@ function buildNewSessionForm(card, presets, controllers) {
   card.replaceChildren(el('h2', {}, 'New session'), form);
 }
 
-function pollSessions(tbody, errorNode) {
+// The list card: filters, the page of sessions (polled every second, so states and new
+// sessions show up) and the pager. Filters and paging ask the server for one page only.
+function sessionList() {
+  const option = (value, label) => el('option', { value }, label);
+  const search = el('input', { type: 'search', id: 'sessions-search', placeholder: 'search id or name', 'aria-label': 'search sessions by id or scenario name', style: 'width:14rem' });
+  const state = el('select', { id: 'sessions-state', 'aria-label': 'state' }, option('', 'any state'), LISTED_STATES.map((s) => option(s, s)));
+  const controller = el('select', { id: 'sessions-controller', 'aria-label': 'controller' }, option('', 'any controller'));
+  const archived = el('select', { id: 'sessions-archived', 'aria-label': 'live or archived' },
+    option('', 'live and archived'), option('false', 'live only'), option('true', 'archived only'));
+  const previous = el('button', { class: 'secondary', id: 'sessions-prev', title: 'newer sessions' }, '‹ newer');
+  const next = el('button', { class: 'secondary', id: 'sessions-next', title: 'older sessions' }, 'older ›');
+  const range = el('span', { class: 'muted', id: 'sessions-range' });
+  const errorNode = el('div', { class: 'error', id: 'list-error' });
+  const tbody = el('tbody');
+  const empty = el('tr', { id: 'sessions-empty', hidden: true }, el('td', { colspan: 7, class: 'muted' }, 'no sessions match'));
+  const card = el('section', { class: 'card' },
+    el('h2', {}, 'Sessions'),
+    el('div', { class: 'toolbar' }, search, state, controller, archived, el('span', { class: 'spacer' }), range, previous, next),
+    errorNode,
+    el('table', { id: 'sessions' },
+      el('thead', {}, el('tr', {}, ['id', 'state', 'controller', 'mode', 'sim time', 'lateness', ''].map((h) => el('th', {}, h)))),
+      tbody));
+
+  const pager = createPager();
   const rows = new Map();
+  let nextCursor = null;
+  let latest = 0;  // only the newest request's answer is shown (answers may cross)
+  // The filters in force: taken from the inputs when they change (the search once typing
+  // pauses), so a poll in between asks for the page it showed.
+  const readFilters = () => ({ state: state.value, controller: controller.value, archived: archived.value, search: search.value });
+  let filters = readFilters();
+
   async function refresh() {
+    const asked = ++latest;
+    const params = listParams({ cursor: pager.cursor, ...filters });
+    let page;
     try {
-      const sessions = normaliseSessions(await api.sessions());
+      page = await api.sessionsPage(params);
       showStatus('ok', 'server: connected');
-      const seen = new Set();
-      for (const s of sessions) {
-        const id = String(s.id);
-        seen.add(id);
-        let row = rows.get(id);
-        if (!row) {
-          row = sessionRow(id, refresh, errorNode);
-          rows.set(id, row);
-          tbody.append(row.node);
-        }
-        row.update(s);
-      }
-      for (const [id, row] of rows) {
-        if (!seen.has(id)) {
-          row.node.remove();
-          rows.delete(id);
-        }
-      }
     } catch (e) {
-      showStatus('bad', `server: offline (${e.message}); retrying`);
+      if (asked !== latest) return;
+      if (e.status === 400) errorNode.textContent = `list: ${e.describe ? e.describe() : e.message}`;
+      else showStatus('bad', `server: offline (${e.message}); retrying`);
+      return;
     }
+    if (asked !== latest) return;
+    const sessions = normaliseSessions(page);
+    // A page emptied by deletions: show the one before it.
+    if (!sessions.length && pager.hasPrevious) {
+      pager.previous();
+      refresh();
+      return;
+    }
+    showPage(sessions);
+    nextCursor = page?.next_cursor ?? null;
+    const total = typeof page?.total === 'number' ? page.total : sessions.length;
+    setText(range, pageText(pager.index, sessions.length, total));
+    previous.disabled = !pager.hasPrevious;
+    next.disabled = !nextCursor;
   }
-  refresh();
-  setInterval(refresh, 1000);
+
+  // The page's rows in the server's order, reusing the rows of sessions still shown.
+  function showPage(sessions) {
+    const seen = new Set();
+    const ordered = [];
+    for (const s of sessions) {
+      const id = String(s.id);
+      seen.add(id);
+      let row = rows.get(id);
+      if (!row) {
+        row = sessionRow(id, refresh, errorNode);
+        rows.set(id, row);
+      }
+      row.update(s);
+      ordered.push(row.node);
+    }
+    for (const [id, row] of rows) {
+      if (!seen.has(id)) {
+        row.node.remove();
+        rows.delete(id);
+      }
+    }
+    const current = [...tbody.children].filter((n) => n !== empty);
+    if (current.length !== ordered.length || current.some((n, i) => n !== ordered[i])) tbody.replaceChildren(...ordered, empty);
+    else if (!empty.isConnected) tbody.append(empty);
+    empty.hidden = sessions.length > 0;
+  }
+
+  const filtersChanged = () => {
+    errorNode.textContent = '';
+    filters = readFilters();
+    pager.reset();
+    refresh();
+  };
+  search.addEventListener('input', debounce(filtersChanged, 250));
+  for (const select of [state, controller, archived]) select.addEventListener('change', filtersChanged);
+  previous.addEventListener('click', () => { pager.previous(); refresh(); });
+  next.addEventListener('click', () => { pager.next(nextCursor); refresh(); });
+
+  return {
+    card,
+    start() {
+      refresh();
+      setInterval(refresh, 1000);
+    },
+    // The filter offers the server's laws, and external control.
+    offerControllers(types) {
+      for (const type of [...types, 'external'])
+        if (![...controller.options].some((o) => o.value === type)) controller.append(option(type, type));
+    },
+  };
 }
 
 function sessionRow(id, refresh, errorNode) {

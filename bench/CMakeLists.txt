@@ -16,3 +16,7 @@ add_executable(bench_archive bench_archive.cpp)
 target_link_libraries(bench_archive PRIVATE amsim_archive benchmark::benchmark)
 
 add_subdirectory(dds)
+
+# An archive of N synthetic runs for the sessions list benchmark (bench/sessions).
+add_executable(bench_fill_archive sessions/fill_archive.cpp)
+target_link_libraries(bench_fill_archive PRIVATE amsim_archive)

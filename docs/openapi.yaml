@@ -296,7 +296,20 @@ paths:
                   events_sent: {type: integer}
   /api/sessions:
     get:
-      summary: All sessions, in creation order
+      summary: Sessions and archived runs; every one oldest first, or one page (limit) newest first
+      parameters:
+        - {name: limit, in: query, description: 'page size; without it every matching session is listed', schema: {type: integer, minimum: 1, maximum: 1000}}
+        - {name: cursor, in: query, description: next_cursor of the previous page (keyset by created_at, id), schema: {type: string}}
+        - {name: offset, in: query, description: sessions to skip (after cursor), schema: {type: integer, minimum: 0}}
+        - {name: order, in: query, description: 'newest is the default with limit or cursor, oldest without', schema: {type: string, enum: [newest, oldest]}}
+        - name: state
+          in: query
+          description: one state or a comma list of them
+          schema: {type: string, example: 'finished,stopped'}
+        - {name: controller, in: query, schema: {type: string, minLength: 1}}
+        - {name: scenario, in: query, description: exact scenario_name, schema: {type: string, minLength: 1}}
+        - {name: archived, in: query, description: 'true: only archived runs; false: only live sessions', schema: {type: boolean}}
+        - {name: q, in: query, description: case-insensitive substring of id or scenario_name, schema: {type: string}}
       responses:
         '200':
           description: sessions
@@ -304,8 +317,12 @@ paths:
             application/json:
               schema:
                 type: object
+                required: [sessions, total, next_cursor]
                 properties:
                   sessions: {type: array, items: {$ref: '#/components/schemas/SessionBrief'}}
+                  total: {type: integer, description: sessions matching the filters in all}
+                  next_cursor: {type: string, nullable: true, description: cursor of the next page; null on the last or unpaged}
+        '400': {$ref: '#/components/responses/Error'}
     post:
       summary: Start a session
       requestBody:

@@ -207,7 +207,8 @@ std::vector<StoredBrief> RunStore::selectBriefs(const engine::SessionListQuery& 
   const ListingSql where = listingWhere(query.filter, query.after, query.newest_first, excluded_ids, server_running);
   std::string text = "SELECT id, brief, state, reason, t, steps, ended_at IS NOT NULL FROM runs" + where.where +
                      listingOrder(query.newest_first);
-  if (query.limit) text += " LIMIT " + std::to_string(*query.limit);
+  if (query.limit || query.offset) text += " LIMIT " + (query.limit ? std::to_string(*query.limit) : std::string("-1"));
+  if (query.offset) text += " OFFSET " + std::to_string(query.offset);
   SQLite::Statement q(*db_, text);
   where.bind(q);
   std::vector<StoredBrief> out;

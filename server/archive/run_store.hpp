@@ -79,7 +79,7 @@ class RunStore {
   std::optional<StoredRun> run(const std::string& id);
   std::vector<StoredBrief> briefs();  // oldest first
   // The rows of a listing page (engine/session_list.hpp): the query's filter, order,
-  // cursor and limit as one SQL query over the created_at index, without the runs named in
+  // cursor, offset and limit as one SQL query over the created_at index, without the runs named in
   // `excluded_ids` (a JSON array of ids). `server_running` as in run_views: without a
   // server, runs stored as live count as interrupted.
   std::vector<StoredBrief> selectBriefs(const engine::SessionListQuery& query, const std::string& excluded_ids,

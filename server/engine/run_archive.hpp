@@ -47,9 +47,10 @@ class RunArchive {
   // Brief descriptions (as GET /api/sessions lists them) of every archived run, oldest first.
   virtual std::vector<nlohmann::json> briefs() const = 0;
   // One page of the archived runs for GET /api/sessions: the briefs matching the query's
-  // filter (its `archived` and `offset` aside), in its order, after its cursor, at most its
-  // limit, and how many match in all; runs named in `excluded` (the live sessions, which
-  // the manager lists itself) are neither listed nor counted. Reads only that page's rows.
+  // filter (its `archived` aside), in its order, after its cursor, past its offset, at most
+  // its limit, and how many match in all; runs named in `excluded` (the live sessions,
+  // which the manager lists itself) are neither listed nor counted. Reads only that page's
+  // rows (and steps over the offset's).
   virtual ArchivedBriefs listBriefs(const SessionListQuery& query, const std::set<std::string>& excluded) const = 0;
   virtual std::optional<nlohmann::json> describe(const std::string& id) const = 0;
   // Whether the archive has (or is about to write) a run with this id; cheaper than describe.

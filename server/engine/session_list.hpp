@@ -44,7 +44,7 @@ struct SessionListQuery {
 
 // The archive's half of a listing (RunArchive::listBriefs).
 struct ArchivedBriefs {
-  std::vector<nlohmann::json> briefs;  // in the query's order, after its cursor, up to its limit
+  std::vector<nlohmann::json> briefs;  // in the query's order, after its cursor and offset, up to its limit
   std::uint64_t total = 0;             // runs matching the filter, wherever the cursor is
 };
 

@@ -250,14 +250,19 @@ json SessionManager::list(const SessionListQuery& query) const {
   std::optional<std::size_t> wanted;
   if (query.limit) wanted = query.offset + *query.limit + 1;
   if (wanted && live_page.size() > *wanted) live_page.resize(*wanted);
+  // Archived runs ranked below offset - (live sessions after the cursor) fall inside the
+  // offset whatever the merge does: the archive skips them in SQL instead of handing them over.
+  std::size_t offset = query.offset;
   std::vector<json> archived_page;
   if (archive_ && query.filter.archived != false) {
     SessionListQuery archive_query = query;
-    archive_query.offset = 0;
+    archive_query.offset = offset > live_page.size() ? offset - live_page.size() : 0;
     archive_query.limit = wanted;
+    if (wanted) archive_query.limit = *wanted - archive_query.offset;
     ArchivedBriefs archived = archive_->listBriefs(archive_query, live_ids);
     total += archived.total;
     archived_page = std::move(archived.briefs);
+    offset -= archive_query.offset;
   }
 
   std::vector<json> merged;
@@ -266,8 +271,8 @@ json SessionManager::list(const SessionListQuery& query) const {
              std::make_move_iterator(archived_page.begin()), std::make_move_iterator(archived_page.end()),
              std::back_inserter(merged), before);
   json sessions = json::array();
-  const std::size_t end = query.limit ? std::min(merged.size(), query.offset + *query.limit) : merged.size();
-  for (std::size_t i = query.offset; i < end; ++i) sessions.push_back(std::move(merged[i]));
+  const std::size_t end = query.limit ? std::min(merged.size(), offset + *query.limit) : merged.size();
+  for (std::size_t i = offset; i < end; ++i) sessions.push_back(std::move(merged[i]));
   json next = nullptr;
   if (query.limit && merged.size() > end && !sessions.empty()) next = encodeCursor(listPosition(sessions.back()));
   return {{"sessions", std::move(sessions)}, {"total", total}, {"next_cursor", std::move(next)}};

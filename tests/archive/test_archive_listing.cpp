@@ -152,6 +152,19 @@ TEST_F(ArchiveListing, TextSearchScenarioFilterAndOldestFirst) {
   EXPECT_EQ(walk(q, {}, want.size()), want);
 }
 
+TEST_F(ArchiveListing, AnOffsetSkipsThatManyMatchingRuns) {
+  SessionListQuery q;
+  q.newest_first = true;
+  q.filter.controller = "smc";
+  const auto want = expected(q, {});
+  q.offset = 1000;
+  q.limit = 30;
+  const auto page = archive_->listBriefs(q, {});
+  ASSERT_EQ(page.briefs.size(), 30u);
+  for (std::size_t i = 0; i < 30; ++i) EXPECT_EQ(page.briefs[i]["id"], want[1000 + i]) << i;
+  EXPECT_EQ(page.total, want.size());
+}
+
 TEST_F(ArchiveListing, ACursorBetweenTiedRunsContinuesAtTheNextId) {
   // run-00100 and run-00101 share created_at: after run-00101 (newest first) comes run-00100.
   SessionListQuery q;

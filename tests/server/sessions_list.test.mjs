@@ -104,6 +104,12 @@ test('offset paging matches cursor paging', async () => {
   const pages = await walk('limit=25');
   const second = await list('?limit=25&offset=25');
   assert.deepEqual(second.sessions.map((s) => s.id), pages[1].sessions.map((s) => s.id));
+  // Deep enough that the archive skips most of the offset itself (40 sessions are live).
+  for (const index of [3, 7]) {
+    const deep = await list(`?limit=25&offset=${25 * index}`);
+    assert.deepEqual(deep.sessions.map((s) => s.id), pages[index].sessions.map((s) => s.id), `offset ${25 * index}`);
+    assert.equal(deep.next_cursor === null, index === pages.length - 1);
+  }
   const past = await list('?limit=25&offset=100000');
   assert.deepEqual(past.sessions, []);
   assert.equal(past.next_cursor, null);

@@ -23,25 +23,6 @@ Error unknownStudy(const std::string& id) {
   return Error(ErrorKind::kNotFound, "not_found", "no study with id '" + id + "'", "id");
 }
 
-json numberOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
-// A CSV field back as JSON: a number when it reads as one, null when empty, else the text.
-json cellJson(const std::string& field) {
-  if (field.empty()) return nullptr;
-  double v = 0.0;
-  const char* end = field.data() + field.size();
-  const auto r = std::from_chars(field.data(), end, v);
-  if (r.ec == std::errc() && r.ptr == end && field != "true" && field != "false") {
-    std::int64_t i = 0;
-    const auto ri = std::from_chars(field.data(), end, i);
-    if (ri.ec == std::errc() && ri.ptr == end) return i;
-    return v;
-  }
-  if (field == "true") return true;
-  if (field == "false") return false;
-  return field;
-}
-
 }  // namespace
 
 struct StudyService::Study {

@@ -545,7 +545,7 @@ std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& r
     checkAccess(request, target);
     if (target.path == "/api/ws") {
       rejectUnknownQuery(target, {});
-      return WsTarget{WsTarget::Kind::kControl, "", 0.0};
+      return WsTarget{WsTarget::Kind::kControl, "", 0.0, ""};
     }
     if (target.path == "/foxglove") {
       rejectUnknownQuery(target, {"session", "hz"});
@@ -560,12 +560,12 @@ std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& r
       auto session = sessions_.get(parts[2]);
       double hz = 0.0;  // the session's stream_hz
       if (target.query.count("hz")) hz = engine::requireStreamHz(queryNumber(target, "hz", 0.0), "hz");
-      return WsTarget{WsTarget::Kind::kStream, session->id(), hz};
+      return WsTarget{WsTarget::Kind::kStream, session->id(), hz, ""};
     }
     if (parts.size() == 4 && parts[0] == "api" && parts[1] == "sessions" && parts[3] == "control") {
       rejectUnknownQuery(target, {});
       auto session = sessions_.get(parts[2]);
-      return WsTarget{WsTarget::Kind::kController, session->id(), 0.0};
+      return WsTarget{WsTarget::Kind::kController, session->id(), 0.0, ""};
     }
     return errorResponse(404, "not_found", "no WebSocket endpoint at " + target.path, "");
   } catch (...) {

@@ -258,13 +258,21 @@ TEST(GainsJson, PatchesValidateWithTheLawsRulesAndKeepTheBase) {
 
 TEST(ControllersJson, ListsEveryGainWithSymbolAndDefault) {
   const Json c = controllersJson();
-  ASSERT_EQ(c.size(), 3u);
+  ASSERT_EQ(c.size(), 4u);
   EXPECT_EQ(c[0]["type"], "anftsmc");
   EXPECT_EQ(c[0]["gains"].size(), 9u);
   EXPECT_EQ(c[0]["gains"][0]["symbol"], "α");
   EXPECT_EQ(c[0]["gains"][0]["default"], 20.0);
   EXPECT_EQ(c[1]["gains"].size(), 8u);
   EXPECT_EQ(c[2]["gains"].size(), 3u);
+  // The external law: no gains, its settings with the defaults the parser applies.
+  EXPECT_EQ(c[3]["type"], "external");
+  EXPECT_TRUE(c[3]["gains"].empty());
+  const sim::Scenario external =
+      scenarioFromJson(Json{{"preset", "paper"}, {"controller", {{"type", "external"}}}});
+  const Json settings = scenarioToJson(external)["controller"]["external"];
+  for (const char* key : {"transport", "sync", "timeout", "on_timeout"})
+    EXPECT_EQ(c[3]["external"][key]["default"], settings[key]) << key;
 }
 
 // Every field the canonical form writes is described by the schema, and the schema

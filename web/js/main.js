@@ -2,11 +2,8 @@
 // /?studies[=<id>] (studies, with one selected), otherwise the sessions list with the
 // new-session form.
 
-import { renderSessionsView } from './sessions_view.js';
-import { renderLiveView } from './live_view.js';
-import { renderCompareView } from './compare_view.js';
-import { renderStudiesView } from './studies_view.js';
-
+// Each view is loaded when its URL asks for it: the sessions list needs neither three.js
+// nor uPlot, so it does not wait for them to load and compile.
 const params = new URLSearchParams(location.search);
 const app = document.getElementById('app');
 
@@ -16,14 +13,14 @@ function markNav(name) {
 
 if (params.has('session')) {
   markNav('sessions');
-  renderLiveView(app, params.get('session'), params.get('hz'));
+  import('./live_view.js').then((m) => m.renderLiveView(app, params.get('session'), params.get('hz')));
 } else if (params.has('compare')) {
   markNav('compare');
-  renderCompareView(app, params.get('compare'));
+  import('./compare_view.js').then((m) => m.renderCompareView(app, params.get('compare')));
 } else if (params.has('studies')) {
   markNav('studies');
-  renderStudiesView(app, params.get('studies'));
+  import('./studies_view.js').then((m) => m.renderStudiesView(app, params.get('studies')));
 } else {
   markNav('sessions');
-  renderSessionsView(app);
+  import('./sessions_view.js').then((m) => m.renderSessionsView(app));
 }

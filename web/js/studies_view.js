@@ -283,10 +283,12 @@ class StudiesPage {
       return;
     }
     this.rows.get(id).update(brief);
-    if (this.selected?.id === id && this.selected.study) {
+    if (this.selected?.id === id) {
       const { type, study, ...progress } = event;
-      this.applyStudy({ ...this.selected.study, ...progress });
-      // The final event: the study object has its summary and finish time.
+      if (this.selected.study) this.applyStudy({ ...this.selected.study, ...progress });
+      // The final event: the study object has its summary and finish time. Fetched also
+      // when the selected study's first GET is still on its way (its answer may predate
+      // this event).
       if (event.state !== 'running') this.refreshSelected();
     }
   }
@@ -334,6 +336,8 @@ class StudiesPage {
   applyStudy(study) {
     const selected = this.selected;
     if (!selected || String(study.id ?? selected.id) !== selected.id) return;
+    // An answer that left the server before the study ended must not bring it back to life.
+    if (selected.study && selected.study.state !== 'running' && study.state === 'running') return;
     selected.study = study;
     if (!selected.view) selected.view = this.buildDetail(study);
     const view = selected.view;

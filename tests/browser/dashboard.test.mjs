@@ -11,7 +11,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { spawn } from 'node:child_process';
 import { once } from 'node:events';
-import { amsimBinary, artifactDir, launchBrowser, startServer, watchConsole } from './harness.mjs';
+import { amsimBinary, artifactDir, getJson, launchBrowser, openPage as openTab, startServer, watchConsole } from './harness.mjs';
 
 let server;
 let browser;
@@ -19,11 +19,6 @@ let sessionId;
 const artifacts = artifactDir();
 const shot = (page, name) => page.screenshot({ path: path.join(artifacts, `${name}.png`) });
 
-async function getJson(url) {
-  const response = await fetch(url);
-  assert.equal(response.status, 200, `GET ${url}`);
-  return response.json();
-}
 
 before(async () => {
   server = await startServer();
@@ -39,16 +34,7 @@ after(async () => {
   }
 });
 
-// A fresh tab, closed when the test ends even if an assertion failed, so a failing test
-// leaves no page streaming into the next one.
-async function openPage(t) {
-  const page = await browser.context.newPage();
-  t.after(async () => {
-    if (!page.isClosed()) await page.close();
-  });
-  const consoleWatch = watchConsole(page);
-  return { page, consoleWatch };
-}
+const openPage = (t) => openTab(browser, t);
 
 test('starts a session from the form and the plots scroll', async (t) => {
   const { page, consoleWatch } = await openPage(t);

@@ -115,6 +115,23 @@ export function watchConsole(page) {
   return { problems, allowStatus: (code) => allowed.add(code) };
 }
 
+// GET a JSON document, asserting 200.
+export async function getJson(url) {
+  const response = await fetch(url);
+  if (response.status !== 200) throw new Error(`GET ${url}: ${response.status} ${await response.text()}`);
+  return response.json();
+}
+
+// A fresh tab of `browser`, closed when the test `t` ends even if an assertion failed, so
+// a failing test leaves no page streaming into the next one; with its console watched.
+export async function openPage(browser, t) {
+  const page = await browser.context.newPage();
+  t.after(async () => {
+    if (!page.isClosed()) await page.close();
+  });
+  return { page, consoleWatch: watchConsole(page) };
+}
+
 export function artifactDir() {
   const dir = process.env.AMSIM_ARTIFACTS ?? path.join(repoRoot, 'build/browser-artifacts');
   fs.mkdirSync(dir, { recursive: true });

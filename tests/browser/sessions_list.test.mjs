@@ -5,18 +5,13 @@
 import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
 import path from 'node:path';
-import { artifactDir, launchBrowser, startServer, watchConsole } from './harness.mjs';
+import { artifactDir, getJson, launchBrowser, startServer, watchConsole } from './harness.mjs';
 
 const RUNS = 75;
 let server;
 let browser;
 const artifacts = artifactDir();
 
-async function getJson(url) {
-  const response = await fetch(url);
-  assert.equal(response.status, 200, `GET ${url}`);
-  return response.json();
-}
 
 before(async () => {
   server = await startServer({ extraArgs: ['--max-sessions', '20', '--no-dds'] });

@@ -9,18 +9,13 @@ import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { artifactDir, launchBrowser, startServer, watchConsole } from './harness.mjs';
+import { artifactDir, getJson, launchBrowser, openPage as openTab, startServer, watchConsole } from './harness.mjs';
 
 let server;
 let browser;
 const artifacts = artifactDir();
 const shot = (page, name) => page.screenshot({ path: path.join(artifacts, `${name}.png`), fullPage: true });
 
-async function getJson(url) {
-  const response = await fetch(url);
-  assert.equal(response.status, 200, `GET ${url}`);
-  return response.json();
-}
 
 before(async () => {
   server = await startServer();
@@ -35,13 +30,7 @@ after(async () => {
   }
 });
 
-async function openPage(t) {
-  const page = await browser.context.newPage();
-  t.after(async () => {
-    if (!page.isClosed()) await page.close();
-  });
-  return { page, consoleWatch: watchConsole(page) };
-}
+const openPage = (t) => openTab(browser, t);
 
 // Fills the new-study form; `grid` and `random` are lists of rows as the form shows them.
 async function fillStudyForm(page, { duration, controllers, grid = [], random = [], samples, seed }) {

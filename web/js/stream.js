@@ -6,8 +6,9 @@ export function backoffDelay(attempt) {
 }
 
 export class ReconnectingStream {
-  // handlers: onMessage(text), onStatus(state, text), shouldReconnect() -> Promise<bool>
-  // (asked before each retry; false ends the stream, e.g. the session is gone).
+  // handlers: onMessage(text), onStatus(state, text), onOpen(socket)? (e.g. to subscribe),
+  // shouldReconnect()? -> Promise<bool> (asked before each retry; false ends the stream,
+  // e.g. the session is gone; without it, it always reconnects).
   constructor(url, handlers) {
     this.url = url;
     this.handlers = handlers;
@@ -30,11 +31,18 @@ export class ReconnectingStream {
 
   open() {
     this.handlers.onStatus('warn', this.attempt ? `stream: reconnecting (attempt ${this.attempt})` : 'stream: connecting');
-    const socket = new WebSocket(this.url);
+    let socket;
+    try {
+      socket = new WebSocket(this.url);
+    } catch {
+      this.scheduleRetry();  // a URL the browser refuses outright: retried like a drop
+      return;
+    }
     this.socket = socket;
     socket.onopen = () => {
       this.attempt = 0;
       this.handlers.onStatus('ok', 'stream: live');
+      this.handlers.onOpen?.(socket);
     };
     socket.onmessage = (event) => {
       if (typeof event.data === 'string') this.handlers.onMessage(event.data);
@@ -54,6 +62,10 @@ export class ReconnectingStream {
     this.handlers.onStatus('bad', `stream: disconnected, retrying in ${(delay / 1000).toFixed(1)} s`);
     this.timer = setTimeout(async () => {
       if (this.stopped) return;
+      if (!this.handlers.shouldReconnect) {
+        this.open();
+        return;
+      }
       let again = true;
       try {
         again = await this.handlers.shouldReconnect();

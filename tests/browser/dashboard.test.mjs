@@ -11,7 +11,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { spawn } from 'node:child_process';
 import { once } from 'node:events';
-import { amsimBinary, artifactDir, getJson, launchBrowser, openPage as openTab, startServer, watchConsole } from './harness.mjs';
+import { closeBrowserAndServer, amsimBinary, artifactDir, getJson, launchBrowser, openPage as openTab, startServer, watchConsole } from './harness.mjs';
 
 let server;
 let browser;
@@ -25,14 +25,7 @@ before(async () => {
   browser = await launchBrowser();
 });
 
-after(async () => {
-  if (browser) await browser.close();
-  if (server) {
-    // Sessions left running would only slow the shutdown; the exit code must be clean.
-    const code = await server.stop();
-    assert.equal(code, 0, `amsim serve exit code; output:\n${server.output()}`);
-  }
-});
+after(() => closeBrowserAndServer(browser, server));
 
 const openPage = (t) => openTab(browser, t);
 

@@ -115,6 +115,16 @@ export function watchConsole(page) {
   return { problems, allowStatus: (code) => allowed.add(code) };
 }
 
+// A test file's teardown: the browser, then the server, whose exit code must be clean
+// (sessions left running only slow the shutdown).
+export async function closeBrowserAndServer(browser, server) {
+  if (browser) await browser.close();
+  if (server) {
+    const code = await server.stop();
+    if (code !== 0) throw new Error(`amsim serve exit code ${code}; output:\n${server.output()}`);
+  }
+}
+
 // GET a JSON document, asserting 200.
 export async function getJson(url) {
   const response = await fetch(url);

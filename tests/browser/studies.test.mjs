@@ -9,7 +9,7 @@ import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { artifactDir, getJson, launchBrowser, openPage as openTab, startServer, watchConsole } from './harness.mjs';
+import { closeBrowserAndServer, artifactDir, getJson, launchBrowser, openPage as openTab, startServer, watchConsole } from './harness.mjs';
 
 let server;
 let browser;
@@ -22,13 +22,7 @@ before(async () => {
   browser = await launchBrowser();
 });
 
-after(async () => {
-  if (browser) await browser.close();
-  if (server) {
-    const code = await server.stop();
-    assert.equal(code, 0, `amsim serve exit code; output:\n${server.output()}`);
-  }
-});
+after(() => closeBrowserAndServer(browser, server));
 
 const openPage = (t) => openTab(browser, t);
 

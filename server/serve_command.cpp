@@ -50,7 +50,7 @@ struct ServeOptions {
   bool dds_ros2 = false;
   std::string data_dir = "data";
   bool no_archive = false;
-  double archive_hz = 1000.0;
+  double archive_hz = 100.0;
   // Bounded by default: a server left running for months must not fill its disk.
   double archive_max_mb = 2048.0;
   std::size_t archive_queue = 262144;
@@ -77,7 +77,7 @@ class DdsPublisher final : public engine::ExternalPublisher {
   }
   nlohmann::json counters(const std::string& id) const override {
     const auto c = bridge_->counters(id);
-    return {{"state", c.state}, {"torque", c.torque}, {"events", c.events}, {"dropped", c.dropped}};
+    return {{"state", c.state}, {"torque", c.torque}, {"events", c.events}, {"dropped", c.dropped}, {"unmatched", c.unmatched}};
   }
   void forgetSession(const std::string& id) override { bridge_->forgetSession(id); }
   bool publishControlRequest(const std::string& id, std::uint64_t seq, double t, double Ts,

@@ -102,6 +102,18 @@ struct DdsBridge::Impl {
     }
   };
 
+  // Counts the readers matched on one sample writer. Sample topics are volatile, so a sample
+  // written while no reader is matched reaches nobody, ever: the bridge does not write it
+  // (a write costs Fast DDS tens of microseconds, most of it returning the change to its
+  // pool, which is the same whether anyone listens or not).
+  struct SampleReadersListener final : fdds::DataWriterListener {
+    std::atomic<int> readers{0};
+    void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& status) override {
+      readers.store(status.current_count, std::memory_order_relaxed);
+    }
+    bool any() const { return readers.load(std::memory_order_relaxed) > 0; }
+  };
+
   // Owns the publisher, the writers and the topics below (deleted with the participant).
   Participant participant;
   fdds::Publisher* publisher = nullptr;
@@ -111,6 +123,7 @@ struct DdsBridge::Impl {
   fdds::DataReader* command_reader = nullptr;
   fdds::DataReader* ros2_command_reader = nullptr;
   RequestReadersListener request_listener;
+  SampleReadersListener state_readers, torque_readers, ros2_state_readers, ros2_torque_readers;
   CommandListener<amsim::ControlCommand> command_listener;
   CommandListener<amsim::msg::dds_::ControlCommand_> ros2_command_listener;
 
@@ -320,23 +333,38 @@ struct DdsBridge::Impl {
     return false;
   }
 
+  // True while some sample writer has a reader: otherwise a sample is not even queued.
+  bool anySampleReader() const {
+    return state_readers.any() || torque_readers.any() || ros2_state_readers.any() || ros2_torque_readers.any();
+  }
+
   void writeSample(const QueuedItem& item, Counters& delta) {
     const auto stamp = toDdsTime(item.enqueued_ns);
-    fillState(state, item.session_id, item.seq, item.sample);
-    if (write(state_writer, &state, stamp)) {
-      ++delta.state;
+    if (!state_readers.any()) {
+      ++delta.unmatched;
     } else {
-      ++delta.dropped;
+      fillState(state, item.session_id, item.seq, item.sample);
+      if (write(state_writer, &state, stamp)) {
+        ++delta.state;
+      } else {
+        ++delta.dropped;
+      }
     }
-    fillTorque(torque, item.session_id, item.seq, item.sample);
-    if (write(torque_writer, &torque, stamp)) {
-      ++delta.torque;
+    if (!torque_readers.any()) {
+      ++delta.unmatched;
     } else {
-      ++delta.dropped;
+      fillTorque(torque, item.session_id, item.seq, item.sample);
+      if (write(torque_writer, &torque, stamp)) {
+        ++delta.torque;
+      } else {
+        ++delta.dropped;
+      }
     }
-    if (ros2_state_writer != nullptr) {
+    if (ros2_state_writer != nullptr && ros2_state_readers.any()) {
       fillState(ros2_state, item.session_id, item.seq, item.sample);
       write(ros2_state_writer, &ros2_state, stamp);
+    }
+    if (ros2_torque_writer != nullptr && ros2_torque_readers.any()) {
       fillTorque(ros2_torque, item.session_id, item.seq, item.sample);
       write(ros2_torque_writer, &ros2_torque, stamp);
     }
@@ -396,6 +424,7 @@ struct DdsBridge::Impl {
           c.torque += deltas[i].torque;
           c.events += deltas[i].events;
           c.dropped += deltas[i].dropped;
+          c.unmatched += deltas[i].unmatched;
         }
         forgets.swap(pending_forgets);
         for (const auto& id : forgets) counters.erase(id);
@@ -430,6 +459,12 @@ struct DdsBridge::Impl {
     std::lock_guard lock(counters_mutex);
     ++counters[session_id].dropped;
   }
+
+  // A sample not queued because no sample topic has a reader: one per topic it was for.
+  void countUnmatched(const std::string& session_id) {
+    std::lock_guard lock(counters_mutex);
+    counters[session_id].unmatched += 2;
+  }
 };
 
 std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
@@ -451,9 +486,11 @@ std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
   if (impl->publisher == nullptr) throw std::runtime_error("DDS: cannot create the publisher");
 
   impl->state_writer = impl->makeWriter(fdds::TypeSupport(new amsim::StateSamplePubSubType()),
-                                        kStateTopic, kStateWriterProfile, sampleWriterQos());
+                                        kStateTopic, kStateWriterProfile, sampleWriterQos(),
+                                        &impl->state_readers);
   impl->torque_writer = impl->makeWriter(fdds::TypeSupport(new amsim::TorqueSamplePubSubType()),
-                                         kTorqueTopic, kTorqueWriterProfile, sampleWriterQos());
+                                         kTorqueTopic, kTorqueWriterProfile, sampleWriterQos(),
+                                         &impl->torque_readers);
   impl->session_writer =
       impl->makeWriter(fdds::TypeSupport(new amsim::SessionEventPubSubType()), kSessionTopic,
                        kSessionWriterProfile, sessionWriterQos());
@@ -461,10 +498,11 @@ std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
     namespace ros2 = amsim::msg::dds_;
     impl->ros2_state_writer =
         impl->makeWriter(fdds::TypeSupport(new ros2::StateSample_PubSubType()), kRos2StateTopic,
-                         kStateWriterProfile, sampleWriterQos());
+                         kStateWriterProfile, sampleWriterQos(), &impl->ros2_state_readers);
     impl->ros2_torque_writer =
         impl->makeWriter(fdds::TypeSupport(new ros2::TorqueSample_PubSubType()),
-                         kRos2TorqueTopic, kTorqueWriterProfile, sampleWriterQos());
+                         kRos2TorqueTopic, kTorqueWriterProfile, sampleWriterQos(),
+                         &impl->ros2_torque_readers);
     impl->ros2_session_writer =
         impl->makeWriter(fdds::TypeSupport(new ros2::SessionEvent_PubSubType()),
                          kRos2SessionTopic, kSessionWriterProfile, sessionWriterQos());
@@ -503,6 +541,10 @@ DdsBridge::~DdsBridge() = default;
 
 bool DdsBridge::publishSample(const std::string& session_id, std::uint64_t seq,
                               const sim::Sample& s) {
+  if (!impl_->anySampleReader()) {
+    impl_->countUnmatched(session_id);
+    return true;
+  }
   const std::int64_t now = wallClockNs();
   const bool queued = impl_->queue.push([&](QueuedItem& slot) {
     slot.kind = QueuedItem::Kind::Sample;

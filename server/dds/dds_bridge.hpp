@@ -75,9 +75,10 @@ class DdsBridge {
   void setControlHandler(ControlHandler handler);
 
   // Samples (and events) written per topic for one session; `dropped` counts queue
-  // overflows and failed writes. Zeros for an unknown session.
+  // overflows and failed writes; `unmatched` samples not written because their topic had
+  // no reader (volatile samples nobody could ever receive). Zeros for an unknown session.
   struct Counters {
-    std::uint64_t state = 0, torque = 0, events = 0, dropped = 0;
+    std::uint64_t state = 0, torque = 0, events = 0, dropped = 0, unmatched = 0;
   };
   Counters counters(const std::string& session_id) const;
   // Forgets a deleted session: its counters and its DDS instances (history memory). Never

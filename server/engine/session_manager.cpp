@@ -29,10 +29,15 @@ SessionManager::SessionManager(const EngineConfig& config, ExternalPublisher* pu
 
 SessionManager::~SessionManager() { shutdown(); }
 
+namespace {
+// The per-session DDS counters (ExternalPublisher::counters) that /api/stats sums.
+constexpr const char* kDdsCounterKeys[] = {"state", "torque", "events", "dropped", "unmatched"};
+}  // namespace
+
 void SessionManager::retireDds(const std::string& id) {
   if (!publisher_) return;
   const json c = publisher_->counters(id);
-  for (const char* key : {"state", "torque", "events", "dropped"})
+  for (const char* key : kDdsCounterKeys)
     dds_retired_[key] = dds_retired_[key].get<std::uint64_t>() + c.value(key, std::uint64_t{0});
 }
 
@@ -332,7 +337,7 @@ json SessionManager::stats() const {
       dds = dds_retired_;
       for (const auto& [id, s] : sessions_) {
         const json c = publisher_->counters(id);
-        for (const char* key : {"state", "torque", "events", "dropped"})
+        for (const char* key : kDdsCounterKeys)
           dds[key] = dds[key].get<std::uint64_t>() + c.value(key, std::uint64_t{0});
       }
     }

@@ -104,7 +104,7 @@ class SessionManager {
   std::vector<std::string> order_;  // ids in creation order
   std::uint64_t counter_ = 0;
   // DDS counters of sessions no longer in memory, so totals only grow.
-  nlohmann::json dds_retired_ = {{"state", 0}, {"torque", 0}, {"events", 0}, {"dropped", 0}};
+  nlohmann::json dds_retired_ = {{"state", 0}, {"torque", 0}, {"events", 0}, {"dropped", 0}, {"unmatched", 0}};
   const std::chrono::steady_clock::time_point started_;
   mutable std::mutex rate_mutex_;
   mutable std::chrono::steady_clock::time_point rate_at_;

@@ -92,3 +92,46 @@ test('a session started over HTTP reaches dds-echo and Cyclone DDS with the HTTP
     assert.equal(await server.stop(), 0, server.stderr);
   }
 });
+
+test('a sample topic with no reader is not written (counted as unmatched); a reader that joins gets every later sample', async () => {
+  const domain = 122;
+  const server = start(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--workers', '2', '--no-archive',
+    '--dds-profile', PROFILE, '--dds-domain', String(domain)]);
+  const readers = [];
+  // 0.1 s at dt = 1 ms, every step published: 101 samples (step 0 included) per topic.
+  const run = { scenario: { preset: 'paper', controller: { type: 'smc' }, dt: 1e-3, duration: 0.1 }, mode: 'fast', dds_hz: 0 };
+  const perSession = 101;
+  const finished = async (base, id) => {
+    await waitFor(async () => (await api(base, 'GET', `/api/sessions/${id}`)).body.state === 'finished', 20000, `${id} finishing`);
+    return (await api(base, 'GET', `/api/sessions/${id}`)).body.dds;
+  };
+  try {
+    await waitFor(() => /listening on 127\.0\.0\.1:\d+/.test(server.stdout), 10000, 'the server');
+    const base = `http://${server.stdout.match(/listening on (127\.0\.0\.1:\d+)/)[1]}`;
+
+    const alone = await api(base, 'POST', '/api/sessions', run);
+    assert.equal(alone.status, 201, JSON.stringify(alone.body));
+    const unread = await finished(base, alone.body.id);
+    assert.deepEqual([unread.state, unread.torque, unread.dropped], [0, 0, 0], JSON.stringify(unread));
+    assert.equal(unread.unmatched, 2 * perSession, JSON.stringify(unread));
+
+    // A reader of amsim/state only: state samples are written from then on, torque ones not.
+    const echo = ddsEcho(domain, 'state', ['--count', String(perSession), '--timeout', '30']);
+    readers.push(echo);
+    await echo.waitStderr(/matched 1 writer/);
+    const read = await api(base, 'POST', '/api/sessions', run);
+    assert.equal(read.status, 201, JSON.stringify(read.body));
+    const counts = await finished(base, read.body.id);
+    assert.equal(await echo.wait(35000), 0, echo.stderr);
+    assert.deepEqual([counts.state, counts.torque, counts.unmatched, counts.dropped], [perSession, 0, perSession, 0],
+      JSON.stringify(counts));
+    const got = bySession(echo.lines()).get(read.body.id) || [];
+    assert.deepEqual(got.map((s) => s.seq), Array.from({ length: perSession }, (_, i) => i));
+
+    const stats = (await api(base, 'GET', '/api/stats')).body;
+    assert.equal(stats.dds.unmatched, 3 * perSession, JSON.stringify(stats.dds));
+  } finally {
+    for (const p of readers) await p.stop();
+    assert.equal(await server.stop(), 0, server.stderr);
+  }
+});

@@ -92,6 +92,14 @@ bool ArchiveWriter::appendSamples(const std::string& id, std::vector<sim::Sample
   return true;
 }
 
+std::vector<sim::Sample> ArchiveWriter::spareChunk() {
+  std::lock_guard lock(mutex_);
+  if (spare_chunks_.empty()) return {};
+  std::vector<sim::Sample> chunk = std::move(spare_chunks_.back());
+  spare_chunks_.pop_back();
+  return chunk;
+}
+
 void ArchiveWriter::runEnded(const std::string& id, const json& describe) {
   enqueue({Kind::kEnd, id, describe, {}});
 }
@@ -156,6 +164,11 @@ void ArchiveWriter::writerLoop() {
     {
       std::lock_guard lock(mutex_);
       done_ += batch.size();
+      for (auto& r : batch) {
+        if (r.samples.capacity() == 0 || spare_chunks_.size() >= kSpareChunks) continue;
+        r.samples.clear();
+        spare_chunks_.push_back(std::move(r.samples));
+      }
     }
     batch.clear();
     written_.notify_all();

@@ -54,6 +54,8 @@ class ArchiveWriter {
   void stateChanged(const std::string& id, const nlohmann::json& transition);
   // False when the chunk is dropped: the queue is full or the run's archive has failed.
   bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk);
+  // A written chunk's buffer, emptied, for the next chunk (RunArchive::spareChunk).
+  std::vector<sim::Sample> spareChunk();
   // Never dropped while the run records: a replay needs every applied u (80 bytes an
   // instant, so a run's whole log is a few MB at most).
   void appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk);
@@ -102,6 +104,9 @@ class ArchiveWriter {
   std::condition_variable wake_writer_;
   std::condition_variable written_;
   std::deque<Record> queue_;
+  // Buffers of written chunks, kept for reuse (at most kSpareChunks).
+  static constexpr std::size_t kSpareChunks = 256;
+  std::vector<std::vector<sim::Sample>> spare_chunks_;
   std::size_t queued_samples_ = 0;
   std::uint64_t enqueued_ = 0;  // records ever queued
   std::uint64_t done_ = 0;      // records written or failed

@@ -76,6 +76,8 @@ bool SqliteArchive::appendSamples(const std::string& id, std::vector<sim::Sample
   return writer_->appendSamples(id, std::move(chunk));
 }
 
+std::vector<sim::Sample> SqliteArchive::spareChunk() { return writer_->spareChunk(); }
+
 void SqliteArchive::appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk) {
   writer_->appendControls(id, std::move(chunk));
 }

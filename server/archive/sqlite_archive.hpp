@@ -52,6 +52,7 @@ class SqliteArchive final : public engine::RunArchive {
   void commandChanged(const std::string& id, const nlohmann::json& command) override;
   void stateChanged(const std::string& id, const engine::StateTransition& transition) override;
   bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) override;
+  std::vector<sim::Sample> spareChunk() override;
   void appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk) override;
   void runEnded(const std::string& id, const nlohmann::json& describe) override;
   nlohmann::json status(const std::string& id) const override;

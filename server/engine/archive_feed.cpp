@@ -34,7 +34,8 @@ void ArchiveFeed::flush() {
   if (chunk_.empty()) return;
   const std::size_t n = chunk_.size();
   if (!archive_.appendSamples(run_id_, std::move(chunk_))) dropped_ += n;
-  chunk_ = {};
+  chunk_ = archive_.spareChunk();
+  chunk_.clear();
   chunk_.reserve(kChunkSamples);
 }
 

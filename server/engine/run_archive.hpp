@@ -56,6 +56,10 @@ class RunArchive {
   // Consecutive recorded samples, in step order. Returns false when the archive dropped
   // them (queue full or archive failed).
   virtual bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) = 0;
+  // An empty chunk to fill next, with the capacity of one the archive has written (or
+  // none). Reusing written chunks keeps their memory mapped, so filling a chunk does not
+  // page-fault on the simulation worker at every sample the way fresh memory does.
+  virtual std::vector<sim::Sample> spareChunk() { return {}; }
   // Consecutive entries of an external-controller run's applied-control log, in step
   // order; never dropped while the run records (a replay needs all of them).
   virtual void appendControls(const std::string& id, std::vector<AppliedControl>&& chunk) = 0;

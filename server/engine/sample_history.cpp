@@ -1,13 +1,15 @@
 #include "server/engine/sample_history.hpp"
 
-#include <algorithm>
 
 namespace amsim::engine {
 
 SampleHistory::SampleHistory(std::size_t capacity, std::uint64_t every_steps)
     : capacity_(capacity), every_steps_(every_steps) {
-  // Grows to capacity as samples arrive, so a short session never holds a full ring.
-  ring_.reserve(std::min<std::size_t>(capacity_, 1024));
+  // The whole ring is reserved at once, so it never moves: growing it by doubling copied
+  // up to 5 MB on the simulation worker, which every session sharing that worker waited
+  // for. Reserving only maps address space; a page takes memory when a sample first
+  // lands on it, so a short session still holds only the samples it recorded.
+  ring_.reserve(capacity_);
 }
 
 void SampleHistory::record(const sim::Sample& s) {

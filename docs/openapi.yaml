@@ -169,7 +169,7 @@ components:
         stream_hz: {type: number, default: 30, exclusiveMinimum: true, minimum: 0, maximum: 100000}
         dds_hz: {type: number, default: 100, minimum: 0, description: '0 = every step'}
         history_hz: {type: number, default: 100, exclusiveMinimum: true, minimum: 0}
-        archive_hz: {type: number, default: 1000, minimum: 0, description: '0 = every step'}
+        archive_hz: {type: number, default: 100, minimum: 0, description: '0 = every step'}
         replay:
           type: array
           description: Command log entries (GET .../commands) applied at their recorded steps; a stop entry stops the replay at its step.

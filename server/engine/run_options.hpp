@@ -1,6 +1,6 @@
 // How a session runs, read from its run document: {"scenario": {...}, "mode":
 // "realtime"|"fast", "rate": 1.0, "stream_hz": 30, "dds_hz": 100, "history_hz": 1000,
-// "archive_hz": 1000, "replay": [command log entries], "replay_of": "<id>", "controls":
+// "archive_hz": 100, "replay": [command log entries], "replay_of": "<id>", "controls":
 // [applied-control log entries], "convergence": false}. It is what a client sends to create
 // a session and what a stored run is replayed from, so the engine reads it itself; the
 // front ends only hand it over.
@@ -35,7 +35,7 @@ struct ServerDefaults {
   double stream_hz = 30.0;
   double dds_hz = 100.0;
   double history_hz = 1000.0;
-  double archive_hz = 1000.0;
+  double archive_hz = 100.0;
   double max_duration = 0.0;  // s; 0 = no limit (and open-ended runs allowed)
 };
 
@@ -45,7 +45,7 @@ struct RunOptions {
   double stream_hz = 30.0;   // default telemetry rate for subscribers
   double dds_hz = 100.0;     // 0 = every step
   double history_hz = 1000.0;  // recorded samples per sim second for GET /samples
-  double archive_hz = 1000.0;  // archived samples per sim second (0 = every step)
+  double archive_hz = 100.0;  // archived samples per sim second (0 = every step)
   std::vector<ScheduledChange> replay;  // sorted by step
   // A replayed command log's stop: the session stops after this step (0 = no stop).
   std::uint64_t stop_step = 0;

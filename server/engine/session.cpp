@@ -63,10 +63,11 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
       dds_every_(decimationSteps(options_.dds_hz, scenario_->dt)),
       steps_per_tick_(std::max<std::uint64_t>(
           1, static_cast<std::uint64_t>(limits.tick * options_.rate / scenario_->dt))),
+      tick_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(limits.tick))),
       sim_(makeSimulation(*scenario_)),
       metrics_(scenario_->metrics, scenario_->actuators.limits),
       history_(limits.history_capacity, decimationSteps(options_.history_hz, scenario_->dt)) {
-  anchor_wall_ = Clock::now();
+  anchor_wall_ = nextTickBoundary(Clock::now());
   if (scenario_->externalControl()) {
     if (!options_.replay_controls) {
       link_.emplace(*scenario_->controller.external);
@@ -121,9 +122,18 @@ Session::~Session() {
   for (auto& sub : subscribers_) deliverEvent(sub, gone, text);
 }
 
+Session::Clock::time_point Session::nextTickBoundary(Clock::time_point t) const {
+  if (options_.mode != RunMode::kRealtime || tick_.count() <= 0) return t;
+  const auto since_epoch = t.time_since_epoch();
+  const auto ticks = (since_epoch + tick_ - Clock::duration(1)) / tick_;
+  return Clock::time_point(ticks * tick_);
+}
+
 Session::Clock::time_point Session::dueOf(std::uint64_t step) const {
   const double wall = static_cast<double>(step - anchor_step_) * scenario_->dt / options_.rate;
-  return anchor_wall_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(wall));
+  // Rounded, not truncated: with aligned anchors, sessions at the same instant must get the
+  // same due time to the nanosecond, or a worker would sleep again for the odd one.
+  return anchor_wall_ + std::chrono::round<Clock::duration>(std::chrono::duration<double>(wall));
 }
 
 std::optional<Session::Clock::time_point> Session::runBatch(Clock::duration budget,
@@ -248,7 +258,7 @@ void Session::enterState(SessionState state, const std::string& reason) {
   state_.store(state);
   reason_ = reason;
   if (state == SessionState::kRunning) {
-    anchor_wall_ = Clock::now();
+    anchor_wall_ = nextTickBoundary(Clock::now());
     anchor_step_ = sim_.steps();
     if (link_ && link_->request_open) link_->requested_at = anchor_wall_;  // a pause does not count
   }

@@ -184,6 +184,11 @@ class Session : public std::enable_shared_from_this<Session> {
   const std::uint64_t total_steps_;  // 0 = until stopped
   const std::uint64_t dds_every_;
   const std::uint64_t steps_per_tick_;
+  // Real-time sessions start (and resume) on a tick boundary of the steady clock, so that
+  // sessions with the same tick have their batches due at the same instants: a worker
+  // that wakes runs every due one, instead of waking once per session.
+  const Clock::duration tick_;
+  Clock::time_point nextTickBoundary(Clock::time_point t) const;
 
   mutable std::mutex mutex_;
   sim::Simulation sim_;

@@ -116,10 +116,14 @@ async function realtime(n, seconds) {
     clients.push(await stream(server, s.id, 30, (d) => { frames++; const t = d.toString(); if (t.startsWith('{"lost"') || t.includes('"type":"lost"')) lost++; }));
   }
   const cpu0 = process.cpuUsage();
+  const serverCpu0 = cpuSeconds(server.proc.pid);
+  const steps0 = (await get(server, '/api/stats')).steps_total;
   const f0 = frames;
   const t0 = Date.now();
   await sleep(seconds * 1000);
   const elapsed = (Date.now() - t0) / 1000;
+  const serverCpu = cpuSeconds(server.proc.pid) - serverCpu0;
+  const steps = (await get(server, '/api/stats')).steps_total - steps0;
   const infos = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
   const p99s = infos.map((x) => x.lateness.p99);
   const stats = await get(server, '/api/stats');
@@ -133,6 +137,10 @@ async function realtime(n, seconds) {
     steps_per_second: stats.steps_per_second,
     frames_per_second_received: (frames - f0) / elapsed, frames_dropped: stats.frames_dropped, lost_notices: lost,
     server_rss_mib: rssKiB(server.proc.pid) / 1024,
+    // The server's CPU over the measured window, and per step taken in it (everything the
+    // server does: the steps, streaming, archive, DDS), which the machine's load changes
+    // far less than it changes lateness.
+    server_cpu_cores: serverCpu / elapsed, server_cpu_us_per_step: steps > 0 ? (serverCpu * 1e6) / steps : null,
     loadgen_cpu_s: (process.cpuUsage(cpu0).user + process.cpuUsage(cpu0).system) / 1e6,
   };
   for (const c of clients) c.terminate();

@@ -2,6 +2,7 @@
 
 #include "server/archive/retention.hpp"
 #include "server/log/log.hpp"
+#include "server/sys/thread_priority.hpp"
 
 #include <SQLiteCpp/Transaction.h>
 
@@ -20,7 +21,11 @@ ArchiveWriter::ArchiveWriter(const ArchiveOptions& options, std::unique_ptr<RunS
 }
 
 void ArchiveWriter::start() {
-  if (store_ && !thread_.joinable()) thread_ = std::thread([this] { writerLoop(); });
+  if (!store_ || thread_.joinable()) return;
+  thread_ = std::thread([this] {
+    sys::lowerCurrentThreadPriority();  // gives way to the simulation workers
+    writerLoop();
+  });
 }
 
 ArchiveWriter::~ArchiveWriter() {

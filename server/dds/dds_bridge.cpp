@@ -5,6 +5,7 @@
 #include "server/dds/qos.hpp"
 #include "server/dds/sample_queue.hpp"
 #include "server/dds/topics.hpp"
+#include "server/sys/thread_priority.hpp"
 
 #include "amsim_idl/amsimPubSubTypes.h"
 #include "amsim_idl/amsim_ros2PubSubTypes.h"
@@ -530,7 +531,10 @@ std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
                          &impl->ros2_command_listener);
   }
   Impl* raw = impl.get();
-  impl->writer_thread = std::thread([raw] { raw->writerLoop(); });
+  impl->writer_thread = std::thread([raw] {
+    sys::lowerCurrentThreadPriority();  // gives way to the simulation workers
+    raw->writerLoop();
+  });
   impl->notifier_thread = std::thread([raw] { raw->notifierLoop(); });
   return std::unique_ptr<DdsBridge>(new DdsBridge(std::move(impl)));
 }

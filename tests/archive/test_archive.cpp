@@ -236,6 +236,35 @@ TEST(Archive, AFullQueueDropsSamplesAndSaysSo) {
   EXPECT_EQ(archive.stats()["samples_dropped"], 100);
 }
 
+TEST(Archive, AWrittenChunkComesBackEmptyForReuseAndItsSamplesStayStored) {
+  TempDir dir;
+  std::mt19937_64 rng(5);
+  ArchiveOptions options{dir.path(), OpenMode::kServer};
+  options.batch_interval = std::chrono::milliseconds(10);
+  SqliteArchive archive(options);
+  EXPECT_EQ(archive.spareChunk().capacity(), 0u);  // nothing written yet
+  archive.runStarted("r-1", describeAtStart("r-1"));
+  const auto first = chunk(rng, 1, 300);
+  ASSERT_TRUE(archive.appendSamples("r-1", std::vector<sim::Sample>(first)));
+  archive.flush();
+  std::vector<sim::Sample> spare = archive.spareChunk();
+  EXPECT_TRUE(spare.empty());
+  EXPECT_GE(spare.capacity(), 300u);
+  // Filling the reused buffer and handing it over again stores the new samples, and the
+  // first chunk's samples are unchanged (the archive kept no view into the buffer).
+  const auto second = chunk(rng, 301, 300);
+  spare.assign(second.begin(), second.end());
+  ASSERT_TRUE(archive.appendSamples("r-1", std::move(spare)));
+  archive.flush();
+  const auto stored = archive.loadSamples("r-1", 0.0, 1e9);
+  ASSERT_TRUE(stored.has_value());
+  ASSERT_EQ(stored->size(), 600u);
+  for (std::size_t i = 0; i < 300; ++i) {
+    EXPECT_TRUE(bitEqual((*stored)[i], first[i])) << i;
+    EXPECT_TRUE(bitEqual((*stored)[300 + i], second[i])) << 300 + i;
+  }
+}
+
 TEST(Archive, RetentionDeletesTheOldestEndedRunsFirst) {
   TempDir dir;
   std::mt19937_64 rng(4);

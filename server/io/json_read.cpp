@@ -120,30 +120,36 @@ int coordinateIndex(std::string_view key) {
   return -1;
 }
 
-Vec8 readVec8(const Vec8& base, const Json& value, const std::string& path) {
+Vec8 readVec8(const Vec8& base, const Json& value, const std::string& path, std::optional<double> none) {
+  // With `none`, null stands for that value, for the whole vector or for one element.
+  auto element = [&](const Json& v, const std::string& p) { return none && v.is_null() ? *none : readNumber(v, p); };
+  if (none && value.is_null()) return Vec8::Constant(*none);
   if (value.is_number()) return Vec8::Constant(readNumber(value, path));
+  const char* what = none ? "input" : "coordinate";
   Vec8 out = base;
   if (value.is_array()) {
     if (value.size() != kDof)
-      failField(path, "expected 8 numbers (x, y, z, phi, theta, psi, q1, q2), got an array of " +
-                          std::to_string(value.size()),
+      failField(path, std::string(none ? "expected 8 values (x, y, z, phi, theta, psi, q1, q2; null for none)"
+                                       : "expected 8 numbers (x, y, z, phi, theta, psi, q1, q2)") +
+                          ", got an array of " + std::to_string(value.size()),
                 "invalid_length");
-    for (int i = 0; i < kDof; ++i) out[i] = readNumber(value[i], joinPath(path, std::to_string(i)));
+    for (int i = 0; i < kDof; ++i) out[i] = element(value[i], joinPath(path, std::to_string(i)));
     return out;
   }
   if (value.is_object()) {
     for (const auto& [key, v] : value.items()) {
       const int i = coordinateIndex(key);
       if (i < 0)
-        failField(joinPath(path, key), "unknown coordinate '" + key +
+        failField(joinPath(path, key), "unknown " + std::string(what) + " '" + key +
                                            "'; expected x, y, z, phi, theta, psi, q1, q2 or 0-7",
                   "unknown_field");
-      out[i] = readNumber(v, joinPath(path, key));
+      out[i] = element(v, joinPath(path, key));
     }
     return out;
   }
-  failField(path, std::string("expected a number, an array of 8 numbers or an object keyed by coordinate, got ") +
-                      typeName(value) + " " + showValue(value),
+  failField(path, std::string(none ? "expected null, a number, an array of 8 numbers (or nulls)"
+                                   : "expected a number, an array of 8 numbers") +
+                      " or an object keyed by coordinate, got " + typeName(value) + " " + showValue(value),
             "invalid_type");
 }
 

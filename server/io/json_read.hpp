@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <initializer_list>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -41,7 +42,9 @@ long long readInteger(const Json& value, const std::string& path);
 
 // An 8-vector: a number (every coordinate), an array of 8 numbers, or an object patching
 // `base` by coordinate name ("q2") or index ("7").
-Vec8 readVec8(const Vec8& base, const Json& value, const std::string& path);
+// `none`: when given, null (the whole value or one element) means that value, e.g. no
+// limit (infinity) for an actuator bound.
+Vec8 readVec8(const Vec8& base, const Json& value, const std::string& path, std::optional<double> none = std::nullopt);
 // A 3-vector: an array of 3 numbers, or an object patching `base` by index or x/y/z.
 Vec3 readVec3(const Vec3& base, const Json& value, const std::string& path);
 

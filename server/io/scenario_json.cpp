@@ -390,37 +390,6 @@ void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::st
     c.sample_period = readNumber(j["sample_period"], joinPath(path, "sample_period"));
 }
 
-// A per-input actuator value where null means "none" (`none`: infinity for a limit,
-// 0 for a time constant): null, one number, 8 values (each a number or null), or an
-// object patching single inputs by coordinate name or index.
-Vec8 readActuatorVec8(const Vec8& base, const Json& value, const std::string& path, double none) {
-  auto one = [&](const Json& v, const std::string& p) { return v.is_null() ? none : readNumber(v, p); };
-  if (value.is_null()) return Vec8::Constant(none);
-  if (value.is_number()) return Vec8::Constant(readNumber(value, path));
-  Vec8 out = base;
-  if (value.is_array()) {
-    if (value.size() != kDof)
-      failField(path, "expected 8 values (x, y, z, phi, theta, psi, q1, q2; null for none), got an array of " +
-                          std::to_string(value.size()),
-                "invalid_length");
-    for (int i = 0; i < kDof; ++i) out[i] = one(value[i], joinPath(path, std::to_string(i)));
-    return out;
-  }
-  if (value.is_object()) {
-    for (const auto& [key, v] : value.items()) {
-      const int i = coordinateIndex(key);
-      if (i < 0)
-        failField(joinPath(path, key), "unknown input '" + key + "'; expected x, y, z, phi, theta, psi, q1, q2 or 0-7",
-                  "unknown_field");
-      out[i] = one(v, joinPath(path, key));
-    }
-    return out;
-  }
-  failField(path, "expected null, a number, an array of 8 numbers (or nulls) or an object keyed by coordinate, got " +
-                      showValue(value),
-            "invalid_type");
-}
-
 // The inverse: null when no input has one, one number when all are equal, else 8 values
 // with null for none.
 Json actuatorVec8ToJson(const Vec8& v, double none) {
@@ -564,11 +533,11 @@ sim::Scenario scenarioFromJson(const Json& doc) {
     requireObject(j, "actuators");
     rejectUnknownKeys(j, "actuators", {"limits", "rate_limits", "time_constants"});
     sim::ActuatorSettings& a = s.actuators;
-    if (j.contains("limits")) a.limits = readActuatorVec8(a.limits, j["limits"], "actuators.limits", kInf);
+    if (j.contains("limits")) a.limits = readVec8(a.limits, j["limits"], "actuators.limits", kInf);
     if (j.contains("rate_limits"))
-      a.rate_limits = readActuatorVec8(a.rate_limits, j["rate_limits"], "actuators.rate_limits", kInf);
+      a.rate_limits = readVec8(a.rate_limits, j["rate_limits"], "actuators.rate_limits", kInf);
     if (j.contains("time_constants"))
-      a.time_constants = readActuatorVec8(a.time_constants, j["time_constants"], "actuators.time_constants", 0.0);
+      a.time_constants = readVec8(a.time_constants, j["time_constants"], "actuators.time_constants", 0.0);
   }
   if (doc.contains("metrics")) {
     const Json& j = doc["metrics"];

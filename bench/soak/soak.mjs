@@ -150,7 +150,13 @@ const minOf = (xs) => xs.reduce((m, x) => (x < m ? x : m), xs.length ? Infinity 
 const median = (xs) => quantile(xs, 0.5);
 const ms = (s) => (s === null || s === undefined ? null : s * 1e3);
 const round = (x, digits = 3) => (x === null || x === undefined || !Number.isFinite(x) ? x ?? null : Number(x.toFixed(digits)));
-const rssKiB = (pid) => Number(fs.readFileSync(`/proc/${pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/)[1]);
+// VmRSS and its parts: RssAnon (heap and stacks: where a leak shows) and RssFile (mapped
+// files: the binary, libraries).
+const rssKiB = (pid) => {
+  const status = fs.readFileSync(`/proc/${pid}/status`, 'utf8');
+  const field = (name) => Number(status.match(new RegExp(`${name}:\\s+(\\d+)`))?.[1] ?? NaN);
+  return { total: field('VmRSS'), anon: field('RssAnon'), file: field('RssFile') };
+};
 const cpuSeconds = (pid) => {
   const fields = fs.readFileSync(`/proc/${pid}/stat`, 'utf8').split(') ')[1].split(' ');
   return (Number(fields[11]) + Number(fields[12])) / 100;  // utime + stime, in clock ticks
@@ -242,7 +248,8 @@ function countAnswer(what, status, body, raceCodes = []) {
 // A session the soak still counts as live may have ended in the last second (the 1 Hz probe
 // has not seen it yet) and, with few ended sessions kept in memory, already been evicted
 // to the archive: a control request to it is then 409 session_ended or session_archived.
-const endedRace = ['session_ended', 'session_archived'];
+// Without an archive an evicted session is gone altogether: 404.
+const endedRace = ['session_ended', 'session_archived', ...(conditions.archive ? [] : [404])];
 let server;
 async function call(method, urlPath, body, raceCodes = [], parse = 'json') {
   let status = 0;
@@ -274,7 +281,7 @@ const slots = Array.from({ length: opt.sessions }, (_, i) => ({
 }));
 const live = new Map();         // id -> session record while it is this soak's live session
 const ended = [];               // runs that ended during the soak (finished or stopped): checked in the archive
-const counts = { created: 0, createFailed: 0, finished: 0, stopped: 0, deleted: 0, otherEnd: 0, patchesHttp: 0, patchesWs: 0, patchFailed: 0 };
+const counts = { created: 0, createFailed: 0, finished: 0, stopped: 0, deleted: 0, otherEnd: 0, vanished: 0, patchesHttp: 0, patchesWs: 0, patchFailed: 0 };
 const totalWeight = opt.mix.reduce((a, m) => a + m.weight, 0);
 function pickController() {
   let r = random() * totalWeight;
@@ -425,7 +432,11 @@ async function probe() {
   const byId = new Map(r.body.sessions.map((b) => [b.id, b]));
   for (const s of [...live.values()]) {
     const b = byId.get(s.id);
-    if (!b) continue;
+    if (!b) {
+      // Not in memory: it ended and was evicted within the second (or vanished), read it.
+      if (!s.slot.busy && !s.lookingUp) { s.lookingUp = true; lookUp(s).finally(() => { s.lookingUp = false; }); }
+      continue;
+    }
     s.lastBrief = b;
     if (b.state === 'running') {
       if (t0 && b.lateness && b.lateness.batches > 0) lastLateness.push([at, s.id, b.lateness.last]);
@@ -435,6 +446,15 @@ async function probe() {
     }
   }
   return r.body.sessions;
+}
+
+async function lookUp(s) {
+  const r = await call('GET', `/api/sessions/${s.id}`, undefined, [404]);
+  if (!live.has(s.id) || s.slot.busy) return;
+  if (r.outcome === 'race') { counts.vanished++; release(s, 'vanished', null); return; }
+  if (r.outcome !== 'ok' || r.body.state === 'running') return;
+  if (r.body.state === 'finished') counts.finished++; else counts.otherEnd++;
+  release(s, r.body.state === 'finished' ? 'finished' : 'other', r.body);
 }
 
 function metricValue(text, name) {
@@ -448,7 +468,8 @@ async function sample() {
   ]);
   const wall = nowS();
   const pid = server.proc.pid;
-  const row = { elapsed_s: wall - t0, rss_mib: rssKiB(pid) / 1024, cpu_s: cpuSeconds(pid), soak_cpu: process.cpuUsage(), wall };
+  const rss = rssKiB(pid);
+  const row = { elapsed_s: wall - t0, rss_mib: rss.total / 1024, cpu_s: cpuSeconds(pid), soak_cpu: process.cpuUsage(), wall };
   const stats = statsR.outcome === 'ok' ? statsR.body : null;
   const running = briefs.outcome === 'ok' ? briefs.body.sessions.filter((b) => b.state === 'running' && b.mode === 'realtime') : [];
   const dtOf = new Map(ended.map((r) => [r.id, r.dt]));  // a run that ended since the list was read
@@ -462,6 +483,8 @@ async function sample() {
     phase: row.elapsed_s < opt.warmupS ? 'warmup' : 'measure',
     elapsed_s: round(row.elapsed_s, 1),
     rss_mib: round(row.rss_mib, 1),
+    rss_anon_mib: round(rss.anon / 1024, 1),
+    rss_file_mib: round(rss.file / 1024, 1),
     server_cpu_cores: prev ? round((row.cpu_s - prev.cpu_s) / span, 3) : null,
     soak_cpu_cores: prev ? round(((row.soak_cpu.user + row.soak_cpu.system) - (prev.soak_cpu.user + prev.soak_cpu.system)) / 1e6 / span, 3) : null,
     load_avg_1m: round(os.loadavg()[0], 2),
@@ -646,6 +669,9 @@ function report({ died, exit, shutdownS, archiveCheck, statsEnd }) {
   const rss = measured.map((s) => s.rss_mib);
   const rssBase = median(rss.slice(0, 3));
   const rssEnd = median(rss.slice(-3));
+  const anon = measured.map((s) => s.rss_anon_mib);
+  const anonBase = median(anon.slice(0, 3));
+  const anonEnd = median(anon.slice(-3));
   const rssGrowthPct = rssBase ? (rssEnd - rssBase) / rssBase * 100 : null;
   const slope = (() => {  // least squares, MiB per hour, over the measured samples
     const xs = measured.map((s) => s.elapsed_s / 3600);
@@ -714,7 +740,8 @@ function report({ died, exit, shutdownS, archiveCheck, statsEnd }) {
     scenario: 'soak', short: opt.short, sessions: opt.sessions, minutes: opt.minutes, warmup_s: opt.warmupS,
     seconds: round(tEnd, 1), controllers: opt.controllers, anchors: nAnchor, finite: nFinite, archive_hz: opt.archiveHz,
     serve_args: server.args.slice(1).join(' '),
-    rss_mib: { after_warmup: round(rssBase, 1), end: round(rssEnd, 1), max: round(maxOf(rss), 1), growth_pct: round(rssGrowthPct, 2), slope_mib_per_h: round(slope, 1) },
+    rss_mib: { after_warmup: round(rssBase, 1), end: round(rssEnd, 1), max: round(maxOf(rss), 1), growth_pct: round(rssGrowthPct, 2), slope_mib_per_h: round(slope, 1),
+      anon_after_warmup: round(anonBase, 1), anon_end: round(anonEnd, 1) },
     lateness,
     steps_ratio_to_due: { min: round(minOf(ratio), 3), median: round(median(ratio), 3) },
     sim_behind_wall_max_s: round(maxOf(measured.map((s) => s.sim_behind_wall_max_s ?? 0)), 3),
@@ -740,14 +767,17 @@ function report({ died, exit, shutdownS, archiveCheck, statsEnd }) {
       `anchors drifted ${anchorsDrifted.length} of ${anchorRows.length}; finished runs' p99 median ${lateness.finished_runs_p99_first_third_ms.median} -> ${lateness.finished_runs_p99_last_third_ms.median} ms` +
       `${runsFirst.length < 3 || runsLast.length < 3 ? ' (too few runs to judge)' : ''}; probe p99 per window, median ${lateness.probe_window_p99_median_first_third_ms} -> ${lateness.probe_window_p99_median_last_third_ms} ms ` +
       `(drift = more than ${opt.driftTolerance * 100} % and ${opt.driftFloorMs} ms higher in the last third)`),
-    archive_complete: verdict(!!archiveCheck && (archiveCheck.skipped || (archiveCheck.problems.length === 0 && archiveCheck.complete === archiveCheck.runs && archiveCheck.runs > 0)),
-      archiveCheck?.skipped ? `not checked: ${archiveCheck.skipped}` : archiveCheck ? `${archiveCheck.complete} of ${archiveCheck.runs} ended runs complete in the archive, ${archiveCheck.problems.length} problems` : 'not checked: the server died'),
+    archive_complete: archiveCheck?.skipped ? verdict(null, `not checked: ${archiveCheck.skipped}`)
+      : verdict(!!archiveCheck && archiveCheck.problems.length === 0 && archiveCheck.complete === archiveCheck.runs && archiveCheck.runs > 0 && counts.vanished === 0,
+        archiveCheck ? `${archiveCheck.complete} of ${archiveCheck.runs} ended runs complete in the archive, ${archiveCheck.problems.length} problems` +
+          `${counts.vanished ? `, ${counts.vanished} sessions vanished (404) without the soak deleting them` : ''}` : 'not checked: the server died'),
     log_clean: verdict(serverLog.errors === 0 && serverLog.unrecognised.length === 0,
       `${serverLog.errors} error lines, ${serverLog.flagged.length - serverLog.errors} warnings, ${serverLog.unrecognised.length} lines not from the logger (all listed below)`),
     api_and_shutdown: verdict(apiCounts.errors === 0 && cleanExit,
       `${apiCounts.errors} API errors (${apiCounts.races} expected races), server ${died ? 'DIED during the soak' : `exit code ${exit?.code} after SIGTERM in ${shutdownS} s`}`),
   };
-  summary.verdicts = Object.fromEntries(Object.entries(verdicts).map(([k, v]) => [k, v.pass ? 'pass' : 'fail']));
+  const word = (v) => (v.pass === null ? 'skipped' : v.pass ? 'pass' : 'fail');
+  summary.verdicts = Object.fromEntries(Object.entries(verdicts).map(([k, v]) => [k, word(v)]));
 
   const columns = Object.keys(samples[0] ?? {}).filter((k) => k !== 'cumulative');
   fs.writeFileSync(`${outPrefix}.csv`, [columns.join(','), ...samples.map((s) => columns.map((c) => s[c] ?? '').join(','))].join('\n') + '\n');
@@ -755,11 +785,11 @@ function report({ died, exit, shutdownS, archiveCheck, statsEnd }) {
   logFile.end();
 
   console.log(JSON.stringify(summary));
-  for (const [k, v] of Object.entries(verdicts)) console.log(`${v.pass ? 'PASS' : 'FAIL'} ${k}: ${v.text}`);
+  for (const [k, v] of Object.entries(verdicts)) console.log(`${word(v).toUpperCase()} ${k}: ${v.text}`);
   for (const l of serverLog.flagged) console.log(`log: ${l}`);
   for (const l of serverLog.unrecognised) console.log(`log (not the logger's): ${l}`);
   console.log(`files: ${outPrefix}.csv ${outPrefix}.json ${outPrefix}.log`);
-  return Object.values(verdicts).every((v) => v.pass) ? 0 : 1;
+  return Object.values(verdicts).every((v) => v.pass !== false) ? 0 : 1;
 }
 
 main().then((code) => process.exit(code), (e) => {

@@ -164,8 +164,14 @@ const cpuSeconds = (pid) => {
 
 // ---- the server -------------------------------------------------------------------------
 
+// On any exit (a bad option found late, an exception), the server goes too: a child
+// process outlives its parent otherwise.
+let server = null;
 const tempDirs = [];
-process.on('exit', () => { for (const d of tempDirs) fs.rmSync(d, { recursive: true, force: true }); });
+process.on('exit', () => {
+  if (server && server.proc.exitCode === null && server.proc.signalCode === null) server.proc.kill('SIGKILL');
+  for (const d of tempDirs) fs.rmSync(d, { recursive: true, force: true });
+});
 const stamp = new Date().toISOString().replace(/[-:]/g, '').replace(/\..*/, '');
 const outPrefix = opt.out ?? path.join(new URL('.', import.meta.url).pathname, 'results', `soak-${stamp}`);
 fs.mkdirSync(path.dirname(path.resolve(outPrefix)), { recursive: true });
@@ -250,7 +256,6 @@ function countAnswer(what, status, body, raceCodes = []) {
 // to the archive: a control request to it is then 409 session_ended or session_archived.
 // Without an archive an evicted session is gone altogether: 404.
 const endedRace = ['session_ended', 'session_archived', ...(conditions.archive ? [] : [404])];
-let server;
 async function call(method, urlPath, body, raceCodes = [], parse = 'json') {
   let status = 0;
   let answer = null;
@@ -264,7 +269,9 @@ async function call(method, urlPath, body, raceCodes = [], parse = 'json') {
     const text = await r.text();
     answer = parse === 'json' && (r.headers.get('content-type') || '').startsWith('application/json') ? JSON.parse(text) : text;
   } catch (e) {
-    answer = String(e);
+    // No answer (refused, reset, timed out) or one that is not the JSON it says it is.
+    answer = `${status ? `status ${status}, ` : ''}${e}`;
+    status = 0;
   }
   return { status, body: answer, outcome: countAnswer(`${method} ${urlPath.replace(/\?.*/, '')}`, status, answer, raceCodes) };
 }

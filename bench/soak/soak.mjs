@@ -40,8 +40,10 @@ const HELP = `usage: node bench/soak/soak.mjs [options] [-- extra amsim serve ar
   --clients C           /stream clients kept connected (default: one per session)
   --client-life-s A,B   a client's life, uniform in [A, B] s (default 5,60; --short: 5,30)
   --patches-per-min P   live gain patches per minute, half over HTTP, half over /api/ws (default 120; --short: 30)
-  --archive-hz HZ       each session's archive_hz (default 5: 200 sessions x 30 min stay under the
-                        archive's default 2 GiB retention limit; higher rates need -- --archive-max-mb 0)
+  --archive-hz HZ       each session's archive_hz (default: the server's, 100 Hz). The server runs
+                        with --archive-max-mb 0 unless the serve args set it: 200 sessions at 100 Hz
+                        write 12 MB/s, and retention would delete ended runs before the check reads
+                        them (a 30-min soak leaves about 20 GB in its temp dir, deleted at the end)
   --drift-tolerance F   relative rise of a lateness p99 counted as drift (default 0.25) ...
   --drift-floor-ms MS   ... and by at least this much (default 0.1)
   --rss-limit-pct P     RSS growth criterion (default 5)
@@ -60,7 +62,7 @@ function parseArgs(argv) {
     sessions: short ? 20 : 200, minutes: short ? 3 : 30, warmupS: short ? 60 : 120, sampleS: 10,
     controllers: 'smc:3,nftsmc:1,anftsmc/1e-4:0.1', finiteFraction: 0.5, anchorFraction: 0.1,
     durationS: short ? [20, 60] : [60, 240], retirePerMin: short ? 6 : 20, clients: null,
-    clientLifeS: short ? [5, 30] : [5, 60], patchesPerMin: short ? 30 : 120, archiveHz: 5,
+    clientLifeS: short ? [5, 30] : [5, 60], patchesPerMin: short ? 30 : 120, archiveHz: null,
     driftTolerance: 0.25, driftFloorMs: 0.1, rssLimitPct: 5, seed: 1, out: null,
     amsim: new URL('../../build/amsim', import.meta.url).pathname, short, serveExtra,
   };
@@ -108,7 +110,7 @@ function parseArgs(argv) {
   if (o.warmupS + 3 * o.sampleS > o.minutes * 60) usage('the soak must be longer than the warm-up plus three samples');
   for (const [name, f] of [['--finite-fraction', o.finiteFraction], ['--anchor-fraction', o.anchorFraction]])
     if (!(f >= 0 && f <= 1)) usage(`${name} must be in [0, 1]`);
-  if (!(o.archiveHz >= 0)) usage('--archive-hz must be >= 0 (0 = every step)');
+  if (o.archiveHz !== null && !(o.archiveHz >= 0)) usage('--archive-hz must be >= 0 (0 = every step)');
   o.clients ??= o.sessions;
   o.mix = o.controllers.split(',').map((part) => {
     const [law, w = '1'] = part.split(':');
@@ -214,6 +216,8 @@ async function startServer() {
   // over the live sessions makes eviction part of the soak from its first minutes, so that
   // the RSS after warm-up measures leaks, not a cache still filling up.
   if (!all.includes('--max-sessions')) defaults.push('--max-sessions', String(opt.sessions + 10));
+  // Every ended run is checked in the archive at the end, so none may be deleted before.
+  if (conditions.archive && !all.includes('--archive-max-mb')) defaults.push('--archive-max-mb', '0');
   // A session's history ring fills in 100 s at the defaults (10,000 samples at 100 Hz);
   // the short mode's warm-up would end with the rings still filling, so it keeps 10 s.
   if (opt.short && !all.includes('--history-samples')) defaults.push('--history-samples', '1000');
@@ -303,7 +307,7 @@ async function createIn(slot) {
   const duration = slot.kind === 'finite' ? Math.round(uniform(opt.durationS)) : null;
   const r = await call('POST', '/api/sessions', {
     scenario: { preset: 'paper', controller: { type: controller }, dt, duration },
-    archive_hz: opt.archiveHz,
+    ...(opt.archiveHz === null ? {} : { archive_hz: opt.archiveHz }),
   });
   slot.busy = false;
   if (r.outcome !== 'ok') { counts.createFailed++; return; }
@@ -619,9 +623,10 @@ async function main() {
 // samples (`source=archive`, CSV) are exactly the rule of docs/archive.md: one every
 // `every_steps` steps, sample 0 included, i.e. floor(steps / every_steps) + 1, from step 0
 // to the last multiple of every_steps; a finished run has all its `total_steps`.
+const kFullReadEvery = 10;
 async function checkArchive() {
   if (!conditions.archive) return { skipped: 'no archive' };
-  const result = { runs: ended.length, complete: 0, problems: [], by_state: {}, waited_s: 0 };
+  const result = { runs: ended.length, complete: 0, problems: [], by_state: {}, waited_s: 0, ends_checked: 0, csv_checked: 0 };
   const t = Date.now();
   const queue = [...ended];
   const worker = async () => {
@@ -644,15 +649,32 @@ async function checkArchive() {
       if (run.how === 'stopped' && d.state !== 'stopped') problem(`state ${d.state} after a stop`);
       if ((a.samples_dropped ?? 0) !== 0) problem(`samples_dropped ${a.samples_dropped}`);
       if (a.samples_stored !== expected) problem(`samples_stored ${a.samples_stored}, expected ${expected}`);
-      const csv = await call('GET', `/api/sessions/${run.id}/samples?source=archive&format=csv`, undefined, [], 'text');
-      if (csv.outcome !== 'ok') { problem(`samples answered ${csv.status}`); continue; }
-      const rows = csv.body.trimEnd().split('\n');
-      const stepOf = (line) => Number(line.split(',')[1]);
-      const n = rows.length - 1;
       const lastStep = Math.floor(d.steps / a.every_steps) * a.every_steps;
-      if (n !== expected) problem(`${n} archived samples, expected ${expected}`);
-      else if (stepOf(rows[1]) !== 0 || stepOf(rows[n]) !== lastStep) problem(`samples from step ${stepOf(rows[1])} to ${stepOf(rows[n])}, expected 0 to ${lastStep}`);
-      else if (result.problems.at(-1)?.id !== run.id) result.complete++;
+      // Every run: its first and last archived samples are steps 0 and lastStep. One run in
+      // kFullReadEvery (and every one with a problem so far): every archived sample, as CSV,
+      // counted and checked in order (a 240 s run at 100 Hz is 24,000 rows, 30 MB).
+      const dt = d.scenario?.dt ?? run.dt;
+      const ends = await call('GET', `/api/sessions/${run.id}/samples?source=archive&from=0&to=${dt / 2}`);
+      const tail = await call('GET', `/api/sessions/${run.id}/samples?source=archive&from=${(lastStep - 0.5) * dt}`);
+      if (ends.outcome !== 'ok' || tail.outcome !== 'ok') { problem(`samples answered ${ends.status}/${tail.status}`); continue; }
+      const first = ends.body.samples?.[0]?.step, last = tail.body.samples?.at(-1)?.step;
+      if (first !== 0 || last !== lastStep || tail.body.samples.length !== 1) {
+        problem(`archived samples from step ${first} to ${last} (${tail.body.samples?.length} at the end), expected 0 to ${lastStep}`);
+        continue;
+      }
+      const hadProblem = result.problems.at(-1)?.id === run.id;
+      const turn = result.ends_checked++;
+      if (hadProblem || turn % kFullReadEvery === 0) {
+        const csv = await call('GET', `/api/sessions/${run.id}/samples?source=archive&format=csv`, undefined, [], 'text');
+        if (csv.outcome !== 'ok') { problem(`samples answered ${csv.status}`); continue; }
+        const rows = csv.body.trimEnd().split('\n');
+        const steps = rows.slice(1).map((line) => Number(line.split(',')[1]));
+        const inOrder = steps.every((st, i) => st === i * a.every_steps);
+        if (steps.length !== expected) problem(`${steps.length} archived samples, expected ${expected}`);
+        else if (!inOrder) problem(`archived steps are not 0, ${a.every_steps}, ... ${lastStep}`);
+        else result.csv_checked++;
+      }
+      if (result.problems.at(-1)?.id !== run.id) result.complete++;
     }
   };
   await Promise.all([worker(), worker(), worker()]);
@@ -776,7 +798,7 @@ function report({ died, exit, shutdownS, archiveCheck, statsEnd }) {
       `(drift = more than ${opt.driftTolerance * 100} % and ${opt.driftFloorMs} ms higher in the last third)`),
     archive_complete: archiveCheck?.skipped ? verdict(null, `not checked: ${archiveCheck.skipped}`)
       : verdict(!!archiveCheck && archiveCheck.problems.length === 0 && archiveCheck.complete === archiveCheck.runs && archiveCheck.runs > 0 && counts.vanished === 0,
-        archiveCheck ? `${archiveCheck.complete} of ${archiveCheck.runs} ended runs complete in the archive, ${archiveCheck.problems.length} problems` +
+        archiveCheck ? `${archiveCheck.complete} of ${archiveCheck.runs} ended runs complete in the archive (count and end samples of each, every sample of ${archiveCheck.csv_checked}), ${archiveCheck.problems.length} problems` +
           `${counts.vanished ? `, ${counts.vanished} sessions vanished (404) without the soak deleting them` : ''}` : 'not checked: the server died'),
     log_clean: verdict(serverLog.errors === 0 && serverLog.unrecognised.length === 0,
       `${serverLog.errors} error lines, ${serverLog.flagged.length - serverLog.errors} warnings, ${serverLog.unrecognised.length} lines not from the logger (all listed below)`),

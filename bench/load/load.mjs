@@ -5,7 +5,9 @@
 //   realtime N [seconds]   N real-time sessions (SMC, dt = 1 ms, i.e. 1 kHz control), each
 //                          streamed at 30 Hz to its own client; per-session lateness p99
 //   fanout M [seconds]     one real-time session, M clients at 60 Hz; sample-to-client
-//                          latency (client receive time - server serialize time) p50/p99
+//                          latency (client receive time - server serialize time) p50/p99,
+//                          server CPU per 1000 delivered frames; --client-procs K spreads
+//                          the clients over K Node processes (default 1)
 //   foxglove M [seconds]   one real-time session, M Foxglove clients (/foxglove?hz=60)
 //                          subscribed to every channel; latency = client receive time -
 //                          the server time the sample was fanned out (the `wall` of the
@@ -23,7 +25,7 @@
 // Usage: node bench/load/load.mjs realtime 500 15 [--amsim build/amsim] [-- extra serve args]
 // The server has the archive and DDS on unless the serve args say --no-archive / --no-dds;
 // every JSON line ends with "archive" and "dds" saying which.
-import { spawn } from 'node:child_process';
+import { fork, spawn } from 'node:child_process';
 import { createRequire } from 'node:module';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -42,7 +44,10 @@ if (ai >= 0) { amsim = args[ai + 1]; args.splice(ai, 2); }
 let transport = 'websocket';
 const ti = args.indexOf('--transport');
 if (ti >= 0) { transport = args[ti + 1]; args.splice(ti, 2); }
-const [scenarioName, a1, a2] = args;
+let clientProcs = 1;  // fanout: how many Node processes share the clients
+const ci = args.indexOf('--client-procs');
+if (ci >= 0) { clientProcs = Math.max(1, Number(args[ci + 1])); args.splice(ci, 2); }
+const [scenarioName, a1, a2, a3] = args;
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const nowEpochMs = () => performance.timeOrigin + performance.now();
@@ -212,33 +217,74 @@ async function foxglove(m, seconds) {
   return result;
 }
 
-async function fanout(m, seconds) {
-  const server = await startServer([]);
-  const s = await post(server, '/api/sessions', { scenario });
+// The fanout clients live in `procs` child processes (this file again, `fanout-clients`
+// mode), so that the receiving side can be spread over cores and its share of the latency
+// seen: with 1000 clients in one Node process, that process is a large part of the figure.
+// Each child reports its latencies (client receive time - the frame's `wall`) and its CPU.
+async function fanoutClients(port, id, count) {
   const latencies = [];
   let measuring = false;
   const clients = [];
-  for (let i = 0; i < m; i++) {
-    clients.push(await stream(server, s.id, 60, (d) => {
+  let cpu0 = null;
+  for (let i = 0; i < count; i++) {
+    clients.push(await stream({ port }, id, 60, (d) => {
       if (!measuring) return;
       const w = wallOf(d);
       if (w !== null) latencies.push(nowEpochMs() - w * 1000);
     }));
   }
+  process.on('message', (msg) => {
+    if (msg === 'measure') { cpu0 = process.cpuUsage(); measuring = true; }
+    if (msg === 'stop') {
+      measuring = false;
+      const cpu = process.cpuUsage(cpu0);
+      for (const c of clients) c.terminate();
+      process.send({ latencies: Float64Array.from(latencies), cpu_s: (cpu.user + cpu.system) / 1e6 }, () => process.exit(0));
+    }
+  });
+  process.send('ready');
+}
+
+async function fanout(m, seconds, procs) {
+  const server = await startServer([]);
+  const s = await post(server, '/api/sessions', { scenario });
+  const children = [];
+  for (let p = 0; p < procs; p++) {
+    const count = Math.floor(m / procs) + (p < m % procs ? 1 : 0);
+    const child = fork(new URL(import.meta.url).pathname, ['fanout-clients', String(server.port), s.id, String(count)],
+                       { serialization: 'advanced', stdio: ['ignore', 'inherit', 'inherit', 'ipc'] });
+    await new Promise((resolve, reject) => {
+      child.once('message', resolve);
+      child.once('exit', (c) => reject(new Error(`fanout client process exited ${c}`)));
+    });
+    children.push(child);
+  }
   await sleep(1000);
-  measuring = true;
+  const stats0 = await get(server, '/api/stats');
+  const serverCpu0 = cpuSeconds(server.proc.pid);
+  for (const c of children) c.send('measure');
   await sleep(seconds * 1000);
-  measuring = false;
+  const serverCpu = cpuSeconds(server.proc.pid) - serverCpu0;
   const stats = await get(server, '/api/stats');
+  const reports = children.map((c) => new Promise((resolve) => c.once('message', resolve)));
+  for (const c of children) c.send('stop');
+  const done = await Promise.all(reports);
+  const latencies = [];
+  for (const r of done) for (const x of r.latencies) latencies.push(x);
   const info = await get(server, `/api/sessions/${s.id}`);
+  const sent = stats.frames_sent - stats0.frames_sent;
   const result = {
-    scenario: 'fanout', clients: m, hz: 60, seconds,
+    scenario: 'fanout', clients: m, client_processes: procs, hz: 60, seconds,
     frames_received: latencies.length, expected_frames: Math.round(m * 60 * seconds),
     latency_ms_p50: quantile(latencies, 0.5), latency_ms_p99: quantile(latencies, 0.99), latency_ms_max: maxOf(latencies),
-    frames_dropped: stats.frames_dropped, session_lateness_p99: info.lateness.p99,
+    frames_dropped: stats.frames_dropped, clients_at_end: stats.clients, session_lateness_p99: info.lateness.p99,
+    // Everything the server did in the window (session, archive, DDS included), per 1000
+    // frames it handed to sockets: robust on a shared machine, where latency is not.
+    server_cpu_cores: serverCpu / seconds, server_cpu_s_per_1000_frames: sent ? (serverCpu / sent) * 1000 : null,
+    loadgen_cpu_cores: done.reduce((a, r) => a + r.cpu_s, 0) / seconds,
+    load_average_1m: os.loadavg()[0],
     server_rss_mib: rssKiB(server.proc.pid) / 1024,
   };
-  for (const c of clients) c.terminate();
   server.proc.kill('SIGTERM');
   return result;
 }
@@ -407,13 +453,16 @@ const runs = {
   latest: () => latest(Number(a1 || 50), Number(a2 || 10)),
   archive: () => archiveLoad(Number(a1 || 100), Number(a2 || 15)),
   realtime: () => realtime(Number(a1 || 100), Number(a2 || 15)),
-  fanout: () => fanout(Number(a1 || 100), Number(a2 || 10)),
+  fanout: () => fanout(Number(a1 || 100), Number(a2 || 10), clientProcs),
   foxglove: () => foxglove(Number(a1 || 100), Number(a2 || 10)),
   memory: () => memory(Number(a1 || 200), Number(a2 || 20)),
 };
-if (!runs[scenarioName]) {
-  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] | memory N M | archive N [s] | lockstep [steps] [--transport dds|websocket] | latest N [s] [--amsim PATH] [-- serve args]');
+if (scenarioName === 'fanout-clients') {
+  await fanoutClients(Number(a1), a2, Number(a3));  // a child of `fanout`; exits when told
+} else if (!runs[scenarioName]) {
+  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] [--client-procs K] | memory N M | archive N [s] | lockstep [steps] [--transport dds|websocket] | latest N [s] [--amsim PATH] [-- serve args]');
   process.exit(2);
+} else {
+  console.log(JSON.stringify({ ...(await runs[scenarioName]()), ...conditions }));
+  process.exit(0);
 }
-console.log(JSON.stringify({ ...(await runs[scenarioName]()), ...conditions }));
-process.exit(0);

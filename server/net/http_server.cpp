@@ -1,6 +1,11 @@
 // Follows the shape of Beast's advanced server example (listener, HTTP session, WebSocket
-// session, shared state; each connection on its own strand, kept alive by its handlers),
-// with the unbounded send queue replaced by engine::ClientChannel.
+// session, shared state; connections kept alive by their handlers), with the unbounded send
+// queue replaced by engine::ClientChannel. Each I/O thread runs its own io_context and a
+// connection lives on one of them, so a connection's handlers are serialized without a
+// strand. Telemetry fan-out is the hot path (one session, a thousand clients, 60 frames a
+// second each): a session's worker hands a frame to every client's channel, and the wake
+// of each idle client is batched per I/O thread (WakeQueue) so that one post to the thread
+// starts the writes of every client that became ready in that burst.
 #include "server/net/http_server.hpp"
 
 #include "amsim/version.hpp"
@@ -11,11 +16,11 @@
 #include "server/net/controller_protocol.hpp"
 
 #include <boost/asio/dispatch.hpp>
+#include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
-#include <boost/asio/strand.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
@@ -40,6 +45,45 @@ using tcp = asio::ip::tcp;
 namespace {
 
 class WsSession;
+
+// The WebSocket clients of one I/O thread whose channels got a frame while their writer was
+// idle. The first wake of a burst posts one drain to the thread; the rest only join the
+// list, so a frame fanned out to a thousand clients costs a few posts rather than a
+// thousand (each a handler allocation on the session's thread plus a scheduler lock).
+// Wakes come from any thread (session workers, other I/O threads); drain() runs on this
+// queue's thread, where its clients' handlers run, so it may start their writes directly.
+class WakeQueue {
+ public:
+  explicit WakeQueue(asio::io_context& ioc) : ioc_(ioc) {}
+
+  void wake(std::weak_ptr<WsSession> session) {
+    {
+      std::lock_guard lock(mutex_);
+      ready_.push_back(std::move(session));
+      if (drain_posted_) return;
+      drain_posted_ = true;
+    }
+    asio::post(ioc_, [this] { drain(); });
+  }
+
+ private:
+  void drain();
+
+  asio::io_context& ioc_;
+  std::mutex mutex_;
+  std::vector<std::weak_ptr<WsSession>> ready_;
+  bool drain_posted_ = false;
+  std::vector<std::weak_ptr<WsSession>> draining_;  // only touched by drain(); keeps its capacity
+};
+
+// One I/O thread's event loop and its wake queue.
+struct IoThread {
+  IoThread() : ioc(1), work(ioc.get_executor()), wakes(ioc) {}
+  asio::io_context ioc;
+  asio::executor_work_guard<asio::io_context::executor_type> work;  // run() waits for connections
+  WakeQueue wakes;
+  std::thread thread;
+};
 
 // What every connection shares: configuration, the API, and the live WebSocket sessions
 // (so shutdown can close them).
@@ -85,9 +129,13 @@ http::response<http::string_body> toBeast(const HttpResponse& r, unsigned versio
 // ---------------------------------------------------------------------------------------
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket&& socket, std::shared_ptr<Shared> shared, WsTarget target)
-      : ws_(std::move(socket)), shared_(std::move(shared)), target_(std::move(target)),
+  // `wakes`: the queue of the I/O thread that runs `socket`'s executor.
+  WsSession(tcp::socket&& socket, std::shared_ptr<Shared> shared, WsTarget target, WakeQueue& wakes)
+      : ws_(std::move(socket)), shared_(std::move(shared)), target_(std::move(target)), wakes_(wakes),
         stall_timer_(ws_.get_executor()) {}
+
+  // Called by WakeQueue::drain on this connection's thread: its channel has frames.
+  void onWake() { writeNext(); }
 
   ~WsSession() {
     if (channel_) channel_->close();
@@ -100,7 +148,6 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       std::lock_guard lock(shared_->mutex);
       shared_->websockets[this] = weak_from_this();
     }
-    beast::get_lowest_layer(ws_).expires_never();
     websocket::stream_base::timeout timeouts{};
     timeouts.handshake_timeout = std::chrono::seconds(10);
     timeouts.idle_timeout = shared_->config.stall_timeout;
@@ -123,7 +170,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
                               [self](beast::error_code) { self->cleanup(); });
       } else {
         beast::error_code ec;
-        beast::get_lowest_layer(self->ws_).socket().close(ec);
+        beast::get_lowest_layer(self->ws_).close(ec);
       }
     });
   }
@@ -132,17 +179,12 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void onAccept(beast::error_code ec) {
     if (ec) return cleanup();
     std::weak_ptr<WsSession> weak = weak_from_this();
-    auto executor = ws_.get_executor();
     // --client-queue counts samples: a Foxglove client gets up to four messages per sample
     // (Time, state, control, tf), so its queue holds as many samples as a stream client's.
     const std::size_t queue = shared_->config.client_queue *
                               (target_.kind == WsTarget::Kind::kFoxglove ? foxglove::kMessagesPerSample : 1);
-    channel_ = std::make_shared<engine::ClientChannel>(
-        queue, shared_->sessions.telemetry(), [weak, executor] {
-          asio::post(executor, [weak] {
-            if (auto self = weak.lock()) self->writeNext();
-          });
-        });
+    channel_ = std::make_shared<engine::ClientChannel>(queue, shared_->sessions.telemetry(),
+                                                       [weak, &wakes = wakes_] { wakes.wake(weak); });
     if (target_.kind == WsTarget::Kind::kControl) {
       control_ = std::make_unique<ControlProtocol>(shared_->sessions, channel_);
     } else if (target_.kind == WsTarget::Kind::kFoxglove) {
@@ -291,7 +333,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       if (self->writing_ &&
           std::chrono::steady_clock::now() - self->write_started_ > self->shared_->config.stall_timeout) {
         beast::error_code ignored;
-        beast::get_lowest_layer(self->ws_).socket().close(ignored);
+        beast::get_lowest_layer(self->ws_).close(ignored);
         self->cleanup();
         return;
       }
@@ -312,10 +354,14 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     session_.reset();
   }
 
-  websocket::stream<beast::tcp_stream> ws_;
+  // On the bare socket, not beast::tcp_stream: the WebSocket stream keeps its own timeouts
+  // (handshake, idle pings), and tcp_stream's per-operation timer and rate-policy
+  // bookkeeping would be paid on every telemetry frame of every client.
+  websocket::stream<tcp::socket> ws_;
   beast::flat_buffer buffer_;
   std::shared_ptr<Shared> shared_;
   WsTarget target_;
+  WakeQueue& wakes_;  // outlives every connection: the I/O threads are joined first
   std::shared_ptr<engine::ClientChannel> channel_;
   std::unique_ptr<ControlProtocol> control_;
   std::unique_ptr<FoxgloveProtocol> foxglove_;
@@ -330,12 +376,24 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   bool closed_ = false;
 };
 
+void WakeQueue::drain() {
+  {
+    std::lock_guard lock(mutex_);
+    draining_.swap(ready_);
+    drain_posted_ = false;
+  }
+  for (auto& weak : draining_)
+    if (auto session = weak.lock()) session->onWake();
+  draining_.clear();
+}
+
 // ---------------------------------------------------------------------------------------
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
   // `foxglove_only`: the --foxglove-listen port, where every upgrade is a Foxglove client.
-  HttpSession(tcp::socket&& socket, std::shared_ptr<Shared> shared, bool foxglove_only = false)
-      : stream_(std::move(socket)), shared_(std::move(shared)), foxglove_only_(foxglove_only) {}
+  // `wakes`: the queue of the I/O thread that runs `socket`'s executor.
+  HttpSession(tcp::socket&& socket, std::shared_ptr<Shared> shared, WakeQueue& wakes, bool foxglove_only)
+      : stream_(std::move(socket)), shared_(std::move(shared)), wakes_(wakes), foxglove_only_(foxglove_only) {}
 
   void run() {
     asio::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::doRead, shared_from_this()));
@@ -379,7 +437,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         std::lock_guard lock(shared_->mutex);
         if (shared_->stopping) return doClose();
       }
-      std::make_shared<WsSession>(stream_.release_socket(), shared_, std::get<WsTarget>(resolved))
+      std::make_shared<WsSession>(stream_.release_socket(), shared_, std::get<WsTarget>(resolved), wakes_)
           ->run(parser_->release());
       return;
     }
@@ -437,6 +495,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;
   std::shared_ptr<Shared> shared_;
+  WakeQueue& wakes_;
   std::optional<http::request_parser<http::string_body>> parser_;
   http::response<http::string_body> response_;
   bool draining_ = false;
@@ -451,18 +510,27 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 struct HttpServer::Impl {
   Impl(const ServerConfig& config, Router& router, engine::SessionManager& sessions)
       : shared(std::make_shared<Shared>(config, router, sessions)),
-        ioc(std::max(1, config.io_threads)),
-        acceptor(asio::make_strand(ioc)),
-        foxglove_acceptor(asio::make_strand(ioc)) {}
+        io(makeIoThreads(std::max(1, config.io_threads))),
+        acceptor(io.front()->ioc),
+        foxglove_acceptor(io.front()->ioc) {}
 
+  static std::vector<std::unique_ptr<IoThread>> makeIoThreads(int n) {
+    std::vector<std::unique_ptr<IoThread>> threads;
+    for (int i = 0; i < n; ++i) threads.push_back(std::make_unique<IoThread>());
+    return threads;
+  }
+
+  // Connections are dealt to the I/O threads in turn (both acceptors run on the first
+  // thread, so the counter needs no lock).
   void doAccept(tcp::acceptor& from, bool foxglove_only) {
-    from.async_accept(asio::make_strand(ioc), [this, &from, foxglove_only](beast::error_code ec, tcp::socket socket) {
+    IoThread& to = *io[next_io++ % io.size()];
+    from.async_accept(to.ioc, [this, &from, &to, foxglove_only](beast::error_code ec, tcp::socket socket) {
       if (ec) {
         if (ec == asio::error::operation_aborted || !from.is_open()) return;
       } else {
         beast::error_code ignored;
         socket.set_option(tcp::no_delay(true), ignored);
-        std::make_shared<HttpSession>(std::move(socket), shared, foxglove_only)->run();
+        std::make_shared<HttpSession>(std::move(socket), shared, to.wakes, foxglove_only)->run();
       }
       doAccept(from, foxglove_only);
     });
@@ -483,11 +551,12 @@ struct HttpServer::Impl {
   }
 
   std::shared_ptr<Shared> shared;
-  asio::io_context ioc;
+  std::vector<std::unique_ptr<IoThread>> io;
+  std::size_t next_io = 0;
   tcp::acceptor acceptor;
   tcp::acceptor foxglove_acceptor;
   unsigned short foxglove_port = 0;
-  std::vector<std::thread> threads;
+  bool running = false;
   unsigned short port = 0;
 };
 
@@ -503,15 +572,16 @@ void HttpServer::start() {
     impl_->foxglove_port = Impl::listen(impl_->foxglove_acceptor, config.foxglove_host, config.foxglove_port);
   impl_->doAccept(impl_->acceptor, false);
   if (config.foxglove_listen) impl_->doAccept(impl_->foxglove_acceptor, true);
-  for (int i = 0; i < std::max(1, config.io_threads); ++i)
-    impl_->threads.emplace_back([this] { impl_->ioc.run(); });
+  for (auto& t : impl_->io) t->thread = std::thread([&ioc = t->ioc] { ioc.run(); });
+  impl_->running = true;
 }
 
 unsigned short HttpServer::port() const { return impl_->port; }
 unsigned short HttpServer::foxglovePort() const { return impl_->foxglove_port; }
 
 void HttpServer::stop() {
-  if (impl_->threads.empty()) return;
+  if (!impl_->running) return;
+  impl_->running = false;
   std::vector<std::shared_ptr<WsSession>> open;
   {
     std::lock_guard lock(impl_->shared->mutex);
@@ -531,10 +601,12 @@ void HttpServer::stop() {
   open.clear();
   // Give close frames a moment to go out, then stop whatever is still pending.
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  impl_->ioc.stop();
-  for (auto& t : impl_->threads)
-    if (t.joinable()) t.join();
-  impl_->threads.clear();
+  for (auto& t : impl_->io) {
+    t->work.reset();
+    t->ioc.stop();
+  }
+  for (auto& t : impl_->io)
+    if (t->thread.joinable()) t->thread.join();
 }
 
 }  // namespace amsim::net

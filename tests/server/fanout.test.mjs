@@ -1,0 +1,78 @@
+// Telemetry fan-out: one session streamed to many clients spread over several I/O threads
+// (each thread batches the wakes of its clients). Every client must get every frame of its
+// rate, in order, and clients that come and go during the fan-out must not cost the others
+// a frame. Timing is left to bench/load/load.mjs fanout; the bounds here are generous.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { startServer, api, createSession, openSocket, waitFor } from './harness.mjs';
+
+let server;
+// Three I/O threads, so that consecutive connections land on different threads.
+before(async () => { server = await startServer(['--io-threads', '3', '--client-queue', '256']); });
+after(async () => { await server.stop(); });
+
+const scenario = { preset: 'paper', controller: { type: 'smc' }, dt: 0.001, duration: null };
+const samplesOf = (sock) => sock.messages.filter((m) => m.type === 'sample');
+
+// Frames of one client are consecutive: one decimation interval apart, nothing missing.
+function assertConsecutive(frames, interval, who) {
+  for (let i = 1; i < frames.length; i++) {
+    const gap = frames[i].step - frames[i - 1].step;
+    assert.equal(gap, interval, `${who}: step ${frames[i - 1].step} -> ${frames[i].step}`);
+  }
+}
+
+test('a hundred and fifty clients on one session each get every frame, in order', async () => {
+  const s = await createSession(server, { scenario });
+  const clients = [];
+  for (let i = 0; i < 150; i++) clients.push(await openSocket(server, `/api/sessions/${s.id}/stream?hz=60`));
+  await waitFor(() => clients.every((c) => samplesOf(c).length >= 40), 30000, '40 frames on every client');
+  // 60 Hz of a 1 kHz session is every 17th step (the nearest whole number of steps).
+  const interval = samplesOf(clients[0])[1].step - samplesOf(clients[0])[0].step;
+  assert.equal(interval, 17);
+  clients.forEach((c, i) => {
+    assert.deepEqual(c.messages.filter((m) => m.type === 'lost'), [], `client ${i} lost frames`);
+    assertConsecutive(samplesOf(c), interval, `client ${i}`);
+  });
+  // They all watch the same session: the frame for a step is the same text for everyone.
+  const step = samplesOf(clients[0])[5].step;
+  const reference = JSON.stringify(samplesOf(clients[0]).find((f) => f.step === step), (k, v) => (k === '_received' ? undefined : v));
+  for (const c of clients) {
+    const f = samplesOf(c).find((m) => m.step === step);
+    if (f) assert.equal(JSON.stringify(f, (k, v) => (k === '_received' ? undefined : v)), reference);
+  }
+  const stats = (await api(server, 'GET', '/api/stats')).body;
+  assert.equal(stats.clients, 150);
+  assert.equal(stats.frames_dropped, 0);
+  await Promise.all(clients.map((c) => c.close()));
+  await waitFor(async () => (await api(server, 'GET', '/api/stats')).body.clients === 0, 10000, 'the clients to be counted out');
+  await api(server, 'DELETE', `/api/sessions/${s.id}`);
+});
+
+test('clients that vanish or arrive during the fan-out cost the others nothing', async () => {
+  const s = await createSession(server, { scenario });
+  const stay = [];
+  for (let i = 0; i < 30; i++) stay.push(await openSocket(server, `/api/sessions/${s.id}/stream?hz=60`));
+  await waitFor(() => stay.every((c) => samplesOf(c).length >= 5), 20000, 'the first frames');
+  // Churn: sockets dropped without a close handshake while frames are on their way to
+  // them (their wakes find them gone), and new ones opened, a few times over.
+  for (let round = 0; round < 5; round++) {
+    const churn = [];
+    for (let i = 0; i < 20; i++) churn.push(await openSocket(server, `/api/sessions/${s.id}/stream?hz=250`));
+    await waitFor(() => churn.every((c) => samplesOf(c).length >= 3), 20000, `round ${round}: frames on the new clients`);
+    for (const c of churn) c.ws.terminate();
+  }
+  const before = stay.map((c) => samplesOf(c).length);
+  await waitFor(() => stay.every((c, i) => samplesOf(c).length >= before[i] + 20), 20000,
+                `20 more frames on every client (had ${before.join(',')})`)
+    .catch((e) => { throw new Error(`${e.message}; now ${stay.map((c) => samplesOf(c).length).join(',')}`); });
+  stay.forEach((c, i) => {
+    assert.deepEqual(c.messages.filter((m) => m.type === 'lost'), [], `client ${i} lost frames`);
+    assertConsecutive(samplesOf(c), 17, `client ${i}`);
+  });
+  await waitFor(async () => (await api(server, 'GET', '/api/stats')).body.clients === 30, 10000, 'the vanished clients to be counted out');
+  const info = (await api(server, 'GET', `/api/sessions/${s.id}`)).body;
+  assert.equal(info.state, 'running');
+  await Promise.all(stay.map((c) => c.close()));
+  await api(server, 'DELETE', `/api/sessions/${s.id}`);
+});

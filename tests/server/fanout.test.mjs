@@ -76,3 +76,30 @@ test('clients that vanish or arrive during the fan-out cost the others nothing',
   await Promise.all(stay.map((c) => c.close()));
   await api(server, 'DELETE', `/api/sessions/${s.id}`);
 });
+
+// A client that stopped reading for a while (its frames queued in its channel and in the
+// kernel's socket buffers) must drain that backlog faster than new frames arrive once it
+// reads again, whatever the write path does to coalesce (a TCP_CORK over a backlog was
+// tried and dropped: on loopback it sometimes held the catch-up for 2 s instead of 0.3 s).
+test('a client that paused catches up with the live stream once it reads again', async () => {
+  // A queue of 4 s at 1 kHz, so the backlog is not simply dropped (drop-oldest bounds how
+  // far behind a client can be, which would hide a slow drain).
+  const big = await startServer(['--client-queue', '4096', '--no-archive']);
+  const s = await createSession(big, { scenario });
+  const c = await openSocket(big, `/api/sessions/${s.id}/stream?hz=1000`);
+  await waitFor(() => samplesOf(c).length >= 10, 10000, 'the first frames');
+  c.ws._socket.pause();
+  await new Promise((r) => setTimeout(r, 3000));
+  c.ws._socket.resume();
+  try {
+    await waitFor(async () => {
+      const info = (await api(big, 'GET', `/api/sessions/${s.id}`)).body;
+      return info.t - samplesOf(c).at(-1).t < 0.3;
+    }, 15000, 'the client to be within 0.3 s of the session');
+    assert.deepEqual(c.messages.filter((m) => m.type === 'lost'), [], 'nothing lost');
+    assertConsecutive(samplesOf(c), 1, 'the paused client');
+    await c.close();
+  } finally {
+    await big.stop();
+  }
+});

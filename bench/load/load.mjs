@@ -262,9 +262,11 @@ async function fanout(m, seconds, procs) {
   await sleep(1000);
   const stats0 = await get(server, '/api/stats');
   const serverCpu0 = cpuSeconds(server.proc.pid);
+  const serverUser0 = userCpuSeconds(server.proc.pid);
   for (const c of children) c.send('measure');
   await sleep(seconds * 1000);
   const serverCpu = cpuSeconds(server.proc.pid) - serverCpu0;
+  const serverUser = userCpuSeconds(server.proc.pid) - serverUser0;
   const stats = await get(server, '/api/stats');
   const reports = children.map((c) => new Promise((resolve) => c.once('message', resolve)));
   for (const c of children) c.send('stop');
@@ -280,7 +282,11 @@ async function fanout(m, seconds, procs) {
     frames_dropped: stats.frames_dropped, clients_at_end: stats.clients, session_lateness_p99: info.lateness.p99,
     // Everything the server did in the window (session, archive, DDS included), per 1000
     // frames it handed to sockets: robust on a shared machine, where latency is not.
+    // frames_sent counts frames handed to sockets in the window; the user part leaves out
+    // the kernel's TCP work (a sendmsg per frame), which no server-side change avoids.
+    frames_sent: sent,
     server_cpu_cores: serverCpu / seconds, server_cpu_s_per_1000_frames: sent ? (serverCpu / sent) * 1000 : null,
+    server_user_cpu_s_per_1000_frames: sent ? (serverUser / sent) * 1000 : null,
     loadgen_cpu_cores: done.reduce((a, r) => a + r.cpu_s, 0) / seconds,
     load_average_1m: os.loadavg()[0],
     server_rss_mib: rssKiB(server.proc.pid) / 1024,
@@ -324,11 +330,12 @@ async function memory(n, m) {
   return result;
 }
 
-// CPU seconds (user + system) of a process so far, from /proc.
+// CPU seconds (user + system) of a process so far, from /proc; userCpuSeconds: user only.
 const cpuSeconds = (pid) => {
   const fields = fs.readFileSync(`/proc/${pid}/stat`, 'utf8').split(') ')[1].split(' ');
   return (Number(fields[11]) + Number(fields[12])) / 100;  // utime, stime in clock ticks
 };
+const userCpuSeconds = (pid) => Number(fs.readFileSync(`/proc/${pid}/stat`, 'utf8').split(') ')[1].split(' ')[11]) / 100;
 
 // N real-time 1 kHz sessions recording into the archive (at its default rate, or every
 // step with `-- --archive-hz 0`) or not (`-- --no-archive`), no telemetry clients: what the

@@ -21,6 +21,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
@@ -96,6 +97,7 @@ struct Shared {
   std::mutex mutex;
   std::map<const WsSession*, std::weak_ptr<WsSession>> websockets;
   bool stopping = false;
+  asio::thread_pool* handlers = nullptr;  // runs the API's request handlers (HttpServer::Impl owns it)
 };
 
 HttpRequest toPlain(const http::request<http::string_body>& req) {
@@ -441,13 +443,21 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
           ->run(parser_->release());
       return;
     }
-    HttpResponse r;
-    try {
-      r = shared_->router.handle(toPlain(req));
-    } catch (const std::exception& e) {  // handle() answers everything; never let a request take the I/O thread down
-      r = errorResponse(500, "internal_error", e.what());
-    }
-    send(toBeast(r, req.version(), req.keep_alive(), req.method() == http::verb::head));
+    // A request handler may take a while (an export, an archive query), and an I/O thread
+    // also carries its share of every session's telemetry: handlers run on their own pool,
+    // and the answer is written back on this connection's thread.
+    asio::post(*shared_->handlers, [self = shared_from_this(), plain = toPlain(req), version = req.version(),
+                                    keep_alive = req.keep_alive(), head = req.method() == http::verb::head] {
+      HttpResponse r;
+      try {
+        r = self->shared_->router.handle(plain);
+      } catch (const std::exception& e) {  // handle() answers everything; never let a request take a thread down
+        r = errorResponse(500, "internal_error", e.what());
+      }
+      asio::post(self->stream_.get_executor(), [self, res = toBeast(r, version, keep_alive, head)]() mutable {
+        self->send(std::move(res));
+      });
+    });
   }
 
   void send(http::response<http::string_body> res) {
@@ -511,8 +521,11 @@ struct HttpServer::Impl {
   Impl(const ServerConfig& config, Router& router, engine::SessionManager& sessions)
       : shared(std::make_shared<Shared>(config, router, sessions)),
         io(makeIoThreads(std::max(1, config.io_threads))),
+        handlers(static_cast<std::size_t>(std::max(1, config.io_threads))),
         acceptor(io.front()->ioc),
-        foxglove_acceptor(io.front()->ioc) {}
+        foxglove_acceptor(io.front()->ioc) {
+    shared->handlers = &handlers;
+  }
 
   static std::vector<std::unique_ptr<IoThread>> makeIoThreads(int n) {
     std::vector<std::unique_ptr<IoThread>> threads;
@@ -552,6 +565,9 @@ struct HttpServer::Impl {
 
   std::shared_ptr<Shared> shared;
   std::vector<std::unique_ptr<IoThread>> io;
+  // Declared after `io`: destroyed first, so the connections its pending jobs hold are
+  // released while their event loops still exist.
+  asio::thread_pool handlers;
   std::size_t next_io = 0;
   tcp::acceptor acceptor;
   tcp::acceptor foxglove_acceptor;
@@ -601,6 +617,8 @@ void HttpServer::stop() {
   open.clear();
   // Give close frames a moment to go out, then stop whatever is still pending.
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  impl_->handlers.stop();
+  impl_->handlers.join();
   for (auto& t : impl_->io) {
     t->work.reset();
     t->ioc.stop();

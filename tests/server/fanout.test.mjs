@@ -4,7 +4,7 @@
 // a frame. Timing is left to bench/load/load.mjs fanout; the bounds here are generous.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { startServer, api, createSession, openSocket, waitFor } from './harness.mjs';
+import { startServer, api, createSession, openSocket, waitFor, waitForState } from './harness.mjs';
 
 let server;
 // Three I/O threads, so that consecutive connections land on different threads.
@@ -101,5 +101,34 @@ test('a client that paused catches up with the live stream once it reads again',
     await c.close();
   } finally {
     await big.stop();
+  }
+});
+
+// The I/O threads carry telemetry; the API's handlers run on a pool of their own, so a long
+// request (here the export of a 20 s run archived at every step: tens of MB of JSON) does
+// not hold up the frames of clients on the same I/O thread (one thread here, so all of them).
+test('a long HTTP request does not hold up telemetry on its I/O thread', async () => {
+  const one = await startServer(['--io-threads', '1', '--archive-hz', '0']);
+  try {
+    const done = await createSession(one, { scenario: { ...scenario, duration: 20 }, mode: 'fast' });
+    await waitForState(one, done.id, ['finished'], 60000);
+    const live = await createSession(one, { scenario });
+    const c = await openSocket(one, `/api/sessions/${live.id}/stream?hz=60`);
+    await waitFor(() => samplesOf(c).length >= 10, 10000, 'the first frames');
+    const from = samplesOf(c).length;
+    const t0 = performance.now();
+    const r = await fetch(`${one.base}/api/sessions/${done.id}/export`);
+    assert.equal(r.status, 200);
+    await r.text();
+    const exportMs = performance.now() - t0;
+    await waitFor(() => samplesOf(c).length >= from + 10, 10000, 'frames after the export');
+    const frames = samplesOf(c).slice(from - 1);
+    let maxGap = 0;
+    for (let i = 1; i < frames.length; i++) maxGap = Math.max(maxGap, frames[i]._received - frames[i - 1]._received);
+    // Frames are 17 ms apart; inline, the export would stop them for its whole duration.
+    assert.ok(maxGap < Math.max(250, exportMs / 2), `a ${maxGap.toFixed(0)} ms gap in telemetry during a ${exportMs.toFixed(0)} ms export`);
+    await c.close();
+  } finally {
+    await one.stop();
   }
 });

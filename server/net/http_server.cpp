@@ -5,7 +5,8 @@
 // strand. Telemetry fan-out is the hot path (one session, a thousand clients, 60 frames a
 // second each): a session's worker hands a frame to every client's channel, and the wake
 // of each idle client is batched per I/O thread (WakeQueue) so that one post to the thread
-// starts the writes of every client that became ready in that burst.
+// starts the writes of every client that became ready in that burst. The API's request
+// handlers run on a separate pool, so a long request never stalls a thread's telemetry.
 #include "server/net/http_server.hpp"
 
 #include "amsim/version.hpp"

@@ -1,6 +1,7 @@
 // The network front: a TCP listener, HTTP sessions (keep-alive, size limits, read
 // timeouts) and WebSocket sessions for /api/sessions/{id}/stream, /api/ws and /foxglove, on a small
-// pool of I/O threads separate from the simulation workers. Beast lives only in
+// pool of I/O threads separate from the simulation workers (and the HTTP request handlers on
+// a pool of their own). Beast lives only in
 // http_server.cpp; this header is Beast-free.
 #pragma once
 

@@ -2,6 +2,7 @@
 
 #include "server/archive/retention.hpp"
 #include "server/log/log.hpp"
+#include "server/sys/thread_name.hpp"
 #include "server/sys/thread_priority.hpp"
 
 #include <SQLiteCpp/Transaction.h>
@@ -23,6 +24,7 @@ ArchiveWriter::ArchiveWriter(const ArchiveOptions& options, std::unique_ptr<RunS
 void ArchiveWriter::start() {
   if (!store_ || thread_.joinable()) return;
   thread_ = std::thread([this] {
+    sys::nameCurrentThread("amsim-archive");
     sys::lowerCurrentThreadPriority();  // gives way to the simulation workers
     writerLoop();
   });

@@ -5,6 +5,7 @@
 #include "server/dds/qos.hpp"
 #include "server/dds/sample_queue.hpp"
 #include "server/dds/topics.hpp"
+#include "server/sys/thread_name.hpp"
 #include "server/sys/thread_priority.hpp"
 
 #include "amsim_idl/amsimPubSubTypes.h"
@@ -532,6 +533,7 @@ std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
   }
   Impl* raw = impl.get();
   impl->writer_thread = std::thread([raw] {
+    sys::nameCurrentThread("amsim-dds");
     sys::lowerCurrentThreadPriority();  // gives way to the simulation workers
     raw->writerLoop();
   });

@@ -1,12 +1,21 @@
 #include "server/engine/simulation_pool.hpp"
 
+#include "server/sys/thread_name.hpp"
+
+#include <string>
+
 namespace amsim::engine {
 
 SimulationPool::SimulationPool(const PoolSettings& settings) : settings_(settings) {
   int n = settings.workers;
   if (n <= 0) n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   worker_count_ = n;
-  for (int i = 0; i < n; ++i) threads_.emplace_back([this] { workerLoop(); });
+  for (int i = 0; i < n; ++i) {
+    threads_.emplace_back([this, i] {
+      sys::nameCurrentThread("amsim-sim-" + std::to_string(i));
+      workerLoop();
+    });
+  }
 }
 
 SimulationPool::~SimulationPool() { stop(); }

@@ -9,6 +9,8 @@
 // handlers run on a separate pool, so a long request never stalls a thread's telemetry.
 #include "server/net/http_server.hpp"
 
+#include "server/sys/thread_name.hpp"
+
 #include "amsim/version.hpp"
 #include "server/io/json_text.hpp"
 #include "server/net/api_error.hpp"
@@ -589,7 +591,12 @@ void HttpServer::start() {
     impl_->foxglove_port = Impl::listen(impl_->foxglove_acceptor, config.foxglove_host, config.foxglove_port);
   impl_->doAccept(impl_->acceptor, false);
   if (config.foxglove_listen) impl_->doAccept(impl_->foxglove_acceptor, true);
-  for (auto& t : impl_->io) t->thread = std::thread([&ioc = t->ioc] { ioc.run(); });
+  for (std::size_t i = 0; i < impl_->io.size(); ++i) {
+    impl_->io[i]->thread = std::thread([&ioc = impl_->io[i]->ioc, i] {
+      sys::nameCurrentThread("amsim-io-" + std::to_string(i));
+      ioc.run();
+    });
+  }
   impl_->running = true;
 }
 

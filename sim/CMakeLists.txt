@@ -1,6 +1,7 @@
 # Model, plant, scenario, integration, metrics: Eigen and Boost.Odeint (headers) only.
 add_library(amsim_sim STATIC
   model.cpp
+  planar_arm.cpp
   reference.cpp
   disturbance.cpp
   scenario.cpp

@@ -1,6 +1,8 @@
 #include "sim/model.hpp"
 
+#include "sim/base_kinematics.hpp"
 #include "sim/core/spd_solve.hpp"
+#include "sim/planar_arm.hpp"
 
 #include <Eigen/Geometry>
 
@@ -92,23 +94,8 @@ void armRates(double q1_dot, double q2_dot, ArmKinematics& k) {
 
 }  // namespace
 
-namespace {
-
-Mat3 rotationZYXFromTrig(double cf, double sf, double ct, double st, double cp, double sp) {
-  Mat3 R;
-  R << cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,  //
-      sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,   //
-      -st, ct * sf, ct * cf;
-  return R;
-}
-
-Mat3 eulerRateToBodyRateFromTrig(double cf, double sf, double ct, double st) {
-  Mat3 Q;
-  Q << 1.0, 0.0, -st, 0.0, cf, sf * ct, 0.0, -sf, cf * ct;
-  return Q;
-}
-
-}  // namespace
+using detail::eulerRateToBodyRateFromTrig;
+using detail::rotationZYXFromTrig;
 
 Mat3 rotationZYX(double phi, double theta, double psi) {
   return rotationZYXFromTrig(std::cos(phi), std::sin(phi), std::cos(theta), std::sin(theta),
@@ -119,7 +106,7 @@ Mat3 eulerRateToBodyRate(double phi, double theta) {
   return eulerRateToBodyRateFromTrig(std::cos(phi), std::sin(phi), std::cos(theta), std::sin(theta));
 }
 
-Model::Model(const ModelParams& params) : params_(params) {
+Model::Model(const ModelParams& params, ArmPath path) : params_(params) {
   requireNonNegative("gravity", params_.gravity);
   requirePositive("base.mass", params_.base_mass);
   for (int i = 0; i < 3; ++i) {
@@ -143,16 +130,14 @@ Model::Model(const ModelParams& params) : params_(params) {
                                                    std::to_string(l.com_fraction));
   }
   total_mass_ = params_.base_mass + params_.links[0].mass + params_.links[1].mass;
+  if (path == ArmPath::kAuto) planar_ = detail::PlanarArm::detect(params_, total_mass_);
 }
 
 namespace {
 
 void computeTermsImpl(const ModelParams& p, double total_mass, const Vec8& xi, const Vec8& xi_dot,
                       ModelTerms& t) {
-  t.cf = std::cos(xi[3]), t.sf = std::sin(xi[3]);
-  t.ct = std::cos(xi[4]), t.st = std::sin(xi[4]);
-  t.R = rotationZYXFromTrig(t.cf, t.sf, t.ct, t.st, std::cos(xi[5]), std::sin(xi[5]));
-  t.Q = eulerRateToBodyRateFromTrig(t.cf, t.sf, t.ct, t.st);
+  detail::baseAttitude(xi, t);
   const Mat3& R = t.R;
 
   ArmKinematics arm;
@@ -183,6 +168,7 @@ void computeTermsImpl(const ModelParams& p, double total_mass, const Vec8& xi, c
     }
   }
   t.Mt_qq(0, 1) = t.Mt_qq(1, 0);
+  t.first_moment = first_moment;
   t.Mt_vw = -skew(first_moment);
 
   // --- Velocity-product forces b.
@@ -233,7 +219,10 @@ void computeTermsImpl(const ModelParams& p, double total_mass, const Vec8& xi, c
 }  // namespace
 
 void Model::computeTerms(const Vec8& xi, const Vec8& xi_dot, ModelTerms& terms) const {
-  computeTermsImpl(params_, total_mass_, xi, xi_dot, terms);
+  if (planar_)
+    detail::planarArmTerms(*planar_, xi, xi_dot, terms);
+  else
+    computeTermsImpl(params_, total_mass_, xi, xi_dot, terms);
 }
 
 void Model::evaluate(const Vec8& xi, const Vec8& xi_dot, Dynamics& out) const {
@@ -275,30 +264,41 @@ void Model::dynamics(const ModelTerms& t, Dynamics& out) const {
 
 // M xi_ddot = F - C xi_dot - G solved in nu without forming M:
 //   Mt (J xi_ddot) = J^-T F + g_nu - b.
-// Mt's translational block is m I, so its Schur complement leaves a 5x5 system.
+// Mt's translational block is m I, so its Schur complement leaves a 5x5 system:
+//   S = Mt_55 - B'B / m,  B = [Mt_vw Mt_vq],  Mt_vw = -skew(c), c the first moment,
+// whose products with B are written with cross products (B' x = [c x x; Mt_vq' x]).
 void Model::forwardDynamics(const ModelTerms& t, const Vec8& force, Vec8& xi_ddot) const {
-  const double m = total_mass_;
+  const double inv_m = 1.0 / total_mass_;
   const double sf = t.sf, cf = t.cf, tt = t.st / t.ct, sec = 1.0 / t.ct;
   Mat3 Q_inv;
   Q_inv << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec;
+  const Vec3& c = t.first_moment;
+  const auto& Mt_vq = t.Mt_vq;
 
   const Vec3 r_v = t.R.transpose() * force.head<3>() + t.g_v - t.b_v;
   Eigen::Matrix<double, 5, 1> r2;
-  r2.head<3>() = Q_inv.transpose() * force.segment<3>(3) + t.g_w - t.b_w;
-  r2.tail<2>() = force.tail<2>() + t.g_q - t.b_q;
+  r2.head<3>() = Q_inv.transpose() * force.segment<3>(3) + t.g_w - t.b_w - inv_m * c.cross(r_v);
+  r2.tail<2>() = force.tail<2>() + t.g_q - t.b_q - inv_m * (Mt_vq.transpose() * r_v);
 
-  Eigen::Matrix<double, 3, 5> B;
-  B << t.Mt_vw, t.Mt_vq;
+  // The lower triangle of S (all that solveSpd reads). B'B's blocks: skew(c)' skew(c) =
+  // |c|^2 I - c c', Mt_vw' Mt_vq = c x Mt_vq, and Mt_vq' Mt_vq.
   Eigen::Matrix<double, 5, 5> S;
-  S << t.Mt_ww, t.Mt_wq, t.Mt_wq.transpose(), t.Mt_qq;
-  S.noalias() -= (B.transpose() * B) / m;
-  r2.noalias() -= B.transpose() * r_v / m;
+  const double cc = c.squaredNorm();
+  for (int j = 0; j < 3; ++j)
+    for (int i = j; i < 3; ++i) S(i, j) = t.Mt_ww(i, j) - inv_m * ((i == j ? cc : 0.0) - c[i] * c[j]);
+  for (int k = 0; k < 2; ++k) {
+    const Vec3 cross = c.cross(Mt_vq.col(k));
+    for (int j = 0; j < 3; ++j) S(3 + k, j) = t.Mt_wq(j, k) - inv_m * cross[j];
+    for (int j = 0; j <= k; ++j) S(3 + k, 3 + j) = t.Mt_qq(k, j) - inv_m * Mt_vq.col(k).dot(Mt_vq.col(j));
+  }
   Eigen::Matrix<double, 5, 1> a2;
   solveSpd<5>(S, r2, a2);
-  const Vec3 a_v = (r_v - B * a2) / m;
+  // a_v = (r_v - B a2) / m with B a2 = -c x a_w + Mt_vq a_q.
+  const Vec3 a_w = a2.head<3>();
+  const Vec3 a_v = inv_m * (r_v + c.cross(a_w) - Mt_vq * a2.tail<2>());
 
   xi_ddot.head<3>() = t.R * a_v;
-  xi_ddot.segment<3>(3) = Q_inv * a2.head<3>();
+  xi_ddot.segment<3>(3) = Q_inv * a_w;
   xi_ddot.tail<2>() = a2.tail<2>();
 }
 

@@ -6,6 +6,9 @@
 #include "sim/core/types.hpp"
 #include "sim/core/error.hpp"
 #include "sim/model_params.hpp"
+#include "sim/planar_arm.hpp"
+
+#include <optional>
 
 
 namespace amsim::sim {
@@ -26,7 +29,8 @@ struct Dynamics {
 struct ModelTerms {
   Mat3 R, Q;
   double sf, cf, st, ct;  // sin/cos of phi and theta
-  // Mt by blocks; Mt_vv = total mass * I.
+  // Mt by blocks; Mt_vv = total mass * I, Mt_vw = -skew(first_moment).
+  Vec3 first_moment;  // sum of the links' m_i c_i in the base frame
   Mat3 Mt_vw, Mt_ww;
   Eigen::Matrix<double, 3, 2> Mt_vq, Mt_wq;
   Eigen::Matrix2d Mt_qq;
@@ -49,14 +53,21 @@ struct VehiclePose {
   Mat3 R_link2;    // link 2's orientation in the inertial frame
 };
 
+// Which formulas computeTerms() uses. kAuto takes the planar arm's closed forms when both
+// joint axes are along +-y_B (the default geometry), decided once from the parameters;
+// kGeneral always takes the general formulas (any axes), for comparing the two.
+enum class ArmPath { kAuto, kGeneral };
+
 class Model {
  public:
   // Throws an Error (kInvalidInput) naming the field (relative to the model: "links.1.length") when a
   // parameter is non-finite or out of range.
-  explicit Model(const ModelParams& params = ModelParams{});
+  explicit Model(const ModelParams& params = ModelParams{}, ArmPath path = ArmPath::kAuto);
 
   const ModelParams& params() const { return params_; }
   double totalMass() const { return total_mass_; }
+  // True when computeTerms() takes the planar arm's closed forms.
+  bool usesPlanarArm() const { return planar_.has_value(); }
 
   // Fills M(xi), C(xi, xi_dot) xi_dot and G(xi). Exact (closed form in body-frame
   // quasi-velocities, see docs/model.md); no allocation.
@@ -80,6 +91,7 @@ class Model {
  private:
   ModelParams params_;
   double total_mass_;
+  std::optional<detail::PlanarArm> planar_;
 };
 
 // R_IB = Rz(psi) Ry(theta) Rx(phi).

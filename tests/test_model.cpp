@@ -199,6 +199,48 @@ TEST(Model, ForwardDynamicsSolvesTheEquationsOfMotion) {
   }
 }
 
+// The planar arm's closed forms (both joint axes along +-y_B) against the general
+// formulas on the same vehicle: M, C xi_dot, G and the forward dynamics at random states.
+TEST(Model, PlanarArmPathMatchesTheGeneralPath) {
+  Random rnd(10);
+  for (int vehicle = 0; vehicle < 40; ++vehicle) {
+    SCOPED_TRACE("vehicle " + std::to_string(vehicle));
+    ModelParams p = vehicle == 0 ? ModelParams{} : rnd.modelParams();
+    if (vehicle > 0) {
+      // Either sign, any length (the model normalizes the axes).
+      p.joint_axes[0] = Vec3(0.0, rnd.uniform(0.5, 2.0) * (vehicle % 2 ? 1.0 : -1.0), 0.0);
+      p.joint_axes[1] = Vec3(0.0, rnd.uniform(0.5, 2.0) * (vehicle % 3 ? 1.0 : -1.0), 0.0);
+    }
+    const Model planar(p);
+    const Model general(p, ArmPath::kGeneral);
+    ASSERT_TRUE(planar.usesPlanarArm());
+    ASSERT_FALSE(general.usesPlanarArm());
+    for (int trial = 0; trial < 50; ++trial) {
+      const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities(), force = rnd.velocities(5.0);
+      Dynamics a, b;
+      planar.evaluate(xi, xi_dot, a);
+      general.evaluate(xi, xi_dot, b);
+      EXPECT_LT(relativeError(a.M, b.M), 1e-12) << "trial " << trial;
+      EXPECT_LT(relativeError(a.C_xidot, b.C_xidot), 1e-12) << "trial " << trial;
+      EXPECT_LT(relativeError(a.G, b.G), 1e-12) << "trial " << trial;
+      Vec8 acc_a, acc_b;
+      planar.forwardDynamics(xi, xi_dot, force, acc_a);
+      general.forwardDynamics(xi, xi_dot, force, acc_b);
+      EXPECT_LT(relativeError(acc_a, acc_b), 1e-12) << "trial " << trial;
+    }
+  }
+}
+
+TEST(Model, TakesThePlanarArmPathOnlyForAxesAlongY) {
+  EXPECT_TRUE(Model().usesPlanarArm());
+  ModelParams p;
+  p.joint_axes[1] = Vec3(0.0, 1.0, 1e-3);
+  EXPECT_FALSE(Model(p).usesPlanarArm());
+  p.joint_axes = {Vec3::UnitX(), Vec3::UnitX()};  // parallel, but not along y_B
+  EXPECT_FALSE(Model(p).usesPlanarArm());
+  EXPECT_FALSE(Model(ModelParams{}, ArmPath::kGeneral).usesPlanarArm());
+}
+
 TEST(Model, RejectsInvalidParameters) {
   ModelParams p;
   p.base_mass = -1;

@@ -12,7 +12,8 @@
 namespace amsim {
 
 // Returns false (and fills x with NaN) when A is not positive definite, so a diverging
-// state shows up as a non-finite result instead of garbage.
+// state shows up as a non-finite result instead of garbage. Reads only A's lower triangle
+// (the diagonal included), so a caller may leave the upper one unset.
 template <int N>
 bool solveSpd(const Eigen::Matrix<double, N, N>& A, const Eigen::Matrix<double, N, 1>& b,
               Eigen::Matrix<double, N, 1>& x) {

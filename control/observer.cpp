@@ -29,12 +29,8 @@ void DisturbanceObserver::reset(const Vec8& xi_dot) { z_ = -Y_.cwiseProduct(xi_d
 
 void DisturbanceObserver::update(const Vec8& xi_dot, const NominalDynamics& nominal,
                                  const Vec8& u_applied, double dt) {
-  // z_dot = Y M0^-1 (C0 xi_dot + G0 - u - f_hat), the same law with L factored.
-  const Vec8 f_hat = estimate(xi_dot);
-  const Vec8 residual = nominal.C_xidot + nominal.G - u_applied - f_hat;
-  Vec8 w;
-  solveSpd<kDof>(nominal.M, residual, w);
-  z_ += dt * Y_.cwiseProduct(w);
+  update(xi_dot, nominal, u_applied, dt,
+         [&](const Vec8& rhs, Vec8& x) { solveSpd<kDof>(nominal.M, rhs, x); });
 }
 
 }  // namespace amsim::control

@@ -28,6 +28,18 @@ class DisturbanceObserver {
   // applied during it.
   void update(const Vec8& xi_dot, const NominalDynamics& nominal, const Vec8& u_applied,
               double dt);
+  // The same update with M0^-1 applied by the caller, solve_M0(rhs, x) setting
+  // x = M0^-1 rhs: for a caller that solves with M0 more cheaply than a dense 8x8
+  // Cholesky (the simulation, by the model's structure).
+  template <class SolveM0>
+  void update(const Vec8& xi_dot, const NominalDynamics& nominal, const Vec8& u_applied,
+              double dt, SolveM0&& solve_M0) {
+    // z_dot = Y M0^-1 (C0 xi_dot + G0 - u - f_hat), the same law with L factored.
+    const Vec8 residual = nominal.C_xidot + nominal.G - u_applied - estimate(xi_dot);
+    Vec8 w;
+    solve_M0(residual, w);
+    z_ += dt * Y_.cwiseProduct(w);
+  }
 
   const Vec8& gain() const { return Y_; }
   const Vec8& internalState() const { return z_; }

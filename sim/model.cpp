@@ -262,23 +262,26 @@ void Model::dynamics(const ModelTerms& t, Dynamics& out) const {
   out.G.tail<2>() = -t.g_q;
 }
 
-// M xi_ddot = F - C xi_dot - G solved in nu without forming M:
-//   Mt (J xi_ddot) = J^-T F + g_nu - b.
+namespace {
+
+// x = M^-1 y + J^-1 Mt^-1 extra, solved in nu without forming M: M = J' Mt J, so
+//   Mt (J x) = J^-T y + extra.
 // Mt's translational block is m I, so its Schur complement leaves a 5x5 system:
 //   S = Mt_55 - B'B / m,  B = [Mt_vw Mt_vq],  Mt_vw = -skew(c), c the first moment,
 // whose products with B are written with cross products (B' x = [c x x; Mt_vq' x]).
-void Model::forwardDynamics(const ModelTerms& t, const Vec8& force, Vec8& xi_ddot) const {
-  const double inv_m = 1.0 / total_mass_;
+void solveInQuasiVelocities(const ModelTerms& t, double total_mass, const Vec8& y, const Vec3& extra_v,
+                            const Vec3& extra_w, const Eigen::Vector2d& extra_q, Vec8& x) {
+  const double inv_m = 1.0 / total_mass;
   const double sf = t.sf, cf = t.cf, tt = t.st / t.ct, sec = 1.0 / t.ct;
   Mat3 Q_inv;
   Q_inv << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec;
   const Vec3& c = t.first_moment;
   const auto& Mt_vq = t.Mt_vq;
 
-  const Vec3 r_v = t.R.transpose() * force.head<3>() + t.g_v - t.b_v;
+  const Vec3 r_v = t.R.transpose() * y.head<3>() + extra_v;
   Eigen::Matrix<double, 5, 1> r2;
-  r2.head<3>() = Q_inv.transpose() * force.segment<3>(3) + t.g_w - t.b_w - inv_m * c.cross(r_v);
-  r2.tail<2>() = force.tail<2>() + t.g_q - t.b_q - inv_m * (Mt_vq.transpose() * r_v);
+  r2.head<3>() = Q_inv.transpose() * y.segment<3>(3) + extra_w - inv_m * c.cross(r_v);
+  r2.tail<2>() = y.tail<2>() + extra_q - inv_m * (Mt_vq.transpose() * r_v);
 
   // The lower triangle of S (all that solveSpd reads). B'B's blocks: skew(c)' skew(c) =
   // |c|^2 I - c c', Mt_vw' Mt_vq = c x Mt_vq, and Mt_vq' Mt_vq.
@@ -297,9 +300,20 @@ void Model::forwardDynamics(const ModelTerms& t, const Vec8& force, Vec8& xi_ddo
   const Vec3 a_w = a2.head<3>();
   const Vec3 a_v = inv_m * (r_v + c.cross(a_w) - Mt_vq * a2.tail<2>());
 
-  xi_ddot.head<3>() = t.R * a_v;
-  xi_ddot.segment<3>(3) = Q_inv * a_w;
-  xi_ddot.tail<2>() = a2.tail<2>();
+  x.head<3>() = t.R * a_v;
+  x.segment<3>(3) = Q_inv * a_w;
+  x.tail<2>() = a2.tail<2>();
+}
+
+}  // namespace
+
+// M xi_ddot = F - C xi_dot - G with C xi_dot = J' b and G = -J' g_nu.
+void Model::forwardDynamics(const ModelTerms& t, const Vec8& force, Vec8& xi_ddot) const {
+  solveInQuasiVelocities(t, total_mass_, force, t.g_v - t.b_v, t.g_w - t.b_w, t.g_q - t.b_q, xi_ddot);
+}
+
+void Model::solveInertia(const ModelTerms& t, const Vec8& rhs, Vec8& x) const {
+  solveInQuasiVelocities(t, total_mass_, rhs, Vec3::Zero(), Vec3::Zero(), Eigen::Vector2d::Zero(), x);
 }
 
 double Model::kineticEnergy(const Vec8& xi, const Vec8& xi_dot) const {

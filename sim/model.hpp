@@ -83,6 +83,9 @@ class Model {
   void computeTerms(const Vec8& xi, const Vec8& xi_dot, ModelTerms& terms) const;
   void dynamics(const ModelTerms& terms, Dynamics& out) const;
   void forwardDynamics(const ModelTerms& terms, const Vec8& force, Vec8& xi_ddot) const;
+  // x = M^-1 rhs at the state of `terms`, by the same structured solve (NaN when M is
+  // singular).
+  void solveInertia(const ModelTerms& terms, const Vec8& rhs, Vec8& x) const;
 
   double kineticEnergy(const Vec8& xi, const Vec8& xi_dot) const;
   double potentialEnergy(const Vec8& xi) const;

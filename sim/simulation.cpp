@@ -57,7 +57,7 @@ void Simulation::sampleNow(bool control_instant) {
   sample_.xi_dot = xi_dot;
   sample_.xi_ref = ref.pos;
   sample_.e = xi - ref.pos;
-  sample_.f = disturbance_.at(t);
+  sample_.f = disturbance_memo_.at(disturbance_, t);
   if (!control_instant) return;  // zero-order hold: u, f_hat, s, c_hat stay as they were
 
   control::ControlInput& in = request_;
@@ -86,7 +86,13 @@ void Simulation::finishControl(const Vec8& tau) {
     sample_.f_hat = observer_.estimate(xi_dot);
     sample_.u = tau - sample_.f_hat;
     if (actuators_active_) sample_.u = actuators_.apply(sample_.u, Ts);
-    observer_.update(xi_dot, request_.nominal, sample_.u, Ts);
+    // M0^-1 by the model's structured solve at this state (M0 = M_scale M, terms_ is
+    // the model at the sample) rather than a dense 8x8 Cholesky of M0.
+    const double inv_M_scale = 1.0 / scenario_.nominal.M_scale;
+    observer_.update(xi_dot, request_.nominal, sample_.u, Ts, [&](const Vec8& rhs, Vec8& x) {
+      model_.solveInertia(terms_, rhs, x);
+      x *= inv_M_scale;
+    });
   } else {
     sample_.u = actuators_active_ ? actuators_.apply(tau, Ts) : tau;
   }
@@ -106,11 +112,12 @@ bool Simulation::advance() {
   const double dt = scenario_.dt;
   const double t = sample_.t;
   {
-    PlantSystem system{model_, disturbance_, sample_.u};
-    // RK4's first stage is at the current state, whose terms are already known.
+    PlantSystem system{model_, disturbance_, sample_.u, &disturbance_memo_};
+    // RK4's first stage is at the current state, whose terms are already known, and at
+    // the sample's time, whose disturbance sampleNow() recorded.
     PlantState dxdt;
     Vec8 xi_ddot;
-    model_.forwardDynamics(terms_, sample_.u + disturbance_.at(t), xi_ddot);
+    model_.forwardDynamics(terms_, sample_.u + sample_.f, xi_ddot);
     Eigen::Map<Vec8>(dxdt.data()) = velocities(x_);
     Eigen::Map<Vec8>(dxdt.data() + kDof) = xi_ddot;
     if (!integrator_.advance(system, x_, dxdt, t, dt)) {
@@ -136,6 +143,7 @@ bool Simulation::advance() {
   }
   if (pending_disturbance_) {
     disturbance_ = *pending_disturbance_;
+    disturbance_memo_.forget();
     pending_disturbance_.reset();
     applied_disturbance_ = true;
   }

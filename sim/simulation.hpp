@@ -86,6 +86,7 @@ class Simulation {
   Actuators actuators_;
   bool actuators_active_;
   Disturbance disturbance_;
+  DisturbanceMemo disturbance_memo_;  // f at the last time evaluated (see plant.hpp)
   PlantIntegrator integrator_;
   PlantState x_{};
   ModelTerms terms_{};  // the model at the current state

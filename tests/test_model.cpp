@@ -241,6 +241,22 @@ TEST(Model, TakesThePlanarArmPathOnlyForAxesAlongY) {
   EXPECT_FALSE(Model(ModelParams{}, ArmPath::kGeneral).usesPlanarArm());
 }
 
+// The structured solve with M against a dense one, on both arm paths.
+TEST(Model, SolveInertiaSolvesWithM) {
+  Random rnd(11);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Model model(trial % 2 ? ModelParams{} : rnd.modelParams());
+    const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities(), rhs = rnd.velocities(5.0);
+    ModelTerms terms;
+    model.computeTerms(xi, xi_dot, terms);
+    Dynamics d;
+    model.dynamics(terms, d);
+    Vec8 x;
+    model.solveInertia(terms, rhs, x);
+    EXPECT_LT(relativeError(d.M * x, rhs), 1e-10) << "trial " << trial;
+  }
+}
+
 TEST(Model, RejectsInvalidParameters) {
   ModelParams p;
   p.base_mass = -1;

@@ -276,6 +276,19 @@ TEST(Simulation, QueuedDisturbanceAppliesAtTheNextSample) {
       << "the new disturbance acts on the plant over the following interval";
 }
 
+// The disturbance memo (RK4's midpoint, the sample at the last stage's time) never hands
+// out a value for another time: every sample's f is f(t) evaluated afresh.
+TEST(Simulation, EverySamplesDisturbanceIsTheDisturbanceAtItsTime) {
+  for (const IntegratorType integrator : {IntegratorType::kRk4, IntegratorType::kDopri5}) {
+    const Scenario scenario = withController(control::ControllerType::kAnftsmc, integrator, 0.05);
+    Simulation sim(scenario);
+    for (int k = 0; k < 300; ++k) {
+      ASSERT_TRUE(sim.advance());
+      ASSERT_TRUE(sameBytes(sim.sample().f, scenario.disturbance.at(sim.time()))) << "step " << k;
+    }
+  }
+}
+
 struct Command {
   std::uint64_t at_step;
   std::optional<control::ControllerGains> gains;

@@ -269,21 +269,13 @@ namespace {
 // Mt's translational block is m I, so its Schur complement leaves a 5x5 system:
 //   S = Mt_55 - B'B / m,  B = [Mt_vw Mt_vq],  Mt_vw = -skew(c), c the first moment,
 // whose products with B are written with cross products (B' x = [c x x; Mt_vq' x]).
-void solveInQuasiVelocities(const ModelTerms& t, double total_mass, const Vec8& y, const Vec3& extra_v,
-                            const Vec3& extra_w, const Eigen::Vector2d& extra_q, Vec8& x) {
+void factorInQuasiVelocities(const ModelTerms& t, double total_mass, InertiaFactor& f) {
   const double inv_m = 1.0 / total_mass;
   const double sf = t.sf, cf = t.cf, tt = t.st / t.ct, sec = 1.0 / t.ct;
-  Mat3 Q_inv;
-  Q_inv << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec;
+  f.Q_inv << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec;
   const Vec3& c = t.first_moment;
   const auto& Mt_vq = t.Mt_vq;
-
-  const Vec3 r_v = t.R.transpose() * y.head<3>() + extra_v;
-  Eigen::Matrix<double, 5, 1> r2;
-  r2.head<3>() = Q_inv.transpose() * y.segment<3>(3) + extra_w - inv_m * c.cross(r_v);
-  r2.tail<2>() = y.tail<2>() + extra_q - inv_m * (Mt_vq.transpose() * r_v);
-
-  // The lower triangle of S (all that solveSpd reads). B'B's blocks: skew(c)' skew(c) =
+  // The lower triangle of S (all that factorSpd reads). B'B's blocks: skew(c)' skew(c) =
   // |c|^2 I - c c', Mt_vw' Mt_vq = c x Mt_vq, and Mt_vq' Mt_vq.
   Eigen::Matrix<double, 5, 5> S;
   const double cc = c.squaredNorm();
@@ -294,26 +286,54 @@ void solveInQuasiVelocities(const ModelTerms& t, double total_mass, const Vec8& 
     for (int j = 0; j < 3; ++j) S(3 + k, j) = t.Mt_wq(j, k) - inv_m * cross[j];
     for (int j = 0; j <= k; ++j) S(3 + k, 3 + j) = t.Mt_qq(k, j) - inv_m * Mt_vq.col(k).dot(Mt_vq.col(j));
   }
+  factorSpd<5>(S, f.schur);
+}
+
+void solveInQuasiVelocities(const ModelTerms& t, double total_mass, const InertiaFactor& f, const Vec8& y,
+                            const Vec3& extra_v, const Vec3& extra_w, const Eigen::Vector2d& extra_q, Vec8& x) {
+  const double inv_m = 1.0 / total_mass;
+  const Vec3& c = t.first_moment;
+  const auto& Mt_vq = t.Mt_vq;
+  const Vec3 r_v = t.R.transpose() * y.head<3>() + extra_v;
+  Eigen::Matrix<double, 5, 1> r2;
+  r2.head<3>() = f.Q_inv.transpose() * y.segment<3>(3) + extra_w - inv_m * c.cross(r_v);
+  r2.tail<2>() = y.tail<2>() + extra_q - inv_m * (Mt_vq.transpose() * r_v);
   Eigen::Matrix<double, 5, 1> a2;
-  solveSpd<5>(S, r2, a2);
+  solveFactored<5>(f.schur, r2, a2);
   // a_v = (r_v - B a2) / m with B a2 = -c x a_w + Mt_vq a_q.
   const Vec3 a_w = a2.head<3>();
   const Vec3 a_v = inv_m * (r_v + c.cross(a_w) - Mt_vq * a2.tail<2>());
 
   x.head<3>() = t.R * a_v;
-  x.segment<3>(3) = Q_inv * a_w;
+  x.segment<3>(3) = f.Q_inv * a_w;
   x.tail<2>() = a2.tail<2>();
 }
 
 }  // namespace
 
+void Model::factorInertia(const ModelTerms& t, InertiaFactor& factor) const {
+  factorInQuasiVelocities(t, total_mass_, factor);
+}
+
 // M xi_ddot = F - C xi_dot - G with C xi_dot = J' b and G = -J' g_nu.
+void Model::forwardDynamics(const ModelTerms& t, const InertiaFactor& f, const Vec8& force, Vec8& xi_ddot) const {
+  solveInQuasiVelocities(t, total_mass_, f, force, t.g_v - t.b_v, t.g_w - t.b_w, t.g_q - t.b_q, xi_ddot);
+}
+
+void Model::solveInertia(const ModelTerms& t, const InertiaFactor& f, const Vec8& rhs, Vec8& x) const {
+  solveInQuasiVelocities(t, total_mass_, f, rhs, Vec3::Zero(), Vec3::Zero(), Eigen::Vector2d::Zero(), x);
+}
+
 void Model::forwardDynamics(const ModelTerms& t, const Vec8& force, Vec8& xi_ddot) const {
-  solveInQuasiVelocities(t, total_mass_, force, t.g_v - t.b_v, t.g_w - t.b_w, t.g_q - t.b_q, xi_ddot);
+  InertiaFactor f;
+  factorInertia(t, f);
+  forwardDynamics(t, f, force, xi_ddot);
 }
 
 void Model::solveInertia(const ModelTerms& t, const Vec8& rhs, Vec8& x) const {
-  solveInQuasiVelocities(t, total_mass_, rhs, Vec3::Zero(), Vec3::Zero(), Eigen::Vector2d::Zero(), x);
+  InertiaFactor f;
+  factorInertia(t, f);
+  solveInertia(t, f, rhs, x);
 }
 
 double Model::kineticEnergy(const Vec8& xi, const Vec8& xi_dot) const {

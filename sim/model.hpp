@@ -5,6 +5,7 @@
 
 #include "sim/core/types.hpp"
 #include "sim/core/error.hpp"
+#include "sim/core/spd_solve.hpp"
 #include "sim/model_params.hpp"
 #include "sim/planar_arm.hpp"
 
@@ -38,6 +39,14 @@ struct ModelTerms {
   Eigen::Vector2d b_q;
   Vec3 g_v, g_w;
   Eigen::Vector2d g_q;
+};
+
+// M's factorization at one state (the 5x5 Schur complement's Cholesky factor and Q^-1),
+// for more than one solve there: the simulation solves at a sample for the observer and
+// for the next step's first integrator stage.
+struct InertiaFactor {
+  Mat3 Q_inv;
+  SpdFactor<5> schur;
 };
 
 // Points of the vehicle in the inertial frame, for drawing and for checks.
@@ -86,6 +95,12 @@ class Model {
   // x = M^-1 rhs at the state of `terms`, by the same structured solve (NaN when M is
   // singular).
   void solveInertia(const ModelTerms& terms, const Vec8& rhs, Vec8& x) const;
+  // The same two with M factored once (factorInertia) for several solves at one state;
+  // the results are bit-identical to the calls above.
+  void factorInertia(const ModelTerms& terms, InertiaFactor& factor) const;
+  void forwardDynamics(const ModelTerms& terms, const InertiaFactor& factor, const Vec8& force,
+                       Vec8& xi_ddot) const;
+  void solveInertia(const ModelTerms& terms, const InertiaFactor& factor, const Vec8& rhs, Vec8& x) const;
 
   double kineticEnergy(const Vec8& xi, const Vec8& xi_dot) const;
   double potentialEnergy(const Vec8& xi) const;

@@ -43,6 +43,7 @@ Simulation::Simulation(const Scenario& scenario)
   sample_.step = 0;
   sample_.t = 0.0;
   model_.computeTerms(scenario.xi0, scenario.xi_dot0, terms_);
+  model_.factorInertia(terms_, factor_);
   model_.dynamics(terms_, dyn_);
   sampleNow(true);
   checkDivergence();
@@ -90,7 +91,7 @@ void Simulation::finishControl(const Vec8& tau) {
     // the model at the sample) rather than a dense 8x8 Cholesky of M0.
     const double inv_M_scale = 1.0 / scenario_.nominal.M_scale;
     observer_.update(xi_dot, request_.nominal, sample_.u, Ts, [&](const Vec8& rhs, Vec8& x) {
-      model_.solveInertia(terms_, rhs, x);
+      model_.solveInertia(terms_, factor_, rhs, x);
       x *= inv_M_scale;
     });
   } else {
@@ -117,7 +118,7 @@ bool Simulation::advance() {
     // the sample's time, whose disturbance sampleNow() recorded.
     PlantState dxdt;
     Vec8 xi_ddot;
-    model_.forwardDynamics(terms_, sample_.u + sample_.f, xi_ddot);
+    model_.forwardDynamics(terms_, factor_, sample_.u + sample_.f, xi_ddot);
     Eigen::Map<Vec8>(dxdt.data()) = velocities(x_);
     Eigen::Map<Vec8>(dxdt.data() + kDof) = xi_ddot;
     if (!integrator_.advance(system, x_, dxdt, t, dt)) {
@@ -152,6 +153,7 @@ bool Simulation::advance() {
   // where the controller needs its nominal model.
   const bool control_instant = sample_.step % static_cast<std::uint64_t>(steps_per_control_) == 0;
   model_.computeTerms(positions(x_), velocities(x_), terms_);
+  model_.factorInertia(terms_, factor_);
   if (control_instant) model_.dynamics(terms_, dyn_);
   sampleNow(control_instant);
   return checkDivergence();

@@ -90,6 +90,7 @@ class Simulation {
   PlantIntegrator integrator_;
   PlantState x_{};
   ModelTerms terms_{};  // the model at the current state
+  InertiaFactor factor_{};  // M factored there: the observer's and the next first stage's solves
   Dynamics dyn_{};      // true M, C xi_dot, G at the last control instant
   Sample sample_;
   int steps_per_control_;

@@ -10,6 +10,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include <cstring>
+
 namespace amsim::sim {
 namespace {
 
@@ -241,7 +243,8 @@ TEST(Model, TakesThePlanarArmPathOnlyForAxesAlongY) {
   EXPECT_FALSE(Model(ModelParams{}, ArmPath::kGeneral).usesPlanarArm());
 }
 
-// The structured solve with M against a dense one, on both arm paths.
+// The structured solve with M against a dense one, on both arm paths, and factored once
+// against factored per call.
 TEST(Model, SolveInertiaSolvesWithM) {
   Random rnd(11);
   for (int trial = 0; trial < 100; ++trial) {
@@ -254,6 +257,15 @@ TEST(Model, SolveInertiaSolvesWithM) {
     Vec8 x;
     model.solveInertia(terms, rhs, x);
     EXPECT_LT(relativeError(d.M * x, rhs), 1e-10) << "trial " << trial;
+    // Factored once, solved twice: the same bits as the one-shot calls.
+    InertiaFactor factor;
+    model.factorInertia(terms, factor);
+    Vec8 x_factored, acc, acc_factored;
+    model.solveInertia(terms, factor, rhs, x_factored);
+    model.forwardDynamics(terms, rhs, acc);
+    model.forwardDynamics(terms, factor, rhs, acc_factored);
+    EXPECT_EQ(0, std::memcmp(x.data(), x_factored.data(), sizeof(double) * 8)) << "trial " << trial;
+    EXPECT_EQ(0, std::memcmp(acc.data(), acc_factored.data(), sizeof(double) * 8)) << "trial " << trial;
   }
 }
 

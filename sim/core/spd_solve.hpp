@@ -11,41 +11,65 @@
 
 namespace amsim {
 
-// Returns false (and fills x with NaN) when A is not positive definite, so a diverging
-// state shows up as a non-finite result instead of garbage. Reads only A's lower triangle
-// (the diagonal included), so a caller may leave the upper one unset.
+// The Cholesky factor A = L L' of a small SPD matrix, for solving with A more than once.
 template <int N>
-bool solveSpd(const Eigen::Matrix<double, N, N>& A, const Eigen::Matrix<double, N, 1>& b,
-              Eigen::Matrix<double, N, 1>& x) {
+struct SpdFactor {
   double L[N][N];
-  double inv_diag[N];
+  double inv_diag[N];  // 1 / L(i, i)
+  bool ok = false;     // false when A is not positive definite
+};
+
+// Reads only A's lower triangle (the diagonal included), so a caller may leave the upper
+// one unset. Returns f.ok.
+template <int N>
+bool factorSpd(const Eigen::Matrix<double, N, N>& A, SpdFactor<N>& f) {
+  f.ok = false;
   for (int j = 0; j < N; ++j) {
     double d = A(j, j);
-    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
-    if (!(d > 0.0)) {
-      x.setConstant(std::numeric_limits<double>::quiet_NaN());
-      return false;
-    }
+    for (int k = 0; k < j; ++k) d -= f.L[j][k] * f.L[j][k];
+    if (!(d > 0.0)) return false;
     const double l = std::sqrt(d);
-    inv_diag[j] = 1.0 / l;
+    f.inv_diag[j] = 1.0 / l;
     for (int i = j + 1; i < N; ++i) {
       double v = A(i, j);
-      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k];
-      L[i][j] = v * inv_diag[j];
+      for (int k = 0; k < j; ++k) v -= f.L[i][k] * f.L[j][k];
+      f.L[i][j] = v * f.inv_diag[j];
     }
+  }
+  f.ok = true;
+  return true;
+}
+
+// x = A^-1 b from A's factor; x is NaN when A was not positive definite, so a diverging
+// state shows up as a non-finite result instead of garbage.
+template <int N>
+bool solveFactored(const SpdFactor<N>& f, const Eigen::Matrix<double, N, 1>& b, Eigen::Matrix<double, N, 1>& x) {
+  if (!f.ok) {
+    x.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return false;
   }
   double y[N];
   for (int i = 0; i < N; ++i) {
     double v = b[i];
-    for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
-    y[i] = v * inv_diag[i];
+    for (int k = 0; k < i; ++k) v -= f.L[i][k] * y[k];
+    y[i] = v * f.inv_diag[i];
   }
   for (int i = N - 1; i >= 0; --i) {
     double v = y[i];
-    for (int k = i + 1; k < N; ++k) v -= L[k][i] * x[k];
-    x[i] = v * inv_diag[i];
+    for (int k = i + 1; k < N; ++k) v -= f.L[k][i] * x[k];
+    x[i] = v * f.inv_diag[i];
   }
   return true;
+}
+
+// Returns false (and fills x with NaN) when A is not positive definite. Reads only A's
+// lower triangle.
+template <int N>
+bool solveSpd(const Eigen::Matrix<double, N, N>& A, const Eigen::Matrix<double, N, 1>& b,
+              Eigen::Matrix<double, N, 1>& x) {
+  SpdFactor<N> f;
+  factorSpd(A, f);
+  return solveFactored(f, b, x);
 }
 
 }  // namespace amsim

@@ -5,7 +5,11 @@
 
 #include "sim/core/types.hpp"
 #include "sim/core/error.hpp"
+#include "sim/core/spd_solve.hpp"
 #include "sim/model_params.hpp"
+#include "sim/planar_arm.hpp"
+
+#include <optional>
 
 
 namespace amsim::sim {
@@ -26,7 +30,8 @@ struct Dynamics {
 struct ModelTerms {
   Mat3 R, Q;
   double sf, cf, st, ct;  // sin/cos of phi and theta
-  // Mt by blocks; Mt_vv = total mass * I.
+  // Mt by blocks; Mt_vv = total mass * I, Mt_vw = -skew(first_moment).
+  Vec3 first_moment;  // sum of the links' m_i c_i in the base frame
   Mat3 Mt_vw, Mt_ww;
   Eigen::Matrix<double, 3, 2> Mt_vq, Mt_wq;
   Eigen::Matrix2d Mt_qq;
@@ -34,6 +39,14 @@ struct ModelTerms {
   Eigen::Vector2d b_q;
   Vec3 g_v, g_w;
   Eigen::Vector2d g_q;
+};
+
+// M's factorization at one state (the 5x5 Schur complement's Cholesky factor and Q^-1),
+// for more than one solve there: the simulation solves at a sample for the observer and
+// for the next step's first integrator stage.
+struct InertiaFactor {
+  Mat3 Q_inv;
+  SpdFactor<5> schur;
 };
 
 // Points of the vehicle in the inertial frame, for drawing and for checks.
@@ -49,14 +62,21 @@ struct VehiclePose {
   Mat3 R_link2;    // link 2's orientation in the inertial frame
 };
 
+// Which formulas computeTerms() uses. kAuto takes the planar arm's closed forms when both
+// joint axes are along +-y_B (the default geometry), decided once from the parameters;
+// kGeneral always takes the general formulas (any axes), for comparing the two.
+enum class ArmPath { kAuto, kGeneral };
+
 class Model {
  public:
   // Throws an Error (kInvalidInput) naming the field (relative to the model: "links.1.length") when a
   // parameter is non-finite or out of range.
-  explicit Model(const ModelParams& params = ModelParams{});
+  explicit Model(const ModelParams& params = ModelParams{}, ArmPath path = ArmPath::kAuto);
 
   const ModelParams& params() const { return params_; }
   double totalMass() const { return total_mass_; }
+  // True when computeTerms() takes the planar arm's closed forms.
+  bool usesPlanarArm() const { return planar_.has_value(); }
 
   // Fills M(xi), C(xi, xi_dot) xi_dot and G(xi). Exact (closed form in body-frame
   // quasi-velocities, see docs/model.md); no allocation.
@@ -72,6 +92,15 @@ class Model {
   void computeTerms(const Vec8& xi, const Vec8& xi_dot, ModelTerms& terms) const;
   void dynamics(const ModelTerms& terms, Dynamics& out) const;
   void forwardDynamics(const ModelTerms& terms, const Vec8& force, Vec8& xi_ddot) const;
+  // x = M^-1 rhs at the state of `terms`, by the same structured solve (NaN when M is
+  // singular).
+  void solveInertia(const ModelTerms& terms, const Vec8& rhs, Vec8& x) const;
+  // The same two with M factored once (factorInertia) for several solves at one state;
+  // the results are bit-identical to the calls above.
+  void factorInertia(const ModelTerms& terms, InertiaFactor& factor) const;
+  void forwardDynamics(const ModelTerms& terms, const InertiaFactor& factor, const Vec8& force,
+                       Vec8& xi_ddot) const;
+  void solveInertia(const ModelTerms& terms, const InertiaFactor& factor, const Vec8& rhs, Vec8& x) const;
 
   double kineticEnergy(const Vec8& xi, const Vec8& xi_dot) const;
   double potentialEnergy(const Vec8& xi) const;
@@ -80,6 +109,7 @@ class Model {
  private:
   ModelParams params_;
   double total_mass_;
+  std::optional<detail::PlanarArm> planar_;
 };
 
 // R_IB = Rz(psi) Ry(theta) Rx(phi).

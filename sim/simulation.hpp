@@ -86,9 +86,11 @@ class Simulation {
   Actuators actuators_;
   bool actuators_active_;
   Disturbance disturbance_;
+  DisturbanceMemo disturbance_memo_;  // f at the last time evaluated (see plant.hpp)
   PlantIntegrator integrator_;
   PlantState x_{};
   ModelTerms terms_{};  // the model at the current state
+  InertiaFactor factor_{};  // M factored there: the observer's and the next first stage's solves
   Dynamics dyn_{};      // true M, C xi_dot, G at the last control instant
   Sample sample_;
   int steps_per_control_;

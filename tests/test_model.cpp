@@ -10,6 +10,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include <cstring>
+
 namespace amsim::sim {
 namespace {
 
@@ -196,6 +198,74 @@ TEST(Model, ForwardDynamicsSolvesTheEquationsOfMotion) {
     model.forwardDynamics(xi, xi_dot, force, xi_ddot);
     EXPECT_LT(relativeError(d.M * xi_ddot, force - d.C_xidot - d.G), 1e-10) << "trial " << trial;
     EXPECT_LT(relativeError(xi_ddot, expected), 1e-6) << "trial " << trial;  // M may be ill-conditioned
+  }
+}
+
+// The planar arm's closed forms (both joint axes along +-y_B) against the general
+// formulas on the same vehicle: M, C xi_dot, G and the forward dynamics at random states.
+TEST(Model, PlanarArmPathMatchesTheGeneralPath) {
+  Random rnd(10);
+  for (int vehicle = 0; vehicle < 40; ++vehicle) {
+    SCOPED_TRACE("vehicle " + std::to_string(vehicle));
+    ModelParams p = vehicle == 0 ? ModelParams{} : rnd.modelParams();
+    if (vehicle > 0) {
+      // Either sign, any length (the model normalizes the axes).
+      p.joint_axes[0] = Vec3(0.0, rnd.uniform(0.5, 2.0) * (vehicle % 2 ? 1.0 : -1.0), 0.0);
+      p.joint_axes[1] = Vec3(0.0, rnd.uniform(0.5, 2.0) * (vehicle % 3 ? 1.0 : -1.0), 0.0);
+    }
+    const Model planar(p);
+    const Model general(p, ArmPath::kGeneral);
+    ASSERT_TRUE(planar.usesPlanarArm());
+    ASSERT_FALSE(general.usesPlanarArm());
+    for (int trial = 0; trial < 50; ++trial) {
+      const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities(), force = rnd.velocities(5.0);
+      Dynamics a, b;
+      planar.evaluate(xi, xi_dot, a);
+      general.evaluate(xi, xi_dot, b);
+      EXPECT_LT(relativeError(a.M, b.M), 1e-12) << "trial " << trial;
+      EXPECT_LT(relativeError(a.C_xidot, b.C_xidot), 1e-12) << "trial " << trial;
+      EXPECT_LT(relativeError(a.G, b.G), 1e-12) << "trial " << trial;
+      Vec8 acc_a, acc_b;
+      planar.forwardDynamics(xi, xi_dot, force, acc_a);
+      general.forwardDynamics(xi, xi_dot, force, acc_b);
+      EXPECT_LT(relativeError(acc_a, acc_b), 1e-12) << "trial " << trial;
+    }
+  }
+}
+
+TEST(Model, TakesThePlanarArmPathOnlyForAxesAlongY) {
+  EXPECT_TRUE(Model().usesPlanarArm());
+  ModelParams p;
+  p.joint_axes[1] = Vec3(0.0, 1.0, 1e-3);
+  EXPECT_FALSE(Model(p).usesPlanarArm());
+  p.joint_axes = {Vec3::UnitX(), Vec3::UnitX()};  // parallel, but not along y_B
+  EXPECT_FALSE(Model(p).usesPlanarArm());
+  EXPECT_FALSE(Model(ModelParams{}, ArmPath::kGeneral).usesPlanarArm());
+}
+
+// The structured solve with M against a dense one, on both arm paths, and factored once
+// against factored per call.
+TEST(Model, SolveInertiaSolvesWithM) {
+  Random rnd(11);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Model model(trial % 2 ? ModelParams{} : rnd.modelParams());
+    const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities(), rhs = rnd.velocities(5.0);
+    ModelTerms terms;
+    model.computeTerms(xi, xi_dot, terms);
+    Dynamics d;
+    model.dynamics(terms, d);
+    Vec8 x;
+    model.solveInertia(terms, rhs, x);
+    EXPECT_LT(relativeError(d.M * x, rhs), 1e-10) << "trial " << trial;
+    // Factored once, solved twice: the same bits as the one-shot calls.
+    InertiaFactor factor;
+    model.factorInertia(terms, factor);
+    Vec8 x_factored, acc, acc_factored;
+    model.solveInertia(terms, factor, rhs, x_factored);
+    model.forwardDynamics(terms, rhs, acc);
+    model.forwardDynamics(terms, factor, rhs, acc_factored);
+    EXPECT_EQ(0, std::memcmp(x.data(), x_factored.data(), sizeof(double) * 8)) << "trial " << trial;
+    EXPECT_EQ(0, std::memcmp(acc.data(), acc_factored.data(), sizeof(double) * 8)) << "trial " << trial;
   }
 }
 

@@ -15,12 +15,17 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(AMSIM_BUILD_TESTS "Build the test suite" ON)
 option(AMSIM_BUILD_BENCH "Build the benchmarks" ON)
 option(AMSIM_NATIVE "Optimize for this machine's CPU (-march=native)" OFF)
+# An instruction-set level for the whole build, e.g. x86-64-v3 (AVX2, FMA): scripts/serve and
+# scripts/test pass it when this machine runs it; the container image stays portable (empty).
+set(AMSIM_MARCH "" CACHE STRING "-march= for the whole build (empty: the compiler's portable default)")
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # Nothing reads errno from libm; without this, every sqrt keeps a library-call fallback.
 add_compile_options(-fno-math-errno)
 if(AMSIM_NATIVE)
   add_compile_options(-march=native)
+elseif(AMSIM_MARCH)
+  add_compile_options(-march=${AMSIM_MARCH})
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

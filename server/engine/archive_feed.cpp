@@ -6,7 +6,7 @@ namespace amsim::engine {
 
 ArchiveFeed::ArchiveFeed(RunArchive& archive, std::string run_id, std::uint64_t every_steps)
     : archive_(archive), run_id_(std::move(run_id)), every_steps_(every_steps), flushed_at_(Clock::now()) {
-  chunk_.reserve(kChunkSamples);
+  chunk_.reserve(kChunkStartSamples);
 }
 
 void ArchiveFeed::record(const sim::Sample& s) {
@@ -36,7 +36,7 @@ void ArchiveFeed::flush() {
   if (!archive_.appendSamples(run_id_, std::move(chunk_))) dropped_ += n;
   chunk_ = archive_.spareChunk();
   chunk_.clear();
-  chunk_.reserve(kChunkSamples);
+  chunk_.reserve(kChunkStartSamples);
 }
 
 }  // namespace amsim::engine

@@ -21,6 +21,10 @@ class ArchiveFeed {
   using Clock = std::chrono::steady_clock;
   static constexpr auto kFlushInterval = std::chrono::milliseconds(500);
   static constexpr std::size_t kChunkSamples = 512;
+  // A chunk starts this large and grows if needed: a real-time session at 100 Hz fills 50
+  // samples (30 KB) a flush interval, and a small buffer comes from memory the allocator
+  // already has, where a full one (315 KB) is mapped afresh and page-faults as it fills.
+  static constexpr std::size_t kChunkStartSamples = 64;
   static constexpr std::size_t kChunkControls = 4096;
 
   ArchiveFeed(RunArchive& archive, std::string run_id, std::uint64_t every_steps);

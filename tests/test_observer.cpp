@@ -17,6 +17,11 @@
 namespace amsim::control {
 namespace {
 
+// What a reset estimate may differ from zero by: p = -Y (M xi_dot) and the estimate's
+// Y (M xi_dot) + p cancel exactly when both products round alike, but a build that fuses
+// multiply-adds (x86-64-v3, scripts/local-march) rounds them differently, by an ulp.
+constexpr double kResetResidue = 1e-12;
+
 // Decay rate of |err| between two times, from the log of its ratio.
 double decayRate(double err_early, double err_late, double t_early, double t_late) {
   return std::log(err_early / err_late) / (t_late - t_early);
@@ -38,7 +43,7 @@ TEST(Observer, ConvergesToAConstantDisturbanceAtTheBandwidthRate) {
     DisturbanceObserver observer(DisturbanceObserver::gainForBandwidth(nominal.M, w_obs));
     Vec8 xi_dot = rnd.velocities(0.1);
     observer.reset(xi_dot);
-    EXPECT_EQ(observer.estimate(xi_dot), Vec8::Zero());
+    EXPECT_LT(observer.estimate(xi_dot).cwiseAbs().maxCoeff(), kResetResidue);
 
     const double t_early = 0.5 / w_obs, t_late = 4.0 / w_obs;
     Vec8 err_early = Vec8::Zero();
@@ -125,7 +130,7 @@ TEST(Observer, ResetStartsFromAZeroEstimate) {
   ASSERT_GT(observer.estimate(xi_dot).norm(), 0.0);
   xi_dot = rnd.velocities();
   observer.reset(xi_dot);
-  EXPECT_EQ(observer.estimate(xi_dot), Vec8::Zero());
+  EXPECT_LT(observer.estimate(xi_dot).cwiseAbs().maxCoeff(), kResetResidue);
 }
 
 TEST(Observer, RejectsAnInvalidGain) {

@@ -133,11 +133,17 @@ int main(int argc, char** argv) {
 
   int failures = flushed ? 0 : 1;
   if (!flushed) std::cerr << "publisher: readers did not acknowledge everything in 60 s\n";
+  // A topic nobody reads is not written: its samples count as unmatched instead.
+  const std::uint64_t want_state = readers > 0 ? samples : 0;
+  const std::uint64_t want_torque = (torque_readers < 0 ? readers : torque_readers) > 0 ? samples : 0;
+  const std::uint64_t want_unmatched = (samples - want_state) + (samples - want_torque);
   for (int k = 0; k < sessions; ++k) {
     const auto c = bridge->counters(sessionId(k));
     std::cerr << "publisher: " << sessionId(k) << " state=" << c.state << " torque=" << c.torque
-              << " events=" << c.events << " dropped=" << c.dropped << "\n";
-    if (c.state != samples || c.torque != samples || c.events != 2 || c.dropped != 0) ++failures;
+              << " events=" << c.events << " dropped=" << c.dropped << " unmatched=" << c.unmatched << "\n";
+    if (c.state != want_state || c.torque != want_torque || c.unmatched != want_unmatched || c.events != 2 ||
+        c.dropped != 0)
+      ++failures;
   }
   std::cerr << "publisher: done\n";
   while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -640,7 +640,9 @@ async function checkArchive() {
         await sleep(500);
       }
       result.by_state[d.state ?? 'missing'] = (result.by_state[d.state ?? 'missing'] ?? 0) + 1;
-      const problem = (why) => result.problems.push({ id: run.id, how: run.how, why });
+      // Three readers run at once, so a run's own flag says whether it had a problem.
+      let hadProblem = false;
+      const problem = (why) => { hadProblem = true; result.problems.push({ id: run.id, how: run.how, why }); };
       if (d.missing) { problem(`GET answered ${d.missing}`); continue; }
       const a = d.archive;
       if (!a || a.state !== 'complete') { problem(`archive.state is ${a?.state}`); continue; }
@@ -662,7 +664,6 @@ async function checkArchive() {
         problem(`archived samples from step ${first} to ${last} (${tail.body.samples?.length} at the end), expected 0 to ${lastStep}`);
         continue;
       }
-      const hadProblem = result.problems.at(-1)?.id === run.id;
       const turn = result.ends_checked++;
       if (hadProblem || turn % kFullReadEvery === 0) {
         const csv = await call('GET', `/api/sessions/${run.id}/samples?source=archive&format=csv`, undefined, [], 'text');
@@ -674,7 +675,7 @@ async function checkArchive() {
         else if (!inOrder) problem(`archived steps are not 0, ${a.every_steps}, ... ${lastStep}`);
         else result.csv_checked++;
       }
-      if (result.problems.at(-1)?.id !== run.id) result.complete++;
+      if (!hadProblem) result.complete++;
     }
   };
   await Promise.all([worker(), worker(), worker()]);

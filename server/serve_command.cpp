@@ -65,21 +65,47 @@ struct ServeOptions {
 }
 
 #ifdef AMSIM_HAVE_DDS
+nlohmann::json countersJson(const dds::DdsBridge::Counters& c) {
+  return {{"state", c.state},     {"torque", c.torque},       {"events", c.events},
+          {"dropped", c.dropped}, {"unmatched", c.unmatched}, {"pending", c.pending}};
+}
+
+// One session's handle on the DDS bridge.
+class DdsSession final : public engine::BusSession {
+ public:
+  DdsSession(dds::DdsBridge& bridge, const std::string& id) : bridge_(bridge), traffic_(bridge.openSession(id)) {}
+  // The session is dropped from the server: its last events go from the bus too.
+  ~DdsSession() override {
+    end();
+    bridge_.forgetSession(traffic_);
+  }
+  bool publishSample(std::uint64_t seq, const sim::Sample& s) override {
+    return bridge_.publishSample(traffic_, seq, s);
+  }
+  bool publishEvent(const engine::SessionEventInfo& e) override {
+    return bridge_.publishEvent(traffic_, {e.session_id, e.seq, e.t, e.state, e.controller, e.message, e.metrics_json});
+  }
+  void end() override {
+    if (ended_.exchange(true)) return;
+    bridge_.endSession(traffic_);
+  }
+  nlohmann::json counters() const override { return countersJson(dds::DdsBridge::counters(*traffic_)); }
+  bool drained() const override { return dds::DdsBridge::counters(*traffic_).pending == 0; }
+
+ private:
+  dds::DdsBridge& bridge_;
+  const dds::DdsBridge::SessionRef traffic_;
+  std::atomic<bool> ended_{false};
+};
+
 // The DDS bridge seen through the engine's publisher interface.
 class DdsPublisher final : public engine::ExternalPublisher {
  public:
   explicit DdsPublisher(std::unique_ptr<dds::DdsBridge> bridge) : bridge_(std::move(bridge)) {}
-  bool publishSample(const std::string& id, std::uint64_t seq, const sim::Sample& s) override {
-    return bridge_->publishSample(id, seq, s);
+  std::unique_ptr<engine::BusSession> openSession(const std::string& id) override {
+    return std::make_unique<DdsSession>(*bridge_, id);
   }
-  bool publishEvent(const engine::SessionEventInfo& e) override {
-    return bridge_->publishEvent({e.session_id, e.seq, e.t, e.state, e.controller, e.message, e.metrics_json});
-  }
-  nlohmann::json counters(const std::string& id) const override {
-    const auto c = bridge_->counters(id);
-    return {{"state", c.state}, {"torque", c.torque}, {"events", c.events}, {"dropped", c.dropped}, {"unmatched", c.unmatched}};
-  }
-  void forgetSession(const std::string& id) override { bridge_->forgetSession(id); }
+  nlohmann::json totals() const override { return countersJson(bridge_->totals()); }
   bool publishControlRequest(const std::string& id, std::uint64_t seq, double t, double Ts,
                              const control::ControlInput& request) override {
     return bridge_->publishControlRequest(id, seq, t, Ts, request);

@@ -53,8 +53,8 @@ int main(int argc, char** argv) {
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
 
-  std::vector<std::string> ids;
-  for (int k = 0; k < sessions; ++k) ids.push_back("bench-" + std::to_string(k));
+  std::vector<amsim::dds::DdsBridge::SessionRef> ids;
+  for (int k = 0; k < sessions; ++k) ids.push_back(bridge->openSession("bench-" + std::to_string(k)));
   amsim::sim::Sample sample;
   for (int i = 0; i < 8; ++i) sample.xi[i] = std::sin(i + 0.5);
 
@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double cpu = cpuSeconds() - cpu_start;
   std::uint64_t dropped = 0;
-  for (const auto& id : ids) dropped += bridge->counters(id).dropped;
+  for (const auto& id : ids) dropped += amsim::dds::DdsBridge::counters(*id).dropped;
   nlohmann::json report = {{"sessions", sessions},     {"rate_hz", rate},
                            {"published", published},   {"queue_rejected", rejected},
                            {"dropped", dropped},       {"flushed", flushed},

@@ -30,8 +30,8 @@
 #include <shared_mutex>
 #include <stdexcept>
 #include <thread>
-#include <unordered_map>
 #include <unordered_set>
+#include <utility>
 #include <vector>
 
 namespace amsim::dds {
@@ -54,6 +54,10 @@ eprosima::fastrtps::Time_t toDdsTime(std::int64_t ns) {
 
 // The writer thread takes this many queued items per lock.
 constexpr std::size_t kBatchSize = 256;
+
+// Queue slots kept for the ends of sessions, so that a queue full of samples never loses one
+// (an end that does not fit even there waits in Impl::pending_retires).
+constexpr std::size_t kReservedSlots = 1024;
 
 // Total time the bridge's destructor may spend writing what is still queued and waiting for
 // acknowledgements, before it unmatches the readers and deletes the entities.
@@ -153,10 +157,12 @@ struct DdsBridge::Impl {
   // written; 0 = never. Set by the destructor to bound the final drain.
   std::atomic<std::int64_t> discard_after_ns{0};
 
-  mutable std::mutex counters_mutex;
-  std::unordered_map<std::string, Counters> counters;
-  // Sessions to forget that did not fit in a full queue: handled after the next batch.
-  std::vector<std::string> pending_forgets;
+  // What every session's counts add up to (the sessions' own are in their SessionTraffic).
+  SessionTraffic totals{""};
+  // Ends (Retire, Forget) that did not fit in the queue's reserved slots: handled after the
+  // next batch.
+  std::mutex pending_mutex;
+  std::vector<std::pair<QueuedItem::Kind, SessionRef>> pending_ends;
 
   // Reused by the writer thread only.
   amsim::StateSample state;
@@ -166,7 +172,7 @@ struct DdsBridge::Impl {
   amsim::msg::dds_::TorqueSample_ ros2_torque;
   amsim::msg::dds_::SessionEvent_ ros2_event;
 
-  explicit Impl(std::size_t capacity) : queue(capacity) {
+  explicit Impl(std::size_t capacity) : queue(capacity, kReservedSlots) {
     request_listener.impl = this;
     command_listener.impl = this;
     ros2_command_listener.impl = this;
@@ -340,41 +346,42 @@ struct DdsBridge::Impl {
     return state_readers.any() || torque_readers.any() || ros2_state_readers.any() || ros2_torque_readers.any();
   }
 
-  void writeSample(const QueuedItem& item, Counters& delta) {
+  // Adds to one of a session's counts and to the same total.
+  void count(std::atomic<std::uint64_t> SessionTraffic::*counter, SessionTraffic& session,
+             std::uint64_t n = 1) {
+    (session.*counter).fetch_add(n, std::memory_order_relaxed);
+    (totals.*counter).fetch_add(n, std::memory_order_relaxed);
+  }
+
+  void writeSample(const QueuedItem& item) {
+    SessionTraffic& session = *item.session;
+    const std::string& id = session.session_id;
     const auto stamp = toDdsTime(item.enqueued_ns);
     if (!state_readers.any()) {
-      ++delta.unmatched;
+      count(&SessionTraffic::unmatched, session);
     } else {
-      fillState(state, item.session_id, item.seq, item.sample);
-      if (write(state_writer, &state, stamp)) {
-        ++delta.state;
-      } else {
-        ++delta.dropped;
-      }
+      fillState(state, id, item.seq, item.sample);
+      count(write(state_writer, &state, stamp) ? &SessionTraffic::state : &SessionTraffic::dropped, session);
     }
     if (!torque_readers.any()) {
-      ++delta.unmatched;
+      count(&SessionTraffic::unmatched, session);
     } else {
-      fillTorque(torque, item.session_id, item.seq, item.sample);
-      if (write(torque_writer, &torque, stamp)) {
-        ++delta.torque;
-      } else {
-        ++delta.dropped;
-      }
+      fillTorque(torque, id, item.seq, item.sample);
+      count(write(torque_writer, &torque, stamp) ? &SessionTraffic::torque : &SessionTraffic::dropped, session);
     }
     if (ros2_state_writer != nullptr && ros2_state_readers.any()) {
-      fillState(ros2_state, item.session_id, item.seq, item.sample);
+      fillState(ros2_state, id, item.seq, item.sample);
       write(ros2_state_writer, &ros2_state, stamp);
     }
     if (ros2_torque_writer != nullptr && ros2_torque_readers.any()) {
-      fillTorque(ros2_torque, item.session_id, item.seq, item.sample);
+      fillTorque(ros2_torque, id, item.seq, item.sample);
       write(ros2_torque_writer, &ros2_torque, stamp);
     }
   }
 
   template <class EventType>
   void fillEvent(EventType& out, const QueuedItem& item) {
-    out.session_id(item.session_id);
+    out.session_id(item.session->session_id);
     out.seq(item.seq);
     out.t(item.event.t);
     out.state(item.event.state);
@@ -383,14 +390,11 @@ struct DdsBridge::Impl {
     out.metrics_json(item.event.metrics_json);
   }
 
-  void writeEvent(const QueuedItem& item, Counters& delta) {
+  void writeEvent(const QueuedItem& item) {
     const auto stamp = toDdsTime(item.enqueued_ns);
     fillEvent(event, item);
-    if (write(session_writer, &event, stamp)) {
-      ++delta.events;
-    } else {
-      ++delta.dropped;
-    }
+    count(write(session_writer, &event, stamp) ? &SessionTraffic::events : &SessionTraffic::dropped,
+          *item.session);
     if (ros2_session_writer != nullptr) {
       fillEvent(ros2_event, item);
       write(ros2_session_writer, &ros2_event, stamp);
@@ -399,57 +403,71 @@ struct DdsBridge::Impl {
 
   void writerLoop() {
     std::vector<QueuedItem> batch(kBatchSize);
-    std::vector<Counters> deltas(kBatchSize);
     while (const std::size_t n = queue.popBatch(batch)) {
       for (std::size_t i = 0; i < n; ++i) {
-        deltas[i] = Counters{};
+        QueuedItem& item = batch[i];
         if (pastDiscardDeadline()) {
-          ++deltas[i].dropped;
-        } else if (batch[i].kind == QueuedItem::Kind::Sample) {
-          writeSample(batch[i], deltas[i]);
-        } else if (batch[i].kind == QueuedItem::Kind::Event) {
-          writeEvent(batch[i], deltas[i]);
+          // Closing: the participant and its instances go away whole.
+          const bool data = item.kind == QueuedItem::Kind::Sample || item.kind == QueuedItem::Kind::Event;
+          if (data) count(&SessionTraffic::dropped, *item.session);
+        } else if (item.kind == QueuedItem::Kind::Retire) {
+          retireSession(item.session->session_id);
+        } else if (item.kind == QueuedItem::Kind::Forget) {
+          forgetSession(item.session->session_id);
+        } else if (item.kind == QueuedItem::Kind::Sample) {
+          writeSample(item);
         } else {
-          unregisterSession(batch[i].session_id);
+          writeEvent(item);
         }
+        item.session->handled.fetch_add(1, std::memory_order_release);
+        totals.handled.fetch_add(1, std::memory_order_relaxed);
+        item.session.reset();  // an ended session's counts go with the session
       }
-      std::vector<std::string> forgets;
+      std::vector<std::pair<QueuedItem::Kind, SessionRef>> overflow;
       {
-        std::lock_guard lock(counters_mutex);
-        for (std::size_t i = 0; i < n; ++i) {
-          if (batch[i].kind == QueuedItem::Kind::Forget) {
-            counters.erase(batch[i].session_id);
-            continue;
-          }
-          Counters& c = counters[batch[i].session_id];
-          c.state += deltas[i].state;
-          c.torque += deltas[i].torque;
-          c.events += deltas[i].events;
-          c.dropped += deltas[i].dropped;
-          c.unmatched += deltas[i].unmatched;
-        }
-        forgets.swap(pending_forgets);
-        for (const auto& id : forgets) counters.erase(id);
+        std::lock_guard lock(pending_mutex);
+        overflow.swap(pending_ends);
       }
-      for (const auto& id : forgets) unregisterSession(id);
+      for (const auto& [kind, session] : overflow) {
+        if (kind == QueuedItem::Kind::Retire) retireSession(session->session_id);
+        else forgetSession(session->session_id);
+        session->handled.fetch_add(1, std::memory_order_release);
+        totals.handled.fetch_add(1, std::memory_order_relaxed);
+      }
       queue.markHandled(n);
     }
   }
 
-  // Unregistering releases the instance's history; readers see it as not alive.
-  void unregisterSession(const std::string& session_id) {
-    amsim::StateSample state_key;
-    state_key.session_id(session_id);
-    state_writer->unregister_instance(&state_key, fdds::HANDLE_NIL);
-    amsim::TorqueSample torque_key;
-    torque_key.session_id(session_id);
-    torque_writer->unregister_instance(&torque_key, fdds::HANDLE_NIL);
-    amsim::SessionEvent event_key;
-    event_key.session_id(session_id);
-    session_writer->unregister_instance(&event_key, fdds::HANDLE_NIL);
-    amsim::ControlRequest request_key;
-    request_key.session_id(session_id);
-    request_writer->unregister_instance(&request_key, fdds::HANDLE_NIL);
+  // Disposing tells readers the session is gone (NOT_ALIVE_DISPOSED); unregistering then
+  // releases the instance's history in the writer, so ended sessions cost the bridge nothing.
+  template <class KeyType>
+  void retireInstance(fdds::DataWriter* writer, const std::string& session_id) {
+    if (writer == nullptr) return;
+    KeyType key;
+    key.session_id(session_id);
+    // HANDLE_NIL: the key names the instance (Fast DDS 2.9 has no lookup_instance). An
+    // instance never written (a topic nobody read) is refused, which is fine: there is
+    // nothing to dispose.
+    if (writer->dispose(&key, fdds::HANDLE_NIL) != ReturnCode_t::RETCODE_OK) return;
+    writer->unregister_instance(&key, fdds::HANDLE_NIL);
+  }
+
+  // The end of a session: its sample and request instances. Its amsim/session instance
+  // stays (transient-local: late joiners learn how the session ended) until forgotten.
+  void retireSession(const std::string& session_id) {
+    retireInstance<amsim::StateSample>(state_writer, session_id);
+    retireInstance<amsim::TorqueSample>(torque_writer, session_id);
+    retireInstance<amsim::ControlRequest>(request_writer, session_id);
+  }
+
+  // A session dropped from the server: its last events go too. Only unregistered, not
+  // disposed: Fast DDS 2.9 names the instance of either by its key hash alone, an MD5 for a
+  // string key that Cyclone DDS cannot map back, and a Cyclone reader of this transient-
+  // local topic that joins later is then handed the unregistration and stalls on it.
+  void forgetSession(const std::string& session_id) {
+    amsim::SessionEvent key;
+    key.session_id(session_id);
+    session_writer->unregister_instance(&key, fdds::HANDLE_NIL);
   }
 
   bool pastDiscardDeadline() const {
@@ -457,15 +475,39 @@ struct DdsBridge::Impl {
     return after != 0 && std::chrono::steady_clock::now().time_since_epoch().count() > after;
   }
 
-  void countDrop(const std::string& session_id) {
-    std::lock_guard lock(counters_mutex);
-    ++counters[session_id].dropped;
+  // Queues the end of a session (Retire or Forget) in the reserved slots; never lost.
+  void enqueueEnd(QueuedItem::Kind kind, const SessionRef& session) {
+    // Counted as queued first, so `pending` never reads 0 while the end is on its way.
+    session->queued.fetch_add(1, std::memory_order_relaxed);
+    totals.queued.fetch_add(1, std::memory_order_relaxed);
+    const bool queued = queue.push(
+        [&](QueuedItem& slot) {
+          slot.kind = kind;
+          slot.session = session;
+        },
+        /*reserved=*/true);
+    if (!queued) {
+      std::lock_guard lock(pending_mutex);
+      pending_ends.emplace_back(kind, session);
+    }
   }
 
-  // A sample not queued because no sample topic has a reader: one per topic it was for.
-  void countUnmatched(const std::string& session_id) {
-    std::lock_guard lock(counters_mutex);
-    counters[session_id].unmatched += 2;
+  // Queues one item of a session; false (and a drop counted) when the queue is full.
+  template <class Fill>
+  bool enqueue(const SessionRef& session, Fill&& fill) {
+    const std::int64_t now = wallClockNs();
+    const bool queued = queue.push([&](QueuedItem& slot) {
+      slot.session = session;
+      slot.enqueued_ns = now;
+      fill(slot);
+    });
+    if (queued) {
+      session->queued.fetch_add(1, std::memory_order_relaxed);
+      totals.queued.fetch_add(1, std::memory_order_relaxed);
+    } else {
+      count(&SessionTraffic::dropped, *session);
+    }
+    return queued;
   }
 };
 
@@ -545,36 +587,33 @@ DdsBridge::DdsBridge(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
 DdsBridge::~DdsBridge() = default;
 
-bool DdsBridge::publishSample(const std::string& session_id, std::uint64_t seq,
-                              const sim::Sample& s) {
-  if (!impl_->anySampleReader()) {
-    impl_->countUnmatched(session_id);
-    return true;
-  }
-  const std::int64_t now = wallClockNs();
-  const bool queued = impl_->queue.push([&](QueuedItem& slot) {
-    slot.kind = QueuedItem::Kind::Sample;
-    slot.session_id.assign(session_id);
-    slot.seq = seq;
-    slot.enqueued_ns = now;
-    slot.sample = s;
-  });
-  if (!queued) impl_->countDrop(session_id);
-  return queued;
+DdsBridge::SessionRef DdsBridge::openSession(const std::string& session_id) const {
+  return std::make_shared<SessionTraffic>(session_id);
 }
 
-bool DdsBridge::publishEvent(const SessionEventInfo& event) {
-  const std::int64_t now = wallClockNs();
-  const bool queued = impl_->queue.push([&](QueuedItem& slot) {
+bool DdsBridge::publishSample(const SessionRef& session, std::uint64_t seq, const sim::Sample& s) {
+  if (!impl_->anySampleReader()) {
+    impl_->count(&SessionTraffic::unmatched, *session, 2);  // one per sample topic
+    return true;
+  }
+  return impl_->enqueue(session, [&](QueuedItem& slot) {
+    slot.kind = QueuedItem::Kind::Sample;
+    slot.seq = seq;
+    slot.sample = s;
+  });
+}
+
+bool DdsBridge::publishEvent(const SessionRef& session, const SessionEventInfo& event) {
+  return impl_->enqueue(session, [&](QueuedItem& slot) {
     slot.kind = QueuedItem::Kind::Event;
-    slot.session_id.assign(event.session_id);
     slot.seq = event.seq;
-    slot.enqueued_ns = now;
     slot.event = event;
   });
-  if (!queued) impl_->countDrop(event.session_id);
-  return queued;
 }
+
+void DdsBridge::endSession(const SessionRef& session) { impl_->enqueueEnd(QueuedItem::Kind::Retire, session); }
+
+void DdsBridge::forgetSession(const SessionRef& session) { impl_->enqueueEnd(QueuedItem::Kind::Forget, session); }
 
 bool DdsBridge::publishControlRequest(const std::string& session_id, std::uint64_t seq, double t,
                                       double Ts, const control::ControlInput& in) {
@@ -597,23 +636,24 @@ void DdsBridge::setControlHandler(ControlHandler handler) {
   impl_->handler = std::move(handler);
 }
 
-DdsBridge::Counters DdsBridge::counters(const std::string& session_id) const {
-  std::lock_guard lock(impl_->counters_mutex);
-  const auto found = impl_->counters.find(session_id);
-  return found == impl_->counters.end() ? Counters{} : found->second;
+namespace {
+DdsBridge::Counters read(const DdsBridge::SessionTraffic& t) {
+  DdsBridge::Counters c;
+  // handled before queued: queued only grows, so pending never reads below its true value.
+  const std::uint64_t handled = t.handled.load(std::memory_order_acquire);
+  c.pending = t.queued.load(std::memory_order_relaxed) - handled;
+  c.state = t.state.load(std::memory_order_relaxed);
+  c.torque = t.torque.load(std::memory_order_relaxed);
+  c.events = t.events.load(std::memory_order_relaxed);
+  c.dropped = t.dropped.load(std::memory_order_relaxed);
+  c.unmatched = t.unmatched.load(std::memory_order_relaxed);
+  return c;
 }
+}  // namespace
 
-void DdsBridge::forgetSession(const std::string& session_id) {
-  // Queued behind the session's own items, so they are written (and counted) first.
-  const bool queued = impl_->queue.push([&](QueuedItem& slot) {
-    slot.kind = QueuedItem::Kind::Forget;
-    slot.session_id.assign(session_id);
-  });
-  if (!queued) {
-    std::lock_guard lock(impl_->counters_mutex);
-    impl_->pending_forgets.push_back(session_id);
-  }
-}
+DdsBridge::Counters DdsBridge::counters(const SessionTraffic& session) { return read(session); }
+
+DdsBridge::Counters DdsBridge::totals() const { return read(impl_->totals); }
 
 int DdsBridge::matchedReaders(const std::string& topic) const {
   for (fdds::DataWriter* writer : impl_->writers()) {

@@ -10,6 +10,7 @@
 #include "control/types.hpp"
 #include "sim/sample.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
@@ -58,10 +59,32 @@ class DdsBridge {
   DdsBridge(const DdsBridge&) = delete;
   DdsBridge& operator=(const DdsBridge&) = delete;
 
+  // One session's traffic: its counts, kept as atomics that the caller and the writer thread
+  // update and anyone reads without a lock, so publishing for a session looks nothing up.
+  // Owned by the session (and by its items still queued), never by the bridge: the bridge
+  // keeps nothing per session, so its memory does not grow with the sessions it served.
+  struct SessionTraffic {
+    explicit SessionTraffic(std::string id) : session_id(std::move(id)) {}
+    const std::string session_id;
+    std::atomic<std::uint64_t> state{0}, torque{0}, events{0}, dropped{0}, unmatched{0};
+    // Items handed to the writer thread, and those it has written, dropped or done.
+    std::atomic<std::uint64_t> queued{0}, handled{0};
+  };
+  using SessionRef = std::shared_ptr<SessionTraffic>;
+  SessionRef openSession(const std::string& session_id) const;
+
   // Thread-safe and never blocks the caller (bounded queue; returns false and counts a drop
   // when full). `seq` is the sample's index within its session.
-  bool publishSample(const std::string& session_id, std::uint64_t seq, const sim::Sample& s);
-  bool publishEvent(const SessionEventInfo& event);
+  bool publishSample(const SessionRef& session, std::uint64_t seq, const sim::Sample& s);
+  bool publishEvent(const SessionRef& session, const SessionEventInfo& event);
+  // The session has ended: once what it queued is written, its instances on every keyed
+  // topic are disposed and unregistered (readers see NOT_ALIVE_DISPOSED; the writers free
+  // the instances' history). Never blocks and is never dropped; what it queues counts in
+  // `pending` until it is done.
+  void endSession(const SessionRef& session);
+  // The session is dropped from the server (deleted, evicted): after what it queued, its
+  // amsim/session instance (the last events late joiners get) is unregistered. Never blocks.
+  void forgetSession(const SessionRef& session);
 
   // Writes the request of a control instant on amsim/control_request (and its ROS 2
   // mirror) from the calling thread. Thread-safe; does not wait for readers (keep-last 1
@@ -74,17 +97,16 @@ class DdsBridge {
   // handler is running or will start.
   void setControlHandler(ControlHandler handler);
 
-  // Samples (and events) written per topic for one session; `dropped` counts queue
-  // overflows and failed writes; `unmatched` samples not written because their topic had
-  // no reader (volatile samples nobody could ever receive). Zeros for an unknown session.
+  // Samples (and events) written per topic; `dropped` counts queue overflows and failed
+  // writes; `unmatched` samples not written because their topic had no reader (volatile
+  // samples nobody could ever receive); `pending` the items queued and not yet handled
+  // (0: the counts are final unless more is published).
   struct Counters {
-    std::uint64_t state = 0, torque = 0, events = 0, dropped = 0, unmatched = 0;
+    std::uint64_t state = 0, torque = 0, events = 0, dropped = 0, unmatched = 0, pending = 0;
   };
-  Counters counters(const std::string& session_id) const;
-  // Forgets a deleted session: its counters and its DDS instances (history memory). Never
-  // blocks: the writer thread unregisters the instances after the session's queued items
-  // (unregistering takes the writers' locks, which a stalled reliable reader can hold).
-  void forgetSession(const std::string& session_id);
+  static Counters counters(const SessionTraffic& session);
+  // The same summed over every session the bridge has published for (pending: all queued).
+  Counters totals() const;
 
   // Readers currently matched on one of the bridge's topics (topics.hpp), e.g. for tools
   // that wait for their subscribers; 0 for a topic the bridge does not write.

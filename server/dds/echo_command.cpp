@@ -48,6 +48,7 @@ struct EchoOptions {
   bool ros2 = false;
   std::uint64_t count = 0;  // 0 = until interrupted
   double timeout_s = 0;     // 0 = no limit
+  bool disposals = false;   // also print a line when a session's instance is disposed
 };
 
 // Prints each received sample of type T as one JSON line; counts what it printed.
@@ -55,23 +56,44 @@ template <class T>
 class EchoListener : public fdds::DataReaderListener {
  public:
   using ToJson = std::function<nlohmann::ordered_json(const T&)>;
-  EchoListener(std::string topic, std::string session, ToJson to_json)
-      : topic_(std::move(topic)), session_(std::move(session)), to_json_(std::move(to_json)) {}
+  EchoListener(std::string topic, std::string session, ToJson to_json, bool disposals)
+      : topic_(std::move(topic)), session_(std::move(session)), to_json_(std::move(to_json)),
+        disposals_(disposals) {}
 
   void on_data_available(fdds::DataReader* reader) override {
     T sample;
     fdds::SampleInfo info;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
+      if (!info.valid_data) {
+        if (disposals_ && info.instance_state == fdds::NOT_ALIVE_DISPOSED_INSTANCE_STATE) printDisposal(info);
+        continue;
+      }
+      // Fast DDS 2.9 has no get_key_value: a dispose (which carries no data) is named by
+      // the session its instance last had.
+      if (disposals_) sessions_[info.instance_handle] = sample.session_id();
       if (!session_.empty() && sample.session_id() != session_) continue;
       nlohmann::ordered_json line = {{"topic", topic_}};
       line.update(to_json_(sample));
-      const std::string text = line.dump();
-      std::fwrite(text.data(), 1, text.size(), stdout);
-      std::fputc('\n', stdout);
-      std::fflush(stdout);
+      print(line);
       printed_.fetch_add(1);
     }
+  }
+
+  // {"topic", "session_id", "instance_state": "disposed"}: the session has ended.
+  void printDisposal(const fdds::SampleInfo& info) {
+    const auto known = sessions_.find(info.instance_handle);
+    if (known == sessions_.end()) return;  // a session this reader never saw a sample of
+    const std::string id = known->second;
+    sessions_.erase(known);
+    if (!session_.empty() && id != session_) return;
+    print(nlohmann::ordered_json{{"topic", topic_}, {"session_id", id}, {"instance_state", "disposed"}});
+  }
+
+  static void print(const nlohmann::ordered_json& line) {
+    const std::string text = line.dump();
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    std::fputc('\n', stdout);
+    std::fflush(stdout);
   }
 
   void on_subscription_matched(fdds::DataReader*,
@@ -87,6 +109,8 @@ class EchoListener : public fdds::DataReaderListener {
   std::string session_;
   ToJson to_json_;
   std::atomic<std::uint64_t> printed_{0};
+  const bool disposals_;
+  std::map<fdds::InstanceHandle_t, std::string> sessions_;  // listener thread only
 };
 
 template <class T>
@@ -116,7 +140,7 @@ int echo(const EchoOptions& options, fdds::TypeSupport type, const char* topic_n
   if (subscriber->get_datareader_qos_from_profile(profile, from_profile) == ReturnCode_t::RETCODE_OK) {
     qos = from_profile;
   }
-  EchoListener<T> listener(topic_name, options.session, std::move(to_json));
+  EchoListener<T> listener(topic_name, options.session, std::move(to_json), options.disposals);
   fdds::DataReader* reader = subscriber->create_datareader(topic, qos, &listener);
   if (reader == nullptr) throw std::runtime_error(std::string("cannot read ") + topic_name);
   std::fprintf(stderr, "dds-echo: subscribed to %s (%s) on domain %d\n", topic_name,
@@ -201,6 +225,9 @@ void addEchoCommand(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--ros2", options->ros2, "read the ROS 2 mirror topic rt/amsim/<topic>");
   cmd->add_option("--count", options->count, "exit after printing this many samples");
+  cmd->add_flag("--disposals", options->disposals,
+                "also print {\"topic\", \"session_id\", \"instance_state\": \"disposed\"} when a session ends "
+                "(its instance is disposed; not counted by --count)");
   cmd->add_option("--timeout", options->timeout_s,
                   "exit after this many seconds (status 1 if --count was not reached)")
       ->check(CLI::NonNegativeNumber);

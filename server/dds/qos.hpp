@@ -28,8 +28,8 @@ inline constexpr int kControlHistoryDepth = 1;
 // The ROS 2 mirrors of the control topics are unkeyed (one instance for every session), so
 // their history is shared: deep enough that sessions do not overwrite each other's request.
 inline constexpr int kRos2ControlHistoryDepth = 256;
-// Sessions (DDS instances) a writer or reader keeps history for at once; DdsBridge::
-// forgetSession releases one.
+// Sessions (DDS instances) a writer or reader keeps history for at once: the live ones, since
+// DdsBridge::endSession disposes and unregisters a session's instances when it ends.
 inline constexpr int kMaxSessionInstances = 4096;
 // Below this much free /dev/shm the shared-memory transport is left out (it would SIGBUS).
 inline constexpr std::uint64_t kMinFreeShmBytes = 64ull << 20;

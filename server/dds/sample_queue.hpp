@@ -15,9 +15,10 @@
 namespace amsim::dds {
 
 struct QueuedItem {
-  // Forget: a deleted session's instances to unregister (after its queued items).
-  enum class Kind { Sample, Event, Forget } kind = Kind::Sample;
-  std::string session_id;
+  // Retire: an ended session's sample and request instances to dispose and unregister;
+  // Forget: a dropped session's amsim/session instance to unregister (after its items).
+  enum class Kind { Sample, Event, Retire, Forget } kind = Kind::Sample;
+  DdsBridge::SessionRef session;  // whose item; its counts are updated when handled
   std::uint64_t seq = 0;
   std::int64_t enqueued_ns = 0;  // wall clock (system_clock) when published: source timestamp
   sim::Sample sample;            // Kind::Sample
@@ -26,15 +27,19 @@ struct QueuedItem {
 
 class SampleQueue {
  public:
-  explicit SampleQueue(std::size_t capacity) : slots_(capacity) {}
+  // `reserved` of the slots are kept for items pushed with `reserved = true` (the end of a
+  // session), so that samples filling the queue cannot push them out.
+  SampleQueue(std::size_t capacity, std::size_t reserved)
+      : slots_(capacity + reserved), reserved_(reserved) {}
 
   // Fills the next free slot with `fill(slot)`; false when the queue is full or closed.
   template <class Fill>
-  bool push(Fill&& fill) {
+  bool push(Fill&& fill, bool reserved = false) {
     bool was_empty = false;
     {
       std::lock_guard lock(mutex_);
-      if (closed_ || count_ == slots_.size()) return false;
+      const std::size_t limit = reserved ? slots_.size() : slots_.size() - reserved_;
+      if (closed_ || count_ >= limit) return false;
       fill(slots_[(head_ + count_) % slots_.size()]);
       was_empty = (count_ == 0);
       ++count_;
@@ -89,6 +94,7 @@ class SampleQueue {
   std::condition_variable ready_;
   std::condition_variable handled_cv_;
   std::vector<QueuedItem> slots_;
+  const std::size_t reserved_;
   std::size_t head_ = 0;
   std::size_t count_ = 0;
   std::uint64_t pushed_ = 0;

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 namespace amsim::engine {
@@ -22,13 +23,29 @@ struct SessionEventInfo {
   std::string metrics_json;  // "" unless the run ended
 };
 
+// One session on the bus, opened with the session and owned by it. Its counts live here
+// (atomics), so publishing looks nothing up and the bus keeps nothing per session.
+class BusSession {
+ public:
+  // A session dropped before it ended is ended here.
+  virtual ~BusSession() = default;
+  // seq is the sample's step number (unique and increasing within a session).
+  virtual bool publishSample(std::uint64_t seq, const sim::Sample& sample) = 0;
+  virtual bool publishEvent(const SessionEventInfo& event) = 0;
+  // The session has ended (after its last event): once everything it published is written,
+  // its instances are disposed on the bus. Once only.
+  virtual void end() = 0;
+  // {"state", "torque", "events", "dropped", "unmatched", "pending"} for the "dds" field of
+  // a description; `pending` counts what is queued and not yet written.
+  virtual nlohmann::json counters() const = 0;
+  // Nothing queued is left: the counts are final unless more is published.
+  virtual bool drained() const = 0;
+};
+
 class ExternalPublisher {
  public:
   virtual ~ExternalPublisher() = default;
-  // seq is the sample's step number (unique and increasing within a session).
-  virtual bool publishSample(const std::string& session_id, std::uint64_t seq,
-                             const sim::Sample& sample) = 0;
-  virtual bool publishEvent(const SessionEventInfo& event) = 0;
+  virtual std::unique_ptr<BusSession> openSession(const std::string& session_id) = 0;
   // The request of a control instant of a session whose controller is on the bus
   // (controller.external.transport = "dds"). Called by a simulation worker with the
   // session's lock held, so it must return at once; false when it could not be written
@@ -40,10 +57,8 @@ class ExternalPublisher {
   }
   // Whether a controller is on the bus now (a reader of the control requests is matched).
   virtual bool controllerMatched() const { return false; }
-  // What was published for a session, as JSON for GET /api/sessions/{id} ("dds").
-  virtual nlohmann::json counters(const std::string& session_id) const = 0;
-  // The session was deleted: drop what is kept for it.
-  virtual void forgetSession(const std::string& session_id) = 0;
+  // Every session's counts summed, ended ones included, for /api/stats ("dds").
+  virtual nlohmann::json totals() const = 0;
 };
 
 }  // namespace amsim::engine

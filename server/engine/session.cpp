@@ -66,7 +66,8 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
       tick_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(limits.tick))),
       sim_(makeSimulation(*scenario_)),
       metrics_(scenario_->metrics, scenario_->actuators.limits),
-      history_(limits.history_capacity, decimationSteps(options_.history_hz, scenario_->dt)) {
+      history_(limits.history_capacity, decimationSteps(options_.history_hz, scenario_->dt)),
+      bus_(publisher ? publisher->openSession(id_) : nullptr) {
   anchor_wall_ = nextTickBoundary(Clock::now());
   if (scenario_->externalControl()) {
     if (!options_.replay_controls) {
@@ -85,10 +86,10 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
     archive_->runStarted(id_, describeLocked());
   }
   if (!sim_.awaitingControl()) record(sim_.sample());  // else sample 0 waits for its u
-  if (publisher_) {
+  if (bus_) {
     SessionEventInfo info{id_, event_seq_, sim_.time(), "running",
                           std::string(scenario_->controllerName()), "created", ""};
-    publisher_->publishEvent(info);
+    bus_->publishEvent(info);
   }
   if (options_.convergence) startConvergenceCheck();
 }
@@ -117,6 +118,9 @@ Session::~Session() {
   convergence_cancelled_ = true;
   if (convergence_worker_.joinable()) convergence_worker_.join();
   std::lock_guard lock(mutex_);
+  // Dropped before settle() saw the bus drained (shutdown, a deletion, an eviction): the
+  // archive gets the final description with the counts as they are.
+  if (run_end_pending_) archive_->runEnded(id_, finalDescription());
   const json gone = {{"type", "deleted"}, {"session", id_}};
   const Frame text = std::make_shared<const std::string>(io::toText(gone));
   for (auto& sub : subscribers_) deliverEvent(sub, gone, text);
@@ -217,7 +221,7 @@ void Session::record(const sim::Sample& s) {
   metrics_.add(s);
   history_.record(s);
   if (!subscribers_.empty()) fanOut(s);
-  if (publisher_ && s.step % dds_every_ == 0) publisher_->publishSample(id_, s.step, s);
+  if (bus_ && s.step % dds_every_ == 0) bus_->publishSample(s.step, s);
   if (archive_feed_) archive_feed_->record(s);
 }
 
@@ -270,19 +274,52 @@ void Session::enterState(SessionState state, const std::string& reason) {
   if (isTerminal(state))
     log::info("session_ended", {{"id", id_}, {"state", stateName(state)}, {"t", sim_.time()},
                                 {"steps", sim_.steps()}, {"reason", reason}});
+  if (bus_) {
+    SessionEventInfo info{id_, ++event_seq_, sim_.time(), stateName(state),
+                          std::string(scenario_->controllerName()), reason, ""};
+    if (isTerminal(state)) info.metrics_json = io::toText(io::metricsToJson(metrics_.summary()));
+    bus_->publishEvent(info);
+    if (isTerminal(state)) bus_->end();
+  }
   if (archive_) {
     archive_->stateChanged(id_, {stateName(state), reason, sim_.time(), sim_.steps(), unixNow()});
     if (isTerminal(state)) {
       archive_feed_->flush();
-      archive_->runEnded(id_, describeLocked());
+      // The final description carries the bus's counts: with a bus, settle() sends it once
+      // they are final.
+      if (bus_) run_end_pending_ = true;
+      else archive_->runEnded(id_, finalDescription());
     }
   }
-  if (publisher_) {
-    SessionEventInfo info{id_, ++event_seq_, sim_.time(), stateName(state),
-                          std::string(scenario_->controllerName()), reason, ""};
-    if (isTerminal(state)) info.metrics_json = io::toText(io::metricsToJson(metrics_.summary()));
-    publisher_->publishEvent(info);
+}
+
+bool Session::settle() {
+  if (settled_.load()) return true;
+  std::lock_guard lock(mutex_);
+  if (!isTerminal(state_.load()) || (bus_ && !bus_->drained())) return false;
+  if (run_end_pending_) {
+    archive_->runEnded(id_, finalDescription());
+    run_end_pending_ = false;
+    return false;  // recording until the archive has written it
   }
+  if (archive_) {
+    const json status = archive_->status(id_);
+    if (!settledLocked(&status)) return false;
+    if (status.value("state", "") == "complete") history_.release();
+  }
+  settled_.store(true);
+  return true;
+}
+
+bool Session::settledLocked(const json* archive_status) const {
+  if (!isTerminal(state_.load()) || run_end_pending_ || (bus_ && !bus_->drained())) return false;
+  return archive_status == nullptr || archive_status->value("state", "") != "recording";
+}
+
+json Session::finalDescription() const {
+  json j = describeLocked();
+  j["settled"] = true;
+  return j;
 }
 
 void Session::emitEvent(const json& event) {

@@ -106,6 +106,13 @@ class Session : public std::enable_shared_from_this<Session> {
 
   LatenessHistogram lateness() const;
 
+  // After the run has ended: once the bus has written everything the session published,
+  // sends the archive the final description (with final counts) and, once the archive holds
+  // the run whole, frees the sample history (the archive serves the samples). True when
+  // nothing is left to do. Called periodically by the SessionManager; cheap when settled.
+  bool settle();
+  bool settled() const { return settled_.load(); }
+
   // The scenario as validated (immutable: shared read-only).
   const sim::Scenario& scenario() const { return *scenario_; }
   // The gains the next sample will use (the queued change if one is pending).
@@ -165,6 +172,9 @@ class Session : public std::enable_shared_from_this<Session> {
   void deliverEvent(Subscriber& sub, const nlohmann::json& event, const Frame& text);
   nlohmann::json briefLocked() const;
   nlohmann::json describeLocked() const;
+  // The description the archive keeps of the ended run (its counts final).
+  nlohmann::json finalDescription() const;
+  bool settledLocked(const nlohmann::json* archive_status) const;
   nlohmann::json stateEvent() const;
   nlohmann::json latenessJson() const;
   // Logs a command (and records it in the archive); returns its JSON form.
@@ -204,6 +214,9 @@ class Session : public std::enable_shared_from_this<Session> {
   std::uint64_t anchor_step_ = 0;
   LatenessHistogram lateness_;
   std::optional<ArchiveFeed> archive_feed_;  // when there is an archive
+  std::unique_ptr<BusSession> bus_;           // when there is an ExternalPublisher
+  bool run_end_pending_ = false;  // ended; the archive's final description waits for the bus
+  std::atomic<bool> settled_{false};
   std::optional<ControlLink> link_;           // external law, unless replayed
   std::vector<AppliedControl> applied_;       // external law: every applied u
   std::size_t control_replay_next_ = 0;

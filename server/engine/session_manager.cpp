@@ -3,6 +3,7 @@
 #include "amsim/version.hpp"
 #include "server/io/json_text.hpp"
 #include "server/log/log.hpp"
+#include "server/sys/thread_name.hpp"
 #include "sim/core/error.hpp"
 
 #include <algorithm>
@@ -25,20 +26,34 @@ SessionManager::SessionManager(const EngineConfig& config, ExternalPublisher* pu
   studies_ = std::make_unique<StudyService>(pool_, archive_, config_.studies, [this](const json& body, const json& study) {
     return create(body, study)->describe();
   });
+  housekeeping_ = std::thread([this] {
+    sys::nameCurrentThread("amsim-housekeep");
+    housekeepingLoop();
+  });
 }
 
 SessionManager::~SessionManager() { shutdown(); }
 
 namespace {
-// The per-session DDS counters (ExternalPublisher::counters) that /api/stats sums.
-constexpr const char* kDdsCounterKeys[] = {"state", "torque", "events", "dropped", "unmatched"};
+// How often ended sessions are looked at until they are settled: the delay between the bus
+// writing a session's last sample and the archive getting its final description.
+constexpr std::chrono::milliseconds kHousekeepingInterval{20};
 }  // namespace
 
-void SessionManager::retireDds(const std::string& id) {
-  if (!publisher_) return;
-  const json c = publisher_->counters(id);
-  for (const char* key : kDdsCounterKeys)
-    dds_retired_[key] = dds_retired_[key].get<std::uint64_t>() + c.value(key, std::uint64_t{0});
+void SessionManager::housekeepingLoop() {
+  std::vector<std::shared_ptr<Session>> unsettled;
+  std::unique_lock lock(housekeeping_mutex_);
+  while (!housekeeping_cv_.wait_for(lock, kHousekeepingInterval, [&] { return housekeeping_stop_; })) {
+    lock.unlock();
+    {
+      std::lock_guard sessions_lock(mutex_);
+      for (const auto& [id, s] : sessions_)
+        if (!s->settled() && isTerminal(s->state())) unsettled.push_back(s);
+    }
+    for (const auto& s : unsettled) s->settle();
+    unsettled.clear();  // the last reference may go here, outside mutex_
+    lock.lock();
+  }
 }
 
 LatenessHistogram SessionManager::controlRoundTrip() const {
@@ -99,7 +114,6 @@ std::shared_ptr<Session> SessionManager::create(const json& body, const json& st
                        "the server holds its maximum of " + std::to_string(config_.max_sessions) +
                            " sessions and none has ended; stop or delete one",
                        "");
-      retireDds(*ended);
       sessions_.erase(*ended);
       order_.erase(ended);
     }
@@ -247,7 +261,6 @@ void SessionManager::remove(const std::string& id) {
     auto it = sessions_.find(id);
     if (it != sessions_.end()) {
       session = it->second;
-      retireDds(id);
       sessions_.erase(it);
       order_.erase(std::remove(order_.begin(), order_.end(), id), order_.end());
     }
@@ -258,7 +271,6 @@ void SessionManager::remove(const std::string& id) {
     } catch (const Error&) {
       // it ended on its own in the meantime
     }
-    if (publisher_) publisher_->forgetSession(id);
   }
   const bool archived = archive_ && archive_->remove(id);
   if (!session && !archived) throw unknownSession(id);
@@ -333,15 +345,8 @@ json SessionManager::stats() const {
   {
     std::lock_guard lock(mutex_);
     for (const auto& [id, s] : sessions_) all.push_back(s);
-    if (publisher_) {
-      dds = dds_retired_;
-      for (const auto& [id, s] : sessions_) {
-        const json c = publisher_->counters(id);
-        for (const char* key : kDdsCounterKeys)
-          dds[key] = dds[key].get<std::uint64_t>() + c.value(key, std::uint64_t{0});
-      }
-    }
   }
+  if (publisher_) dds = publisher_->totals();
   json by_state = {{"running", 0}, {"paused", 0},   {"finished", 0},
                    {"stopped", 0}, {"diverged", 0}, {"failed", 0}};
   LatenessHistogram lateness;
@@ -397,6 +402,12 @@ json SessionManager::stats() const {
 }
 
 void SessionManager::shutdown() {
+  {
+    std::lock_guard lock(housekeeping_mutex_);
+    housekeeping_stop_ = true;
+  }
+  housekeeping_cv_.notify_all();
+  if (housekeeping_.joinable()) housekeeping_.join();
   studies_->shutdown();
   pool_.stop();
   std::vector<std::shared_ptr<Session>> all;

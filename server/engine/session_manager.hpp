@@ -13,10 +13,12 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <condition_variable>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace amsim::engine {
@@ -89,7 +91,8 @@ class SessionManager {
  private:
   std::string newId();
   std::shared_ptr<Session> findLive(const std::string& id) const;  // null if not in memory
-  void retireDds(const std::string& id);  // with mutex_ held
+  // Settles ended sessions (Session::settle) every kHousekeepingInterval until shutdown.
+  void housekeepingLoop();
 
   EngineConfig config_;
   ExternalPublisher* publisher_;
@@ -103,9 +106,11 @@ class SessionManager {
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::vector<std::string> order_;  // ids in creation order
   std::uint64_t counter_ = 0;
-  // DDS counters of sessions no longer in memory, so totals only grow.
-  nlohmann::json dds_retired_ = {{"state", 0}, {"torque", 0}, {"events", 0}, {"dropped", 0}, {"unmatched", 0}};
   const std::chrono::steady_clock::time_point started_;
+  std::mutex housekeeping_mutex_;
+  std::condition_variable housekeeping_cv_;
+  bool housekeeping_stop_ = false;
+  std::thread housekeeping_;  // last member started, first stopped (shutdown)
   mutable std::mutex rate_mutex_;
   mutable std::chrono::steady_clock::time_point rate_at_;
   mutable std::uint64_t rate_steps_ = 0;

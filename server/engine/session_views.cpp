@@ -91,15 +91,17 @@ json Session::describeLocked() const {
   j["history"] = {{"retained", history_.retained()},
                   {"capacity", history_.capacity()},
                   {"every_steps", history_.everySteps()},
-                  {"recorded", history_.recorded()}};
-  if (publisher_) j["dds"] = publisher_->counters(id_);
-  else j["dds"] = nullptr;
+                  {"recorded", history_.recorded()},
+                  {"released", history_.released()}};
+  j["dds"] = bus_ ? bus_->counters() : json(nullptr);
   if (archive_) {
     json a = archive_->status(id_);
+    j["settled"] = settled_.load() || settledLocked(&a);
     a["every_steps"] = archive_feed_->everySteps();
     if (archive_feed_->dropped() > 0) a["samples_dropped"] = archive_feed_->dropped();
     j["archive"] = std::move(a);
   } else {
+    j["settled"] = settled_.load() || settledLocked(nullptr);
     j["archive"] = nullptr;
   }
   return j;

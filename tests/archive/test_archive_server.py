@@ -59,11 +59,12 @@ class Server:
     def post(self, path, body=None):
         return self.request("POST", path, body)
 
-    def wait_state(self, sid, states, timeout=60):
+    def wait_state(self, sid, states, timeout=60, settled=False):
+        """Waits for one of `states`; with `settled`, also for the counts to be final."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             d = self.get(f"/api/sessions/{sid}")
-            if d["state"] in states:
+            if d["state"] in states and (not settled or d.get("settled") is True):
                 return d
             time.sleep(0.05)
         raise AssertionError(f"session {sid} not in {states} after {timeout} s: {d['state']}")
@@ -125,8 +126,8 @@ class RestartAndReplay(ArchiveTestCase):
         time.sleep(0.3)
         status, _ = s.post(f"/api/sessions/{live['id']}/stop")
         self.assertEqual(status, 200)
-        s.wait_state(fast["id"], {"finished"})
-        s.wait_state(live["id"], {"stopped"})
+        s.wait_state(fast["id"], {"finished"}, settled=True)
+        s.wait_state(live["id"], {"stopped"}, settled=True)
         before = {sid: s.get(f"/api/sessions/{sid}") for sid in (fast["id"], live["id"])}
         before_list = s.get("/api/sessions")["sessions"]
         before_samples = {sid: s.get(f"/api/sessions/{sid}/samples") for sid in before}
@@ -144,7 +145,10 @@ class RestartAndReplay(ArchiveTestCase):
             self.assertTrue(a["archived"])
             self.assertEqual(a["archive"]["state"], "complete")
             self.assertEqual(a["archive"]["samples_dropped"], 0)
-            self.assertEqual(without(a, "archived", "archive", "subscribers"), without(b, "archived", "archive", "subscribers"))
+            # "history" is the memory ring, which an archived run no longer has (the archive
+            # keeps what the ring held when the run ended; the live one is freed by then).
+            ignored = ("archived", "archive", "subscribers", "history")
+            self.assertEqual(without(a, *ignored), without(b, *ignored))
             samples = s.get(f"/api/sessions/{sid}/samples")
             self.assertEqual(samples["source"], "archive")
             self.assertEqual(samples["samples"], before_samples[sid]["samples"])

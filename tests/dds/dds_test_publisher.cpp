@@ -94,19 +94,22 @@ int main(int argc, char** argv) {
   std::cerr << "publisher: readers matched\n";
 
   auto sessionId = [](int k) { return "test-" + std::to_string(k); };
+  std::vector<amsim::dds::DdsBridge::SessionRef> traffic;
+  for (int k = 0; k < sessions; ++k) traffic.push_back(bridge->openSession(sessionId(k)));
   std::vector<std::thread> workers;
   for (int k = 0; k < sessions; ++k) {
     workers.emplace_back([&, k] {
       const std::string id = sessionId(k);
-      bridge->publishEvent({id, 0, 0.0, "running", "anftsmc", "created", ""});
+      const auto& session = traffic[static_cast<std::size_t>(k)];
+      bridge->publishEvent(session, {id, 0, 0.0, "running", "anftsmc", "created", ""});
       for (std::uint64_t step = 0; step < samples; ++step) {
         // Retrying is this driver's choice; the bridge itself never blocks the caller.
-        while (!bridge->publishSample(id, step, makeSample(k, step))) {
+        while (!bridge->publishSample(session, step, makeSample(k, step))) {
           std::this_thread::sleep_for(std::chrono::microseconds(100));
         }
         if (step % 64 == 63) std::this_thread::sleep_for(std::chrono::microseconds(200));
       }
-      bridge->publishEvent({id, 1, samples * 1e-4, "finished", "anftsmc", "",
+      bridge->publishEvent(session, {id, 1, samples * 1e-4, "finished", "anftsmc", "",
                             R"({"rms":{"x":0.125}})"});
     });
   }
@@ -138,7 +141,7 @@ int main(int argc, char** argv) {
   const std::uint64_t want_torque = (torque_readers < 0 ? readers : torque_readers) > 0 ? samples : 0;
   const std::uint64_t want_unmatched = (samples - want_state) + (samples - want_torque);
   for (int k = 0; k < sessions; ++k) {
-    const auto c = bridge->counters(sessionId(k));
+    const auto c = amsim::dds::DdsBridge::counters(*traffic[static_cast<std::size_t>(k)]);
     std::cerr << "publisher: " << sessionId(k) << " state=" << c.state << " torque=" << c.torque
               << " events=" << c.events << " dropped=" << c.dropped << " unmatched=" << c.unmatched << "\n";
     if (c.state != want_state || c.torque != want_torque || c.unmatched != want_unmatched || c.events != 2 ||

@@ -3,6 +3,9 @@
 // with the Cyclone DDS reader, and compared with GET /api/sessions/{id}/samples.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
+import { mkdtempSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
 import {
   AMSIM, PROFILE, start, ddsEcho, cycloneReader, bySession, STATE_FIELDS, TORQUE_FIELDS, api, waitFor,
 } from './dds_harness.mjs';
@@ -101,9 +104,16 @@ test('a sample topic with no reader is not written (counted as unmatched); a rea
   // 0.1 s at dt = 1 ms, every step published: 101 samples (step 0 included) per topic.
   const run = { scenario: { preset: 'paper', controller: { type: 'smc' }, dt: 1e-3, duration: 0.1 }, mode: 'fast', dds_hz: 0 };
   const perSession = 101;
+  // A finished session's counts are final once its description says `settled` (the bus
+  // has written or dropped everything the session queued; `dds.pending` is 0 then).
   const finished = async (base, id) => {
-    await waitFor(async () => (await api(base, 'GET', `/api/sessions/${id}`)).body.state === 'finished', 20000, `${id} finishing`);
-    return (await api(base, 'GET', `/api/sessions/${id}`)).body.dds;
+    let body;
+    await waitFor(async () => {
+      body = (await api(base, 'GET', `/api/sessions/${id}`)).body;
+      return body.state === 'finished' && body.settled === true;
+    }, 20000, `${id} finishing and settling`);
+    assert.equal(body.dds.pending, 0, JSON.stringify(body.dds));
+    return body.dds;
   };
   try {
     await waitFor(() => /listening on 127\.0\.0\.1:\d+/.test(server.stdout), 10000, 'the server');
@@ -133,5 +143,65 @@ test('a sample topic with no reader is not written (counted as unmatched); a rea
   } finally {
     for (const p of readers) await p.stop();
     assert.equal(await server.stop(), 0, server.stderr);
+  }
+});
+
+test('a session that ends has its sample instances disposed (dds-echo sees NOT_ALIVE_DISPOSED after the last sample); its events stay for late joiners', async () => {
+  const domain = 123;
+  // With the archive on (the default), in a temporary data dir.
+  const dataDir = mkdtempSync(join(tmpdir(), 'amsim-dds-dispose-'));
+  const server = start(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--workers', '2', '--data-dir', dataDir,
+    '--dds-profile', PROFILE, '--dds-domain', String(domain)]);
+  const readers = [];
+  try {
+    await waitFor(() => /listening on 127\.0\.0\.1:\d+/.test(server.stdout), 10000, 'the server');
+    const base = `http://${server.stdout.match(/listening on (127\.0\.0\.1:\d+)/)[1]}`;
+    // Cyclone DDS is left out here: Fast DDS 2.9 names a disposed instance by its key hash
+    // only, which for a string key is an MD5 that Cyclone cannot map back (docs/dds.md).
+    const echoes = { 'amsim/state': ddsEcho(domain, 'state', ['--disposals', '--timeout', '60']),
+      'amsim/session': ddsEcho(domain, 'session', ['--disposals', '--timeout', '60']) };
+    readers.push(...Object.values(echoes));
+    for (const echo of Object.values(echoes)) await echo.waitStderr(/matched 1 writer/);
+    const disposed = (id, topic) => echoes[topic].lines().some((l) => l.instance_state === 'disposed' && l.session_id === id);
+    const run = { scenario: { preset: 'paper', controller: { type: 'smc' }, dt: 1e-3, duration: 0.05 }, mode: 'fast', dds_hz: 0 };
+    const ids = [];
+    for (let i = 0; i < 3; ++i) {
+      const created = await api(base, 'POST', '/api/sessions', run);
+      assert.equal(created.status, 201, JSON.stringify(created.body));
+      ids.push(created.body.id);
+    }
+    for (const id of ids) {
+      await waitFor(() => disposed(id, 'amsim/state'), 20000, `the dispose of ${id} on amsim/state`);
+      // Every sample arrived before the dispose...
+      const lines = echoes['amsim/state'].lines().filter((l) => l.session_id === id);
+      assert.deepEqual(lines.map((l) => l.seq ?? 'disposed'), [...Array.from({ length: 51 }, (_, i) => i), 'disposed']);
+      const events = echoes['amsim/session'].lines().filter((l) => l.session_id === id);
+      assert.deepEqual(events.map((l) => l.state ?? l.instance_state), ['running', 'finished']);
+      // ...and the counts are final once the description says so.
+      let body;
+      await waitFor(async () => (body = (await api(base, 'GET', `/api/sessions/${id}`)).body).settled === true, 20000, `${id} settled`);
+      assert.deepEqual([body.dds.state, body.dds.torque, body.dds.unmatched, body.dds.pending], [51, 0, 51, 0], JSON.stringify(body.dds));
+      assert.equal(body.archive.state, 'complete', JSON.stringify(body.archive));
+      // The archive's copy of the run carries the same final counts.
+      const exported = (await api(base, 'GET', `/api/sessions/${id}/export`)).body;
+      assert.deepEqual(exported.run.dds, body.dds, JSON.stringify(exported.run));
+    }
+    // A running session is not disposed; stopping it is its end.
+    const live = await api(base, 'POST', '/api/sessions', { ...run, scenario: { ...run.scenario, duration: 600 }, mode: 'realtime' });
+    assert.equal(live.status, 201, JSON.stringify(live.body));
+    await waitFor(() => echoes['amsim/state'].lines().some((l) => l.session_id === live.body.id && l.seq > 10), 20000, 'samples of the live session');
+    assert.equal(disposed(live.body.id, 'amsim/state'), false);
+    assert.equal((await api(base, 'POST', `/api/sessions/${live.body.id}/stop`)).status, 200);
+    await waitFor(() => disposed(live.body.id, 'amsim/state'), 20000, 'the dispose of the stopped session');
+    // A late joiner of amsim/session still learns how the ended sessions ended.
+    const late = ddsEcho(domain, 'session', ['--timeout', '3']);
+    readers.push(late);
+    assert.equal(await late.wait(10000), 0, late.stderr);
+    const known = new Set(late.lines().filter((l) => l.state === 'finished').map((l) => l.session_id));
+    for (const id of ids) assert.equal(known.has(id), true, late.stdout);
+  } finally {
+    for (const p of readers) await p.stop();
+    assert.equal(await server.stop(), 0, server.stderr);
+    rmSync(dataDir, { recursive: true, force: true });
   }
 });

@@ -71,7 +71,9 @@ test('a live gain change takes effect at the reported time, shows in telemetry, 
   const frames = samplesOf(sock);
 
   // The same scenario without the change: identical frames before cmd.t, different u from it on.
-  const ref = await createSession(server, { scenario: { ...scenario, duration: cmd.t + 0.1 }, mode: 'fast', history_hz: 1000 });
+  // archive_hz as history_hz: an ended run's samples come from the archive once it holds the
+  // run whole, from memory before, and both must carry every frame's step.
+  const ref = await createSession(server, { scenario: { ...scenario, duration: cmd.t + 0.1 }, mode: 'fast', history_hz: 1000, archive_hz: 1000 });
   await waitForState(server, ref.id, 'finished');
   const refSamples = (await api(server, 'GET', `/api/sessions/${ref.id}/samples`)).body.samples;
   const refAt = new Map(refSamples.map((x) => [x.step, x]));
@@ -93,7 +95,7 @@ test('a live gain change takes effect at the reported time, shows in telemetry, 
 
   // Scenario + command log replays to the same samples, the change included.
   const log = (await api(server, 'GET', `/api/sessions/${live.id}/commands`)).body.commands;
-  const replay = await createSession(server, { scenario: { ...scenario, duration: cmd.t + 0.1 }, mode: 'fast', history_hz: 1000, replay: log });
+  const replay = await createSession(server, { scenario: { ...scenario, duration: cmd.t + 0.1 }, mode: 'fast', history_hz: 1000, archive_hz: 1000, replay: log });
   await waitForState(server, replay.id, 'finished');
   const replayed = (await api(server, 'GET', `/api/sessions/${replay.id}/samples`)).body.samples;
   const liveAt = new Map(frames.map((f) => [f.step, f]));
@@ -140,7 +142,9 @@ test('a stalled client loses only its own frames, is told so, and is cut off; ot
   assert.ok(lost.lost > 0, 'the slow client is told how many frames it lost');
 
   // The server cuts the stalled client off (it cannot see that while paused)...
-  await waitFor(async () => (await api(server, 'GET', '/api/stats')).body.clients <= 2, 8000, 'the server to drop the stalled client');
+  // How soon depends on how fast the socket buffers fill on a loaded machine: the deadline is
+  // generous, the stall timeout (3 s) is what is tested.
+  await waitFor(async () => (await api(server, 'GET', '/api/stats')).body.clients <= 2, 30000, 'the server to drop the stalled client');
   // ...and once it reads again it finds the connection closed.
   stalled.ws._socket.resume();
   await waitFor(() => stalledClosed, 5000, 'the stalled client to see the close');

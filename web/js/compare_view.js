@@ -111,7 +111,7 @@ async function showComparison(app, ids) {
   tableNode.replaceChildren(comparisonTable(sessions));
   const runs = await Promise.all(sessions.map(async (s) => {
     // `every` counts retained samples, which the server may already keep thinned.
-    const every = samplesEvery(s.history?.retained ?? s.steps ?? PLOT_POINTS, PLOT_POINTS);
+    const every = samplesEvery(s.history?.retained || s.archive?.samples_stored || s.steps || PLOT_POINTS, PLOT_POINTS);
     const reply = await api.samples(s.id, { every, format: 'json' });
     return { session: s, columns: samplesToColumns(sampleList(reply), ['xi', 'xi_ref']) };
   }));

@@ -29,6 +29,9 @@ struct ArchiveOptions {
   std::uint64_t max_bytes = 0;             // retention limit of the database (0 = none)
   std::chrono::milliseconds batch_interval{100};
   std::chrono::milliseconds retention_interval{2000};  // between size checks
+  // How long a batch waits for a database locked by another process (tried again every
+  // batch_interval, each try waiting up to SQLite's busy timeout) before it fails.
+  std::chrono::milliseconds locked_retry_limit{30000};
 };
 
 }  // namespace amsim::archive

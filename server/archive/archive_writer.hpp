@@ -1,8 +1,10 @@
 // The recording side of the archive: a bounded in-memory queue that recording calls fill
-// and return from (the simulation never waits on the disk), and one writer thread that
-// takes everything queued every batch_interval and writes it in one transaction. When a
-// transaction fails, the runs in it are marked failed with the error and their later
-// records are not written, so no half-recorded run looks whole.
+// and return from (the simulation never waits on the disk, nor on a lock the writer
+// holds: the hand-over is a lock-free push), and one writer thread that takes everything
+// queued every batch_interval and writes it in one transaction. When a transaction fails,
+// the runs in it are marked failed with the error and their later samples are not
+// written, so no half-recorded run looks whole. When the database is locked by another
+// process, the batch waits and is tried again (chunks beyond the bound become gaps).
 #pragma once
 
 #include "server/archive/archive_options.hpp"
@@ -14,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -33,8 +36,11 @@ class ArchiveWriter {
  public:
   struct Counters {
     std::size_t queue_records = 0, queue_samples = 0;
-    std::uint64_t samples_written = 0, samples_dropped = 0, batches = 0, errors = 0, retention_deleted = 0;
+    std::uint64_t samples_written = 0, samples_dropped = 0, samples_backfilled = 0, batches = 0, errors = 0,
+                  retention_deleted = 0;
+    std::size_t runs_tracked = 0;  // runs with an entry in memory (recording, not yet ended and written)
     std::string last_error;
+    std::string blocked;  // why the writer is waiting to write (e.g. the database is locked); "" otherwise
   };
 
   // Takes the store the writer thread will own. Without one (archives opened to read or
@@ -48,18 +54,25 @@ class ArchiveWriter {
   ArchiveWriter(const ArchiveWriter&) = delete;
   ArchiveWriter& operator=(const ArchiveWriter&) = delete;
 
-  // Recording calls: thread-safe, they queue and return.
+  // Recording calls: thread-safe, lock-free (a push onto the writer's inbox), they queue
+  // and return; a simulation worker never waits for the writer thread.
   void runStarted(const std::string& id, const nlohmann::json& describe);
   void commandChanged(const std::string& id, const nlohmann::json& command);
   void stateChanged(const std::string& id, const nlohmann::json& transition);
-  // False when the chunk is dropped: the queue is full or the run's archive has failed.
+  // False when the chunk is refused: the queue holds max_queue_samples already. The caller
+  // keeps the chunk (and reports it as a gap if it gives up on it).
   bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk);
-  // A written chunk's buffer, emptied, for the next chunk (RunArchive::spareChunk).
+  void sampleGap(const std::string& id, const engine::SampleGap& gap);
+  // A written chunk's buffer, emptied, for the next chunk (RunArchive::spareChunk); none
+  // when the writer holds the spares at that moment (the caller never waits for it).
   std::vector<sim::Sample> spareChunk();
   // Never dropped while the run records: a replay needs every applied u (80 bytes an
   // instant, so a run's whole log is a few MB at most).
   void appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk);
   void runEnded(const std::string& id, const nlohmann::json& describe);
+  // Backfill (RunArchive::fillGap, refuseGap): queued past the sample bound.
+  void fillGap(const std::string& id, const engine::SampleGap& gap, std::vector<sim::Sample>&& samples);
+  void refuseGap(const std::string& id, const engine::SampleGap& gap, const std::string& reason);
   // Studies: queued in the same batches as runs.
   void studySaved(const engine::StudyRecord& study);
   void studyRowsAdded(const std::string& id, std::vector<engine::StudyRow>&& rows);
@@ -69,7 +82,8 @@ class ArchiveWriter {
   // Blocks until every record queued before the call is written (or failed).
   void flush();
 
-  // This process's status of a run it records; nullopt for other runs.
+  // This process's status of a run it records (until its end is committed); nullopt
+  // for other runs, whose row says it all.
   std::optional<RecordingStatus> recording(const std::string& id) const;
   // Runs whose deletion is queued but not written: readers must not see them any more.
   bool removalPending(const std::string& id) const;
@@ -78,7 +92,10 @@ class ArchiveWriter {
   engine::LatenessHistogram writeLatency() const;
 
  private:
-  enum class Kind { kStart, kCommand, kState, kSamples, kControls, kEnd, kRemove, kStudy, kStudyRows, kStudyRemove };
+  enum class Kind {
+    kStart, kCommand, kState, kSamples, kGap, kControls, kEnd, kFill, kRefuse, kRemove, kStudy, kStudyRows,
+    kStudyRemove
+  };
   struct Record {
     Kind kind;
     std::string id;
@@ -87,12 +104,23 @@ class ArchiveWriter {
     std::vector<engine::AppliedControl> controls{};
     engine::StudyRecord study{};
     std::vector<engine::StudyRow> rows{};
+    engine::SampleGap gap{};
+    bool bounded = false;  // its samples count against max_queue_samples
+  };
+  // The inbox: a lock-free stack (producers push with compare-and-swap; the writer takes
+  // it all with one exchange and reverses it into arrival order).
+  struct Node {
+    Record record;
+    Node* next = nullptr;
   };
 
   void enqueue(Record record);
+  std::deque<Record> takeInbox();
   void writerLoop();
-  void writeBatch(const std::deque<Record>& batch);
-  void apply(const Record& record);
+  // True when the batch is done (written or failed); false when the database is locked
+  // by another process and the batch must be tried again.
+  bool writeBatch(const std::deque<Record>& batch);
+  bool apply(const Record& record);  // false when the record was not written (its run is gone or failed)
   void failBatch(const std::deque<Record>& batch, const std::string& message);
   void enforceRetentionWhenDue();
 
@@ -100,25 +128,50 @@ class ArchiveWriter {
   std::unique_ptr<RunStore> store_;  // writer thread only
   std::unique_ptr<StudyStore> studies_;  // on store_'s connection; writer thread only
 
-  mutable std::mutex mutex_;  // guards everything below, up to the writer thread's own state
+  // Touched by producers: atomics only.
+  std::atomic<Node*> inbox_{nullptr};
+  std::atomic<std::size_t> queued_samples_{0};  // bounded samples queued, not yet written
+  std::atomic<std::size_t> queued_records_{0};
+  std::atomic<std::uint64_t> enqueued_{0};      // records ever queued
+  std::atomic<std::uint64_t> refused_samples_{0};
+
+  // Buffers of written chunks, kept for reuse (at most kSpareChunks); producers only
+  // try_lock it.
+  static constexpr std::size_t kSpareChunks = 256;
+  std::mutex spare_mutex_;
+  std::vector<std::vector<sim::Sample>> spare_chunks_;
+
+  // Flush requests and the writer's progress (never taken by a producer).
+  mutable std::mutex progress_mutex_;
   std::condition_variable wake_writer_;
   std::condition_variable written_;
-  std::deque<Record> queue_;
-  // Buffers of written chunks, kept for reuse (at most kSpareChunks).
-  static constexpr std::size_t kSpareChunks = 256;
-  std::vector<std::vector<sim::Sample>> spare_chunks_;
-  std::size_t queued_samples_ = 0;
-  std::uint64_t enqueued_ = 0;  // records ever queued
-  std::uint64_t done_ = 0;      // records written or failed
-  bool stopping_ = false;
+  std::uint64_t done_ = 0;             // records written or failed
   std::uint64_t flush_requested_ = 0;  // records to write without waiting for the interval
-  std::map<std::string, RecordingStatus> recording_;  // runs recorded by this process
+  bool stopping_ = false;
+
+  // What readers ask about (HTTP threads, the writer after each batch; a worker only in
+  // runStarted and when it describes a run).
+  mutable std::mutex status_mutex_;
+  std::map<std::string, RecordingStatus> recording_;  // runs recorded by this process, until their end is written
   std::set<std::string> removal_pending_;
   Counters counters_;
   engine::LatenessHistogram write_latency_;
 
   // The writer thread's own state.
-  std::set<std::string> known_;  // runs present in the database
+  std::set<std::string> known_;    // runs being recorded whose start is in the database and end is not
+  std::map<std::string, std::string> failed_;  // runs being recorded whose writes failed, and why
+  std::deque<Record> retry_;       // a batch the locked database refused, tried again first
+  // A live run's row (samples_stored, t, steps) is updated at most every kPositionInterval
+  // and at its end, not at every chunk: an UPDATE rewrites the whole row.
+  static constexpr std::chrono::seconds kPositionInterval{2};
+  struct Position {
+    std::uint64_t samples = 0;  // stored since the row was last updated
+    double t = 0.0;
+    std::uint64_t steps = 0;
+    std::chrono::steady_clock::time_point written{};
+  };
+  std::map<std::string, Position> positions_;  // runs in known_
+  void writePosition(const std::string& id, Position& p);
   std::chrono::steady_clock::time_point retention_checked_{};
   std::thread thread_;
 };

@@ -36,13 +36,27 @@ RunStore::RunStore(std::unique_ptr<SQLite::Database> db)
       has_run_(*db_, "SELECT 1 FROM runs WHERE id = ?"),
       read_run_(*db_,
                 "SELECT describe, state, reason, t, steps, ended_at IS NOT NULL, samples_stored, samples_dropped, "
-                "archive_error, (SELECT COUNT(*) FROM commands WHERE run_id = runs.id) FROM runs WHERE id = ?"),
+                "archive_error, (SELECT COUNT(*) FROM commands WHERE run_id = runs.id), backfilled FROM runs WHERE id = ?"),
       read_briefs_(*db_, "SELECT id, brief, state, reason, t, steps, ended_at IS NOT NULL FROM runs ORDER BY created_at"),
       read_commands_(*db_, "SELECT command FROM commands WHERE run_id = ? ORDER BY seq"),
       read_chunks_(*db_,
                    "SELECT data FROM sample_chunks WHERE run_id = ? AND t_last >= ? AND t_first <= ? ORDER BY first_step"),
       add_control_chunk_(*db_, "INSERT OR REPLACE INTO control_chunks (run_id, first_step, count, data) VALUES (?, ?, ?, ?)"),
-      read_control_chunks_(*db_, "SELECT data FROM control_chunks WHERE run_id = ? ORDER BY first_step") {}
+      read_control_chunks_(*db_, "SELECT data FROM control_chunks WHERE run_id = ? ORDER BY first_step"),
+      add_gap_(*db_, "INSERT OR REPLACE INTO sample_gaps (run_id, first_step, last_step, count) VALUES (?, ?, ?, ?)"),
+      count_dropped_(*db_, "UPDATE runs SET samples_dropped = samples_dropped + ? WHERE id = ?"),
+      close_gap_(*db_, "DELETE FROM sample_gaps WHERE run_id = ? AND first_step = ? AND last_step = ? AND error = ''"),
+      count_backfilled_(*db_,
+                        "UPDATE runs SET samples_stored = samples_stored + ?, backfilled = backfilled + ? WHERE id = ?"),
+      refuse_gap_(*db_, "UPDATE sample_gaps SET error = ? WHERE run_id = ? AND first_step = ?"),
+      set_error_(*db_, "UPDATE runs SET archive_error = ? WHERE id = ? AND archive_error = ''"),
+      read_gaps_(*db_, "SELECT first_step, last_step, count, error FROM sample_gaps WHERE run_id = ? ORDER BY first_step"),
+      runs_to_backfill_(*db_,
+                        "SELECT DISTINCT g.run_id FROM sample_gaps g JOIN runs r ON r.id = g.run_id "
+                        "WHERE g.error = '' AND r.ended_at IS NOT NULL"),
+      read_chunks_by_step_(*db_,
+                           "SELECT data FROM sample_chunks WHERE run_id = ? AND last_step >= ? AND first_step <= ? "
+                           "ORDER BY first_step") {}
 
 RunStore::~RunStore() = default;
 
@@ -86,28 +100,66 @@ void RunStore::addTransition(const std::string& id, const json& transition) {
   u->exec();
 }
 
+void RunStore::insertChunk(const std::string& id, const sim::Sample* first, std::size_t n) {
+  thread_local std::string blob;
+  encodeSamples(first, n, blob);
+  auto q = add_chunk_.use();
+  SQLite::bind(*q, id, static_cast<std::int64_t>(first->step), static_cast<std::int64_t>(first[n - 1].step), first->t,
+               first[n - 1].t, static_cast<std::int64_t>(n));
+  q->bind(7, blob.data(), static_cast<int>(blob.size()));
+  q->exec();
+}
+
 void RunStore::addSampleChunk(const std::string& id, const std::vector<sim::Sample>& samples) {
   if (samples.empty()) return;
-  std::string blob;
-  encodeSamples(samples, blob);
-  {
-    auto q = add_chunk_.use();
-    SQLite::bind(*q, id,
-                 static_cast<std::int64_t>(samples.front().step),
-                 static_cast<std::int64_t>(samples.back().step),
-                 samples.front().t,
-                 samples.back().t,
-                 static_cast<std::int64_t>(samples.size()));
-    q->bind(7, blob.data(), static_cast<int>(blob.size()));
-    q->exec();
-  }
+  insertChunk(id, samples.data(), samples.size());
+}
+
+void RunStore::addPosition(const std::string& id, std::uint64_t samples, double t, std::uint64_t steps) {
   // The run's position is its last stored sample: where an interrupted run ends.
   auto u = set_position_.use();
-  SQLite::bind(*u, static_cast<std::int64_t>(samples.size()),
-               samples.back().t,
-               static_cast<std::int64_t>(samples.back().step),
-               id);
+  SQLite::bind(*u, static_cast<std::int64_t>(samples), t, static_cast<std::int64_t>(steps), id);
   u->exec();
+}
+
+void RunStore::addGap(const std::string& id, const engine::SampleGap& gap) {
+  {
+    auto q = add_gap_.use();
+    SQLite::bind(*q, id, static_cast<std::int64_t>(gap.first_step), static_cast<std::int64_t>(gap.last_step),
+                 static_cast<std::int64_t>(gap.samples));
+    q->exec();
+  }
+  auto u = count_dropped_.use();
+  SQLite::bind(*u, static_cast<std::int64_t>(gap.samples), id);
+  u->exec();
+}
+
+bool RunStore::fillGap(const std::string& id, const engine::SampleGap& gap, const std::vector<sim::Sample>& samples) {
+  {
+    auto q = close_gap_.use();
+    SQLite::bind(*q, id, static_cast<std::int64_t>(gap.first_step), static_cast<std::int64_t>(gap.last_step));
+    if (q->exec() == 0) return false;  // deleted, or filled or refused already
+  }
+  // Chunks of at most 512 samples, like a session's.
+  constexpr std::size_t kFillChunk = 512;
+  for (std::size_t i = 0; i < samples.size(); i += kFillChunk)
+    insertChunk(id, samples.data() + i, std::min(kFillChunk, samples.size() - i));
+  auto u = count_backfilled_.use();
+  SQLite::bind(*u, static_cast<std::int64_t>(samples.size()), static_cast<std::int64_t>(samples.size()), id);
+  u->exec();
+  return true;
+}
+
+void RunStore::refuseGap(const std::string& id, const engine::SampleGap& gap, const std::string& reason) {
+  auto q = refuse_gap_.use();
+  SQLite::bind(*q, reason.empty() ? std::string("refused") : reason, id, static_cast<std::int64_t>(gap.first_step));
+  q->exec();
+}
+
+void RunStore::setArchiveError(const std::string& id, const std::string& error) {
+  auto q = set_error_.use();
+  SQLite::bind(*q, error, id);
+  q->exec();
 }
 
 void RunStore::endRun(const std::string& id, const json& describe) {
@@ -128,6 +180,14 @@ void RunStore::releaseFreePages() { db_->exec("PRAGMA incremental_vacuum"); }
 
 std::size_t RunStore::markLiveRunsInterrupted() {
   SQLite::Transaction tx(*db_);
+  // A live run's row is brought up to its chunks only every few seconds: its position and
+  // count are its chunks' (the last one committed is where it was interrupted).
+  db_->exec(
+      "UPDATE runs SET "
+      "samples_stored = (SELECT COALESCE(SUM(count), 0) FROM sample_chunks WHERE run_id = runs.id), "
+      "t = COALESCE((SELECT t_last FROM sample_chunks WHERE run_id = runs.id ORDER BY first_step DESC LIMIT 1), t), "
+      "steps = COALESCE((SELECT last_step FROM sample_chunks WHERE run_id = runs.id ORDER BY first_step DESC LIMIT 1), "
+      "steps) WHERE state IN ('running', 'paused')");
   SQLite::Statement live(*db_, "SELECT id, t, steps FROM runs WHERE state IN ('running', 'paused')");
   SQLite::Statement update(*db_, "UPDATE runs SET state = 'interrupted', reason = ?, ended_at = ? WHERE id = ?");
   SQLite::Statement transition(*db_,
@@ -194,6 +254,8 @@ std::optional<StoredRun> RunStore::run(const std::string& id) {
   run.samples_dropped = q->getColumn(7).getInt64();
   run.archive_error = q->getColumn(8).getString();
   run.commands = q->getColumn(9).getInt64();
+  run.backfilled = q->getColumn(10).getInt64();
+  run.gaps = gaps(id);
   return run;
 }
 
@@ -265,6 +327,37 @@ std::vector<sim::Sample> RunStore::samplesBetween(const std::string& id, double 
     const SQLite::Column data = q->getColumn(0);
     decodeSamples(data.getBlob(), static_cast<std::size_t>(data.getBytes()), out);
   }
+  return out;
+}
+
+std::vector<engine::SampleGap> RunStore::gaps(const std::string& id) {
+  std::vector<engine::SampleGap> out;
+  auto q = read_gaps_.use();
+  q->bind(1, id);
+  while (q->executeStep())
+    out.push_back({static_cast<std::uint64_t>(q->getColumn(0).getInt64()),
+                   static_cast<std::uint64_t>(q->getColumn(1).getInt64()),
+                   static_cast<std::uint64_t>(q->getColumn(2).getInt64()), q->getColumn(3).getString()});
+  return out;
+}
+
+std::vector<std::string> RunStore::runsToBackfill() {
+  std::vector<std::string> out;
+  auto q = runs_to_backfill_.use();
+  while (q->executeStep()) out.push_back(q->getColumn(0).getString());
+  return out;
+}
+
+std::vector<sim::Sample> RunStore::samplesBetweenSteps(const std::string& id, std::uint64_t first_step,
+                                                       std::uint64_t last_step) {
+  std::vector<sim::Sample> out;
+  auto q = read_chunks_by_step_.use();
+  SQLite::bind(*q, id, static_cast<std::int64_t>(first_step), static_cast<std::int64_t>(last_step));
+  while (q->executeStep()) {
+    const SQLite::Column data = q->getColumn(0);
+    decodeSamples(data.getBlob(), static_cast<std::size_t>(data.getBytes()), out);
+  }
+  std::erase_if(out, [&](const sim::Sample& s) { return s.step < first_step || s.step > last_step; });
   return out;
 }
 

@@ -7,6 +7,7 @@
 
 #include "server/archive/cached_statement.hpp"
 #include "server/engine/applied_control.hpp"
+#include "server/engine/run_archive.hpp"
 #include "server/engine/session_list.hpp"
 #include "sim/sample.hpp"
 
@@ -35,8 +36,9 @@ struct RunPosition {
 struct StoredRun {
   std::string describe;  // the stored description, JSON text
   RunPosition position;
-  std::int64_t samples_stored = 0, samples_dropped = 0;
+  std::int64_t samples_stored = 0, samples_dropped = 0, backfilled = 0;
   std::string archive_error;
+  std::vector<engine::SampleGap> gaps;  // open or refused, in step order
   std::int64_t commands = 0;  // command log entries stored
 };
 
@@ -62,7 +64,18 @@ class RunStore {
   void putCommand(const std::string& id, const nlohmann::json& command);
   // `transition` as a transition list shows it; the run's row takes its state and reason.
   void addTransition(const std::string& id, const nlohmann::json& transition);
+  // Stores the chunk; the run's row is not touched (addPosition).
   void addSampleChunk(const std::string& id, const std::vector<sim::Sample>& samples);
+  // Brings the row up to its chunks: `samples` more stored, the last at (t, steps).
+  void addPosition(const std::string& id, std::uint64_t samples, double t, std::uint64_t steps);
+  // A gap (run_archive.hpp) and the samples it lost, counted in samples_dropped.
+  void addGap(const std::string& id, const engine::SampleGap& gap);
+  // A backfill's samples for a gap: stored in chunks, the gap closed, counted as stored
+  // and backfilled. Returns false when the run or the gap is gone (nothing written).
+  bool fillGap(const std::string& id, const engine::SampleGap& gap, const std::vector<sim::Sample>& samples);
+  void refuseGap(const std::string& id, const engine::SampleGap& gap, const std::string& reason);
+  // The first error of a run whose writes failed, kept with its row.
+  void setArchiveError(const std::string& id, const std::string& error);
   void addControlChunk(const std::string& id, const std::vector<engine::AppliedControl>& controls);
   void endRun(const std::string& id, const nlohmann::json& describe);
   // The one way a run leaves the archive: its commands, transitions and samples go with
@@ -93,6 +106,12 @@ class RunStore {
   std::vector<sim::Sample> samplesBetween(const std::string& id, double from, double to);
   // The run's applied-control log, in step order (empty for a built-in law's run).
   std::vector<engine::AppliedControl> controls(const std::string& id);
+  std::vector<engine::SampleGap> gaps(const std::string& id);
+  // Ended or interrupted runs with gaps that no backfill has refused.
+  std::vector<std::string> runsToBackfill();
+  // Stored samples with first_step <= step <= last_step, in step order.
+  std::vector<sim::Sample> samplesBetweenSteps(const std::string& id, std::uint64_t first_step,
+                                               std::uint64_t last_step);
 
   std::uint64_t fileBytes();  // every page of the database
   std::uint64_t usedBytes();  // pages that hold data (free pages not counted)
@@ -100,12 +119,14 @@ class RunStore {
 
  private:
   std::int64_t pragma(const char* name);
+  void insertChunk(const std::string& id, const sim::Sample* first, std::size_t n);
 
   // Declared first so that it outlives the statements prepared on it.
   std::unique_ptr<SQLite::Database> db_;
   CachedStatement insert_run_, put_command_, add_transition_, set_state_, add_chunk_, set_position_, end_run_,
       delete_run_, oldest_ended_, has_run_, read_run_, read_briefs_, read_commands_, read_chunks_, add_control_chunk_,
-      read_control_chunks_;
+      read_control_chunks_, add_gap_, count_dropped_, close_gap_, count_backfilled_, refuse_gap_, set_error_,
+      read_gaps_, runs_to_backfill_, read_chunks_by_step_;
 };
 
 }  // namespace amsim::archive

@@ -49,18 +49,39 @@ json transitionJson(const engine::StateTransition& transition) {
           {"at", transition.at}};
 }
 
-json archiveStatus(const std::string& db_state, const RecordingStatus* recording, std::uint64_t stored,
-                   std::uint64_t dropped, const std::string& error, bool server_running) {
+StoredArchiveFacts factsOf(const StoredRun& row) {
+  return {row.position.state,
+          static_cast<std::uint64_t>(row.samples_stored),
+          static_cast<std::uint64_t>(row.samples_dropped),
+          static_cast<std::uint64_t>(row.backfilled),
+          row.archive_error,
+          row.gaps};
+}
+
+json archiveStatus(const StoredArchiveFacts& row, const RecordingStatus* recording, bool server_running) {
+  const std::string& error = recording && !recording->error.empty() ? recording->error : row.error;
+  const std::vector<engine::SampleGap>& gaps = recording ? recording->gaps : row.gaps;
   std::string state;
-  if (recording && !recording->error.empty()) state = "failed";
-  else if (!error.empty()) state = "failed";
+  if (!error.empty()) state = "failed";
+  else if (!gaps.empty()) state = "incomplete";  // never "complete" with a sample missing
   else if (recording && !recording->end_written) state = "recording";
-  else if (db_state == "interrupted" || (isLiveState(db_state) && !server_running)) state = "interrupted";
-  else if (isLiveState(db_state)) state = "recording";
+  else if (row.db_state == "interrupted" || (isLiveState(row.db_state) && !server_running)) state = "interrupted";
+  else if (isLiveState(row.db_state)) state = "recording";
   else state = "complete";
-  json j = {{"state", state}, {"samples_stored", stored}, {"samples_dropped", dropped}};
-  const std::string& message = recording && !recording->error.empty() ? recording->error : error;
-  if (!message.empty()) j["error"] = message;
+  json j = {{"state", state},
+            {"samples_stored", recording ? recording->stored : row.stored},
+            {"samples_dropped", recording ? recording->dropped : row.dropped}};
+  if (!gaps.empty()) {
+    json list = json::array();
+    for (const auto& g : gaps) {
+      json entry = {{"first_step", g.first_step}, {"last_step", g.last_step}, {"samples", g.samples}};
+      if (!g.error.empty()) entry["error"] = g.error;
+      list.push_back(std::move(entry));
+    }
+    j["gaps"] = std::move(list);
+  }
+  if (row.backfilled > 0) j["backfilled"] = row.backfilled;
+  if (!error.empty()) j["error"] = error;
   return j;
 }
 
@@ -75,8 +96,7 @@ json describeStoredRun(const std::string& id, const StoredRun& row, const Record
   const std::uint64_t every = run.contains("archive") && run["archive"].is_object()
                                   ? run["archive"].value("every_steps", std::uint64_t{1})
                                   : 1;
-  json status = archiveStatus(row.position.state, recording, static_cast<std::uint64_t>(row.samples_stored),
-                              static_cast<std::uint64_t>(row.samples_dropped), row.archive_error, server_running);
+  json status = archiveStatus(factsOf(row), recording, server_running);
   status["every_steps"] = every;
   run["archive"] = std::move(status);
   // Sessions of an earlier process lose their live-only fields when they become archived.

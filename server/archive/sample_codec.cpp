@@ -1,6 +1,7 @@
 #include "server/archive/sample_codec.hpp"
 
 #include <bit>
+#include <span>
 #include <cstring>
 #include <stdexcept>
 
@@ -22,9 +23,13 @@ void forEachField(S& s, Visit&& visit) {
 }  // namespace
 
 void encodeSamples(const std::vector<sim::Sample>& samples, std::string& out) {
-  out.resize(samples.size() * kBytesPerSample);
+  encodeSamples(samples.data(), samples.size(), out);
+}
+
+void encodeSamples(const sim::Sample* samples, std::size_t n, std::string& out) {
+  out.resize(n * kBytesPerSample);
   char* p = out.data();
-  for (const sim::Sample& s : samples) {
+  for (const sim::Sample& s : std::span(samples, n)) {
     std::memcpy(p, &s.step, 8);
     p += 8;
     forEachField(s, [&](const double* values, std::size_t n) {

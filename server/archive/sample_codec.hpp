@@ -16,6 +16,7 @@ inline constexpr std::size_t kDoublesPerSample = 1 + 9 * 8 + 3;
 inline constexpr std::size_t kBytesPerSample = 8 + 8 * kDoublesPerSample;
 
 void encodeSamples(const std::vector<sim::Sample>& samples, std::string& out);
+void encodeSamples(const sim::Sample* samples, std::size_t n, std::string& out);
 // Throws std::runtime_error when the blob's size is not a whole number of samples.
 void decodeSamples(const void* data, std::size_t bytes, std::vector<sim::Sample>& out);
 

@@ -95,6 +95,19 @@ constexpr const char* kMigrations[] = {
       PRIMARY KEY (study_id, idx)
     ) WITHOUT ROWID;
     )sql",
+    // 6: gaps: samples the queue had no room for while a run recorded, until a backfill
+    // re-simulates and stores them (or says why it cannot: error); how many were filled.
+    R"sql(
+    ALTER TABLE runs ADD COLUMN backfilled INTEGER NOT NULL DEFAULT 0;
+    CREATE TABLE sample_gaps (
+      run_id TEXT NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+      first_step INTEGER NOT NULL,
+      last_step INTEGER NOT NULL,
+      count INTEGER NOT NULL,
+      error TEXT NOT NULL DEFAULT '',
+      PRIMARY KEY (run_id, first_step)
+    ) WITHOUT ROWID;
+    )sql",
 };
 static_assert(std::size(kMigrations) == kSchemaVersion);
 
@@ -102,9 +115,15 @@ static_assert(std::size(kMigrations) == kSchemaVersion);
 
 void configureNewDatabase(SQLite::Database& db) {
   if (schemaVersion(db) != 0) return;
-  // Only before the first table exists: deleted runs give their pages back to the file
-  // system (retention). (32 KiB pages were tried for the ~300 KiB sample chunks: every
-  // small row update then rewrites a large page, and throughput halved.)
+  // Only before the first table exists. 64 KiB pages: the writer's cost is system calls,
+  // one pwrite per page into the WAL and a pread and a pwrite per page at the checkpoint,
+  // so a real-time session's 30 KiB chunk costs 1 page instead of 8 (bench_archive
+  // BM_ArchiveRealtimeSessions: 1.2-1.35 us of writer CPU per sample, 3.4 with 4 KiB pages).
+  // (Large pages were measured as no better, or worse, while every chunk also updated its
+  // run's row, rewriting a large page; the row is now updated every 2 s, archive_writer.hpp.)
+  // Deleted runs give their pages back to the file system (retention). An archive created
+  // before keeps its page size.
+  db.exec("PRAGMA page_size = 65536");
   db.exec("PRAGMA auto_vacuum = INCREMENTAL");
 }
 

@@ -76,6 +76,8 @@ bool SqliteArchive::appendSamples(const std::string& id, std::vector<sim::Sample
   return writer_->appendSamples(id, std::move(chunk));
 }
 
+void SqliteArchive::sampleGap(const std::string& id, const engine::SampleGap& gap) { writer_->sampleGap(id, gap); }
+
 std::vector<sim::Sample> SqliteArchive::spareChunk() { return writer_->spareChunk(); }
 
 void SqliteArchive::appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk) {
@@ -89,9 +91,21 @@ void SqliteArchive::flush() { writer_->flush(); }
 // ---- reading --------------------------------------------------------------------------
 
 json SqliteArchive::status(const std::string& id) const {
-  const auto recording = writer_->recording(id);
-  if (!recording) return archiveStatus("", nullptr, 0, 0, "", server_running_);
-  return archiveStatus("", &*recording, recording->stored, recording->dropped, "", server_running_);
+  // A run this process records answers from memory until its end is written; after
+  // that (and for other runs) its row says it all.
+  if (const auto recording = writer_->recording(id)) return archiveStatus({}, &*recording, server_running_);
+  std::optional<StoredRun> row;
+  try {
+    std::lock_guard lock(reader_mutex_);
+    row = reader_->run(id);
+  } catch (const std::exception& e) {
+    return {{"state", "failed"}, {"samples_stored", 0}, {"samples_dropped", 0},
+            {"error", std::string("cannot read the archive: ") + e.what()}};
+  }
+  if (!row || writer_->removalPending(id))
+    return {{"state", "deleted"}, {"samples_stored", 0}, {"samples_dropped", 0},
+            {"error", "the run is no longer in the archive (deleted by retention or by hand)"}};
+  return archiveStatus(factsOf(*row), nullptr, server_running_);
 }
 
 std::optional<json> SqliteArchive::runJson(const std::string& id) const {
@@ -223,6 +237,34 @@ bool SqliteArchive::remove(const std::string& id) {
   return true;
 }
 
+// ---- backfill ---------------------------------------------------------------------------
+
+std::vector<std::string> SqliteArchive::runsToBackfill() const {
+  std::lock_guard lock(reader_mutex_);
+  std::vector<std::string> ids = reader_->runsToBackfill();
+  std::erase_if(ids, [&](const std::string& id) { return writer_->removalPending(id); });
+  return ids;
+}
+
+std::vector<engine::SampleGap> SqliteArchive::gaps(const std::string& id) const {
+  std::lock_guard lock(reader_mutex_);
+  return reader_->gaps(id);
+}
+
+std::vector<sim::Sample> SqliteArchive::storedSamples(const std::string& id, std::uint64_t first_step,
+                                                      std::uint64_t last_step) const {
+  std::lock_guard lock(reader_mutex_);
+  return reader_->samplesBetweenSteps(id, first_step, last_step);
+}
+
+void SqliteArchive::fillGap(const std::string& id, const engine::SampleGap& gap, std::vector<sim::Sample>&& samples) {
+  writer_->fillGap(id, gap, std::move(samples));
+}
+
+void SqliteArchive::refuseGap(const std::string& id, const engine::SampleGap& gap, const std::string& reason) {
+  writer_->refuseGap(id, gap, reason);
+}
+
 json SqliteArchive::stats() const {
   std::uint64_t bytes = 0;
   std::int64_t runs = 0;
@@ -244,11 +286,14 @@ json SqliteArchive::stats() const {
             {"max_queue_samples", options_.max_queue_samples},
             {"samples_written", c.samples_written},
             {"samples_dropped", c.samples_dropped},
+            {"samples_backfilled", c.samples_backfilled},
+            {"runs_tracked", c.runs_tracked},
             {"batches", c.batches},
             {"errors", c.errors},
             {"retention_deleted", c.retention_deleted},
             {"write_latency", {{"p50", latency.quantile(0.5)}, {"p99", latency.quantile(0.99)}, {"max", latency.max()}}}};
   if (!c.last_error.empty()) j["last_error"] = c.last_error;
+  if (!c.blocked.empty()) j["blocked"] = c.blocked;
   return j;
 }
 

@@ -52,6 +52,7 @@ class SqliteArchive final : public engine::RunArchive {
   void commandChanged(const std::string& id, const nlohmann::json& command) override;
   void stateChanged(const std::string& id, const engine::StateTransition& transition) override;
   bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) override;
+  void sampleGap(const std::string& id, const engine::SampleGap& gap) override;
   std::vector<sim::Sample> spareChunk() override;
   void appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk) override;
   void runEnded(const std::string& id, const nlohmann::json& describe) override;
@@ -65,6 +66,12 @@ class SqliteArchive final : public engine::RunArchive {
   std::optional<std::vector<engine::AppliedControl>> controls(const std::string& id) const override;
   std::optional<io::SampleSet> samples(const std::string& id, const engine::SampleQuery& query) const override;
   bool remove(const std::string& id) override;
+  std::vector<std::string> runsToBackfill() const override;
+  std::vector<engine::SampleGap> gaps(const std::string& id) const override;
+  std::vector<sim::Sample> storedSamples(const std::string& id, std::uint64_t first_step,
+                                         std::uint64_t last_step) const override;
+  void fillGap(const std::string& id, const engine::SampleGap& gap, std::vector<sim::Sample>&& samples) override;
+  void refuseGap(const std::string& id, const engine::SampleGap& gap, const std::string& reason) override;
   nlohmann::json stats() const override;
   engine::LatenessHistogram writeLatency() const override;
   void studySaved(const engine::StudyRecord& study) override;

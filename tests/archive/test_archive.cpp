@@ -220,20 +220,152 @@ TEST(Archive, TwoServersCannotShareADataDir) {
   }
 }
 
-TEST(Archive, AFullQueueDropsSamplesAndSaysSo) {
+TEST(Archive, AFullQueueRefusesAChunkWhichTheCallerKeepsAndReportsAsAGap) {
   TempDir dir;
   std::mt19937_64 rng(3);
   ArchiveOptions options{dir.path(), OpenMode::kServer};
   options.max_queue_samples = 1024;
-  options.batch_interval = std::chrono::milliseconds(500);  // the writer waits; the queue fills
+  options.batch_interval = std::chrono::hours(1);  // the writer waits for flush(); the queue fills
   SqliteArchive archive(options);
   archive.runStarted("q-1", describeAtStart("q-1"));
-  EXPECT_TRUE(archive.appendSamples("q-1", chunk(rng, 1, 1000)));
-  EXPECT_FALSE(archive.appendSamples("q-1", chunk(rng, 1001, 100)));
-  EXPECT_EQ(archive.status("q-1")["samples_dropped"], 100);
+  const auto first = chunk(rng, 1, 1000);
+  ASSERT_TRUE(archive.appendSamples("q-1", std::vector<sim::Sample>(first)));
+  auto refused = chunk(rng, 1001, 100);
+  const auto refused_copy = refused;
+  EXPECT_FALSE(archive.appendSamples("q-1", std::move(refused)));
+  // Refused, not taken: the chunk is still the caller's, whole.
+  ASSERT_EQ(refused.size(), 100u);
+  EXPECT_TRUE(bitEqual(refused[99], refused_copy[99]));
+  archive.sampleGap("q-1", {1001, 1100, 100, ""});
+  const auto tail = chunk(rng, 1101, 10);
   archive.flush();
-  EXPECT_EQ(archive.status("q-1")["samples_stored"], 1000);
+  ASSERT_TRUE(archive.appendSamples("q-1", std::vector<sim::Sample>(tail)));
+  json final_describe = describeAtStart("q-1");
+  final_describe["state"] = "finished";
+  final_describe["steps"] = 1110;
+  archive.runEnded("q-1", final_describe);
+  archive.flush();
+  // Ended with a gap: incomplete, never complete, with the gap listed; from the row now.
+  json status = archive.status("q-1");
+  EXPECT_EQ(status["state"], "incomplete") << status;
+  EXPECT_EQ(status["samples_stored"], 1010);
+  EXPECT_EQ(status["samples_dropped"], 100);
+  ASSERT_EQ(status["gaps"].size(), 1u);
+  EXPECT_EQ(status["gaps"][0]["first_step"], 1001);
+  EXPECT_EQ(status["gaps"][0]["last_step"], 1100);
   EXPECT_EQ(archive.stats()["samples_dropped"], 100);
+  EXPECT_EQ(archive.runsToBackfill(), std::vector<std::string>{"q-1"});
+  EXPECT_EQ((*archive.describe("q-1"))["archive"]["state"], "incomplete");
+  // The neighbours a backfill checks its re-simulation against.
+  const auto edges = archive.storedSamples("q-1", 1000, 1101);
+  ASSERT_EQ(edges.size(), 2u);
+  EXPECT_TRUE(bitEqual(edges[0], first.back()));
+  EXPECT_TRUE(bitEqual(edges[1], tail.front()));
+  // Filled: every sample there, in order, and complete with the count backfilled.
+  archive.fillGap("q-1", {1001, 1100, 100, ""}, std::vector<sim::Sample>(refused_copy));
+  archive.flush();
+  status = archive.status("q-1");
+  EXPECT_EQ(status["state"], "complete") << status;
+  EXPECT_EQ(status["samples_stored"], 1110);
+  EXPECT_EQ(status["backfilled"], 100);
+  EXPECT_FALSE(status.contains("gaps"));
+  EXPECT_TRUE(archive.runsToBackfill().empty());
+  const auto all = archive.loadSamples("q-1", -INFINITY, INFINITY);
+  ASSERT_TRUE(all.has_value());
+  ASSERT_EQ(all->size(), 1110u);
+  for (std::size_t i = 0; i < all->size(); ++i) ASSERT_EQ((*all)[i].step, i + 1);
+  EXPECT_TRUE(bitEqual((*all)[1000], refused_copy[0]));
+  // A second fill of the same gap writes nothing.
+  archive.fillGap("q-1", {1001, 1100, 100, ""}, std::vector<sim::Sample>(refused_copy));
+  archive.flush();
+  EXPECT_EQ(archive.status("q-1")["samples_stored"], 1110);
+}
+
+TEST(Archive, ARefusedGapKeepsTheRunIncompleteAndSaysWhyAfterARestart) {
+  TempDir dir;
+  std::mt19937_64 rng(8);
+  {
+    SqliteArchive archive({dir.path(), OpenMode::kServer});
+    archive.runStarted("g-1", describeAtStart("g-1"));
+    archive.appendSamples("g-1", chunk(rng, 1, 10));
+    archive.sampleGap("g-1", {11, 20, 10, ""});
+    archive.appendSamples("g-1", chunk(rng, 21, 10));
+    json final_describe = describeAtStart("g-1");
+    final_describe["state"] = "finished";
+    archive.runEnded("g-1", final_describe);
+    archive.refuseGap("g-1", {11, 20, 10, ""}, "the re-simulated sample at step 10 differs");
+    archive.flush();
+  }
+  SqliteArchive next({dir.path(), OpenMode::kServer});
+  const json status = next.status("g-1");
+  EXPECT_EQ(status["state"], "incomplete") << status;
+  EXPECT_EQ(status["gaps"][0]["error"], "the re-simulated sample at step 10 differs");
+  EXPECT_TRUE(next.runsToBackfill().empty());  // refused gaps are not tried again
+}
+
+TEST(Archive, TheWriterForgetsARunOnceItsEndIsWritten) {
+  TempDir dir;
+  std::mt19937_64 rng(9);
+  ArchiveOptions options{dir.path(), OpenMode::kServer};
+  options.batch_interval = std::chrono::milliseconds(10);
+  SqliteArchive archive(options);
+  for (int r = 0; r < 50; ++r) {
+    const std::string id = "m-" + std::to_string(r);
+    archive.runStarted(id, describeAtStart(id));
+    archive.appendSamples(id, chunk(rng, 1, 5));
+    json final_describe = describeAtStart(id);
+    final_describe["state"] = "finished";
+    final_describe["steps"] = 5;
+    archive.runEnded(id, final_describe);
+  }
+  archive.runStarted("live", describeAtStart("live"));
+  archive.flush();
+  EXPECT_EQ(archive.stats()["runs_tracked"], 1);  // only the live one
+  // What the API needs afterwards comes from the row.
+  const json status = archive.status("m-7");
+  EXPECT_EQ(status["state"], "complete") << status;
+  EXPECT_EQ(status["samples_stored"], 5);
+  EXPECT_EQ((*archive.describe("m-7"))["steps"], 5);
+  EXPECT_EQ(archive.status("live")["state"], "recording");
+  EXPECT_EQ(archive.status("never")["state"], "deleted");
+}
+
+TEST(Archive, ALockedDatabaseHoldsTheWritesBackWithoutBlockingTheRecordingCalls) {
+  TempDir dir;
+  std::mt19937_64 rng(10);
+  ArchiveOptions options{dir.path(), OpenMode::kServer};
+  options.batch_interval = std::chrono::milliseconds(10);
+  options.max_queue_samples = 500;
+  SqliteArchive archive(options);
+  archive.runStarted("l-1", describeAtStart("l-1"));
+  archive.flush();
+  // Another process's connection takes the write lock and keeps it.
+  SQLite::Database other(SqliteArchive::databasePath(dir.path()).string(), SQLite::OPEN_READWRITE);
+  other.exec("BEGIN IMMEDIATE");
+  // The writer meets the lock (it waits in SQLite's busy handler, then gives up and keeps
+  // the batch); meanwhile every recording call returns, the bounded ones refused at the
+  // bound, while not one sample has been written.
+  int accepted = 0, refused = 0;
+  for (int c = 0; c < 20; ++c) {
+    if (archive.appendSamples("l-1", chunk(rng, 1 + 50 * c, 50))) ++accepted;
+    else ++refused;
+    archive.commandChanged("l-1", {{"seq", c + 1}, {"kind", "gains"}, {"status", "applied"}, {"step", 1}});
+  }
+  EXPECT_EQ(accepted, 10);
+  EXPECT_EQ(refused, 10);
+  for (int i = 0; i < 400 && !archive.stats().contains("blocked"); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the busy timeout is 5 s
+  const json stats = archive.stats();
+  ASSERT_TRUE(stats.contains("blocked")) << stats;
+  EXPECT_NE(stats["blocked"].get<std::string>().find("locked"), std::string::npos) << stats;
+  EXPECT_EQ(stats["samples_written"], 0);
+  other.exec("ROLLBACK");
+  archive.flush();  // the kept batch is written once the lock is gone
+  const json after = archive.stats();
+  EXPECT_EQ(after["samples_written"], 500) << after;
+  EXPECT_FALSE(after.contains("blocked"));
+  EXPECT_EQ(archive.status("l-1")["state"], "recording");
+  EXPECT_EQ(archive.commands("l-1")->size(), 20u);
 }
 
 TEST(Archive, AWrittenChunkComesBackEmptyForReuseAndItsSamplesStayStored) {

@@ -1,5 +1,6 @@
 #include "server/engine/archive_feed.hpp"
 
+#include <algorithm>
 #include <utility>
 
 namespace amsim::engine {
@@ -25,18 +26,45 @@ void ArchiveFeed::flushIfDue(Clock::time_point now) {
   if ((!chunk_.empty() || !controls_.empty()) && now - flushed_at_ >= kFlushInterval) flush();
 }
 
-void ArchiveFeed::flush() {
+void ArchiveFeed::flush(bool last) {
   flushed_at_ = Clock::now();
   if (!controls_.empty()) {
     archive_.appendControls(run_id_, std::move(controls_));
     controls_ = {};
   }
-  if (chunk_.empty()) return;
+  if (!chunk_.empty()) handOver(last);
+}
+
+void ArchiveFeed::handOver(bool last) {
   const std::size_t n = chunk_.size();
-  if (!archive_.appendSamples(run_id_, std::move(chunk_))) dropped_ += n;
+  const std::uint64_t first = chunk_.front().step, final_step = chunk_.back().step;
+  if (!archive_.appendSamples(run_id_, std::move(chunk_))) {
+    // Refused: the chunk is still ours. Keep it for the next flush while it can grow;
+    // give it up as a gap when it is full or the run is over.
+    if (!last && n < kChunkSamples) return;
+    const SampleGap gap{first, final_step, n, ""};
+    gaps_.push_back(gap);
+    dropped_ += n;
+    archive_.sampleGap(run_id_, gap);
+    chunk_.clear();
+    return;
+  }
   chunk_ = archive_.spareChunk();
   chunk_.clear();
   chunk_.reserve(kChunkStartSamples);
+}
+
+void ArchiveFeed::annotate(nlohmann::json& status) const {
+  status["every_steps"] = every_steps_;
+  if (gaps_.empty()) return;
+  // The archive lists a gap once it is written (or says it is backfilled); until then
+  // the feed's own list says the run has lost samples, so it never reads as complete.
+  if (status.contains("gaps") || status.contains("backfilled")) return;
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& g : gaps_) list.push_back({{"first_step", g.first_step}, {"last_step", g.last_step}, {"samples", g.samples}});
+  status["gaps"] = std::move(list);
+  status["samples_dropped"] = std::max(status.value("samples_dropped", std::uint64_t{0}), dropped_);
+  if (status.value("state", "") != "failed") status["state"] = "incomplete";
 }
 
 }  // namespace amsim::engine

@@ -273,7 +273,7 @@ void Session::enterState(SessionState state, const std::string& reason) {
   if (archive_) {
     archive_->stateChanged(id_, {stateName(state), reason, sim_.time(), sim_.steps(), unixNow()});
     if (isTerminal(state)) {
-      archive_feed_->flush();
+      archive_feed_->flush(true);  // a chunk still refused now becomes a gap
       archive_->runEnded(id_, describeLocked());
     }
   }

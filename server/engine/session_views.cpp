@@ -96,8 +96,7 @@ json Session::describeLocked() const {
   else j["dds"] = nullptr;
   if (archive_) {
     json a = archive_->status(id_);
-    a["every_steps"] = archive_feed_->everySteps();
-    if (archive_feed_->dropped() > 0) a["samples_dropped"] = archive_feed_->dropped();
+    archive_feed_->annotate(a);
     j["archive"] = std::move(a);
   } else {
     j["archive"] = nullptr;

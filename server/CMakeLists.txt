@@ -68,6 +68,7 @@ target_link_libraries(amsim PRIVATE amsim_dds)
 find_package(Threads REQUIRED)
 add_library(amsim_engine STATIC
   engine/applied_control.cpp
+  engine/archive_backfill.cpp
   engine/archive_feed.cpp
   engine/client_channel.cpp
   engine/command_log.cpp

@@ -1,6 +1,7 @@
 #include "server/serve_command.hpp"
 
 #include "server/archive/sqlite_archive.hpp"
+#include "server/engine/archive_backfill.hpp"
 #include "server/engine/session_manager.hpp"
 #include "server/log/log.hpp"
 #include "server/net/http_server.hpp"
@@ -12,9 +13,11 @@
 #endif
 
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <pthread.h>
 #include <string>
 
@@ -183,6 +186,9 @@ void serve(const ServeOptions& o) {
       archive::ArchiveOptions a;
       a.dir = o.data_dir;
       a.max_queue_samples = o.archive_queue;
+      // Tests only (tests/archive): a queue below --archive-queue's minimum, so that an
+      // overload makes gaps on any machine, however fast its disk.
+      if (const char* cap = std::getenv("AMSIM_TEST_ARCHIVE_QUEUE_SAMPLES")) a.max_queue_samples = std::stoul(cap);
       a.max_bytes = static_cast<std::uint64_t>(o.archive_max_mb * 1024.0 * 1024.0);
       store = std::make_unique<archive::SqliteArchive>(a);
     } catch (const std::exception& e) {
@@ -195,6 +201,11 @@ void serve(const ServeOptions& o) {
 
   {
     engine::SessionManager sessions(engine_config, publisher.get(), store.get());
+    // Fills archived runs' gaps once they have ended (stopped before the archive closes;
+    // gaps left open are filled at the next start). AMSIM_ARCHIVE_BACKFILL=off is for tests.
+    std::optional<engine::ArchiveBackfill> backfill;
+    const char* backfill_env = std::getenv("AMSIM_ARCHIVE_BACKFILL");
+    if (store && !(backfill_env && std::string(backfill_env) == "off")) backfill.emplace(*store, engine_config.defaults);
 #ifdef AMSIM_HAVE_DDS
     // Detached (also when start() throws) before the manager goes: no DDS command reaches it after.
     struct DetachDds {

@@ -370,6 +370,12 @@ std::uint64_t RunStore::usedBytes() {
   return static_cast<std::uint64_t>((pragma("page_count") - pragma("freelist_count")) * page);
 }
 
+std::pair<std::int64_t, std::int64_t> RunStore::gapCounts() {
+  SQLite::Statement q(*db_, "SELECT COALESCE(SUM(error = ''), 0), COALESCE(SUM(error <> ''), 0) FROM sample_gaps");
+  q.executeStep();
+  return {q.getColumn(0).getInt64(), q.getColumn(1).getInt64()};
+}
+
 std::int64_t RunStore::runCount() { return db_->execAndGet("SELECT COUNT(*) FROM runs").getInt64(); }
 
 }  // namespace amsim::archive

@@ -116,6 +116,8 @@ class RunStore {
   std::uint64_t fileBytes();  // every page of the database
   std::uint64_t usedBytes();  // pages that hold data (free pages not counted)
   std::int64_t runCount();
+  // Gaps still open and gaps a backfill refused, over all runs.
+  std::pair<std::int64_t, std::int64_t> gapCounts();
 
  private:
   std::int64_t pragma(const char* name);

@@ -268,10 +268,12 @@ void SqliteArchive::refuseGap(const std::string& id, const engine::SampleGap& ga
 json SqliteArchive::stats() const {
   std::uint64_t bytes = 0;
   std::int64_t runs = 0;
+  std::pair<std::int64_t, std::int64_t> gaps{0, 0};
   try {
     std::lock_guard lock(reader_mutex_);
     bytes = reader_->fileBytes();
     runs = reader_->runCount();
+    gaps = reader_->gapCounts();
   } catch (const std::exception&) {
     // the figures stay 0; stats must not fail because the disk does
   }
@@ -288,6 +290,8 @@ json SqliteArchive::stats() const {
             {"samples_dropped", c.samples_dropped},
             {"samples_backfilled", c.samples_backfilled},
             {"runs_tracked", c.runs_tracked},
+            {"gaps_open", gaps.first},
+            {"gaps_refused", gaps.second},
             {"batches", c.batches},
             {"errors", c.errors},
             {"retention_deleted", c.retention_deleted},

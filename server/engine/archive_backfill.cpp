@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <optional>
 #include <set>
 #include <vector>
@@ -41,8 +42,8 @@ struct Span {
 // hands every archived sample (step % every == 0) to `emit` until it returns false or the
 // run ends. Returns the last sample reached.
 template <class Emit>
-sim::Sample resimulate(const SessionSpec& spec, std::uint64_t every, const std::atomic<bool>& cancelled,
-                       sim::MetricsAccumulator& metrics, Emit&& emit) {
+sim::Sample resimulate(const SessionSpec& spec, std::uint64_t every, std::uint64_t until_step,
+                       const std::atomic<bool>& cancelled, sim::MetricsAccumulator& metrics, Emit&& emit) {
   const sim::Scenario& scenario = *spec.scenario;
   const RunOptions& o = spec.options;
   sim::Simulation sim(scenario);
@@ -69,6 +70,7 @@ sim::Sample resimulate(const SessionSpec& spec, std::uint64_t every, const std::
   for (;;) {
     if (total > 0 && sim.steps() >= total) break;
     if (o.stop_step > 0 && sim.steps() >= o.stop_step) break;
+    if (sim.steps() >= until_step) break;  // where the run ended
     if ((sim.steps() & 4095) == 0 && cancelled.load()) throw std::runtime_error("cancelled: the server is stopping");
     const std::uint64_t next = sim.steps() + 1;
     while (change_next < o.replay.size() && o.replay[change_next].step <= next) {
@@ -109,9 +111,27 @@ BackfillResult backfillRun(RunArchive& archive, const std::string& id, const Ser
   if (!run) return result;  // deleted meanwhile
   try {
     const std::uint64_t every = std::max<std::uint64_t>(1, (*run)["archive"].value("every_steps", std::uint64_t{1}));
-    // The body a replay of the run is created from (SessionManager::replay).
+    // The body a replay of the run is created from (SessionManager::replay), with the
+    // changes it replayed itself when it is a replay: a replay's own command log holds only
+    // its own commands, so those of the runs it replays (replay_of, up the chain) are added.
     json body = {{"scenario", (*run)["scenario"]}, {"mode", "fast"}};
-    if (auto commands = archive.commands(id)) body["replay"] = *commands;
+    json changes = json::array();
+    std::string source = id;
+    std::set<std::string> seen{id};
+    for (;;) {
+      const auto commands = archive.commands(source);
+      if (!commands)
+        throw std::runtime_error("it replays run " + source + ", which is no longer archived (its changes are unknown)");
+      for (const auto& c : *commands) changes.push_back(c);
+      const std::optional<json> of_run = source == id ? run : archive.describe(source);
+      const std::string of = of_run ? of_run->value("replay_of", "") : "";
+      if (of.empty() || !seen.insert(of).second) break;
+      source = of;
+    }
+    std::stable_sort(changes.begin(), changes.end(), [](const json& a, const json& b) {
+      return a.value("step", std::uint64_t{0}) < b.value("step", std::uint64_t{0});
+    });
+    body["replay"] = std::move(changes);
     const json& controller = (*run)["scenario"].value("controller", json::object());
     if (controller.is_object() && controller.value("type", "") == "external")
       if (auto controls = archive.controls(id)) body["controls"] = appliedControlsToJson(*controls);
@@ -150,7 +170,9 @@ BackfillResult backfillRun(RunArchive& archive, const std::string& id, const Ser
     std::vector<std::optional<sim::Sample>> at_left(spans.size()), at_right(spans.size());
     std::size_t span = 0;
     sim::MetricsAccumulator metrics(spec.scenario->metrics, spec.scenario->actuators.limits);
-    const sim::Sample last = resimulate(spec, every, cancelled, metrics, [&](const sim::Sample& s) {
+    const auto run_steps = run->value("steps", std::uint64_t{0});
+    const sim::Sample last = resimulate(spec, every, run_steps > 0 ? run_steps : std::numeric_limits<std::uint64_t>::max(), cancelled, metrics,
+                                        [&](const sim::Sample& s) {
       while (span < spans.size() && s.step > spans[span].last + every) ++span;
       if (span < spans.size()) {
         const Span& sp = spans[span];

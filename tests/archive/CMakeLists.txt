@@ -15,3 +15,9 @@ set_tests_properties(archive_server PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGE
 add_executable(test_archive_listing test_archive_listing.cpp)
 target_link_libraries(test_archive_listing PRIVATE amsim_archive GTest::gtest_main)
 gtest_discover_tests(test_archive_listing DISCOVERY_TIMEOUT 60)
+
+# No sample lost under overload: a real server beyond its capacity for a minute, with a
+# throttled archive queue; every run complete and bit-identical to a replay.
+add_test(NAME archive_overload COMMAND /usr/bin/python3 -m unittest -v test_archive_overload
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(archive_overload PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 900)

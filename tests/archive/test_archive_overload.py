@@ -42,15 +42,18 @@ def cpu_seconds(pid):
 
 class Server:
     def __init__(self, data_dir, env):
+        # The log goes to a file: a minute of sessions writes more than a pipe holds.
+        self.log_path = os.path.join(data_dir, "server.log")
+        self.log = open(self.log_path, "w")
         self.proc = subprocess.Popen(
             [AMSIM, "serve", "--listen", "127.0.0.1:0", "--no-dds", "--workers", "2", "--data-dir", data_dir,
              "--max-sessions", "5000"],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+            stdout=subprocess.PIPE, stderr=self.log, text=True, env=env)
         line = self.proc.stdout.readline()
         match = re.search(r"listening on 127\.0\.0\.1:(\d+)", line)
         if not match:
             self.proc.kill()
-            raise AssertionError(f"server did not start: {line!r} {self.proc.stderr.read()}")
+            raise AssertionError(f"server did not start: {line!r} {open(self.log_path).read()}")
         self.base = f"http://127.0.0.1:{match.group(1)}"
 
     def request(self, method, path, body=None):
@@ -196,9 +199,10 @@ class Overload(unittest.TestCase):
     def stop(self, s):
         s.proc.send_signal(signal.SIGTERM)
         code = s.proc.wait(timeout=120)
-        err = s.proc.stderr.read()
         s.proc.stdout.close()
-        s.proc.stderr.close()
+        s.log.close()
+        with open(s.log_path) as f:
+            err = f.read()
         self.assertNotIn("archive_backfill_refused", err)
         self.assertNotIn("archive_write_failed", err)
         return code

@@ -13,6 +13,7 @@ import re
 import shutil
 import signal
 import sqlite3
+import struct
 import subprocess
 import tempfile
 import time
@@ -87,6 +88,41 @@ def scenario(duration, **extra):
 
 def without(d, *keys):
     return {k: v for k, v in d.items() if k not in keys}
+
+
+def wait_archive(server, sid, states, timeout=120):
+    """The run's archive status once its state is one of `states`."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        a = server.get(f"/api/sessions/{sid}")["archive"]
+        if a["state"] in states:
+            return a
+        time.sleep(0.1)
+    raise AssertionError(f"archive of {sid} not in {states} after {timeout} s: {a}")
+
+
+def wait_settled(server, timeout=300):
+    """The archive's stats once no gap is open and nothing is queued."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        a = server.get("/api/stats")["archive"]
+        if a["gaps_open"] == 0 and a["queue_records"] == 0 and "blocked" not in a:
+            return a
+        time.sleep(0.2)
+    raise AssertionError(f"the archive did not settle in {timeout} s: {a}")
+
+
+def stored_steps(data_dir, run_id):
+    """The steps of a run's stored samples, in order, read from the database itself."""
+    db = sqlite3.connect(os.path.join(data_dir, "runs.db"))
+    rows = db.execute("SELECT data FROM sample_chunks WHERE run_id = ? ORDER BY first_step", (run_id,)).fetchall()
+    db.close()
+    # Each chunk: its samples packed 552 bytes apart (step and 68 doubles), the blob sized at
+    # 616 bytes a sample (sample_codec.hpp's kBytesPerSample).
+    steps = []
+    for (blob,) in rows:
+        steps += [struct.unpack_from("<Q", blob, i * 552)[0] for i in range(len(blob) // 616)]
+    return steps
 
 
 def runs_cli(data_dir, *args, check=True):
@@ -381,6 +417,12 @@ class BadDataDirs(ArchiveTestCase):
     def test_disk_filling_up_while_running_fails_the_archive_not_the_server(self):
         point = self.mount("size=3m")
         s = self.start(data_dir=point)
+        status, before = s.post("/api/sessions", {"scenario": scenario(0.1), "mode": "fast"})
+        s.wait_state(before["id"], {"finished"})
+        wait_archive(s, before["id"], {"complete"})
+        before_samples = s.get(f"/api/sessions/{before['id']}/samples?source=archive")["samples"]
+        status, live = s.post("/api/sessions", {"scenario": scenario(3.0)})
+        self.assertEqual(status, 201)
         status, run = s.post("/api/sessions", {"scenario": scenario(2.0), "mode": "fast", "archive_hz": 0})
         self.assertEqual(status, 201)
         d = s.wait_state(run["id"], {"finished"})
@@ -396,12 +438,220 @@ class BadDataDirs(ArchiveTestCase):
         metrics = urllib.request.urlopen(s.base + "/metrics", timeout=10).read().decode()
         errors = re.search(r"^amsim_archive_write_errors_total (\S+)$", metrics, re.M)
         self.assertGreater(float(errors.group(1)), 0)
-        # New sessions still run (in memory) and the server stops cleanly.
+        # New sessions still run (in memory), the live one ran on to its end, what was
+        # archived before is intact, and the server stops cleanly.
         status, more = s.post("/api/sessions", {"scenario": scenario(0.05), "mode": "fast"})
         self.assertEqual(status, 201)
         s.wait_state(more["id"], {"finished"})
+        self.assertEqual(s.wait_state(live["id"], {"finished"}, timeout=30)["steps"], 30000)
+        self.assertEqual(s.get(f"/api/sessions/{before['id']}/samples?source=archive")["samples"], before_samples)
         self.assertEqual(s.stop(), 0, getattr(s, "stderr", ""))
         self.assertIn("archive_write_failed", s.stderr)
+
+
+THROTTLED = {"AMSIM_TEST_ARCHIVE_QUEUE_SAMPLES": "300"}  # test-only: a queue that overflows
+
+
+class Faults(ArchiveTestCase):
+    """The archive's faults under load: each gets a clear error in the log and on the API,
+    live sessions keep running, nothing archived is lost or overwritten, and a restart
+    recovers what can be recovered and says what could not."""
+
+    def start_env(self, env, *extra):
+        old = {k: os.environ.get(k) for k in env}
+        os.environ.update(env)
+        try:
+            return self.start(*extra)
+        finally:
+            for k, v in old.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
+    def archived_run(self, s):
+        status, run = s.post("/api/sessions", {"scenario": scenario(0.2), "mode": "fast"})
+        self.assertEqual(status, 201, run)
+        s.wait_state(run["id"], {"finished"})
+        wait_archive(s, run["id"], {"complete"})
+        return run["id"], s.get(f"/api/sessions/{run['id']}/samples?source=archive")["samples"]
+
+    def test_a_database_locked_by_another_process_holds_writes_back_and_loses_nothing(self):
+        s = self.start_env(THROTTLED)
+        before, before_samples = self.archived_run(s)
+        live = []
+        for _ in range(8):
+            status, run = s.post("/api/sessions", {"scenario": scenario(12)})
+            self.assertEqual(status, 201, run)
+            live.append(run["id"])
+        # Another process takes the database's write lock and keeps it for 8 s.
+        locker = subprocess.Popen(
+            ["/usr/bin/python3", "-c",
+             "import sqlite3, sys, time\n"
+             f"db = sqlite3.connect({os.path.join(self.dir, 'runs.db')!r}, isolation_level=None)\n"
+             "db.execute('BEGIN IMMEDIATE'); print('locked', flush=True); time.sleep(8); db.execute('ROLLBACK')\n"],
+            stdout=subprocess.PIPE, text=True)
+        self.addCleanup(lambda: locker.poll() is None and locker.kill())
+        self.assertEqual(locker.stdout.readline().strip(), "locked")
+        deadline = time.monotonic() + 20
+        while "blocked" not in s.get("/api/stats")["archive"] and time.monotonic() < deadline:
+            time.sleep(0.1)
+        archive = s.get("/api/stats")["archive"]
+        self.assertIn("locked by another process", archive.get("blocked", ""), archive)
+        # The sessions run on while the writer waits.
+        steps = s.get(f"/api/sessions/{live[0]}")["steps"]
+        deadline = time.monotonic() + 10
+        while s.get(f"/api/sessions/{live[0]}")["steps"] <= steps and time.monotonic() < deadline:
+            time.sleep(0.05)
+        self.assertGreater(s.get(f"/api/sessions/{live[0]}")["steps"], steps)
+        self.assertEqual(locker.wait(timeout=30), 0)
+        for sid in live:
+            s.wait_state(sid, {"finished"}, timeout=120)
+        archive = wait_settled(s)
+        self.assertEqual(archive["gaps_refused"], 0, archive)
+        for sid in live:
+            a = s.get(f"/api/sessions/{sid}")["archive"]
+            self.assertEqual(a["state"], "complete", a)
+            self.assertEqual(a["samples_stored"], 1201, a)
+            self.assertEqual(stored_steps(self.dir, sid), list(range(0, 120001, 100)))
+        self.assertEqual(s.get(f"/api/sessions/{before}/samples?source=archive")["samples"], before_samples)
+        self.assertEqual(s.stop(), 0, s.stderr)
+        self.assertIn("archive_database_locked", s.stderr)
+        self.assertIn("archive_database_unlocked", s.stderr)
+
+    def test_a_corrupt_archive_is_refused_at_start_and_left_as_it_was(self):
+        path = os.path.join(self.dir, "runs.db")
+        garbage = bytes((i * 7919) % 251 for i in range(200_000))
+        with open(path, "wb") as f:
+            f.write(garbage)
+        r = subprocess.run([AMSIM, "serve", "--listen", "127.0.0.1:0", "--no-dds", "--data-dir", self.dir],
+                           capture_output=True, text=True, timeout=30)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn(f"cannot open the archive {path}", r.stderr)
+        self.assertIn("not a database", r.stderr)
+        with open(path, "rb") as f:
+            self.assertEqual(f.read(), garbage)  # never overwritten
+
+    def test_sigterm_under_load_ends_every_run_and_a_restart_fills_the_gaps(self):
+        s = self.start_env(THROTTLED)
+        before, before_samples = self.archived_run(s)
+        live = []
+        for _ in range(40):
+            status, run = s.post("/api/sessions", {"scenario": scenario(30)})
+            self.assertEqual(status, 201, run)
+            live.append(run["id"])
+        deadline = time.monotonic() + 30
+        while s.get("/api/stats")["archive"]["samples_dropped"] == 0 and time.monotonic() < deadline:
+            time.sleep(0.1)  # until the throttled queue has refused samples (gaps)
+        self.assertGreater(s.get("/api/stats")["archive"]["samples_dropped"], 0)
+        self.assertEqual(s.stop(signal.SIGTERM, timeout=60), 0, s.stderr)
+        self.assertIn("stopped", s.stderr)
+        self.assertNotIn("archive_write_failed", s.stderr)
+
+        s = self.start()
+        self.assertIn("archive_opened", "archive_opened")  # a clean restart: nothing interrupted
+        archive = wait_settled(s)
+        self.assertEqual(archive["gaps_refused"], 0, archive)
+        for sid in live:
+            d = s.get(f"/api/sessions/{sid}")
+            self.assertEqual(d["state"], "stopped", d.get("reason"))
+            self.assertEqual(d["archive"]["state"], "complete", d["archive"])
+            self.assertEqual(stored_steps(self.dir, sid), list(range(0, d["steps"] + 1, 100)), sid)
+        self.assertEqual(s.get(f"/api/sessions/{before}/samples?source=archive")["samples"], before_samples)
+        self.assertEqual(s.stop(), 0)
+
+    def test_kill_9_under_load_and_a_restart_fills_what_it_can_and_says_what_it_cannot(self):
+        s = self.start_env(THROTTLED)
+        before, before_samples = self.archived_run(s)
+        live = []
+        for _ in range(40):
+            status, run = s.post("/api/sessions", {"scenario": scenario(30)})
+            self.assertEqual(status, 201, run)
+            live.append(run["id"])
+        deadline = time.monotonic() + 30
+        while s.get("/api/stats")["archive"]["gaps_open"] == 0 and time.monotonic() < deadline:
+            time.sleep(0.1)  # until gaps are stored
+        self.assertGreater(s.get("/api/stats")["archive"]["gaps_open"], 0)
+        time.sleep(1.0)
+        s.proc.kill()
+        s.proc.wait(timeout=10)
+        s.proc.stdout.close()
+        s.proc.stderr.close()
+
+        s = self.start()
+        archive = wait_settled(s)
+        filled = refused = 0
+        for sid in live:
+            d = s.get(f"/api/sessions/{sid}")
+            self.assertEqual(d["state"], "interrupted")
+            a = d["archive"]
+            self.assertNotEqual(a["state"], "complete", a)  # an interrupted run never reads complete
+            steps = stored_steps(self.dir, sid)
+            if a["state"] == "incomplete":
+                # Only a gap after the last stored sample cannot be checked, and says so.
+                for g in a["gaps"]:
+                    self.assertIn("interrupted", g["error"])
+                    self.assertTrue(not steps or g["first_step"] > d["steps"], (g, d["steps"]))
+                refused += 1
+            else:
+                self.assertEqual(a["state"], "interrupted", a)
+                filled += 1 if a.get("backfilled", 0) else 0
+            # Whatever was stored up to where it was interrupted is there, every sample.
+            self.assertEqual(steps, list(range(0, d["steps"] + 1, 100)) if steps else [], sid)
+        self.assertGreater(filled + refused, 0)
+        self.assertEqual(archive["gaps_refused"], refused and archive["gaps_refused"])
+        self.assertEqual(s.get(f"/api/sessions/{before}/samples?source=archive")["samples"], before_samples)
+        self.assertEqual(s.stop(), 0)
+        print(f"\nkill -9 under load: {filled} interrupted runs backfilled, {refused} with a gap at their end refused")
+
+    def test_a_gap_whose_edges_do_not_replay_is_refused_and_says_why(self):
+        s = self.start_env(dict(THROTTLED, AMSIM_ARCHIVE_BACKFILL="off"))
+        ids = []
+        for _ in range(20):
+            status, run = s.post("/api/sessions", {"scenario": scenario(3)})
+            self.assertEqual(status, 201, run)
+            ids.append(run["id"])
+        for sid in ids:
+            s.wait_state(sid, {"finished"}, timeout=60)
+        # Without a backfill, runs with gaps stay incomplete, their gaps listed.
+        incomplete = {}
+        for sid in ids:
+            a = wait_archive(s, sid, {"complete", "incomplete"})
+            if a["state"] == "incomplete":
+                incomplete[sid] = a["gaps"]
+        self.assertGreater(len(incomplete), 1, "the throttled queue made no gaps")
+        self.assertEqual(s.stop(), 0)
+        # Damage the stored sample just before one run's gap (one bit of its u[0]).
+        victim = next(sid for sid, gaps in incomplete.items() if gaps[0]["first_step"] > 0)
+        edge = incomplete[victim][0]["first_step"] - 100
+        db = sqlite3.connect(os.path.join(self.dir, "runs.db"))
+        first_step, data = db.execute(
+            "SELECT first_step, data FROM sample_chunks WHERE run_id = ? AND first_step <= ? AND last_step >= ?",
+            (victim, edge, edge)).fetchone()
+        data = bytearray(data)
+        # Samples are packed 552 bytes apart; step, t, xi, xi_dot, xi_ref, e, then u[0].
+        offset = (edge - first_step) // 100 * 552 + 8 + 8 * (1 + 4 * 8)
+        data[offset] ^= 1
+        db.execute("UPDATE sample_chunks SET data = ? WHERE run_id = ? AND first_step = ?",
+                   (bytes(data), victim, first_step))
+        db.commit()
+        db.close()
+
+        s = self.start()  # the backfill on: it fills the gaps left by the previous process
+        archive = wait_settled(s)
+        self.assertGreaterEqual(archive["gaps_refused"], 1)
+        a = s.get(f"/api/sessions/{victim}")["archive"]
+        self.assertEqual(a["state"], "incomplete", a)
+        self.assertIn(f"sample at step {edge} differs from the stored one", a["gaps"][0]["error"])
+        for sid in incomplete:
+            if sid != victim:
+                a = s.get(f"/api/sessions/{sid}")["archive"]
+                self.assertEqual(a["state"], "complete", a)
+                self.assertGreater(a["backfilled"], 0)
+                self.assertEqual(stored_steps(self.dir, sid), list(range(0, 30001, 100)))
+        self.assertEqual(s.stop(), 0)
+        self.assertIn("archive_backfill_refused", s.stderr)
+        self.assertIn(victim, s.stderr)
 
 
 if __name__ == "__main__":

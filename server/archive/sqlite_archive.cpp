@@ -41,6 +41,9 @@ SqliteArchive::SqliteArchive(const ArchiveOptions& options) : options_(options) 
   std::unique_ptr<RunStore> writer_store;
   try {
     if (options_.mode != OpenMode::kReadOnly) {
+      // A damaged file is moved aside and what reads back of it rebuilt (a server only:
+      // it holds the lock, so no other process is writing the file).
+      if (options_.mode == OpenMode::kServer) recovery_ = recoverIfDamaged(file);
       writer_store = std::make_unique<RunStore>(openForWriting(file));
       // This process holds the lock, so runs still live in the database are not.
       if (options_.mode == OpenMode::kServer) interrupted_at_open_ = writer_store->markLiveRunsInterrupted();
@@ -298,6 +301,7 @@ json SqliteArchive::stats() const {
             {"write_latency", {{"p50", latency.quantile(0.5)}, {"p99", latency.quantile(0.99)}, {"max", latency.max()}}}};
   if (!c.last_error.empty()) j["last_error"] = c.last_error;
   if (!c.blocked.empty()) j["blocked"] = c.blocked;
+  if (recovery_) j["recovery"] = recovery_->toJson();
   return j;
 }
 

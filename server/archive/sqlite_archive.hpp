@@ -11,6 +11,7 @@
 #pragma once
 
 #include "server/archive/archive_options.hpp"
+#include "server/archive/recovery.hpp"
 #include "server/engine/run_archive.hpp"
 
 #include <filesystem>
@@ -46,6 +47,8 @@ class SqliteArchive final : public engine::RunArchive {
   const std::filesystem::path& dir() const { return options_.dir; }
   // Runs the server marked interrupted when it opened the archive.
   std::size_t interruptedAtOpen() const { return interrupted_at_open_; }
+  // What was recovered from a damaged database at open (recovery.hpp); nullopt if sound.
+  const std::optional<RecoveryReport>& recovery() const { return recovery_; }
 
   // engine::RunArchive
   void runStarted(const std::string& id, const nlohmann::json& describe) override;
@@ -92,6 +95,7 @@ class SqliteArchive final : public engine::RunArchive {
   std::unique_ptr<DataDirLock> lock_;  // held by a server
   bool server_running_ = false;
   std::size_t interrupted_at_open_ = 0;
+  std::optional<RecoveryReport> recovery_;
 
   std::unique_ptr<RunStore> maintenance_store_;  // kMaintain: remove() writes through it at once
   mutable std::mutex reader_mutex_;

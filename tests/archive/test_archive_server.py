@@ -532,6 +532,49 @@ class Faults(ArchiveTestCase):
         with open(path, "rb") as f:
             self.assertEqual(f.read(), garbage)  # never overwritten
 
+    def test_a_truncated_archive_is_moved_aside_and_what_reads_back_is_recovered(self):
+        s = self.start()
+        runs = {}
+        for i in range(6):
+            status, run = s.post("/api/sessions", {"scenario": scenario(1.0), "mode": "fast", "archive_hz": 0})
+            self.assertEqual(status, 201, run)
+            s.wait_state(run["id"], {"finished"})
+            wait_archive(s, run["id"], {"complete"})
+            runs[run["id"]] = s.get(f"/api/sessions/{run['id']}/samples?source=archive")["samples"]
+        self.assertEqual(s.stop(), 0)
+        path = os.path.join(self.dir, "runs.db")
+        db = sqlite3.connect(path)  # everything into the main file, so that truncating it loses data
+        db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        db.close()
+        self.assertFalse(os.path.exists(path + "-wal"))
+        size = os.path.getsize(path)
+        os.truncate(path, size * 6 // 10)
+        with open(path, "rb") as f:
+            damaged = f.read()
+
+        s = self.start()
+        recovery = s.get("/api/stats")["archive"]["recovery"]
+        self.assertTrue(recovery["problem"], recovery)
+        with open(recovery["damaged_file"], "rb") as f:
+            self.assertEqual(f.read(), damaged)  # moved aside, never written
+        self.assertEqual(recovery["runs_recovered"] + len(recovery["runs_lost"]), len(runs), recovery)
+        self.assertGreater(recovery["runs_recovered"] , 0, recovery)
+        self.assertGreater(recovery["chunks_lost"] + len(recovery["runs_lost"]), 0, recovery)
+        wait_settled(s)
+        for sid, samples in runs.items():
+            status, d = s.request("GET", f"/api/sessions/{sid}")
+            if sid in recovery["runs_lost"]:
+                self.assertEqual(status, 404, d)
+                continue
+            # Lost chunks became gaps, re-simulated and checked against their neighbours.
+            self.assertEqual(d["archive"]["state"], "complete", d["archive"])
+            self.assertEqual(s.get(f"/api/sessions/{sid}/samples?source=archive")["samples"], samples)
+        self.assertEqual(s.stop(), 0)
+        self.assertIn("archive_damaged", s.stderr)
+        self.assertIn("archive_recovered", s.stderr)
+        print(f"\ntruncated archive: {recovery['runs_recovered']} runs recovered, "
+              f"{len(recovery['runs_lost'])} lost, {recovery['chunks_lost']} chunks re-simulated")
+
     def test_sigterm_under_load_ends_every_run_and_a_restart_fills_the_gaps(self):
         s = self.start_env(THROTTLED)
         before, before_samples = self.archived_run(s)

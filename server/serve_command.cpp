@@ -188,7 +188,13 @@ void serve(const ServeOptions& o) {
       a.max_queue_samples = o.archive_queue;
       // Tests only (tests/archive): a queue below --archive-queue's minimum, so that an
       // overload makes gaps on any machine, however fast its disk.
-      if (const char* cap = std::getenv("AMSIM_TEST_ARCHIVE_QUEUE_SAMPLES")) a.max_queue_samples = std::stoul(cap);
+      if (const char* cap = std::getenv("AMSIM_TEST_ARCHIVE_QUEUE_SAMPLES")) {
+        char* end = nullptr;
+        const unsigned long n = std::strtoul(cap, &end, 10);
+        if (end == cap || *end != '\0' || n == 0)
+          failInput(std::string("AMSIM_TEST_ARCHIVE_QUEUE_SAMPLES must be a positive integer, got '") + cap + "'");
+        a.max_queue_samples = n;
+      }
       a.max_bytes = static_cast<std::uint64_t>(o.archive_max_mb * 1024.0 * 1024.0);
       store = std::make_unique<archive::SqliteArchive>(a);
     } catch (const std::exception& e) {

@@ -21,3 +21,8 @@ gtest_discover_tests(test_archive_listing DISCOVERY_TIMEOUT 60)
 add_test(NAME archive_overload COMMAND /usr/bin/python3 -m unittest -v test_archive_overload
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(archive_overload PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 900)
+
+# engine/archive_backfill against a real archive: a gap filled bit for bit, refusals.
+add_executable(test_backfill test_backfill.cpp)
+target_link_libraries(test_backfill PRIVATE amsim_archive GTest::gtest_main)
+gtest_discover_tests(test_backfill DISCOVERY_TIMEOUT 60)

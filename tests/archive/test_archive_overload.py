@@ -152,6 +152,9 @@ class Overload(unittest.TestCase):
             self.fail(f"{archive['gaps_refused']} gaps refused: {reasons[:5]}")
         self.assertGreater(archive["samples_backfilled"], 0, "the throttled queue made no gap: the test tested nothing")
         self.assertEqual(archive["errors"], 0, archive)
+        # The writer keeps no entry for the runs that have ended (memory does not grow with
+        # every session served).
+        self.assertEqual(archive["runs_tracked"], 0, archive)
 
         # Every run is complete through the API, with all of its samples.
         backfilled_runs = 0

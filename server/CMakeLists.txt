@@ -68,6 +68,7 @@ target_link_libraries(amsim PRIVATE amsim_dds)
 find_package(Threads REQUIRED)
 add_library(amsim_engine STATIC
   engine/applied_control.cpp
+  engine/archive_backfill.cpp
   engine/archive_feed.cpp
   engine/client_channel.cpp
   engine/command_log.cpp
@@ -95,6 +96,7 @@ add_library(amsim_archive STATIC
   archive/data_dir_lock.cpp
   archive/database.cpp
   archive/listing_sql.cpp
+  archive/recovery.cpp
   archive/retention.cpp
   archive/run_store.cpp
   archive/run_views.cpp

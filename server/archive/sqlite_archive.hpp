@@ -11,6 +11,7 @@
 #pragma once
 
 #include "server/archive/archive_options.hpp"
+#include "server/archive/recovery.hpp"
 #include "server/engine/run_archive.hpp"
 
 #include <filesystem>
@@ -46,12 +47,15 @@ class SqliteArchive final : public engine::RunArchive {
   const std::filesystem::path& dir() const { return options_.dir; }
   // Runs the server marked interrupted when it opened the archive.
   std::size_t interruptedAtOpen() const { return interrupted_at_open_; }
+  // What was recovered from a damaged database at open (recovery.hpp); nullopt if sound.
+  const std::optional<RecoveryReport>& recovery() const { return recovery_; }
 
   // engine::RunArchive
   void runStarted(const std::string& id, const nlohmann::json& describe) override;
   void commandChanged(const std::string& id, const nlohmann::json& command) override;
   void stateChanged(const std::string& id, const engine::StateTransition& transition) override;
   bool appendSamples(const std::string& id, std::vector<sim::Sample>&& chunk) override;
+  void sampleGap(const std::string& id, const engine::SampleGap& gap) override;
   std::vector<sim::Sample> spareChunk() override;
   void appendControls(const std::string& id, std::vector<engine::AppliedControl>&& chunk) override;
   void runEnded(const std::string& id, const nlohmann::json& describe) override;
@@ -65,6 +69,12 @@ class SqliteArchive final : public engine::RunArchive {
   std::optional<std::vector<engine::AppliedControl>> controls(const std::string& id) const override;
   std::optional<io::SampleSet> samples(const std::string& id, const engine::SampleQuery& query) const override;
   bool remove(const std::string& id) override;
+  std::vector<std::string> runsToBackfill() const override;
+  std::vector<engine::SampleGap> gaps(const std::string& id) const override;
+  std::vector<sim::Sample> storedSamples(const std::string& id, std::uint64_t first_step,
+                                         std::uint64_t last_step) const override;
+  void fillGap(const std::string& id, const engine::SampleGap& gap, std::vector<sim::Sample>&& samples) override;
+  void refuseGap(const std::string& id, const engine::SampleGap& gap, const std::string& reason) override;
   nlohmann::json stats() const override;
   engine::LatenessHistogram writeLatency() const override;
   void studySaved(const engine::StudyRecord& study) override;
@@ -85,6 +95,7 @@ class SqliteArchive final : public engine::RunArchive {
   std::unique_ptr<DataDirLock> lock_;  // held by a server
   bool server_running_ = false;
   std::size_t interrupted_at_open_ = 0;
+  std::optional<RecoveryReport> recovery_;
 
   std::unique_ptr<RunStore> maintenance_store_;  // kMaintain: remove() writes through it at once
   mutable std::mutex reader_mutex_;

@@ -284,7 +284,7 @@ void Session::enterState(SessionState state, const std::string& reason) {
   if (archive_) {
     archive_->stateChanged(id_, {stateName(state), reason, sim_.time(), sim_.steps(), unixNow()});
     if (isTerminal(state)) {
-      archive_feed_->flush();
+      archive_feed_->flush(true);  // a chunk still refused now becomes a gap
       // The final description carries the bus's counts: with a bus, settle() sends it once
       // they are final.
       if (bus_) run_end_pending_ = true;
@@ -313,7 +313,15 @@ bool Session::settle() {
 
 bool Session::settledLocked(const json* archive_status) const {
   if (!isTerminal(state_.load()) || run_end_pending_ || (bus_ && !bus_->drained())) return false;
-  return archive_status == nullptr || archive_status->value("state", "") != "recording";
+  if (archive_status == nullptr) return true;
+  const std::string state = archive_status->value("state", "");
+  if (state == "recording") return false;
+  // A gap still open is the backfill's to fill: the sample counts will change.
+  if (state == "incomplete" && archive_status->contains("gaps")) {
+    for (const json& gap : (*archive_status)["gaps"])
+      if (gap.value("error", "").empty()) return false;
+  }
+  return true;
 }
 
 json Session::finalDescription() const {

@@ -96,9 +96,8 @@ json Session::describeLocked() const {
   j["dds"] = bus_ ? bus_->counters() : json(nullptr);
   if (archive_) {
     json a = archive_->status(id_);
+    archive_feed_->annotate(a);
     j["settled"] = settled_.load() || settledLocked(&a);
-    a["every_steps"] = archive_feed_->everySteps();
-    if (archive_feed_->dropped() > 0) a["samples_dropped"] = archive_feed_->dropped();
     j["archive"] = std::move(a);
   } else {
     j["settled"] = settled_.load() || settledLocked(nullptr);

@@ -422,6 +422,10 @@ struct DdsBridge::Impl {
         item.session->handled.fetch_add(1, std::memory_order_release);
         totals.handled.fetch_add(1, std::memory_order_relaxed);
         item.session.reset();  // an ended session's counts go with the session
+        // An event's strings (its metrics JSON is over a kilobyte) are not kept for reuse:
+        // slots circulate through the whole queue, and every slot would end up holding
+        // an event's capacity (some 30 MB at the default capacity) for the rare event.
+        if (item.kind == QueuedItem::Kind::Event) item.event = SessionEventInfo{};
       }
       std::vector<std::pair<QueuedItem::Kind, SessionRef>> overflow;
       {

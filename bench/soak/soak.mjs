@@ -33,6 +33,9 @@ const HELP = `usage: node bench/soak/soak.mjs [options] [-- extra amsim serve ar
                         -- --history-samples 1000 (a 10 s history ring, full within the warm-up)
   --controllers LIST    controller mix as name[/dt]:weight, dt default 1e-3 (default smc:3,nftsmc:1,anftsmc/1e-4:0.1;
                         ANFTSMC+NDO diverges on the paper scenario at dt >= 2e-4, so it runs at 1e-4, 10x the steps)
+  --fixed               a fixed load: each slot keeps its controller and dt (the mix dealt out by
+                        weight once) and its finite duration, so what runs at each rate is the
+                        same all soak long and a drift measures the server, not the load
   --finite-fraction F   share of sessions with a finite duration (default 0.5)
   --anchor-fraction F   share of open-ended sessions never retired (default 0.1)
   --duration-s A,B      finite durations, uniform in [A, B] s (default 60,240; --short: 20,60)
@@ -88,6 +91,7 @@ function parseArgs(argv) {
       case '--warmup-s': o.warmupS = num(a, v); i++; break;
       case '--sample-s': o.sampleS = num(a, v); i++; break;
       case '--controllers': o.controllers = v; i++; break;
+      case '--fixed': o.fixed = true; break;
       case '--finite-fraction': o.finiteFraction = num(a, v); i++; break;
       case '--anchor-fraction': o.anchorFraction = num(a, v); i++; break;
       case '--duration-s': o.durationS = range(a, v); i++; break;
@@ -301,10 +305,21 @@ function pickController() {
 }
 let controllerGains = {};       // controller -> [{name, default}] of gains safe to nudge
 
+// --fixed: the mix dealt to the slots once, in proportion to the weights (largest remainder).
+if (opt.fixed) {
+  const quota = opt.mix.map((m) => (m.weight / totalWeight) * slots.length);
+  const counts = quota.map(Math.floor);
+  const order = quota.map((q, k) => [q - Math.floor(q), k]).sort((a, b) => b[0] - a[0]);
+  for (let left = slots.length - counts.reduce((a, c) => a + c, 0), j = 0; left > 0; left--, j++) counts[order[j][1]]++;
+  let k = 0;
+  for (const [m, c] of opt.mix.map((m, i) => [m, counts[i]])) for (let j = 0; j < c; j++) slots[k++].mix = m;
+  for (const slot of slots) slot.duration = slot.kind === 'finite' ? Math.round((opt.durationS[0] + opt.durationS[1]) / 2) : null;
+}
+
 async function createIn(slot) {
   slot.busy = true;
-  const { name: controller, dt } = pickController();
-  const duration = slot.kind === 'finite' ? Math.round(uniform(opt.durationS)) : null;
+  const { name: controller, dt } = slot.mix ?? pickController();
+  const duration = slot.mix ? slot.duration : slot.kind === 'finite' ? Math.round(uniform(opt.durationS)) : null;
   const r = await call('POST', '/api/sessions', {
     scenario: { preset: 'paper', controller: { type: controller }, dt, duration },
     ...(opt.archiveHz === null ? {} : { archive_hz: opt.archiveHz }),
@@ -768,7 +783,7 @@ function report({ died, exit, shutdownS, archiveCheck, statsEnd }) {
   const ratio = measured.filter((s) => s.steps_due_per_second > 0 && s.steps_per_second !== null).map((s) => s.steps_per_second / s.steps_due_per_second);
   const summary = {
     scenario: 'soak', short: opt.short, sessions: opt.sessions, minutes: opt.minutes, warmup_s: opt.warmupS,
-    seconds: round(tEnd, 1), controllers: opt.controllers, anchors: nAnchor, finite: nFinite, archive_hz: opt.archiveHz,
+    seconds: round(tEnd, 1), controllers: opt.controllers, fixed: Boolean(opt.fixed), anchors: nAnchor, finite: nFinite, archive_hz: opt.archiveHz,
     serve_args: server.args.slice(1).join(' '),
     rss_mib: { after_warmup: round(rssBase, 1), end: round(rssEnd, 1), max: round(maxOf(rss), 1), growth_pct: round(rssGrowthPct, 2), slope_mib_per_h: round(slope, 1),
       anon_after_warmup: round(anonBase, 1), anon_end: round(anonEnd, 1) },

@@ -5,6 +5,8 @@
 #include "server/archive/sqlite_archive.hpp"
 
 #include <SQLiteCpp/Database.h>
+#include "tests/support/temp_dir.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,17 +23,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-class TempDir {
- public:
-  TempDir() {
-    char pattern[] = "/tmp/amsim-archive-test-XXXXXX";
-    path_ = ::mkdtemp(pattern);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A directory of this file's tests (tests/support/temp_dir.hpp).
+struct TempDir : test::TempDir {
+  TempDir() : test::TempDir("amsim-archive-test") {}
 };
 
 sim::Sample randomSample(std::mt19937_64& rng, std::uint64_t step) {

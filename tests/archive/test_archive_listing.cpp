@@ -7,6 +7,8 @@
 #include "server/archive/sqlite_archive.hpp"
 
 #include <SQLiteCpp/Database.h>
+#include "tests/support/temp_dir.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -24,17 +26,9 @@ using engine::ListPosition;
 using engine::SessionListQuery;
 using nlohmann::json;
 
-class TempDir {
- public:
-  TempDir() {
-    char pattern[] = "/tmp/amsim-listing-test-XXXXXX";
-    path_ = ::mkdtemp(pattern);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A directory of this file's tests (tests/support/temp_dir.hpp).
+struct TempDir : test::TempDir {
+  TempDir() : test::TempDir("amsim-listing-test") {}
 };
 
 constexpr int kRuns = 10000;

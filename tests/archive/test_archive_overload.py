@@ -12,21 +12,16 @@ replay; runs whose gains were changed while live are each replayed on their own.
 Figures (sessions, gaps, backfilled samples, CPU used) are printed for docs/performance.md.
 """
 
-import json
 import os
-import re
 import shutil
-import signal
 import sqlite3
 import struct
-import subprocess
 import tempfile
 import time
 import unittest
-import urllib.error
-import urllib.request
 
-AMSIM = os.environ.get("AMSIM_BINARY", os.path.join(os.path.dirname(__file__), "../../build/amsim"))
+from archive_harness import Server
+
 LOAD_SECONDS = float(os.environ.get("AMSIM_OVERLOAD_SECONDS", "60"))
 SAMPLE_BYTES = 616
 DURATION = 10.0
@@ -40,46 +35,6 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-class Server:
-    def __init__(self, data_dir, env):
-        # The log goes to a file: a minute of sessions writes more than a pipe holds.
-        self.log_path = os.path.join(data_dir, "server.log")
-        self.log = open(self.log_path, "w")
-        self.proc = subprocess.Popen(
-            [AMSIM, "serve", "--listen", "127.0.0.1:0", "--no-dds", "--workers", "2", "--data-dir", data_dir,
-             "--max-sessions", "5000"],
-            stdout=subprocess.PIPE, stderr=self.log, text=True, env=env)
-        line = self.proc.stdout.readline()
-        match = re.search(r"listening on 127\.0\.0\.1:(\d+)", line)
-        if not match:
-            self.proc.kill()
-            raise AssertionError(f"server did not start: {line!r} {open(self.log_path).read()}")
-        self.base = f"http://127.0.0.1:{match.group(1)}"
-
-    def request(self, method, path, body=None):
-        data = None if body is None else json.dumps(body).encode()
-        req = urllib.request.Request(self.base + path, data=data, method=method)
-        try:
-            with urllib.request.urlopen(req, timeout=60) as r:
-                return r.status, json.loads(r.read().decode())
-        except urllib.error.HTTPError as e:
-            return e.code, json.loads(e.read().decode())
-
-    def get(self, path):
-        status, body = self.request("GET", path)
-        assert status == 200, (path, status, body)
-        return body
-
-    def wait_for(self, what, condition, timeout):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            value = condition()
-            if value:
-                return value
-            time.sleep(0.25)
-        raise AssertionError(f"not within {timeout} s: {what}")
-
-
 class Overload(unittest.TestCase):
     def setUp(self):
         self.dir = tempfile.mkdtemp(prefix="amsim-overload-", dir="/var/tmp")
@@ -87,7 +42,8 @@ class Overload(unittest.TestCase):
 
     def test_an_overloaded_server_loses_no_sample(self):
         env = dict(os.environ, AMSIM_TEST_ARCHIVE_QUEUE_SAMPLES="600")
-        s = Server(self.dir, env)
+        # The log goes to a file: a minute of sessions writes more than a pipe holds.
+        s = Server(self.dir, "--max-sessions", "5000", env=env, log_path=os.path.join(self.dir, "server.log"), timeout=60)
         self.addCleanup(lambda: s.proc.poll() is None and s.proc.kill())
         cpu0, t0 = cpu_seconds(s.proc.pid), time.monotonic()
 
@@ -200,14 +156,9 @@ class Overload(unittest.TestCase):
               f"{archive['samples_written']} written, queue cap 600", flush=True)
 
     def stop(self, s):
-        s.proc.send_signal(signal.SIGTERM)
-        code = s.proc.wait(timeout=120)
-        s.proc.stdout.close()
-        s.log.close()
-        with open(s.log_path) as f:
-            err = f.read()
-        self.assertNotIn("archive_backfill_refused", err)
-        self.assertNotIn("archive_write_failed", err)
+        code = s.stop(timeout=120)
+        self.assertNotIn("archive_backfill_refused", s.stderr)
+        self.assertNotIn("archive_write_failed", s.stderr)
         return code
 
 

@@ -24,63 +24,7 @@ import urllib.request
 import pandas
 from prometheus_client.parser import text_string_to_metric_families
 
-AMSIM = os.environ.get("AMSIM_BINARY", os.path.join(os.path.dirname(__file__), "../../build/amsim"))
-
-
-class Server:
-    """`amsim serve` on an ephemeral port with a given data dir."""
-
-    def __init__(self, data_dir, *extra):
-        self.data_dir = data_dir
-        self.proc = subprocess.Popen(
-            [AMSIM, "serve", "--listen", "127.0.0.1:0", "--no-dds", "--workers", "2", "--data-dir", data_dir, *extra],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        line = self.proc.stdout.readline()
-        match = re.search(r"listening on 127\.0\.0\.1:(\d+)", line)
-        if not match:
-            self.proc.kill()
-            raise AssertionError(f"server did not start: {line!r} {self.proc.stderr.read()}")
-        self.base = f"http://127.0.0.1:{match.group(1)}"
-
-    def request(self, method, path, body=None):
-        data = None if body is None else json.dumps(body).encode()
-        req = urllib.request.Request(self.base + path, data=data, method=method)
-        try:
-            with urllib.request.urlopen(req, timeout=20) as r:
-                raw = r.read().decode()
-                return r.status, (json.loads(raw) if r.headers.get_content_type() == "application/json" else raw)
-        except urllib.error.HTTPError as e:
-            return e.code, json.loads(e.read().decode())
-
-    def get(self, path):
-        status, body = self.request("GET", path)
-        assert status == 200, (path, status, body)
-        return body
-
-    def post(self, path, body=None):
-        return self.request("POST", path, body)
-
-    def wait_state(self, sid, states, timeout=60, settled=False):
-        """Waits for one of `states`; with `settled`, also for the counts to be final."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            d = self.get(f"/api/sessions/{sid}")
-            if d["state"] in states and (not settled or d.get("settled") is True):
-                return d
-            time.sleep(0.05)
-        raise AssertionError(f"session {sid} not in {states} after {timeout} s: {d['state']}")
-
-    def stop(self, sig=signal.SIGTERM, timeout=20):
-        self.proc.send_signal(sig)
-        try:
-            code = self.proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            raise
-        self.stderr = self.proc.stderr.read()
-        self.proc.stdout.close()
-        self.proc.stderr.close()
-        return code
+from archive_harness import AMSIM, Server
 
 
 def scenario(duration, **extra):
@@ -579,7 +523,9 @@ class Faults(ArchiveTestCase):
         print(f"\ntruncated archive: {recovery['runs_recovered']} runs recovered, "
               f"{len(recovery['runs_lost'])} lost, {recovery['chunks_lost']} chunks re-simulated")
 
-    def test_sigterm_under_load_ends_every_run_and_a_restart_fills_the_gaps(self):
+    def loaded_server(self, until):
+        """A throttled server with one archived run and 40 live 30 s runs, once its archive
+        stats' `until` counter (samples_dropped, gaps_open) is above 0."""
         s = self.start_env(THROTTLED)
         before, before_samples = self.archived_run(s)
         live = []
@@ -588,15 +534,19 @@ class Faults(ArchiveTestCase):
             self.assertEqual(status, 201, run)
             live.append(run["id"])
         deadline = time.monotonic() + 30
-        while s.get("/api/stats")["archive"]["samples_dropped"] == 0 and time.monotonic() < deadline:
-            time.sleep(0.1)  # until the throttled queue has refused samples (gaps)
-        self.assertGreater(s.get("/api/stats")["archive"]["samples_dropped"], 0)
+        while s.get("/api/stats")["archive"][until] == 0 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        self.assertGreater(s.get("/api/stats")["archive"][until], 0)
+        return s, before, before_samples, live
+
+    def test_sigterm_under_load_ends_every_run_and_a_restart_fills_the_gaps(self):
+        # Until the throttled queue has refused samples (gaps).
+        s, before, before_samples, live = self.loaded_server("samples_dropped")
         self.assertEqual(s.stop(signal.SIGTERM, timeout=60), 0, s.stderr)
         self.assertIn("stopped", s.stderr)
         self.assertNotIn("archive_write_failed", s.stderr)
 
         s = self.start()
-        self.assertIn("archive_opened", "archive_opened")  # a clean restart: nothing interrupted
         archive = wait_settled(s)
         self.assertEqual(archive["gaps_refused"], 0, archive)
         for sid in live:
@@ -606,19 +556,11 @@ class Faults(ArchiveTestCase):
             self.assertEqual(stored_steps(self.dir, sid), list(range(0, d["steps"] + 1, 100)), sid)
         self.assertEqual(s.get(f"/api/sessions/{before}/samples?source=archive")["samples"], before_samples)
         self.assertEqual(s.stop(), 0)
+        # A clean restart: the SIGTERM ended every run, so none was found interrupted.
+        self.assertRegex(s.stderr, r"archive_opened .*interrupted_runs=0")
 
     def test_kill_9_under_load_and_a_restart_fills_what_it_can_and_says_what_it_cannot(self):
-        s = self.start_env(THROTTLED)
-        before, before_samples = self.archived_run(s)
-        live = []
-        for _ in range(40):
-            status, run = s.post("/api/sessions", {"scenario": scenario(30)})
-            self.assertEqual(status, 201, run)
-            live.append(run["id"])
-        deadline = time.monotonic() + 30
-        while s.get("/api/stats")["archive"]["gaps_open"] == 0 and time.monotonic() < deadline:
-            time.sleep(0.1)  # until gaps are stored
-        self.assertGreater(s.get("/api/stats")["archive"]["gaps_open"], 0)
+        s, before, before_samples, live = self.loaded_server("gaps_open")  # until gaps are stored
         time.sleep(1.0)
         s.proc.kill()
         s.proc.wait(timeout=10)

@@ -8,6 +8,8 @@
 #include "sim/metrics.hpp"
 #include "sim/simulation.hpp"
 
+#include "tests/support/temp_dir.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,17 +22,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-class TempDir {
- public:
-  TempDir() {
-    char pattern[] = "/tmp/amsim-backfill-test-XXXXXX";
-    path_ = ::mkdtemp(pattern);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A directory of this file's tests (tests/support/temp_dir.hpp).
+struct TempDir : test::TempDir {
+  TempDir() : test::TempDir("amsim-backfill-test") {}
 };
 
 bool bitEqual(const sim::Sample& a, const sim::Sample& b) {

@@ -595,24 +595,42 @@ class Faults(ArchiveTestCase):
 
     def test_a_gap_whose_edges_do_not_replay_is_refused_and_says_why(self):
         s = self.start_env(dict(THROTTLED, AMSIM_ARCHIVE_BACKFILL="off"))
-        ids = []
-        for _ in range(20):
-            status, run = s.post("/api/sessions", {"scenario": scenario(3)})
-            self.assertEqual(status, 201, run)
-            ids.append(run["id"])
-        for sid in ids:
-            s.wait_state(sid, {"finished"}, timeout=60)
-        # Without a backfill, runs with gaps stay incomplete, their gaps listed.
+        last_step = 30000  # 3 s at dt = 1e-4 s
+
+        def in_gap(gaps, step):
+            return any(g["first_step"] <= step <= g["last_step"] for g in gaps)
+
+        def stored_edge(gaps):
+            """A stored sample next to a gap: before it, or after it when the gap starts the run."""
+            for g in gaps:
+                for step in (g["first_step"] - 100, g["last_step"] + 100):
+                    if 0 <= step <= last_step and not in_gap(gaps, step):
+                        return step
+            return None
+
+        # Without a backfill, runs with gaps stay incomplete, their gaps listed. Whether the
+        # throttled queue refuses a run's first chunks, its last or all of them depends on the
+        # machine's speed, so rounds of 20 runs are started until one has a gap with a stored
+        # neighbour (a bounded number of rounds).
         incomplete = {}
-        for sid in ids:
-            a = wait_archive(s, sid, {"complete", "incomplete"})
-            if a["state"] == "incomplete":
-                incomplete[sid] = a["gaps"]
+        for _ in range(8):
+            ids = []
+            for _ in range(20):
+                status, run = s.post("/api/sessions", {"scenario": scenario(3)})
+                self.assertEqual(status, 201, run)
+                ids.append(run["id"])
+            for sid in ids:
+                s.wait_state(sid, {"finished"}, timeout=60)
+            for sid in ids:
+                a = wait_archive(s, sid, {"complete", "incomplete"})
+                if a["state"] == "incomplete":
+                    incomplete[sid] = a["gaps"]
+            if any(stored_edge(gaps) is not None for gaps in incomplete.values()):
+                break
         self.assertGreater(len(incomplete), 1, "the throttled queue made no gaps")
         self.assertEqual(s.stop(), 0)
-        # Damage the stored sample just before one run's gap (one bit of its u[0]).
-        victim = next(sid for sid, gaps in incomplete.items() if gaps[0]["first_step"] > 0)
-        edge = incomplete[victim][0]["first_step"] - 100
+        # Damage that stored sample (one bit of its u[0]).
+        victim, edge = next((sid, stored_edge(gaps)) for sid, gaps in incomplete.items() if stored_edge(gaps) is not None)
         db = sqlite3.connect(os.path.join(self.dir, "runs.db"))
         first_step, data = db.execute(
             "SELECT first_step, data FROM sample_chunks WHERE run_id = ? AND first_step <= ? AND last_step >= ?",
@@ -631,7 +649,8 @@ class Faults(ArchiveTestCase):
         self.assertGreaterEqual(archive["gaps_refused"], 1)
         a = s.get(f"/api/sessions/{victim}")["archive"]
         self.assertEqual(a["state"], "incomplete", a)
-        self.assertIn(f"sample at step {edge} differs from the stored one", a["gaps"][0]["error"])
+        errors = [g.get("error", "") for g in a["gaps"]]
+        self.assertTrue(any(f"sample at step {edge} differs from the stored one" in e for e in errors), errors)
         for sid in incomplete:
             if sid != victim:
                 a = s.get(f"/api/sessions/{sid}")["archive"]

@@ -216,6 +216,10 @@ class StudiesPage {
         seen.add(id);
         const row = this.rowFor(id);
         row.update(brief);
+        // The list can be the first to know that the selected study ended (its final event
+        // came while the socket was reconnecting): then fetch the whole study.
+        const shown = this.selected?.id === id ? this.selected.study : null;
+        if (shown && shown.state === 'running' && brief.state && brief.state !== 'running') this.refreshSelected();
         // Newest first, as the server lists them.
         if (this.listBody.children[position] !== row.node) this.listBody.insertBefore(row.node, this.listBody.children[position] ?? null);
       });
@@ -278,11 +282,12 @@ class StudiesPage {
   onStudyEvent(event) {
     const id = String(event.study);
     const brief = { state: event.state, runs_done: event.runs_done, runs_total: event.runs_total };
-    if (!this.rows.has(id)) {
-      this.refreshList(); // a study made elsewhere: get its brief
-      return;
-    }
-    this.rows.get(id).update(brief);
+    // A study made elsewhere, or one this page started whose row is not listed yet (a short
+    // study can end before the list is fetched again): get its brief.
+    if (this.rows.has(id)) this.rows.get(id).update(brief);
+    else this.refreshList();
+    // The selected study is followed whether or not its row is listed yet: its final event
+    // may be the only one it sends.
     if (this.selected?.id === id) {
       const { type, study, ...progress } = event;
       if (this.selected.study) this.applyStudy({ ...this.selected.study, ...progress });
@@ -312,8 +317,12 @@ class StudiesPage {
     for (const [rowId, row] of this.rows) row.node.classList.toggle('selected', rowId === id);
     this.detailNode.hidden = false;
     this.detailNode.replaceChildren(el('h2', {}, `Study ${id}`), el('p', { class: 'muted' }, 'loading…'));
-    if (study) this.applyStudy(study);
-    else await this.refreshSelected();
+    if (study) {
+      this.applyStudy(study);
+      // The study's events may have come over the socket before this page knew its id (a
+      // short study can end before the POST's answer is read): ask once it is selected.
+      if (study.state === 'running') await this.refreshSelected();
+    } else await this.refreshSelected();
     this.refreshList();
   }
 

@@ -20,3 +20,8 @@ add_subdirectory(dds)
 # An archive of N synthetic runs for the sessions list benchmark (bench/sessions).
 add_executable(bench_fill_archive sessions/fill_archive.cpp)
 target_link_libraries(bench_fill_archive PRIVATE amsim_archive)
+
+# The machine's real-time floor, run beside the real-time benchmarks (bench/load/load.mjs).
+find_package(Threads REQUIRED)
+add_executable(bench_floor_probe floor/floor_probe.cpp)
+target_link_libraries(bench_floor_probe PRIVATE Threads::Threads)

@@ -22,6 +22,8 @@
 //                          --dds-profile as the server), else on its WebSocket
 //   latest N [s]           N real-time external-controller sessions (latest, 1 kHz), each
 //                          answered by a Node client on its controller socket: late fraction
+// The real-time scenarios (realtime, archive, latest) run the floor probe
+// (build/bench/bench_floor_probe, 1 kHz) over the same window and report it as `floor`.
 // Usage: node bench/load/load.mjs realtime 500 15 [--amsim build/amsim] [-- extra serve args]
 // The server has the archive and DDS on unless the serve args say --no-archive / --no-dds;
 // every JSON line ends with "archive" and "dds" saying which.
@@ -106,6 +108,22 @@ function stream(server, id, hz, onMessage) {
     ws.once('error', reject);
   });
 }
+// The machine's own floor beside a real-time measurement (bench/floor/floor_probe.cpp): a
+// bare periodic thread at the benchmark's rate over the same window, so each figure is read
+// against what the machine allows under the same load. Resolves with the probe's JSON line
+// (or an `error` when the probe is not built: `cmake --build build --target bench_floor_probe`).
+const floorProbe = path.join(path.dirname(amsim), 'bench/bench_floor_probe');
+function runFloor(rateHz, seconds) {
+  if (!fs.existsSync(floorProbe)) return Promise.resolve({ error: `no ${floorProbe}` });
+  return new Promise((resolve) => {
+    const probe = spawn(floorProbe, ['--rate-hz', String(rateHz), '--seconds', String(seconds)], { stdio: ['ignore', 'pipe', 'inherit'] });
+    let out = '';
+    probe.stdout.on('data', (d) => { out += d; });
+    probe.on('exit', (code) => {
+      try { resolve(JSON.parse(out)); } catch { resolve({ error: `floor probe exit ${code}: ${out}` }); }
+    });
+  });
+}
 const scenario = { preset: 'paper', controller: { type: 'smc' }, dt: 0.001, duration: null };
 const wallOf = (data) => { const s = data.toString(); const i = s.indexOf('"wall":'); return i < 0 ? null : parseFloat(s.slice(i + 7)); };
 
@@ -125,6 +143,7 @@ async function realtime(n, seconds) {
   const steps0 = (await get(server, '/api/stats')).steps_total;
   const f0 = frames;
   const t0 = Date.now();
+  const floor = runFloor(1000, seconds);
   await sleep(seconds * 1000);
   const elapsed = (Date.now() - t0) / 1000;
   const serverCpu = cpuSeconds(server.proc.pid) - serverCpu0;
@@ -147,6 +166,7 @@ async function realtime(n, seconds) {
     // far less than it changes lateness.
     server_cpu_cores: serverCpu / elapsed, server_cpu_us_per_step: steps > 0 ? (serverCpu * 1e6) / steps : null,
     loadgen_cpu_s: (process.cpuUsage(cpu0).user + process.cpuUsage(cpu0).system) / 1e6,
+    floor: await floor,
   };
   for (const c of clients) c.terminate();
   server.proc.kill('SIGTERM');
@@ -354,6 +374,7 @@ async function archiveLoad(n, seconds) {
   for (let i = 0; i < n; i++) ids.push((await post(server, '/api/sessions', { scenario, stream_hz: 1 })).id);
   const cpu0 = cpuSeconds(server.proc.pid);
   const t0 = Date.now();
+  const floor = runFloor(1000, seconds);
   let queueMax = 0;
   while (Date.now() - t0 < seconds * 1000) {
     await sleep(250);
@@ -385,6 +406,7 @@ async function archiveLoad(n, seconds) {
     archive_batch_p99_ms: a ? a.write_latency.p99 * 1e3 : null,
     archive_db_mib: a ? a.bytes / 2 ** 20 : null,
     shutdown_s: (Date.now() - stopAt) / 1000,
+    floor: await floor,
   };
 }
 
@@ -437,6 +459,7 @@ async function latest(n, seconds) {
   const before = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
   const t0 = Date.now();
   const serverCpu0 = cpuSeconds(server.proc.pid), loadCpu0 = process.cpuUsage();
+  const floor = runFloor(1000, seconds);
   await sleep(seconds * 1000);
   const serverCpu = cpuSeconds(server.proc.pid) - serverCpu0, loadCpu = process.cpuUsage(loadCpu0);
   const elapsed = (Date.now() - t0) / 1000;
@@ -456,6 +479,7 @@ async function latest(n, seconds) {
     late_fraction: requests ? late / requests : null, late_fraction_worst_session: Math.max(...fractions),
     requests_per_second: requests / elapsed, lateness_server_p99: stats.lateness.p99,
     server_cpu_cores: serverCpu / elapsed, loadgen_cpu_cores: (loadCpu.user + loadCpu.system) / 1e6 / elapsed,
+    floor: await floor,
   };
 }
 

@@ -22,6 +22,7 @@ json ControlLink::toJson(bool waiting, std::size_t applied_count) const {
            {{"p50", round_trip.quantile(0.5)},
             {"p99", round_trip.quantile(0.99)},
             {"max", round_trip.max()},
+            {"resolution", LatenessHistogram::resolution()},
             {"count", round_trip.count()}}}};
 }
 

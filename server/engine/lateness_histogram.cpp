@@ -6,15 +6,19 @@
 namespace amsim::engine {
 
 namespace {
-// Bucket 0 holds everything up to 1 us; bucket i > 0 holds (2^((i-1)/8), 2^(i/8)] us.
+constexpr double kPerOctave = LatenessHistogram::kBucketsPerOctave;
+// Bucket 0 holds everything up to 1 us; bucket i > 0 holds (2^((i-1)/32), 2^(i/32)] us;
+// the last bucket also holds everything beyond its lower edge.
 int bucketOf(double seconds) {
   const double us = seconds * 1e6;
   if (!(us > 1.0)) return 0;
-  const int b = static_cast<int>(std::ceil(8.0 * std::log2(us)));
+  const int b = static_cast<int>(std::ceil(kPerOctave * std::log2(us)));
   return std::clamp(b, 0, LatenessHistogram::kBuckets - 1);
 }
-double upperEdge(int bucket) { return std::exp2(bucket / 8.0) * 1e-6; }
+double upperEdge(int bucket) { return std::exp2(bucket / kPerOctave) * 1e-6; }
 }  // namespace
+
+double LatenessHistogram::resolution() { return std::exp2(1.0 / kPerOctave) - 1.0; }
 
 void LatenessHistogram::add(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0.0) seconds = 0.0;
@@ -46,7 +50,10 @@ double LatenessHistogram::quantile(double q) const {
   std::uint64_t seen = 0;
   for (int i = 0; i < kBuckets; ++i) {
     seen += buckets_[i];
-    if (seen >= std::max<std::uint64_t>(rank, 1)) return std::min(upperEdge(i), max_);
+    if (seen >= std::max<std::uint64_t>(rank, 1)) {
+      // The last bucket is open-ended: its edge says nothing about what it holds.
+      return i == kBuckets - 1 ? max_ : std::min(upperEdge(i), max_);
+    }
   }
   return max_;
 }

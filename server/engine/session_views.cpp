@@ -126,6 +126,7 @@ json Session::latenessJson() const {
           {"p50", lateness_.quantile(0.5)},
           {"p99", lateness_.quantile(0.99)},
           {"max", lateness_.max()},
+          {"resolution", LatenessHistogram::resolution()},
           {"batches", lateness_.count()}};
 }
 

@@ -24,6 +24,11 @@ else()
   message(WARNING "clang++ not found: the fuzz test (tests/fuzz) is not registered; scripts/bootstrap --test installs clang")
 endif()
 
+# Unit test of the lateness histogram's quantiles against exact ones.
+add_executable(test_lateness_histogram test_lateness_histogram.cpp)
+target_link_libraries(test_lateness_histogram PRIVATE amsim_engine GTest::gtest_main)
+gtest_discover_tests(test_lateness_histogram DISCOVERY_TIMEOUT 60)
+
 # Unit test of the telemetry frame writer against io::sampleToJson.
 add_executable(test_frame_writer test_frame_writer.cpp)
 target_link_libraries(test_frame_writer PRIVATE amsim_engine GTest::gtest_main)

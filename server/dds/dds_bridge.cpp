@@ -41,6 +41,15 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
 
+// Frees the strings' buffers. Assigning an empty string would not: libstdc++'s move
+// assignment from a short (in-place) string copies its characters and keeps the target's
+// heap buffer, so only a swap with a fresh string gives the buffer back.
+void releaseStrings(SessionEventInfo& event) {
+  for (std::string* s : {&event.session_id, &event.state, &event.controller, &event.message, &event.metrics_json}) {
+    std::string().swap(*s);
+  }
+}
+
 std::int64_t wallClockNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::system_clock::now().time_since_epoch())
@@ -425,7 +434,7 @@ struct DdsBridge::Impl {
         // An event's strings (its metrics JSON is over a kilobyte) are not kept for reuse:
         // slots circulate through the whole queue, and every slot would end up holding
         // an event's capacity (some 30 MB at the default capacity) for the rare event.
-        if (item.kind == QueuedItem::Kind::Event) item.event = SessionEventInfo{};
+        if (item.kind == QueuedItem::Kind::Event) releaseStrings(item.event);
       }
       std::vector<std::pair<QueuedItem::Kind, SessionRef>> overflow;
       {

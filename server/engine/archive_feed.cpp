@@ -33,6 +33,12 @@ void ArchiveFeed::flush(bool last) {
     controls_ = {};
   }
   if (!chunk_.empty()) handOver(last);
+  if (last) {
+    // The run is over: an ended session kept in memory holds no chunk buffers (a reserved
+    // chunk is 35 KB, and a thousand kept sessions would hold 35 MB of them).
+    std::vector<sim::Sample>().swap(chunk_);
+    std::vector<AppliedControl>().swap(controls_);
+  }
 }
 
 void ArchiveFeed::handOver(bool last) {

@@ -3,6 +3,7 @@
 #include "amsim/version.hpp"
 #include "server/io/json_text.hpp"
 #include "server/log/log.hpp"
+#include "server/sys/heap_trim.hpp"
 #include "server/sys/thread_name.hpp"
 #include "sim/core/error.hpp"
 
@@ -38,20 +39,39 @@ namespace {
 // How often ended sessions are looked at until they are settled: the delay between the bus
 // writing a session's last sample and the archive getting its final description.
 constexpr std::chrono::milliseconds kHousekeepingInterval{20};
+// How often, at most, the heap's free pages are given back (sys::returnFreeHeapToSystem)
+// while sessions end: often enough that what ended sessions freed does not stay resident
+// between them (a churn of short sessions otherwise grows RSS by a few MiB of scattered
+// free pages), rarely enough that the walk over the arenas (1 to 15 ms, on this thread)
+// stays a fraction of a percent of a core. An idle server does not trim.
+constexpr std::chrono::seconds kHeapTrimInterval{2};
 }  // namespace
 
 void SessionManager::housekeepingLoop() {
   std::vector<std::shared_ptr<Session>> unsettled;
+  auto trimmed_at = std::chrono::steady_clock::now();
+  std::uint64_t dropped_at_trim = 0;
+  bool freed_since_trim = false;
   std::unique_lock lock(housekeeping_mutex_);
   while (!housekeeping_cv_.wait_for(lock, kHousekeepingInterval, [&] { return housekeeping_stop_; })) {
     lock.unlock();
+    std::uint64_t dropped = 0;
     {
       std::lock_guard sessions_lock(mutex_);
       for (const auto& [id, s] : sessions_)
         if (!s->settled() && isTerminal(s->state())) unsettled.push_back(s);
+      dropped = sessions_dropped_;
     }
     for (const auto& s : unsettled) s->settle();
+    // Settling frees an ended session's sample history once the archive holds it.
+    freed_since_trim = freed_since_trim || !unsettled.empty() || dropped != dropped_at_trim;
     unsettled.clear();  // the last reference may go here, outside mutex_
+    if (const auto now = std::chrono::steady_clock::now(); freed_since_trim && now - trimmed_at >= kHeapTrimInterval) {
+      sys::returnFreeHeapToSystem();
+      trimmed_at = now;
+      dropped_at_trim = dropped;
+      freed_since_trim = false;
+    }
     lock.lock();
   }
 }
@@ -116,6 +136,7 @@ std::shared_ptr<Session> SessionManager::create(const json& body, const json& st
                        "");
       sessions_.erase(*ended);
       order_.erase(ended);
+      ++sessions_dropped_;
     }
     std::string id = newId();
     // Ids carry a random per-process prefix; skip any an earlier process archived.
@@ -263,6 +284,7 @@ void SessionManager::remove(const std::string& id) {
       session = it->second;
       sessions_.erase(it);
       order_.erase(std::remove(order_.begin(), order_.end(), id), order_.end());
+      ++sessions_dropped_;
     }
   }
   if (session) {

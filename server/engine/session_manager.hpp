@@ -106,6 +106,7 @@ class SessionManager {
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::vector<std::string> order_;  // ids in creation order
   std::uint64_t counter_ = 0;
+  std::uint64_t sessions_dropped_ = 0;  // under mutex_: evicted or deleted, for the heap trim
   const std::chrono::steady_clock::time_point started_;
   std::mutex housekeeping_mutex_;
   std::condition_variable housekeeping_cv_;

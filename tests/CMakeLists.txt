@@ -9,6 +9,11 @@ target_include_directories(amsim_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_include_directories(amsim_test_support PRIVATE ${MUJOCO_INCLUDE_DIR})
 target_link_libraries(amsim_test_support PUBLIC amsim_sim ${MUJOCO_LIBRARY})
 
+# Counts heap allocations (replaces operator new and malloc in the binary that links it),
+# for the tests that prove a hot path allocates nothing.
+add_library(amsim_allocation_counter OBJECT support/allocation_counter.cpp)
+target_include_directories(amsim_allocation_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
 include(GoogleTest)
 function(amsim_unit_test name)
   add_executable(${name} ${name}.cpp ${ARGN})
@@ -22,6 +27,7 @@ amsim_unit_test(test_observer)
 amsim_unit_test(test_integrator)
 amsim_unit_test(test_metrics)
 amsim_unit_test(test_simulation)
+target_link_libraries(test_simulation PRIVATE amsim_allocation_counter)
 amsim_unit_test(test_actuators)
 add_subdirectory(server)
 add_subdirectory(archive)

@@ -4,6 +4,8 @@
 #include "sim/runner.hpp"
 #include "sim/simulation.hpp"
 
+#include "support/allocation_counter.hpp"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -16,109 +18,10 @@
 #include <string>
 #include <vector>
 
-// ------------------------------------------------------------ allocation counting
-//
-// Every heap allocation in this binary goes through these replacements: the global
-// operator new family, and malloc/calloc/realloc/aligned allocation themselves (Eigen and
-// C code allocate with malloc, not new). They count while `g_counting` is set.
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-
-void noteAllocation() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
-
-void* malloc(std::size_t n) {
-  noteAllocation();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t count, std::size_t n) {
-  noteAllocation();
-  return __libc_calloc(count, n);
-}
-void* realloc(void* p, std::size_t n) {
-  noteAllocation();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(std::size_t alignment, std::size_t n) {
-  noteAllocation();
-  return __libc_memalign(alignment, n);
-}
-int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
-  noteAllocation();
-  *out = __libc_memalign(alignment, n);
-  return *out ? 0 : ENOMEM;
-}
-void free(void* p) { __libc_free(p); }
-}
-
-namespace {
-void* allocate(std::size_t n, std::size_t alignment) {
-  noteAllocation();
-  if (n == 0) n = 1;
-  void* p = alignment <= alignof(std::max_align_t) ? __libc_malloc(n) : __libc_memalign(alignment, n);
-  return p;
-}
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (void* p = allocate(n, 0)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  if (void* p = allocate(n, 0)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t n, std::align_val_t a) {
-  if (void* p = allocate(n, static_cast<std::size_t>(a))) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n, std::align_val_t a) {
-  if (void* p = allocate(n, static_cast<std::size_t>(a))) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return allocate(n, 0); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return allocate(n, 0); }
-void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
-  return allocate(n, static_cast<std::size_t>(a));
-}
-void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
-  return allocate(n, static_cast<std::size_t>(a));
-}
-void operator delete(void* p) noexcept { __libc_free(p); }
-void operator delete[](void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { __libc_free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { __libc_free(p); }
-
 namespace amsim::sim {
 namespace {
 
-// Counts heap allocations made while it is alive.
-class AllocationCounter {
- public:
-  AllocationCounter() {
-    g_allocations.store(0);
-    g_counting.store(true);
-  }
-  ~AllocationCounter() { g_counting.store(false); }
-  long count() const { return g_allocations.load(); }
-};
+using test::AllocationCounter;
 
 // ------------------------------------------------------------------- helpers
 
@@ -339,12 +242,16 @@ TEST(Simulation, TheSameCommandLogReplaysBitIdentically) {
 
 TEST(Simulation, AdvanceNeverAllocates) {
   {
-    // The counter sees allocations (or this test would pass vacuously).
+    // The counter sees allocations (or this test would pass vacuously). The pointers go
+    // through a volatile so that the compiler cannot elide the new/delete and malloc/free
+    // pairs, which it may now that the replacements live in another translation unit.
     AllocationCounter counter;
     std::vector<double> v(100);
-    auto* p = new int(3);
+    static int* volatile p = nullptr;
+    p = new int(3);
     delete p;
-    void* m = std::malloc(64);
+    static void* volatile m = nullptr;
+    m = std::malloc(64);
     std::free(m);
     EXPECT_GE(counter.count(), 3);
     (void)v;

@@ -1,7 +1,9 @@
 // JSON text written straight into a string, for the hot paths that serialize on a
 // simulation worker (telemetry frames, control requests) without building a JSON tree.
 // Numbers use the shortest text that reads back to the same double; non-finite become null,
-// as nlohmann::json prints them.
+// as nlohmann::json prints them. -0.0 is written "-0.0": the shortest "-0" is an integer
+// token, which parsers that keep integers apart (nlohmann::json, Python's json) read as 0,
+// losing the sign bit that the binary control encoding and JavaScript keep.
 #pragma once
 
 #include <charconv>
@@ -13,6 +15,10 @@ namespace amsim::engine {
 inline void appendJsonNumber(std::string& out, double x) {
   if (!std::isfinite(x)) {
     out += "null";
+    return;
+  }
+  if (x == 0.0 && std::signbit(x)) {
+    out += "-0.0";
     return;
   }
   char buf[32];

@@ -59,5 +59,16 @@ TEST(FrameWriter, NonFiniteNumbersBecomeNull) {
   EXPECT_EQ(parsed["xi"][1], 0.0);
 }
 
+// "-0" would read back as the integer 0 in nlohmann::json (and Python): -0.0 keeps its sign.
+TEST(FrameWriter, NegativeZeroKeepsItsSign) {
+  sim::Sample s;
+  s.xi[4] = -0.0;
+  std::string text;
+  engine::writeSampleFrame(text, s, "x-1", 0.0);
+  const auto parsed = nlohmann::json::parse(text);
+  EXPECT_TRUE(std::signbit(parsed["xi"][4].get<double>())) << text;
+  EXPECT_FALSE(std::signbit(parsed["xi"][3].get<double>()));
+}
+
 }  // namespace
 }  // namespace amsim

@@ -70,9 +70,11 @@ add_library(amsim_engine STATIC
   engine/applied_control.cpp
   engine/archive_backfill.cpp
   engine/archive_feed.cpp
+  engine/binary_control_frame.cpp
   engine/client_channel.cpp
   engine/command_log.cpp
   engine/control_link.cpp
+  engine/control_request_format.cpp
   engine/control_request_writer.cpp
   engine/frame_writer.cpp
   engine/lateness_histogram.cpp

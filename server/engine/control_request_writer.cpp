@@ -1,38 +1,106 @@
 #include "server/engine/control_request_writer.hpp"
 
+#include "server/engine/binary_control_frame.hpp"
 #include "server/engine/json_append.hpp"
 
 namespace amsim::engine {
 
+namespace {
+
+// Calls visit(bit, name, values, n) for each field of `fields`, in the request's order, with
+// its doubles (row-major for M0). e and e_dot are computed here, once, for both encodings.
+template <class Visit>
+void forEachField(double t, double Ts, const control::ControlInput& in, std::uint32_t fields, Visit&& visit) {
+  const Vec8 e = in.xi - in.ref.pos;
+  const Vec8 e_dot = in.xi_dot - in.ref.vel;
+  // Eigen matrices are column-major: M0 goes out row by row.
+  const Eigen::Matrix<double, kDof, kDof, Eigen::RowMajor> M0 = in.nominal.M;
+  const struct {
+    std::uint32_t bit;
+    const double* values;
+  } all[] = {{kFieldT, &t},
+             {kFieldTs, &Ts},
+             {kFieldXi, in.xi.data()},
+             {kFieldXiDot, in.xi_dot.data()},
+             {kFieldXiRef, in.ref.pos.data()},
+             {kFieldXiRefDot, in.ref.vel.data()},
+             {kFieldXiRefDdot, in.ref.acc.data()},
+             {kFieldE, e.data()},
+             {kFieldEDot, e_dot.data()},
+             {kFieldM0, M0.data()},
+             {kFieldC0Xidot, in.nominal.C_xidot.data()},
+             {kFieldG0, in.nominal.G.data()}};
+  static_assert(std::size(all) == kRequestFields.size());
+  for (std::size_t i = 0; i < kRequestFields.size(); ++i)
+    if (fields & all[i].bit) visit(all[i].bit, kRequestFields[i].name, all[i].values, kRequestFields[i].doubles);
+}
+
+void appendUnsigned(std::string& out, std::uint64_t v) {
+  char buf[24];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
+}  // namespace
+
 void writeControlRequest(std::string& out, std::string_view session_id, std::uint64_t seq, double t,
-                         double Ts, const control::ControlInput& in) {
+                         double Ts, const control::ControlInput& in, std::uint32_t fields) {
   out.reserve(out.size() + 4096);
   out += "{\"type\":\"control_request\",\"session\":\"";
   out += session_id;  // server-generated ids ([0-9a-f-]) need no escaping
   out += "\",\"seq\":";
-  char buf[24];
-  const auto r = std::to_chars(buf, buf + sizeof buf, seq);
-  out.append(buf, r.ptr);
-  out += ",\"t\":";
-  appendJsonNumber(out, t);
-  out += ",\"Ts\":";
-  appendJsonNumber(out, Ts);
-  appendJsonField(out, "xi", in.xi);
-  appendJsonField(out, "xi_dot", in.xi_dot);
-  appendJsonField(out, "xi_ref", in.ref.pos);
-  appendJsonField(out, "xi_ref_dot", in.ref.vel);
-  appendJsonField(out, "xi_ref_ddot", in.ref.acc);
-  appendJsonField(out, "e", in.xi - in.ref.pos);
-  appendJsonField(out, "e_dot", in.xi_dot - in.ref.vel);
-  out += ",\"M0\":[";
-  for (int i = 0; i < kDof; ++i) {
-    if (i) out += ',';
-    appendJsonArray(out, in.nominal.M.row(i).transpose());
-  }
-  out += ']';
-  appendJsonField(out, "C0_xidot", in.nominal.C_xidot);
-  appendJsonField(out, "G0", in.nominal.G);
+  appendUnsigned(out, seq);
+  forEachField(t, Ts, in, fields, [&](std::uint32_t bit, const char* name, const double* v, int n) {
+    out += ",\"";
+    out += name;
+    out += "\":";
+    if (n == 1) {
+      appendJsonNumber(out, v[0]);
+      return;
+    }
+    // M0 as 8 rows of 8; the vectors as one array.
+    const int row = bit == kFieldM0 ? kDof : n;
+    if (bit == kFieldM0) out += '[';
+    for (int r = 0; r < n / row; ++r) {
+      if (r) out += ',';
+      out += '[';
+      for (int i = 0; i < row; ++i) {
+        if (i) out += ',';
+        appendJsonNumber(out, v[r * row + i]);
+      }
+      out += ']';
+    }
+    if (bit == kFieldM0) out += ']';
+  });
   out += '}';
+}
+
+void writeBinaryControlRequest(std::string& out, std::uint32_t link, std::uint64_t seq, double t, double Ts,
+                               const control::ControlInput& in, std::uint32_t fields) {
+  const int count = requestDoubles(fields);
+  const std::size_t start = out.size();
+  out.resize(start + kBinaryHeaderSize + 8 * static_cast<std::size_t>(count));
+  char* p = out.data() + start;
+  BinaryControlHeader h;
+  h.magic = kRequestMagic;
+  h.version = kBinaryControlVersion;
+  h.count = static_cast<std::uint16_t>(count);
+  h.mask = fields & kAllRequestFields;
+  h.link = link;
+  h.seq = seq;
+  writeBinaryControlHeader(p, h);
+  p += kBinaryHeaderSize;
+  forEachField(t, Ts, in, h.mask, [&](std::uint32_t, const char*, const double* v, int n) {
+    for (int i = 0; i < n; ++i, p += 8) le::store(p, v[i]);
+  });
+}
+
+void writeControlRequest(std::string& out, const ControlRequestFormat& format, std::string_view session_id,
+                         std::uint64_t seq, double t, double Ts, const control::ControlInput& in) {
+  if (format.encoding == ControlEncoding::kBinary)
+    writeBinaryControlRequest(out, format.link, seq, t, Ts, in, format.fields);
+  else
+    writeControlRequest(out, session_id, seq, t, Ts, in, format.fields);
 }
 
 }  // namespace amsim::engine

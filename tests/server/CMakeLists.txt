@@ -33,3 +33,9 @@ gtest_discover_tests(test_frame_writer DISCOVERY_TIMEOUT 60)
 add_executable(test_foxglove_messages test_foxglove_messages.cpp)
 target_link_libraries(test_foxglove_messages PRIVATE amsim_io GTest::gtest_main)
 gtest_discover_tests(test_foxglove_messages DISCOVERY_TIMEOUT 60)
+
+# Unit test of the control requests' and commands' encodings (JSON and binary, field
+# selection).
+add_executable(test_control_wire test_control_wire.cpp)
+target_link_libraries(test_control_wire PRIVATE amsim_engine GTest::gtest_main)
+gtest_discover_tests(test_control_wire DISCOVERY_TIMEOUT 60)

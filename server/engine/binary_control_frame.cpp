@@ -1,0 +1,95 @@
+#include "server/engine/binary_control_frame.hpp"
+
+#include "server/engine/control_request_format.hpp"
+#include "sim/core/error.hpp"
+
+namespace amsim::engine {
+
+void writeBinaryControlHeader(char* out, const BinaryControlHeader& header) {
+  std::memcpy(out, header.magic.data(), 4);
+  le::store(out + 4, header.version);
+  le::store(out + 6, header.count);
+  le::store(out + 8, header.mask);
+  le::store(out + 12, header.link);
+  le::store(out + 16, header.seq);
+}
+
+BinaryControlHeader readBinaryControlHeader(const char* in) {
+  BinaryControlHeader h;
+  std::memcpy(h.magic.data(), in, 4);
+  h.version = le::load<std::uint16_t>(in + 4);
+  h.count = le::load<std::uint16_t>(in + 6);
+  h.mask = le::load<std::uint32_t>(in + 8);
+  h.link = le::load<std::uint32_t>(in + 12);
+  h.seq = le::load<std::uint64_t>(in + 16);
+  return h;
+}
+
+BinaryCommand readBinaryCommand(std::string_view frame) {
+  if (frame.size() < kBinaryHeaderSize)
+    throw fieldError("",
+                     "a binary control command is " + std::to_string(kBinaryCommandSize) + " bytes (a " +
+                         std::to_string(kBinaryHeaderSize) + "-byte header, then u as 8 float64), got " +
+                         std::to_string(frame.size()),
+                     "invalid_length");
+  const BinaryControlHeader h = readBinaryControlHeader(frame.data());
+  if (h.magic != kCommandMagic) {
+    const bool request = h.magic == kRequestMagic;
+    throw fieldError("magic",
+                     std::string("a binary control command starts with the magic \"AMCM\"") +
+                         (request ? ", not a request's \"AMRQ\"" : ""),
+                     "invalid_value");
+  }
+  if (h.version != kBinaryControlVersion)
+    throw fieldError("version",
+                     "binary control version " + std::to_string(h.version) + " is not supported (this server speaks " +
+                         std::to_string(kBinaryControlVersion) + ")",
+                     "unsupported_version");
+  if (h.mask != kCommandFieldU)
+    throw fieldError("mask", "a binary control command's mask is 1 (u), got " + std::to_string(h.mask), "invalid_value");
+  const std::size_t expected = kBinaryHeaderSize + 8 * static_cast<std::size_t>(h.count);
+  if (frame.size() != expected)
+    throw fieldError("",
+                     "the binary control command is " + std::to_string(frame.size()) + " bytes, but its count " +
+                         std::to_string(h.count) + " makes it " + std::to_string(expected) + " (24 + 8 * count)",
+                     "invalid_length");
+  BinaryCommand c;
+  c.link = h.link;
+  c.seq = h.seq;
+  c.count = h.count;
+  if (c.count == static_cast<std::size_t>(kDof))
+    for (int i = 0; i < kDof; ++i) c.u[i] = le::load<double>(frame.data() + kBinaryHeaderSize + 8 * i);
+  return c;
+}
+
+bool holdsJsonText(std::string_view frame) {
+  const std::size_t first = frame.find_first_not_of(" \t\r\n");
+  return first != std::string_view::npos && frame[first] == '{';
+}
+
+std::array<char, kBinaryCommandSize> binaryCommandFrame(std::uint32_t link, std::uint64_t seq, const double* u) {
+  std::array<char, kBinaryCommandSize> frame{};
+  BinaryControlHeader h;
+  h.magic = kCommandMagic;
+  h.version = kBinaryControlVersion;
+  h.count = kDof;
+  h.mask = kCommandFieldU;
+  h.link = link;
+  h.seq = seq;
+  writeBinaryControlHeader(frame.data(), h);
+  for (int i = 0; i < kDof; ++i) le::store(frame.data() + kBinaryHeaderSize + 8 * i, u[i]);
+  return frame;
+}
+
+std::optional<std::size_t> requestFieldOffset(std::uint32_t mask, std::uint32_t bit) {
+  if (!(mask & bit)) return std::nullopt;
+  std::size_t offset = kBinaryHeaderSize;
+  for (std::size_t i = 0; i < kRequestFields.size(); ++i) {
+    const std::uint32_t b = 1u << i;
+    if (b == bit) return offset;
+    if (mask & b) offset += 8 * static_cast<std::size_t>(kRequestFields[i].doubles);
+  }
+  return std::nullopt;
+}
+
+}  // namespace amsim::engine

@@ -1,0 +1,216 @@
+// The control request and command on the wire: the binary frame holds, byte for byte at
+// the documented offsets, the doubles the JSON text spells; field selection leaves out
+// exactly what was not asked for; bad binary commands are refused naming the field.
+#include "server/engine/binary_control_frame.hpp"
+#include "server/engine/control_request_format.hpp"
+#include "server/engine/control_request_writer.hpp"
+#include "sim/core/error.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <set>
+#include <string>
+
+namespace amsim::engine {
+namespace {
+
+using nlohmann::json;
+
+// A request input of random doubles (full 17-digit values, so a text round trip that lost
+// a bit would show), with a -0.0 and a subnormal for good measure.
+control::ControlInput sampleInput() {
+  control::ControlInput in;
+  std::mt19937_64 random(21);
+  std::uniform_real_distribution<double> uniform(-2.0, 2.0);
+  auto next = [&] { return uniform(random); };
+  for (int i = 0; i < kDof; ++i) {
+    in.xi[i] = next();
+    in.xi_dot[i] = -next();
+    in.ref.pos[i] = next() * 1e-3;
+    in.ref.vel[i] = next() * 7e5;
+    in.ref.acc[i] = -next();
+    in.nominal.C_xidot[i] = next();
+    in.nominal.G[i] = next() * 9.81;
+    for (int j = 0; j < kDof; ++j) in.nominal.M(i, j) = next() + i - 2 * j;
+  }
+  in.xi[3] = -0.0;
+  in.ref.pos[3] = 0.0;
+  in.nominal.G[5] = 4.9e-324;
+  return in;
+}
+
+constexpr double kT = 0.1234567890123;
+constexpr double kTs = 1e-4;
+
+bool sameBits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+
+// The doubles of each field in the JSON request (M0 row by row).
+std::vector<double> jsonField(const json& request, const std::string& name) {
+  std::vector<double> v;
+  const json& f = request.at(name);
+  if (f.is_number()) return {f.get<double>()};
+  for (const json& x : f) {
+    if (x.is_array()) {
+      for (const json& y : x) v.push_back(y.get<double>());
+    } else {
+      v.push_back(x.get<double>());
+    }
+  }
+  return v;
+}
+
+TEST(ControlRequest, BinaryFrameHoldsTheJsonDoublesAtTheDocumentedOffsets) {
+  const control::ControlInput in = sampleInput();
+  std::string text, frame;
+  writeControlRequest(text, "abc123-7", 4711, kT, kTs, in);
+  writeBinaryControlRequest(frame, 3, 4711, kT, kTs, in);
+  const json request = json::parse(text);
+
+  ASSERT_EQ(frame.size(), kBinaryHeaderSize + 8u * 138u);  // 2 scalars, 7 vectors of 8, M0, 2 vectors
+  EXPECT_EQ(frame.substr(0, 4), "AMRQ");
+  const BinaryControlHeader h = readBinaryControlHeader(frame.data());
+  EXPECT_EQ(h.version, 1);
+  EXPECT_EQ(h.count, 138);
+  EXPECT_EQ(h.mask, 0xfffu);
+  EXPECT_EQ(h.link, 3u);
+  EXPECT_EQ(h.seq, 4711u);
+  // The documented offsets of the full layout.
+  const std::pair<const char*, std::size_t> offsets[] = {
+      {"t", 24},          {"Ts", 32},          {"xi", 40},           {"xi_dot", 104}, {"xi_ref", 168},
+      {"xi_ref_dot", 232}, {"xi_ref_ddot", 296}, {"e", 360},           {"e_dot", 424},  {"M0", 488},
+      {"C0_xidot", 1000},  {"G0", 1064}};
+  for (std::size_t i = 0; i < kRequestFields.size(); ++i) {
+    const auto& [name, offset] = offsets[i];
+    ASSERT_EQ(requestFieldOffset(h.mask, 1u << i), offset) << name;
+    const std::vector<double> expected = jsonField(request, name);
+    ASSERT_EQ(expected.size(), static_cast<std::size_t>(kRequestFields[i].doubles)) << name;
+    for (std::size_t k = 0; k < expected.size(); ++k)
+      EXPECT_TRUE(sameBits(le::load<double>(frame.data() + offset + 8 * k), expected[k])) << name << "[" << k << "]";
+  }
+  // And the JSON text's numbers are the input's own doubles (M0 row-major, e formed once).
+  EXPECT_TRUE(sameBits(jsonField(request, "M0")[1], in.nominal.M(0, 1)));
+  EXPECT_TRUE(sameBits(jsonField(request, "xi")[3], -0.0));
+  EXPECT_TRUE(sameBits(jsonField(request, "G0")[5], 4.9e-324));
+  EXPECT_TRUE(sameBits(jsonField(request, "e")[2], in.xi[2] - in.ref.pos[2]));
+}
+
+TEST(ControlRequest, FieldSelectionLeavesOutWhatWasNotAsked) {
+  const control::ControlInput in = sampleInput();
+  const std::uint32_t mask = requestFieldMaskFromList("xi,xi_dot,e,e_dot,M0", "fields");
+  EXPECT_EQ(mask, kFieldXi | kFieldXiDot | kFieldE | kFieldEDot | kFieldM0);
+  EXPECT_EQ(requestDoubles(mask), 96);
+
+  std::string text, frame, full;
+  writeControlRequest(text, "abc123-7", 9, kT, kTs, in, mask);
+  writeControlRequest(full, "abc123-7", 9, kT, kTs, in);
+  const json request = json::parse(text);
+  std::set<std::string> keys;
+  for (const auto& [k, v] : request.items()) keys.insert(k);
+  EXPECT_EQ(keys, (std::set<std::string>{"type", "session", "seq", "xi", "xi_dot", "e", "e_dot", "M0"}));
+  // What is sent is what the full request says.
+  const json all = json::parse(full);
+  for (const char* name : {"xi", "xi_dot", "e", "e_dot", "M0"}) EXPECT_EQ(request[name], all[name]) << name;
+
+  writeBinaryControlRequest(frame, 0, 9, kT, kTs, in, mask);
+  ASSERT_EQ(frame.size(), 24u + 8u * 96u);
+  const BinaryControlHeader h = readBinaryControlHeader(frame.data());
+  EXPECT_EQ(h.mask, mask);
+  EXPECT_EQ(h.count, 96);
+  EXPECT_EQ(requestFieldOffset(mask, kFieldXi), 24u);
+  EXPECT_EQ(requestFieldOffset(mask, kFieldE), 24u + 128u);
+  EXPECT_EQ(requestFieldOffset(mask, kFieldM0), 24u + 256u);
+  EXPECT_FALSE(requestFieldOffset(mask, kFieldG0));
+  EXPECT_TRUE(sameBits(le::load<double>(frame.data() + 24 + 256 + 8 * 9), in.nominal.M(1, 1)));
+  EXPECT_EQ(requestFieldNames(mask), (std::vector<std::string>{"xi", "xi_dot", "e", "e_dot", "M0"}));
+}
+
+TEST(ControlRequest, FieldListsNameTheFieldAtFault) {
+  try {
+    requestFieldMaskFromList("xi,xi_dott,M0", "fields");
+    FAIL() << "accepted an unknown field";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), "unknown_field");
+    EXPECT_EQ(e.path(), "fields");
+    EXPECT_NE(std::string(e.what()).find("'xi_dott'"), std::string::npos) << e.what();
+  }
+  try {
+    requestFieldMask({"xi", "M"}, "fields", true);
+    FAIL() << "accepted an unknown field";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.path(), "fields.1");
+  }
+  for (const char* bad : {"", "xi,,M0", "xi,"}) {
+    try {
+      requestFieldMaskFromList(bad, "fields");
+      FAIL() << "accepted '" << bad << "'";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), "invalid_value") << bad;
+    }
+  }
+  // The envelope is always sent: naming it is allowed and changes nothing.
+  EXPECT_EQ(requestFieldMaskFromList("seq,xi,type,session", "fields"), kFieldXi);
+  EXPECT_THROW(controlEncodingFromName("msgpack", "encoding"), Error);
+  EXPECT_EQ(controlEncodingFromName("binary", "encoding"), ControlEncoding::kBinary);
+}
+
+// ------------------------------------------------------------------ binary commands
+
+std::string commandFrame(std::uint32_t link, std::uint64_t seq, const double* u) {
+  const auto f = binaryCommandFrame(link, seq, u);
+  return std::string(f.data(), f.size());
+}
+
+void expectRefused(const std::string& frame, const std::string& code, const std::string& path) {
+  try {
+    readBinaryCommand(frame);
+    FAIL() << "accepted a frame that should be refused with " << code;
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), code) << e.what();
+    EXPECT_EQ(e.path(), path) << e.what();
+  }
+}
+
+TEST(BinaryCommand, ReadsBackWhatWasWritten) {
+  const double u[kDof] = {1.5, -2.25, 1e-300, -0.0, 3.0, 4.0, 5.0, 6.0};
+  const std::string frame = commandFrame(2, 123456789012345ull, u);
+  ASSERT_EQ(frame.size(), 88u);
+  EXPECT_EQ(frame.substr(0, 4), "AMCM");
+  const BinaryCommand c = readBinaryCommand(frame);
+  EXPECT_EQ(c.link, 2u);
+  EXPECT_EQ(c.seq, 123456789012345ull);
+  ASSERT_EQ(c.count, 8u);
+  for (int i = 0; i < kDof; ++i) EXPECT_TRUE(sameBits(c.u[i], u[i])) << i;
+}
+
+TEST(BinaryCommand, RefusesFramesThatAreNotCommandsNamingTheField) {
+  const double u[kDof] = {};
+  const std::string good = commandFrame(0, 1, u);
+  expectRefused(good.substr(0, 10), "invalid_length", "");
+  expectRefused(good + std::string(8, '\0'), "invalid_length", "");  // 96 bytes, count says 8
+  expectRefused(good.substr(0, 80), "invalid_length", "");
+  std::string magic = good;
+  magic[3] = 'X';
+  expectRefused(magic, "invalid_value", "magic");
+  std::string request = good;
+  request.replace(0, 4, "AMRQ");
+  expectRefused(request, "invalid_value", "magic");
+  std::string version = good;
+  le::store<std::uint16_t>(version.data() + 4, 2);
+  expectRefused(version, "unsupported_version", "version");
+  std::string mask = good;
+  le::store<std::uint32_t>(mask.data() + 8, 3);
+  expectRefused(mask, "invalid_value", "mask");
+  // 7 float64 with a count that says so: a command, whose u the session refuses (as JSON's).
+  std::string seven = good.substr(0, 80);
+  le::store<std::uint16_t>(seven.data() + 6, 7);
+  EXPECT_EQ(readBinaryCommand(seven).count, 7u);
+}
+
+}  // namespace
+}  // namespace amsim::engine

@@ -19,10 +19,10 @@ ClientChannel::ClientChannel(std::size_t max_queued_telemetry, TelemetryCounters
 
 ClientChannel::~ClientChannel() { counters_.clients.fetch_sub(1); }
 
-void ClientChannel::pushTelemetry(Frame frame) { push(std::move(frame), true); }
-void ClientChannel::pushEvent(Frame frame) { push(std::move(frame), false); }
+void ClientChannel::pushTelemetry(Frame frame, bool binary) { push(std::move(frame), true, binary); }
+void ClientChannel::pushEvent(Frame frame, bool binary) { push(std::move(frame), false, binary); }
 
-void ClientChannel::push(Frame frame, bool telemetry) {
+void ClientChannel::push(Frame frame, bool telemetry, bool binary) {
   if (closed()) return;
   bool wake = false;
   {
@@ -39,7 +39,7 @@ void ClientChannel::push(Frame frame, bool telemetry) {
         }
       }
     }
-    queue_.push_back({std::move(frame), telemetry});
+    queue_.push_back({std::move(frame), telemetry, binary});
     if (telemetry) ++telemetry_queued_;
     if (writer_idle_) {
       writer_idle_ = false;
@@ -49,12 +49,12 @@ void ClientChannel::push(Frame frame, bool telemetry) {
   if (wake && wake_) wake_();
 }
 
-std::optional<Frame> ClientChannel::pop() {
+std::optional<OutgoingFrame> ClientChannel::pop() {
   std::lock_guard lock(mutex_);
   if (lost_ != lost_reported_) {
     lost_reported_ = lost_;
-    return std::make_shared<const std::string>(
-        "{\"type\":\"lost\",\"lost\":" + std::to_string(lost_) + "}");
+    return OutgoingFrame{std::make_shared<const std::string>(
+        "{\"type\":\"lost\",\"lost\":" + std::to_string(lost_) + "}")};
   }
   if (queue_.empty()) {
     writer_idle_ = true;
@@ -68,7 +68,7 @@ std::optional<Frame> ClientChannel::pop() {
   } else {
     counters_.events_sent.fetch_add(1, std::memory_order_relaxed);
   }
-  return std::move(item.frame);
+  return OutgoingFrame{std::move(item.frame), item.binary};
 }
 
 void ClientChannel::close() {

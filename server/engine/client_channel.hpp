@@ -3,7 +3,8 @@
 // write at a time. Telemetry is bounded: when the queue is full the oldest telemetry frame
 // is dropped for this client only and counted, and the client is told its running loss
 // count before its next frame. Events and replies are never dropped. Pushing never blocks
-// on the network.
+// on the network. A frame is text (JSON) unless pushed as binary (a binary control request),
+// and the socket writes it with that opcode.
 #pragma once
 
 #include <atomic>
@@ -19,6 +20,13 @@
 namespace amsim::engine {
 
 using Frame = std::shared_ptr<const std::string>;
+
+// A frame as the socket's writer takes it: the bytes and whether they go as a binary
+// WebSocket frame (else text).
+struct OutgoingFrame {
+  Frame frame;
+  bool binary = false;
+};
 
 // Server-wide counters that every channel adds to (for GET /api/stats).
 struct TelemetryCounters {
@@ -38,12 +46,12 @@ class ClientChannel {
   ClientChannel(const ClientChannel&) = delete;
   ClientChannel& operator=(const ClientChannel&) = delete;
 
-  void pushTelemetry(Frame frame);
-  void pushEvent(Frame frame);
+  void pushTelemetry(Frame frame, bool binary = false);
+  void pushEvent(Frame frame, bool binary = false);
 
   // The next message to write (a {"type": "lost"} notice first when frames were dropped
   // since the last one); nullopt when empty, after which the next push wakes the writer.
-  std::optional<Frame> pop();
+  std::optional<OutgoingFrame> pop();
 
   // Stops accepting frames (the socket is gone); sessions then forget this channel.
   void close();
@@ -56,8 +64,9 @@ class ClientChannel {
   struct Item {
     Frame frame;
     bool telemetry;
+    bool binary;
   };
-  void push(Frame frame, bool telemetry);
+  void push(Frame frame, bool telemetry, bool binary);
 
   const std::uint64_t id_;
   const std::size_t max_telemetry_;

@@ -6,6 +6,7 @@
 
 #include "control/types.hpp"
 #include "server/engine/client_channel.hpp"
+#include "server/engine/control_request_format.hpp"
 #include "server/engine/lateness_histogram.hpp"
 #include "sim/core/types.hpp"
 #include "sim/scenario.hpp"
@@ -37,6 +38,7 @@ struct ControlLink {
 
   sim::ExternalControlSettings settings;
   std::shared_ptr<ClientChannel> controller;  // the attached WebSocket controller, if any
+  ControlRequestFormat controller_format;     // how it asked its requests to be written
   bool dds_matched = false;  // transport "dds": a reader of amsim/control_request is matched
   ControlLinkCounters counters;
   LatenessHistogram round_trip;  // request published -> command applied (s)
@@ -47,7 +49,8 @@ struct ControlLink {
   Clock::time_point requested_at{};
   Clock::time_point written_at{};  // DDS: when the pending request was last written
   Frame pending_request;         // sent again when a controller (re)connects (WebSocket)
-  // DDS: the pending request's content, written again when a new DDS reader matches.
+  // The pending request's content: written again when a new DDS reader matches, and
+  // rewritten in the format of a WebSocket controller that (re)connects.
   double pending_t = 0, pending_Ts = 0;
   control::ControlInput pending_input;
   std::optional<Vec8> answer;    // lockstep: the command for `awaited`, once it came

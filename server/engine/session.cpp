@@ -531,23 +531,31 @@ void Session::publishRequest(std::uint64_t seq, Clock::time_point now) {
   link.requested_at = now;
   link.answer.reset();
   ++link.counters.requests;
+  // Kept for a DDS reader that joins later (busControllersChanged) and for a WebSocket
+  // controller that (re)connects asking for another format (attachController).
+  link.pending_t = sim_.time();
+  link.pending_Ts = sim_.controlPeriod();
+  link.pending_input = sim_.controlRequest();
   if (onBus()) {
-    // Kept for a DDS reader that joins later (busControllersChanged).
-    link.pending_t = sim_.time();
-    link.pending_Ts = sim_.controlPeriod();
-    link.pending_input = sim_.controlRequest();
     publisher_->publishControlRequest(id_, seq, link.pending_t, link.pending_Ts, link.pending_input);
     link.written_at = now;
     return;
   }
-  std::string text;
-  writeControlRequest(text, id_, seq, sim_.time(), sim_.controlPeriod(), sim_.controlRequest());
-  link.pending_request = std::make_shared<const std::string>(std::move(text));
+  renderPendingRequest();
   if (link.controller && !link.controller->closed()) {
     // Lockstep requests are never dropped; in latest mode a slow controller loses old ones.
-    if (link.settings.sync == sim::ControlSync::kLockstep) link.controller->pushEvent(link.pending_request);
-    else link.controller->pushTelemetry(link.pending_request);
+    const bool binary = link.controller_format.encoding == ControlEncoding::kBinary;
+    if (link.settings.sync == sim::ControlSync::kLockstep) link.controller->pushEvent(link.pending_request, binary);
+    else link.controller->pushTelemetry(link.pending_request, binary);
   }
+}
+
+void Session::renderPendingRequest() {
+  ControlLink& link = *link_;
+  std::string frame;
+  writeControlRequest(frame, link.controller_format, id_, link.awaited, link.pending_t, link.pending_Ts,
+                      link.pending_input);
+  link.pending_request = std::make_shared<const std::string>(std::move(frame));
 }
 
 void Session::applyExternal(const Vec8& u, std::uint64_t answered_seq) {
@@ -561,7 +569,7 @@ void Session::applyExternal(const Vec8& u, std::uint64_t answered_seq) {
   completeStep();
 }
 
-void Session::attachController(const std::shared_ptr<ClientChannel>& channel) {
+void Session::attachController(const std::shared_ptr<ClientChannel>& channel, const ControlRequestFormat& format) {
   std::lock_guard lock(mutex_);
   if (!link_)
     throw Error(ErrorKind::kInvalidInput, "not_external",
@@ -577,9 +585,13 @@ void Session::attachController(const std::shared_ptr<ClientChannel>& channel) {
     throw Error(ErrorKind::kConflict, "controller_connected",
                 "session " + id_ + " already has a controller connected (one per session)", "");
   link_->controller = channel;
+  link_->controller_format = format;
   ++link_->counters.connects;
   channel->pushEvent(std::make_shared<const std::string>(io::toText(stateEvent())));
-  if (link_->request_open && link_->pending_request) channel->pushEvent(link_->pending_request);
+  if (link_->request_open) {
+    renderPendingRequest();  // in this controller's format, which may not be the last one's
+    channel->pushEvent(link_->pending_request, format.encoding == ControlEncoding::kBinary);
+  }
   emitEvent({{"type", "controller"}, {"session", id_}, {"connected", true}});
 }
 
@@ -612,9 +624,8 @@ void Session::detachController(std::uint64_t channel_id) {
   emitEvent({{"type", "controller"}, {"session", id_}, {"connected", false}});
 }
 
-json Session::submitControl(std::uint64_t seq, const double* u, std::size_t n) {
+Session::ControlAnswer Session::acceptControl(std::uint64_t seq, const double* u, std::size_t n) {
   bool wake = false;
-  json result;
   {
     std::lock_guard lock(mutex_);
     if (!link_)
@@ -640,9 +651,9 @@ json Session::submitControl(std::uint64_t seq, const double* u, std::size_t n) {
                                 : link.request_open && seq == link.awaited && !link.answer;
     if (!awaited) {
       ++link.counters.ignored;
-      return {{"accepted", false},
-              {"awaited", link.request_open ? json(link.awaited) : json(nullptr)},
-              {"reason", "seq " + std::to_string(seq) + " is not the awaited seq"}};
+      ControlAnswer ignored;
+      if (link.request_open) ignored.awaited = link.awaited;
+      return ignored;
     }
     ++link.counters.commands;
     if (latest) {
@@ -655,11 +666,21 @@ json Session::submitControl(std::uint64_t seq, const double* u, std::size_t n) {
       link.answer = v;
       wake = waiting_;
     }
-    result = {{"accepted", true}, {"seq", seq}};
   }
   // Outside the lock: the pool may hand the session to a worker at once.
   if (wake && scheduler_) scheduler_->wake(shared_from_this());
-  return result;
+  return {true, std::nullopt};
+}
+
+json Session::controlAnswerJson(const ControlAnswer& answer, std::uint64_t seq) {
+  if (answer.accepted) return {{"accepted", true}, {"seq", seq}};
+  return {{"accepted", false},
+          {"awaited", answer.awaited ? json(*answer.awaited) : json(nullptr)},
+          {"reason", "seq " + std::to_string(seq) + " is not the awaited seq"}};
+}
+
+json Session::submitControl(std::uint64_t seq, const double* u, std::size_t n) {
+  return controlAnswerJson(acceptControl(seq, u, n), seq);
 }
 
 json Session::submitControl(const json& command) {

@@ -124,20 +124,29 @@ class Session : public std::enable_shared_from_this<Session> {
   // External control law (scenario.controller.type = "external"). Each throws amsim::Error:
   // kInvalidInput "not_external" when the session runs a built-in law.
   bool externalControl() const { return scenario_->externalControl(); }
-  // The WebSocket controller's channel receives the control requests and the session's
-  // state events; the pending request is sent at once. kConflict "controller_connected"
-  // when another controller is attached, "session_ended" when the run is over.
-  void attachController(const std::shared_ptr<ClientChannel>& channel);
+  // The WebSocket controller's channel receives the control requests (written as `format`
+  // asks: encoding, fields, link) and the session's state events; the pending request is
+  // sent at once. kConflict "controller_connected" when another controller is attached,
+  // "session_ended" when the run is over.
+  void attachController(const std::shared_ptr<ClientChannel>& channel, const ControlRequestFormat& format = {});
   void detachController(std::uint64_t channel_id);
   // Transport "dds": the readers of the control requests on the bus changed (`matched`: any
   // is matched now; `joined`: a new one came, so the pending request is published again).
   // controller_link.connected follows `matched`. Ignored by other sessions.
   void busControllersChanged(bool matched, bool joined);
-  // A command answering request `seq`: {"accepted": true} or, for a seq that is not
-  // awaited, {"accepted": false, "reason", "awaited"} (counted as ignored). A u that is not
-  // 8 finite numbers throws kInvalidInput ("invalid_length", "out_of_range", path "u...")
-  // and counts as no answer.
+  // What became of a command: accepted, or ignored for a seq that is not awaited (then the
+  // awaited one, if a request is open).
+  struct ControlAnswer {
+    bool accepted = false;
+    std::optional<std::uint64_t> awaited;
+  };
+  // A command answering request `seq`, allocating nothing when it is accepted or ignored (the
+  // binary command path). A u that is not 8 finite numbers throws kInvalidInput
+  // ("invalid_length", "out_of_range", path "u...") and counts as no answer.
+  ControlAnswer acceptControl(std::uint64_t seq, const double* u, std::size_t n);
+  // The same as JSON: {"accepted": true, "seq"} or {"accepted": false, "reason", "awaited"}.
   nlohmann::json submitControl(std::uint64_t seq, const double* u, std::size_t n);
+  static nlohmann::json controlAnswerJson(const ControlAnswer& answer, std::uint64_t seq);
   // The same from a JSON command {"seq": k, "u": [8]} (the WebSocket "control" op).
   nlohmann::json submitControl(const nlohmann::json& command);
   // controller_link as in the description; null for a built-in law.
@@ -160,6 +169,8 @@ class Session : public std::enable_shared_from_this<Session> {
   // (false; also false when the session ended on a timeout).
   bool serveControl(Clock::time_point& wait_until);
   void publishRequest(std::uint64_t seq, Clock::time_point now);
+  // The pending request in the attached controller's format (pending_request).
+  void renderPendingRequest();
   bool onBus() const;  // an external law whose controller is on the ExternalPublisher (DDS)
   void applyExternal(const Vec8& u, std::uint64_t answered_seq);
   nlohmann::json controllerLinkLocked() const;

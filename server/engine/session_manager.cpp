@@ -132,7 +132,7 @@ std::shared_ptr<Session> SessionManager::create(const json& body, const json& st
 void SessionManager::busControlCommand(const std::string& id, std::uint64_t seq, const double* u,
                                        std::size_t n) noexcept {
   try {
-    if (auto session = findLive(id)) session->submitControl(seq, u, n);
+    if (auto session = findLive(id)) session->acceptControl(seq, u, n);  // no reply path: no JSON
   } catch (const Error&) {
     // Rejected (counted and reported on the session) or the session has ended.
   } catch (const std::exception& e) {

@@ -1,5 +1,7 @@
 #include "server/net/control_protocol.hpp"
 
+#include "server/engine/binary_control_frame.hpp"
+#include "server/engine/control_request_format.hpp"
 #include "server/engine/stream_rate.hpp"
 #include "server/io/json_text.hpp"
 #include "server/net/api_error.hpp"
@@ -35,6 +37,31 @@ double hzOf(const json& request) {
   const json& v = request["hz"];
   if (!v.is_number()) throw fieldError("hz", "hz must be a number in (0, 100000]", "invalid_type");
   return engine::requireStreamHz(v.get<double>(), "hz");
+}
+
+// The request format a control_attach asks for: "encoding" ("json", the default, or
+// "binary") and "fields" (an array of request field names; all by default).
+engine::ControlRequestFormat requestFormatOf(const json& request) {
+  engine::ControlRequestFormat format;
+  if (request.contains("encoding")) {
+    if (!request["encoding"].is_string())
+      throw fieldError("encoding", "encoding must be \"json\" or \"binary\"", "invalid_type");
+    format.encoding = engine::controlEncodingFromName(request["encoding"].get<std::string>(), "encoding");
+  }
+  if (request.contains("fields")) {
+    const json& fields = request["fields"];
+    if (!fields.is_array())
+      throw fieldError("fields", "fields must be an array of request field names, e.g. [\"xi\", \"e\", \"M0\"]",
+                       "invalid_type");
+    std::vector<std::string> names;
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+      if (!fields[i].is_string())
+        throw fieldError("fields." + std::to_string(i), "a field name is a string", "invalid_type");
+      names.push_back(fields[i].get<std::string>());
+    }
+    format.fields = engine::requestFieldMask(names, "fields", true);
+  }
+  return format;
 }
 
 // {"type": "error", "id", "status", "error": {...}}: the reply to a request that failed.
@@ -178,9 +205,18 @@ json ControlProtocol::dispatch(const std::string& op, const json& request) {
   // {"type": "control_request", ...} frames once attached.
   if (op == "control_attach") {
     auto session = sessionOf(request);
-    session->attachController(channel_);
+    engine::ControlRequestFormat format = requestFormatOf(request);
+    format.link = last_link_ + 1;
+    session->attachController(channel_, format);
+    last_link_ = format.link;
     controlling_.insert(session->id());
-    return {{"session", session->id()}, {"attached", true}};
+    std::erase_if(links_, [&](const auto& entry) { return entry.second == session->id(); });
+    links_[format.link] = session->id();
+    return {{"session", session->id()},
+            {"attached", true},
+            {"encoding", engine::controlEncodingName(format.encoding)},
+            {"fields", engine::requestFieldNames(format.fields)},
+            {"link", format.link}};
   }
   if (op == "control") {
     auto session = sessionOf(request);
@@ -193,10 +229,41 @@ json ControlProtocol::dispatch(const std::string& op, const json& request) {
     auto session = sessionOf(request);
     session->detachController(channel_->id());
     controlling_.erase(session->id());
+    std::erase_if(links_, [&](const auto& entry) { return entry.second == session->id(); });
     return {{"session", session->id()}, {"attached", false}};
   }
   if (op.rfind("study_", 0) == 0) return dispatchStudy(op, request);
   throw Error(ErrorKind::kInvalidInput, "unknown_op", "unknown op '" + op + "' (expected one of " + kOps + ")", "op");
+}
+
+std::optional<std::string> ControlProtocol::handleBinary(std::string_view frame) {
+  if (engine::holdsJsonText(frame)) return handle(frame);
+  const std::string* session_id = nullptr;
+  try {
+    const engine::BinaryCommand command = engine::readBinaryCommand(frame);
+    const auto link = links_.find(command.link);
+    if (link == links_.end())
+      throw Error(ErrorKind::kConflict, "not_attached",
+                  "link " + std::to_string(command.link) +
+                      " names no control attachment of this socket: copy the link of the request answered "
+                      "(control_attach's reply gives it)",
+                  "link");
+    session_id = &link->second;
+    const auto answer = sessions_.get(*session_id)->acceptControl(command.seq, command.u, command.count);
+    if (answer.accepted) return std::nullopt;
+    json ignored = engine::Session::controlAnswerJson(answer, command.seq);
+    ignored.erase("accepted");
+    ignored["type"] = "control_ignored";
+    ignored["session"] = *session_id;
+    ignored["seq"] = command.seq;
+    return io::toText(ignored);
+  } catch (const Error& e) {
+    json error = errorJson(e);
+    if (session_id) error["session"] = *session_id;
+    return errorReply(nullptr, httpStatus(e), std::move(error));
+  } catch (const std::exception& e) {
+    return errorReply(nullptr, 500, errorJson("internal_error", e.what(), ""));
+  }
 }
 
 json ControlProtocol::dispatchStudy(const std::string& op, const json& request) {

@@ -1,5 +1,6 @@
 #include "server/net/controller_protocol.hpp"
 
+#include "server/engine/binary_control_frame.hpp"
 #include "server/io/json_text.hpp"
 #include "server/net/api_error.hpp"
 #include "server/net/json_body.hpp"
@@ -16,11 +17,21 @@ std::string errorMessage(int status, json error) {
   return io::toText(error);
 }
 
+// The reply to a command that was not applied because its seq was not awaited.
+std::string ignoredMessage(const engine::Session::ControlAnswer& answer, std::uint64_t seq) {
+  json result = engine::Session::controlAnswerJson(answer, seq);
+  result.erase("accepted");
+  result["type"] = "control_ignored";
+  result["seq"] = seq;
+  return io::toText(result);
+}
+
 }  // namespace
 
 ControllerProtocol::ControllerProtocol(std::shared_ptr<engine::Session> session,
-                                       std::shared_ptr<engine::ClientChannel> channel)
-    : session_(std::move(session)), channel_(std::move(channel)) {}
+                                       std::shared_ptr<engine::ClientChannel> channel,
+                                       engine::ControlRequestFormat format)
+    : session_(std::move(session)), channel_(std::move(channel)), format_(format) {}
 
 ControllerProtocol::~ControllerProtocol() {
   if (attached_) session_->detachController(channel_->id());
@@ -28,7 +39,7 @@ ControllerProtocol::~ControllerProtocol() {
 
 std::optional<std::string> ControllerProtocol::attach() {
   try {
-    session_->attachController(channel_);
+    session_->attachController(channel_, format_);
     attached_ = true;
     return std::nullopt;
   } catch (const Error& e) {
@@ -36,17 +47,45 @@ std::optional<std::string> ControllerProtocol::attach() {
   }
 }
 
+std::optional<std::string> ControllerProtocol::submit(std::uint64_t seq, const double* u, std::size_t n) {
+  const engine::Session::ControlAnswer answer = session_->acceptControl(seq, u, n);
+  if (answer.accepted) return std::nullopt;
+  return ignoredMessage(answer, seq);
+}
+
 std::optional<std::string> ControllerProtocol::handle(std::string_view text) {
   try {
-    const json message = parseJsonBody(text);
-    if (!message.is_object() || !message.contains("op") || message["op"] != "control")
-      throw fieldError("op", "the controller socket takes {\"op\": \"control\", \"seq\": k, \"u\": [8]}", "unknown_op");
-    json result = session_->submitControl(message);
-    if (result["accepted"].get<bool>()) return std::nullopt;
-    result.erase("accepted");
-    result["type"] = "control_ignored";
-    result["seq"] = message["seq"];
-    return io::toText(result);
+    return handleParsed(text);
+  } catch (const Error& e) {
+    return errorMessage(httpStatus(e), errorJson(e));
+  } catch (const std::exception& e) {
+    return errorMessage(500, errorJson("internal_error", e.what(), ""));
+  }
+}
+
+// The full parse, and its errors.
+std::optional<std::string> ControllerProtocol::handleParsed(std::string_view text) {
+  const json message = parseJsonBody(text);
+  if (!message.is_object() || !message.contains("op") || message["op"] != "control")
+    throw fieldError("op", "the controller socket takes {\"op\": \"control\", \"seq\": k, \"u\": [8]}", "unknown_op");
+  json result = session_->submitControl(message);
+  if (result["accepted"].get<bool>()) return std::nullopt;
+  result.erase("accepted");
+  result["type"] = "control_ignored";
+  result["seq"] = message["seq"];
+  return io::toText(result);
+}
+
+std::optional<std::string> ControllerProtocol::handleBinary(std::string_view frame) {
+  if (engine::holdsJsonText(frame)) return handle(frame);
+  try {
+    const engine::BinaryCommand command = engine::readBinaryCommand(frame);
+    if (command.link != format_.link)
+      throw Error(ErrorKind::kConflict, "not_attached",
+                  "link " + std::to_string(command.link) +
+                      " is not this socket's control attachment: copy the request's link (0 on the controller socket)",
+                  "link");
+    return submit(command.seq, command.u, command.count);
   } catch (const Error& e) {
     return errorMessage(httpStatus(e), errorJson(e));
   } catch (const std::exception& e) {

@@ -199,7 +199,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     } else if (target_.kind == WsTarget::Kind::kController) {
       std::optional<std::string> refused;
       try {
-        controller_ = std::make_unique<ControllerProtocol>(shared_->sessions.get(target_.session), channel_);
+        controller_ = std::make_unique<ControllerProtocol>(shared_->sessions.get(target_.session), channel_,
+                                                           target_.controller_format);
         refused = controller_->attach();
       } catch (const Error& e) {
         nlohmann::json err = errorJson(e);
@@ -238,21 +239,25 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       }
       return cleanup();
     }
+    // The message in place (a flat_buffer is one contiguous block): the controller's
+    // commands are read without copying them out.
+    const auto data = buffer_.cdata();
+    const std::string_view message(static_cast<const char*>(data.data()), data.size());
     if (control_) {
-      std::string reply;
+      std::optional<std::string> reply;
       try {
-        reply = control_->handle(beast::buffers_to_string(buffer_.data()));
+        reply = ws_.got_binary() ? control_->handleBinary(message) : control_->handle(message);
       } catch (const std::exception& e) {
         reply = io::toText(errorJson("internal_error", e.what(), ""));
       }
-      channel_->pushEvent(std::make_shared<const std::string>(std::move(reply)));
+      if (reply) channel_->pushEvent(std::make_shared<const std::string>(std::move(*reply)));
     } else if (controller_) {
-      if (auto reply = controller_->handle(beast::buffers_to_string(buffer_.data())))
+      if (auto reply = ws_.got_binary() ? controller_->handleBinary(message) : controller_->handle(message))
         channel_->pushEvent(std::make_shared<const std::string>(std::move(*reply)));
     }
     if (foxglove_) {
       if (ws_.got_text()) {
-        foxglove_->handle(beast::buffers_to_string(buffer_.data()));
+        foxglove_->handle(message);
       } else {
         channel_->pushEvent(std::make_shared<const std::string>(
             FoxgloveProtocol::statusMessage(2, "this server does not offer clientPublish: binary messages are ignored")));
@@ -274,9 +279,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       }
       return;
     }
-    writing_ = std::move(*frame);
+    writing_ = std::move(frame->frame);
     write_started_ = std::chrono::steady_clock::now();
-    ws_.text(true);
+    ws_.binary(frame->binary);  // binary control requests; everything else is JSON text
     ws_.async_write(asio::buffer(*writing_),
                     beast::bind_front_handler(&WsSession::onWrite, shared_from_this()));
   }
@@ -285,9 +290,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   // subscription id (skipping channels it has left), the payload shared, not copied.
   void writeNextFoxglove() {
     for (;;) {
-      auto frame = channel_->pop();
-      if (!frame) return;
-      const std::string& f = **frame;
+      auto popped = channel_->pop();
+      if (!popped) return;
+      // Foxglove frames say their opcode themselves (the protocol's first byte).
+      engine::Frame frame = std::move(popped->frame);
+      const std::string& f = *frame;
       write_started_ = std::chrono::steady_clock::now();
       if (!f.empty() && static_cast<unsigned char>(f[0]) == foxglove::kMessageData && f.size() >= foxglove::kMessageHeader) {
         std::uint32_t channel = 0;
@@ -296,7 +303,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         if (!subscription) continue;
         std::copy(f.begin(), f.begin() + foxglove::kMessageHeader, header_.begin());
         for (int i = 0; i < 4; ++i) header_[1 + i] = static_cast<char>((*subscription >> (8 * i)) & 0xff);
-        writing_ = std::move(*frame);
+        writing_ = std::move(frame);
         const std::array<asio::const_buffer, 2> buffers{
             asio::buffer(header_), asio::buffer(writing_->data() + foxglove::kMessageHeader,
                                                 writing_->size() - foxglove::kMessageHeader)};
@@ -305,7 +312,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         return;
       }
       if (!f.empty() && static_cast<unsigned char>(f[0]) == foxglove::kTime) {
-        writing_ = std::move(*frame);
+        writing_ = std::move(frame);
         ws_.binary(true);
       } else if (f.rfind("{\"type\":\"lost\"", 0) == 0) {
         // ClientChannel's loss notice, in this protocol's words.
@@ -315,7 +322,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
             "amsim-send-buffer"));
         ws_.text(true);
       } else {
-        writing_ = std::move(*frame);
+        writing_ = std::move(frame);
         ws_.text(true);
       }
       ws_.async_write(asio::buffer(*writing_), beast::bind_front_handler(&WsSession::onWrite, shared_from_this()));

@@ -563,9 +563,16 @@ std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& r
       return WsTarget{WsTarget::Kind::kStream, session->id(), hz, ""};
     }
     if (parts.size() == 4 && parts[0] == "api" && parts[1] == "sessions" && parts[3] == "control") {
-      rejectUnknownQuery(target, {});
+      rejectUnknownQuery(target, {"encoding", "fields"});
+      // The request format is the controller's to choose; a bad one is refused before the
+      // upgrade, naming the parameter and the value.
+      engine::ControlRequestFormat format;
+      if (auto it = target.query.find("encoding"); it != target.query.end())
+        format.encoding = engine::controlEncodingFromName(it->second, "encoding");
+      if (auto it = target.query.find("fields"); it != target.query.end())
+        format.fields = engine::requestFieldMaskFromList(it->second, "fields");
       auto session = sessions_.get(parts[2]);
-      return WsTarget{WsTarget::Kind::kController, session->id(), 0.0, ""};
+      return WsTarget{WsTarget::Kind::kController, session->id(), 0.0, "", format};
     }
     return errorResponse(404, "not_found", "no WebSocket endpoint at " + target.path, "");
   } catch (...) {

@@ -3,6 +3,7 @@
 // {"error": {"code", "message", "path"}} bodies, anything unexpected a 500.
 #pragma once
 
+#include "server/engine/control_request_format.hpp"
 #include "server/engine/session_manager.hpp"
 #include "server/net/api_error.hpp"
 #include "server/net/http_types.hpp"
@@ -45,6 +46,7 @@ struct WsTarget {
   std::string session;  // for kStream and kController; for kFoxglove the bound session (empty: all)
   double hz = 0.0;      // for kStream and kFoxglove; 0 = the session's stream_hz
   std::string subprotocol;  // the Sec-WebSocket-Protocol chosen (kFoxglove)
+  engine::ControlRequestFormat controller_format{};  // kController: ?encoding= and ?fields=
 };
 
 class Router {

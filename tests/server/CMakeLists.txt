@@ -3,7 +3,7 @@
 # package-lock.json by scripts/bootstrap).
 find_program(AMSIM_NODE node REQUIRED)
 set(server_tests lifecycle telemetry fanout control_socket errors access determinism shutdown foxglove mcap_export external_control
-    studies sessions_list)
+    control_encoding studies sessions_list)
 foreach(name IN LISTS server_tests)
   add_test(NAME server_${name}
            COMMAND ${AMSIM_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs)
@@ -35,7 +35,7 @@ target_link_libraries(test_foxglove_messages PRIVATE amsim_io GTest::gtest_main)
 gtest_discover_tests(test_foxglove_messages DISCOVERY_TIMEOUT 60)
 
 # Unit test of the control requests' and commands' encodings (JSON and binary, field
-# selection).
+# selection) and of the binary command path's allocations.
 add_executable(test_control_wire test_control_wire.cpp)
-target_link_libraries(test_control_wire PRIVATE amsim_engine GTest::gtest_main)
+target_link_libraries(test_control_wire PRIVATE amsim_api amsim_allocation_counter GTest::gtest_main)
 gtest_discover_tests(test_control_wire DISCOVERY_TIMEOUT 60)

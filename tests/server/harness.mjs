@@ -96,13 +96,14 @@ export async function waitForState(server, id, states, timeoutMs = 10000) {
   }, timeoutMs, `session ${id} to be ${wanted.join('|')}`);
 }
 
-// A WebSocket that records every parsed message; `next(pred)` waits for a matching one.
+// A WebSocket that records every parsed message; `next(pred)` waits for a matching one. A
+// binary message is recorded as {type: 'binary', data: Buffer}.
 export async function openSocket(server, path, options = {}) {
   const ws = new WebSocket(`ws://127.0.0.1:${server.port}${path}`, options);
   const messages = [];
   const waiters = [];
-  ws.on('message', (data) => {
-    const msg = JSON.parse(data.toString());
+  ws.on('message', (data, isBinary) => {
+    const msg = isBinary ? { type: 'binary', data } : JSON.parse(data.toString());
     msg._received = performance.now();
     messages.push(msg);
     for (const w of [...waiters]) {

@@ -1,10 +1,16 @@
 // The control request and command on the wire: the binary frame holds, byte for byte at
 // the documented offsets, the doubles the JSON text spells; field selection leaves out
-// exactly what was not asked for; bad binary commands are refused naming the field.
+// exactly what was not asked for; bad binary commands are refused naming the field; and an
+// accepted binary command allocates nothing on its way into the session.
 #include "server/engine/binary_control_frame.hpp"
+#include "server/engine/client_channel.hpp"
 #include "server/engine/control_request_format.hpp"
 #include "server/engine/control_request_writer.hpp"
+#include "server/engine/run_options.hpp"
+#include "server/engine/session.hpp"
+#include "server/net/controller_protocol.hpp"
 #include "sim/core/error.hpp"
+#include "support/allocation_counter.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -210,6 +216,111 @@ TEST(BinaryCommand, RefusesFramesThatAreNotCommandsNamingTheField) {
   std::string seven = good.substr(0, 80);
   le::store<std::uint16_t>(seven.data() + 6, 7);
   EXPECT_EQ(readBinaryCommand(seven).count, 7u);
+}
+
+// ------------------------------------------------------------------ the command path
+
+// A fast lockstep external session at its first control instant, with a controller
+// attached in `format`.
+struct ExternalSessionAtInstant {
+  explicit ExternalSessionAtInstant(ControlRequestFormat format) {
+    SessionSpec spec = parseSessionSpec(
+        json{{"scenario", {{"preset", "paper"}, {"duration", 0.01}, {"dt", 0.001}, {"controller", {{"type", "external"}}}}},
+             {"mode", "fast"}},
+        ServerDefaults{});
+    session = std::make_shared<Session>("test-1", std::move(spec), SessionLimits{}, nullptr);
+    channel = std::make_shared<ClientChannel>(64, counters, nullptr);
+    protocol = std::make_unique<net::ControllerProtocol>(session, channel, format);
+    EXPECT_FALSE(protocol->attach());
+    advance();
+  }
+  // Runs to the next instant (which publishes its request) and takes that request.
+  void advance() {
+    std::uint64_t steps = 0;
+    session->runBatch(std::chrono::seconds(1), steps);
+    request.reset();
+    while (auto frame = channel->pop())
+      if (frame->frame->rfind("{\"type\":\"state\"", 0) != 0) request = std::move(*frame);
+  }
+
+  TelemetryCounters counters;
+  std::shared_ptr<Session> session;
+  std::shared_ptr<ClientChannel> channel;
+  std::unique_ptr<net::ControllerProtocol> protocol;
+  std::optional<OutgoingFrame> request;
+};
+
+TEST(CommandPath, ABinaryCommandAllocatesNothingOnItsWayIn) {
+  ControlRequestFormat format;
+  format.encoding = ControlEncoding::kBinary;
+  ExternalSessionAtInstant s(format);
+  const double u[kDof] = {0, 0, 19.62, 0, 0, 0, 0, 0};
+  for (int instant = 0; instant < 3; ++instant) {
+    ASSERT_TRUE(s.request && s.request->binary) << "a binary request is waiting";
+    const BinaryControlHeader h = readBinaryControlHeader(s.request->frame->data());
+    const auto command = binaryCommandFrame(h.link, h.seq, u);
+    const std::string_view frame(command.data(), command.size());
+    long allocations = 0;
+    std::optional<std::string> reply;
+    {
+      test::AllocationCounter counter;
+      reply = s.protocol->handleBinary(frame);
+      allocations = counter.count();
+    }
+    EXPECT_FALSE(reply) << *reply;
+    EXPECT_EQ(allocations, 0) << "instant " << instant;
+    s.advance();
+  }
+  EXPECT_EQ(s.session->controllerLink()["commands"], 3);
+}
+
+TEST(CommandPath, JsonSentAsABinaryFrameIsReadAsJson) {
+  ExternalSessionAtInstant s(ControlRequestFormat{});
+  EXPECT_FALSE(s.protocol->handleBinary(" {\"op\": \"control\", \"seq\": 0, \"u\": [0, 0, 19.62, 0, 0, 0, 0, 0]}"));
+  const json bad = json::parse(s.protocol->handleBinary("{\"op\": \"control\", \"seq\": 0, \"u\": [0]}").value());
+  EXPECT_EQ(bad["error"]["path"], "u") << "the JSON path's own error";
+  EXPECT_EQ(s.session->controllerLink()["commands"], 1);
+}
+
+TEST(CommandPath, BadBinaryCommandsGetTheJsonPathsErrorsAndLoseNothingAccepted) {
+  ControlRequestFormat format;
+  format.encoding = ControlEncoding::kBinary;
+  ExternalSessionAtInstant s(format);
+  const double zero[kDof] = {};
+  double nan[kDof] = {};
+  nan[3] = std::numeric_limits<double>::quiet_NaN();
+  const auto reply = [&](const std::string& frame) { return json::parse(s.protocol->handleBinary(frame).value()); };
+
+  const json wrong_seq = reply(commandFrame(0, 5, zero));
+  EXPECT_EQ(wrong_seq["type"], "control_ignored");
+  EXPECT_EQ(wrong_seq["seq"], 5);
+  EXPECT_EQ(wrong_seq["awaited"], 0);
+  const json not_finite = reply(commandFrame(0, 0, nan));
+  EXPECT_EQ(not_finite["type"], "error");
+  EXPECT_EQ(not_finite["status"], 400);
+  EXPECT_EQ(not_finite["error"]["code"], "out_of_range");
+  EXPECT_EQ(not_finite["error"]["path"], "u.3");
+  const json link = reply(commandFrame(4, 0, zero));
+  EXPECT_EQ(link["status"], 409);
+  EXPECT_EQ(link["error"]["path"], "link");
+  std::string seven = commandFrame(0, 0, zero).substr(0, 80);
+  le::store<std::uint16_t>(seven.data() + 6, 7);
+  const json short_u = reply(seven);
+  EXPECT_EQ(short_u["error"]["code"], "invalid_length");
+  EXPECT_EQ(short_u["error"]["path"], "u");
+  EXPECT_EQ(reply("AMCM")["error"]["code"], "invalid_length");
+
+  // The good one is accepted, and a bad frame after it takes nothing away.
+  EXPECT_FALSE(s.protocol->handleBinary(commandFrame(0, 0, zero)));
+  EXPECT_EQ(reply(commandFrame(0, 0, nan))["error"]["path"], "u.3");
+  s.advance();
+  const json link_state = s.session->controllerLink();
+  EXPECT_EQ(link_state["commands"], 1);
+  EXPECT_EQ(link_state["ignored"], 1);
+  EXPECT_EQ(link_state["rejected"], 3);  // NaN twice, 7 numbers once (as a JSON u would count)
+  EXPECT_EQ(link_state["applied"], 1);
+  ASSERT_TRUE(s.request);
+  EXPECT_EQ(readBinaryControlHeader(s.request->frame->data()).seq, 1u) << "the run went on";
 }
 
 }  // namespace

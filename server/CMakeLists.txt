@@ -112,6 +112,7 @@ target_link_libraries(amsim_runs_cli PUBLIC amsim_archive CLI11::CLI11)
 target_link_libraries(amsim PRIVATE amsim_runs_cli)
 add_library(amsim_api STATIC
   net/api_error.cpp
+  net/control_command_scan.cpp
   net/control_protocol.cpp
   net/foxglove_channels.cpp
   net/foxglove_protocol.cpp

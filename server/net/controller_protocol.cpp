@@ -3,6 +3,7 @@
 #include "server/engine/binary_control_frame.hpp"
 #include "server/io/json_text.hpp"
 #include "server/net/api_error.hpp"
+#include "server/net/control_command_scan.hpp"
 #include "server/net/json_body.hpp"
 
 namespace amsim::net {
@@ -55,6 +56,7 @@ std::optional<std::string> ControllerProtocol::submit(std::uint64_t seq, const d
 
 std::optional<std::string> ControllerProtocol::handle(std::string_view text) {
   try {
+    if (const auto command = scanControlCommand(text)) return submit(command->seq, command->u, kDof);
     return handleParsed(text);
   } catch (const Error& e) {
     return errorMessage(httpStatus(e), errorJson(e));
@@ -63,7 +65,7 @@ std::optional<std::string> ControllerProtocol::handle(std::string_view text) {
   }
 }
 
-// The full parse, and its errors.
+// Everything the scan did not take: the full parse, and its errors.
 std::optional<std::string> ControllerProtocol::handleParsed(std::string_view text) {
   const json message = parseJsonBody(text);
   if (!message.is_object() || !message.contains("op") || message["op"] != "control")

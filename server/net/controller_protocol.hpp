@@ -29,7 +29,8 @@ class ControllerProtocol {
   // Attaches the controller; on refusal (another controller, a built-in law, an ended
   // session) returns the error message to send before closing the socket.
   std::optional<std::string> attach();
-  // One text message in; the reply, if any (never throws).
+  // One text message in; the reply, if any (never throws). A well-formed command is read
+  // without a JSON tree (scanControlCommand); anything else by the full parse.
   std::optional<std::string> handle(std::string_view text);
   // One binary message in (a binary command, or JSON text sent as a binary frame); the
   // reply, if any (never throws). An accepted binary command allocates nothing.

@@ -35,7 +35,7 @@ target_link_libraries(test_foxglove_messages PRIVATE amsim_io GTest::gtest_main)
 gtest_discover_tests(test_foxglove_messages DISCOVERY_TIMEOUT 60)
 
 # Unit test of the control requests' and commands' encodings (JSON and binary, field
-# selection) and of the binary command path's allocations.
+# selection, the command scan against the full parse) and of the command path's allocations.
 add_executable(test_control_wire test_control_wire.cpp)
 target_link_libraries(test_control_wire PRIVATE amsim_api amsim_allocation_counter GTest::gtest_main)
 gtest_discover_tests(test_control_wire DISCOVERY_TIMEOUT 60)

@@ -1,14 +1,17 @@
 // The control request and command on the wire: the binary frame holds, byte for byte at
 // the documented offsets, the doubles the JSON text spells; field selection leaves out
-// exactly what was not asked for; bad binary commands are refused naming the field; and an
-// accepted binary command allocates nothing on its way into the session.
+// exactly what was not asked for; bad binary commands are refused naming the field; the JSON
+// command scan agrees with the full parse wherever it accepts; and an accepted command,
+// binary or JSON, allocates nothing on its way into the session.
 #include "server/engine/binary_control_frame.hpp"
 #include "server/engine/client_channel.hpp"
 #include "server/engine/control_request_format.hpp"
 #include "server/engine/control_request_writer.hpp"
 #include "server/engine/run_options.hpp"
 #include "server/engine/session.hpp"
+#include "server/net/control_command_scan.hpp"
 #include "server/net/controller_protocol.hpp"
+#include "server/net/json_body.hpp"
 #include "sim/core/error.hpp"
 #include "support/allocation_counter.hpp"
 
@@ -218,6 +221,65 @@ TEST(BinaryCommand, RefusesFramesThatAreNotCommandsNamingTheField) {
   EXPECT_EQ(readBinaryCommand(seven).count, 7u);
 }
 
+// ------------------------------------------------------------------ the JSON command scan
+
+// Whatever the scan accepts, the full parse reads as the same command.
+void expectScanAgrees(const std::string& text) {
+  const auto scanned = net::scanControlCommand(text);
+  ASSERT_TRUE(scanned) << text;
+  const json dom = net::parseJsonBody(text);
+  ASSERT_TRUE(dom["seq"].is_number_unsigned()) << text;
+  EXPECT_EQ(dom["seq"].get<std::uint64_t>(), scanned->seq) << text;
+  ASSERT_EQ(dom["u"].size(), 8u);
+  for (int i = 0; i < kDof; ++i)
+    EXPECT_TRUE(sameBits(dom["u"][i].get<double>(), scanned->u[i])) << text << " u[" << i << "]";
+}
+
+TEST(ControlCommandScan, AcceptsWellFormedCommandsAsTheFullParseReadsThem) {
+  expectScanAgrees(R"({"op":"control","seq":0,"u":[0,0,0,0,0,0,0,0]})");
+  expectScanAgrees(" \t\r\n{ \"u\" : [ 1 , -2.5e3 , 3E-2 , 0.1 , -0 , 1e-320 , 18446744073709551616 , -9223372036854775809 ] ,"
+                   " \"seq\" : 18446744073709551615 , \"op\" : \"control\" } \n");
+  expectScanAgrees(R"({"seq":7,"op":"control","u":[1.7976931348623157e308,-4.9e-324,123456789012345678901234567890,)"
+                   R"(0.30000000000000004,9007199254740993,-9007199254740993,2.5e+10,1E0]})");
+  // "-0" is an integer to the full parse, hence +0.0; the scan reads it so too.
+  const auto zero = net::scanControlCommand(R"({"op":"control","seq":1,"u":[-0,-0.0,0,0,0,0,0,0]})");
+  ASSERT_TRUE(zero);
+  EXPECT_FALSE(std::signbit(zero->u[0]));
+  EXPECT_TRUE(std::signbit(zero->u[1]));
+}
+
+TEST(ControlCommandScan, LeavesEverythingElseToTheFullParse) {
+  for (const char* text : {
+           "",
+           "{}",
+           R"({"op":"control","seq":1,"u":[0,0,0,0,0,0,0]})",            // 7 numbers
+           R"({"op":"control","seq":1,"u":[0,0,0,0,0,0,0,0,0]})",        // 9
+           R"({"op":"control","seq":1,"u":[0,0,0,null,0,0,0,0]})",       // NaN as JSON prints it
+           R"({"op":"control","seq":1,"u":[0,0,0,1e999,0,0,0,0]})",      // overflow
+           R"({"op":"control","seq":1,"u":[0,0,0,1e-400,0,0,0,0]})",     // underflow to 0
+           R"({"op":"control","seq":1,"u":[0,0,0,01,0,0,0,0]})",         // not JSON
+           R"({"op":"control","seq":1,"u":[0,0,0,.5,0,0,0,0]})",
+           R"({"op":"control","seq":1,"u":[0,0,0,1.,0,0,0,0]})",
+           R"({"op":"control","seq":1,"u":[0,0,0,+1,0,0,0,0]})",
+           R"({"op":"control","seq":1,"u":[0,0,0,NaN,0,0,0,0]})",
+           R"({"op":"control","seq":1,"u":[0,0,0,"1",0,0,0,0]})",
+           R"({"op":"control","seq":-1,"u":[0,0,0,0,0,0,0,0]})",
+           R"({"op":"control","seq":1.0,"u":[0,0,0,0,0,0,0,0]})",
+           R"({"op":"control","seq":1e2,"u":[0,0,0,0,0,0,0,0]})",
+           R"({"op":"control","seq":18446744073709551616,"u":[0,0,0,0,0,0,0,0]})",
+           R"({"op":"control","seq":1,"u":[0,0,0,0,0,0,0,0],"id":3})",   // another member
+           R"({"op":"control","seq":1,"seq":2,"u":[0,0,0,0,0,0,0,0]})",  // twice
+           R"({"o\u0070":"control","seq":1,"u":[0,0,0,0,0,0,0,0]})",     // an escape
+           R"({"op":"Control","seq":1,"u":[0,0,0,0,0,0,0,0]})",
+           R"({"op":"control","seq":1,"u":[0,0,0,0,0,0,0,0]} x)",
+           R"({"op":"control","seq":1,"u":[0,0,0,0,0,0,0,0],})",
+           R"({"op":"control","seq":1})",
+           R"([{"op":"control","seq":1,"u":[0,0,0,0,0,0,0,0]}])",
+           "\xEF\xBB\xBF{\"op\":\"control\",\"seq\":1,\"u\":[0,0,0,0,0,0,0,0]}",  // a BOM
+       })
+    EXPECT_FALSE(net::scanControlCommand(text)) << text;
+}
+
 // ------------------------------------------------------------------ the command path
 
 // A fast lockstep external session at its first control instant, with a controller
@@ -265,6 +327,26 @@ TEST(CommandPath, ABinaryCommandAllocatesNothingOnItsWayIn) {
     {
       test::AllocationCounter counter;
       reply = s.protocol->handleBinary(frame);
+      allocations = counter.count();
+    }
+    EXPECT_FALSE(reply) << *reply;
+    EXPECT_EQ(allocations, 0) << "instant " << instant;
+    s.advance();
+  }
+  EXPECT_EQ(s.session->controllerLink()["commands"], 3);
+}
+
+TEST(CommandPath, AWellFormedJsonCommandAllocatesNothingOnItsWayIn) {
+  ExternalSessionAtInstant s(ControlRequestFormat{});
+  for (int instant = 0; instant < 3; ++instant) {
+    ASSERT_TRUE(s.request && !s.request->binary);
+    const std::uint64_t seq = json::parse(*s.request->frame)["seq"].get<std::uint64_t>();
+    const std::string text = R"({"op": "control", "seq": )" + std::to_string(seq) + R"(, "u": [0, 0, 19.62, 0, 0, 0, 0, 0]})";
+    long allocations = 0;
+    std::optional<std::string> reply;
+    {
+      test::AllocationCounter counter;
+      reply = s.protocol->handle(text);
       allocations = counter.count();
     }
     EXPECT_FALSE(reply) << *reply;

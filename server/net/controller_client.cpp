@@ -21,7 +21,8 @@ struct ControllerClient::Impl {
   beast::flat_buffer buffer;
 };
 
-ControllerClient::ControllerClient(const std::string& server, const std::string& session, const std::string& token)
+ControllerClient::ControllerClient(const std::string& server, const std::string& session, const std::string& token,
+                                   const std::string& query)
     : impl_(std::make_unique<Impl>()) {
   static const std::regex url(R"(^(?:(?:http|ws)://)?([^:/]+)(?::(\d+))?/?$)");
   std::smatch m;
@@ -38,7 +39,16 @@ ControllerClient::ControllerClient(const std::string& server, const std::string&
         req.set(beast::http::field::authorization, "Bearer " + token);
       }));
     impl_->ws.read_message_max(16u << 20);
-    impl_->ws.handshake(host + ":" + port, "/api/sessions/" + session + "/control");
+    websocket::response_type response;
+    beast::error_code ec;
+    impl_->ws.handshake(response, host + ":" + port,
+                        "/api/sessions/" + session + "/control" + (query.empty() ? "" : "?" + query), ec);
+    if (ec) {
+      // A refused upgrade's body says why (an unknown session, an unknown field, ...).
+      const std::string why = response.body().empty() ? ec.message() : response.body();
+      throw std::runtime_error("cannot open the controller socket of session " + session + " at " + host + ":" +
+                               port + ": " + why);
+    }
   } catch (const beast::system_error& e) {
     throw std::runtime_error("cannot open the controller socket of session " + session + " at " + host + ":" +
                              port + ": " + e.code().message());
@@ -48,17 +58,25 @@ ControllerClient::ControllerClient(const std::string& server, const std::string&
 
 ControllerClient::~ControllerClient() = default;
 
-std::optional<std::string> ControllerClient::read() {
+std::optional<ControllerClient::Message> ControllerClient::read() {
   beast::error_code ec;
   impl_->buffer.consume(impl_->buffer.size());
   impl_->ws.read(impl_->buffer, ec);
   if (ec) return std::nullopt;
-  return beast::buffers_to_string(impl_->buffer.data());
+  return Message{beast::buffers_to_string(impl_->buffer.data()), impl_->ws.got_binary()};
 }
 
 void ControllerClient::write(const std::string& text) {
   beast::error_code ec;
+  impl_->ws.text(true);
   impl_->ws.write(asio::buffer(text), ec);
+  if (ec) throw std::runtime_error("the controller socket failed: " + ec.message());
+}
+
+void ControllerClient::writeBinary(const char* data, std::size_t size) {
+  beast::error_code ec;
+  impl_->ws.binary(true);
+  impl_->ws.write(asio::buffer(data, size), ec);
   if (ec) throw std::runtime_error("the controller socket failed: " + ec.message());
 }
 

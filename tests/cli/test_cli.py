@@ -106,6 +106,14 @@ class BadInput(unittest.TestCase):
         self.check(["compare", "--set", "reference.w=1"], 2, "reference.w")
         self.check([], 106)
 
+    def test_controller_flags_name_the_problem(self):
+        # Checked before any connection: no server is needed to be told.
+        base = ["controller", "--session", "x", "--law", "smc", "--server", "http://127.0.0.1:9"]
+        self.check(base + ["--encoding", "msgpack"], 105, "--encoding")
+        self.check(base + ["--fields", "xi,xi_dott"], 2, "unknown request field 'xi_dott'")
+        self.check(base + ["--fields", "xi,xi_dot,e"], 2, "--fields must include Ts")
+        self.check(base + ["--transport", "dds", "--encoding", "binary"], 2, "--encoding and --fields are for --transport websocket")
+
     def test_a_file_that_is_not_json(self):
         with tempfile.NamedTemporaryFile("w", suffix=".json") as f:
             f.write("{not json")

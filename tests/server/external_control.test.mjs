@@ -41,14 +41,18 @@ async function builtIn(type, observer, dt) {
   return waitForState(server, s.id, ['finished', 'diverged'], 30000);
 }
 
-// smc at dt = 1 ms (301 instants); anftsmc with the observer at the paper's dt = 0.1 ms (3001).
-for (const [law, observer, dt] of [['smc', { enabled: false }, 0.001], ['anftsmc', { enabled: true }, 0.0001]]) {
-  test(`amsim controller --law ${law} over WebSocket equals the built-in ${law} (lockstep)`, async () => {
+// smc at dt = 1 ms (301 instants); anftsmc with the observer at the paper's dt = 0.1 ms (3001);
+// each over the JSON and the binary encoding.
+for (const [law, observer, dt, encoding] of [
+  ['smc', { enabled: false }, 0.001, 'json'], ['smc', { enabled: false }, 0.001, 'binary'],
+  ['anftsmc', { enabled: true }, 0.0001, 'json'], ['anftsmc', { enabled: true }, 0.0001, 'binary'],
+]) {
+  test(`amsim controller --law ${law} --encoding ${encoding} over WebSocket equals the built-in ${law} (lockstep)`, async () => {
     const instants = Math.round(0.3 / dt) + 1;
     const ext = await createSession(server, { scenario: { ...external({}, observer), dt }, mode: 'fast' });
     assert.equal(ext.controller, 'external');
     assert.equal(ext.controller_link.connected, false);
-    const { code, stderr } = await runController(ext.id, law);
+    const { code, stderr } = await runController(ext.id, law, ['--encoding', encoding]);
     assert.equal(code, 0, stderr);
     const done = await waitForState(server, ext.id, 'finished');
     const ref = await builtIn(law, observer, dt);

@@ -256,13 +256,19 @@ async function runExample(interpreter, argsFor) {
   assert.equal(done.controller_link.timeouts, 0);
   assert.equal(done.controller_link.commands, done.controller_link.requests, 'every request answered');
   for (const [name, rms] of Object.entries(done.metrics.rms)) assert.ok(Number.isFinite(rms) && rms < 3, `rms ${name} = ${rms}`);
+  return done;
 }
 const example = (name) => new URL(`../../examples/${name}`, import.meta.url).pathname;
 
-test('the Python computed-torque example finishes the paper scenario with bounded errors', async () => {
-  await runExample('/usr/bin/python3', (url, id) => [example('computed_torque_pd.py'), '--server', url, '--session', id]);
+test('the Python computed-torque example finishes the paper scenario with bounded errors, over JSON and binary (struct) alike', async () => {
+  const args = (url, id) => [example('computed_torque_pd.py'), '--server', url, '--session', id];
+  const json = await runExample('/usr/bin/python3', args);
+  const binary = await runExample('/usr/bin/python3', (url, id) => [...args(url, id), '--encoding', 'binary']);
+  assert.deepEqual(binary.metrics, json.metrics, 'the same run bit for bit');
 });
 
-test('the Node PD example (examples/pd_controller.mjs, its own ws from examples/package.json) finishes the paper scenario', async () => {
-  await runExample(process.execPath, (url, id) => [example('pd_controller.mjs'), url, id]);
+test('the Node PD example (examples/pd_controller.mjs, its own ws from examples/package.json) finishes the paper scenario, over JSON and binary (DataView) alike', async () => {
+  const json = await runExample(process.execPath, (url, id) => [example('pd_controller.mjs'), url, id]);
+  const binary = await runExample(process.execPath, (url, id) => [example('pd_controller.mjs'), url, id, '--binary']);
+  assert.deepEqual(binary.metrics, json.metrics, 'the same run bit for bit');
 });

@@ -3,13 +3,21 @@
 //   1: an /api/ws control message
 //   2: a scenario document (io::scenarioFromJson)
 //   3: a POST /api/sessions body (engine::parseSessionSpec)
+//   4: a binary control command (engine::readBinaryCommand, and /api/ws's binary path)
+//   5: a JSON control command: wherever net::scanControlCommand accepts, the full parse
+//      must read the same seq and the same doubles (it aborts otherwise)
+//   6: a request field list (?fields=..., engine::requestFieldMaskFromList)
+//   7: the query of a controller socket upgrade (?encoding=&fields=, Router::resolveUpgrade)
 // Every input must come back as a response (never a crash, hang, leak or UB); 5xx answers
 // abort, since they mean an exception escaped validation.
 #include "server/archive/sqlite_archive.hpp"
+#include "server/engine/binary_control_frame.hpp"
 #include "server/engine/client_channel.hpp"
+#include "server/engine/control_request_format.hpp"
 #include "server/engine/run_options.hpp"
 #include "server/engine/session_manager.hpp"
 #include "server/io/scenario_json.hpp"
+#include "server/net/control_command_scan.hpp"
 #include "server/net/control_protocol.hpp"
 #include "server/net/json_body.hpp"
 #include "server/net/router.hpp"
@@ -18,6 +26,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -76,13 +86,39 @@ void checkStepCounts(const sim::Scenario& s) {
   }
 }
 
+// The scan is a shortcut, never a second opinion: what it accepts, the full parse reads as
+// the same command, bit for bit.
+void checkScanAgrees(const std::string& text) {
+  const auto scanned = net::scanControlCommand(text);
+  if (!scanned) return;
+  auto disagree = [&](const char* what) {
+    std::fprintf(stderr, "scanControlCommand accepted what the full parse reads otherwise (%s): %s\n", what,
+                 text.c_str());
+    std::abort();
+  };
+  nlohmann::json dom;
+  try {
+    dom = net::parseJsonBody(text);
+  } catch (const Error&) {
+    disagree("refused");
+  }
+  if (!dom.is_object() || dom.size() != 3 || dom.value("op", "") != "control") disagree("op");
+  if (!dom["seq"].is_number_unsigned() || dom["seq"].get<std::uint64_t>() != scanned->seq) disagree("seq");
+  const nlohmann::json& u = dom["u"];
+  if (!u.is_array() || u.size() != static_cast<std::size_t>(kDof)) disagree("u");
+  for (int i = 0; i < kDof; ++i) {
+    const double full = u[i].is_number() ? u[i].get<double>() : std::numeric_limits<double>::quiet_NaN();
+    if (std::memcmp(&full, &scanned->u[i], sizeof full) != 0) disagree("u element");  // bit for bit
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
   Fixture& f = fixture();
   const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
-  switch (data[0] % 4) {
+  switch (data[0] % 8) {
     case 0: {
       static const char* methods[] = {"GET", "POST", "PATCH", "PUT", "DELETE", "HEAD"};
       net::HttpRequest req;
@@ -115,6 +151,33 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       } catch (const Error&) {
       }
       break;
+    case 4:
+      try {
+        engine::readBinaryCommand(text);
+      } catch (const Error&) {
+      }
+      if (auto reply = f.control->handleBinary(text)) checkNot5xx(*reply, "binary control command");
+      break;
+    case 5:
+      checkScanAgrees(text);
+      break;
+    case 6:
+      try {
+        engine::requestFieldMaskFromList(text, "fields");
+      } catch (const Error&) {
+      }
+      break;
+    case 7: {
+      net::HttpRequest req;
+      req.method = "GET";
+      req.target = "/api/sessions/x/control?" + text;
+      const auto resolved = f.router->resolveUpgrade(req);
+      if (const auto* r = std::get_if<net::HttpResponse>(&resolved); r && r->status >= 500) {
+        std::fprintf(stderr, "upgrade %s -> %d %s\n", req.target.c_str(), r->status, r->body.c_str());
+        std::abort();
+      }
+      break;
+    }
   }
   return 0;
 }

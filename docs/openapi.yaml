@@ -614,17 +614,22 @@ paths:
   /api/sessions/{id}/control:
     parameters:
       - {$ref: '#/components/parameters/SessionId'}
+      - {name: encoding, in: query, schema: {type: string, enum: [json, binary], default: json}, description: "the control requests' encoding: JSON text frames, or binary frames (docs/external-control.md, Binary encoding)"}
+      - {name: fields, in: query, schema: {type: string}, description: "comma-separated request fields to send (t, Ts, xi, xi_dot, xi_ref, xi_ref_dot, xi_ref_ddot, e, e_dot, M0, C0_xidot, G0); default: all. An unknown name is refused with 400 unknown_field"}
     get:
       summary: WebSocket controller socket of an external-controller session
       description: |
         Upgrade to WebSocket (controller.type = "external" only). Server messages:
         {"type":"control_request","seq","t","Ts","xi",...,"M0","C0_xidot","G0"} at each
-        control instant and the session's state events; the client answers
-        {"op":"control","seq","u":[8]}. One controller per session: a second connection gets
+        control instant (or, with encoding=binary, a binary frame holding the same doubles;
+        only the requested fields either way) and the session's state events; the client
+        answers {"op":"control","seq","u":[8]} as text or the binary command as a binary
+        frame. One controller per session: a second connection gets
         {"type":"error","status":409,"error":{"code":"controller_connected",...}} and is
         closed. See docs/external-control.md.
       responses:
         '101': {description: switching protocols}
+        '400': {$ref: '#/components/responses/Error'}
         '401': {$ref: '#/components/responses/Error'}
         '403': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}

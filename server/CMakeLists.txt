@@ -70,9 +70,11 @@ add_library(amsim_engine STATIC
   engine/applied_control.cpp
   engine/archive_backfill.cpp
   engine/archive_feed.cpp
+  engine/binary_control_frame.cpp
   engine/client_channel.cpp
   engine/command_log.cpp
   engine/control_link.cpp
+  engine/control_request_format.cpp
   engine/control_request_writer.cpp
   engine/frame_writer.cpp
   engine/lateness_histogram.cpp
@@ -110,6 +112,7 @@ target_link_libraries(amsim_runs_cli PUBLIC amsim_archive CLI11::CLI11)
 target_link_libraries(amsim PRIVATE amsim_runs_cli)
 add_library(amsim_api STATIC
   net/api_error.cpp
+  net/control_command_scan.cpp
   net/control_protocol.cpp
   net/foxglove_channels.cpp
   net/foxglove_protocol.cpp

@@ -41,14 +41,18 @@ async function builtIn(type, observer, dt) {
   return waitForState(server, s.id, ['finished', 'diverged'], 30000);
 }
 
-// smc at dt = 1 ms (301 instants); anftsmc with the observer at the paper's dt = 0.1 ms (3001).
-for (const [law, observer, dt] of [['smc', { enabled: false }, 0.001], ['anftsmc', { enabled: true }, 0.0001]]) {
-  test(`amsim controller --law ${law} over WebSocket equals the built-in ${law} (lockstep)`, async () => {
+// smc at dt = 1 ms (301 instants); anftsmc with the observer at the paper's dt = 0.1 ms (3001);
+// each over the JSON and the binary encoding.
+for (const [law, observer, dt, encoding] of [
+  ['smc', { enabled: false }, 0.001, 'json'], ['smc', { enabled: false }, 0.001, 'binary'],
+  ['anftsmc', { enabled: true }, 0.0001, 'json'], ['anftsmc', { enabled: true }, 0.0001, 'binary'],
+]) {
+  test(`amsim controller --law ${law} --encoding ${encoding} over WebSocket equals the built-in ${law} (lockstep)`, async () => {
     const instants = Math.round(0.3 / dt) + 1;
     const ext = await createSession(server, { scenario: { ...external({}, observer), dt }, mode: 'fast' });
     assert.equal(ext.controller, 'external');
     assert.equal(ext.controller_link.connected, false);
-    const { code, stderr } = await runController(ext.id, law);
+    const { code, stderr } = await runController(ext.id, law, ['--encoding', encoding]);
     assert.equal(code, 0, stderr);
     const done = await waitForState(server, ext.id, 'finished');
     const ref = await builtIn(law, observer, dt);
@@ -252,13 +256,19 @@ async function runExample(interpreter, argsFor) {
   assert.equal(done.controller_link.timeouts, 0);
   assert.equal(done.controller_link.commands, done.controller_link.requests, 'every request answered');
   for (const [name, rms] of Object.entries(done.metrics.rms)) assert.ok(Number.isFinite(rms) && rms < 3, `rms ${name} = ${rms}`);
+  return done;
 }
 const example = (name) => new URL(`../../examples/${name}`, import.meta.url).pathname;
 
-test('the Python computed-torque example finishes the paper scenario with bounded errors', async () => {
-  await runExample('/usr/bin/python3', (url, id) => [example('computed_torque_pd.py'), '--server', url, '--session', id]);
+test('the Python computed-torque example finishes the paper scenario with bounded errors, over JSON and binary (struct) alike', async () => {
+  const args = (url, id) => [example('computed_torque_pd.py'), '--server', url, '--session', id];
+  const json = await runExample('/usr/bin/python3', args);
+  const binary = await runExample('/usr/bin/python3', (url, id) => [...args(url, id), '--encoding', 'binary']);
+  assert.deepEqual(binary.metrics, json.metrics, 'the same run bit for bit');
 });
 
-test('the Node PD example (examples/pd_controller.mjs, its own ws from examples/package.json) finishes the paper scenario', async () => {
-  await runExample(process.execPath, (url, id) => [example('pd_controller.mjs'), url, id]);
+test('the Node PD example (examples/pd_controller.mjs, its own ws from examples/package.json) finishes the paper scenario, over JSON and binary (DataView) alike', async () => {
+  const json = await runExample(process.execPath, (url, id) => [example('pd_controller.mjs'), url, id]);
+  const binary = await runExample(process.execPath, (url, id) => [example('pd_controller.mjs'), url, id, '--binary']);
+  assert.deepEqual(binary.metrics, json.metrics, 'the same run bit for bit');
 });

@@ -175,8 +175,10 @@ test('a session that ends has its sample instances disposed (dds-echo sees NOT_A
       // Every sample arrived before the dispose...
       const lines = echoes['amsim/state'].lines().filter((l) => l.session_id === id);
       assert.deepEqual(lines.map((l) => l.seq ?? 'disposed'), [...Array.from({ length: 51 }, (_, i) => i), 'disposed']);
-      const events = echoes['amsim/session'].lines().filter((l) => l.session_id === id);
-      assert.deepEqual(events.map((l) => l.state ?? l.instance_state), ['running', 'finished']);
+      // The event is on another topic and reader: it may come after the state's dispose.
+      const eventsOf = () => echoes['amsim/session'].lines().filter((l) => l.session_id === id);
+      await waitFor(() => eventsOf().some((l) => l.state === 'finished'), 20000, `the finished event of ${id} on amsim/session`);
+      assert.deepEqual(eventsOf().map((l) => l.state ?? l.instance_state), ['running', 'finished']);
       // ...and the counts are final once the description says so.
       let body;
       await waitFor(async () => (body = (await api(base, 'GET', `/api/sessions/${id}`)).body).settled === true, 20000, `${id} settled`);

@@ -98,6 +98,7 @@ add_library(amsim_archive STATIC
   archive/data_dir_lock.cpp
   archive/database.cpp
   archive/listing_sql.cpp
+  archive/reader_pool.cpp
   archive/recovery.cpp
   archive/retention.cpp
   archive/run_store.cpp

@@ -32,6 +32,9 @@ struct ArchiveOptions {
   // How long a batch waits for a database locked by another process (tried again every
   // batch_interval, each try waiting up to SQLite's busy timeout) before it fails.
   std::chrono::milliseconds locked_retry_limit{30000};
+  // Read-only connections readers may hold at once (reader_pool.hpp): the API's handler
+  // threads, the backfill and the housekeeping each read on their own.
+  std::size_t max_reader_connections = 4;
 };
 
 }  // namespace amsim::archive

@@ -1,8 +1,8 @@
 // The SQL mapping of runs: how a run's records become rows of runs, commands, transitions
 // and sample_chunks (schema.cpp), and how they are read back. One RunStore per
-// connection; it is not thread-safe (the writer thread owns the writing one, readers share
-// theirs under a mutex). Statements that run once per record or per read are prepared
-// once and reused.
+// connection; it is not thread-safe (the writer thread owns the writing one, and each
+// of the readers' connections, reader_pool.hpp, its own). Statements that run once per
+// record or per read are prepared once and reused.
 #pragma once
 
 #include "server/archive/cached_statement.hpp"

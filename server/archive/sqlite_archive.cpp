@@ -3,6 +3,7 @@
 #include "server/archive/archive_writer.hpp"
 #include "server/archive/data_dir_lock.hpp"
 #include "server/archive/database.hpp"
+#include "server/archive/reader_pool.hpp"
 #include "server/archive/run_store.hpp"
 #include "server/archive/run_views.hpp"
 #include "server/archive/study_store.hpp"
@@ -48,8 +49,7 @@ SqliteArchive::SqliteArchive(const ArchiveOptions& options) : options_(options) 
       // This process holds the lock, so runs still live in the database are not.
       if (options_.mode == OpenMode::kServer) interrupted_at_open_ = writer_store->markLiveRunsInterrupted();
     }
-    reader_ = std::make_unique<RunStore>(openForReading(file, options_.mode == OpenMode::kReadOnly));
-    study_reader_ = std::make_unique<StudyStore>(reader_->database());
+    readers_ = std::make_unique<ReaderPool>(file, options_.mode == OpenMode::kReadOnly, options_.max_reader_connections);
     if (options_.mode == OpenMode::kMaintain) maintenance_store_ = std::move(writer_store);
     writer_ = std::make_unique<ArchiveWriter>(options_, std::move(writer_store));
   } catch (const SQLite::Exception& e) {
@@ -61,8 +61,7 @@ SqliteArchive::SqliteArchive(const ArchiveOptions& options) : options_(options) 
 }
 
 SqliteArchive::~SqliteArchive() {
-  writer_.reset();        // writes everything queued
-  study_reader_.reset();  // its statements before reader_'s connection
+  writer_.reset();  // writes everything queued
 }
 
 // ---- recording ------------------------------------------------------------------------
@@ -99,8 +98,8 @@ json SqliteArchive::status(const std::string& id) const {
   if (const auto recording = writer_->recording(id)) return archiveStatus({}, &*recording, server_running_);
   std::optional<StoredRun> row;
   try {
-    std::lock_guard lock(reader_mutex_);
-    row = reader_->run(id);
+    auto reader = readers_->acquire();
+    row = reader.runs().run(id);
   } catch (const std::exception& e) {
     return {{"state", "failed"}, {"samples_stored", 0}, {"samples_dropped", 0},
             {"error", std::string("cannot read the archive: ") + e.what()}};
@@ -115,8 +114,8 @@ std::optional<json> SqliteArchive::runJson(const std::string& id) const {
   if (writer_->removalPending(id)) return std::nullopt;
   std::optional<StoredRun> row;
   {
-    std::lock_guard lock(reader_mutex_);
-    row = reader_->run(id);
+    auto reader = readers_->acquire();
+    row = reader.runs().run(id);
   }
   if (!row) return std::nullopt;
   const auto recording = writer_->recording(id);
@@ -128,8 +127,8 @@ std::optional<json> SqliteArchive::describe(const std::string& id) const { retur
 bool SqliteArchive::contains(const std::string& id) const {
   if (writer_->removalPending(id)) return false;
   if (writer_->recording(id)) return true;  // its start record may still be queued
-  std::lock_guard lock(reader_mutex_);
-  return reader_->hasRun(id);
+  auto reader = readers_->acquire();
+  return reader.runs().hasRun(id);
 }
 
 std::vector<json> SqliteArchive::briefs() const {
@@ -137,8 +136,8 @@ std::vector<json> SqliteArchive::briefs() const {
   // its brief until the run has ended, as in runJson().
   std::vector<StoredBrief> rows;
   {
-    std::lock_guard lock(reader_mutex_);
-    rows = reader_->briefs();
+    auto reader = readers_->acquire();
+    rows = reader.runs().briefs();
   }
   const std::set<std::string> removed = writer_->pendingRemovals();
   std::vector<json> out;
@@ -170,9 +169,9 @@ engine::ArchivedBriefs SqliteArchive::listBriefs(const engine::SessionListQuery&
   std::vector<StoredBrief> rows;
   engine::ArchivedBriefs page;
   {
-    std::lock_guard lock(reader_mutex_);
-    rows = reader_->selectBriefs(query, left_out_text, server_running_);
-    page.total = static_cast<std::uint64_t>(reader_->countBriefs(query.filter, left_out_text, server_running_));
+    auto reader = readers_->acquire();
+    rows = reader.runs().selectBriefs(query, left_out_text, server_running_);
+    page.total = static_cast<std::uint64_t>(reader.runs().countBriefs(query.filter, left_out_text, server_running_));
   }
   page.briefs.reserve(rows.size());
   for (const auto& row : rows) {
@@ -185,23 +184,23 @@ engine::ArchivedBriefs SqliteArchive::listBriefs(const engine::SessionListQuery&
 std::optional<json> SqliteArchive::commands(const std::string& id) const {
   if (!runJson(id)) return std::nullopt;
   json list = json::array();
-  std::lock_guard lock(reader_mutex_);
-  for (const auto& text : reader_->commandTexts(id)) list.push_back(json::parse(text, nullptr, false));
+  auto reader = readers_->acquire();
+  for (const auto& text : reader.runs().commandTexts(id)) list.push_back(json::parse(text, nullptr, false));
   return list;
 }
 
 std::optional<std::vector<engine::AppliedControl>> SqliteArchive::controls(const std::string& id) const {
   if (!runJson(id)) return std::nullopt;
-  std::lock_guard lock(reader_mutex_);
-  return reader_->controls(id);
+  auto reader = readers_->acquire();
+  return reader.runs().controls(id);
 }
 
 std::optional<std::vector<sim::Sample>> SqliteArchive::loadSamples(const std::string& id, double from,
                                                                    double to) const {
   if (writer_->removalPending(id)) return std::nullopt;
-  std::lock_guard lock(reader_mutex_);
-  if (!reader_->hasRun(id)) return std::nullopt;
-  return reader_->samplesBetween(id, from, to);
+  auto reader = readers_->acquire();
+  if (!reader.runs().hasRun(id)) return std::nullopt;
+  return reader.runs().samplesBetween(id, from, to);
 }
 
 std::optional<io::SampleSet> SqliteArchive::samples(const std::string& id, const engine::SampleQuery& query) const {
@@ -243,21 +242,21 @@ bool SqliteArchive::remove(const std::string& id) {
 // ---- backfill ---------------------------------------------------------------------------
 
 std::vector<std::string> SqliteArchive::runsToBackfill() const {
-  std::lock_guard lock(reader_mutex_);
-  std::vector<std::string> ids = reader_->runsToBackfill();
+  auto reader = readers_->acquire();
+  std::vector<std::string> ids = reader.runs().runsToBackfill();
   std::erase_if(ids, [&](const std::string& id) { return writer_->removalPending(id); });
   return ids;
 }
 
 std::vector<engine::SampleGap> SqliteArchive::gaps(const std::string& id) const {
-  std::lock_guard lock(reader_mutex_);
-  return reader_->gaps(id);
+  auto reader = readers_->acquire();
+  return reader.runs().gaps(id);
 }
 
 std::vector<sim::Sample> SqliteArchive::storedSamples(const std::string& id, std::uint64_t first_step,
                                                       std::uint64_t last_step) const {
-  std::lock_guard lock(reader_mutex_);
-  return reader_->samplesBetweenSteps(id, first_step, last_step);
+  auto reader = readers_->acquire();
+  return reader.runs().samplesBetweenSteps(id, first_step, last_step);
 }
 
 void SqliteArchive::fillGap(const std::string& id, const engine::SampleGap& gap, std::vector<sim::Sample>&& samples) {
@@ -273,10 +272,10 @@ json SqliteArchive::stats() const {
   std::int64_t runs = 0;
   std::pair<std::int64_t, std::int64_t> gaps{0, 0};
   try {
-    std::lock_guard lock(reader_mutex_);
-    bytes = reader_->fileBytes();
-    runs = reader_->runCount();
-    gaps = reader_->gapCounts();
+    auto reader = readers_->acquire();
+    bytes = reader.runs().fileBytes();
+    runs = reader.runs().runCount();
+    gaps = reader.runs().gapCounts();
   } catch (const std::exception&) {
     // the figures stay 0; stats must not fail because the disk does
   }
@@ -320,8 +319,8 @@ void SqliteArchive::studyRemoved(const std::string& id) { writer_->studyRemoved(
 std::vector<engine::StudyRecord> SqliteArchive::studies() const {
   std::vector<engine::StudyRecord> all;
   {
-    std::lock_guard lock(reader_mutex_);
-    all = study_reader_->list();
+    auto reader = readers_->acquire();
+    all = reader.studies().list();
   }
   const std::set<std::string> removed = writer_->pendingRemovals();
   std::erase_if(all, [&](const engine::StudyRecord& s) { return removed.count(s.id) > 0; });
@@ -330,14 +329,14 @@ std::vector<engine::StudyRecord> SqliteArchive::studies() const {
 
 std::optional<engine::StudyRecord> SqliteArchive::study(const std::string& id) const {
   if (writer_->removalPending(id)) return std::nullopt;
-  std::lock_guard lock(reader_mutex_);
-  return study_reader_->find(id);
+  auto reader = readers_->acquire();
+  return reader.studies().find(id);
 }
 
 std::vector<engine::StudyRow> SqliteArchive::studyRows(const std::string& id) const {
   if (writer_->removalPending(id)) return {};
-  std::lock_guard lock(reader_mutex_);
-  return study_reader_->rows(id);
+  auto reader = readers_->acquire();
+  return reader.studies().rows(id);
 }
 
 }  // namespace amsim::archive

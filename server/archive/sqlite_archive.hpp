@@ -1,6 +1,6 @@
 // The run archive on SQLite: DIR/runs.db in WAL mode, written by one thread in
 // batched transactions from a bounded in-memory queue, read by the HTTP threads and by
-// `amsim runs` through their own connection. A server holds DIR/amsim.lock for as long as
+// `amsim runs` through read-only connections of their own (reader_pool). A server holds DIR/amsim.lock for as long as
 // it runs, so two servers never share a data dir and the CLI can tell whether a run in
 // state "running" is live or was interrupted.
 //
@@ -16,7 +16,6 @@
 
 #include <filesystem>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,8 +24,8 @@ namespace amsim::archive {
 
 class ArchiveWriter;
 class DataDirLock;
+class ReaderPool;
 class RunStore;
-class StudyStore;
 
 class SqliteArchive final : public engine::RunArchive {
  public:
@@ -98,9 +97,7 @@ class SqliteArchive final : public engine::RunArchive {
   std::optional<RecoveryReport> recovery_;
 
   std::unique_ptr<RunStore> maintenance_store_;  // kMaintain: remove() writes through it at once
-  mutable std::mutex reader_mutex_;
-  std::unique_ptr<RunStore> reader_;
-  std::unique_ptr<StudyStore> study_reader_;  // on reader_'s connection
+  std::unique_ptr<ReaderPool> readers_;
   // Declared last so that it is stopped (and everything queued written) first.
   std::unique_ptr<ArchiveWriter> writer_;
 };

@@ -1,6 +1,6 @@
 // The SQL mapping of studies (tables studies and study_rows, schema.cpp version 4). Like
 // RunStore, one per connection and not thread-safe: the archive writer thread owns the
-// writing one, readers share theirs under the archive's reader mutex.
+// writing one, each reader connection (reader_pool) has its own.
 #pragma once
 
 #include "server/archive/cached_statement.hpp"

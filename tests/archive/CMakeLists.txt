@@ -26,3 +26,8 @@ set_tests_properties(archive_overload PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TAR
 add_executable(test_backfill test_backfill.cpp)
 target_link_libraries(test_backfill PRIVATE amsim_archive GTest::gtest_main)
 gtest_discover_tests(test_backfill DISCOVERY_TIMEOUT 60)
+
+# The readers' connection pool: reuse, the bound, readers side by side with the writer.
+add_executable(test_reader_pool test_reader_pool.cpp)
+target_link_libraries(test_reader_pool PRIVATE amsim_archive GTest::gtest_main)
+gtest_discover_tests(test_reader_pool DISCOVERY_TIMEOUT 60)

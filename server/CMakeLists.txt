@@ -85,7 +85,8 @@ add_library(amsim_engine STATIC
   engine/session_views.cpp
   engine/study_service.cpp
   engine/session_manager.cpp
-  engine/simulation_pool.cpp)
+  engine/simulation_pool.cpp
+  sys/realtime_scheduling.cpp)
 target_include_directories(amsim_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(amsim_engine PUBLIC amsim_io amsim_convergence amsim_study amsim_log Threads::Threads)
 

@@ -7,6 +7,7 @@
 #include "server/net/http_server.hpp"
 #include "server/net/router.hpp"
 #include "server/net/static_files.hpp"
+#include "server/sys/realtime_scheduling.hpp"
 
 #ifdef AMSIM_HAVE_DDS
 #include "server/dds/dds_bridge.hpp"
@@ -47,6 +48,8 @@ struct ServeOptions {
   double stream_hz = 30.0;
   double dds_hz = 100.0;
   double tick_ms = 1.0;
+  int realtime_priority = 0;
+  std::optional<double> spin_us;
   int dds_domain = 0;
   std::string dds_profile;
   bool no_dds = false;
@@ -60,6 +63,10 @@ struct ServeOptions {
   std::string log_level = "info";
   std::string log_format = "text";
 };
+
+// Spin before a due batch with --realtime-priority: longer than this machine's usual
+// wake-up latency (p50 27-78 us), short enough to cost under 5 % of a core at 1 kHz.
+constexpr double kDefaultRealtimeSpinUs = 50.0;
 
 [[noreturn]] void failInput(const std::string& message) {
   log::shutdown();
@@ -176,6 +183,16 @@ void serve(const ServeOptions& o) {
   engine_config.limits.history_capacity = o.history_samples;
   engine_config.limits.tick = o.tick_ms * 1e-3;
   engine_config.pool.workers = o.workers;
+  if (o.realtime_priority > 0) {
+    // Asked for: refused by the system, it is an error rather than a run that silently
+    // measures the normal policy.
+    const std::string refused = sys::fifoSchedulingRefusal(o.realtime_priority);
+    if (!refused.empty()) failInput("--realtime-priority " + std::to_string(o.realtime_priority) + ": " + refused);
+  }
+  engine_config.pool.fifo_priority = o.realtime_priority;
+  net_config.fifo_priority = o.realtime_priority;
+  const double spin_us = o.spin_us.value_or(o.realtime_priority > 0 ? kDefaultRealtimeSpinUs : 0.0);
+  engine_config.pool.spin = std::chrono::microseconds(static_cast<long>(spin_us));
 
   // SIGINT/SIGTERM are taken by sigwait below; block them before any thread starts so
   // every thread inherits the mask.
@@ -261,7 +278,10 @@ void serve(const ServeOptions& o) {
                             {"port", server.port()},
                             {"dashboard", files.root().string()},
                             {"token", !o.token.empty()},
-                            {"archive", o.no_archive ? std::string("off") : o.data_dir}});
+                            {"archive", o.no_archive ? std::string("off") : o.data_dir},
+                            {"scheduling", o.realtime_priority > 0 ? "fifo" : "normal"},
+                            {"realtime_priority", o.realtime_priority},
+                            {"spin_us", spin_us}});
 
     int received = 0;
     sigwait(&signals, &received);
@@ -319,6 +339,16 @@ void addServeCommand(CLI::App& app) {
   cmd->add_option("--stream-hz", o->stream_hz, "default telemetry rate of a session")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--dds-hz", o->dds_hz, "default DDS sample rate of a session (0 = every step)")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--tick-ms", o->tick_ms, "wall ms between a real-time session's batches (at least)")->check(CLI::Range(0.05, 1000.0))->capture_default_str();
+  cmd->add_option("--realtime-priority", o->realtime_priority,
+                  "run the simulation workers and I/O threads under SCHED_FIFO at this priority, 1-99 "
+                  "(0 = the normal policy; needs root, CAP_SYS_NICE or RLIMIT_RTPRIO)")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  cmd->add_option("--spin-us", o->spin_us,
+                  "us before a real-time batch is due that an idle worker stops sleeping and watches the clock "
+                  "(default: " + std::to_string(static_cast<int>(kDefaultRealtimeSpinUs)) +
+                      " with --realtime-priority, else 0)")
+      ->check(CLI::Range(0.0, 1000.0));
   cmd->add_option("--dds-domain", o->dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   cmd->add_option("--dds-profile", o->dds_profile, "Fast DDS XML profile file")->check(CLI::ExistingFile);
   cmd->add_flag("--no-dds", o->no_dds, "do not publish on DDS");

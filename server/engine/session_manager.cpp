@@ -405,6 +405,9 @@ json SessionManager::stats() const {
   }
   return {{"sessions", {{"total", all.size()}, {"by_state", by_state}}},
           {"workers", pool_.workers()},
+          {"scheduling", {{"policy", pool_.settings().fifo_priority > 0 ? "fifo" : "normal"},
+                          {"priority", pool_.settings().fifo_priority},
+                          {"spin_us", pool_.settings().spin.count()}}},
           {"steps_total", pool_.stepsTotal()},
           {"steps_per_second", steps_per_second},
           {"lateness", {{"batches", lateness.count()},

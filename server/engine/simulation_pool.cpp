@@ -1,10 +1,59 @@
 #include "server/engine/simulation_pool.hpp"
 
+#include "server/log/log.hpp"
+#include "server/sys/realtime_scheduling.hpp"
 #include "server/sys/thread_name.hpp"
 
 #include <string>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 namespace amsim::engine {
+
+namespace {
+
+// Until `when`, without giving the core away: the last microseconds before a due batch.
+void watchTheClockUntil(Session::Clock::time_point when) {
+  while (Session::Clock::now() < when) {
+#if defined(__x86_64__) || defined(__i386__)
+    _mm_pause();  // lets the sibling hyperthread run and saves power while spinning
+#elif defined(__aarch64__)
+    asm volatile("yield");
+#endif
+  }
+}
+
+// The calling worker's policy, switched only when it changes (a system call each time).
+class WorkerPolicy {
+ public:
+  explicit WorkerPolicy(int fifo_priority) : priority_(fifo_priority) {}
+  // For waiting and for due batches.
+  void due() {
+    if (priority_ <= 0 || fifo_) return;
+    const std::string refused = sys::enterFifoScheduling(priority_);
+    if (!refused.empty()) {
+      // serve checked it before starting; a system that changes its mind is reported once.
+      log::warn("realtime_scheduling_refused", {{"thread", "simulation worker"}, {"error", refused}});
+      priority_ = 0;
+      return;
+    }
+    fifo_ = true;
+  }
+  // For fast sessions and background slices.
+  void notDue() {
+    if (!fifo_) return;
+    sys::leaveFifoScheduling();
+    fifo_ = false;
+  }
+
+ private:
+  int priority_;
+  bool fifo_ = false;
+};
+
+}  // namespace
 
 SimulationPool::SimulationPool(const PoolSettings& settings) : settings_(settings) {
   int n = settings.workers;
@@ -82,6 +131,8 @@ void SimulationPool::submit(std::shared_ptr<BackgroundTask> task) {
 }
 
 void SimulationPool::workerLoop() {
+  WorkerPolicy policy(settings_.fifo_priority);
+  policy.due();
   std::unique_lock lock(mutex_);
   const int workers = worker_count_;
   while (!stopping_) {
@@ -110,6 +161,7 @@ void SimulationPool::workerLoop() {
       background_.pop_front();
       ++background_running_;
       lock.unlock();
+      policy.notDue();
       const bool more = task->runSlice(settings_.fast_slice);
       lock.lock();
       --background_running_;
@@ -122,9 +174,21 @@ void SimulationPool::workerLoop() {
       fast_.pop_front();
       budget = settings_.fast_slice;
     } else if (!realtime_.empty()) {
-      wakeup_.wait_until(lock, realtime_.top().when);
+      policy.due();
+      const auto due = realtime_.top().when;
+      const bool may_spin = settings_.spin.count() > 0 && !spinning_;
+      if (may_spin && due - now <= settings_.spin) {
+        spinning_ = true;
+        lock.unlock();
+        watchTheClockUntil(due);
+        lock.lock();
+        spinning_ = false;
+      } else {
+        wakeup_.wait_until(lock, may_spin ? due - settings_.spin : due);
+      }
       continue;
     } else {
+      policy.due();
       wakeup_.wait(lock);
       continue;
     }
@@ -137,6 +201,8 @@ void SimulationPool::workerLoop() {
 
     if (realtime) ++realtime_running_;
     lock.unlock();
+    if (realtime) policy.due();
+    else policy.notDue();
     std::uint64_t steps = 0;
     const auto next = session->runBatch(budget, steps);
     steps_total_.fetch_add(steps, std::memory_order_relaxed);

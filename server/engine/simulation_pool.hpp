@@ -27,6 +27,15 @@ struct PoolSettings {
   int workers = 0;                                       // 0 = one per core
   std::chrono::microseconds fast_slice{500};             // wall time per fast turn
   std::chrono::microseconds realtime_budget{2000};       // cap per real-time batch
+  // Opt-in real-time scheduling (serve --realtime-priority): the workers wait for due
+  // batches and run them under SCHED_FIFO at this priority (0 = the normal policy), and
+  // run fast sessions and background slices under the normal policy, so that work which
+  // is not due never keeps the API's and the writers' threads from a core.
+  int fifo_priority = 0;
+  // How long before a due batch an idle worker stops sleeping and watches the clock
+  // instead (0 = it sleeps until the batch is due): a sleeping thread wakes some tens of
+  // microseconds after its deadline, a watching one at it. One worker watches at a time.
+  std::chrono::microseconds spin{0};
 };
 
 // Work that is not a session but shares the workers in slices (a study's run slot).
@@ -53,6 +62,7 @@ class SimulationPool final : public SessionScheduler {
   void stop();
 
   int workers() const { return worker_count_; }
+  const PoolSettings& settings() const { return settings_; }
   std::uint64_t stepsTotal() const { return steps_total_.load(std::memory_order_relaxed); }
 
  private:
@@ -87,6 +97,7 @@ class SimulationPool final : public SessionScheduler {
   int background_running_ = 0;    // background slices being run
   int realtime_running_ = 0;      // real-time batches being run
   int worker_count_ = 0;          // set before the threads start
+  bool spinning_ = false;         // a worker watches the clock for the next due batch
   std::unordered_map<const Session*, Held> scheduled_;  // queued or being advanced
   std::uint64_t order_ = 0;
   bool stopping_ = false;

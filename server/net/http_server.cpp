@@ -9,6 +9,7 @@
 // handlers run on a separate pool, so a long request never stalls a thread's telemetry.
 #include "server/net/http_server.hpp"
 
+#include "server/sys/realtime_scheduling.hpp"
 #include "server/sys/thread_name.hpp"
 
 #include "amsim/version.hpp"
@@ -599,8 +600,10 @@ void HttpServer::start() {
   impl_->doAccept(impl_->acceptor, false);
   if (config.foxglove_listen) impl_->doAccept(impl_->foxglove_acceptor, true);
   for (std::size_t i = 0; i < impl_->io.size(); ++i) {
-    impl_->io[i]->thread = std::thread([&ioc = impl_->io[i]->ioc, i] {
+    impl_->io[i]->thread = std::thread([&ioc = impl_->io[i]->ioc, i, priority = config.fifo_priority] {
       sys::nameCurrentThread("amsim-io-" + std::to_string(i));
+      // serve checked that the system allows it before starting (fifoSchedulingRefusal).
+      if (priority > 0) (void)sys::enterFifoScheduling(priority);
       ioc.run();
     });
   }

@@ -29,6 +29,9 @@ struct ServerConfig {
   bool foxglove_listen = false;
   std::string foxglove_host = "127.0.0.1";
   unsigned short foxglove_port = 8765;  // 0 = any free port (see HttpServer::foxglovePort())
+  // Opt-in: the I/O threads run under SCHED_FIFO at this priority (0 = the normal policy);
+  // server/sys/realtime_scheduling.hpp says why and what it costs.
+  int fifo_priority = 0;
 };
 
 class HttpServer {

@@ -3,7 +3,7 @@
 # package-lock.json by scripts/bootstrap).
 find_program(AMSIM_NODE node REQUIRED)
 set(server_tests lifecycle telemetry fanout control_socket errors access determinism shutdown foxglove mcap_export external_control
-    control_encoding studies sessions_list)
+    control_encoding studies sessions_list scheduling)
 foreach(name IN LISTS server_tests)
   add_test(NAME server_${name}
            COMMAND ${AMSIM_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs)

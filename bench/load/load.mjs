@@ -20,8 +20,10 @@
 //                          `amsim controller --law smc`: steps/s, round trip. With
 //                          --transport dds the controller is on DDS (same domain and
 //                          --dds-profile as the server), else on its WebSocket
-//   latest N [s]           N real-time external-controller sessions (latest, 1 kHz), each
-//                          answered by a Node client on its controller socket: late fraction
+//   latest N [s]           N real-time external-controller sessions (latest, --rate-hz, 1 kHz
+//                          by default), answered from another process than the server
+//                          (--controller node|amsim, --encoding binary|json, --transport):
+//                          late fraction, round trip, inter-arrival, diverged, CPU per instant
 // The real-time scenarios (realtime, archive, latest) run the floor probe
 // (build/bench/bench_floor_probe, 1 kHz) over the same window and report it as `floor`.
 // Usage: node bench/load/load.mjs realtime 500 15 [--amsim build/amsim] [-- extra serve args]
@@ -49,6 +51,15 @@ if (ti >= 0) { transport = args[ti + 1]; args.splice(ti, 2); }
 let clientProcs = 1;  // fanout: how many Node processes share the clients
 const ci = args.indexOf('--client-procs');
 if (ci >= 0) { clientProcs = Math.max(1, Number(args[ci + 1])); args.splice(ci, 2); }
+let controllerKind = 'node';  // latest: who answers (node or amsim)
+const ki = args.indexOf('--controller');
+if (ki >= 0) { controllerKind = args[ki + 1]; args.splice(ki, 2); }
+let encoding = 'binary';  // latest: the controller socket's encoding
+const ei = args.indexOf('--encoding');
+if (ei >= 0) { encoding = args[ei + 1]; args.splice(ei, 2); }
+let rateHz = null;  // latest: control rate (the session's 1/dt)
+const ri = args.indexOf('--rate-hz');
+if (ri >= 0) { rateHz = Number(args[ri + 1]); args.splice(ri, 2); }
 const [scenarioName, a1, a2, a3] = args;
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
@@ -116,7 +127,9 @@ const floorProbe = path.join(path.dirname(amsim), 'bench/bench_floor_probe');
 function runFloor(rateHz, seconds) {
   if (!fs.existsSync(floorProbe)) return Promise.resolve({ error: `no ${floorProbe}` });
   return new Promise((resolve) => {
-    const probe = spawn(floorProbe, ['--rate-hz', String(rateHz), '--seconds', String(seconds)], { stdio: ['ignore', 'pipe', 'inherit'] });
+    // Under the server's policy: with --realtime-priority, the probe's thread is SCHED_FIFO too.
+    const fifo = serveExtra.includes('--realtime-priority') ? ['--fifo'] : [];
+    const probe = spawn(floorProbe, ['--rate-hz', String(rateHz), '--seconds', String(seconds), ...fifo], { stdio: ['ignore', 'pipe', 'inherit'] });
     let out = '';
     probe.stdout.on('data', (d) => { out += d; });
     probe.on('exit', (code) => {
@@ -436,49 +449,151 @@ async function lockstep(steps) {
   };
 }
 
-async function latest(n, seconds) {
-  const server = await startServer(['--history-samples', '1000', '--max-sessions', String(n + 10)]);
-  const ids = [];
-  const sockets = [];
-  const sc = { preset: 'paper', dt: 0.001, duration: null, controller: { type: 'external', external: { sync: 'latest' } } };
-  for (let i = 0; i < n; i++) {
-    const s = await post(server, '/api/sessions', { scenario: sc, stream_hz: 30 });
-    ids.push(s.id);
-    const ws = new WebSocket(`ws://127.0.0.1:${server.port}/api/sessions/${s.id}/control`, { perMessageDeflate: false });
-    // Answers with u = 0 (the vehicle falls freely: nothing diverges within the run) and reads
-    // only the seq, so that the load generator's own JSON parsing does not dominate.
-    ws.on('message', (d) => {
-      const text = d.toString();
-      if (!text.startsWith('{"type":"control_request"')) return;
-      const i = text.indexOf('"seq":') + 6;
-      ws.send(`{"op":"control","seq":${text.slice(i, text.indexOf(',', i))},"u":[0,0,0,0,0,0,0,0]}`);
-    });
-    await new Promise((r, j) => { ws.once('open', r); ws.once('error', j); });
-    sockets.push(ws);
+// Latest mode (hardware-in-the-loop style): N real-time external-controller sessions at
+// --rate-hz (1000 by default; the session's dt is the period) driven by a controller in
+// another process than the server, for `seconds` after a 1 s warm-up.
+//   --controller node  (default; WebSocket) this process answers every session with a
+//                      computed-torque PD law from the request fields alone, over --encoding
+//                      binary (default) or json; it records each session's request
+//                      inter-arrival itself
+//   --controller amsim one `amsim controller --law smc` process for all the sessions
+//                      (--transport websocket or dds, --encoding for websocket), which
+//                      reports inter-arrival in its --stats file
+// Reports the late fraction (all sessions and the worst), the server's round trip p50/p99,
+// the controller's inter-arrival p50/p99, diverged sessions, the server's CPU per session
+// instant, and the floor probe at the same rate.
+const KP_LATEST = 2500, KD_LATEST = 100;  // 50 rad/s error dynamics: well inside a 1 kHz loop
+const PD_FIELDS = ['xi_ref_ddot', 'e', 'e_dot', 'M0', 'C0_xidot', 'G0'];
+const PD_SIZES = { xi_ref_ddot: 8, e: 8, e_dot: 8, M0: 64, C0_xidot: 8, G0: 8 };
+function pdLaw(get) {
+  const a = new Float64Array(8), u = new Float64Array(8);
+  for (let i = 0; i < 8; i++) a[i] = get('xi_ref_ddot', i) - KD_LATEST * get('e_dot', i) - KP_LATEST * get('e', i);
+  for (let i = 0; i < 8; i++) {
+    let sum = get('C0_xidot', i) + get('G0', i);
+    for (let j = 0; j < 8; j++) sum += get('M0', 8 * i + j) * a[j];
+    u[i] = sum;
   }
+  return u;
+}
+function nodeController(server, id, encoding, gaps) {
+  const query = encoding === 'binary' ? `?encoding=binary&fields=${PD_FIELDS.join(',')}` : '';
+  const ws = new WebSocket(`ws://127.0.0.1:${server.port}/api/sessions/${id}/control${query}`, { perMessageDeflate: false });
+  const offsets = {};
+  let at = 24;
+  for (const f of PD_FIELDS) { offsets[f] = at; at += 8 * PD_SIZES[f]; }
+  const command = Buffer.alloc(24 + 64);
+  command.write('AMCM', 0, 'latin1');
+  command.writeUInt16LE(1, 4); command.writeUInt16LE(8, 6); command.writeUInt32LE(1, 8);
+  let last = null;
+  ws.on('message', (d, isBinary) => {
+    const now = performance.now();
+    let u, seq, link;
+    if (isBinary) {
+      if (d.toString('latin1', 0, 4) !== 'AMRQ') return;
+      link = d.readUInt32LE(12); seq = d.readBigUInt64LE(16);
+      u = pdLaw((f, i) => d.readDoubleLE(offsets[f] + 8 * i));
+    } else {
+      const m = JSON.parse(d.toString());
+      if (m.type !== 'control_request') return;
+      seq = m.seq;
+      u = pdLaw((f, i) => (f === 'M0' ? m.M0[Math.floor(i / 8)][i % 8] : m[f][i]));
+    }
+    if (last !== null) gaps.push(now - last);
+    last = now;
+    if (isBinary) {
+      command.writeUInt32LE(link, 12); command.writeBigUInt64LE(seq, 16);
+      for (let i = 0; i < 8; i++) command.writeDoubleLE(u[i], 24 + 8 * i);
+      ws.send(command, { binary: true });
+    } else {
+      ws.send(`{"op":"control","seq":${seq},"u":[${Array.from(u).join(',')}]}`);
+    }
+  });
+  return new Promise((r, j) => { ws.once('open', () => r(ws)); ws.once('error', j); });
+}
+
+async function latest(n, seconds) {
+  const hz = rateHz ?? 1000;
+  const dt = 1 / hz;
+  if (controllerKind === 'node' && transport !== 'websocket') throw new Error('--controller node drives over WebSocket only');
+  const server = await startServer(['--history-samples', '1000', '--max-sessions', String(n + 10)]);
+  const sc = { preset: 'paper', dt, duration: null,
+    controller: { type: 'external', sample_period: 0, external: { sync: 'latest', transport, timeout: 10 } } };
+  const ids = [];
+  for (let i = 0; i < n; i++) ids.push((await post(server, '/api/sessions', { scenario: sc, stream_hz: 30 })).id);
+  const gaps = ids.map(() => []);
+  const sockets = [];
+  let ctl = null, ctlExit = null, statsFile = null;
+  if (controllerKind === 'node') {
+    for (let i = 0; i < n; i++) sockets.push(await nodeController(server, ids[i], encoding, gaps[i]));
+  } else {
+    const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-latest-'));
+    tempDirs.push(dir);
+    statsFile = path.join(dir, 'stats.json');
+    const link = transport === 'dds'
+      ? ['--dds-domain', String(ddsDomain), ...(ddsProfile ? ['--dds-profile', ddsProfile] : [])]
+      : ['--server', server.base, '--encoding', encoding];
+    ctl = spawn(amsim, ['controller', '--transport', transport, '--law', 'smc', '--stats', statsFile,
+      ...ids.flatMap((id) => ['--session', id]), ...link], { stdio: ['ignore', 'ignore', 'pipe'] });
+    let ctlErr = '';
+    ctl.stderr.on('data', (d) => { ctlErr += d; });
+    ctlExit = new Promise((r) => ctl.on('exit', (code) => r({ code, stderr: ctlErr })));
+  }
+  await sleep(1000);  // warm-up: connections made, DDS matched, first instants served
+  for (const g of gaps) g.length = 0;
   const before = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
   const t0 = Date.now();
   const serverCpu0 = cpuSeconds(server.proc.pid), loadCpu0 = process.cpuUsage();
-  const floor = runFloor(1000, seconds);
+  const ctlCpu0 = ctl ? cpuSeconds(ctl.pid) : 0;
+  const floor = runFloor(hz, seconds);
   await sleep(seconds * 1000);
   const serverCpu = cpuSeconds(server.proc.pid) - serverCpu0, loadCpu = process.cpuUsage(loadCpu0);
+  const ctlCpu = ctl ? cpuSeconds(ctl.pid) - ctlCpu0 : (loadCpu.user + loadCpu.system) / 1e6;
   const elapsed = (Date.now() - t0) / 1000;
   const after = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
   const stats = await get(server, '/api/stats');
   let requests = 0, late = 0;
-  const fractions = [];
+  const fractions = [], rtP50 = [], rtP99 = [];
   after.forEach((a, i) => {
     const r = a.controller_link.requests - before[i].controller_link.requests;
     const l = a.controller_link.late - before[i].controller_link.late;
     requests += r; late += l; fractions.push(r ? l / r : 1);
+    rtP50.push(a.controller_link.round_trip.p50); rtP99.push(a.controller_link.round_trip.p99);
   });
-  for (const ws of sockets) ws.terminate();
+  const diverged = after.filter((a) => a.state !== 'running').map((a) => `${a.id}: ${a.state} ${a.reason ?? ''}`.trim());
+  // The sessions end (stopped), so `amsim controller` exits and writes its report.
+  await Promise.all(ids.map((id) => fetch(`${server.base}/api/sessions/${id}/stop`, { method: 'POST' })));
+  let interArrival;
+  if (ctl) {
+    const ended = await Promise.race([ctlExit, sleep(30000).then(() => null)]);
+    if (!ended) ctl.kill('SIGKILL');
+    const report = ended && fs.existsSync(statsFile) ? JSON.parse(fs.readFileSync(statsFile, 'utf8')) : null;
+    interArrival = report && {
+      p50_ms_median: quantile(report.sessions.map((s) => s.inter_arrival.p50 * 1e3), 0.5),
+      p99_ms_median: quantile(report.sessions.map((s) => s.inter_arrival.p99 * 1e3), 0.5),
+      p99_ms_worst: maxOf(report.sessions.map((s) => s.inter_arrival.p99 * 1e3)),
+      max_ms: maxOf(report.sessions.map((s) => s.inter_arrival.max * 1e3)),
+      resolution: report.sessions[0]?.inter_arrival.resolution,
+      source: 'amsim controller --stats (whole run, warm-up included)',
+    };
+  } else {
+    const p99s = gaps.map((g) => quantile(g, 0.99));
+    interArrival = {
+      p50_ms_median: quantile(gaps.map((g) => quantile(g, 0.5)), 0.5), p99_ms_median: quantile(p99s, 0.5),
+      p99_ms_worst: maxOf(p99s), max_ms: maxOf(gaps.map(maxOf)), source: 'this process, exact, measured window',
+    };
+    for (const ws of sockets) ws.terminate();
+  }
   server.proc.kill('SIGTERM');
   return {
-    scenario: 'latest', sessions: n, control_hz: 1000, seconds: elapsed, requests, late,
-    late_fraction: requests ? late / requests : null, late_fraction_worst_session: Math.max(...fractions),
-    requests_per_second: requests / elapsed, lateness_server_p99: stats.lateness.p99,
-    server_cpu_cores: serverCpu / elapsed, loadgen_cpu_cores: (loadCpu.user + loadCpu.system) / 1e6 / elapsed,
+    scenario: 'latest', sessions: n, control_hz: hz, controller: controllerKind === 'node' ? `node pd (${encoding})` : `amsim controller --law smc (${transport === 'dds' ? 'dds' : encoding})`,
+    transport, seconds: elapsed, requests, late,
+    late_fraction: requests ? late / requests : null, late_fraction_worst_session: maxOf(fractions),
+    diverged: diverged.length, not_running: diverged.slice(0, 5),
+    round_trip_ms: { p50_median: quantile(rtP50, 0.5) * 1e3, p99_median: quantile(rtP99, 0.5) * 1e3, p99_worst: maxOf(rtP99) * 1e3 },
+    inter_arrival_ms: interArrival,
+    lateness_server_p99: stats.lateness.p99, scheduling: stats.scheduling,
+    server_cpu_cores: serverCpu / elapsed, server_cpu_us_per_instant: requests ? serverCpu / requests * 1e6 : null,
+    controller_cpu_cores: ctlCpu / elapsed,
     floor: await floor,
   };
 }
@@ -499,7 +614,7 @@ const runs = {
 if (scenarioName === 'fanout-clients') {
   await fanoutClients(Number(a1), a2, Number(a3));  // a child of `fanout`; exits when told
 } else if (!runs[scenarioName]) {
-  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] [--client-procs K] | memory N M | archive N [s] | lockstep [steps] [--transport dds|websocket] | latest N [s] [--amsim PATH] [-- serve args]');
+  console.error('usage: node bench/load/load.mjs realtime N [s] | fanout M [s] [--client-procs K] | memory N M | archive N [s] | lockstep [steps] [--transport dds|websocket] | latest N [s] [--controller node|amsim] [--encoding binary|json] [--transport websocket|dds] [--rate-hz HZ] [--amsim PATH] [-- serve args]');
   process.exit(2);
 } else {
   console.log(JSON.stringify({ ...(await runs[scenarioName]()), ...conditions }));

@@ -3,12 +3,15 @@
 // doubles themselves in the binary encoding, so they are the same doubles either way) and
 // answers with the law's output. Driving a session this way gives the same samples as the
 // built-in law: the protocol carries everything a model-based law needs. It asks only for
-// the fields the laws read.
+// the fields the laws read. One process may drive many sessions (--session repeated), each
+// with a law of its own, as a test rig on another computer would; on exit it reports each
+// session's end and the controller's own view of its timing (request inter-arrival).
 #include "server/cli/controller_command.hpp"
 
 #include "control/controller.hpp"
 #include "server/engine/binary_control_frame.hpp"
 #include "server/engine/control_request_format.hpp"
+#include "server/engine/lateness_histogram.hpp"
 #include "server/io/json_read.hpp"
 #include "server/io/json_text.hpp"
 #include "server/io/scenario_json.hpp"
@@ -21,8 +24,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <chrono>
+#include <fstream>
 #include <iostream>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace amsim::cli {
@@ -43,8 +51,9 @@ struct ControllerOptions {
   std::string transport = "websocket";
   std::string encoding = "json";
   std::string fields;  // empty: kLawFields
-  std::string session;
+  std::vector<std::string> sessions;
   std::string law;
+  std::string stats_file;  // --stats: the per-session report as JSON
   std::vector<std::string> sets;
   std::string server = "http://127.0.0.1:8080";
   std::string token;
@@ -56,6 +65,29 @@ struct ControllerOptions {
   std::cerr << "amsim controller: " << message << "\n";
   throw CLI::RuntimeError(code);
 }
+
+// One session this process drives: its law, and what the controller saw of it.
+struct DrivenSession {
+  DrivenSession(std::string session_id, const control::ControllerGains& gains)
+      : id(std::move(session_id)), law(gains) {}
+  std::string id;
+  control::Controller law;
+  std::string end;    // its final state once it ended ("" while it runs, or if the link failed)
+  std::string error;  // why this process stopped driving it, if not because it ended
+  std::uint64_t answered = 0;
+  // Time between consecutive requests as they reached the law: the controller's own
+  // view of the jitter it has to live with.
+  engine::LatenessHistogram inter_arrival;
+  std::chrono::steady_clock::time_point last_request{};
+
+  Vec8 answer(const control::ControlInput& input, double Ts) {
+    const auto now = std::chrono::steady_clock::now();
+    if (answered > 0) inter_arrival.add(std::chrono::duration<double>(now - last_request).count());
+    last_request = now;
+    ++answered;
+    return law.update(input, Ts).tau;
+  }
+};
 
 control::ControllerGains gainsOf(const ControllerOptions& o) {
   const control::ControllerType type = *control::controllerFromName(o.law);
@@ -159,28 +191,19 @@ control::ControlInput inputOf(const json& r) {
   return in;
 }
 
-void runWebSocket(const ControllerOptions& o, control::Controller& law) {
-  const std::uint32_t fields = requestFieldsOf(o);
-  std::optional<net::ControllerClient> client;
-  try {
-    client.emplace(o.server, o.session, o.token, socketQuery(o, fields));
-  } catch (const std::exception& e) {
-    fail(kExitFailed, e.what());
-  }
+// Drives one session over its controller socket until it ends; throws std::runtime_error
+// when the link fails.
+void driveOverWebSocket(const ControllerOptions& o, std::uint32_t fields, DrivenSession& session) {
+  net::ControllerClient client(o.server, session.id, o.token, socketQuery(o, fields));
   std::string reply;
   for (;;) {
-    const std::optional<net::ControllerClient::Message> received = client->read();
-    if (!received) fail(kExitFailed, "the server closed the controller socket before session " + o.session + " ended");
+    const std::optional<net::ControllerClient::Message> received = client.read();
+    if (!received) throw std::runtime_error("the server closed the controller socket before the session ended");
     if (received->binary) {
-      BinaryRequest request;
-      try {
-        request = binaryRequestOf(received->data);
-      } catch (const std::exception& e) {
-        fail(kExitFailed, e.what());
-      }
-      const control::ControlOutput out = law.update(request.input, request.Ts);
-      const auto command = engine::binaryCommandFrame(request.link, request.seq, out.tau.data());
-      client->writeBinary(command.data(), command.size());
+      const BinaryRequest request = binaryRequestOf(received->data);
+      const Vec8 u = session.answer(request.input, request.Ts);
+      const auto command = engine::binaryCommandFrame(request.link, request.seq, u.data());
+      client.writeBinary(command.data(), command.size());
       continue;
     }
     const std::string& text = received->data;
@@ -188,55 +211,107 @@ void runWebSocket(const ControllerOptions& o, control::Controller& law) {
     if (!message.is_object()) continue;
     const std::string type = message.value("type", "");
     if (type == "control_request") {
-      const control::ControlOutput out = law.update(inputOf(message), message.at("Ts").get<double>());
+      const Vec8 tau = session.answer(inputOf(message), message.at("Ts").get<double>());
       json u = json::array();
-      for (int i = 0; i < kDof; ++i) u.push_back(out.tau[i]);
+      for (int i = 0; i < kDof; ++i) u.push_back(tau[i]);
       reply = io::toText(json{{"op", "control"}, {"seq", message.at("seq")}, {"u", std::move(u)}});
-      client->write(reply);
+      client.write(reply);
     } else if (type == "state") {
       const std::string state = message.value("state", "");
       if (state != "running" && state != "paused") {
-        std::cerr << "amsim controller: session " << o.session << " is " << state
-                  << (message.contains("reason") ? ": " + message["reason"].get<std::string>() : "") << "\n";
+        session.end = state;
+        if (message.contains("reason") && message["reason"].is_string() && !message["reason"].get<std::string>().empty())
+          session.end += ": " + message["reason"].get<std::string>();
         return;
       }
     } else if (type == "deleted") {
+      session.end = "deleted";
       return;
     } else if (type == "error") {
-      fail(kExitFailed, message.at("error").value("message", text));
+      throw std::runtime_error(message.at("error").value("message", text));
     } else if (type == "control_ignored") {
-      std::cerr << "amsim controller: command ignored: " << text << "\n";
+      std::cerr << "amsim controller: session " << session.id << ": command ignored: " << text << "\n";
     }
   }
 }
 
-void runDds(const ControllerOptions& o, control::Controller& law) {
+// A thread per session: each blocks on its own socket, so one slow session never delays
+// another's answers.
+void runWebSocket(const ControllerOptions& o, std::vector<DrivenSession>& sessions) {
+  const std::uint32_t fields = requestFieldsOf(o);
+  const auto drive = [&](DrivenSession& session) {
+    try {
+      driveOverWebSocket(o, fields, session);
+    } catch (const std::exception& e) {
+      session.error = e.what();
+    }
+  };
+  if (sessions.size() == 1) return drive(sessions.front());
+  std::vector<std::thread> threads;
+  threads.reserve(sessions.size());
+  for (auto& session : sessions) threads.emplace_back(drive, std::ref(session));
+  for (auto& t : threads) t.join();
+}
+
+void runDds(const ControllerOptions& o, std::vector<DrivenSession>& sessions) {
 #ifdef AMSIM_HAVE_DDS
   // The request carries the doubles themselves, so the law sees exactly what it would in process.
-  const auto answer = [&law](const dds::ControlRequestView& r) { return law.update(r.input, r.Ts).tau; };
-  std::string end;
+  const dds::SessionLaw answer = [&sessions](std::size_t i, const dds::ControlRequestView& r) {
+    return sessions[i].answer(r.input, r.Ts);
+  };
+  std::vector<std::string> ends;
   try {
-    end = dds::runControlClient({o.dds_domain, o.dds_profile, o.session}, answer);
+    ends = dds::runControlClient({o.dds_domain, o.dds_profile, o.sessions}, answer);
   } catch (const std::exception& e) {
     fail(kExitFailed, e.what());
   }
-  std::cerr << "amsim controller: session " << o.session << " is " << end << "\n";
+  for (std::size_t i = 0; i < sessions.size(); ++i) sessions[i].end = ends[i];
 #else
-  (void)o, (void)law;
+  (void)o, (void)sessions;
   fail(kExitBadInput, "this build has no DDS; use --transport websocket");
 #endif
+}
+
+json histogramJson(const engine::LatenessHistogram& h) {
+  return {{"count", h.count()},
+          {"p50", h.quantile(0.5)},
+          {"p99", h.quantile(0.99)},
+          {"max", h.max()},
+          {"resolution", engine::LatenessHistogram::resolution()}};
+}
+
+// One line per session on stderr, and the same as JSON in --stats FILE.
+void report(const ControllerOptions& o, const std::vector<DrivenSession>& sessions) {
+  json list = json::array();
+  for (const auto& s : sessions) {
+    std::cerr << "amsim controller: session " << s.id << " is "
+              << (s.error.empty() ? s.end : "not driven to its end: " + s.error) << " (" << s.answered
+              << " requests answered, inter-arrival p50 " << s.inter_arrival.quantile(0.5) * 1e3 << " ms, p99 "
+              << s.inter_arrival.quantile(0.99) * 1e3 << " ms, max " << s.inter_arrival.max() * 1e3 << " ms)\n";
+    json j = {{"session", s.id}, {"end", s.end}, {"answered", s.answered}, {"inter_arrival", histogramJson(s.inter_arrival)}};
+    if (!s.error.empty()) j["error"] = s.error;
+    list.push_back(std::move(j));
+  }
+  if (o.stats_file.empty()) return;
+  std::ofstream out(o.stats_file);
+  out << io::toText(json{{"transport", o.transport}, {"encoding", o.encoding}, {"law", o.law}, {"sessions", list}})
+      << "\n";
+  if (!out) std::cerr << "amsim controller: cannot write --stats " << o.stats_file << "\n";
 }
 
 }  // namespace
 
 void addControllerCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
-      "controller", "run a built-in law out of process as a session's external controller (exits 0 when the session ends)");
+      "controller", "run a built-in law out of process as the external controller of one or more sessions (exits 0 when they have ended)");
   auto o = std::make_shared<ControllerOptions>();
   cmd->add_option("--transport", o->transport, "websocket or dds")
       ->check(CLI::IsMember({"websocket", "dds"}))
       ->capture_default_str();
-  cmd->add_option("--session", o->session, "the session id (controller.type = \"external\")")->required();
+  cmd->add_option("--session", o->sessions,
+                  "the session id (controller.type = \"external\"); repeat it to drive several sessions, "
+                  "each with a law of its own")
+      ->required();
   cmd->add_option("--law", o->law, "anftsmc, nftsmc or smc")->required()->check(CLI::IsMember({"anftsmc", "nftsmc", "smc"}));
   auto* encoding = cmd->add_option("--encoding", o->encoding,
                   "the control requests' and commands' encoding on the controller socket: json or binary "
@@ -252,12 +327,24 @@ void addControllerCommand(CLI::App& app) {
   cmd->add_option("--dds-domain", o->dds_domain, "the DDS domain for --transport dds")->check(CLI::Range(0, 232));
   cmd->add_option("--dds-profile", o->dds_profile,
                   "Fast DDS XML profile for --transport dds (default: FASTRTPS_DEFAULT_PROFILES_FILE)");
+  cmd->add_option("--stats", o->stats_file,
+                  "write each session's end and request inter-arrival times (s) to this file as JSON on exit");
   cmd->callback([o, encoding, fields] {
     if (o->transport == "dds" && (encoding->count() || fields->count()))
       fail(kExitBadInput, "--encoding and --fields are for --transport websocket (DDS carries the whole request as doubles)");
-    control::Controller law(gainsOf(*o));
-    if (o->transport == "dds") runDds(*o, law);
-    else runWebSocket(*o, law);
+    const control::ControllerGains gains = gainsOf(*o);
+    std::vector<DrivenSession> sessions;
+    sessions.reserve(o->sessions.size());
+    for (const auto& id : o->sessions) {
+      if (std::count(o->sessions.begin(), o->sessions.end(), id) > 1)
+        fail(kExitBadInput, "--session " + id + " is given twice (a session takes one controller)");
+      sessions.emplace_back(id, gains);
+    }
+    if (o->transport == "dds") runDds(*o, sessions);
+    else runWebSocket(*o, sessions);
+    report(*o, sessions);
+    for (const auto& s : sessions)
+      if (!s.error.empty()) throw CLI::RuntimeError(kExitFailed);
   });
 }
 

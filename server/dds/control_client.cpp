@@ -17,8 +17,10 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -34,13 +36,12 @@ namespace {
 // are answered by the listener as they arrive).
 constexpr std::chrono::milliseconds kSessionPollPeriod{10};
 
-// Answers the session's requests as they arrive (in the Fast DDS receive thread, so one
+// Answers the sessions' requests as they arrive (in the Fast DDS receive thread, so one
 // round trip costs no thread hop on this side).
 class RequestAnswerer final : public fdds::DataReaderListener {
  public:
-  RequestAnswerer(std::string session_id, const std::function<Vec8(const ControlRequestView&)>& law)
-      : session_id_(std::move(session_id)), law_(law) {
-    command_.session_id(session_id_);
+  RequestAnswerer(const std::vector<std::string>& session_ids, const SessionLaw& law) : law_(law) {
+    for (std::size_t i = 0; i < session_ids.size(); ++i) sessions_.emplace(session_ids[i], Answered{i});
   }
   void setWriter(fdds::DataWriter* writer) { writer_ = writer; }
   // Waits for a running answer to finish; none is given afterwards.
@@ -54,36 +55,43 @@ class RequestAnswerer final : public fdds::DataReaderListener {
     if (stopped_) return;
     fdds::SampleInfo info;
     while (reader->take_next_sample(&request_, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data || request_.session_id() != session_id_) continue;
+      if (!info.valid_data) continue;
+      const auto it = sessions_.find(request_.session_id());
+      if (it == sessions_.end()) continue;  // another controller's session
+      Answered& session = it->second;
       // Each instant once, in order: a request written again for a late joiner, or one
       // that an earlier answer already covered, is not answered again.
-      if (answered_any_ && request_.seq() <= last_seq_) continue;
+      if (session.any && request_.seq() <= session.last_seq) continue;
       ControlRequestView view;
       view.seq = request_.seq();
       view.t = request_.t();
       view.Ts = request_.Ts();
       view.input = controlInputOf(request_);
-      const Vec8 u = law_(view);
+      const Vec8 u = law_(session.index, view);
+      command_.session_id(request_.session_id());
       command_.seq(request_.seq());
       for (int i = 0; i < kDof; ++i) command_.u()[static_cast<std::size_t>(i)] = u[i];
       if (!writer_->write(&command_))
-        std::fprintf(stderr, "amsim controller: writing the command for seq %llu failed\n",
-                     static_cast<unsigned long long>(request_.seq()));
-      answered_any_ = true;
-      last_seq_ = request_.seq();
+        std::fprintf(stderr, "amsim controller: writing the command for seq %llu of session %s failed\n",
+                     static_cast<unsigned long long>(request_.seq()), request_.session_id().c_str());
+      session.any = true;
+      session.last_seq = request_.seq();
     }
   }
 
  private:
-  const std::string session_id_;
-  const std::function<Vec8(const ControlRequestView&)>& law_;
+  struct Answered {
+    std::size_t index = 0;  // in session_ids
+    bool any = false;
+    std::uint64_t last_seq = 0;
+  };
+  const SessionLaw& law_;
+  std::map<std::string, Answered> sessions_;  // fixed after construction
   fdds::DataWriter* writer_ = nullptr;
   std::mutex mutex_;  // Fast DDS may call from more than one receive thread
   amsim::ControlRequest request_;
   amsim::ControlCommand command_;
-  bool answered_any_ = false;
   bool stopped_ = false;
-  std::uint64_t last_seq_ = 0;
 };
 
 fdds::Topic* makeTopic(fdds::DomainParticipant* participant, fdds::TypeSupport type, const char* name) {
@@ -97,36 +105,40 @@ fdds::Topic* makeTopic(fdds::DomainParticipant* participant, fdds::TypeSupport t
 // After this long without an event of the session, say so once (wrong id or domain?).
 constexpr std::chrono::seconds kUnseenWarning{10};
 
-// The session's final state once it has ended, or "" while it runs; `seen` is set when an
-// event of the session was read.
-std::string takeEnd(fdds::DataReader* reader, const std::string& session_id, bool& seen) {
+// Reads amsim/session: each watched session's final state once it has ended ("" while it
+// runs) in `ends`, and `seen` set for a session once an event of it was read.
+void takeEnds(fdds::DataReader* reader, const std::vector<std::string>& ids, std::vector<std::string>& ends,
+              std::vector<bool>& seen) {
   amsim::SessionEvent event;
   fdds::SampleInfo info;
-  std::string end;
+  const auto indexOf = [&](const std::string& id) {
+    return static_cast<std::size_t>(std::find(ids.begin(), ids.end(), id) - ids.begin());
+  };
   while (reader->take_next_sample(&event, &info) == ReturnCode_t::RETCODE_OK) {
-    if (event.session_id() != session_id && info.valid_data) continue;
     if (info.valid_data) {
-      seen = true;
-      if (event.state() != "running" && event.state() != "paused") end = event.state();
-    } else if (info.instance_state != fdds::ALIVE_INSTANCE_STATE && end.empty()) {
+      const std::size_t i = indexOf(event.session_id());
+      if (i == ids.size()) continue;
+      seen[i] = true;
+      if (ends[i].empty() && event.state() != "running" && event.state() != "paused") ends[i] = event.state();
+    } else if (info.instance_state != fdds::ALIVE_INSTANCE_STATE) {
       // The key of an invalid sample is not filled in: look it up from its instance.
       amsim::SessionEvent key;
-      if (reader->get_key_value(&key, info.instance_handle) == ReturnCode_t::RETCODE_OK &&
-          key.session_id() == session_id)
-        end = "deleted";
+      if (reader->get_key_value(&key, info.instance_handle) != ReturnCode_t::RETCODE_OK) continue;
+      const std::size_t i = indexOf(key.session_id());
+      if (i != ids.size() && ends[i].empty()) ends[i] = "deleted";
     }
   }
-  return end;
 }
 
 }  // namespace
 
-std::string runControlClient(const ControlClientOptions& options,
-                             const std::function<Vec8(const ControlRequestView&)>& law) {
+std::vector<std::string> runControlClient(const ControlClientOptions& options, const SessionLaw& law) {
+  const std::vector<std::string>& ids = options.session_ids;
+  if (ids.empty()) throw std::runtime_error("no session to control");
   std::string note;
   const auto participant_qos = participantQos(options.profile_file, "amsim controller", note);
   if (!note.empty()) std::fprintf(stderr, "amsim controller: %s\n", note.c_str());
-  RequestAnswerer answerer(options.session_id, law);
+  RequestAnswerer answerer(ids, law);
   // Declared after the answerer: the participant (and its listener calls) goes first.
   Participant participant =
       Participant::create(static_cast<fdds::DomainId_t>(options.domain), participant_qos);
@@ -160,27 +172,34 @@ std::string runControlClient(const ControlClientOptions& options,
       makeTopic(participant.get(), fdds::TypeSupport(new amsim::ControlRequestPubSubType()), kControlRequestTopic),
       request_qos, &answerer);
   if (request_reader == nullptr) throw std::runtime_error(std::string("cannot read ") + kControlRequestTopic);
-  std::fprintf(stderr, "amsim controller: on DDS domain %d for session %s\n", options.domain,
-               options.session_id.c_str());
+  std::string names;
+  for (const auto& id : ids) names += (names.empty() ? "" : ", ") + id;
+  std::fprintf(stderr, "amsim controller: on DDS domain %d for session%s %s\n", options.domain,
+               ids.size() > 1 ? "s" : "", names.c_str());
 
-  std::string end;
-  bool seen = false, warned = false;
+  std::vector<std::string> ends(ids.size());
+  std::vector<bool> seen(ids.size(), false);
+  bool warned = false;
   const auto started = std::chrono::steady_clock::now();
-  while ((end = takeEnd(session_reader, options.session_id, seen)).empty()) {
-    if (!seen && !warned && std::chrono::steady_clock::now() - started > kUnseenWarning) {
-      std::fprintf(stderr,
-                   "amsim controller: no event of session %s on %s yet: is it on DDS domain %d, "
-                   "with the same profile? (still waiting)\n",
-                   options.session_id.c_str(), kSessionTopic, options.domain);
+  for (;;) {
+    takeEnds(session_reader, ids, ends, seen);
+    if (std::all_of(ends.begin(), ends.end(), [](const std::string& e) { return !e.empty(); })) break;
+    if (!warned && std::chrono::steady_clock::now() - started > kUnseenWarning) {
+      for (std::size_t i = 0; i < ids.size(); ++i)
+        if (!seen[i])
+          std::fprintf(stderr,
+                       "amsim controller: no event of session %s on %s yet: is it on DDS domain %d, "
+                       "with the same profile? (still waiting)\n",
+                       ids[i].c_str(), kSessionTopic, options.domain);
       warned = true;
     }
     std::this_thread::sleep_for(kSessionPollPeriod);
   }
-  // No more answers once the session is over; then every entity goes with the participant.
+  // No more answers once the sessions are over; then every entity goes with the participant.
   request_reader->set_listener(nullptr);
   answerer.stop();
   participant.close();
-  return end;
+  return ends;
 }
 
 }  // namespace amsim::dds

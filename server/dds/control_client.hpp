@@ -1,6 +1,8 @@
 // The controller's end of external control over DDS (`amsim controller --transport dds`):
-// reads one session's requests on amsim/control_request, answers each with the law's u on
-// amsim/control_command, and follows amsim/session to learn when the session has ended.
+// reads the requests of one or more sessions on amsim/control_request, answers each with
+// that session's law's u on amsim/control_command, and follows amsim/session to learn when
+// the sessions have ended. One participant serves them all, as a test rig on another
+// computer would drive many simulated vehicles.
 #pragma once
 
 #include "control/types.hpp"
@@ -8,13 +10,14 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace amsim::dds {
 
 struct ControlClientOptions {
   int domain = 0;
   std::string profile_file;  // Fast DDS XML; "" = FASTRTPS_DEFAULT_PROFILES_FILE or defaults
-  std::string session_id;
+  std::vector<std::string> session_ids;
 };
 
 // One request as a law sees it.
@@ -24,12 +27,15 @@ struct ControlRequestView {
   control::ControlInput input;
 };
 
-// Answers every new request of the session (each seq once, in order: a request written
+// The law of session `session_ids[index]`.
+using SessionLaw = std::function<Vec8(std::size_t index, const ControlRequestView&)>;
+
+// Answers every new request of each session (each seq once, in order: a request written
 // again for a late joiner is not answered twice, since a stateful law must see each
-// instant once) from a Fast DDS listener thread, and returns the session's final state
-// ("finished", "failed", ...; "deleted" if its instances went away) once it has ended.
-// Throws std::runtime_error when the participant or an endpoint cannot be created.
-std::string runControlClient(const ControlClientOptions& options,
-                             const std::function<Vec8(const ControlRequestView&)>& law);
+// instant once) from a Fast DDS listener thread, and returns each session's final state
+// ("finished", "failed", ...; "deleted" if its instances went away), in the order of
+// `session_ids`, once all have ended. Throws std::runtime_error when the participant or an
+// endpoint cannot be created.
+std::vector<std::string> runControlClient(const ControlClientOptions& options, const SessionLaw& law);
 
 }  // namespace amsim::dds

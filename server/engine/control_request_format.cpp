@@ -1,5 +1,6 @@
 #include "server/engine/control_request_format.hpp"
 
+#include "server/io/comma_list.hpp"
 #include "sim/core/error.hpp"
 
 namespace amsim::engine {
@@ -50,16 +51,12 @@ std::uint32_t requestFieldMask(const std::vector<std::string>& names, const std:
 
 std::uint32_t requestFieldMaskFromList(std::string_view list, const std::string& path) {
   std::vector<std::string> names;
-  std::size_t start = 0;
-  while (start <= list.size()) {
-    std::size_t end = list.find(',', start);
-    if (end == std::string_view::npos) end = list.size();
-    const std::string_view name = list.substr(start, end - start);
-    if (name.empty() && !list.empty())
-      throw fieldError(path, "fields has an empty name (a stray comma in '" + std::string(list) + "')", "invalid_value");
-    if (!name.empty()) names.emplace_back(name);
-    start = end + 1;
-  }
+  if (!list.empty())
+    for (const std::string_view name : io::splitCommaList(list)) {
+      if (name.empty())
+        throw fieldError(path, "fields has an empty name (a stray comma in '" + std::string(list) + "')", "invalid_value");
+      names.emplace_back(name);
+    }
   return requestFieldMask(names, path, false);
 }
 

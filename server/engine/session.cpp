@@ -35,6 +35,17 @@ sim::Simulation makeSimulation(const sim::Scenario& scenario) {
   }
 }
 
+// Wall seconds between a real-time session's batches: the server's tick, or the control
+// period of an external controller in latest mode when that is shorter. Its requests are
+// due at each control instant; a batch covering several instants would send their
+// requests back to back, and every one but the first would be late by construction.
+double batchPeriod(const SessionLimits& limits, const sim::Scenario& scenario, const RunOptions& options) {
+  const auto& external = scenario.controller.external;
+  if (!external || external->sync != sim::ControlSync::kLatest) return limits.tick;
+  const double control_wall = static_cast<double>(scenario.stepsPerControl()) * scenario.dt / options.rate;
+  return std::min(limits.tick, control_wall);
+}
+
 }  // namespace
 
 const char* stateName(SessionState state) {
@@ -62,8 +73,9 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
       total_steps_(scenario_->totalSteps()),
       dds_every_(decimationSteps(options_.dds_hz, scenario_->dt)),
       steps_per_tick_(std::max<std::uint64_t>(
-          1, static_cast<std::uint64_t>(limits.tick * options_.rate / scenario_->dt))),
-      tick_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(limits.tick))),
+          1, static_cast<std::uint64_t>(batchPeriod(limits, *scenario_, options_) * options_.rate / scenario_->dt))),
+      tick_(std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(batchPeriod(limits, *scenario_, options_)))),
       sim_(makeSimulation(*scenario_)),
       metrics_(scenario_->metrics, scenario_->actuators.limits),
       history_(limits.history_capacity, decimationSteps(options_.history_hz, scenario_->dt)),

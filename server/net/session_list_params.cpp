@@ -1,5 +1,6 @@
 #include "server/net/session_list_params.hpp"
 
+#include "server/io/comma_list.hpp"
 #include "server/net/api_error.hpp"
 
 #include <algorithm>
@@ -31,11 +32,8 @@ std::string nonEmpty(const std::string& name, const std::string& text) {
 
 std::vector<std::string> stateList(const std::string& text) {
   std::vector<std::string> states;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    std::size_t end = text.find(',', start);
-    if (end == std::string::npos) end = text.size();
-    const std::string state = text.substr(start, end - start);
+  for (const std::string_view item : io::splitCommaList(text)) {
+    const std::string state(item);
     if (std::find(std::begin(engine::kListedStates), std::end(engine::kListedStates), state) ==
         std::end(engine::kListedStates)) {
       std::string known;
@@ -43,7 +41,6 @@ std::vector<std::string> stateList(const std::string& text) {
       throw badParameter("state", "must be one or a comma list of " + known + "; got '" + state + "'");
     }
     states.push_back(state);
-    start = end + 1;
   }
   return states;
 }

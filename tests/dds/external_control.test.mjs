@@ -81,6 +81,28 @@ for (const [law, observer, dt] of [['smc', { enabled: false }, 0.001], ['anftsmc
   });
 }
 
+test('one amsim controller participant drives two DDS sessions, each with its own law, each equal to the built-in law', async () => {
+  const dt = 0.001, instants = Math.round(0.3 / dt) + 1;
+  const a = await create({ scenario: scenario(external({ enabled: false }), dt), mode: 'fast' });
+  const b = await create({ scenario: scenario(external({ enabled: false }), dt), mode: 'fast' });
+  const ctl = start(AMSIM, ['controller', '--transport', 'dds', '--dds-domain', String(DOMAIN),
+    '--dds-profile', PROFILE, '--session', a.id, '--session', b.id, '--law', 'smc']);
+  assert.equal(await ctl.wait(90000), 0, ctl.stderr);
+  assert.match(ctl.stderr, new RegExp(`on DDS domain ${DOMAIN} for sessions ${a.id}, ${b.id}`));
+  const ref = await finished((await create({ scenario: scenario({ type: 'smc', observer: { enabled: false } }, dt), mode: 'fast' })).id);
+  const refSamples = await samplesOf(ref.id);
+  for (const s of [a, b]) {
+    assert.match(ctl.stderr, new RegExp(`session ${s.id} is finished \\(${instants} requests answered`));
+    const done = await finished(s.id);
+    assert.equal(done.state, 'finished', done.reason);
+    assert.deepEqual(done.metrics, ref.metrics);
+    const samples = await samplesOf(s.id);
+    for (const key of compared)
+      assert.deepEqual(samples[key] ?? samples.samples?.map((x) => x[key]), refSamples[key] ?? refSamples.samples?.map((x) => x[key]), `${key} identical`);
+    assert.equal(done.controller_link.commands, instants);
+  }
+});
+
 test('a Cyclone DDS controller drives a session to finished', async () => {
   const s = await create({ scenario: scenario(external({ enabled: false }), 0.001, 0.2), mode: 'fast' });
   const ctl = start(CYCLONE_CONTROLLER, ['--loopback', '--domain', String(DOMAIN), '--session', s.id, '--timeout', '60']);

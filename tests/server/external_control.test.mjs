@@ -6,6 +6,7 @@ import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
 import { once } from 'node:events';
 import fs from 'node:fs';
+import os from 'node:os';
 import { startServer, api, createSession, waitForState, openSocket, tempDataDir, AMSIM } from './harness.mjs';
 
 let server;
@@ -76,6 +77,49 @@ for (const [law, observer, dt, encoding] of [
     assertSameSamples(await samplesOf(r.body.id), await samplesOf(ext.id));
   });
 }
+
+test('one amsim controller process drives three sessions, each with its own law, each equal to the built-in law, and reports each', async () => {
+  // ANFTSMC: its adaptive gains are the law's state, so a law shared between the sessions
+  // would mix their instants and differ from the built-in run.
+  const dt = 0.0001, instants = Math.round(0.3 / dt) + 1;
+  const sessions = [];
+  for (let i = 0; i < 3; i++) sessions.push(await createSession(server, { scenario: { ...external(), dt }, mode: 'fast' }));
+  const statsFile = `${fs.mkdtempSync(`${os.tmpdir()}/amsim-ctl-`)}/stats.json`;
+  const { code, stderr } = await runController(sessions[0].id, 'anftsmc',
+    ['--session', sessions[1].id, '--session', sessions[2].id, '--encoding', 'binary', '--stats', statsFile]);
+  assert.equal(code, 0, stderr);
+  const ref = await builtIn('anftsmc', { enabled: false }, dt);
+  const refSamples = await samplesOf(ref.id);
+  for (const s of sessions) {
+    const done = await waitForState(server, s.id, 'finished');
+    assert.deepEqual(done.metrics, ref.metrics);
+    assertSameSamples(await samplesOf(s.id), refSamples);
+    assert.equal(done.controller_link.commands, instants);
+    assert.match(stderr, new RegExp(`session ${s.id} is finished \\(${instants} requests answered, inter-arrival p50 `));
+  }
+  const report = JSON.parse(fs.readFileSync(statsFile, 'utf8'));
+  fs.rmSync(statsFile.replace(/\/stats\.json$/, ''), { recursive: true, force: true });
+  assert.equal(report.transport, 'websocket');
+  assert.equal(report.encoding, 'binary');
+  assert.deepEqual(report.sessions.map((r) => [r.session, r.end, r.answered]), sessions.map((s) => [s.id, 'finished', instants]));
+  for (const r of report.sessions) {
+    assert.equal(r.inter_arrival.count, instants - 1);
+    assert.ok(r.inter_arrival.p50 > 0 && r.inter_arrival.p99 >= r.inter_arrival.p50 && r.inter_arrival.max >= r.inter_arrival.p99, JSON.stringify(r));
+    assert.ok(r.inter_arrival.resolution > 0 && r.inter_arrival.resolution < 0.05);
+  }
+});
+
+test('amsim controller refuses a session given twice, and one it cannot reach fails only that session', async () => {
+  const s = await createSession(server, { scenario: { ...external(), dt: 0.001 }, mode: 'fast' });
+  const twice = await runController(s.id, 'smc', ['--session', s.id]);
+  assert.equal(twice.code, 2);
+  assert.match(twice.stderr, new RegExp(`--session ${s.id} is given twice`));
+  const mixed = await runController(s.id, 'smc', ['--session', 'no-such-session']);
+  assert.equal(mixed.code, 1, mixed.stderr);
+  assert.match(mixed.stderr, /session no-such-session is not driven to its end: cannot open the controller socket of session no-such-session/);
+  assert.match(mixed.stderr, new RegExp(`session ${s.id} is finished`));
+  assert.equal((await waitForState(server, s.id, 'finished')).state, 'finished');
+});
 
 test('an archived external run replays from the archive after a restart, bit for bit, with no controller', async () => {
   const dir = tempDataDir();

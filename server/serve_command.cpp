@@ -50,6 +50,7 @@ struct ServeOptions {
   double tick_ms = 1.0;
   int realtime_priority = 0;
   std::optional<double> spin_us;
+  double wake_hold_us = 100.0;
   int dds_domain = 0;
   std::string dds_profile;
   bool no_dds = false;
@@ -193,6 +194,7 @@ void serve(const ServeOptions& o) {
   net_config.fifo_priority = o.realtime_priority;
   const double spin_us = o.spin_us.value_or(o.realtime_priority > 0 ? kDefaultRealtimeSpinUs : 0.0);
   engine_config.pool.spin = std::chrono::microseconds(static_cast<long>(spin_us));
+  engine_config.pool.wake_hold = std::chrono::microseconds(static_cast<long>(o.wake_hold_us));
 
   // SIGINT/SIGTERM are taken by sigwait below; block them before any thread starts so
   // every thread inherits the mask.
@@ -281,7 +283,8 @@ void serve(const ServeOptions& o) {
                             {"archive", o.no_archive ? std::string("off") : o.data_dir},
                             {"scheduling", o.realtime_priority > 0 ? "fifo" : "normal"},
                             {"realtime_priority", o.realtime_priority},
-                            {"spin_us", spin_us}});
+                            {"spin_us", spin_us},
+                            {"wake_hold_us", o.wake_hold_us}});
 
     int received = 0;
     sigwait(&signals, &received);
@@ -349,6 +352,11 @@ void addServeCommand(CLI::App& app) {
                   "(default: " + std::to_string(static_cast<int>(kDefaultRealtimeSpinUs)) +
                       " with --realtime-priority, else 0)")
       ->check(CLI::Range(0.0, 1000.0));
+  cmd->add_option("--wake-hold-us", o->wake_hold_us,
+                  "us a worker running a tick's real-time sessions holds back the wakes of the I/O and DDS "
+                  "threads their frames go to, so each wakes once for many sessions (0 = wake at every push)")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
   cmd->add_option("--dds-domain", o->dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   cmd->add_option("--dds-profile", o->dds_profile, "Fast DDS XML profile file")->check(CLI::ExistingFile);
   cmd->add_flag("--no-dds", o->no_dds, "do not publish on DDS");

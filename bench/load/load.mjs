@@ -462,7 +462,7 @@ async function lockstep(steps) {
 // Reports the late fraction (all sessions and the worst), the server's round trip p50/p99,
 // the controller's inter-arrival p50/p99, diverged sessions, the server's CPU per session
 // instant, and the floor probe at the same rate.
-const KP_LATEST = 2500, KD_LATEST = 100;  // 50 rad/s error dynamics: well inside a 1 kHz loop
+const KP_LATEST = 400, KD_LATEST = 40;  // 20 rad/s error dynamics: tolerates a few late instants at 1 kHz
 const PD_FIELDS = ['xi_ref_ddot', 'e', 'e_dot', 'M0', 'C0_xidot', 'G0'];
 const PD_SIZES = { xi_ref_ddot: 8, e: 8, e_dot: 8, M0: 64, C0_xidot: 8, G0: 8 };
 function pdLaw(get) {
@@ -518,8 +518,15 @@ async function latest(n, seconds) {
   const server = await startServer(['--history-samples', '1000', '--max-sessions', String(n + 10)]);
   const sc = { preset: 'paper', dt, duration: null,
     controller: { type: 'external', sample_period: 0, external: { sync: 'latest', transport, timeout: 10 } } };
+  // Each session is paused as soon as it exists and resumed once every controller is
+  // attached: a vehicle left without commands while the others are created starts its
+  // run far from the reference (and a law's transient from there is not what is measured).
   const ids = [];
-  for (let i = 0; i < n; i++) ids.push((await post(server, '/api/sessions', { scenario: sc, stream_hz: 30 })).id);
+  for (let i = 0; i < n; i++) {
+    const id = (await post(server, '/api/sessions', { scenario: sc, stream_hz: 30 })).id;
+    await post(server, `/api/sessions/${id}/pause`, {});
+    ids.push(id);
+  }
   const gaps = ids.map(() => []);
   const sockets = [];
   let ctl = null, ctlExit = null, statsFile = null;
@@ -538,7 +545,16 @@ async function latest(n, seconds) {
     ctl.stderr.on('data', (d) => { ctlErr += d; });
     ctlExit = new Promise((r) => ctl.on('exit', (code) => r({ code, stderr: ctlErr })));
   }
-  await sleep(1000);  // warm-up: connections made, DDS matched, first instants served
+  // Attached: over WebSocket once each socket is open; over DDS when the server has
+  // matched the controller's reader (controller_link.connected).
+  const attached = async () => (await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`))))
+    .every((d) => d.controller_link.connected);
+  for (const deadline = Date.now() + 30000; !(await attached());) {
+    if (Date.now() > deadline) throw new Error('the controller did not attach to every session within 30 s');
+    await sleep(50);
+  }
+  await Promise.all(ids.map((id) => post(server, `/api/sessions/${id}/resume`, {})));
+  await sleep(1000);  // warm-up: the first instants served
   for (const g of gaps) g.length = 0;
   const before = await Promise.all(ids.map((id) => get(server, `/api/sessions/${id}`)));
   const t0 = Date.now();

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "server/dds/dds_bridge.hpp"
+#include "server/sys/wake_batch.hpp"
 
 #include <chrono>
 #include <condition_variable>
@@ -45,8 +46,9 @@ class SampleQueue {
       ++count_;
       ++pushed_;
     }
-    // Only a consumer that found the queue empty can be asleep.
-    if (was_empty) ready_.notify_one();
+    // Only a consumer that found the queue empty can be asleep. A worker advancing a tick's
+    // sessions wakes it once, when it is done with them (sys::WakeBatch).
+    if (was_empty && !sys::WakeBatch::hold(this, &SampleQueue::wakeConsumer)) ready_.notify_one();
     return true;
   }
 
@@ -90,6 +92,8 @@ class SampleQueue {
   }
 
  private:
+  static void wakeConsumer(void* queue) { static_cast<SampleQueue*>(queue)->ready_.notify_one(); }
+
   std::mutex mutex_;
   std::condition_variable ready_;
   std::condition_variable handled_cv_;

@@ -3,7 +3,9 @@
 #include "server/log/log.hpp"
 #include "server/sys/realtime_scheduling.hpp"
 #include "server/sys/thread_name.hpp"
+#include "server/sys/wake_batch.hpp"
 
+#include <optional>
 #include <string>
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -133,7 +135,19 @@ void SimulationPool::submit(std::shared_ptr<BackgroundTask> task) {
 void SimulationPool::workerLoop() {
   WorkerPolicy policy(settings_.fifo_priority);
   policy.due();
+  // Open while this worker runs the real-time batches due at a tick (wake_hold).
+  std::optional<sys::WakeBatch> held_wakes;
+  Clock::time_point held_since{};
   std::unique_lock lock(mutex_);
+  // Delivers the held wakes before the worker waits or turns to other work; true when it
+  // released the lock to do so (the queues must then be looked at again).
+  const auto releaseWakes = [&] {
+    if (!held_wakes) return false;
+    lock.unlock();
+    held_wakes.reset();
+    lock.lock();
+    return true;
+  };
   const int workers = worker_count_;
   while (!stopping_) {
     std::shared_ptr<Session> session;
@@ -161,6 +175,7 @@ void SimulationPool::workerLoop() {
       background_.pop_front();
       ++background_running_;
       lock.unlock();
+      held_wakes.reset();
       policy.notDue();
       const bool more = task->runSlice(settings_.fast_slice);
       lock.lock();
@@ -174,6 +189,7 @@ void SimulationPool::workerLoop() {
       fast_.pop_front();
       budget = settings_.fast_slice;
     } else if (!realtime_.empty()) {
+      if (releaseWakes()) continue;
       policy.due();
       const auto due = realtime_.top().when;
       const bool may_spin = settings_.spin.count() > 0 && !spinning_;
@@ -188,6 +204,7 @@ void SimulationPool::workerLoop() {
       }
       continue;
     } else {
+      if (releaseWakes()) continue;
       policy.due();
       wakeup_.wait(lock);
       continue;
@@ -201,11 +218,20 @@ void SimulationPool::workerLoop() {
 
     if (realtime) ++realtime_running_;
     lock.unlock();
-    if (realtime) policy.due();
-    else policy.notDue();
+    if (realtime) {
+      policy.due();
+      if (!held_wakes && settings_.wake_hold.count() > 0) {
+        held_wakes.emplace();
+        held_since = Clock::now();
+      }
+    } else {
+      held_wakes.reset();
+      policy.notDue();
+    }
     std::uint64_t steps = 0;
     const auto next = session->runBatch(budget, steps);
     steps_total_.fetch_add(steps, std::memory_order_relaxed);
+    if (held_wakes && Clock::now() - held_since >= settings_.wake_hold) held_wakes.reset();
     lock.lock();
     if (realtime) --realtime_running_;
     held = scheduled_.find(session.get());

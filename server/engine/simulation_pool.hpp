@@ -36,6 +36,11 @@ struct PoolSettings {
   // instead (0 = it sleeps until the batch is due): a sleeping thread wakes some tens of
   // microseconds after its deadline, a watching one at it. One worker watches at a time.
   std::chrono::microseconds spin{0};
+  // How long a worker running the real-time batches due at a tick holds back the wakes of
+  // the I/O threads their frames go to (sys::WakeBatch), so that each thread wakes once for
+  // many sessions instead of once per session; the first frame of a tick leaves at most
+  // this much later. 0 = every push wakes its thread at once.
+  std::chrono::microseconds wake_hold{100};
 };
 
 // Work that is not a session but shares the workers in slices (a study's run slot).

@@ -11,6 +11,7 @@
 
 #include "server/sys/realtime_scheduling.hpp"
 #include "server/sys/thread_name.hpp"
+#include "server/sys/wake_batch.hpp"
 
 #include "amsim/version.hpp"
 #include "server/io/json_text.hpp"
@@ -68,10 +69,17 @@ class WakeQueue {
       if (drain_posted_) return;
       drain_posted_ = true;
     }
-    asio::post(ioc_, [this] { drain(); });
+    // A worker advancing the sessions due at a tick holds the wake until it has pushed
+    // them all (sys::WakeBatch): the thread then wakes once for the whole tick.
+    if (sys::WakeBatch::hold(this, &WakeQueue::postDrain)) return;
+    postDrain(this);
   }
 
  private:
+  static void postDrain(void* queue) {
+    auto* self = static_cast<WakeQueue*>(queue);
+    asio::post(self->ioc_, [self] { self->drain(); });
+  }
   void drain();
 
   asio::io_context& ioc_;

@@ -44,3 +44,8 @@ gtest_discover_tests(test_foxglove_messages DISCOVERY_TIMEOUT 60)
 add_executable(test_control_wire test_control_wire.cpp)
 target_link_libraries(test_control_wire PRIVATE amsim_api amsim_allocation_counter GTest::gtest_main)
 gtest_discover_tests(test_control_wire DISCOVERY_TIMEOUT 60)
+
+# The held wakes of a worker's tick (server/sys/wake_batch.hpp).
+add_executable(test_wake_batch test_wake_batch.cpp)
+target_link_libraries(test_wake_batch PRIVATE amsim_engine GTest::gtest_main)
+gtest_discover_tests(test_wake_batch DISCOVERY_TIMEOUT 60)

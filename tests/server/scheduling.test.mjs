@@ -54,7 +54,7 @@ test('with --realtime-priority the workers and I/O threads are SCHED_FIFO and no
   const server = await startServer(['--realtime-priority', '10']);
   try {
     const stats = await api(server, 'GET', '/api/stats');
-    assert.deepEqual(stats.body.scheduling, { policy: 'fifo', priority: 10, spin_us: 50 });
+    assert.deepEqual(stats.body.scheduling, { policy: 'fifo', priority: 10, spin_us: 50, wake_hold_us: 100 });
     const threads = threadPolicies(server.proc.pid);
     const workers = threads.filter((t) => t.name.startsWith('amsim-sim-'));
     const io = threads.filter((t) => t.name.startsWith('amsim-io-'));

@@ -22,7 +22,10 @@ const std::array<GainField<Anftsmc::Gains>, 9>& Anftsmc::gainTable() {
   return table;
 }
 
-Anftsmc::Anftsmc(const Gains& gains) { setGains(gains); }
+Anftsmc::Anftsmc(const Gains& gains, Discretization discretization)
+    : discretization_(discretization) {
+  setGains(gains);
+}
 
 void Anftsmc::setGains(const Gains& gains) {
   validateGainTable(gains, gainTable());
@@ -30,7 +33,13 @@ void Anftsmc::setGains(const Gains& gains) {
   r_ = gains_.a.cwiseQuotient(gains_.b);
 }
 
-ControlOutput Anftsmc::compute(const ControlInput& in) const {
+ControlOutput Anftsmc::compute(const ControlInput& in) const { return evaluate(in, 0.0, false); }
+
+ControlOutput Anftsmc::compute(const ControlInput& in, double dt) const {
+  return evaluate(in, dt, discretization_ == Discretization::kImplicit);
+}
+
+ControlOutput Anftsmc::evaluate(const ControlInput& in, double dt, bool implicit) const {
   const Gains& g = gains_;
   const Vec8 e = in.xi - in.ref.pos;
   const Vec8 e_dot = in.xi_dot - in.ref.vel;
@@ -50,8 +59,20 @@ ControlOutput Anftsmc::compute(const ControlInput& in) const {
       c_hat_[0] + c_hat_[1] * in.xi.norm() + c_hat_[2] * in.xi_dot.squaredNorm();
   const Vec8 surface_dynamics =
       g.alpha.cwiseProduct(e_dot) + g.beta.cwiseProduct(dphi).cwiseProduct(e_dot);
-  const Vec8 reaching = g.k.cwiseProduct(out.s) +
-                        switching_gain * satVec(out.s, g.l);
+  // The reaching law s_dot = -(k s + K sat_l(s)), K the switching gain: explicit, at this
+  // sample. Implicit: the switching term, whose gain inside the layer K / l reaches 4e5 1/s
+  // on the paper scenario (dt K / l of 40 at dt = 1e-4 s), at the backward-Euler solution
+  // x + dt K sat_l(x) = s (K frozen at this sample); the linear term k s stays at this
+  // sample (dt k << 1).
+  Vec8 reaching;
+  if (!implicit) {
+    reaching = g.k.cwiseProduct(out.s) + switching_gain * satVec(out.s, g.l);
+  } else {
+    for (int i = 0; i < kDof; ++i) {
+      const double x = implicitSatReach(out.s[i], dt, 0.0, switching_gain, g.l[i]);
+      reaching[i] = g.k[i] * out.s[i] + switching_gain * sat(x, g.l[i]);
+    }
+  }
   const NominalDynamics& n = in.nominal;
   out.tau = n.M * (in.ref.acc - surface_dynamics - reaching) + n.C_xidot + n.G;
   out.c_hat = c_hat_;
@@ -59,7 +80,9 @@ ControlOutput Anftsmc::compute(const ControlInput& in) const {
 }
 
 ControlOutput Anftsmc::update(const ControlInput& in, double dt) {
-  ControlOutput out = compute(in);
+  ControlOutput out = compute(in, dt);
+  // The adaptive law stays forward Euler in |s| at this sample: its rates L are small, it
+  // is not the stiff part (docs/model.md measures the alternatives).
   const double s_norm = out.s.norm();
   c_hat_[0] += dt * gains_.L1 * s_norm;
   c_hat_[1] += dt * gains_.L2 * s_norm * in.xi.norm();

@@ -29,10 +29,12 @@ class Anftsmc {
   static const std::array<GainField<Gains>, 9>& gainTable();
 
   // Throws a rangeError (path: the gain's name) when a gain is non-finite or breaks its rule.
-  explicit Anftsmc(const Gains& gains = Gains{});
+  explicit Anftsmc(const Gains& gains = Gains{},
+                   Discretization discretization = Discretization::kExplicit);
 
   void setGains(const Gains& gains);
   const Gains& gains() const { return gains_; }
+  Discretization discretization() const { return discretization_; }
 
   // Adaptive gains back to c(0) = 0.
   void reset() { c_hat_.setZero(); }
@@ -42,11 +44,16 @@ class Anftsmc {
   // (forward Euler: the controller is a sampled system with zero-order hold).
   ControlOutput update(const ControlInput& in, double dt);
 
-  // The law alone, with the current adaptive gains; no state changes.
+  // The law alone, with the current adaptive gains; no state changes. The explicit law
+  // (the paper's); compute(in, dt) applies the law's discretization for a sample period dt.
   ControlOutput compute(const ControlInput& in) const;
+  ControlOutput compute(const ControlInput& in, double dt) const;
 
  private:
+  ControlOutput evaluate(const ControlInput& in, double dt, bool implicit) const;
+
   Gains gains_;
+  Discretization discretization_;
   Vec8 r_;  // a / b, cached when gains change
   Vec3 c_hat_ = Vec3::Zero();
 };

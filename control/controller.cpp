@@ -35,19 +35,20 @@ ControllerType gainsType(const ControllerGains& gains) {
 }
 
 namespace {
-std::variant<Anftsmc, Nftsmc, Smc> makeLaw(const ControllerGains& gains) {
+std::variant<Anftsmc, Nftsmc, Smc> makeLaw(const ControllerGains& gains, Discretization d) {
   return std::visit(
-      [](const auto& g) -> std::variant<Anftsmc, Nftsmc, Smc> {
+      [d](const auto& g) -> std::variant<Anftsmc, Nftsmc, Smc> {
         using G = std::decay_t<decltype(g)>;
-        if constexpr (std::is_same_v<G, Anftsmc::Gains>) return Anftsmc(g);
-        else if constexpr (std::is_same_v<G, Nftsmc::Gains>) return Nftsmc(g);
-        else return Smc(g);
+        if constexpr (std::is_same_v<G, Anftsmc::Gains>) return Anftsmc(g, d);
+        else if constexpr (std::is_same_v<G, Nftsmc::Gains>) return Nftsmc(g, d);
+        else return Smc(g, d);
       },
       gains);
 }
 }  // namespace
 
-Controller::Controller(const ControllerGains& gains) : law_(makeLaw(gains)) {}
+Controller::Controller(const ControllerGains& gains, Discretization discretization)
+    : discretization_(discretization), law_(makeLaw(gains, discretization)) {}
 
 ControllerType Controller::type() const { return static_cast<ControllerType>(law_.index()); }
 

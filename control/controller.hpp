@@ -26,9 +26,11 @@ ControllerType gainsType(const ControllerGains& gains);
 class Controller {
  public:
   // Throws a rangeError (path: the gain's name) when the gains are invalid for their law.
-  explicit Controller(const ControllerGains& gains);
+  explicit Controller(const ControllerGains& gains,
+                      Discretization discretization = Discretization::kExplicit);
 
   ControllerType type() const;
+  Discretization discretization() const { return discretization_; }
   ControllerGains gains() const;
   // Throws a rangeError (path: the gain's name) and keeps the old gains when the new ones
   // are invalid; std::invalid_argument when they belong to another law (a caller's mistake:
@@ -39,6 +41,7 @@ class Controller {
   ControlOutput update(const ControlInput& in, double dt);
 
  private:
+  Discretization discretization_;
   std::variant<Anftsmc, Nftsmc, Smc> law_;
 };
 

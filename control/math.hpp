@@ -5,6 +5,7 @@
 #include "control/types.hpp"
 
 #include <cmath>
+#include <algorithm>
 
 namespace amsim::control {
 
@@ -15,6 +16,49 @@ inline double sat(double v, double l) { return std::abs(v) <= l ? v / l : signum
 
 // |v|^r sign(v), the odd power used by terminal attractors.
 inline double signedPow(double v, double r) { return std::pow(std::abs(v), r) * signum(v); }
+
+// Backward-Euler (implicit) steps of the scalar reaching laws s_dot = -R(s): the x solving
+// x + h R(x) = s for a step h >= 0. Each left side is strictly increasing in x (R is
+// nondecreasing and odd), so the solution is unique, has the sign of s and |x| <= |s|; at
+// h = 0 it is s itself.
+
+// R(x) = k x + K sat_l(x) (k, K >= 0, l > 0): piecewise linear, in closed form.
+inline double implicitSatReach(double s, double h, double k, double K, double l) {
+  const double inside = s / (1.0 + h * (k + K / l));
+  if (std::abs(inside) <= l) return inside;
+  return (s - h * K * signum(s)) / (1.0 + h * k);
+}
+
+// R(x) = kappa x + eps Sign(x), Sign set-valued at 0 ([-1, 1]): x = 0 when |s| <= h eps
+// (the discontinuous term then takes the value s / (h eps) in [-1, 1]).
+inline double implicitSignReach(double s, double h, double kappa, double eps) {
+  if (std::abs(s) <= h * eps) return 0.0;
+  return (s - h * eps * signum(s)) / (1.0 + h * kappa);
+}
+
+// R(x) = mu1 x + mu2 |x|^kappa sign(x) (0 < kappa < 1): no closed form. Solved for the
+// power term's value w = |x|^kappa, where g(w) = a w^(1/kappa) + b w - |s| (a = 1 + h mu1,
+// b = h mu2) is increasing and convex: Newton's method from an upper bound then decreases
+// monotonically to the root, without overshoot, and stops when it no longer decreases (at
+// most a few dozen iterations; a fixed cap keeps the cost bounded and the result
+// deterministic).
+inline double implicitPowerReach(double s, double h, double mu1, double mu2, double kappa) {
+  const double target = std::abs(s);
+  const double a = 1.0 + h * mu1;
+  const double b = h * mu2;
+  if (target == 0.0 || b == 0.0) return s / a;
+  const double inv_kappa = 1.0 / kappa;
+  double w = std::min(target / b, std::pow(target / a, kappa));  // both bound the root above
+  for (int it = 0; it < 200; ++it) {
+    const double y = std::pow(w, inv_kappa);
+    const double g = a * y + b * w - target;
+    if (!(g > 0.0)) break;
+    const double next = w - g / (a * inv_kappa * y / w + b);
+    if (!(next < w)) break;
+    w = next > 0.0 ? next : 0.5 * w;
+  }
+  return std::copysign(std::pow(w, inv_kappa), s);
+}
 
 // sat with a boundary-layer width per coordinate.
 template <int N>

@@ -24,7 +24,10 @@ const std::array<GainField<Nftsmc::Gains>, 8>& Nftsmc::gainTable() {
   return table;
 }
 
-Nftsmc::Nftsmc(const Gains& gains) { setGains(gains); }
+Nftsmc::Nftsmc(const Gains& gains, Discretization discretization)
+    : discretization_(discretization) {
+  setGains(gains);
+}
 
 void Nftsmc::setGains(const Gains& gains) {
   validateGainTable(gains, gainTable());
@@ -45,7 +48,7 @@ void Nftsmc::setGains(const Gains& gains) {
   gains_ = gains;
 }
 
-ControlOutput Nftsmc::compute(const ControlInput& in) const {
+ControlOutput Nftsmc::evaluate(const ControlInput& in, double dt, bool implicit) const {
   const Gains& g = gains_;
   const Vec8 e = in.xi - in.ref.pos;
   const Vec8 e_dot = in.xi_dot - in.ref.vel;
@@ -60,7 +63,18 @@ ControlOutput Nftsmc::compute(const ControlInput& in) const {
     equivalent[i] = g.beta[i] / pq * std::pow(std::abs(e_dot[i]), 2.0 - pq) *
                     (1.0 + g.gamma[i] / g.alpha[i] * std::pow(std::abs(e[i]), g.gamma[i] - 1.0)) *
                     signum(e_dot[i]);
-    reaching[i] = g.mu1[i] * out.s[i] + g.mu2[i] * signedPow(out.s[i], g.kappa[i]);
+    // The reaching term mu1 s + mu2 |s|^kappa sign(s) enters the surface's dynamics as
+    // s_dot = -rho (mu1 s + mu2 |s|^kappa sign(s)), rho = (p / (q beta)) |e_dot|^(p/q - 1).
+    // Implicit: the power term, not Lipschitz at s = 0, at the backward-Euler solution
+    // x + dt rho mu2 |x|^kappa sign(x) = s (rho frozen at this sample); the linear term stays
+    // at this sample (it is not stiff: dt mu1 << 1).
+    if (implicit) {
+      const double rho = pq / g.beta[i] * std::pow(std::abs(e_dot[i]), pq - 1.0);
+      const double x = implicitPowerReach(out.s[i], dt * rho, 0.0, g.mu2[i], g.kappa[i]);
+      reaching[i] = g.mu1[i] * out.s[i] + g.mu2[i] * signedPow(x, g.kappa[i]);
+    } else {
+      reaching[i] = g.mu1[i] * out.s[i] + g.mu2[i] * signedPow(out.s[i], g.kappa[i]);
+    }
   }
   const NominalDynamics& n = in.nominal;
   out.tau = n.M * (in.ref.acc - equivalent - reaching) + n.C_xidot + n.G;

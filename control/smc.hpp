@@ -21,17 +21,28 @@ class Smc {
 
   static const std::array<GainField<Gains>, 3>& gainTable();
 
-  explicit Smc(const Gains& gains = Gains{});
+  explicit Smc(const Gains& gains = Gains{},
+               Discretization discretization = Discretization::kExplicit);
 
   void setGains(const Gains& gains);
   const Gains& gains() const { return gains_; }
   void reset() {}
 
-  ControlOutput update(const ControlInput& in, double /*dt*/) { return compute(in); }
-  ControlOutput compute(const ControlInput& in) const;
+  Discretization discretization() const { return discretization_; }
+
+  ControlOutput update(const ControlInput& in, double dt) { return compute(in, dt); }
+  // The explicit law (the paper's); compute(in, dt) applies the law's discretization for a
+  // sample period dt.
+  ControlOutput compute(const ControlInput& in) const { return evaluate(in, 0.0, false); }
+  ControlOutput compute(const ControlInput& in, double dt) const {
+    return evaluate(in, dt, discretization_ == Discretization::kImplicit);
+  }
 
  private:
+  ControlOutput evaluate(const ControlInput& in, double dt, bool implicit) const;
+
   Gains gains_;
+  Discretization discretization_;
 };
 
 }  // namespace amsim::control

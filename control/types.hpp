@@ -6,6 +6,13 @@
 
 namespace amsim::control {
 
+// How a law's reaching term is sampled (docs/model.md, "The implicit discretization").
+// kExplicit: the law as printed, evaluated at the current sample (the default). kImplicit:
+// the reaching law s_dot = -R(s), whose discontinuous or fractional-power part is not
+// Lipschitz or whose gain times the sample period is far above one, is evaluated at the
+// next sample: R(x) with x solving x + h R(x) = s (backward Euler in s), per coordinate.
+enum class Discretization { kExplicit, kImplicit };
+
 // The nominal model's terms at the current state, as the controller believes them:
 // M0(xi), C0(xi, xi_dot) xi_dot and G0(xi). The caller evaluates them; controllers never
 // see the true plant.

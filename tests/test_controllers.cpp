@@ -479,5 +479,217 @@ TEST(Controllers, ControllerResetClearsTheAdaptiveGains) {
   EXPECT_EQ(controller.update(in, 0.1).c_hat, Vec3::Zero());
 }
 
+// ------------------------------------------------------- implicit discretization
+
+// The backward-Euler reaching steps solve x + h R(x) = s, with |x| <= |s| and x's sign s's.
+TEST(Controllers, ImplicitReachingStepsSolveTheirEquations) {
+  test::Random rnd(31);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const double s = rnd.uniform(-1, 1) * std::pow(10.0, rnd.uniform(-8, 3));
+    const double h = std::pow(10.0, rnd.uniform(-7, -1));
+    const double k = rnd.uniform(0, 100), K = std::pow(10.0, rnd.uniform(-3, 6)), l = rnd.uniform(0.01, 2);
+    const double x = implicitSatReach(s, h, k, K, l);
+    EXPECT_NEAR(x + h * (k * x + K * sat(x, l)), s, 1e-13 * std::abs(s)) << trial;
+    EXPECT_LE(std::abs(x), std::abs(s));
+    EXPECT_GE(x * s, 0.0);
+
+    const double kappa = rnd.uniform(0, 100), eps = rnd.uniform(0, 50);
+    const double y = implicitSignReach(s, h, kappa, eps);
+    if (std::abs(s) <= h * eps) {
+      EXPECT_EQ(y, 0.0) << trial;  // on the surface: sign's selection s / (h eps) is in [-1, 1]
+    } else {
+      EXPECT_NE(y, 0.0);
+      EXPECT_NEAR(y + h * (kappa * y + eps * signum(y)), s, 1e-13 * std::abs(s)) << trial;
+    }
+    EXPECT_GE(y * s, 0.0);
+
+    const double mu1 = rnd.uniform(0, 100), mu2 = std::pow(10.0, rnd.uniform(-2, 3));
+    const double pw = rnd.uniform(0.05, 0.95);
+    const double z = implicitPowerReach(s, h, mu1, mu2, pw);
+    EXPECT_NEAR(z + h * (mu1 * z + mu2 * signedPow(z, pw)), s, 1e-12 * std::abs(s))
+        << trial << " s " << s << " h " << h << " mu2 " << mu2 << " kappa " << pw;
+    EXPECT_LE(std::abs(z), std::abs(s));
+    EXPECT_GE(z * s, 0.0);
+  }
+  EXPECT_EQ(implicitSatReach(0.3, 0.0, 50, 1e5, 0.5), 0.3);  // h = 0: the explicit value
+  EXPECT_EQ(implicitSignReach(0.3, 0.0, 20, 10), 0.3);
+  EXPECT_EQ(implicitPowerReach(-0.3, 0.0, 50, 10, 0.3), -0.3);
+  EXPECT_EQ(implicitPowerReach(0.0, 1e-3, 50, 10, 0.3), 0.0);
+}
+
+// The implicit law differs from the explicit one by O(dt) at a fixed state: halving dt
+// halves the difference (first order), and it vanishes as dt -> 0. The laws are given
+// with the same state (ANFTSMC's adaptive gains seeded by the same update).
+template <class Law>
+void expectImplicitTendsToExplicit(const Law& expl, const Law& impl, double error_scale, unsigned seed,
+                                   const char* name) {
+  ASSERT_EQ(expl.discretization(), Discretization::kExplicit);
+  ASSERT_EQ(impl.discretization(), Discretization::kImplicit);
+  test::Random rnd(seed);
+  for (int trial = 0; trial < 20; ++trial) {
+    ControlInput in;
+    in.ref = randomReference(rnd);
+    in.xi = in.ref.pos + error_scale * rnd.positions();
+    in.xi_dot = in.ref.vel + error_scale * rnd.velocities();
+    in.nominal = randomNominal(rnd);
+    const Vec8 tau = expl.compute(in).tau;
+    EXPECT_EQ(expl.compute(in, 1e-3).tau, tau) << name << ": the explicit law ignores dt";
+    EXPECT_EQ(impl.compute(in).tau, tau) << name << ": compute(in) is the explicit law";
+    EXPECT_EQ(impl.compute(in, 1e-4).s, expl.compute(in).s) << name << ": the surface is the same";
+    double previous = 0.0;
+    for (double h = 1e-4; h >= 1e-7; h /= 2) {
+      const double diff = (impl.compute(in, h).tau - tau).norm() / tau.norm();
+      EXPECT_GT(diff, 0.0) << name << " h " << h;
+      if (previous > 0.0) EXPECT_NEAR(previous / diff, 2.0, 0.05) << name << " trial " << trial << " h " << h;
+      previous = diff;
+    }
+    EXPECT_LT(previous, 1e-5) << name;
+  }
+}
+
+TEST(Controllers, ImplicitLawsTendToTheExplicitOnesAsDtGoesToZero) {
+  AnftsmcGains a;
+  a.L1 = a.L2 = a.L3 = 1.0;
+  Anftsmc anftsmc_expl(a, Discretization::kExplicit), anftsmc_impl(a, Discretization::kImplicit);
+  const ControlInput seed_in = plainInput(Vec8::Constant(0.3), Vec8::Constant(-0.2));
+  anftsmc_expl.update(seed_in, 0.01);
+  anftsmc_impl.update(seed_in, 0.01);
+  ASSERT_EQ(anftsmc_expl.adaptiveGains(), anftsmc_impl.adaptiveGains());
+  ASSERT_GT(anftsmc_impl.adaptiveGains()[0], 0.0);
+  // Small errors: s inside the boundary layer, where the switching term is K s / l (outside
+  // it, |x| > l too and sat_l(x) = sat_l(s): the laws agree exactly).
+  expectImplicitTendsToExplicit(anftsmc_expl, anftsmc_impl, 1e-3, 41, "anftsmc");
+  expectImplicitTendsToExplicit(Nftsmc(NftsmcGains{}, Discretization::kExplicit),
+                                Nftsmc(NftsmcGains{}, Discretization::kImplicit), 1.0, 42, "nftsmc");
+}
+
+// SMC's implicit sign term differs from the explicit one only within dt eps of the surface
+// (where it puts s on it at the next sample): at a state off the surface the two laws are
+// equal once dt < |s| / eps, and on it the implicit law is the equivalent control.
+TEST(Controllers, ImplicitSmcEqualsTheExplicitLawAwayFromTheSurface) {
+  const SmcGains g;
+  const Smc expl(g, Discretization::kExplicit), impl(g, Discretization::kImplicit);
+  test::Random rnd(43);
+  for (int trial = 0; trial < 20; ++trial) {
+    ControlInput in;
+    in.ref = randomReference(rnd);
+    in.xi = rnd.positions();
+    in.xi_dot = rnd.velocities();
+    in.nominal = randomNominal(rnd);
+    const ControlOutput out = expl.compute(in);
+    const double h = 0.5 * out.s.cwiseAbs().minCoeff() / g.eps.maxCoeff();
+    EXPECT_EQ(impl.compute(in, h).tau, out.tau) << trial;
+    EXPECT_NE(impl.compute(in, 4.0 * out.s.cwiseAbs().maxCoeff() / g.eps.minCoeff()).tau, out.tau) << trial;
+  }
+  // On the surface's dt-neighbourhood: tau = M (acc - c e_dot - kappa s - s / dt) + C + G.
+  Vec8 e = Vec8::Constant(1e-4), e_dot = Vec8::Constant(-1e-3);
+  const ControlInput in = plainInput(e, e_dot);
+  const double h = 1e-3;
+  const ControlOutput out = impl.compute(in, h);
+  for (int i = 0; i < kDof; ++i) {
+    ASSERT_LE(std::abs(out.s[i]), h * g.eps[i]);
+    EXPECT_NEAR(out.tau[i], -(g.c[i] * e_dot[i] + g.kappa[i] * out.s[i] + out.s[i] / h), 1e-12);
+  }
+}
+
+// A double integrator per coordinate (identity nominal model, exact: e_ddot = tau), the
+// input held over each sample period h and integrated exactly. Returns, per run, the
+// largest |s| over t >= t_check, the total variation of u per second over t >= t_check
+// and whether s ever changed sign over t >= t_check on any coordinate.
+struct DoubleIntegratorRun {
+  double max_abs_s = 0.0;
+  double tv_per_second = 0.0;
+  bool s_changed_sign = false;
+  bool finite = true;
+};
+
+template <class Law>
+DoubleIntegratorRun runDoubleIntegrator(Law& law, const Vec8& e0, double h, double duration, double t_check) {
+  DoubleIntegratorRun run;
+  ControlInput in;
+  in.xi = e0;
+  in.xi_dot = Vec8::Zero();
+  Vec8 u_prev = Vec8::Zero(), s_prev = Vec8::Zero();
+  bool have_prev = false;
+  const long steps = std::lround(duration / h);
+  for (long k = 0; k <= steps; ++k) {
+    const double t = static_cast<double>(k) * h;
+    const ControlOutput out = law.update(in, h);
+    if (!out.tau.allFinite() || !out.s.allFinite()) {
+      run.finite = false;
+      break;
+    }
+    if (t >= t_check) {
+      run.max_abs_s = std::max(run.max_abs_s, out.s.cwiseAbs().maxCoeff());
+      if (have_prev) {
+        run.tv_per_second += (out.tau - u_prev).cwiseAbs().maxCoeff();
+        for (int i = 0; i < kDof; ++i) run.s_changed_sign |= out.s[i] * s_prev[i] < 0.0;
+      }
+      have_prev = true;
+      u_prev = out.tau;
+      s_prev = out.s;
+    }
+    in.xi += h * in.xi_dot + 0.5 * h * h * out.tau;
+    in.xi_dot += h * out.tau;
+  }
+  run.tv_per_second /= duration - t_check;
+  return run;
+}
+
+// SMC's sign term: explicit, s chatters across the surface in a band of about h eps and u
+// switches by 2 eps every few samples; implicit, s reaches the surface in finite time (the
+// continuous law's reaching time, 0.15 s here) and stays within O(h^2) of it (the held
+// input's c h^2 / 2 e_ddot), u smooth.
+TEST(Controllers, ImplicitSmcReachesTheSurfaceInFiniteTimeWithoutChattering) {
+  const Vec8 e0 = Vec8::LinSpaced(0.2, 1.0);
+  const double h = 1e-3;
+  Smc expl(SmcGains{}, Discretization::kExplicit), impl(SmcGains{}, Discretization::kImplicit);
+  const DoubleIntegratorRun ex = runDoubleIntegrator(expl, e0, h, 2.0, 0.2);
+  const DoubleIntegratorRun im = runDoubleIntegrator(impl, e0, h, 2.0, 0.2);
+  ASSERT_TRUE(ex.finite && im.finite);
+  EXPECT_GT(ex.max_abs_s, 0.5 * h * SmcGains{}.eps[0]);  // the explicit law's band
+  EXPECT_TRUE(ex.s_changed_sign);
+  EXPECT_GT(ex.tv_per_second, 1e4);    // u switching by 2 eps every few samples
+  EXPECT_LT(im.max_abs_s, 200.0 * h * h);  // on the surface by 0.2 s, and kept there
+  EXPECT_LT(im.tv_per_second, 1e-3 * ex.tv_per_second);
+}
+
+// ANFTSMC with a switching gain K grown far beyond 2 l / h (here K h / l reaches ~20, as
+// the c3 |xi_dot|^2 term does on the paper scenario): explicit, s overshoots across the
+// surface every sample and u chatters; implicit, s decays to the surface without
+// changing sign and u is smooth.
+TEST(Controllers, ImplicitAnftsmcStaysStableWithASwitchingGainFarAboveTwoOverDt) {
+  AnftsmcGains g;
+  g.L1 = 1e5;
+  g.L2 = g.L3 = 0.0;
+  const Vec8 e0 = Vec8::LinSpaced(0.02, 0.2);
+  const double h = 1e-3;
+  Anftsmc expl(g, Discretization::kExplicit), impl(g, Discretization::kImplicit);
+  const DoubleIntegratorRun ex = runDoubleIntegrator(expl, e0, h, 1.0, 0.1);
+  const DoubleIntegratorRun im = runDoubleIntegrator(impl, e0, h, 1.0, 0.1);
+  ASSERT_TRUE(im.finite);
+  EXPECT_GT(impl.adaptiveGains()[0] * h / g.l[0], 5.0) << "the gain is not in the stiff range";
+  EXPECT_TRUE(!ex.finite || ex.s_changed_sign);
+  EXPECT_TRUE(!ex.finite || ex.tv_per_second > 100.0 * im.tv_per_second)
+      << "explicit " << ex.tv_per_second << " implicit " << im.tv_per_second;
+  EXPECT_FALSE(im.s_changed_sign);
+  EXPECT_LT(im.max_abs_s, 1e-3);
+}
+
+// NFTSMC's power reaching term mu2 |s|^kappa sign(s) (kappa < 1, not Lipschitz at 0):
+// explicit, at h = 1e-3 s it chatters across the surface; implicit, s stays three orders
+// of magnitude closer to the surface and u's variation is a tenth.
+TEST(Controllers, ImplicitNftsmcStaysCloserToTheSurfaceWithoutChattering) {
+  const Vec8 e0 = Vec8::LinSpaced(0.2, 1.0);
+  const double h = 1e-3;
+  Nftsmc expl(NftsmcGains{}, Discretization::kExplicit), impl(NftsmcGains{}, Discretization::kImplicit);
+  const DoubleIntegratorRun ex = runDoubleIntegrator(expl, e0, h, 3.0, 1.0);
+  const DoubleIntegratorRun im = runDoubleIntegrator(impl, e0, h, 3.0, 1.0);
+  ASSERT_TRUE(ex.finite && im.finite);
+  EXPECT_TRUE(ex.s_changed_sign);
+  EXPECT_LT(im.max_abs_s, 1e-3 * ex.max_abs_s);
+  EXPECT_LT(im.tv_per_second, 0.1 * ex.tv_per_second);
+}
+
 }  // namespace
 }  // namespace amsim::control

@@ -53,6 +53,9 @@ struct ControllerSettings {
   std::optional<ExternalControlSettings> external;  // set: the law runs outside
   ObserverSettings observer;
   double sample_period = 0.0;  // s; 0 means every integration step (zero-order hold)
+  // How the built-in law samples its reaching term (control::Discretization); explicit is
+  // the paper's law.
+  control::Discretization discretization = control::Discretization::kExplicit;
 };
 
 struct MetricsSettings {

@@ -26,7 +26,7 @@ const Scenario& validated(const Scenario& s) {
 Simulation::Simulation(const Scenario& scenario)
     : scenario_(validated(scenario)),
       model_(scenario.model),
-      controller_(scenario.controller.gains),
+      controller_(scenario.controller.gains, scenario.controller.discretization),
       observer_(makeObserver(scenario, model_)),
       observer_enabled_(scenario.controller.observer.enabled),
       actuators_(scenario.actuators),

@@ -49,6 +49,28 @@ TEST(ScenarioJson, ChangingTheControllerTypeStartsFromThatLawsDefaults) {
   EXPECT_TRUE(t.controller.observer.enabled);
 }
 
+// The discretization defaults to the paper's explicit law, is read by name, survives a
+// change of law (it is the sampling's, not the gains'), and the implicit presets set it.
+TEST(ScenarioJson, DiscretizationIsReadKeptAcrossLawsAndSetByTheImplicitPresets) {
+  EXPECT_EQ(scenarioFromJson({{"preset", "paper"}}).controller.discretization, control::Discretization::kExplicit);
+  EXPECT_EQ(scenarioToJson(presetScenario("paper"))["controller"]["discretization"], "explicit");
+  const sim::Scenario s = scenarioFromJson(Json::parse(R"({"controller": {"discretization": "implicit"}})"));
+  EXPECT_EQ(s.controller.discretization, control::Discretization::kImplicit);
+  EXPECT_EQ(scenarioToJson(s)["controller"]["discretization"], "implicit");
+  for (const char* law : {"nftsmc", "smc", "anftsmc"}) {
+    Json doc = {{"preset", "paper-implicit"}, {"controller", {{"type", law}}}};
+    EXPECT_EQ(scenarioFromJson(doc).controller.discretization, control::Discretization::kImplicit) << law;
+  }
+  const sim::Scenario l015 = presetScenario("paper-l015-implicit");
+  EXPECT_EQ(l015.controller.discretization, control::Discretization::kImplicit);
+  EXPECT_EQ(l015.model.links[1].length, 0.15);
+  EXPECT_EQ(l015.dt, 1e-4);
+  EXPECT_EQ(presetScenario("paper-implicit").dt, 1e-4);
+  EXPECT_EQ(scenarioFromJson(Json::parse(R"({"preset": "paper-implicit", "controller": {"discretization": "explicit"}})"))
+                .controller.discretization,
+            control::Discretization::kExplicit);
+}
+
 TEST(ScenarioJson, OverridesMergeOntoThePreset) {
   const sim::Scenario s = scenarioFromJson(Json::parse(R"({
       "duration": 2, "dt": 0.0002,
@@ -179,6 +201,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{R"({"controller": {"type": "nftsmc", "gains": {"p": 7}}})", "controller.gains.p", "out_of_range", "1 < p/q < 2"},
         BadField{R"({"controller": {"type": "smc", "gains": {"a": 1}}})", "controller.gains.a", "unknown_field", "c, kappa, eps"},
         BadField{R"({"controller": {"sample_period": 0.00015}})", "controller.sample_period", "out_of_range", "whole multiple of dt"},
+        BadField{R"({"controller": {"discretization": "midpoint"}})", "controller.discretization", "invalid_value",
+                 "\"explicit\", \"implicit\""},
+        BadField{R"({"controller": {"discretization": true}})", "controller.discretization", "invalid_type", "expected a string"},
         BadField{R"({"controller": {"observer": {"bandwidth": 0}}})", "controller.observer.bandwidth", "out_of_range", "> 0"},
         BadField{R"({"controller": {"observer": {"enabled": "yes"}}})", "controller.observer.enabled", "invalid_type", "true or false"},
         BadField{R"({"integrator": {"type": "euler"}})", "integrator.type", "invalid_value", "rk4 or dopri5"},

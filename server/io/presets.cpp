@@ -67,6 +67,26 @@ sim::Scenario paperL015Converged() {
   return s;
 }
 
+// The interactive presets with the implicit discretization of the law's reaching term
+// (docs/model.md): the same step as `paper`, converged where the explicit law is not.
+sim::Scenario paperImplicit() {
+  sim::Scenario s = paper();
+  s.name = "paper-implicit";
+  s.description = "the paper scenario at dt = 1e-4 s with controller.discretization = \"implicit\" (the "
+                  "reaching term evaluated at the next sample; interactive and converged, see docs/reproduction.md)";
+  s.controller.discretization = control::Discretization::kImplicit;
+  return s;
+}
+
+sim::Scenario paperL015Implicit() {
+  sim::Scenario s = paperL015();
+  s.name = "paper-l015-implicit";
+  s.description = "the paper scenario with 0.15 m links at dt = 1e-4 s with controller.discretization = "
+                  "\"implicit\"";
+  s.controller.discretization = control::Discretization::kImplicit;
+  return s;
+}
+
 // Limits of a 2 kg quadrotor with a small two-servo arm (the reasoning is in
 // docs/reproduction.md): thrust-to-weight 2, a 30 degree tilt for lateral force, 0.225 m
 // rotor arms, a rotor torque-to-thrust ratio of 0.016 m, 1.5 N m servos; rotor lag 30 ms.
@@ -88,6 +108,8 @@ constexpr Preset kPresets[] = {
     {"paper-converged", paperConverged},
     {"paper-l015-converged", paperL015Converged},
     {"paper-limited", paperLimited},
+    {"paper-implicit", paperImplicit},
+    {"paper-l015-implicit", paperL015Implicit},
 };
 
 const Preset* find(const std::string& name) {

@@ -351,7 +351,9 @@ void externalFromJson(sim::ExternalControlSettings& x, const Json& j, const std:
 
 void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::string& path) {
   requireObject(j, path);
-  rejectUnknownKeys(j, path, {"type", "gains", "observer", "sample_period", "external"});
+  rejectUnknownKeys(j, path, {"type", "gains", "observer", "sample_period", "external", "discretization"});
+  // The discretization is the sampling's, not a law's gains: another law keeps it.
+  const control::Discretization discretization = c.discretization;
   if (j.contains("type") && j["type"].is_string() && j["type"].get<std::string>() == "external") {
     if (!c.external) {  // from a built-in law: the observer is off unless asked for
       c = sim::ControllerSettings{};
@@ -368,6 +370,10 @@ void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::st
       c.observer = defaultObserver(type);
     }
   }
+  c.discretization = discretization;
+  if (j.contains("discretization"))
+    c.discretization = readChoice<control::Discretization>(j["discretization"], joinPath(path, "discretization"),
+                                                           {"explicit", "implicit"});
   if (j.contains("external")) {
     if (!c.external)
       failField(joinPath(path, "external"), "controller.external needs controller.type = \"external\"", "invalid_value");
@@ -566,7 +572,8 @@ Json controllerToJson(const sim::ControllerSettings& c, Json observer) {
     return {{"type", control::controllerName(control::gainsType(c.gains))},
             {"gains", gainsToJson(c.gains)},
             {"observer", std::move(observer)},
-            {"sample_period", c.sample_period}};
+            {"sample_period", c.sample_period},
+            {"discretization", c.discretization == control::Discretization::kImplicit ? "implicit" : "explicit"}};
   const sim::ExternalControlSettings& x = *c.external;
   return {{"type", "external"},
           {"external",

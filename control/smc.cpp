@@ -23,28 +23,35 @@ void Smc::setGains(const Gains& gains) {
   gains_ = gains;
 }
 
-ControlOutput Smc::evaluate(const ControlInput& in, double dt, bool implicit) const {
+ControlOutput Smc::compute(const ControlInput& in) const {
   const Gains& g = gains_;
   const Vec8 e = in.xi - in.ref.pos;
   const Vec8 e_dot = in.xi_dot - in.ref.vel;
   ControlOutput out;
   out.s = e_dot + g.c.cwiseProduct(e);
-  // The reaching law s_dot = -(kappa s + eps sign(s)): explicit, at this sample. Implicit:
-  // the sign term at the backward-Euler solution x + dt eps Sign(x) = s (Sign set-valued at
-  // 0): eps sign(x) away from x = 0, and on the surface (|s| <= dt eps) the selection
-  // eps (s / (dt eps)) = s / dt that puts s on it at the next sample. The linear term stays at
-  // this sample (dt kappa << 1).
-  Vec8 v;
-  if (!implicit) {
-    v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) - g.eps.cwiseProduct(signVec(out.s));
-  } else {
-    Vec8 sign_term;
-    for (int i = 0; i < kDof; ++i) {
-      const double x = implicitSignReach(out.s[i], dt, 0.0, g.eps[i]);
-      sign_term[i] = x == 0.0 ? out.s[i] / dt : g.eps[i] * signum(x);
-    }
-    v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) - sign_term;
+  const Vec8 v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) -
+                 g.eps.cwiseProduct(signVec(out.s));
+  const NominalDynamics& n = in.nominal;
+  out.tau = n.M * v + n.C_xidot + n.G;
+  return out;
+}
+
+// The reaching law s_dot = -(kappa s + eps sign(s)), implicit: the sign term at the
+// backward-Euler solution x + dt eps Sign(x) = s (Sign set-valued at 0): eps sign(x) away
+// from x = 0, and on the surface (|s| <= dt eps) the selection eps (s / (dt eps)) = s / dt
+// that puts s on it at the next sample. The linear term stays at this sample (dt kappa << 1).
+ControlOutput Smc::computeImplicit(const ControlInput& in, double dt) const {
+  const Gains& g = gains_;
+  const Vec8 e = in.xi - in.ref.pos;
+  const Vec8 e_dot = in.xi_dot - in.ref.vel;
+  ControlOutput out;
+  out.s = e_dot + g.c.cwiseProduct(e);
+  Vec8 sign_term;
+  for (int i = 0; i < kDof; ++i) {
+    const double x = implicitSignReach(out.s[i], dt, 0.0, g.eps[i]);
+    sign_term[i] = x == 0.0 ? out.s[i] / dt : g.eps[i] * signum(x);
   }
+  const Vec8 v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) - sign_term;
   const NominalDynamics& n = in.nominal;
   out.tau = n.M * v + n.C_xidot + n.G;
   return out;

@@ -33,13 +33,13 @@ class Smc {
   ControlOutput update(const ControlInput& in, double dt) { return compute(in, dt); }
   // The explicit law (the paper's); compute(in, dt) applies the law's discretization for a
   // sample period dt.
-  ControlOutput compute(const ControlInput& in) const { return evaluate(in, 0.0, false); }
+  ControlOutput compute(const ControlInput& in) const;
   ControlOutput compute(const ControlInput& in, double dt) const {
-    return evaluate(in, dt, discretization_ == Discretization::kImplicit);
+    return discretization_ == Discretization::kImplicit ? computeImplicit(in, dt) : compute(in);
   }
 
  private:
-  ControlOutput evaluate(const ControlInput& in, double dt, bool implicit) const;
+  ControlOutput computeImplicit(const ControlInput& in, double dt) const;
 
   Gains gains_;
   Discretization discretization_;

@@ -22,8 +22,12 @@ import sys
 import websockets
 
 # 1/s^2 and 1/s: critically damped 200 rad/s error dynamics per coordinate (at the paper's
-# 10 kHz control rate). A PD law has no answer to the unknown disturbance but stiffness, so
-# the light second joint keeps an error of a few degrees; the sliding-mode laws remove it.
+# 10 kHz control rate). A PD law has no answer to the unknown disturbance but stiffness: on
+# the paper preset the base ends within 1e-4 m or rad of its reference and q1 within 0.01
+# rad, but the light second joint (nominal inertia 1.2e-5 kg m^2) is pushed off by the
+# disturbance f = sin(1 + 0.5 t) N m to e = f / (M0_q2 KP), about 2 rad: q2's RMS error is
+# 1.9 rad over the first second and 1.55 rad over 10 s (measured in issue 25). The
+# observer-based sliding-mode law holds it far better (ANFTSMC+NDO: 0.72 rad over 10 s).
 KP = [40000.0] * 8
 KD = [400.0] * 8
 

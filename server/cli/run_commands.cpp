@@ -120,7 +120,8 @@ std::string describe(const sim::Scenario& s) {
   std::ostringstream out;
   const bool observer = s.controller.observer.enabled;
   out << "scenario " << s.name << ": " << control::controllerName(s.controllerType())
-      << (observer ? " with observer" : "") << ", "
+      << (observer ? " with observer" : "")
+      << (s.controller.discretization == control::Discretization::kImplicit ? ", implicit discretization" : "") << ", "
       << (s.integrator.type == sim::IntegratorType::kRk4 ? "RK4" : "Dormand-Prince") << " dt = " << s.dt
       << " s, duration " << s.duration << " s";
   return out.str();
@@ -247,8 +248,22 @@ struct CompareOptions {
   bool convergence = false;
 };
 
+// An RMS cell of the compare table: the value, and when the convergence check found it not
+// converged, " ± e" with Richardson's error estimate e, or " ± >=d" with the change d at
+// dt/2 when the runs are not in the asymptotic range (no estimate) — the dashboard's marks.
+std::string rmsCell(double value, const std::optional<engine::ConvergenceReport>& report, int coordinate) {
+  std::string cell = fmt(value);
+  if (!report) return cell;
+  const engine::ConvergenceEntry& e = report->entries[0][coordinate];  // kConvergenceMetrics[0]: rms
+  if (e.converged) return cell;
+  if (std::isfinite(e.error_estimate)) return cell + " ± " + fmt(e.error_estimate);
+  if (std::isfinite(e.relative_change)) return cell + " ± >=" + fmt(e.relative_change * std::abs(value));
+  return cell + " ± ?";
+}
+
 std::string compareReport(const std::string& base_name, const std::array<sim::Scenario, 3>& scenarios,
-                          const std::array<TimedResult, 3>& results, bool with_paper) {
+                          const std::array<TimedResult, 3>& results, bool with_paper,
+                          const std::array<std::optional<engine::ConvergenceReport>, 3>& convergence) {
   std::ostringstream md;
   md << "Scenario `" << base_name << "`: " << scenarios[0].description << "\n\n";
   for (int c = 0; c < 3; ++c)
@@ -261,10 +276,20 @@ std::string compareReport(const std::string& base_name, const std::array<sim::Sc
   md << "\n|---|---|---|---|" << (with_paper ? "---|---|---|" : "") << "\n";
   for (int i = 0; i < kDof; ++i) {
     md << "| " << kCoordinateNames[i] << " (" << (i < 3 ? "m" : "rad") << ") |";
-    for (int c = 0; c < 3; ++c) md << " " << fmt(results[c].result.metrics.coordinates[i].rms) << " |";
+    for (int c = 0; c < 3; ++c) md << " " << rmsCell(results[c].result.metrics.coordinates[i].rms, convergence[c], i) << " |";
     if (with_paper)
       for (int c = 0; c < 3; ++c) md << " " << fmt(kPaperTable2[i][c]) << " |";
     md << "\n";
+  }
+  if (convergence[0] || convergence[1] || convergence[2]) {
+    md << "\nConvergence checked at dt, dt/2, dt/4 = " << fmt(scenarios[0].dt) << ", " << fmt(scenarios[0].dt / 2)
+       << ", " << fmt(scenarios[0].dt / 4)
+       << " s (beside each law: 6x its steps): a value with ± is not converged to "
+       << fmt(100.0 * (convergence[0] ? convergence[0]->tolerance : 0.01))
+       << "%; ± is the estimated discretization error (Richardson), or >= the change at dt/2 where the runs are not "
+          "yet in the asymptotic range. Values without ± are converged.\n";
+  } else {
+    md << "\nNot checked for convergence (--convergence runs dt/2 and dt/4 beside each law).\n";
   }
   md << "\nChattering: total variation of u per second after t = " << scenarios[0].metrics.chattering_window_start
      << " s (N/s or N m/s), and peak |u|:\n\n| input | ANFTSMC+NDO | NFTSMC | SMC | peak ANFTSMC+NDO | peak NFTSMC | peak SMC |\n"
@@ -328,7 +353,7 @@ void compareCommand(const CompareOptions& o) {
     }
   }
 
-  const std::string report = compareReport(scenarios[0].name, scenarios, results, with_paper);
+  const std::string report = compareReport(scenarios[0].name, scenarios, results, with_paper, convergence);
   if (!o.out_report.empty()) {
     std::ofstream out(o.out_report);
     out << report;

@@ -154,6 +154,45 @@ class CompareCommand(unittest.TestCase):
         self.assertEqual(bad.returncode, 2)
         self.assertIn("actuators.limits.x", bad.stderr)
 
+    def test_compare_table_marks_what_the_convergence_check_finds_not_converged(self):
+        args = ["compare", "--scenario", "paper", "--set", "duration=0.2"]
+        report = json.loads(amsim(*args, "--convergence", "--json").stdout)
+        text = amsim(*args, "--convergence")
+        self.assertEqual(text.returncode, 0, text.stderr)
+        self.assertIn("Convergence checked at dt, dt/2, dt/4 = 0.0001, 5e-05, 2.5e-05 s", text.stdout)
+        rows = {}
+        for line in text.stdout.splitlines():
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if cells and cells[0].split(" ")[0] in COORDS and len(cells) >= 4 and cells[0].endswith(")"):
+                rows.setdefault(cells[0].split(" ")[0], cells[1:4])
+        self.assertEqual(sorted(rows), sorted(COORDS))
+        marked = unmarked = 0
+        for i, law in enumerate(["anftsmc", "nftsmc", "smc"]):
+            for c in COORDS:
+                converged = report[law]["convergence"]["rms"][c]["converged"]
+                self.assertEqual("±" not in rows[c][i], converged, f"{law} {c}: {rows[c][i]}")
+                marked += not converged
+                unmarked += converged
+        self.assertGreater(marked, 0)    # ANFTSMC+NDO at the interactive step
+        self.assertGreater(unmarked, 0)  # the baselines
+        plain = amsim(*args)
+        self.assertNotIn("±", plain.stdout)
+        self.assertIn("Not checked for convergence", plain.stdout)
+
+    def test_the_discretization_is_a_scenario_field(self):
+        r = amsim("run", "--scenario", "paper-implicit", "--set", "duration=0.05", "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        same = amsim("run", "--scenario", "paper", "--set", "duration=0.05", "--set", "controller.discretization=implicit",
+                     "--json")
+        self.assertEqual(json.loads(same.stdout)["rms"], json.loads(r.stdout)["rms"])
+        explicit = amsim("run", "--scenario", "paper", "--set", "duration=0.05", "--json")
+        self.assertNotEqual(json.loads(explicit.stdout)["rms"], json.loads(r.stdout)["rms"])
+        text = amsim("run", "--scenario", "paper-implicit", "--set", "duration=0.05")
+        self.assertIn("implicit discretization", text.stdout)
+        bad = amsim("run", "--scenario", "paper", "--set", "controller.discretization=midpoint")
+        self.assertEqual(bad.returncode, 2, bad.stderr)
+        self.assertIn('controller.discretization must be one of "explicit", "implicit"', bad.stderr)
+
     def test_actuator_limits_hold_and_saturation_is_reported(self):
         r = amsim("run", "--scenario", "paper-limited", "--set", "duration=0.3", "--json")
         self.assertIn(r.returncode, (0, 3), r.stderr)

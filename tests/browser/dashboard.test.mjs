@@ -63,6 +63,7 @@ test('starts a session from the form and the plots scroll', async (t) => {
   assert.deepEqual(later.titles.slice(0, 8), ['coord-x', 'coord-y', 'coord-z', 'coord-phi', 'coord-theta', 'coord-psi', 'coord-q1', 'coord-q2']);
   await page.waitForFunction(() => document.querySelector('#metrics table'), null, { timeout: 10000 });
   assert.match(await page.textContent('#connection'), /stream: live/);
+  assert.match(await page.textContent('#convergence-status'), /Real-time session: its metrics were not checked for convergence/);
   assert.equal(await page.locator('#scene canvas').count(), 1, '3D view canvas');
   await shot(page, 'live-view');
   assert.deepEqual(consoleWatch.problems, []);
@@ -226,11 +227,49 @@ test('compares the three controllers on one scenario', async (t) => {
   // The table shows the server's own numbers.
   const first = await getJson(`${server.base}/api/sessions/${ids[0]}`);
   assert.equal(first.state, 'finished');
-  const table = await page.$$eval('#compare-table tbody tr', (trs) => trs.map((tr) => [...tr.querySelectorAll('td')].map((td) => Number(td.textContent))));
+  const table = await page.$$eval('#compare-table tbody tr', (trs) => trs.map((tr) => [...tr.querySelectorAll('td')].map((td) => parseFloat(td.textContent))));
   const close = (shown, exact) => Math.abs(shown - exact) <= 1e-3 * Math.abs(exact) + 1e-12;
   assert.ok(close(table[0][0], first.metrics.rms.x), `RMS x shown ${table[0][0]}, server ${first.metrics.rms.x}`);
   assert.ok(close(table[3][0], first.metrics.chattering.x), `chattering x shown ${table[3][0]}, server ${first.metrics.chattering.x}`);
   await shot(page, 'compare');
+
+  // Convergence on the screen: each law's run was checked at dt/2 and dt/4 beside it; an
+  // RMS cell is greyed with its ± margin exactly when the server's check says it is not
+  // converged (at dt = 1e-4 s some of ANFTSMC+NDO's are not, most baselines' are).
+  const sessions = await Promise.all(ids.map((id) => getJson(`${server.base}/api/sessions/${id}`)));
+  const cells = await page.$$eval('#compare-table td[data-metric=rms]', (tds) => tds.map((td) => ({
+    controller: td.dataset.controller, coordinate: td.dataset.coordinate, text: td.textContent,
+    unconverged: td.classList.contains('unconverged'), title: td.title })));
+  assert.equal(cells.length, 24);
+  let marked = 0;
+  for (const cell of cells) {
+    const s = sessions.find((x) => x.controller === cell.controller);
+    const entry = s.convergence.rms[cell.coordinate];
+    assert.equal(cell.unconverged, entry.converged === false, `${cell.controller} ${cell.coordinate}: ${cell.text}`);
+    assert.equal(cell.text.includes('±'), entry.converged === false, cell.text);
+    if (cell.unconverged) {
+      marked += 1;
+      assert.match(cell.title, /not converged to 1%: by the convergence check/);
+    }
+  }
+  assert.ok(marked > 0, 'an unconverged metric is marked');
+  assert.ok(marked < cells.length, 'a converged metric is not');
+  assert.match(await page.textContent('#compare-convergence'), /Convergence checked/);
+
+  // The session view of one of these fast runs marks its metrics the same way.
+  const anftsmc = sessions.find((s) => s.controller === 'anftsmc');
+  await page.goto(`${server.base}/?session=${anftsmc.id}`);
+  await page.waitForSelector('#convergence-status[data-state=checked]', { timeout: 10000 });
+  await page.waitForSelector('#metrics table');
+  const rmsRow = await page.$$eval('#metrics tbody tr', (trs) => {
+    const tr = trs.find((r) => r.querySelector('th').textContent === 'RMS error');
+    return [...tr.querySelectorAll('td')].map((td) => ({ text: td.textContent, unconverged: td.classList.contains('unconverged') }));
+  });
+  const coordinates = ['x', 'y', 'z', 'phi', 'theta', 'psi', 'q1', 'q2'];
+  rmsRow.forEach((cell, k) => assert.equal(cell.unconverged, anftsmc.convergence.rms[coordinates[k]].converged === false, `${coordinates[k]}: ${cell.text}`));
+  assert.ok(rmsRow.some((c) => c.unconverged));
+  assert.match(await page.textContent('#convergence-status'), /not converged to 1%/);
+  await shot(page, 'session-convergence');
   assert.deepEqual(consoleWatch.problems, []);
   await page.close();
 });

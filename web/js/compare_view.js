@@ -6,7 +6,7 @@ import { api } from './api.js';
 import { COORDINATES, COORDINATE_UNITS } from './channels.js';
 import { el } from './dom.js';
 import { samplesEvery } from './decimate.js';
-import { formatNumber, formatTicks, perCoordinate } from './format.js';
+import { CONVERGENCE_METRICS, convergenceStatus, formatNumber, formatTicks, markedValue, perCoordinate } from './format.js';
 import { normaliseControllers } from './gains.js';
 import { disturbanceEditor, normalisePresets, presetSelect } from './forms.js';
 import { sampleList, samplesToColumns } from './samples.js';
@@ -46,7 +46,7 @@ export async function renderCompareView(app, idsParam) {
   const message = el('div', { class: 'error', id: 'compare-error' });
   const run = el('button', { type: 'submit', id: 'run-compare' }, `Run ${laws.join(', ')}`);
   const form = el('form', {},
-    el('p', { class: 'muted' }, 'Each controller runs the same scenario (its own default gains) in fast mode; the plots overlay them once all have finished.'),
+    el('p', { class: 'muted' }, 'Each controller runs the same scenario (its own default gains) in fast mode; the plots overlay them once all have finished. Each run\'s metrics are checked for convergence at dt/2 and dt/4 beside it (6× its steps); values that are not converged are greyed with ± their estimated error.'),
     el('div', { class: 'row' }, el('label', {}, 'preset', preset), el('label', {}, 'duration (s)', duration)),
     el('h3', {}, el('label', { style: 'flex-direction:row;gap:.4rem;color:inherit' }, custom, 'custom disturbance (otherwise the preset\'s)')),
     disturbance.node,
@@ -68,7 +68,7 @@ export async function renderCompareView(app, idsParam) {
     const created = [];
     try {
       for (const type of laws) {
-        const reply = await api.createSession({ scenario: { ...scenarioBase, controller: { type } }, mode: 'fast' });
+        const reply = await api.createSession({ scenario: { ...scenarioBase, controller: { type } }, mode: 'fast', convergence: true });
         created.push(String(reply.id));
       }
     } catch (e) {
@@ -103,12 +103,16 @@ async function showComparison(app, ids) {
       await new Promise((r) => setTimeout(r, 2000));
       continue;
     }
-    progress.textContent = sessions.map((s) => `${s.id} ${controllerName(s)}: ${s.state} at t = ${formatNumber(s.t)} s`).join(' · ');
-    if (sessions.every((s) => TERMINAL.has(s.state))) break;
+    progress.textContent = sessions.map((s) => `${s.id} ${controllerName(s)}: ${s.state} at t = ${formatNumber(s.t)} s` +
+      (TERMINAL.has(s.state) && s.convergence === null ? ', checking convergence' : '')).join(' · ');
+    // The table waits for the convergence checks too (null while one runs).
+    if (sessions.every((s) => TERMINAL.has(s.state) && s.convergence !== null)) break;
     await new Promise((r) => setTimeout(r, 500));
   }
 
-  tableNode.replaceChildren(comparisonTable(sessions));
+  tableNode.replaceChildren(comparisonTable(sessions), el('p', { class: 'muted', id: 'compare-convergence' },
+    sessions.map((s) => `${controllerName(s)}: ${convergenceStatus(s).text}`).join(' ')));
+  progress.textContent = sessions.map((s) => `${s.id} ${controllerName(s)}: ${s.state} at t = ${formatNumber(s.t)} s`).join(' · ');
   const runs = await Promise.all(sessions.map(async (s) => {
     // `every` counts retained samples, which the server may already keep thinned.
     const every = samplesEvery(s.history?.retained || s.archive?.samples_stored || s.steps || PLOT_POINTS, PLOT_POINTS);
@@ -127,13 +131,21 @@ function comparisonTable(sessions) {
   const rows = [];
   for (const [metric, label] of [['rms', 'RMS error'], ['chattering', 'chattering']]) {
     const values = sessions.map((s) => perCoordinate(s.metrics?.[metric]));
+    const checked = CONVERGENCE_METRICS.includes(metric);
     sessions.forEach((s, i) => {
+      const report = checked && s.convergence && !s.convergence.error ? perCoordinate(s.convergence[metric]) : null;
       rows.push(el('tr', {},
         el('th', {}, `${label}: ${controllerName(s)}${s.state !== 'finished' ? ` (${s.state})` : ''}`),
         COORDINATES.map((_, k) => {
           const column = values.map((v) => v[k]).filter(Number.isFinite);
           const best = column.length > 1 && values[i][k] === Math.min(...column);
-          return el('td', { class: 'num', style: best ? 'font-weight:700' : undefined }, formatNumber(values[i][k]));
+          const mark = markedValue(values[i][k], report ? report[k] : undefined);
+          return el('td', {
+            class: mark.unconverged ? 'num unconverged' : 'num',
+            style: best ? 'font-weight:700' : undefined,
+            title: mark.title || undefined,
+            dataset: { controller: controllerName(s), metric, coordinate: COORDINATES[k] },
+          }, mark.text);
         })));
     });
   }

@@ -40,15 +40,88 @@ export const METRIC_ROWS = [
   ['integral_u_sq', '∫u² dt'],
 ];
 
+// The metrics the convergence check covers (server/engine/convergence.hpp); the others
+// (settling time, chattering) are not checked.
+export const CONVERGENCE_METRICS = ['rms', 'max_abs', 'final', 'peak_u', 'integral_u_sq'];
+
+export const CONVERGENCE_CHECK = 'the convergence check (the run repeated at dt/2 and dt/4, amsim run --convergence)';
+
+// One metric value with the convergence check's entry for it ({converged, error_estimate,
+// relative_change, order}, or undefined when not checked): {text, unconverged, title}.
+// A value that is not converged reads "0.699 ± 0.023" with Richardson's error estimate, or
+// "0.699 ± ≥0.014" with the change at dt/2 when the runs are not yet in the asymptotic
+// range (no estimate); the title names the check.
+export function markedValue(value, entry) {
+  const text = formatNumber(value);
+  if (!entry || typeof entry !== 'object' || entry.converged !== false || !Number.isFinite(value)) {
+    return { text, unconverged: false, title: entry && entry.converged ? `converged: ${CONVERGENCE_CHECK} estimates an error within 1%` : '' };
+  }
+  const change = Number.isFinite(entry.relative_change) ? entry.relative_change * Math.abs(value) : undefined;
+  let margin = '?';
+  let why;
+  if (Number.isFinite(entry.error_estimate)) {
+    margin = formatNumber(entry.error_estimate, 2);
+    why = `its estimated discretization error is ${formatNumber(entry.error_estimate, 2)} (Richardson, observed order ${formatNumber(entry.order, 3)})`;
+  } else {
+    if (change !== undefined) margin = `≥${formatNumber(change, 2)}`;
+    why = `the runs are not in the asymptotic range (observed order ${formatNumber(entry.order, 3)}); the value moves by ${formatNumber(100 * entry.relative_change, 2)}% at dt/2`;
+  }
+  return {
+    text: `${text} ± ${margin}`,
+    unconverged: true,
+    title: `not converged to 1%: by ${CONVERGENCE_CHECK}, ${why}`,
+  };
+}
+
 // Rows of formatted cells for a metrics object, in METRIC_ROWS order; rows the server did
-// not send are left out.
-export function metricsTable(metrics) {
+// not send are left out. With the session's convergence report ({rms: {x: entry, ...}, ...})
+// each row also has `marks`: per cell {unconverged, title} (markedValue), and the cells of
+// values that are not converged carry their ± margin.
+export function metricsTable(metrics, convergence) {
   if (!metrics || typeof metrics !== 'object') return [];
-  return METRIC_ROWS.filter(([key]) => metrics[key] !== undefined).map(([key, label]) => ({
-    key,
-    label,
-    cells: perCoordinate(metrics[key]).map((v) => formatNumber(v)),
-  }));
+  const report = convergence && typeof convergence === 'object' && !convergence.error ? convergence : null;
+  return METRIC_ROWS.filter(([key]) => metrics[key] !== undefined).map(([key, label]) => {
+    const entries = report && CONVERGENCE_METRICS.includes(key) ? perCoordinate(report[key]) : null;
+    const marked = perCoordinate(metrics[key]).map((v, k) => markedValue(v, entries ? entries[k] : undefined));
+    return {
+      key,
+      label,
+      cells: marked.map((m) => m.text),
+      marks: marked.map((m) => ({ unconverged: m.unconverged, title: m.title })),
+    };
+  });
+}
+
+// What a session's page says about its metrics' convergence: {state, text} with state
+// 'checked' (text counts what is not converged), 'pending', 'failed', or 'unchecked' (a
+// real-time session, an external law, or a fast session started without the check).
+export function convergenceStatus(session) {
+  if (!session || typeof session !== 'object') return { state: 'unchecked', text: '' };
+  const steps = 'dt/2 and dt/4 beside it: 6× this run\'s steps';
+  if (session.convergence === undefined) {
+    if (session.mode === 'realtime') {
+      return { state: 'unchecked', text: 'Real-time session: its metrics were not checked for convergence (a fast session of a built-in law is checked at dt, dt/2, dt/4).' };
+    }
+    return { state: 'unchecked', text: 'Not checked for convergence (start the session with the convergence check to see which digits to trust).' };
+  }
+  if (session.convergence === null) return { state: 'pending', text: `Checking convergence (${steps})…` };
+  if (session.convergence.error) return { state: 'failed', text: `The convergence check failed: ${session.convergence.error}` };
+  let total = 0;
+  let bad = 0;
+  for (const key of CONVERGENCE_METRICS) {
+    for (const entry of perCoordinate(session.convergence[key])) {
+      if (!entry) continue;
+      total += 1;
+      if (entry.converged === false) bad += 1;
+    }
+  }
+  const dt = typeof session.dt === 'number' ? ` (dt = ${formatNumber(session.dt)} s)` : '';
+  return {
+    state: 'checked',
+    text: bad === 0
+      ? `Convergence checked${dt}, ${steps}: every checked metric is converged to 1%.`
+      : `Convergence checked${dt}, ${steps}: ${bad} of ${total} metric values are not converged to 1% (greyed, with ± their estimated error; settling time and chattering are not checked).`,
+  };
 }
 
 // Axis tick labels with just enough decimals to tell neighbouring ticks apart (a nearly

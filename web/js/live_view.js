@@ -8,7 +8,7 @@ import { api } from './api.js';
 import { ColumnRing } from './ring_buffer.js';
 import { CHANNEL_COUNT, COORDINATES, TIME_CHANNEL } from './channels.js';
 import { el, setText, downloadBlob, showResult } from './dom.js';
-import { controllerHint, controllerLinkText, formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
+import { controllerHint, controllerLinkText, convergenceStatus, formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
 import { LivePlots } from './plots.js';
 import { actuatorLimits } from './saturation.js';
 import { VehicleView, webglSupport } from './view3d.js';
@@ -122,6 +122,7 @@ export async function renderLiveView(app, id, requestedHz) {
   // Sidebar: 3D, metrics, tuning, log.
   const sceneNode = el('div', { class: 'scene', id: 'scene' });
   const metricsNode = el('div', { id: 'metrics' }, el('p', { class: 'muted' }, 'waiting for metrics…'));
+  const convergenceNode = el('p', { class: 'muted', id: 'convergence-status' });
   const logNode = el('div', { class: 'log', id: 'event-log' });
   const tuningNote = el('p', { class: 'read-only-note', id: 'read-only-note', hidden: true });
   const tuningNode = el('div', { id: 'tuning' });
@@ -129,7 +130,7 @@ export async function renderLiveView(app, id, requestedHz) {
     el('section', { class: 'card' }, el('h3', {}, '3D view'), sceneNode),
     el('section', { class: 'card' }, el('h3', {}, 'Live tuning'), tuningNote, tuningNode),
     el('section', { class: 'card' }, el('h3', {}, 'Events'), logNode));
-  const main = el('div', {}, el('section', { class: 'card' }, el('h3', {}, readOnly ? 'Metrics' : 'Metrics so far'), metricsNode), plotCard);
+  const main = el('div', {}, el('section', { class: 'card' }, el('h3', {}, readOnly ? 'Metrics' : 'Metrics so far'), metricsNode, convergenceNode), plotCard);
   app.replaceChildren(header, el('div', { class: 'live-layout' }, main, sidebar));
 
   function log(text) {
@@ -179,6 +180,26 @@ export async function renderLiveView(app, id, requestedHz) {
   buildTuning(tuningNode, session, id, { log, markApplied, commands }).then(() => { if (tuningLocked) lockTuning(); });
 
   const metricsView = metricsTableView(metricsNode);
+  // The convergence check runs beside a fast session (when it was asked for): its verdict
+  // marks the metrics once it arrives.
+  function showConvergence(s) {
+    const status = convergenceStatus(s);
+    convergenceNode.textContent = status.text;
+    convergenceNode.dataset.state = status.state;
+    metricsView.setConvergence(status.state === 'checked' ? s.convergence : null);
+    return status.state;
+  }
+  (async () => {
+    let s = session;
+    while (showConvergence(s) === 'pending' && document.body.contains(convergenceNode)) {
+      await new Promise((r) => setTimeout(r, 1000));
+      try {
+        s = await api.session(id);
+      } catch {
+        // the server is restarting or the session is gone: keep the last word
+      }
+    }
+  })();
 
   // The run can no longer change (it ended while watched, or it was read only from the
   // start): no tuning or run controls, Replay and the whole-run export instead.
@@ -288,9 +309,16 @@ export async function renderLiveView(app, id, requestedHz) {
 // A table: one row per metric, one column per coordinate; cells updated in place.
 function metricsTableView(node) {
   let cells = null;
+  let last = null;
+  let convergence = null;
   return {
+    setConvergence(report) {
+      convergence = report;
+      if (last) this.update(last);
+    },
     update(metrics) {
-      const rows = metricsTable(metrics);
+      last = metrics;
+      const rows = metricsTable(metrics, convergence);
       const key = rows.map((r) => r.key).join();
       if (!cells || cells.key !== key) {
         const body = rows.map((r) => el('tr', {}, el('th', {}, r.label), r.cells.map(() => el('td', { class: 'num' }))));
@@ -299,7 +327,14 @@ function metricsTableView(node) {
           el('tbody', {}, body)));
         cells = { key, rows: body.map((tr) => [...tr.querySelectorAll('td')]) };
       }
-      rows.forEach((r, i) => r.cells.forEach((text, k) => setText(cells.rows[i][k], text)));
+      rows.forEach((r, i) => r.cells.forEach((text, k) => {
+        const td = cells.rows[i][k];
+        setText(td, text);
+        const mark = r.marks[k];
+        td.classList.toggle('unconverged', mark.unconverged);
+        if (mark.title) td.title = mark.title;
+        else td.removeAttribute('title');
+      }));
     },
   };
 }

@@ -60,6 +60,10 @@ function buildNewSessionForm(card, presets, controllers) {
   const rate = el('input', { name: 'rate', type: 'number', value: '1', step: 'any', min: '0', style: 'width:6rem' });
   const duration = el('input', { name: 'duration', type: 'number', value: '10', step: 'any', min: '0', style: 'width:6rem', title: 'simulated seconds; empty runs until stopped' });
   const streamHz = el('input', { name: 'stream_hz', type: 'number', value: '30', step: '1', min: '1', style: 'width:5rem' });
+  // On by default: a fast run of a built-in law is checked at dt/2 and dt/4 beside it, so
+  // its page can mark the digits that are not converged.
+  const convergence = el('input', { type: 'checkbox', name: 'convergence', checked: true,
+    title: 'runs the scenario again at dt/2 and dt/4 beside the session (6× its steps, on their own threads) and marks the metrics that are not converged' });
   const customDisturbance = el('input', { type: 'checkbox', name: 'custom-disturbance' });
   const disturbance = disturbanceEditor([]);
   disturbance.node.hidden = true;
@@ -99,7 +103,8 @@ function buildNewSessionForm(card, presets, controllers) {
       el('label', {}, 'mode', mode),
       el('label', {}, 'rate (× real time)', rate),
       el('label', {}, 'duration (s)', duration),
-      el('label', {}, 'stream (Hz)', streamHz)),
+      el('label', {}, 'stream (Hz)', streamHz),
+      el('label', {}, 'convergence check (fast runs)', convergence)),
     gainsHolder,
     el('h3', {}, el('label', { style: 'flex-direction:row;gap:.4rem;color:inherit' }, customDisturbance, 'edit the disturbance (otherwise the preset\'s)')),
     disturbance.node,
@@ -127,6 +132,8 @@ function buildNewSessionForm(card, presets, controllers) {
     }
     const body = { scenario, mode: mode.value, stream_hz: Number(streamHz.value) };
     if (mode.value === 'realtime') body.rate = Number(rate.value);
+    // The check needs a finite duration and a built-in law (an external one cannot be rerun).
+    if (mode.value === 'fast' && !external && convergence.checked && scenario.duration !== null) body.convergence = true;
     start.disabled = true;
     try {
       const created = await api.createSession(body);

@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { controllerHint, controllerLinkText, formatLateness, formatNumber, formatSimTime, formatTicks, metricsTable, perCoordinate } from '../js/format.js';
+import { controllerHint, controllerLinkText, convergenceStatus, formatLateness, formatNumber, formatSimTime, formatTicks, markedValue, metricsTable, perCoordinate } from '../js/format.js';
 
 test('numbers get four significant digits without trailing zeros', () => {
   assert.equal(formatNumber(1.23456), '1.235');
@@ -72,4 +72,48 @@ test('controllerHint says where a waiting external session takes its controller'
   assert.equal(controllerHint({ ...waiting, state: 'finished' }, loc), '');
   assert.equal(controllerHint({ id: 'b', state: 'running', controller_link: null }, loc), '');
   assert.equal(controllerHint({ ...waiting, controller_link: { transport: 'replay' } }, loc), '');
+});
+
+// As GET /api/sessions/{id} carries them (server/engine/convergence.cpp).
+const notConverged = { converged: false, error_estimate: 0.0234, order: 1.36, relative_change: 0.0199 };
+const notAsymptotic = { converged: false, error_estimate: null, order: -1.18, relative_change: 0.2675 };
+const converged = { converged: true, error_estimate: 1e-6, order: 1, relative_change: 5e-7 };
+
+test('a value the convergence check finds not converged carries its error estimate and names the check', () => {
+  const m = markedValue(0.6991, notConverged);
+  assert.equal(m.text, '0.6991 ± 0.023');
+  assert.equal(m.unconverged, true);
+  assert.match(m.title, /not converged to 1%/);
+  assert.match(m.title, /dt\/2 and dt\/4/);
+  const n = markedValue(0.001072, notAsymptotic);
+  assert.equal(n.text, '0.001072 ± ≥2.9e-4');  // the change at dt/2 when there is no estimate
+  assert.match(n.title, /asymptotic range/);
+  assert.equal(markedValue(0.0389, converged).text, '0.0389');
+  assert.equal(markedValue(0.0389, converged).unconverged, false);
+  assert.equal(markedValue(0.0389, undefined).unconverged, false);  // not checked: no mark
+});
+
+test('the metrics table marks exactly the checked values that are not converged', () => {
+  const metrics = { rms: { x: 0.001072, y: 0.0385, q2: 0.699 }, chattering: { x: 5.2, y: 5.1 } };
+  const convergence = { rms: { x: notAsymptotic, y: converged, q2: notConverged } };
+  const rows = metricsTable(metrics, convergence);
+  const rms = rows.find((r) => r.key === 'rms');
+  assert.deepEqual(rms.marks.map((m) => m.unconverged), [true, false, false, false, false, false, false, true]);
+  assert.equal(rms.cells[7], '0.699 ± 0.023');
+  const chattering = rows.find((r) => r.key === 'chattering');
+  assert.ok(chattering.marks.every((m) => !m.unconverged));  // not covered by the check
+  assert.ok(metricsTable(metrics).every((r) => r.marks.every((m) => !m.unconverged)));
+  assert.ok(metricsTable(metrics, { error: 'cancelled' }).every((r) => r.marks.every((m) => !m.unconverged)));
+});
+
+test('a session says whether its metrics were checked for convergence', () => {
+  assert.equal(convergenceStatus({ mode: 'realtime' }).state, 'unchecked');
+  assert.match(convergenceStatus({ mode: 'realtime' }).text, /Real-time session: its metrics were not checked/);
+  assert.equal(convergenceStatus({ mode: 'fast' }).state, 'unchecked');
+  assert.equal(convergenceStatus({ mode: 'fast', convergence: null }).state, 'pending');
+  assert.equal(convergenceStatus({ mode: 'fast', convergence: { error: 'boom' } }).state, 'failed');
+  const checked = convergenceStatus({ mode: 'fast', dt: 1e-4, convergence: { rms: { x: notConverged, y: converged } } });
+  assert.equal(checked.state, 'checked');
+  assert.match(checked.text, /1 of 2 metric values are not converged/);
+  assert.match(checked.text, /6× this run's steps/);
 });

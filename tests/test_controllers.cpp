@@ -540,7 +540,9 @@ void expectImplicitTendsToExplicit(const Law& expl, const Law& impl, double erro
     for (double h = 1e-4; h >= 1e-7; h /= 2) {
       const double diff = (impl.compute(in, h).tau - tau).norm() / tau.norm();
       EXPECT_GT(diff, 0.0) << name << " h " << h;
-      if (previous > 0.0) EXPECT_NEAR(previous / diff, 2.0, 0.05) << name << " trial " << trial << " h " << h;
+      if (previous > 0.0) {
+        EXPECT_NEAR(previous / diff, 2.0, 0.05) << name << " trial " << trial << " h " << h;
+      }
       previous = diff;
     }
     EXPECT_LT(previous, 1e-5) << name;

@@ -1,13 +1,15 @@
 // The discretization check: the Richardson arithmetic on known sequences, the three runs
 // (the dt-run is the plain run, bit for bit), a scenario known to be converged reported
-// converged, and the interactive paper preset reported not converged where its step is
-// too coarse (q2, x, phi).
+// converged, the interactive paper preset reported not converged where its step is too
+// coarse (q2, x, phi), and the implicit discretization at that step first-order convergent
+// and stable to rounding.
 #include "server/engine/convergence.hpp"
 #include "server/io/scenario_json.hpp"
 #include "sim/core/error.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -99,6 +101,52 @@ TEST(Convergence, ThePaperPresetStepIsNotConvergedOnQ2XAndPhi) {
         << c << ": " << report.value(0, 0, coordinate(c)) << " " << report.value(1, 0, coordinate(c)) << " "
         << report.value(2, 0, coordinate(c));
   EXPECT_FALSE(report.converged());
+}
+
+// The implicit discretization at the same step (docs/model.md): the loop is in the
+// asymptotic range, every RMS above 1e-4 changing at first order in dt (observed order
+// near 1, a defined error estimate), where the explicit law's observed orders are erratic
+// (negative on most coordinates).
+TEST(Convergence, TheImplicitPaperPresetConvergesAtFirstOrderFromTheInteractiveStep) {
+  sim::Scenario s = io::presetScenario("paper-implicit");
+  s.duration = 0.5;
+  const ConvergenceReport report = checkConvergence(s);
+  int checked = 0;
+  for (int i = 0; i < kDof; ++i) {
+    if (!(report.value(0, 0, i) > 1e-4)) continue;
+    ++checked;
+    const ConvergenceEntry& e = report.entries[0][i];
+    EXPECT_GT(e.order, 0.8) << kCoordinateNames[i];
+    EXPECT_LT(e.order, 1.25) << kCoordinateNames[i];
+    EXPECT_TRUE(std::isfinite(e.error_estimate)) << kCoordinateNames[i];
+  }
+  EXPECT_GE(checked, 7);
+  sim::Scenario explicit_law = io::presetScenario("paper");
+  explicit_law.duration = 0.5;
+  const ConvergenceReport erratic = checkConvergence(explicit_law);
+  int not_first_order = 0;
+  for (int i = 0; i < kDof; ++i) not_first_order += !(erratic.entries[0][i].order > 0.8);
+  EXPECT_GE(not_first_order, 4);
+}
+
+// The implicit law is not sensitive to rounding: moving q2(0) by 1e-15 rad moves no RMS by
+// more than 1e-9 (relative), where the explicit law's move by percent.
+TEST(Convergence, TheImplicitPaperPresetIsStableToARoundingPerturbation) {
+  auto spread = [](const char* preset) {
+    sim::Scenario s = io::presetScenario(preset);
+    s.duration = 0.5;
+    const sim::RunResult a = sim::runScenario(s);
+    s.xi0[7] = 1e-15;
+    const sim::RunResult b = sim::runScenario(s);
+    double worst = 0.0;
+    for (int i = 0; i < kDof; ++i) {
+      const double ra = a.metrics.coordinates[i].rms, rb = b.metrics.coordinates[i].rms;
+      worst = std::max(worst, std::abs(rb - ra) / ra);
+    }
+    return worst;
+  };
+  EXPECT_LT(spread("paper-implicit"), 1e-9);
+  EXPECT_GT(spread("paper"), 1e-3);
 }
 
 TEST(Convergence, AScenarioThatCannotRunAtTheFinerStepsIsRejected) {

@@ -235,8 +235,11 @@ class OtherCommands(unittest.TestCase):
         r = amsim("presets", "--json")
         self.assertEqual(r.returncode, 0)
         presets = json.loads(r.stdout)
-        self.assertEqual(sorted(presets), ["paper", "paper-converged", "paper-l015", "paper-l015-converged",
-                                           "paper-limited", "paper-printed"])
+        self.assertEqual(sorted(presets), ["paper", "paper-converged", "paper-implicit", "paper-l015",
+                                           "paper-l015-converged", "paper-l015-implicit", "paper-limited",
+                                           "paper-printed"])
+        self.assertEqual(presets["paper-implicit"]["controller"]["discretization"], "implicit")
+        self.assertEqual(presets["paper"]["controller"]["discretization"], "explicit")
         self.assertEqual(presets["paper-l015"]["model"]["links"][1]["length"], 0.15)
         schema = json.loads(amsim("schema").stdout)
         self.assertIn("controller", schema["properties"])

@@ -254,7 +254,13 @@ test('compares the three controllers on one scenario', async (t) => {
   }
   assert.ok(marked > 0, 'an unconverged metric is marked');
   assert.ok(marked < cells.length, 'a converged metric is not');
-  assert.match(await page.textContent('#compare-convergence'), /Convergence checked/);
+  assert.match(await page.textContent('#compare-convergence'), /Convergence checked at dt\/2 and dt\/4 beside each run/);
+  // The line under the table counts each run's unconverged values as the server's check does.
+  const countBad = (s) => ['rms', 'max_abs', 'final', 'peak_u', 'integral_u_sq']
+    .reduce((n, m) => n + Object.values(s.convergence[m]).filter((e) => e.converged === false).length, 0);
+  for (const s of sessions) {
+    assert.match(await page.textContent('#compare-convergence'), new RegExp(`${s.controller} ${countBad(s)} of 40`));
+  }
 
   // The session view of one of these fast runs marks its metrics the same way.
   const anftsmc = sessions.find((s) => s.controller === 'anftsmc');

@@ -111,7 +111,7 @@ async function showComparison(app, ids) {
   }
 
   tableNode.replaceChildren(comparisonTable(sessions), el('p', { class: 'muted', id: 'compare-convergence' },
-    sessions.map((s) => `${controllerName(s)}: ${convergenceStatus(s).text}`).join(' ')));
+    compareConvergenceText(sessions)));
   progress.textContent = sessions.map((s) => `${s.id} ${controllerName(s)}: ${s.state} at t = ${formatNumber(s.t)} s`).join(' · ');
   const runs = await Promise.all(sessions.map(async (s) => {
     // `every` counts retained samples, which the server may already keep thinned.
@@ -121,6 +121,18 @@ async function showComparison(app, ids) {
   }));
   COORDINATES.forEach((name, k) => plotsNode.append(overlayPlot(name, k, runs)));
   plotsNode.dataset.ready = 'true';
+}
+
+// One line for the three checks: how many checked values each run has that are not
+// converged, or what happened to its check.
+function compareConvergenceText(sessions) {
+  const parts = sessions.map((s) => {
+    const status = convergenceStatus(s);
+    if (status.state !== 'checked') return `${controllerName(s)}: ${status.text}`;
+    return `${controllerName(s)} ${status.bad} of ${status.total}`;
+  });
+  return 'Convergence checked at dt/2 and dt/4 beside each run (6× its steps); metric values not converged to 1% ' +
+    `(greyed, with ± their estimated error; settling time and chattering are not checked): ${parts.join(', ')}.`;
 }
 
 function controllerName(session) {

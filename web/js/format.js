@@ -118,6 +118,8 @@ export function convergenceStatus(session) {
   const dt = typeof session.dt === 'number' ? ` (dt = ${formatNumber(session.dt)} s)` : '';
   return {
     state: 'checked',
+    bad,
+    total,
     text: bad === 0
       ? `Convergence checked${dt}, ${steps}: every checked metric is converged to 1%.`
       : `Convergence checked${dt}, ${steps}: ${bad} of ${total} metric values are not converged to 1% (greyed, with ± their estimated error; settling time and chattering are not checked).`,

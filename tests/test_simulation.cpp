@@ -62,14 +62,20 @@ Scenario withController(control::ControllerType type, IntegratorType integrator,
 
 std::string label(const Scenario& s) {
   return std::string(control::controllerName(s.controllerType())) +
-         (s.integrator.type == IntegratorType::kRk4 ? "/rk4" : "/dopri5");
+         (s.integrator.type == IntegratorType::kRk4 ? "/rk4" : "/dopri5") +
+         (s.controller.discretization == control::Discretization::kImplicit ? "/implicit" : "");
 }
 
+// Every law with each integrator, and each law's implicit discretization with RK4.
 std::vector<Scenario> everyControllerAndIntegrator(double duration) {
   std::vector<Scenario> out;
-  for (control::ControllerType c : {control::ControllerType::kAnftsmc, control::ControllerType::kNftsmc, control::ControllerType::kSmc})
+  for (control::ControllerType c : {control::ControllerType::kAnftsmc, control::ControllerType::kNftsmc, control::ControllerType::kSmc}) {
     for (IntegratorType i : {IntegratorType::kRk4, IntegratorType::kDopri5})
       out.push_back(withController(c, i, duration));
+    Scenario implicit = withController(c, IntegratorType::kRk4, duration);
+    implicit.controller.discretization = control::Discretization::kImplicit;
+    out.push_back(implicit);
+  }
   return out;
 }
 

@@ -4,8 +4,8 @@
 
 #include "control/types.hpp"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 
 namespace amsim::control {
 

@@ -21,17 +21,28 @@ class Smc {
 
   static const std::array<GainField<Gains>, 3>& gainTable();
 
-  explicit Smc(const Gains& gains = Gains{});
+  explicit Smc(const Gains& gains = Gains{},
+               Discretization discretization = Discretization::kExplicit);
 
   void setGains(const Gains& gains);
   const Gains& gains() const { return gains_; }
   void reset() {}
 
-  ControlOutput update(const ControlInput& in, double /*dt*/) { return compute(in); }
+  Discretization discretization() const { return discretization_; }
+
+  ControlOutput update(const ControlInput& in, double dt) { return compute(in, dt); }
+  // The explicit law (the paper's); compute(in, dt) applies the law's discretization for a
+  // sample period dt.
   ControlOutput compute(const ControlInput& in) const;
+  ControlOutput compute(const ControlInput& in, double dt) const {
+    return discretization_ == Discretization::kImplicit ? computeImplicit(in, dt) : compute(in);
+  }
 
  private:
+  ControlOutput computeImplicit(const ControlInput& in, double dt) const;
+
   Gains gains_;
+  Discretization discretization_;
 };
 
 }  // namespace amsim::control

@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -49,6 +50,10 @@ struct ControlLink {
   Clock::time_point requested_at{};
   Clock::time_point written_at{};  // DDS: when the pending request was last written
   Frame pending_request;         // sent again when a controller (re)connects (WebSocket)
+  // Buffers the requests are rendered into, reused once nobody holds them any more (the
+  // client's queue and socket let go of a request once it is written), so that a
+  // request allocates nothing after the first few instants.
+  std::array<std::shared_ptr<std::string>, 4> request_buffers;
   // The pending request's content: written again when a new DDS reader matches, and
   // rewritten in the format of a WebSocket controller that (re)connects.
   double pending_t = 0, pending_Ts = 0;

@@ -564,10 +564,21 @@ void Session::publishRequest(std::uint64_t seq, Clock::time_point now) {
 
 void Session::renderPendingRequest() {
   ControlLink& link = *link_;
-  std::string frame;
-  writeControlRequest(frame, link.controller_format, id_, link.awaited, link.pending_t, link.pending_Ts,
+  link.pending_request.reset();  // replaced: its buffer is free once the client has written it
+  std::shared_ptr<std::string> buffer;
+  for (auto& candidate : link.request_buffers) {
+    if (!candidate) candidate = std::make_shared<std::string>();  // the first instants only
+    if (candidate.use_count() == 1) {  // only this array holds it: no queue, no socket
+      buffer = candidate;
+      break;
+    }
+  }
+  // Every buffer still queued (a controller that reads slowly): a fresh one, this once.
+  if (!buffer) buffer = std::make_shared<std::string>();
+  buffer->clear();  // keeps its capacity
+  writeControlRequest(*buffer, link.controller_format, id_, link.awaited, link.pending_t, link.pending_Ts,
                       link.pending_input);
-  link.pending_request = std::make_shared<const std::string>(std::move(frame));
+  link.pending_request = std::move(buffer);
 }
 
 void Session::applyExternal(const Vec8& u, std::uint64_t answered_seq) {

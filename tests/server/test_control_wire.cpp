@@ -356,6 +356,34 @@ TEST(CommandPath, AWellFormedJsonCommandAllocatesNothingOnItsWayIn) {
   EXPECT_EQ(s.session->controllerLink()["commands"], 3);
 }
 
+// The way out: once the first instants have made their buffers, an instant (its step, its
+// request rendered and queued for the controller) allocates nothing, in either encoding.
+TEST(RequestPath, AnInstantAndItsRequestAllocateNothingOnceWarm) {
+  for (const ControlEncoding encoding : {ControlEncoding::kJson, ControlEncoding::kBinary}) {
+    ControlRequestFormat format;
+    format.encoding = encoding;
+    ExternalSessionAtInstant s(format);
+    const double u[kDof] = {0, 0, 19.62, 0, 0, 0, 0, 0};
+    for (int instant = 0; instant < 8; ++instant) {
+      ASSERT_TRUE(s.request) << "a request is waiting at instant " << instant;
+      const std::uint64_t seq = s.request->binary ? readBinaryControlHeader(s.request->frame->data()).seq
+                                                  : json::parse(*s.request->frame)["seq"].get<std::uint64_t>();
+      ASSERT_TRUE(s.session->submitControl(seq, u, kDof)["accepted"].get<bool>());
+      s.request.reset();  // written: the socket lets go of it
+      long allocations = 0;
+      {
+        test::AllocationCounter counter;
+        std::uint64_t steps = 0;
+        s.session->runBatch(std::chrono::seconds(1), steps);
+        allocations = counter.count();
+      }
+      while (auto frame = s.channel->pop())
+        if (frame->frame->rfind("{\"type\":\"state\"", 0) != 0) s.request = std::move(*frame);
+      if (instant >= 3) EXPECT_EQ(allocations, 0) << "instant " << instant << (encoding == ControlEncoding::kBinary ? " (binary)" : " (json)");
+    }
+  }
+}
+
 TEST(CommandPath, JsonSentAsABinaryFrameIsReadAsJson) {
   ExternalSessionAtInstant s(ControlRequestFormat{});
   EXPECT_FALSE(s.protocol->handleBinary(" {\"op\": \"control\", \"seq\": 0, \"u\": [0, 0, 19.62, 0, 0, 0, 0, 0]}"));

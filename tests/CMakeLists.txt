@@ -50,6 +50,12 @@ set_tests_properties(cli PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsi
 # amsim study: grid = run calls, shards merged = unsharded, resume after SIGKILL, bad specs.
 add_test(NAME cli_study COMMAND python3 -m unittest -v test_study WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 set_tests_properties(cli_study PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 300)
+# Every CSV amsim writes (run --out, study, merge, the server's study results and samples,
+# runs export) read by pandas.read_csv(path) with no arguments. Debian's interpreter: pandas
+# comes from the Debian package (scripts/bootstrap --test installs python3-pandas).
+add_test(NAME cli_csv_readers COMMAND /usr/bin/python3 -m unittest -v test_csv_readers
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+set_tests_properties(cli_csv_readers PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 300)
 # deploy/slurm/study.sbatch on a private single-node Slurm (munged, slurmctld, slurmd).
 add_test(NAME slurm_study COMMAND python3 -m unittest -v test_slurm WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/slurm)
 set_tests_properties(slurm_study PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 600)

@@ -83,17 +83,32 @@ void writeFileAtomically(const std::string& command, const fs::path& path, const
 
 std::string specText(const StudySpec& spec) { return spec.canonical.dump(2) + "\n"; }
 
-// The complete rows of a results.csv or journal written for this spec, by index.
-void readRows(const StudySpec& spec, const fs::path& path, std::map<std::uint64_t, study::ParsedRow>& rows,
+// The complete rows of a results.csv or journal written for this spec, by index. The
+// journal starts with the spec's hash line; results.csv with its header row (an older
+// results.csv with the hash line before it is read too). Which study a results.csv belongs
+// to is its folder's spec.json, checked by the caller.
+enum class RowFile { kResults, kJournal };
+
+void readRows(const StudySpec& spec, const fs::path& path, RowFile kind, std::map<std::uint64_t, study::ParsedRow>& rows,
               const std::string& command) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return;
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::string hash_line = study::hashLine(spec);
-  if (text.rfind(hash_line, 0) != 0)
+  std::size_t begin = 0;
+  if (text.rfind(hash_line, 0) == 0) {
+    begin = hash_line.size();
+  } else if (kind == RowFile::kJournal || text.rfind("# amsim study ", 0) == 0) {
     fail(command, "'" + path.string() + "' belongs to another study (its first line is not '" +
                       hash_line.substr(0, hash_line.size() - 1) + "')");
-  std::size_t begin = hash_line.size();
+  }
+  if (kind == RowFile::kResults) {
+    const std::string header = study::resultsHeader(spec);
+    if (text.compare(begin, header.size(), header) != 0)
+      fail(command, "'" + path.string() + "' belongs to another study (its header row is not this spec's: '" +
+                        header.substr(0, header.size() - 1) + "')");
+    begin += header.size();
+  }
   while (begin < text.size()) {
     const std::size_t end = text.find('\n', begin);
     if (end == std::string::npos) break;  // a row cut off by a kill: run it again
@@ -200,13 +215,17 @@ void studyCommand(const StudyOptions& o) {
     const Json previous = readJsonFile(command, dir / "spec.json", "spec");
     if (previous != spec.canonical)
       fail(command, "--out '" + dir.string() + "' holds another study (its spec.json differs); choose another folder");
+  } else if (fs::exists(dir / "results.csv") || fs::exists(dir / kJournal)) {
+    // spec.json is the study's identity: rows without it could be any study's.
+    fail(command, "--out '" + dir.string() + "' holds results without a spec.json (which study they belong to is unknown); "
+                  "choose another folder or put that study's spec.json back");
   }
   writeFileAtomically(command, dir / "spec.json", specText(spec));
 
   // Resume: rows already in results.csv or in the journal of a killed run are kept.
   std::map<std::uint64_t, study::ParsedRow> rows;
-  readRows(spec, dir / "results.csv", rows, command);
-  readRows(spec, dir / kJournal, rows, command);
+  readRows(spec, dir / "results.csv", RowFile::kResults, rows, command);
+  readRows(spec, dir / kJournal, RowFile::kJournal, rows, command);
   std::erase_if(rows, [&](const auto& entry) { return entry.first % shard.count != shard.index; });
 
   std::vector<std::uint64_t> pending;
@@ -311,8 +330,8 @@ void mergeCommand(const MergeOptions& o) {
       fail(command, "refusing to merge different studies: '" + dir_name + "' has spec hash " + shard_spec.hash + ", '" +
                         first_dir + "' has " + spec->hash);
     }
-    readRows(*spec, dir / "results.csv", rows, command);
-    readRows(*spec, dir / kJournal, rows, command);  // a shard that was stopped: its rows so far
+    readRows(*spec, dir / "results.csv", RowFile::kResults, rows, command);
+    readRows(*spec, dir / kJournal, RowFile::kJournal, rows, command);  // a shard that was stopped: its rows so far
   }
   std::vector<std::uint64_t> missing;
   for (std::uint64_t i = 0; i < spec->runCount(); ++i)

@@ -396,8 +396,7 @@ StudyResults StudyService::results(const std::string& id) const {
   r.spec_hash = s->spec.hash;
   const std::string header = study::resultsHeader(s->spec);
   r.csv = header;
-  const auto hash_end = header.find('\n');
-  r.columns = study::splitCsv(header.substr(hash_end + 1, header.size() - hash_end - 2));
+  r.columns = study::splitCsv(header.substr(0, header.size() - 1));
   r.rows.reserve(s->rows.size());
   for (const auto& [index, row] : s->rows) {
     r.csv += row.text;

@@ -131,7 +131,7 @@ RunOutcome runStudyRun(const StudySpec& spec, std::uint64_t index, const sim::Ru
 std::string hashLine(const StudySpec& spec) { return "# amsim study " + spec.hash + "\n"; }
 
 std::string resultsHeader(const StudySpec& spec) {
-  std::string h = hashLine(spec) + "index,controller";
+  std::string h = "index,controller";
   for (const auto& path : spec.parameterPaths()) {
     h += ',';
     appendCsvField(h, path);

@@ -38,11 +38,15 @@ std::string invalidReason(const Error& e);
 // Runs `index` of the spec in the calling thread.
 RunOutcome runStudyRun(const StudySpec& spec, std::uint64_t index, const sim::RunCallbacks& callbacks = {});
 
-// "# amsim study <hash>\n" then the header row: index, controller, the parameter paths,
-// status, t_end, rms.x .. rms.q2, max_abs.*, final.*, peak_u.*, chattering.*, and with
-// spec.convergence converged, convergence.worst, convergence.worst_error.
+// The header row, results.csv's first line (any CSV reader's defaults read it as the
+// header): index, controller, the parameter paths, status, t_end, rms.x .. rms.q2,
+// max_abs.*, final.*, peak_u.*, chattering.*, and with spec.convergence converged,
+// convergence.worst, convergence.worst_error; with its line end. The study's identity is
+// its spec.json (the canonical spec, whose hash this is), never a line of the CSV.
 std::string resultsHeader(const StudySpec& spec);
-// The first line of results.csv and of a study's journal; holds the spec hash.
+// "# amsim study <hash>\n": the first line of a study's journal (runs.journal, never read
+// as CSV), and of results.csv as earlier
+// versions wrote it (still read when resuming or merging).
 std::string hashLine(const StudySpec& spec);
 
 // One row, without its line end. Status is finished, diverged or invalid.

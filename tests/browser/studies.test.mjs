@@ -128,10 +128,9 @@ test('a 2-axis grid study from the form: live progress, heatmaps, a cell opens i
   const csvPath = path.join(artifacts, `study-${id}.csv`);
   await download.saveAs(csvPath);
   const lines = fs.readFileSync(csvPath, 'utf8').trimEnd().split('\n');
-  assert.equal(lines[0], `# amsim study ${study.spec_hash}`);
-  assert.equal(lines[1], results.columns.join(','));
-  assert.match(lines[1], /^index,controller,disturbance\[0\]\.amplitude,uncertainty\.M_scale,status,t_end,rms\.x,/);
-  assert.equal(lines.length - 2, study.runs_total);
+  assert.equal(lines[0], results.columns.join(','), 'the header row is the first line');
+  assert.match(lines[0], /^index,controller,disturbance\[0\]\.amplitude,uncertainty\.M_scale,status,t_end,rms\.x,/);
+  assert.equal(lines.length - 1, study.runs_total);
 
   // A click on a cell opens that run as a session in the live view, with telemetry.
   const target = await page.evaluate(() => {

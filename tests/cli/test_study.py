@@ -32,8 +32,10 @@ def write_spec(folder, spec, name="spec.json"):
 
 
 def read_results(folder):
+    """results.csv's first line (its header row) and its rows."""
     with open(os.path.join(folder, "results.csv")) as f:
         first = f.readline()
+        f.seek(0)
         return first, list(csv.DictReader(f))
 
 
@@ -63,7 +65,7 @@ class GridStudy(unittest.TestCase):
             r = amsim("study", write_spec(tmp, spec), "--out", out, "--jobs", "2")
             self.assertEqual(r.returncode, 0, r.stderr)
             first, rows = read_results(out)
-            self.assertTrue(first.startswith("# amsim study "), first)
+            self.assertTrue(first.startswith("index,controller,"), first)  # the header is the first line
             self.assertEqual(len(rows), 8)
             self.assertEqual([int(row["index"]) for row in rows], list(range(8)))
             header = list(rows[0].keys())
@@ -84,7 +86,7 @@ class GridStudy(unittest.TestCase):
                         cell = row[f"{m}.{c}"]  # null in run --json (NaN) is an empty cell
                         self.assertEqual(float(cell) if cell else None, expected[m][c], (row["index"], m, c))
             summary = json.loads(read_bytes(out, "summary.json"))
-            self.assertEqual(summary["spec_hash"], first.split()[-1])
+            self.assertRegex(summary["spec_hash"], "^[0-9a-f]{16}$")
             self.assertEqual(summary["total_runs"], 8)
             self.assertEqual(len(summary["groups"]), 8)  # one run per controller and grid point
             g = summary["groups"][0]

@@ -98,14 +98,14 @@ test('a study runs to the end, reports progress on /api/ws and gives the CLI\'s 
     assert.equal(json.status, 200);
     assert.equal(json.body.spec_hash, study.spec_hash);
     const lines = cli.csv.trim().split('\n');
-    assert.deepEqual(json.body.columns, lines[1].split(','));
+    assert.deepEqual(json.body.columns, lines[0].split(','), 'the header row is the first line');
     assert.equal(json.body.rows.length, 8);
     const col = (name) => json.body.columns.indexOf(name);
     json.body.rows.forEach((row, i) => {
       assert.equal(row[col('index')], i);
       assert.equal(typeof row[col('controller')], 'string');
       assert.equal(row[col('status')], 'finished');
-      assert.equal(row[col('rms.q2')], Number(lines[2 + i].split(',')[col('rms.q2')]));
+      assert.equal(row[col('rms.q2')], Number(lines[1 + i].split(',')[col('rms.q2')]));
     });
 
     const list = await api(server, 'GET', '/api/studies');

@@ -178,6 +178,7 @@ test('a Monte Carlo study gets box plots of each coordinate\'s RMS and the diver
     const ratio = canvas.width / canvas.getBoundingClientRect().width;
     return {
       column: canvas.dataset.column,
+      axis: canvas.axisRange,
       hits: canvas.pointHits.map((h) => ({ controller: h.controller, index: h.point.index, value: h.point.value, rgba: Array.from(ctx.getImageData(Math.round(h.x * ratio), Math.round(h.y * ratio), 1, 1).data) })),
     };
   }));
@@ -185,6 +186,10 @@ test('a Monte Carlo study gets box plots of each coordinate\'s RMS and the diver
   for (const plot of plots) {
     const expected = results.rows.filter((r) => r[col('status')] === 'finished' && typeof r[col(plot.column)] === 'number');
     assert.equal(plot.hits.length, expected.length, `${plot.column}: a point per finished run`);
+    // An RMS is never negative: its axis starts at 0 or above, and holds every value.
+    const values = expected.map((r) => r[col(plot.column)]);
+    assert.ok(plot.axis.lo >= 0, `${plot.column}: the axis starts at ${plot.axis.lo}`);
+    assert.ok(plot.axis.lo <= Math.min(...values) && plot.axis.hi >= Math.max(...values), `${plot.column}: ${JSON.stringify(plot.axis)}`);
     for (const hit of plot.hits) {
       const row = results.rows.find((r) => r[col('index')] === hit.index);
       assert.equal(hit.value, row[col(plot.column)]);

@@ -483,7 +483,7 @@ class StudiesPage {
         el('td', { class: 'muted' }, `${d.diverged} of ${d.runs - d.invalid} runs diverged${d.invalid ? `, ${d.invalid} invalid draws` : ''}`))))));
     const rmsColumns = COORDINATES.map((c) => `rms.${c}`).filter((c) => columns.includes(c));
     const boxes = boxPlotData(study, rows, rmsColumns);
-    view.boxes.replaceChildren(...rmsColumns.map((column) => boxPlotCanvas(column, boxes[column], { onPoint: (point) => open(point.index) })));
+    view.boxes.replaceChildren(...rmsColumns.map((column) => boxPlotCanvas(column, boxes[column], { onPoint: (point) => open(point.index), nonNegative: true })));
     const runs = study.summary?.runs ?? rows.length;
     setText(view.summary, `${rows.length} rows loaded${study.summary ? ` · summary over ${runs} runs` : ''}`);
   }

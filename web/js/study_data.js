@@ -288,6 +288,26 @@ export function boxStats(values) {
   return { count: sorted.length, min: sorted[0], max: sorted[sorted.length - 1], q1, median, q3, low, high, outliers: sorted.filter((v) => v < low || v > high) };
 }
 
+// The value axis of a box plot over `values`: their range with 5 % of it added each side
+// (one value: 5 % of it, or 1 at zero). A non-negative metric (an RMS) keeps its axis at 0
+// or above: the padding never takes it below zero.
+export function boxAxisRange(values, { nonNegative = false } = {}) {
+  const min = Math.min(...values);
+  const max = Math.max(...values);
+  let lo = min;
+  let hi = max;
+  if (lo === hi) {
+    const pad = Math.abs(lo) * 0.05 || 1;
+    lo -= pad;
+    hi += pad;
+  }
+  const span = hi - lo;
+  lo -= span * 0.05;
+  hi += span * 0.05;
+  if (nonNegative && min >= 0) lo = Math.max(0, lo);
+  return { lo, hi };
+}
+
 // For box plots: per coordinate column (e.g. "rms.x"), per controller, the finished runs'
 // values with their run index: {column: [{controller, points: [{index, value}], box}]}.
 export function boxPlotData(study, rows, columns) {

@@ -5,7 +5,7 @@
 
 import { el } from './dom.js';
 import { formatNumber } from './format.js';
-import { colourAt, cssColour, scalePosition } from './study_data.js';
+import { boxAxisRange, colourAt, cssColour, scalePosition } from './study_data.js';
 
 export const CONTROLLER_COLOURS = { anftsmc: '#d62728', nftsmc: '#2458d3', smc: '#2ca02c' };
 const EMPTY_CELL = '#e4e8f0';
@@ -152,7 +152,7 @@ export function colourLegend(min, max, log, metric) {
 
 // Box plots of one column (e.g. rms.q1) with one box per controller and every run as a
 // point; onPoint({index, value}, controller) on a click near a point.
-export function boxPlotCanvas(column, groups, { onPoint } = {}) {
+export function boxPlotCanvas(column, groups, { onPoint, nonNegative = false } = {}) {
   const canvas = el('canvas', { class: 'boxplot', dataset: { column } });
   const width = 260;
   const height = 200;
@@ -173,16 +173,8 @@ export function boxPlotCanvas(column, groups, { onPoint } = {}) {
     ctx.fillText('no finished run yet', left, top + 40);
     return canvas;
   }
-  let lo = Math.min(...values);
-  let hi = Math.max(...values);
-  if (lo === hi) {
-    const pad = Math.abs(lo) * 0.05 || 1;
-    lo -= pad;
-    hi += pad;
-  }
-  const span = hi - lo;
-  lo -= span * 0.05;
-  hi += span * 0.05;
+  const { lo, hi } = boxAxisRange(values, { nonNegative });
+  canvas.axisRange = { lo, hi };
   const yOf = (v) => top + (1 - (v - lo) / (hi - lo)) * (height - top - bottom);
   // Axis: five ticks.
   ctx.strokeStyle = '#d9dde5';

@@ -1,7 +1,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import {
-  boxPlotData, boxStats, buildStudySpec, colourAt, divergenceByController, fieldOfErrorPath, gridIndices,
+  boxAxisRange, boxPlotData, boxStats, buildStudySpec, colourAt, divergenceByController, fieldOfErrorPath, gridIndices,
   heatmapCells, linspace, metricColumns, parseGridValues, progressText, quantile, rowObjects, runPlace, scalePosition,
 } from '../js/study_data.js';
 
@@ -200,4 +200,22 @@ test('progress line', () => {
   assert.equal(progressText({ state: 'running', runs_done: 0, runs_total: 40, rate: null, eta: null }), '0 / 40 runs · time left unknown');
   assert.equal(progressText({ state: 'finished', runs_done: 40, runs_total: 40, runs_failed: 2 }), '40 / 40 runs · 2 invalid');
   assert.equal(progressText({ state: 'running', runs_done: 1, runs_total: 9, rate: 12, eta: 125 }), '1 / 9 runs · 12 runs/s · 2 min 5 s left');
+});
+
+test('box plot axis: padded 5 % each side, never below 0 for a non-negative metric', () => {
+  // An RMS spread from near 0 to 10: the padding alone would start the axis at -0.5.
+  const rms = [0.002, 1.3, 4.4, 10.002];
+  const free = boxAxisRange(rms);
+  assert.ok(free.lo < 0, 'unbounded, the padding goes below the smallest value');
+  const axis = boxAxisRange(rms, { nonNegative: true });
+  assert.equal(axis.lo, 0);
+  assert.equal(axis.hi, free.hi);
+  // Values well above 0 keep their padded range; one value gets 5 % of itself, zero gets 1.
+  assert.deepEqual(boxAxisRange([10, 20], { nonNegative: true }), { lo: 9.5, hi: 20.5 });
+  const one = boxAxisRange([2], { nonNegative: true });
+  assert.ok(Math.abs(one.lo - 1.89) < 1e-12 && Math.abs(one.hi - 2.11) < 1e-12, JSON.stringify(one));
+  assert.deepEqual(boxAxisRange([0, 0], { nonNegative: true }), { lo: 0, hi: 1.1 });
+  // A metric that may be negative (a final error) is padded both ways.
+  assert.ok(boxAxisRange([-1, 1]).lo < -1);
+  assert.equal(boxAxisRange([-1, 1], { nonNegative: true }).lo, -1.1, 'negative values are shown, not cut');
 });

@@ -89,6 +89,11 @@ test('handshake: subprotocol, serverInfo with parameters and time, advertised sc
     for (const f of fields) { node = node.properties[f]; assert.ok(node, `layout path ${p}`); }
   }
   for (const t of Object.keys(layout.configById['3D!vehicle'].topics)) assert.ok(fox.topic(t), `layout topic ${t}`);
+  // The 3D panel's frame settings are read from scene.transforms (Foxglove and Lichtblick);
+  // at the panel's top level they are ignored and every frame gets a large label.
+  const view3d = layout.configById['3D!vehicle'];
+  assert.equal(view3d.transforms, undefined, 'no top-level transforms');
+  assert.deepEqual(view3d.scene.transforms, { showLabel: false, axisScale: 0.3 });
   assert.ok(fox.topic(layout.configById['RosOut!events'].topicToRender));
   await fox.close();
 

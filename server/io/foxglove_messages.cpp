@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 namespace amsim::io::foxglove {
 
@@ -252,6 +253,18 @@ std::uint64_t simTimeNs(double t) {
   return static_cast<std::uint64_t>(std::llround(t * 1e9));
 }
 
+std::string formatSimTime(double t) {
+  if (!std::isfinite(t)) return "?";
+  const bool negative = t < 0.0;
+  const std::uint64_t ns = simTimeNs(negative ? -t : t);
+  std::string text = (negative ? "-" : "") + std::to_string(ns / 1000000000ull);
+  std::string fraction = std::to_string(ns % 1000000000ull);
+  fraction.insert(0, 9 - fraction.size(), '0');
+  while (!fraction.empty() && fraction.back() == '0') fraction.pop_back();
+  if (!fraction.empty()) text += "." + fraction;
+  return text;
+}
+
 std::string statePayload(const sim::Sample& s) {
   json o = {{"step", s.step}};
   put(o, "t", s.t);
@@ -287,6 +300,8 @@ std::string transformsPayload(const sim::Model& model, const sim::Sample& s, std
                                  p.R_IB.transpose() * p.R_link1));
   transforms.push_back(transform(s.t, link1, link2, p.R_link1.transpose() * (p.joint2 - p.joint1),
                                  p.R_link1.transpose() * p.R_link2));
+  transforms.push_back(transform(s.t, "world", frameOf(id, "reference"), s.xi_ref.head<3>(),
+                                 sim::rotationZYX(s.xi_ref[3], s.xi_ref[4], s.xi_ref[5])));
   return toText(json{{"transforms", std::move(transforms)}});
 }
 
@@ -315,21 +330,48 @@ std::string scenePayload(const sim::Scenario& scenario, std::string_view id, dou
     link["cylinders"].push_back(cylinder(Vec3(0, 0, -length / 2), diameter, length, color(0.95, 0.55, 0.1, 1.0)));
     entities.push_back(std::move(link));
   }
-  const ReferencePoint ref = scenario.reference.at(t);
-  json marker = entity(t, "world", frameOf(id, "reference"));
-  marker["spheres"].push_back({{"pose", pose(ref.pos.head<3>())},
+  // On the reference frame (/tf moves it with the sim time), at its origin.
+  json marker = entity(t, frameOf(id, "reference"), frameOf(id, "reference"));
+  marker["spheres"].push_back({{"pose", pose(Vec3::Zero())},
                                {"size", vec3(Vec3(0.08, 0.08, 0.08))},
                                {"color", color(0.2, 0.8, 0.3, 0.8)}});
   entities.push_back(std::move(marker));
   return toText(json{{"deletions", json::array()}, {"entities", std::move(entities)}});
 }
 
+double referencePathStep(const sim::Reference& reference, double span) {
+  double h = span / 500;  // at least 500 poses over the span
+  for (int i = 0; i < 6; ++i) {  // position and attitude: what a pose holds
+    const sim::ReferenceTerm& term = reference.terms[i];
+    using Kind = sim::ReferenceTerm::Kind;
+    if (term.kind == Kind::kSinusoid && term.omega != 0.0 && term.amplitude != 0.0)
+      h = std::min(h, 2 * M_PI / std::abs(term.omega) / kPathPosesPerPeriod);
+    if (term.kind == Kind::kSmoothStep && term.duration > 0.0 && term.final_value != term.initial)
+      h = std::min(h, term.duration / kPathPosesPerTransition);
+  }
+  return h;
+}
+
 std::string referencePathPayload(const sim::Scenario& scenario, double t) {
-  const double end = std::isfinite(scenario.duration) ? scenario.duration : 60.0;
-  const int points = 500;
+  const double run = std::isfinite(scenario.duration) ? scenario.duration : 60.0;
+  const double h = referencePathStep(scenario.reference, run);
+  const double end = std::min(run, h * (kMaxPathPoses - 1));
+  std::vector<double> times;
+  const auto steps = static_cast<std::int64_t>(std::ceil(end / h - 1e-9));
+  for (std::int64_t k = 0; k < steps; ++k) times.push_back(static_cast<double>(k) * h);
+  times.push_back(end);
+  // A step jumps: a pose just before it and one at it, so the line turns a corner there.
+  for (int i = 0; i < 6; ++i) {
+    const sim::ReferenceTerm& term = scenario.reference.terms[i];
+    if (term.kind != sim::ReferenceTerm::Kind::kStep || !(term.time > 0.0 && term.time < end)) continue;
+    times.push_back(std::nextafter(term.time, 0.0));
+    times.push_back(term.time);
+  }
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
   json poses = json::array();
-  for (int k = 0; k <= points; ++k) {
-    const ReferencePoint r = scenario.reference.at(end * k / points);
+  for (double at : times) {
+    const ReferencePoint r = scenario.reference.at(at);
     poses.push_back(pose(r.pos.head<3>(), sim::rotationZYX(r.pos[3], r.pos[4], r.pos[5])));
   }
   return toText(json{{"timestamp", stamp(t)}, {"frame_id", "world"}, {"poses", std::move(poses)}});
@@ -348,7 +390,7 @@ std::string logPayload(const nlohmann::json& event, std::string_view id, double 
   } else if (type == "command") {
     const nlohmann::json& c = event["command"];
     message = "command " + c.value("kind", std::string("?")) + " " + c.value("status", std::string("?")) +
-              " at t=" + std::to_string(c.value("t", 0.0));
+              " at t = " + formatSimTime(c.value("t", 0.0)) + " s";
     if (c.contains("patch")) message += " " + io::toText(c["patch"]);
     if (c.contains("disturbance")) message += " " + io::toText(c["disturbance"]);
   } else if (type == "deleted") {

@@ -308,7 +308,7 @@ void FoxgloveProtocol::setParameters(const json& request) {
         names_set += (names_set.empty() ? "" : ", ") + io_fg::parameterPrefix(offered->session->id()) + key;
       channel_->pushEvent(std::make_shared<const std::string>(statusMessage(
           kInfo, "setParameters " + names_set + ": command " + std::to_string(command.value("seq", 0)) +
-                     " takes effect at t = " + io::toText(command.value("t", json(0.0))) + " s")));
+                     " takes effect at t = " + io_fg::formatSimTime(command.value("t", 0.0)) + " s")));
     } catch (const Error& e) {
       // The law names the gain in the path ("gains.k"); say which parameter that is (or,
       // for a session that refuses any change, which ones were asked for).
@@ -323,8 +323,12 @@ void FoxgloveProtocol::setParameters(const json& request) {
       } else {
         name = io_fg::parameterPrefix(offered->session->id()) + gain;
       }
+      // The message starts with its path ("gains.k: gain 'k' ..."): the parameter's name
+      // already says which value it is.
+      std::string what = e.what();
+      if (!e.path().empty() && what.rfind(e.path() + ": ", 0) == 0) what.erase(0, e.path().size() + 2);
       channel_->pushEvent(std::make_shared<const std::string>(
-          statusMessage(kError, "setParameters " + name + ": " + e.what() + " (" + e.code() + ")")));
+          statusMessage(kError, "setParameters " + name + ": " + what + " (" + e.code() + ")")));
     }
   }
   if (request.contains("id"))

@@ -150,6 +150,12 @@ test('state, control, tf, scene and events decode; transforms follow the model; 
     assertQuat(link1.rotation, aboutY(xi.q1), 'link1 rotation');
     assert.ok(close(link2.translation.x, 0, 1e-12) && close(link2.translation.y, 0, 1e-12) && close(link2.translation.z, -0.015, 1e-12));
     assertQuat(link2.rotation, aboutY(xi.q2), 'link2 rotation');
+    // The reference moves with the sim time: world -> <id>/reference at the sample's xi_ref.
+    const ref = tf.json.transforms[3];
+    assert.deepEqual([ref.parent_frame_id, ref.child_frame_id], ['world', `${s.id}/reference`]);
+    const r = st.xi_ref;
+    assert.ok(close(ref.translation.x, r.x) && close(ref.translation.y, r.y) && close(ref.translation.z, r.z), 'reference position');
+    assertQuat(ref.rotation, quatZYX(r.phi, r.theta, r.psi), 'reference attitude');
     const sec = Number(tf.timestamp / 1000000000n), nsec = Number(tf.timestamp % 1000000000n);
     assert.deepEqual(base.timestamp, { sec, nsec });
     compared++;
@@ -160,7 +166,10 @@ test('state, control, tf, scene and events decode; transforms follow the model; 
   const scenes = fox.on(`/amsim/${s.id}/scene`);
   assert.equal(scenes.length, 1);
   const entities = scenes[0].json.entities;
-  assert.deepEqual(entities.map((e) => e.frame_id), [`${s.id}/base_link`, `${s.id}/link1`, `${s.id}/link2`, 'world']);
+  assert.deepEqual(entities.map((e) => e.frame_id), [`${s.id}/base_link`, `${s.id}/link1`, `${s.id}/link2`, `${s.id}/reference`]);
+  assert.deepEqual(entities[3].spheres[0].pose.position, { x: 0, y: 0, z: 0 }, 'the marker sits on the moving reference frame');
+  const refs = fox.on('/tf').map((m) => m.json.transforms[3].translation);
+  assert.ok(Math.hypot(refs.at(-1).x - refs[0].x, refs.at(-1).y - refs[0].y) > 0.01, 'the reference frame moved');
   assert.equal(entities[0].cubes.length, 1);
   assert.equal(entities[0].cylinders.length, 4, 'four rotor discs');
   assert.equal(entities[1].cylinders[0].size.z, 0.015, 'link 1 sized from the scenario');
@@ -176,6 +185,29 @@ test('state, control, tf, scene and events decode; transforms follow the model; 
   assert.ok(fox.times.at(-1) >= states.at(-1).timestamp);
   await fox.close();
   await api(server, 'DELETE', `/api/sessions/${s.id}`);
+});
+
+test('the reference path is sampled finely for any run length', async () => {
+  // The paper's reference: a circle of radius 1 at z = 6 with a 4 s period. A pose every
+  // period / 48 keeps the chord under 2 sin(pi / 48) = 0.131 m, for a 600 s run as for a 10 h
+  // one (which is capped at 12,000 poses: the first 1000 s of the circle, which repeats).
+  for (const [duration, atLeast] of [[600, (600 / 4) * 48], [36000, 12000]]) {
+    const s = await createSession(server, { scenario: { preset: 'paper', duration } });
+    await api(server, 'POST', `/api/sessions/${s.id}/pause`);
+    const fox = await openFoxglove(server, `session=${s.id}`);
+    await waitFor(() => fox.channels.size === 6, 3000, 'channels');
+    fox.subscribe(`/amsim/${s.id}/reference_path`);
+    const [path] = await waitFor(() => fox.on(`/amsim/${s.id}/reference_path`).length && fox.on(`/amsim/${s.id}/reference_path`), 5000, 'the path');
+    const poses = path.json.poses.map((p) => p.position);
+    assert.ok(poses.length >= atLeast && poses.length <= 12002, `${duration} s: ${poses.length} poses`);
+    assert.ok(close(poses[0].x, 0) && close(poses[0].y, 1) && close(poses[0].z, 6), 'starts at the reference at t = 0');
+    let longest = 0;
+    for (let i = 1; i < poses.length; i++) longest = Math.max(longest, Math.hypot(poses[i].x - poses[i - 1].x, poses[i].y - poses[i - 1].y));
+    assert.ok(longest <= 2 * Math.sin(Math.PI / 48) + 1e-9, `${duration} s: poses at most a 48th of the circle apart, got ${longest}`);
+    for (const p of poses) assert.ok(close(Math.hypot(p.x, p.y), 1, 1e-9) && close(p.z, 6), 'on the circle');
+    await fox.close();
+    await api(server, 'DELETE', `/api/sessions/${s.id}`);
+  }
 });
 
 test('gains are parameters: get, set through the command log, bad values named, HTTP changes pushed', async () => {
@@ -203,7 +235,8 @@ test('gains are parameters: get, set through the command log, bad values named, 
   const info = fox.statuses.find((st) => st.level === 0 && /setParameters/.test(st.message));
   const [, seq, at] = info.message.match(/command (\d+) takes effect at t = (\S+) s/);
   assert.equal(Number(seq), log.seq);
-  assert.equal(Number(at), log.t, 'the reported time is the command log\'s');
+  assert.match(at, /^\d+(\.\d{1,9})?$/, 'sim time to the nanosecond, not a double\'s tail');
+  assert.ok(Math.abs(Number(at) - log.t) <= 5e-10, `the reported time ${at} is the command log's ${log.t}`);
   // In the telemetry: with L1 = 0, c1 stops adapting after the applied time.
   await waitFor(() => fox.on(`/amsim/${s.id}/control`).filter((m) => m.json.t > log.t).length >= 5, 3000, 'control after the change');
   const after = fox.on(`/amsim/${s.id}/control`).filter((m) => m.json.t > log.t);
@@ -214,6 +247,8 @@ test('gains are parameters: get, set through the command log, bad values named, 
   const bad = await waitFor(() => fox.statuses.find((st) => st.level === 2), 3000, 'an error status');
   assert.match(bad.message, new RegExp(`${prefix}k`));
   assert.match(bad.message, /q2/);
+  assert.match(bad.message, new RegExp(`^setParameters ${prefix}k: gain 'k'`), 'the parameter named once, then the reason');
+  assert.doesNotMatch(bad.message, /gains\.k:/, 'the path is not repeated');
   fox.client.setParameters([{ name: '/amsim/nope/gains/k', value: 1 }]);
   await waitFor(() => fox.statuses.filter((st) => st.level === 2).length >= 2, 3000, 'an unknown parameter refused');
 

@@ -3,6 +3,8 @@
 // every schema is a JSON object typed as Lichtblick expects.
 #include "server/io/foxglove_messages.hpp"
 
+#include "server/io/scenario_json.hpp"
+
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
@@ -38,8 +40,9 @@ void checkTransforms(const amsim::sim::ModelParams& params) {
   s.step = 1234;
   s.t = 1.234;
   s.xi << 0.3, -1.2, 6.1, 0.2, -0.15, 1.1, 0.7, -0.4;
+  s.xi_ref << 0.25, -1.1, 6.0, 0.1, -0.05, 1.0, 0.5, 0.5;
   const json tf = json::parse(fg::transformsPayload(model, s, "abc"));
-  ASSERT_EQ(tf["transforms"].size(), 3u);
+  ASSERT_EQ(tf["transforms"].size(), 4u);
   EXPECT_EQ(tf["transforms"][0]["timestamp"], (json{{"sec", 1}, {"nsec", 234000000}}));
   const Pose base = poseOf(tf["transforms"][0]);
   const Pose link1 = compose(base, poseOf(tf["transforms"][1]));
@@ -53,6 +56,12 @@ void checkTransforms(const amsim::sim::ModelParams& params) {
   expectNear(link2.R, expected.R_link2);
   // The links hang along their frames' -z, as the scene draws them.
   expectNear(link2.p + link2.R * Vec3(0, 0, -params.links[1].length), expected.tip);
+  // The reference frame, in the world, at the sample's reference (the marker sits on it).
+  EXPECT_EQ(tf["transforms"][3]["parent_frame_id"], "world");
+  EXPECT_EQ(tf["transforms"][3]["child_frame_id"], "abc/reference");
+  const Pose reference = poseOf(tf["transforms"][3]);
+  expectNear(reference.p, Vec3(0.25, -1.1, 6.0));
+  expectNear(reference.R, amsim::sim::rotationZYX(0.1, -0.05, 1.0));
 }
 
 void checkSchema(const json& s, const std::string& where) {
@@ -107,4 +116,48 @@ TEST(FoxgloveMessages, GainsBecomeTypedParameters) {
   const auto params = fg::gainParameters(amsim::control::defaultGains(amsim::control::ControllerType::kAnftsmc));
   ASSERT_FALSE(params.empty());
   for (const auto& p : params) EXPECT_EQ(p.values.size(), p.per_coordinate ? 8u : 1u) << p.name;
+}
+
+TEST(FoxgloveMessages, SimTimesReadAsDecimalSecondsToTheNanosecond) {
+  EXPECT_EQ(fg::formatSimTime(190.02550000000002), "190.0255");
+  EXPECT_EQ(fg::formatSimTime(0.213), "0.213");
+  EXPECT_EQ(fg::formatSimTime(2.0), "2");
+  EXPECT_EQ(fg::formatSimTime(0.0), "0");
+  EXPECT_EQ(fg::formatSimTime(1e-9), "0.000000001");
+  EXPECT_EQ(fg::formatSimTime(12345.6789), "12345.6789");
+  EXPECT_EQ(fg::formatSimTime(std::nan("")), "?");
+}
+
+namespace {
+std::vector<Vec3> pathPositions(const json& scenario) {
+  const json path = json::parse(fg::referencePathPayload(amsim::io::scenarioFromJson(scenario), 0.0));
+  std::vector<Vec3> out;
+  for (const auto& p : path["poses"]) out.emplace_back(p["position"]["x"], p["position"]["y"], p["position"]["z"]);
+  return out;
+}
+}  // namespace
+
+TEST(FoxgloveMessages, ReferencePathIsSampledFinelyForAnyRunLength) {
+  // The paper's circle (radius 1, period 4 s): 48 poses a period, whatever the run's length,
+  // up to 12,000 poses.
+  const double chord = 2 * std::sin(M_PI / fg::kPathPosesPerPeriod) + 1e-12;
+  for (const double duration : {1.0, 600.0, 36000.0}) {
+    const auto poses = pathPositions({{"preset", "paper"}, {"duration", duration}});
+    EXPECT_GE(poses.size(), std::min<std::size_t>(12000, static_cast<std::size_t>(duration / 4 * 48))) << duration;
+    EXPECT_LE(poses.size(), static_cast<std::size_t>(fg::kMaxPathPoses)) << duration;
+    for (std::size_t i = 1; i < poses.size(); ++i)
+      ASSERT_LE((poses[i] - poses[i - 1]).head<2>().norm(), chord) << duration << " s, pose " << i;
+  }
+  // A step: a pose just before the jump and one at it, so the path turns a corner there.
+  const auto poses = pathPositions({{"preset", "paper"}, {"duration", 10.0},
+                                    {"reference", {{"x", {{"type", "step"}, {"initial", 0.0}, {"final", 1.0}, {"time", 3.3}}},
+                                                   {"y", 0.0}}}});
+  std::size_t jumps = 0;
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    if (poses[i].x() == poses[i - 1].x()) continue;
+    ++jumps;
+    EXPECT_EQ(poses[i - 1].x(), 0.0);
+    EXPECT_EQ(poses[i].x(), 1.0);
+  }
+  EXPECT_EQ(jumps, 1u);
 }

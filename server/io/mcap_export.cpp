@@ -14,6 +14,20 @@ namespace amsim::io {
 using nlohmann::json;
 namespace fg = foxglove;
 
+std::vector<std::pair<double, json>> runEvents(const json& run, const json& commands, double t0, double t_last) {
+  std::vector<std::pair<double, json>> events;
+  events.push_back({t0, {{"type", "state"}, {"state", "running"}}});
+  for (const auto& c : commands)
+    if (c.value("status", "") == "applied") events.push_back({c.value("t", 0.0), {{"type", "command"}, {"command", c}}});
+  if (run.contains("state") && run["state"] != "running" && run["state"] != "paused") {
+    json end = {{"type", "state"}, {"state", run["state"]}};
+    if (run.contains("reason") && run["reason"].is_string()) end["reason"] = run["reason"];
+    events.push_back({run.value("t", t_last), end});
+  }
+  std::stable_sort(events.begin(), events.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return events;
+}
+
 std::string runToMcap(const json& run, const json& commands, const SampleSet& set) {
   const std::string id = run.value("id", std::string("run"));
   const sim::Scenario scenario = scenarioFromJson(run.at("scenario"));
@@ -32,16 +46,7 @@ std::string runToMcap(const json& run, const json& commands, const SampleSet& se
   writer.addMessage(channel[fg::Topic::kReferencePath], fg::simTimeNs(t0), fg::referencePathPayload(scenario, t0));
 
   // Events at their sim times, merged into the sample stream so log times never go back.
-  std::vector<std::pair<double, json>> events;
-  events.push_back({t0, {{"type", "state"}, {"state", "running"}}});
-  for (const auto& c : commands)
-    if (c.value("status", "") == "applied") events.push_back({c.value("t", 0.0), {{"type", "command"}, {"command", c}}});
-  if (run.contains("state") && run["state"] != "running" && run["state"] != "paused") {
-    json end = {{"type", "state"}, {"state", run["state"]}};
-    if (run.contains("reason") && run["reason"].is_string()) end["reason"] = run["reason"];
-    events.push_back({run.value("t", set.samples.empty() ? t0 : set.samples.back().t), end});
-  }
-  std::stable_sort(events.begin(), events.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  const auto events = runEvents(run, commands, t0, set.samples.empty() ? t0 : set.samples.back().t);
   std::size_t next_event = 0;
   auto eventsUpTo = [&](double t) {
     for (; next_event < events.size() && events[next_event].first <= t; ++next_event) {

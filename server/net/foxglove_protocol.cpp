@@ -2,8 +2,12 @@
 
 #include "amsim/version.hpp"
 #include "server/io/json_text.hpp"
+#include "server/io/mcap_export.hpp"
+#include "server/io/scenario_json.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <set>
 
 namespace amsim::net {
@@ -40,7 +44,12 @@ FoxgloveProtocol::FoxgloveProtocol(foxglove::ChannelRegistry& registry, engine::
 
 FoxgloveProtocol::~FoxgloveProtocol() {
   for (auto& [id, o] : offered_) o.session->unsubscribe(channel_->id());
+  if (recorded_) registry_.forget(bound_);
 }
+
+namespace {
+std::uint32_t topicBit(Topic topic) { return 1u << static_cast<unsigned>(topic); }
+}  // namespace
 
 std::string FoxgloveProtocol::statusMessage(int level, const std::string& message, const std::string& id) {
   json s = {{"op", "status"}, {"level", level}, {"message", message}};
@@ -78,8 +87,19 @@ void FoxgloveProtocol::start() {
                       {"schemaEncoding", "jsonschema"}});
   channels_[foxglove::kTransformsChannel] = {"", Topic::kTransforms};
   if (!bound_.empty()) {
+    // A running or paused session streams; one that has ended (or exists only in the
+    // archive: get() says kConflict) has nothing more to stream, so its record is replayed.
     try {
-      offer(sessions_.get(bound_), channels);
+      bool ended = false;
+      try {
+        auto session = sessions_.get(bound_);
+        if (engine::isTerminal(session->state())) ended = true;
+        else offer(session, channels);
+      } catch (const Error& e) {
+        if (e.kind() != ErrorKind::kConflict) throw;
+        ended = true;
+      }
+      if (ended) offerRecorded(channels);
     } catch (const Error& e) {
       channel_->pushEvent(std::make_shared<const std::string>(statusMessage(kError, e.what())));
     }
@@ -89,7 +109,89 @@ void FoxgloveProtocol::start() {
   send({{"op", "advertise"}, {"channels", std::move(channels)}});
 }
 
+void FoxgloveProtocol::offerRecorded(json& channels) {
+  const json run = sessions_.describe(bound_);
+  auto rec = std::make_unique<Recorded>(io::scenarioFromJson(run.at("scenario")));
+  rec->frames = registry_.framesOf(bound_, rec->scenario);
+  // Every Nth sample of the run's history, so that at most kMaxReplaySamples go out, and
+  // the last one (where the run ended).
+  engine::SampleQuery query;
+  const double history_hz = run.value("history_hz", 0.0), t_end = run.value("t", 0.0);
+  if (history_hz > 0.0 && t_end > 0.0)
+    query.every = std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::ceil(t_end * history_hz / static_cast<double>(kMaxReplaySamples - 1))));
+  io::SampleSet set = sessions_.samples(bound_, query);
+  rec->samples = std::move(set.samples);
+  if (query.every > 1 && !rec->samples.empty()) {
+    engine::SampleQuery tail;
+    tail.from = std::nextafter(rec->samples.back().t, std::numeric_limits<double>::infinity());
+    io::SampleSet rest = sessions_.samples(bound_, tail);
+    if (!rest.samples.empty()) rec->samples.push_back(rest.samples.back());
+  }
+  const double t0 = rec->samples.empty() ? 0.0 : rec->samples.front().t;
+  const double t_last = rec->samples.empty() ? t0 : rec->samples.back().t;
+  rec->events = io::runEvents(run, sessions_.commandLog(bound_)["commands"], t0, t_last);
+  for (Topic topic : io_fg::kSessionTopics) {
+    const std::uint32_t id = rec->frames->channelOf(topic);
+    channels.push_back({{"id", id},
+                        {"topic", io_fg::topicName(topic, bound_)},
+                        {"encoding", "json"},
+                        {"schemaName", io_fg::schemaName(topic)},
+                        {"schema", io_fg::schemaText(topic)},
+                        {"schemaEncoding", "jsonschema"}});
+    channels_[id] = {bound_, topic};
+  }
+  const std::string state = run.value("state", std::string("ended"));
+  const std::size_t count = rec->samples.size();
+  std::string message = "session " + bound_ + " has ended (" + state + " at t = " + io_fg::formatSimTime(t_end) +
+                        " s): this is its recording, " + std::to_string(count) + " sample" + (count == 1 ? "" : "s");
+  if (query.every > 1) message += " (1 in " + std::to_string(query.every) + " of its history)";
+  message += " replayed on sim time from t = " + io_fg::formatSimTime(t0) +
+             " s; every sample is in its MCAP export: GET /api/sessions/" + bound_ +
+             "/export?format=mcap or amsim runs export " + bound_ + " --format mcap";
+  channel_->pushEvent(std::make_shared<const std::string>(statusMessage(kInfo, message)));
+  recorded_ = std::move(rec);
+}
+
+void FoxgloveProtocol::replayRecorded() {
+  Recorded& r = *recorded_;
+  r.pending = false;
+  const auto has = [&](Topic topic) { return (r.topics & topicBit(topic)) != 0; };
+  const auto push = [&](Topic topic, double t, const std::string& payload) {
+    channel_->pushEvent(foxglove::messageFrame(r.frames->channelOf(topic), io_fg::simTimeNs(t), payload));
+  };
+  // Time goes first and back to the start: Foxglove stamps what follows with it, and a
+  // clock going back is a seek, so the client drops what an earlier replay gave it.
+  const auto clock = [&](double t) { channel_->pushEvent(foxglove::timeFrame(io_fg::simTimeNs(t))); };
+  const double t0 = r.samples.empty() ? 0.0 : r.samples.front().t;
+  clock(t0);
+  if (has(Topic::kScene)) push(Topic::kScene, t0, io_fg::scenePayload(r.scenario, bound_, t0));
+  if (has(Topic::kReferencePath)) push(Topic::kReferencePath, t0, io_fg::referencePathPayload(r.scenario, t0));
+  std::size_t next_event = 0;
+  const auto eventsUpTo = [&](double t) {
+    for (; next_event < r.events.size() && r.events[next_event].first <= t; ++next_event) {
+      const auto& [at, event] = r.events[next_event];
+      if (has(Topic::kEvents)) push(Topic::kEvents, at, io_fg::logPayload(event, bound_, at));
+    }
+  };
+  for (const sim::Sample& s : r.samples) {
+    clock(s.t);
+    eventsUpTo(s.t);
+    if (has(Topic::kState)) push(Topic::kState, s.t, io_fg::statePayload(s));
+    if (has(Topic::kControl)) push(Topic::kControl, s.t, io_fg::controlPayload(s));
+    if (has(Topic::kTransforms)) push(Topic::kTransforms, s.t, io_fg::transformsPayload(r.model, s, bound_));
+  }
+  if (next_event < r.events.size()) {
+    clock(std::max(r.events.back().first, r.samples.empty() ? t0 : r.samples.back().t));
+    eventsUpTo(std::numeric_limits<double>::infinity());
+  }
+}
+
 void FoxgloveProtocol::refresh() {
+  if (recorded_) {
+    if (recorded_->pending) replayRecorded();
+    return;
+  }
   std::set<std::string> live;
   json added = json::array();
   if (!bound_.empty()) {
@@ -225,6 +327,12 @@ void FoxgloveProtocol::unsubscribe(const json& request) {
 
 void FoxgloveProtocol::subscribeTopic(std::uint32_t channel_id, bool on) {
   const ChannelRef ref = channels_.at(channel_id);
+  if (recorded_) {
+    if (on) recorded_->topics |= topicBit(ref.topic);
+    else recorded_->topics &= ~topicBit(ref.topic);
+    if (on) recorded_->pending = true;
+    return;
+  }
   if (ref.topic == Topic::kTransforms) {
     for (auto& [id, o] : offered_) o.encoder->setSubscribed(Topic::kTransforms, on);
     return;

@@ -2,13 +2,19 @@
 // sockets: serverInfo and advertise on start, subscribe/unsubscribe, parameters
 // (getParameters, setParameters through the same validation and command log as
 // PATCH /gains, subscribeParameterUpdates), and advertise/unadvertise as sessions come
-// and go (refresh()). Everything it sends goes through the connection's ClientChannel;
-// all methods run on the connection's strand.
+// and go (refresh()). A connection bound to a run that has ended (in memory, or only in
+// the archive) gets that run's recorded samples instead: thinned to at most
+// kMaxReplaySamples, with Time on their sim times, the scene, reference path and events,
+// replayed from its start whenever its subscriptions change (on the next refresh()), and a
+// status that points to the run's MCAP export for every sample. Everything it sends goes
+// through the connection's ClientChannel; all methods run on the connection's strand.
 #pragma once
 
 #include "server/engine/client_channel.hpp"
 #include "server/engine/session_manager.hpp"
 #include "server/net/foxglove_channels.hpp"
+#include "sim/model.hpp"
+#include "sim/scenario.hpp"
 
 #include <cstdint>
 #include <map>
@@ -17,11 +23,16 @@
 #include <set>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace amsim::net {
 
 class FoxgloveProtocol {
  public:
+  // The most samples a replay of an ended run sends (every Nth of its history, and its last).
+  static constexpr std::size_t kMaxReplaySamples = 2000;
+
   // `bound_session` empty: every live session is offered; otherwise only that one, and
   // the connection gets Time messages from its sim clock. `hz` 0 = each session's
   // stream_hz.
@@ -50,7 +61,21 @@ class FoxgloveProtocol {
     foxglove::Topic topic;
   };
 
+  // An ended run, replayed to a bound connection.
+  struct Recorded {
+    explicit Recorded(sim::Scenario s) : scenario(std::move(s)), model(scenario.model) {}
+    sim::Scenario scenario;
+    sim::Model model;
+    std::shared_ptr<foxglove::SessionFrames> frames;  // its channel ids
+    std::vector<sim::Sample> samples;
+    std::vector<std::pair<double, nlohmann::json>> events;
+    std::uint32_t topics = 0;  // subscribed, one bit per Topic
+    bool pending = false;      // subscriptions changed since the last replay
+  };
+
   void send(const nlohmann::json& message);
+  void offerRecorded(nlohmann::json& channels);
+  void replayRecorded();
   void offer(const std::shared_ptr<engine::Session>& session, nlohmann::json& channels);
   void withdraw(const std::string& session_id, nlohmann::json& channel_ids);
   void subscribe(const nlohmann::json& request);
@@ -76,6 +101,7 @@ class FoxgloveProtocol {
   // Parameter names the client asked updates of, kept for sessions offered later too
   // (an unbound connection may name a session's gains before that session is advertised).
   std::set<std::string> watched_parameters_;
+  std::unique_ptr<Recorded> recorded_;  // set when bound to an ended run
 };
 
 }  // namespace amsim::net

@@ -550,7 +550,8 @@ std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& r
     if (target.path == "/foxglove") {
       rejectUnknownQuery(target, {"session", "hz"});
       WsTarget fox{WsTarget::Kind::kFoxglove, "", 0.0, foxgloveSubprotocol(request)};
-      if (target.query.count("session")) fox.session = sessions_.get(target.query.at("session"))->id();
+      // Any run, live or archived (an ended one is replayed: FoxgloveProtocol); unknown: 404.
+      if (target.query.count("session")) fox.session = sessions_.describe(target.query.at("session")).at("id").get<std::string>();
       if (target.query.count("hz")) fox.hz = engine::requireStreamHz(queryNumber(target, "hz", 0.0), "hz");
       return fox;
     }

@@ -6,7 +6,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import Ajv2020 from 'ajv/dist/2020.js';
-import { startServer, api, createSession, upgradeStatus, waitFor } from './harness.mjs';
+import { startServer, api, createSession, upgradeStatus, waitFor, tempDataDir } from './harness.mjs';
 import { openFoxglove } from './foxglove_client.mjs';
 
 let server;
@@ -207,6 +207,64 @@ test('the reference path is sampled finely for any run length', async () => {
     for (const p of poses) assert.ok(close(Math.hypot(p.x, p.y), 1, 1e-9) && close(p.z, 6), 'on the circle');
     await fox.close();
     await api(server, 'DELETE', `/api/sessions/${s.id}`);
+  }
+});
+
+// The messages of the last replay of `topic`: from the last one stamped at the run's start.
+function lastReplay(fox, topic, t0) {
+  const all = fox.on(topic);
+  const start = all.map((m) => m.timestamp).lastIndexOf(t0);
+  return start < 0 ? [] : all.slice(start);
+}
+
+test('an ended run, in memory and after a restart, replays its recording on sim time and points to the MCAP export', async () => {
+  const dataDir = tempDataDir();
+  let own = await startServer(['--data-dir', dataDir]);
+  try {
+    const s = await createSession(own, { scenario: { preset: 'paper', duration: 0.5 }, mode: 'fast' });
+    await waitFor(async () => (await api(own, 'GET', `/api/sessions/${s.id}`)).body.settled === true, 20000, 'the run to end and settle');
+    const recorded = (await api(own, 'GET', `/api/sessions/${s.id}/samples`)).body.samples;
+    assert.ok(recorded.length >= 50, `${recorded.length} recorded samples`);
+    const ns = (t) => BigInt(Math.round(t * 1e9));
+    const t0 = ns(recorded[0].t);
+    for (const phase of ['in memory', 'archived']) {
+      const fox = await openFoxglove(own, `session=${s.id}`);
+      assert.ok(fox.serverInfo.capabilities.includes('time'), phase);
+      await waitFor(() => fox.channels.size === 6, 3000, `${phase}: six channels`);
+      const status = await waitFor(() => fox.statuses.find((st) => /has ended/.test(st.message)), 3000, `${phase}: the recording status`);
+      assert.equal(status.level, 0);
+      assert.match(status.message, /\(finished at t = 0\.5 s\)/);
+      assert.match(status.message, new RegExp(`${recorded.length} samples replayed on sim time`));
+      assert.ok(status.message.includes(`GET /api/sessions/${s.id}/export?format=mcap`) && status.message.includes(`amsim runs export ${s.id} --format mcap`), status.message);
+      for (const t of TOPICS) fox.subscribe(`/amsim/${s.id}/${t}`);
+      fox.subscribe('/tf');
+      const state = `/amsim/${s.id}/state`;
+      await waitFor(() => lastReplay(fox, state, t0).length === recorded.length && lastReplay(fox, '/tf', t0).length === recorded.length &&
+                          fox.on(`/amsim/${s.id}/events`).some((m) => /is finished/.test(m.json.message)), 10000, `${phase}: the recorded samples`);
+      const states = lastReplay(fox, state, t0);
+      assert.deepEqual(states.map((m) => m.json.step), recorded.map((r) => r.step), `${phase}: every recorded sample, in order`);
+      for (const [i, m] of states.entries()) {
+        assert.equal(m.timestamp, ns(recorded[i].t), 'stamped with its sim time');
+        assert.equal(m.clock, m.timestamp, 'Time reached its stamp before it (Foxglove stamps it with that)');
+        assert.deepEqual(m.json.xi, Object.fromEntries(['x', 'y', 'z', 'phi', 'theta', 'psi', 'q1', 'q2'].map((k, j) => [k, recorded[i].xi[j]])), 'the recorded state');
+      }
+      const lastTf = lastReplay(fox, '/tf', t0).at(-1).json.transforms;
+      const end = states.at(-1).json;
+      assert.ok(close(lastTf[0].translation.x, end.xi.x) && close(lastTf[0].translation.z, end.xi.z), `${phase}: the vehicle where the run ended`);
+      assert.deepEqual(lastTf[3].child_frame_id, `${s.id}/reference`);
+      assert.ok(fox.on(`/amsim/${s.id}/scene`).length >= 1 && fox.on(`/amsim/${s.id}/reference_path`).length >= 1, `${phase}: scene and path`);
+      assert.equal(fox.times.at(-1), ns(recorded.at(-1).t), `${phase}: the clock ends at the run's end`);
+      await fox.close();
+      if (phase === 'in memory') {
+        assert.equal(await own.stop(), 0);
+        own = await startServer(['--data-dir', dataDir]);
+      }
+    }
+    // An unknown run is still refused at the upgrade.
+    assert.equal(await upgradeStatus(own, '/foxglove?session=nope', { headers: { 'sec-websocket-protocol': 'foxglove.websocket.v1' } }), 404);
+  } finally {
+    await own.stop();
+    fs.rmSync(dataDir, { recursive: true, force: true });
   }
 });
 

@@ -19,7 +19,7 @@ export async function openFoxglove(server, query = '', { protocols = [FoxgloveCl
     statuses: [],
     times: [],                  // BigInt ns, in arrival order
     parameterValues: [],
-    messages: [],               // {subscriptionId, timestamp, json, received}
+    messages: [],               // {subscriptionId, timestamp, json, received, clock}
     subscriptions: new Map(),   // subscription id -> channel
     closed: false,
     topic(name) { return [...fox.channels.values()].find((c) => c.topic === name); },
@@ -45,7 +45,8 @@ export async function openFoxglove(server, query = '', { protocols = [FoxgloveCl
   client.on('message', ({ subscriptionId, timestamp, data }) => {
     const channel = fox.subscriptions.get(subscriptionId);
     const text = new TextDecoder().decode(data);
-    fox.messages.push({ subscriptionId, topic: channel?.topic, timestamp, json: JSON.parse(text), received: performance.now() });
+    // clock: the latest Time before it (what Foxglove stamps a message with on receipt).
+    fox.messages.push({ subscriptionId, topic: channel?.topic, timestamp, json: JSON.parse(text), received: performance.now(), clock: fox.times.at(-1) });
   });
   ws.on('close', () => { fox.closed = true; });
   await new Promise((resolve, reject) => {

@@ -42,3 +42,15 @@ foreach(page IN ITEMS studies:300 sessions_list:180)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(browser_${name} PROPERTIES TIMEOUT ${timeout} LABELS "browser" RESOURCE_LOCK chromium)
 endforeach()
+
+# The real Foxglove Studio 1.48 web app (tests/foxglove-app/, from npm through
+# scripts/bootstrap --test) against a live session and an ended run. Its 56 MB bundle takes
+# tens of seconds to parse: a long timeout, one chromium at a time.
+add_test(NAME browser_foxglove_app
+         COMMAND ${CMAKE_COMMAND} -E env
+                 AMSIM_BIN=$<TARGET_FILE:amsim>
+                 AMSIM_ARTIFACTS=${CMAKE_BINARY_DIR}/browser-artifacts
+                 ${NODE_EXECUTABLE} --test --test-concurrency=1
+                 ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_app.test.mjs
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser_foxglove_app PROPERTIES TIMEOUT 600 LABELS "browser" RESOURCE_LOCK chromium)

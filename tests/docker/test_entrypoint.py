@@ -463,6 +463,58 @@ class ContainerFiles(unittest.TestCase):
         r = subprocess.run(["shellcheck", *scripts], capture_output=True, text=True, timeout=60)
         self.assertEqual(r.returncode, 0, r.stdout)
 
+    def test_users_have_the_documented_fixed_ids(self):
+        # uid and gid equal and fixed (a bind mount is chowned to them), as docs/deploy.md says.
+        stages = dockerfile_stages(os.path.join(DOCKER, "Dockerfile"))
+        with open(os.path.join(REPO, "docs/deploy.md")) as f:
+            deploy = f.read()
+        for stage, user, uid in [("runtime", "amsim", 10001), ("discovery", "fastdds", 10002)]:
+            with self.subTest(stage=stage):
+                run = " ".join(stages[stage])
+                self.assertIn("groupadd --system --gid %d %s" % (uid, user), run)
+                self.assertRegex(run, r"useradd --system --uid %d --gid %d .*%s" % (uid, uid, user))
+                self.assertIn("USER %s" % user, stages[stage])
+                self.assertIn("uid %d, gid %d" % (uid, uid), deploy)
+        self.assertNotIn("gid 999", deploy)
+
+    def test_discovery_image_stops_on_sigint(self):
+        # `fastdds discovery` (a Python wrapper) ignores SIGTERM; the image's STOPSIGNAL is
+        # SIGINT, on which it exits at once: checked here on the real program.
+        self.assertIn("STOPSIGNAL SIGINT", dockerfile_stages(os.path.join(DOCKER, "Dockerfile"))["discovery"])
+        port = free_udp_port()
+        server = Process([FASTDDS, "discovery", "-i", "0", "-l", "127.0.0.1", "-p", str(port)], env=clean_env())
+        self.addCleanup(server.stop)
+        deadline = time.monotonic() + 20
+        while not udp_port_bound(port):
+            self.assertIsNone(server.proc.poll(), server.err.text())
+            self.assertLess(time.monotonic(), deadline, "fastdds discovery did not bind its port")
+            time.sleep(0.05)
+        os.kill(server.proc.pid, signal.SIGINT)  # what `docker stop` sends PID 1
+        try:
+            server.proc.wait(timeout=8)  # docker stop's grace period is 10 s
+        except subprocess.TimeoutExpired:
+            self.fail("fastdds discovery did not exit on SIGINT")
+
+    def test_extra_ca_is_a_build_secret_only(self):
+        # Every step that downloads (apt-get, scripts/bootstrap's apt and npm) may use the
+        # extra CA bundle, mounted as a secret for that RUN; nothing puts it in an image.
+        stages = dockerfile_stages(os.path.join(DOCKER, "Dockerfile"))
+        downloads = 0
+        for stage, lines in stages.items():
+            for line in lines:
+                instruction = line.split()[0].upper()
+                if instruction == "RUN" and ("apt-get" in line or "scripts/bootstrap" in line):
+                    downloads += 1
+                    with self.subTest(stage=stage, run=line[:60]):
+                        self.assertIn("--mount=type=secret,id=extra_ca", line)
+                        if "extra-ca.apt.conf" in line:
+                            self.assertIn("rm -rf build/.npm-cache /tmp/extra-ca.apt.conf", line)
+                if instruction in ("ENV", "ARG", "COPY", "ADD"):
+                    with self.subTest(stage=stage, line=line[:60]):
+                        for word in ("extra_ca", "CAInfo", "NODE_EXTRA_CA_CERTS", "APT_CONFIG", "ca-certificates.crt"):
+                            self.assertNotIn(word, line)
+        self.assertEqual(downloads, 4)  # build: 2, discovery: 1, runtime: 1
+
     def test_copied_context_files_exist_and_are_not_ignored(self):
         with open(os.path.join(DOCKER, "Dockerfile.dockerignore")) as f:
             ignored = [p.strip() for p in f if p.strip() and not p.startswith("#")]
@@ -535,7 +587,7 @@ class DebianPackages(unittest.TestCase):
 
     def test_runtime_packages_provide_every_library_amsim_links(self):
         runtime = dockerfile_stages(os.path.join(DOCKER, "Dockerfile"))["runtime"]
-        install = next(l for l in runtime if "apt-get install" in l)
+        install = next(l for l in runtime if re.search(r'apt-get\s+(?:"\$@"\s+)?install', l))
         packages = re.search(r"--no-install-recommends\s+([^&]+)", install).group(1).split()
         # In every Debian image: apt itself needs the C and C++ runtimes.
         provided = installed_closure(packages) | {"libc6", "libgcc-s1", "libstdc++6"}

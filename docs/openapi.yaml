@@ -599,7 +599,7 @@ paths:
         '426': {$ref: '#/components/responses/Error'}
   /foxglove:
     parameters:
-      - {name: session, in: query, schema: {type: string}, description: "bind to one session (Time on its sim clock); default: every live session"}
+      - {name: session, in: query, schema: {type: string}, description: "bind to one session (Time on its sim clock); an ended or archived run is replayed from its recording; default: every live session"}
       - {name: hz, in: query, schema: {type: number}, description: "state/control/tf rate (default: the session's stream_hz)"}
     get:
       summary: Foxglove WebSocket protocol (foxglove.websocket.v1 or foxglove.sdk.v1)

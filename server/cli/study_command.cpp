@@ -94,6 +94,7 @@ void readRows(const StudySpec& spec, const fs::path& path, RowFile kind, std::ma
   std::ifstream in(path, std::ios::binary);
   if (!in) return;
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (text.empty()) return;  // nothing written yet
   const std::string hash_line = study::hashLine(spec);
   std::size_t begin = 0;
   if (text.rfind(hash_line, 0) == 0) {

@@ -138,6 +138,14 @@ class CommandLineCsv(CsvTestCase):
         with open(results) as f:
             self.assertEqual(f.read(), text)
 
+        # An empty results.csv (nothing written yet) holds no rows: every run runs again.
+        open(results, "w").close()
+        r = amsim("study", spec, "--out", out, "--jobs", "2")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn(f"0 already done, {RUNS} to run", r.stderr)
+        with open(results) as f:
+            self.assertEqual(f.read(), text)
+
         # The identity is spec.json: without it, the rows could be any study's.
         os.remove(os.path.join(out, "spec.json"))
         r = amsim("study", spec, "--out", out)

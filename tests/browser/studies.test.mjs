@@ -128,10 +128,9 @@ test('a 2-axis grid study from the form: live progress, heatmaps, a cell opens i
   const csvPath = path.join(artifacts, `study-${id}.csv`);
   await download.saveAs(csvPath);
   const lines = fs.readFileSync(csvPath, 'utf8').trimEnd().split('\n');
-  assert.equal(lines[0], `# amsim study ${study.spec_hash}`);
-  assert.equal(lines[1], results.columns.join(','));
-  assert.match(lines[1], /^index,controller,disturbance\[0\]\.amplitude,uncertainty\.M_scale,status,t_end,rms\.x,/);
-  assert.equal(lines.length - 2, study.runs_total);
+  assert.equal(lines[0], results.columns.join(','), 'the header row is the first line');
+  assert.match(lines[0], /^index,controller,disturbance\[0\]\.amplitude,uncertainty\.M_scale,status,t_end,rms\.x,/);
+  assert.equal(lines.length - 1, study.runs_total);
 
   // A click on a cell opens that run as a session in the live view, with telemetry.
   const target = await page.evaluate(() => {
@@ -179,6 +178,7 @@ test('a Monte Carlo study gets box plots of each coordinate\'s RMS and the diver
     const ratio = canvas.width / canvas.getBoundingClientRect().width;
     return {
       column: canvas.dataset.column,
+      axis: canvas.axisRange,
       hits: canvas.pointHits.map((h) => ({ controller: h.controller, index: h.point.index, value: h.point.value, rgba: Array.from(ctx.getImageData(Math.round(h.x * ratio), Math.round(h.y * ratio), 1, 1).data) })),
     };
   }));
@@ -186,6 +186,10 @@ test('a Monte Carlo study gets box plots of each coordinate\'s RMS and the diver
   for (const plot of plots) {
     const expected = results.rows.filter((r) => r[col('status')] === 'finished' && typeof r[col(plot.column)] === 'number');
     assert.equal(plot.hits.length, expected.length, `${plot.column}: a point per finished run`);
+    // An RMS is never negative: its axis starts at 0 or above, and holds every value.
+    const values = expected.map((r) => r[col(plot.column)]);
+    assert.ok(plot.axis.lo >= 0, `${plot.column}: the axis starts at ${plot.axis.lo}`);
+    assert.ok(plot.axis.lo <= Math.min(...values) && plot.axis.hi >= Math.max(...values), `${plot.column}: ${JSON.stringify(plot.axis)}`);
     for (const hit of plot.hits) {
       const row = results.rows.find((r) => r[col('index')] === hit.index);
       assert.equal(hit.value, row[col(plot.column)]);

@@ -331,8 +331,12 @@ test('a slow client loses its own telemetry with a warning, the other keeps its 
     fox.subscribe(`/amsim/${s.id}/events`);
   }
   await new Promise((r) => setTimeout(r, 200));
+  const droppedBefore = (await api(server, 'GET', '/api/stats')).body.frames_dropped;
   slow.ws._socket.pause();
-  await new Promise((r) => setTimeout(r, 1500));
+  // Paused until the server has had to drop some of its frames: how long the kernel's
+  // socket buffers take to fill depends on the machine, so wait for the drops themselves.
+  await waitFor(async () => (await api(server, 'GET', '/api/stats')).body.frames_dropped > droppedBefore + 100,
+    10000, 'the server to drop frames of the paused client');
   await api(server, 'POST', `/api/sessions/${s.id}/pause`);
   slow.ws._socket.resume();
   const warning = await waitFor(() => slow.statuses.find((st) => st.level === 1), 5000, 'a send-buffer warning');

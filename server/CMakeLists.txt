@@ -33,14 +33,7 @@ add_library(amsim_study STATIC
   study/study_table.cpp
   study/study_run_stepper.cpp)
 target_include_directories(amsim_study PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_study PUBLIC amsim_io amsim_convergence)
-
-# The discretization check (dt, dt/2, dt/4 in parallel), shared by the CLI, fast
-# sessions and study runners.
-find_package(Threads REQUIRED)
-add_library(amsim_convergence STATIC engine/convergence.cpp)
-target_include_directories(amsim_convergence PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_convergence PUBLIC amsim_sim nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(amsim_study PUBLIC amsim_io)
 
 # Command-line front end: run, compare, model, presets, schema, study.
 add_library(amsim_cli STATIC
@@ -48,7 +41,8 @@ add_library(amsim_cli STATIC
   cli/study_command.cpp
   cli/progress.cpp)
 target_include_directories(amsim_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_cli PUBLIC amsim_io amsim_study amsim_convergence CLI11::CLI11 Threads::Threads)
+find_package(Threads REQUIRED)
+target_link_libraries(amsim_cli PUBLIC amsim_io amsim_study CLI11::CLI11 Threads::Threads)
 
 add_executable(amsim main.cpp)
 target_link_libraries(amsim PRIVATE amsim_cli)
@@ -88,7 +82,7 @@ add_library(amsim_engine STATIC
   engine/simulation_pool.cpp
   sys/realtime_scheduling.cpp)
 target_include_directories(amsim_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_engine PUBLIC amsim_io amsim_convergence amsim_study amsim_log Threads::Threads)
+target_link_libraries(amsim_engine PUBLIC amsim_io amsim_study amsim_log Threads::Threads)
 
 # The run archive: SQLite through SQLiteCpp, behind engine::RunArchive, and
 # `amsim runs` reading it.

@@ -1,4 +1,5 @@
-# Model, plant, scenario, integration, metrics: Eigen and Boost.Odeint (headers) only.
+# Model, plant, scenario, integration, metrics, the discretization check (dt, dt/2, dt/4 in
+# threads): Eigen and Boost.Odeint (headers) only.
 add_library(amsim_sim STATIC
   model.cpp
   planar_arm.cpp
@@ -10,6 +11,8 @@ add_library(amsim_sim STATIC
   integrator.cpp
   simulation.cpp
   metrics.cpp
-  runner.cpp)
+  runner.cpp
+  convergence.cpp)
 target_include_directories(amsim_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_sim PUBLIC amsim_core amsim_control Eigen3::Eigen Boost::headers)
+find_package(Threads REQUIRED)
+target_link_libraries(amsim_sim PUBLIC amsim_core amsim_control Eigen3::Eigen Boost::headers Threads::Threads)

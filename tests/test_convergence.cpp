@@ -3,8 +3,9 @@
 // converged, the interactive paper preset reported not converged where its step is too
 // coarse (q2, x, phi), and the implicit discretization at that step first-order convergent
 // and stable to rounding.
-#include "server/engine/convergence.hpp"
+#include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
+#include "sim/convergence.hpp"
 #include "sim/core/error.hpp"
 
 #include <gtest/gtest.h>
@@ -14,7 +15,7 @@
 #include <cstring>
 #include <limits>
 
-namespace amsim::engine {
+namespace amsim::sim {
 namespace {
 
 int coordinate(const char* name) {
@@ -67,7 +68,7 @@ TEST(Convergence, RunsHalveTheStepAndTheFirstRunIsThePlainRun) {
                           sizeof(sim::CoordinateMetrics)),
               0);
   }
-  const nlohmann::json j = convergenceToJson(report);
+  const nlohmann::json j = io::convergenceToJson(report);
   for (const char* metric : kConvergenceMetrics) {
     ASSERT_TRUE(j.contains(metric)) << metric;
     ASSERT_EQ(j[metric].size(), 8u) << metric;
@@ -165,4 +166,4 @@ TEST(Convergence, AScenarioThatCannotRunAtTheFinerStepsIsRejected) {
 }
 
 }  // namespace
-}  // namespace amsim::engine
+}  // namespace amsim::sim

@@ -2,9 +2,9 @@
 #include "server/cli/run_commands.hpp"
 
 #include "server/cli/progress.hpp"
-#include "server/engine/convergence.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
+#include "sim/convergence.hpp"
 #include "sim/model.hpp"
 #include "sim/runner.hpp"
 
@@ -170,11 +170,11 @@ struct RunOptions {
   bool convergence = false;
 };
 
-engine::ConvergenceReport timedConvergence(const std::string& command, const sim::Scenario& s,
-                                           const engine::ConvergenceCallbacks& callbacks, double& wall_s) {
+sim::ConvergenceReport timedConvergence(const std::string& command, const sim::Scenario& s,
+                                           const sim::ConvergenceCallbacks& callbacks, double& wall_s) {
   const auto start = std::chrono::steady_clock::now();
   try {
-    engine::ConvergenceReport report = engine::checkConvergence(s, {}, callbacks);
+    sim::ConvergenceReport report = sim::checkConvergence(s, {}, callbacks);
     wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return report;
   } catch (const Error& e) {
@@ -206,9 +206,9 @@ void runCommand(const RunOptions& o) {
     };
   }
   TimedResult r;
-  std::optional<engine::ConvergenceReport> convergence;
+  std::optional<sim::ConvergenceReport> convergence;
   if (o.convergence) {
-    engine::ConvergenceCallbacks callbacks;
+    sim::ConvergenceCallbacks callbacks;
     callbacks.on_progress = [&](int run, double f) { progress.update(run, f); };
     callbacks.on_dt_sample = on_sample;
     convergence = timedConvergence("run", scenario, callbacks, r.wall_s);
@@ -230,11 +230,11 @@ void runCommand(const RunOptions& o) {
     Json out = io::runResultToJson(r.result);
     out["scenario"] = scenario.name;
     out["controller"] = control::controllerName(scenario.controllerType());
-    if (convergence) out["convergence"] = engine::convergenceToJson(*convergence);
+    if (convergence) out["convergence"] = io::convergenceToJson(*convergence);
     std::cout << out.dump() << "\n";
   } else {
     printRunSummary(scenario, r.result, r.wall_s);
-    if (convergence) std::printf("\n%s", engine::convergenceTable(*convergence).c_str());
+    if (convergence) std::printf("\n%s", sim::convergenceTable(*convergence).c_str());
   }
   if (r.result.status == sim::RunStatus::kDiverged) throw CLI::RuntimeError(kExitDiverged);
 }
@@ -251,10 +251,10 @@ struct CompareOptions {
 // An RMS cell of the compare table: the value, and when the convergence check found it not
 // converged, " ± e" with Richardson's error estimate e, or " ± >=d" with the change d at
 // dt/2 when the runs are not in the asymptotic range (no estimate) — the dashboard's marks.
-std::string rmsCell(double value, const std::optional<engine::ConvergenceReport>& report, int coordinate) {
+std::string rmsCell(double value, const std::optional<sim::ConvergenceReport>& report, int coordinate) {
   std::string cell = fmt(value);
   if (!report) return cell;
-  const engine::ConvergenceEntry& e = report->entries[0][coordinate];  // kConvergenceMetrics[0]: rms
+  const sim::ConvergenceEntry& e = report->entries[0][coordinate];  // kConvergenceMetrics[0]: rms
   if (e.converged) return cell;
   if (std::isfinite(e.error_estimate)) return cell + " ± " + fmt(e.error_estimate);
   if (std::isfinite(e.relative_change)) return cell + " ± >=" + fmt(e.relative_change * std::abs(value));
@@ -263,7 +263,7 @@ std::string rmsCell(double value, const std::optional<engine::ConvergenceReport>
 
 std::string compareReport(const std::string& base_name, const std::array<sim::Scenario, 3>& scenarios,
                           const std::array<TimedResult, 3>& results, bool with_paper,
-                          const std::array<std::optional<engine::ConvergenceReport>, 3>& convergence) {
+                          const std::array<std::optional<sim::ConvergenceReport>, 3>& convergence) {
   std::ostringstream md;
   md << "Scenario `" << base_name << "`: " << scenarios[0].description << "\n\n";
   for (int c = 0; c < 3; ++c)
@@ -316,7 +316,7 @@ void compareCommand(const CompareOptions& o) {
   const bool with_paper = preset.rfind("paper", 0) == 0;
 
   std::array<TimedResult, 3> results;
-  std::array<std::optional<engine::ConvergenceReport>, 3> convergence;
+  std::array<std::optional<sim::ConvergenceReport>, 3> convergence;
   std::array<std::exception_ptr, 3> failures;
   ProgressBar progress("compare " + scenarios[0].name, o.convergence ? 9 : 3);
   {
@@ -324,11 +324,11 @@ void compareCommand(const CompareOptions& o) {
     for (int c = 0; c < 3; ++c) {
       workers[c] = std::jthread([&, c] {
         if (o.convergence) {
-          engine::ConvergenceCallbacks callbacks;
+          sim::ConvergenceCallbacks callbacks;
           callbacks.on_progress = [&, c](int run, double f) { progress.update(3 * c + run, f); };
           const auto start = std::chrono::steady_clock::now();
           try {
-            convergence[c] = engine::checkConvergence(scenarios[c], {}, callbacks);
+            convergence[c] = sim::checkConvergence(scenarios[c], {}, callbacks);
           } catch (...) {  // reported from the main thread, after every worker ended
             failures[c] = std::current_exception();
             return;
@@ -365,14 +365,14 @@ void compareCommand(const CompareOptions& o) {
       Json r = io::runResultToJson(results[c].result);
       r["scenario"] = scenarios[c].name;
       r["controller"] = kCompareControllers[c];
-      if (convergence[c]) r["convergence"] = engine::convergenceToJson(*convergence[c]);
+      if (convergence[c]) r["convergence"] = io::convergenceToJson(*convergence[c]);
       out[kCompareControllers[c]] = std::move(r);
     }
     std::cout << out.dump() << "\n";
   } else {
     std::cout << report;
     for (int c = 0; c < 3; ++c)
-      if (convergence[c]) std::cout << "\n" << kCompareLabels[c] << " " << engine::convergenceTable(*convergence[c]);
+      if (convergence[c]) std::cout << "\n" << kCompareLabels[c] << " " << sim::convergenceTable(*convergence[c]);
   }
 }
 

@@ -3,7 +3,7 @@
 #include "server/io/json_text.hpp"
 #include "sim/core/error.hpp"
 #include "server/engine/command_log.hpp"
-#include "server/engine/convergence.hpp"
+#include "sim/convergence.hpp"
 #include "server/engine/stream_rate.hpp"
 #include "server/io/scenario_json.hpp"
 
@@ -164,7 +164,7 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
       throw Error(ErrorKind::kInvalidInput, "invalid_value",
                   "convergence checks the scenario as submitted and cannot be combined with a replay", "convergence");
     try {
-      validateForConvergence(*spec.scenario);
+      sim::validateForConvergence(*spec.scenario);
     } catch (const Error& e) {
       throw e.under("scenario");
     }

@@ -108,4 +108,20 @@ void appendCsvRow(std::string& out, const sim::Sample& s) {
   out += '\n';
 }
 
+Json convergenceToJson(const sim::ConvergenceReport& report) {
+  Json out = Json::object();
+  for (int m = 0; m < sim::kConvergenceMetricCount; ++m) {
+    Json metric = Json::object();
+    for (int i = 0; i < kDof; ++i) {
+      const sim::ConvergenceEntry& e = report.entries[m][i];
+      metric[std::string(kCoordinateNames[i])] = {{"relative_change", finiteOrNull(e.relative_change)},
+                                                  {"order", finiteOrNull(e.order)},
+                                                  {"error_estimate", finiteOrNull(e.error_estimate)},
+                                                  {"converged", e.converged}};
+    }
+    out[sim::kConvergenceMetrics[m]] = std::move(metric);
+  }
+  return out;
+}
+
 }  // namespace amsim::io

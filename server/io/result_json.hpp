@@ -2,6 +2,7 @@
 // session API and the telemetry stream share.
 #pragma once
 
+#include "sim/convergence.hpp"
 #include "sim/metrics.hpp"
 #include "sim/runner.hpp"
 #include "sim/sample.hpp"
@@ -21,6 +22,11 @@ Json metricsToJson(const sim::MetricsSummary& metrics);
 // {"status": "finished"|"diverged", "t_end", "steps", "message"?} plus metricsToJson's
 // fields at the top level (the `amsim run --json` object).
 Json runResultToJson(const sim::RunResult& result);
+
+// The `convergence` object the CLI, fast sessions and studies report:
+// {"rms": {"x": {"relative_change", "order", "error_estimate", "converged"}, ...}, ...};
+// NaN becomes null.
+Json convergenceToJson(const sim::ConvergenceReport& report);
 
 // A telemetry frame: {"type": "sample", "step", "t", "xi", "xi_dot", "xi_ref", "e", "u",
 // "f_hat", "f", "s", "c_hat"} with arrays in coordinate order.

@@ -14,8 +14,8 @@ StudyRunStepper::StudyRunStepper(const StudySpec& spec, std::uint64_t index)
   try {
     scenario_ = std::make_unique<sim::Scenario>(io::scenarioFromJson(runDocument(spec_, point_)));
     if (spec_.convergence) {
-      engine::validateForConvergence(*scenario_);
-      scenarios_ = std::make_unique<std::array<sim::Scenario, 3>>(engine::convergenceScenarios(*scenario_));
+      sim::validateForConvergence(*scenario_);
+      scenarios_ = std::make_unique<std::array<sim::Scenario, 3>>(sim::convergenceScenarios(*scenario_));
       count_ = 3;
       run_ = std::make_unique<sim::ScenarioRun>((*scenarios_)[0]);
     } else {
@@ -53,7 +53,7 @@ void StudyRunStepper::finish() {
     outcome_.result = results_[0];
     return;
   }
-  const engine::ConvergenceReport report = engine::convergenceReport(*scenario_, results_);
+  const sim::ConvergenceReport report = sim::convergenceReport(*scenario_, results_);
   outcome_.result = report.runs[0];
   applyConvergence(report, outcome_);
 }

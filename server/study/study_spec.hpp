@@ -38,7 +38,7 @@ struct StudySpec {
   std::vector<RandomAxis> random;        // by path
   std::uint64_t samples = 1;
   std::uint64_t seed = 0;
-  // Each run is also checked at dt/2 and dt/4 (engine::checkConvergence): its row gets
+  // Each run is also checked at dt/2 and dt/4 (sim::checkConvergence): its row gets
   // `converged` and `convergence.worst`, and the row's metrics stay those of the dt-run.
   bool convergence = false;
   Json canonical;    // the spec with the base resolved and every default filled in

@@ -1,7 +1,7 @@
 #include "server/study/study_table.hpp"
 
-#include "server/engine/convergence.hpp"
 #include "server/io/scenario_json.hpp"
+#include "sim/convergence.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -22,12 +22,12 @@ std::size_t extraColumns(const StudySpec& spec) { return spec.convergence ? kCon
 
 }  // namespace
 
-void applyConvergence(const engine::ConvergenceReport& report, RunOutcome& outcome) {
+void applyConvergence(const sim::ConvergenceReport& report, RunOutcome& outcome) {
   bool converged = true;
   for (int i = 0; i < kDof; ++i) {
     if (!(std::abs(report.value(0, 0, i)) > kNegligibleRms)) continue;  // the row's own RMS
     const double finest = std::abs(report.value(2, 0, i));
-    const engine::ConvergenceEntry& e = report.entries[0][i];
+    const sim::ConvergenceEntry& e = report.entries[0][i];
     converged = converged && e.converged;
     const double relative = std::isfinite(e.error_estimate) ? e.error_estimate / finest : HUGE_VAL;
     if (outcome.worst.empty() || relative > outcome.worst_error) {
@@ -111,18 +111,18 @@ RunOutcome runStudyRun(const StudySpec& spec, std::uint64_t index, const sim::Ru
     outcome.result = sim::runScenario(scenario, callbacks);
     return outcome;
   }
-  engine::ConvergenceCallbacks check;
+  sim::ConvergenceCallbacks check;
   if (callbacks.on_progress)
     check.on_progress = [&](int run, double f) {
       if (run == 2) callbacks.on_progress(f);  // the dt/4 run takes longest
     };
   try {
-    engine::validateForConvergence(scenario);
+    sim::validateForConvergence(scenario);
   } catch (const Error& e) {
     outcome.invalid_reason = invalidReason(e);
     return outcome;
   }
-  const engine::ConvergenceReport report = engine::checkConvergence(scenario, {}, check);
+  const sim::ConvergenceReport report = sim::checkConvergence(scenario, {}, check);
   outcome.result = report.runs[0];
   applyConvergence(report, outcome);
   return outcome;

@@ -4,8 +4,8 @@
 // give the same bytes.
 #pragma once
 
-#include "server/engine/convergence.hpp"
 #include "server/study/study_spec.hpp"
+#include "sim/convergence.hpp"
 #include "sim/runner.hpp"
 
 #include <array>
@@ -31,7 +31,7 @@ struct RunOutcome {
 // The study's view of a convergence report: converged when every coordinate's RMS is
 // (the negligible ones aside), and the worst RMS entry. Shared by runStudyRun and the
 // server's sliced runs, so their rows agree.
-void applyConvergence(const engine::ConvergenceReport& report, RunOutcome& outcome);
+void applyConvergence(const sim::ConvergenceReport& report, RunOutcome& outcome);
 // The invalid_reason of a run whose scenario was rejected.
 std::string invalidReason(const Error& e);
 

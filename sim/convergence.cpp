@@ -1,4 +1,4 @@
-#include "server/engine/convergence.hpp"
+#include "sim/convergence.hpp"
 
 #include "sim/core/error.hpp"
 
@@ -7,13 +7,13 @@
 #include <limits>
 #include <thread>
 
-namespace amsim::engine {
+namespace amsim::sim {
 
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-double metricValue(const sim::MetricsSummary& m, int metric, int i) {
+double metricValue(const MetricsSummary& m, int metric, int i) {
   const auto& c = m.coordinates[i];
   const auto& u = m.inputs[i];
   switch (metric) {
@@ -24,8 +24,6 @@ double metricValue(const sim::MetricsSummary& m, int metric, int i) {
     default: return u.integral_sq;
   }
 }
-
-nlohmann::json finiteOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 std::string fmt(double v) {
   if (!std::isfinite(v)) return "-";
@@ -74,14 +72,14 @@ ConvergenceEntry convergenceEntry(double m1, double m2, double m4, double tolera
   return e;
 }
 
-void validateForConvergence(const sim::Scenario& scenario) {
+void validateForConvergence(const Scenario& scenario) {
   if (!std::isfinite(scenario.duration))
     throw rangeError("duration", "a convergence check needs a finite duration");
   for (int r = 0; r < 3; ++r) {
-    sim::Scenario s = scenario;
+    Scenario s = scenario;
     s.dt = std::ldexp(scenario.dt, -r);
     try {
-      sim::validateScenario(s);
+      validateScenario(s);
     } catch (const Error& e) {
       throw Error(e.kind(), e.code(), std::string(e.what()) + " (at the convergence check's dt = " + fmt(s.dt) + " s)",
                   e.path());
@@ -89,8 +87,8 @@ void validateForConvergence(const sim::Scenario& scenario) {
   }
 }
 
-std::array<sim::Scenario, 3> convergenceScenarios(const sim::Scenario& scenario) {
-  std::array<sim::Scenario, 3> scenarios{scenario, scenario, scenario};
+std::array<Scenario, 3> convergenceScenarios(const Scenario& scenario) {
+  std::array<Scenario, 3> scenarios{scenario, scenario, scenario};
   for (int r = 0; r < 3; ++r) scenarios[r].dt = std::ldexp(scenario.dt, -r);  // dt, dt/2, dt/4, exactly
   return scenarios;
 }
@@ -104,16 +102,16 @@ void checkTolerance(const ConvergenceOptions& options) {
 
 }  // namespace
 
-ConvergenceReport convergenceReport(const sim::Scenario& scenario, std::array<sim::RunResult, 3> runs,
+ConvergenceReport convergenceReport(const Scenario& scenario, std::array<RunResult, 3> runs,
                                     const ConvergenceOptions& options) {
   checkTolerance(options);
   ConvergenceReport report;
   report.tolerance = options.tolerance;
   for (int r = 0; r < 3; ++r) report.dt[r] = std::ldexp(scenario.dt, -r);
   report.runs = std::move(runs);
-  const bool all_finished = report.runs[0].status == sim::RunStatus::kFinished &&
-                            report.runs[1].status == sim::RunStatus::kFinished &&
-                            report.runs[2].status == sim::RunStatus::kFinished;
+  const bool all_finished = report.runs[0].status == RunStatus::kFinished &&
+                            report.runs[1].status == RunStatus::kFinished &&
+                            report.runs[2].status == RunStatus::kFinished;
   for (int m = 0; m < kConvergenceMetricCount; ++m)
     for (int i = 0; i < kDof; ++i) {
       ConvergenceEntry e = convergenceEntry(report.value(0, m, i), report.value(1, m, i), report.value(2, m, i),
@@ -124,12 +122,12 @@ ConvergenceReport convergenceReport(const sim::Scenario& scenario, std::array<si
   return report;
 }
 
-ConvergenceReport checkConvergence(const sim::Scenario& scenario, const ConvergenceOptions& options,
+ConvergenceReport checkConvergence(const Scenario& scenario, const ConvergenceOptions& options,
                                    const ConvergenceCallbacks& callbacks) {
   checkTolerance(options);
   validateForConvergence(scenario);
-  const std::array<sim::Scenario, 3> scenarios = convergenceScenarios(scenario);
-  std::array<sim::RunResult, 3> runs;
+  const std::array<Scenario, 3> scenarios = convergenceScenarios(scenario);
+  std::array<RunResult, 3> runs;
   std::array<std::exception_ptr, 3> failures;
   {
     // std::thread joined by hand: clang's C++20 with this libstdc++ (the fuzz build) has no
@@ -137,7 +135,7 @@ ConvergenceReport checkConvergence(const sim::Scenario& scenario, const Converge
     std::array<std::thread, 3> workers;
     for (int r = 0; r < 3; ++r) {
       workers[r] = std::thread([&, r] {
-        sim::RunCallbacks run_callbacks;
+        RunCallbacks run_callbacks;
         if (callbacks.on_progress || callbacks.cancelled)
           run_callbacks.on_progress = [&, r](double f) {
             if (callbacks.cancelled && callbacks.cancelled()) throw ConvergenceCancelled();
@@ -145,7 +143,7 @@ ConvergenceReport checkConvergence(const sim::Scenario& scenario, const Converge
           };
         if (r == 0) run_callbacks.on_sample = callbacks.on_dt_sample;
         try {
-          runs[r] = sim::runScenario(scenarios[r], run_callbacks);
+          runs[r] = runScenario(scenarios[r], run_callbacks);
         } catch (...) {  // rethrown from the calling thread once every run has ended
           failures[r] = std::current_exception();
         }
@@ -158,22 +156,6 @@ ConvergenceReport checkConvergence(const sim::Scenario& scenario, const Converge
   return convergenceReport(scenario, std::move(runs), options);
 }
 
-nlohmann::json convergenceToJson(const ConvergenceReport& report) {
-  nlohmann::json out = nlohmann::json::object();
-  for (int m = 0; m < kConvergenceMetricCount; ++m) {
-    nlohmann::json metric = nlohmann::json::object();
-    for (int i = 0; i < kDof; ++i) {
-      const ConvergenceEntry& e = report.entries[m][i];
-      metric[std::string(kCoordinateNames[i])] = {{"relative_change", finiteOrNull(e.relative_change)},
-                                                  {"order", finiteOrNull(e.order)},
-                                                  {"error_estimate", finiteOrNull(e.error_estimate)},
-                                                  {"converged", e.converged}};
-    }
-    out[kConvergenceMetrics[m]] = std::move(metric);
-  }
-  return out;
-}
-
 std::string convergenceTable(const ConvergenceReport& report) {
   std::string out;
   char line[256];
@@ -181,7 +163,7 @@ std::string convergenceTable(const ConvergenceReport& report) {
                 fmt(report.dt[1]).c_str(), fmt(report.dt[2]).c_str());
   out += line;
   for (int r = 1; r < 3; ++r)
-    if (report.runs[r].status != sim::RunStatus::kFinished)
+    if (report.runs[r].status != RunStatus::kFinished)
       out += std::string("; the dt = ") + fmt(report.dt[r]) + " s run DIVERGED: " + report.runs[r].message;
   out += "\n";
   for (int m = 0; m < kConvergenceMetricCount; ++m) {
@@ -200,4 +182,4 @@ std::string convergenceTable(const ConvergenceReport& report) {
   return out;
 }
 
-}  // namespace amsim::engine
+}  // namespace amsim::sim

@@ -4,6 +4,7 @@
 #include "server/dds/participant.hpp"
 #include "server/dds/qos.hpp"
 #include "server/dds/topics.hpp"
+#include "sim/core/error.hpp"
 
 #include "amsim_idl/amsimPubSubTypes.h"
 
@@ -134,7 +135,7 @@ void takeEnds(fdds::DataReader* reader, const std::vector<std::string>& ids, std
 
 std::vector<std::string> runControlClient(const ControlClientOptions& options, const SessionLaw& law) {
   const std::vector<std::string>& ids = options.session_ids;
-  if (ids.empty()) throw std::runtime_error("no session to control");
+  if (ids.empty()) throw fieldError("session", "no session to control", "missing_field");
   std::string note;
   const auto participant_qos = participantQos(options.profile_file, "amsim controller", note);
   if (!note.empty()) std::fprintf(stderr, "amsim controller: %s\n", note.c_str());

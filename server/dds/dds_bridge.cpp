@@ -7,6 +7,7 @@
 #include "server/dds/topics.hpp"
 #include "server/sys/thread_name.hpp"
 #include "server/sys/thread_priority.hpp"
+#include "sim/core/error.hpp"
 
 #include "amsim_idl/amsimPubSubTypes.h"
 #include "amsim_idl/amsim_ros2PubSubTypes.h"
@@ -526,10 +527,9 @@ struct DdsBridge::Impl {
 
 std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
   if (options.domain < 0 || options.domain > 232) {
-    throw std::runtime_error("DDS: domain " + std::to_string(options.domain) +
-                             " is out of range (0..232)");
+    throw rangeError("domain", "DDS: domain " + std::to_string(options.domain) + " is out of range (0..232)");
   }
-  if (options.queue_capacity == 0) throw std::runtime_error("DDS: queue_capacity must be > 0");
+  if (options.queue_capacity == 0) throw rangeError("queue_capacity", "DDS: queue_capacity must be > 0");
   auto impl = std::make_unique<Impl>(options.queue_capacity);
 
   const auto participant_qos = participantQos(options.profile_file, "amsim", impl->note);

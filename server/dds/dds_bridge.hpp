@@ -48,8 +48,9 @@ struct ControlHandler {
 
 class DdsBridge {
  public:
-  // Creates the participant, topics and writers. Throws std::runtime_error naming the step
-  // that failed (bad profile file, domain id out of range, ...).
+  // Creates the participant, topics and writers. Throws amsim::Error (out_of_range, path
+  // "domain" or "queue_capacity") for a bad option, std::runtime_error naming the step
+  // that failed otherwise (bad profile file, an entity Fast DDS refused, ...).
   static std::unique_ptr<DdsBridge> create(const DdsOptions&);
   // Writes what is queued and waits for reliable readers to acknowledge, within one bounded
   // budget (1 s; what is still queued after it is dropped), then unmatches the readers and

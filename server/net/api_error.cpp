@@ -17,4 +17,18 @@ nlohmann::json errorJson(const std::string& code, const std::string& message, co
   return {{"error", {{"code", code}, {"message", message}, {"path", path}}}};
 }
 
+ErrorReply errorReplyForCurrentException() {
+  try {
+    throw;
+  } catch (const Error& e) {
+    return {httpStatus(e), errorJson(e)};
+  } catch (const nlohmann::json::exception& e) {
+    return {400, errorJson("invalid_type", std::string("wrong JSON type: ") + e.what(), "")};
+  } catch (const std::exception& e) {
+    return {500, errorJson("internal_error", e.what(), "")};
+  } catch (...) {
+    return {500, errorJson("internal_error", "unknown error", "")};
+  }
+}
+
 }  // namespace amsim::net

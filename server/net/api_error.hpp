@@ -30,4 +30,16 @@ int httpStatus(const Error& e);
 nlohmann::json errorJson(const std::string& code, const std::string& message, const std::string& path);
 inline nlohmann::json errorJson(const Error& e) { return errorJson(e.code(), e.what(), e.path()); }
 
+// What a front end answers for a failed request: the status and {"error": {...}}.
+struct ErrorReply {
+  int status;
+  nlohmann::json body;
+};
+
+// The reply for the exception being handled; call it only inside a catch block. The one
+// exception -> reply rule of every front end (HTTP, /api/ws, the controller socket):
+// amsim::Error by httpStatus(), a nlohmann::json::exception (a value of the wrong JSON type
+// that no reader checked) 400 `invalid_type`, anything else 500 `internal_error`.
+ErrorReply errorReplyForCurrentException();
+
 }  // namespace amsim::net

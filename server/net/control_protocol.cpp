@@ -122,10 +122,9 @@ std::string ControlProtocol::handle(std::string_view text) {
     const std::string op = request["op"].get<std::string>();
     json result = dispatch(op, request);
     return io::toText(json{{"type", "reply"}, {"id", id}, {"op", op}, {"result", std::move(result)}});
-  } catch (const Error& e) {
-    return errorReply(id, httpStatus(e), errorJson(e));
-  } catch (const std::exception& e) {
-    return errorReply(id, 500, errorJson("internal_error", e.what(), ""));
+  } catch (...) {
+    ErrorReply reply = errorReplyForCurrentException();
+    return errorReply(id, reply.status, std::move(reply.body));
   }
 }
 
@@ -257,12 +256,10 @@ std::optional<std::string> ControlProtocol::handleBinary(std::string_view frame)
     ignored["session"] = *session_id;
     ignored["seq"] = command.seq;
     return io::toText(ignored);
-  } catch (const Error& e) {
-    json error = errorJson(e);
-    if (session_id) error["session"] = *session_id;
-    return errorReply(nullptr, httpStatus(e), std::move(error));
-  } catch (const std::exception& e) {
-    return errorReply(nullptr, 500, errorJson("internal_error", e.what(), ""));
+  } catch (...) {
+    ErrorReply reply = errorReplyForCurrentException();
+    if (session_id) reply.body["session"] = *session_id;
+    return errorReply(nullptr, reply.status, std::move(reply.body));
   }
 }
 

@@ -43,8 +43,9 @@ std::optional<std::string> ControllerProtocol::attach() {
     session_->attachController(channel_, format_);
     attached_ = true;
     return std::nullopt;
-  } catch (const Error& e) {
-    return errorMessage(httpStatus(e), errorJson(e));
+  } catch (...) {
+    ErrorReply reply = errorReplyForCurrentException();
+    return errorMessage(reply.status, std::move(reply.body));
   }
 }
 
@@ -58,10 +59,9 @@ std::optional<std::string> ControllerProtocol::handle(std::string_view text) {
   try {
     if (const auto command = scanControlCommand(text)) return submit(command->seq, command->u, kDof);
     return handleParsed(text);
-  } catch (const Error& e) {
-    return errorMessage(httpStatus(e), errorJson(e));
-  } catch (const std::exception& e) {
-    return errorMessage(500, errorJson("internal_error", e.what(), ""));
+  } catch (...) {
+    ErrorReply reply = errorReplyForCurrentException();
+    return errorMessage(reply.status, std::move(reply.body));
   }
 }
 
@@ -88,10 +88,9 @@ std::optional<std::string> ControllerProtocol::handleBinary(std::string_view fra
                       " is not this socket's control attachment: copy the request's link (0 on the controller socket)",
                   "link");
     return submit(command.seq, command.u, command.count);
-  } catch (const Error& e) {
-    return errorMessage(httpStatus(e), errorJson(e));
-  } catch (const std::exception& e) {
-    return errorMessage(500, errorJson("internal_error", e.what(), ""));
+  } catch (...) {
+    ErrorReply reply = errorReplyForCurrentException();
+    return errorMessage(reply.status, std::move(reply.body));
   }
 }
 

@@ -125,17 +125,8 @@ HttpResponse errorResponse(int status, const std::string& code, const std::strin
 HttpResponse errorResponse(const Error& e) { return jsonResponse(httpStatus(e), errorJson(e)); }
 
 HttpResponse errorResponseForCurrentException() {
-  try {
-    throw;
-  } catch (const Error& e) {
-    return errorResponse(e);
-  } catch (const json::exception& e) {
-    return errorResponse(400, "invalid_type", std::string("wrong JSON type: ") + e.what(), "");
-  } catch (const std::exception& e) {
-    return errorResponse(500, "internal_error", e.what(), "");
-  } catch (...) {
-    return errorResponse(500, "internal_error", "unknown error", "");
-  }
+  ErrorReply reply = errorReplyForCurrentException();
+  return jsonResponse(reply.status, reply.body);
 }
 
 HttpResponse jsonResponse(int status, const json& body) {

@@ -149,9 +149,9 @@ void validateScenario(const Scenario& s) {
   }
   if (s.controller.external) {
     const double timeout = s.controller.external->timeout;
-    if (!std::isfinite(timeout) || !(timeout > 0.0) || timeout > 3600.0)
-      throw rangeError("controller.external.timeout",
-                       "controller.external.timeout must be in (0, 3600] s, got " + str(timeout));
+    if (!isValidControlTimeout(timeout))
+      throw rangeError("controller.external.timeout", "controller.external.timeout must be in (0, " +
+                                                          str(kMaxControlTimeout) + "] s, got " + str(timeout));
   }
 
   if (!(s.divergence.max_abs_state > 0.0))

@@ -5,6 +5,7 @@
 #include "control/controller.hpp"
 #include "sim/actuators.hpp"
 #include "sim/disturbance.hpp"
+#include "sim/external_control.hpp"
 #include "sim/model_params.hpp"
 #include "sim/reference.hpp"
 
@@ -28,23 +29,6 @@ struct ObserverSettings {
   bool enabled = true;
   double bandwidth = 20.0;  // rad/s; sets Y = bandwidth diag(M0(xi_0)) unless Y is given
   std::optional<Vec8> Y;
-};
-
-// A control law outside the process: the simulation hands each control instant's request
-// to whoever drives it and takes u back (sim::Simulation's external mode). These are the
-// scenario's settings; the transports live in the server.
-enum class ControlTransport { kWebSocket, kDds };
-enum class ControlSync {
-  kLockstep,  // each control instant waits for the command answering it
-  kLatest,    // never waits: the most recent command received is applied
-};
-enum class ControlTimeoutAction { kStop, kHold };
-
-struct ExternalControlSettings {
-  ControlTransport transport = ControlTransport::kWebSocket;
-  ControlSync sync = ControlSync::kLockstep;
-  double timeout = 5.0;  // wall s a lockstep instant waits for its command
-  ControlTimeoutAction on_timeout = ControlTimeoutAction::kStop;
 };
 
 struct ControllerSettings {

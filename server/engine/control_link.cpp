@@ -6,8 +6,8 @@ namespace amsim::engine {
 using nlohmann::json;
 
 json ControlLink::toJson(bool waiting, std::size_t applied_count) const {
-  return {{"transport", settings.transport == sim::ControlTransport::kDds ? "dds" : "websocket"},
-          {"sync", settings.sync == sim::ControlSync::kLatest ? "latest" : "lockstep"},
+  return {{"transport", std::string(sim::controlChoiceName(settings.transport))},
+          {"sync", std::string(sim::controlChoiceName(settings.sync))},
           {"connected", connected()},
           {"waiting", waiting},
           {"requests", counters.requests},

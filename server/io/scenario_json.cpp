@@ -3,9 +3,12 @@
 #include "server/io/json_read.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <limits>
+#include <span>
+#include <string_view>
 
 namespace amsim::io {
 
@@ -15,6 +18,9 @@ using sim::ReferenceTerm;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// controller.discretization's names, indexed by control::Discretization.
+constexpr std::array<std::string_view, 2> kDiscretizationNames = {"explicit", "implicit"};
 
 // ---------------------------------------------------------------- gains
 
@@ -326,13 +332,13 @@ control::ControllerType controllerTypeFromJson(const Json& v, const std::string&
 
 // One of `names` (in order: the enum's values 0, 1, ...), or a field error listing them.
 template <class Enum>
-Enum readChoice(const Json& v, const std::string& path, std::initializer_list<const char*> names) {
+Enum readChoice(const Json& v, const std::string& path, std::span<const std::string_view> names) {
   const std::string name = readString(v, path);
   int i = 0;
   std::string listed;
-  for (const char* n : names) {
+  for (const std::string_view n : names) {
     if (name == n) return static_cast<Enum>(i);
-    listed += (i ? ", " : "") + std::string("\"") + n + "\"";
+    listed += (i ? ", " : "") + std::string("\"") + std::string(n) + "\"";
     ++i;
   }
   failField(path, path + " must be one of " + listed + ", got \"" + name + "\"", "invalid_value");
@@ -342,11 +348,12 @@ void externalFromJson(sim::ExternalControlSettings& x, const Json& j, const std:
   requireObject(j, path);
   rejectUnknownKeys(j, path, {"transport", "sync", "timeout", "on_timeout"});
   if (j.contains("transport"))
-    x.transport = readChoice<sim::ControlTransport>(j["transport"], joinPath(path, "transport"), {"websocket", "dds"});
-  if (j.contains("sync")) x.sync = readChoice<sim::ControlSync>(j["sync"], joinPath(path, "sync"), {"lockstep", "latest"});
+    x.transport = readChoice<sim::ControlTransport>(j["transport"], joinPath(path, "transport"), sim::kControlTransportNames);
+  if (j.contains("sync")) x.sync = readChoice<sim::ControlSync>(j["sync"], joinPath(path, "sync"), sim::kControlSyncNames);
   if (j.contains("timeout")) x.timeout = readNumber(j["timeout"], joinPath(path, "timeout"));
   if (j.contains("on_timeout"))
-    x.on_timeout = readChoice<sim::ControlTimeoutAction>(j["on_timeout"], joinPath(path, "on_timeout"), {"stop", "hold"});
+    x.on_timeout = readChoice<sim::ControlTimeoutAction>(j["on_timeout"], joinPath(path, "on_timeout"),
+                                                         sim::kControlTimeoutActionNames);
 }
 
 void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::string& path) {
@@ -373,7 +380,7 @@ void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::st
   c.discretization = discretization;
   if (j.contains("discretization"))
     c.discretization = readChoice<control::Discretization>(j["discretization"], joinPath(path, "discretization"),
-                                                           {"explicit", "implicit"});
+                                                           kDiscretizationNames);
   if (j.contains("external")) {
     if (!c.external)
       failField(joinPath(path, "external"), "controller.external needs controller.type = \"external\"", "invalid_value");
@@ -445,6 +452,25 @@ sim::Disturbance disturbanceFromJson(const Json& terms, const std::string& path)
   return patchDisturbance(sim::Disturbance{}, terms, path);
 }
 
+namespace {
+
+Json choiceJson(std::span<const std::string_view> names, std::string_view fallback) {
+  Json values = Json::array();
+  for (const std::string_view name : names) values.push_back(std::string(name));
+  return {{"values", std::move(values)}, {"default", std::string(fallback)}};
+}
+
+// controller.external's settings for the catalogue: each one's values and default.
+Json externalSettingsJson() {
+  const sim::ExternalControlSettings defaults;
+  return {{"transport", choiceJson(sim::kControlTransportNames, sim::controlChoiceName(defaults.transport))},
+          {"sync", choiceJson(sim::kControlSyncNames, sim::controlChoiceName(defaults.sync))},
+          {"timeout", {{"default", defaults.timeout}, {"min_exclusive", 0.0}, {"max", sim::kMaxControlTimeout}, {"unit", "s"}}},
+          {"on_timeout", choiceJson(sim::kControlTimeoutActionNames, sim::controlChoiceName(defaults.on_timeout))}};
+}
+
+}  // namespace
+
 Json controllersJson() {
   return Json::array({
       {{"type", "anftsmc"}, {"label", "ANFTSMC+NDO"},
@@ -461,10 +487,7 @@ Json controllersJson() {
       {{"type", "external"}, {"label", "external controller"},
        {"description", "your own law over the controller socket or DDS, in lockstep or latest mode"},
        {"observer_default", false}, {"gains", Json::array()},
-       {"external", {{"transport", {{"values", {"websocket", "dds"}}, {"default", "websocket"}}},
-                     {"sync", {{"values", {"lockstep", "latest"}}, {"default", "lockstep"}}},
-                     {"timeout", {{"default", 5.0}, {"min_exclusive", 0.0}, {"max", 3600.0}, {"unit", "s"}}},
-                     {"on_timeout", {{"values", {"stop", "hold"}}, {"default", "stop"}}}}}},
+       {"external", externalSettingsJson()}},
   });
 }
 
@@ -573,14 +596,14 @@ Json controllerToJson(const sim::ControllerSettings& c, Json observer) {
             {"gains", gainsToJson(c.gains)},
             {"observer", std::move(observer)},
             {"sample_period", c.sample_period},
-            {"discretization", c.discretization == control::Discretization::kImplicit ? "implicit" : "explicit"}};
+            {"discretization", std::string(kDiscretizationNames[static_cast<int>(c.discretization)])}};
   const sim::ExternalControlSettings& x = *c.external;
   return {{"type", "external"},
           {"external",
-           {{"transport", x.transport == sim::ControlTransport::kDds ? "dds" : "websocket"},
-            {"sync", x.sync == sim::ControlSync::kLatest ? "latest" : "lockstep"},
+           {{"transport", std::string(sim::controlChoiceName(x.transport))},
+            {"sync", std::string(sim::controlChoiceName(x.sync))},
             {"timeout", x.timeout},
-            {"on_timeout", x.on_timeout == sim::ControlTimeoutAction::kHold ? "hold" : "stop"}}},
+            {"on_timeout", std::string(sim::controlChoiceName(x.on_timeout))}}},
           {"observer", std::move(observer)},
           {"sample_period", c.sample_period}};
 }

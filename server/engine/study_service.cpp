@@ -23,6 +23,20 @@ Error unknownStudy(const std::string& id) {
   return Error(ErrorKind::kNotFound, "not_found", "no study with id '" + id + "'", "id");
 }
 
+// A study's line in a listing, for a study held here or one only in the archive:
+// {"id", "state", "created", "runs_done", "runs_total", "spec_hash", "controllers", "parameters"}.
+json studyBrief(const std::string& id, const std::string& state, double created, std::uint64_t runs_done,
+                const study::StudySpec& spec) {
+  return {{"id", id},
+          {"state", state},
+          {"created", created},
+          {"runs_done", runs_done},
+          {"runs_total", spec.runCount()},
+          {"spec_hash", spec.hash},
+          {"controllers", spec.controllers},
+          {"parameters", spec.parameterPaths()}};
+}
+
 }  // namespace
 
 struct StudyService::Study {
@@ -297,14 +311,7 @@ void StudyService::saveLocked(const Study& s) {
 }
 
 json StudyService::briefLocked(const Study& s) const {
-  return {{"id", s.id},
-          {"state", s.state},
-          {"created", s.created},
-          {"runs_done", s.rows.size()},
-          {"runs_total", s.spec.runCount()},
-          {"spec_hash", s.spec.hash},
-          {"controllers", s.spec.controllers},
-          {"parameters", s.spec.parameterPaths()}};
+  return studyBrief(s.id, s.state, s.created, s.rows.size(), s.spec);
 }
 
 StudyService::Progress StudyService::progressLocked(const Study& s) const {
@@ -363,15 +370,7 @@ json StudyService::list() const {
     for (const auto& r : archive_->studies()) {
       if (listed.count(r.id)) continue;
       try {
-        const study::StudySpec spec = study::parseStudySpec(r.spec);
-        archived.push_back({{"id", r.id},
-                            {"state", r.state},
-                            {"created", r.created},
-                            {"runs_done", r.rows},
-                            {"runs_total", spec.runCount()},
-                            {"spec_hash", spec.hash},
-                            {"controllers", spec.controllers},
-                            {"parameters", spec.parameterPaths()}});
+        archived.push_back(studyBrief(r.id, r.state, r.created, r.rows, study::parseStudySpec(r.spec)));
       } catch (const Error&) {
         // a spec this version cannot read is not listed
       }

@@ -13,6 +13,8 @@ target_include_directories(amsim_version INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/g
 add_library(amsim_io STATIC
   io/json_read.cpp
   io/scenario_json.cpp
+  io/controller_catalog.cpp
+  io/set_path.cpp
   io/presets.cpp
   io/result_json.cpp
   io/sample_set.cpp

@@ -1,7 +1,9 @@
 // The scenario JSON format: presets, overrides, canonical round trip, every kind of bad
 // field rejected with its path, the schema in step with the code, and the CSV format.
+#include "server/io/controller_catalog.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
+#include "server/io/set_path.hpp"
 #include "sim/runner.hpp"
 
 #include <gtest/gtest.h>

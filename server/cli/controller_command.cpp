@@ -15,6 +15,7 @@
 #include "server/io/json_read.hpp"
 #include "server/io/json_text.hpp"
 #include "server/io/scenario_json.hpp"
+#include "server/io/set_path.hpp"
 #include "server/net/controller_client.hpp"
 #include "sim/core/error.hpp"
 

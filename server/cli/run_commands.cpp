@@ -4,6 +4,7 @@
 #include "server/cli/progress.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
+#include "server/io/set_path.hpp"
 #include "sim/convergence.hpp"
 #include "sim/model.hpp"
 #include "sim/runner.hpp"

@@ -68,22 +68,6 @@ typename Law::Gains patchGains(typename Law::Gains gains, const Json& patch, con
   return gains;
 }
 
-template <class Law>
-Json gainTableJson() {
-  Json gains = Json::array();
-  const typename Law::Gains defaults{};
-  for (const auto& f : Law::gainTable()) {
-    Json g = {{"name", f.name},
-              {"symbol", f.symbol},
-              {"description", f.description},
-              {"rule", f.rule == control::GainRule::kPositive ? "positive" : "non_negative"},
-              {"per_coordinate", f.per_coordinate != nullptr}};
-    g["default"] = f.per_coordinate ? compactVec8(defaults.*(f.per_coordinate)) : Json(defaults.*(f.scalar));
-    gains.push_back(std::move(g));
-  }
-  return gains;
-}
-
 // ---------------------------------------------------------------- disturbance
 
 const char* disturbanceKindName(DisturbanceTerm::Kind kind) {
@@ -415,6 +399,83 @@ Json actuatorVec8ToJson(const Vec8& v, double none) {
   return out;
 }
 
+// ---------------------------------------------------------------- the scenario's other sections
+// Each reads its section of a scenario document onto what the preset gave; error paths are
+// from the document's root.
+
+void integratorFromJson(sim::IntegratorSettings& integrator, const Json& j) {
+  requireObject(j, "integrator");
+  rejectUnknownKeys(j, "integrator", {"type", "rtol", "atol", "max_substeps"});
+  if (j.contains("type")) {
+    const std::string t = readString(j["type"], "integrator.type");
+    if (t == "rk4") integrator.type = sim::IntegratorType::kRk4;
+    else if (t == "dopri5") integrator.type = sim::IntegratorType::kDopri5;
+    else failField("integrator.type", "unknown integrator '" + t + "'; expected rk4 or dopri5", "invalid_value");
+  }
+  if (j.contains("rtol")) integrator.rtol = readNumber(j["rtol"], "integrator.rtol");
+  if (j.contains("atol")) integrator.atol = readNumber(j["atol"], "integrator.atol");
+  if (j.contains("max_substeps")) {
+    const long long n = readInteger(j["max_substeps"], "integrator.max_substeps");
+    if (n < 1 || n > 100000000) failField("integrator.max_substeps", "expected a whole number from 1 to 1e8", "out_of_range");
+    integrator.max_substeps = static_cast<int>(n);
+  }
+}
+
+void uncertaintyFromJson(sim::NominalScales& nominal, const Json& j) {
+  requireObject(j, "uncertainty");
+  rejectUnknownKeys(j, "uncertainty", {"M_scale", "C_scale", "G_scale"});
+  if (j.contains("M_scale")) nominal.M_scale = readNumber(j["M_scale"], "uncertainty.M_scale");
+  if (j.contains("C_scale")) nominal.C_scale = readNumber(j["C_scale"], "uncertainty.C_scale");
+  if (j.contains("G_scale")) nominal.G_scale = readNumber(j["G_scale"], "uncertainty.G_scale");
+}
+
+// An object keyed by coordinate name; each term patches that coordinate's reference.
+void referenceFromJson(sim::Reference& reference, const Json& j) {
+  requireObject(j, "reference");
+  for (const auto& [key, value] : j.items()) {
+    int i = -1;
+    for (int c = 0; c < kDof; ++c)
+      if (kCoordinateNames[c] == key) i = c;
+    if (i < 0)
+      failField(joinPath("reference", key), "unknown coordinate '" + key + "'; expected x, y, z, phi, theta, psi, q1 or q2",
+                "unknown_field");
+    reference.terms[i] = referenceTermFromJson(reference.terms[i], value, joinPath("reference", key));
+  }
+}
+
+void initialFromJson(sim::Scenario& s, const Json& j) {
+  requireObject(j, "initial");
+  rejectUnknownKeys(j, "initial", {"xi", "xi_dot"});
+  if (j.contains("xi")) s.xi0 = readVec8(s.xi0, j["xi"], "initial.xi");
+  if (j.contains("xi_dot")) s.xi_dot0 = readVec8(s.xi_dot0, j["xi_dot"], "initial.xi_dot");
+}
+
+// null in a limit means none (infinite); null in a time constant means no lag (0).
+void actuatorsFromJson(sim::ActuatorSettings& a, const Json& j) {
+  requireObject(j, "actuators");
+  rejectUnknownKeys(j, "actuators", {"limits", "rate_limits", "time_constants"});
+  if (j.contains("limits")) a.limits = readVec8(a.limits, j["limits"], "actuators.limits", kInf);
+  if (j.contains("rate_limits"))
+    a.rate_limits = readVec8(a.rate_limits, j["rate_limits"], "actuators.rate_limits", kInf);
+  if (j.contains("time_constants"))
+    a.time_constants = readVec8(a.time_constants, j["time_constants"], "actuators.time_constants", 0.0);
+}
+
+void metricsFromJson(sim::MetricsSettings& metrics, const Json& j) {
+  requireObject(j, "metrics");
+  rejectUnknownKeys(j, "metrics", {"chattering_window_start", "settling_tolerance"});
+  if (j.contains("chattering_window_start"))
+    metrics.chattering_window_start = readNumber(j["chattering_window_start"], "metrics.chattering_window_start");
+  if (j.contains("settling_tolerance"))
+    metrics.settling_tolerance = readVec8(metrics.settling_tolerance, j["settling_tolerance"], "metrics.settling_tolerance");
+}
+
+void divergenceFromJson(sim::DivergenceSettings& divergence, const Json& j) {
+  requireObject(j, "divergence");
+  rejectUnknownKeys(j, "divergence", {"max_abs_state"});
+  if (j.contains("max_abs_state")) divergence.max_abs_state = readNumber(j["max_abs_state"], "divergence.max_abs_state");
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- public
@@ -452,45 +513,6 @@ sim::Disturbance disturbanceFromJson(const Json& terms, const std::string& path)
   return patchDisturbance(sim::Disturbance{}, terms, path);
 }
 
-namespace {
-
-Json choiceJson(std::span<const std::string_view> names, std::string_view fallback) {
-  Json values = Json::array();
-  for (const std::string_view name : names) values.push_back(std::string(name));
-  return {{"values", std::move(values)}, {"default", std::string(fallback)}};
-}
-
-// controller.external's settings for the catalogue: each one's values and default.
-Json externalSettingsJson() {
-  const sim::ExternalControlSettings defaults;
-  return {{"transport", choiceJson(sim::kControlTransportNames, sim::controlChoiceName(defaults.transport))},
-          {"sync", choiceJson(sim::kControlSyncNames, sim::controlChoiceName(defaults.sync))},
-          {"timeout", {{"default", defaults.timeout}, {"min_exclusive", 0.0}, {"max", sim::kMaxControlTimeout}, {"unit", "s"}}},
-          {"on_timeout", choiceJson(sim::kControlTimeoutActionNames, sim::controlChoiceName(defaults.on_timeout))}};
-}
-
-}  // namespace
-
-Json controllersJson() {
-  return Json::array({
-      {{"type", "anftsmc"}, {"label", "ANFTSMC+NDO"},
-       {"description", "adaptive nonsingular fast terminal sliding mode control (Xu et al. 2023)"},
-       {"observer_default", true}, {"gains", gainTableJson<control::Anftsmc>()}},
-      {{"type", "nftsmc"}, {"label", "NFTSMC"},
-       {"description", "nonsingular fast terminal sliding mode control (the paper's baseline [20])"},
-       {"observer_default", false}, {"gains", gainTableJson<control::Nftsmc>()}},
-      {{"type", "smc"}, {"label", "SMC"},
-       {"description", "conventional sliding mode control (the paper's baseline [21])"},
-       {"observer_default", false}, {"gains", gainTableJson<control::Smc>()}},
-      // Your own law, out of process (docs/external-control.md): no gains of its own here,
-      // the settings of controller.external instead, with their defaults.
-      {{"type", "external"}, {"label", "external controller"},
-       {"description", "your own law over the controller socket or DDS, in lockstep or latest mode"},
-       {"observer_default", false}, {"gains", Json::array()},
-       {"external", externalSettingsJson()}},
-  });
-}
-
 sim::Scenario scenarioFromJson(const Json& doc) {
   requireObject(doc, "");
   rejectUnknownKeys(doc, "", {"preset", "name", "description", "duration", "dt", "integrator", "model",
@@ -508,81 +530,16 @@ sim::Scenario scenarioFromJson(const Json& doc) {
   if (doc.contains("description")) s.description = readString(doc["description"], "description");
   if (doc.contains("duration")) s.duration = doc["duration"].is_null() ? kInf : readNumber(doc["duration"], "duration");
   if (doc.contains("dt")) s.dt = readNumber(doc["dt"], "dt");
-  if (doc.contains("integrator")) {
-    const Json& j = doc["integrator"];
-    requireObject(j, "integrator");
-    rejectUnknownKeys(j, "integrator", {"type", "rtol", "atol", "max_substeps"});
-    if (j.contains("type")) {
-      const std::string t = readString(j["type"], "integrator.type");
-      if (t == "rk4") s.integrator.type = sim::IntegratorType::kRk4;
-      else if (t == "dopri5") s.integrator.type = sim::IntegratorType::kDopri5;
-      else failField("integrator.type", "unknown integrator '" + t + "'; expected rk4 or dopri5", "invalid_value");
-    }
-    if (j.contains("rtol")) s.integrator.rtol = readNumber(j["rtol"], "integrator.rtol");
-    if (j.contains("atol")) s.integrator.atol = readNumber(j["atol"], "integrator.atol");
-    if (j.contains("max_substeps")) {
-      const long long n = readInteger(j["max_substeps"], "integrator.max_substeps");
-      if (n < 1 || n > 100000000) failField("integrator.max_substeps", "expected a whole number from 1 to 1e8", "out_of_range");
-      s.integrator.max_substeps = static_cast<int>(n);
-    }
-  }
+  if (doc.contains("integrator")) integratorFromJson(s.integrator, doc["integrator"]);
   if (doc.contains("model")) s.model = modelFromJson(s.model, doc["model"], "model");
-  if (doc.contains("uncertainty")) {
-    const Json& j = doc["uncertainty"];
-    requireObject(j, "uncertainty");
-    rejectUnknownKeys(j, "uncertainty", {"M_scale", "C_scale", "G_scale"});
-    if (j.contains("M_scale")) s.nominal.M_scale = readNumber(j["M_scale"], "uncertainty.M_scale");
-    if (j.contains("C_scale")) s.nominal.C_scale = readNumber(j["C_scale"], "uncertainty.C_scale");
-    if (j.contains("G_scale")) s.nominal.G_scale = readNumber(j["G_scale"], "uncertainty.G_scale");
-  }
+  if (doc.contains("uncertainty")) uncertaintyFromJson(s.nominal, doc["uncertainty"]);
   if (doc.contains("disturbance")) s.disturbance = patchDisturbance(s.disturbance, doc["disturbance"], "disturbance");
-  if (doc.contains("reference")) {
-    const Json& j = doc["reference"];
-    requireObject(j, "reference");
-    for (const auto& [key, value] : j.items()) {
-      int i = -1;
-      for (int c = 0; c < kDof; ++c)
-        if (kCoordinateNames[c] == key) i = c;
-      if (i < 0)
-        failField(joinPath("reference", key), "unknown coordinate '" + key + "'; expected x, y, z, phi, theta, psi, q1 or q2",
-                  "unknown_field");
-      s.reference.terms[i] = referenceTermFromJson(s.reference.terms[i], value, joinPath("reference", key));
-    }
-  }
-  if (doc.contains("initial")) {
-    const Json& j = doc["initial"];
-    requireObject(j, "initial");
-    rejectUnknownKeys(j, "initial", {"xi", "xi_dot"});
-    if (j.contains("xi")) s.xi0 = readVec8(s.xi0, j["xi"], "initial.xi");
-    if (j.contains("xi_dot")) s.xi_dot0 = readVec8(s.xi_dot0, j["xi_dot"], "initial.xi_dot");
-  }
+  if (doc.contains("reference")) referenceFromJson(s.reference, doc["reference"]);
+  if (doc.contains("initial")) initialFromJson(s, doc["initial"]);
   if (doc.contains("controller")) controllerFromJson(s.controller, doc["controller"], "controller");
-  if (doc.contains("actuators")) {
-    const Json& j = doc["actuators"];
-    requireObject(j, "actuators");
-    rejectUnknownKeys(j, "actuators", {"limits", "rate_limits", "time_constants"});
-    sim::ActuatorSettings& a = s.actuators;
-    if (j.contains("limits")) a.limits = readVec8(a.limits, j["limits"], "actuators.limits", kInf);
-    if (j.contains("rate_limits"))
-      a.rate_limits = readVec8(a.rate_limits, j["rate_limits"], "actuators.rate_limits", kInf);
-    if (j.contains("time_constants"))
-      a.time_constants = readVec8(a.time_constants, j["time_constants"], "actuators.time_constants", 0.0);
-  }
-  if (doc.contains("metrics")) {
-    const Json& j = doc["metrics"];
-    requireObject(j, "metrics");
-    rejectUnknownKeys(j, "metrics", {"chattering_window_start", "settling_tolerance"});
-    if (j.contains("chattering_window_start"))
-      s.metrics.chattering_window_start = readNumber(j["chattering_window_start"], "metrics.chattering_window_start");
-    if (j.contains("settling_tolerance"))
-      s.metrics.settling_tolerance = readVec8(s.metrics.settling_tolerance, j["settling_tolerance"], "metrics.settling_tolerance");
-  }
-  if (doc.contains("divergence")) {
-    const Json& j = doc["divergence"];
-    requireObject(j, "divergence");
-    rejectUnknownKeys(j, "divergence", {"max_abs_state"});
-    if (j.contains("max_abs_state")) s.divergence.max_abs_state = readNumber(j["max_abs_state"], "divergence.max_abs_state");
-  }
+  if (doc.contains("actuators")) actuatorsFromJson(s.actuators, doc["actuators"]);
+  if (doc.contains("metrics")) metricsFromJson(s.metrics, doc["metrics"]);
+  if (doc.contains("divergence")) divergenceFromJson(s.divergence, doc["divergence"]);
 
   sim::validateScenario(s);  // throws rangeError (code "out_of_range") naming the field
   return s;
@@ -640,74 +597,6 @@ Json scenarioToJson(const sim::Scenario& s) {
         {"settling_tolerance", compactVec8(s.metrics.settling_tolerance)}}},
       {"divergence", {{"max_abs_state", s.divergence.max_abs_state}}},
   };
-}
-
-std::vector<std::string> splitSetPath(const std::string& path) {
-  if (path.empty()) failField("", "--set needs path=value with a non-empty path", "invalid_value");
-  std::vector<std::string> segments;
-  std::string current;
-  bool after_index = false;  // "a[2].b": the dot after "]" only separates
-  for (std::size_t i = 0; i < path.size(); ++i) {
-    const char ch = path[i];
-    if (ch == '.') {
-      if (current.empty() && !after_index) failField(path, "empty path segment in '" + path + "'", "invalid_value");
-      if (!current.empty()) segments.push_back(std::move(current));
-      current.clear();
-      after_index = false;
-    } else if (ch == '[') {
-      if (current.empty() && !after_index) failField(path, "a list index needs a name before it in '" + path + "'", "invalid_value");
-      if (!current.empty()) segments.push_back(std::move(current));
-      current.clear();
-      const std::size_t close = path.find(']', i);
-      const std::string index = path.substr(i + 1, close == std::string::npos ? std::string::npos : close - i - 1);
-      if (close == std::string::npos || index.empty() || index.size() > 6 ||
-          !std::all_of(index.begin(), index.end(), ::isdigit))
-        failField(path, "expected a list index like [2] in '" + path + "'", "invalid_value");
-      segments.push_back(index);
-      i = close;
-      after_index = true;
-    } else {
-      if (after_index) failField(path, "expected '.' or '[' after ']' in '" + path + "'", "invalid_value");
-      current += ch;
-    }
-  }
-  if (!current.empty()) segments.push_back(std::move(current));
-  else if (!after_index) failField(path, "empty path segment in '" + path + "'", "invalid_value");
-  return segments;
-}
-
-void setPathValue(Json& document, const std::string& path, const Json& value) {
-  const std::vector<std::string> segments = splitSetPath(path);
-  Json* node = &document;
-  std::string walked;
-  for (std::size_t k = 0; k < segments.size(); ++k) {
-    const std::string& key = segments[k];
-    const bool last = k + 1 == segments.size();
-    const bool is_index = std::all_of(key.begin(), key.end(), ::isdigit);
-    walked = joinPath(walked, key);
-    if (node->is_array()) {
-      // Into a list the document spells out: the index must exist (a patch object keyed
-      // by index, below, is how a path reaches into a preset's lists).
-      if (!is_index) failField(walked, "'" + key + "' is not a list index; expected [0] to [" +
-                                           std::to_string(node->size() - 1) + "]", "invalid_value");
-      if (std::stoul(key) >= node->size())
-        failField(walked, "list index " + key + " is out of range: the list has " + std::to_string(node->size()) +
-                              " element" + (node->size() == 1 ? "" : "s"), "out_of_range");
-      node = &(*node)[std::stoul(key)];
-    } else {
-      // Anything else becomes a patch object keyed by name or index, which the scenario
-      // parser merges onto the preset (and range-checks against it).
-      if (!node->is_object()) *node = Json::object();
-      node = &(*node)[key];
-    }
-    if (last) *node = value;
-  }
-}
-
-void setPath(Json& document, const std::string& path, const std::string& value_text) {
-  Json value = Json::parse(value_text, nullptr, /*allow_exceptions=*/false);
-  if (value.is_discarded()) value = value_text;  // not JSON: a plain string
-  setPathValue(document, path, value);
 }
 
 }  // namespace amsim::io

@@ -44,24 +44,10 @@ control::ControllerGains gainsFromJson(const control::ControllerGains& base, con
 Json disturbanceToJson(const sim::Disturbance& disturbance);
 sim::Disturbance disturbanceFromJson(const Json& terms, const std::string& path);
 
-// Every controller's gain table (name, symbol, description, rule, per_coordinate, default),
-// for documentation and the dashboard's forms.
-Json controllersJson();
-
 // The JSON Schema (draft 2020-12) of a scenario document.
 const Json& scenarioSchema();
 
-// A --set path: dotted names with list indices either way, "controller.gains.k",
-// "initial.xi[2]", "disturbance[0].amplitude", "model.links.1.length". Splits it into
-// segments (an index is a segment of digits); throws an Error naming a malformed path.
-std::vector<std::string> splitSetPath(const std::string& path);
-
-// Sets that path in a scenario document to `value`. A list the document holds must have
-// the index (else an "out_of_range" Error naming the path); elsewhere the path becomes a
-// patch object the scenario reader merges onto the preset, checking names and indices.
-void setPathValue(Json& document, const std::string& path, const Json& value);
-
-// setPathValue with the value given as text: JSON if it parses as JSON, else a string.
-void setPath(Json& document, const std::string& path, const std::string& value_text);
+// The `/api/controllers` catalogue is in controller_catalog.hpp, the `--set` path language
+// in set_path.hpp.
 
 }  // namespace amsim::io

@@ -1,6 +1,7 @@
 #include "server/net/router.hpp"
 
 #include "server/engine/stream_rate.hpp"
+#include "server/io/controller_catalog.hpp"
 #include "server/io/json_text.hpp"
 #include "server/io/mcap_export.hpp"
 #include "server/io/result_json.hpp"

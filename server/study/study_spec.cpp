@@ -2,6 +2,7 @@
 
 #include "server/io/json_read.hpp"
 #include "server/io/scenario_json.hpp"
+#include "server/io/set_path.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -18,6 +18,7 @@ target_link_libraries(amsim_dds_types PUBLIC fastrtps fastcdr)
 add_library(amsim_dds STATIC
   participant.cpp
   dds_bridge.cpp
+  endpoints.cpp
   qos.cpp
   echo_command.cpp
   control_client.cpp)

@@ -1,6 +1,7 @@
 #include "server/dds/control_client.hpp"
 
 #include "server/dds/convert.hpp"
+#include "server/dds/endpoints.hpp"
 #include "server/dds/participant.hpp"
 #include "server/dds/qos.hpp"
 #include "server/dds/topics.hpp"
@@ -95,14 +96,6 @@ class RequestAnswerer final : public fdds::DataReaderListener {
   bool stopped_ = false;
 };
 
-fdds::Topic* makeTopic(fdds::DomainParticipant* participant, fdds::TypeSupport type, const char* name) {
-  if (type.register_type(participant) != ReturnCode_t::RETCODE_OK)
-    throw std::runtime_error(std::string("cannot register the DDS type ") + type.get_type_name());
-  fdds::Topic* topic = participant->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  if (topic == nullptr) throw std::runtime_error(std::string("cannot create the DDS topic ") + name);
-  return topic;
-}
-
 // After this long without an event of the session, say so once (wrong id or domain?).
 constexpr std::chrono::seconds kUnseenWarning{10};
 
@@ -151,27 +144,21 @@ std::vector<std::string> runControlClient(const ControlClientOptions& options, c
   if (publisher == nullptr || subscriber == nullptr)
     throw std::runtime_error("cannot create the DDS publisher or subscriber");
 
-  fdds::DataWriterQos command_qos = controlCommandWriterQos(kControlHistoryDepth);
-  publisher->get_datawriter_qos_from_profile(kControlCommandWriterProfile, command_qos);
   fdds::DataWriter* command_writer = publisher->create_datawriter(
-      makeTopic(participant.get(), fdds::TypeSupport(new amsim::ControlCommandPubSubType()), kControlCommandTopic),
-      command_qos);
+      createTopic(participant.get(), fdds::TypeSupport(new amsim::ControlCommandPubSubType()), kControlCommandTopic),
+      writerQos(publisher, kControlCommandWriterProfile, controlCommandWriterQos(kControlHistoryDepth)));
   if (command_writer == nullptr) throw std::runtime_error(std::string("cannot write ") + kControlCommandTopic);
   answerer.setWriter(command_writer);
 
-  fdds::DataReaderQos session_qos = sessionReaderQos();
-  subscriber->get_datareader_qos_from_profile(kSessionReaderProfile, session_qos);
   fdds::DataReader* session_reader = subscriber->create_datareader(
-      makeTopic(participant.get(), fdds::TypeSupport(new amsim::SessionEventPubSubType()), kSessionTopic),
-      session_qos);
+      createTopic(participant.get(), fdds::TypeSupport(new amsim::SessionEventPubSubType()), kSessionTopic),
+      readerQos(subscriber, kSessionReaderProfile, sessionReaderQos()));
   if (session_reader == nullptr) throw std::runtime_error(std::string("cannot read ") + kSessionTopic);
 
   // Last, once the command writer exists: the first request may arrive at once.
-  fdds::DataReaderQos request_qos = controlRequestReaderQos(kControlHistoryDepth);
-  subscriber->get_datareader_qos_from_profile(kControlRequestReaderProfile, request_qos);
   fdds::DataReader* request_reader = subscriber->create_datareader(
-      makeTopic(participant.get(), fdds::TypeSupport(new amsim::ControlRequestPubSubType()), kControlRequestTopic),
-      request_qos, &answerer);
+      createTopic(participant.get(), fdds::TypeSupport(new amsim::ControlRequestPubSubType()), kControlRequestTopic),
+      readerQos(subscriber, kControlRequestReaderProfile, controlRequestReaderQos(kControlHistoryDepth)), &answerer);
   if (request_reader == nullptr) throw std::runtime_error(std::string("cannot read ") + kControlRequestTopic);
   std::string names;
   for (const auto& id : ids) names += (names.empty() ? "" : ", ") + id;

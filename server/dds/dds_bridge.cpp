@@ -1,6 +1,7 @@
 #include "server/dds/dds_bridge.hpp"
 
 #include "server/dds/convert.hpp"
+#include "server/dds/endpoints.hpp"
 #include "server/dds/participant.hpp"
 #include "server/dds/qos.hpp"
 #include "server/dds/sample_queue.hpp"
@@ -294,28 +295,11 @@ struct DdsBridge::Impl {
     return all;
   }
 
-  fdds::Topic* makeTopic(fdds::TypeSupport type, const char* topic_name) {
-    if (type.register_type(participant.get()) != ReturnCode_t::RETCODE_OK) {
-      throw std::runtime_error(std::string("DDS: cannot register type ") + type.get_type_name());
-    }
-    fdds::Topic* topic =
-        participant->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    if (topic == nullptr) {
-      throw std::runtime_error(std::string("DDS: cannot create topic ") + topic_name);
-    }
-    return topic;
-  }
-
   fdds::DataWriter* makeWriter(fdds::TypeSupport type, const char* topic_name,
                                const char* profile, const fdds::DataWriterQos& builtin,
                                fdds::DataWriterListener* listener = nullptr) {
-    fdds::Topic* topic = makeTopic(type, topic_name);
-    fdds::DataWriterQos qos = builtin;
-    fdds::DataWriterQos from_profile;
-    if (publisher->get_datawriter_qos_from_profile(profile, from_profile) == ReturnCode_t::RETCODE_OK) {
-      qos = from_profile;
-    }
-    fdds::DataWriter* writer = publisher->create_datawriter(topic, qos, listener);
+    fdds::Topic* topic = createTopic(participant.get(), type, topic_name);
+    fdds::DataWriter* writer = publisher->create_datawriter(topic, writerQos(publisher, profile, builtin), listener);
     if (writer == nullptr) {
       throw std::runtime_error(std::string("DDS: cannot create the writer of ") + topic_name +
                                " (inconsistent QoS in profile '" + profile + "'?)");
@@ -325,13 +309,8 @@ struct DdsBridge::Impl {
 
   fdds::DataReader* makeReader(fdds::TypeSupport type, const char* topic_name, const char* profile,
                                const fdds::DataReaderQos& builtin, fdds::DataReaderListener* listener) {
-    fdds::Topic* topic = makeTopic(type, topic_name);
-    fdds::DataReaderQos qos = builtin;
-    fdds::DataReaderQos from_profile;
-    if (subscriber->get_datareader_qos_from_profile(profile, from_profile) == ReturnCode_t::RETCODE_OK) {
-      qos = from_profile;
-    }
-    fdds::DataReader* reader = subscriber->create_datareader(topic, qos, listener);
+    fdds::Topic* topic = createTopic(participant.get(), type, topic_name);
+    fdds::DataReader* reader = subscriber->create_datareader(topic, readerQos(subscriber, profile, builtin), listener);
     if (reader == nullptr) {
       throw std::runtime_error(std::string("DDS: cannot create the reader of ") + topic_name +
                                " (inconsistent QoS in profile '" + profile + "'?)");

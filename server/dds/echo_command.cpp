@@ -1,6 +1,7 @@
 #include "server/dds/echo_command.hpp"
 
 #include "server/dds/convert.hpp"
+#include "server/dds/endpoints.hpp"
 #include "server/dds/participant.hpp"
 #include "server/dds/qos.hpp"
 #include "server/dds/topics.hpp"
@@ -127,21 +128,11 @@ int echo(const EchoOptions& options, fdds::TypeSupport type, const char* topic_n
     throw std::runtime_error("cannot create a DDS participant on domain " +
                              std::to_string(options.domain));
   }
-  type.register_type(participant.get());
-  fdds::Topic* topic =
-      participant->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  fdds::Subscriber* subscriber =
-      participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (topic == nullptr || subscriber == nullptr) {
-    throw std::runtime_error(std::string("cannot create the DDS topic ") + topic_name);
-  }
-  fdds::DataReaderQos qos = builtin_qos;
-  fdds::DataReaderQos from_profile;
-  if (subscriber->get_datareader_qos_from_profile(profile, from_profile) == ReturnCode_t::RETCODE_OK) {
-    qos = from_profile;
-  }
+  fdds::Topic* topic = createTopic(participant.get(), type, topic_name);
+  fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (subscriber == nullptr) throw std::runtime_error("cannot create the DDS subscriber");
   EchoListener<T> listener(topic_name, options.session, std::move(to_json), options.disposals);
-  fdds::DataReader* reader = subscriber->create_datareader(topic, qos, &listener);
+  fdds::DataReader* reader = subscriber->create_datareader(topic, readerQos(subscriber, profile, builtin_qos), &listener);
   if (reader == nullptr) throw std::runtime_error(std::string("cannot read ") + topic_name);
   std::fprintf(stderr, "dds-echo: subscribed to %s (%s) on domain %d\n", topic_name,
                type.get_type_name().c_str(), options.domain);

@@ -109,6 +109,7 @@ add_library(amsim_runs_cli STATIC cli/runs_command.cpp)
 target_link_libraries(amsim_runs_cli PUBLIC amsim_archive CLI11::CLI11)
 target_link_libraries(amsim PRIVATE amsim_runs_cli)
 add_library(amsim_api STATIC
+  net/access_control.cpp
   net/api_error.cpp
   net/control_command_scan.cpp
   net/control_protocol.cpp
@@ -117,9 +118,11 @@ add_library(amsim_api STATIC
   net/controller_protocol.cpp
   net/json_body.cpp
   net/metrics_text.cpp
+  net/request_target.cpp
   net/router.cpp
   net/session_list_params.cpp
-  net/static_files.cpp)
+  net/static_files.cpp
+  net/ws_upgrade.cpp)
 target_link_libraries(amsim_api PUBLIC amsim_engine)
 add_library(amsim_net STATIC net/http_server.cpp net/controller_client.cpp)
 target_link_libraries(amsim_net PUBLIC amsim_api Boost::headers)

@@ -22,36 +22,6 @@ using nlohmann::json;
 
 namespace {
 
-std::string percentDecode(const std::string& in) {
-  std::string out;
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    if (in[i] == '+') {
-      out += ' ';
-    } else if (in[i] == '%') {
-      if (i + 2 >= in.size() || !std::isxdigit(static_cast<unsigned char>(in[i + 1])) ||
-          !std::isxdigit(static_cast<unsigned char>(in[i + 2])))
-        throw HttpError(400, "invalid_query", "malformed percent-encoding in the request target", "");
-      out += static_cast<char>(std::stoi(in.substr(i + 1, 2), nullptr, 16));
-      i += 2;
-    } else {
-      out += in[i];
-    }
-  }
-  return out;
-}
-
-std::vector<std::string> splitPath(const std::string& path) {
-  std::vector<std::string> parts;
-  std::size_t start = 1;
-  while (start <= path.size()) {
-    std::size_t end = path.find('/', start);
-    if (end == std::string::npos) end = path.size();
-    if (end > start) parts.push_back(path.substr(start, end - start));
-    start = end + 1;
-  }
-  return parts;
-}
-
 HttpResponse methodNotAllowed(const std::string& method, const std::string& path, const std::string& allow) {
   HttpResponse r = errorResponse(405, "method_not_allowed",
                                  method + " is not allowed on " + path + " (allowed: " + allow + ")");
@@ -59,64 +29,7 @@ HttpResponse methodNotAllowed(const std::string& method, const std::string& path
   return r;
 }
 
-double queryNumber(const Target& t, const std::string& key, double fallback) {
-  auto it = t.query.find(key);
-  if (it == t.query.end()) return fallback;
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(it->second, &used);
-    if (used != it->second.size() || !std::isfinite(v)) throw std::invalid_argument(key);
-    return v;
-  } catch (const std::exception&) {
-    throw HttpError(400, "invalid_query", key + " must be a finite number, got '" + it->second + "'", key);
-  }
-}
-
-void rejectUnknownQuery(const Target& t, const std::set<std::string>& known) {
-  for (const auto& [k, v] : t.query)
-    if (k != "token" && !known.count(k))
-      throw HttpError(400, "unknown_query", "unknown query parameter '" + k + "'", k);
-}
-
-bool equalConstantTime(const std::string& a, const std::string& b) {
-  if (a.size() != b.size()) return false;
-  unsigned char diff = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i] ^ b[i]);
-  return diff == 0;
-}
-
-// "http://host:port" -> "host:port" (lower case); "" when it is not of that form.
-std::string originHost(const std::string& origin) {
-  const auto scheme_end = origin.find("://");
-  if (scheme_end == std::string::npos) return "";
-  std::string host = origin.substr(scheme_end + 3);
-  for (auto& c : host) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return host;
-}
-
 }  // namespace
-
-Target parseTarget(const std::string& target) {
-  Target t;
-  const auto q = target.find('?');
-  t.path = percentDecode(target.substr(0, q));
-  if (t.path.empty() || t.path[0] != '/')
-    throw HttpError(400, "invalid_target", "the request target must be an absolute path", "");
-  if (q == std::string::npos) return t;
-  const std::string query = target.substr(q + 1);
-  std::size_t start = 0;
-  while (start <= query.size()) {
-    std::size_t end = query.find('&', start);
-    if (end == std::string::npos) end = query.size();
-    const std::string pair = query.substr(start, end - start);
-    if (!pair.empty()) {
-      const auto eq = pair.find('=');
-      t.query[percentDecode(pair.substr(0, eq))] = eq == std::string::npos ? "" : percentDecode(pair.substr(eq + 1));
-    }
-    start = end + 1;
-  }
-  return t;
-}
 
 HttpResponse errorResponse(int status, const std::string& code, const std::string& message,
                            const std::string& path) {
@@ -140,46 +53,15 @@ HttpResponse jsonResponse(int status, const json& body) {
 Router::Router(engine::SessionManager& sessions, AccessConfig access, StaticFiles files)
     : sessions_(sessions), access_(std::move(access)), files_(std::move(files)) {}
 
-void Router::checkAccess(const HttpRequest& request, const Target& target) const {
-  if (!access_.token.empty()) {
-    std::string given;
-    if (const std::string* auth = request.header("authorization")) {
-      if (auth->rfind("Bearer ", 0) == 0) given = auth->substr(7);
-    }
-    if (given.empty()) {
-      auto it = target.query.find("token");
-      if (it != target.query.end()) given = it->second;
-    }
-    if (given.empty())
-      throw HttpError(401, "unauthorized",
-                      "this server requires a token: send 'Authorization: Bearer <token>' or ?token=<token>", "token");
-    if (!equalConstantTime(given, access_.token))
-      throw HttpError(401, "unauthorized", "the token is not valid", "token");
-  }
-  // Browsers send Origin; only the server's own origin (and configured ones) may drive it.
-  if (const std::string* origin = request.header("origin")) {
-    bool allowed = false;
-    for (const auto& o : access_.allowed_origins) allowed = allowed || o == *origin || o == "*";
-    const std::string* host = request.header("host");
-    if (!allowed && host) {
-      std::string h = *host;
-      for (auto& c : h) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      allowed = originHost(*origin) == h;
-    }
-    if (!allowed)
-      throw HttpError(403, "forbidden_origin", "requests from origin '" + *origin + "' are not allowed", "origin");
-  }
-}
-
 HttpResponse Router::handle(const HttpRequest& request) {
   try {
     const Target target = parseTarget(request.target);
     if (target.path == "/api" || target.path.rfind("/api/", 0) == 0) {
-      checkAccess(request, target);
+      checkAccess(access_, request, target);
       return route(request, target);
     }
     if (target.path == "/metrics") {
-      checkAccess(request, target);
+      checkAccess(access_, request, target);
       if (request.method != "GET" && request.method != "HEAD")
         return methodNotAllowed(request.method, target.path, "GET, HEAD");
       HttpResponse r;
@@ -504,72 +386,6 @@ HttpResponse Router::startStudyRunSession(const HttpRequest& req, const Target& 
   HttpResponse r = jsonResponse(201, session);
   r.headers.emplace_back("Location", "/api/sessions/" + session["id"].get<std::string>());
   return r;
-}
-
-namespace {
-// foxglove.websocket.v1 when the client offers it, else foxglove.sdk.v1 (which newer
-// clients offer first); a client that offers neither does not speak the protocol.
-std::string foxgloveSubprotocol(const HttpRequest& request) {
-  const std::string* offered = request.header("sec-websocket-protocol");
-  std::vector<std::string> names;
-  if (offered) {
-    std::string name;
-    for (char c : *offered + ",") {
-      if (c == ',') {
-        if (!name.empty()) names.push_back(name);
-        name.clear();
-      } else if (c != ' ' && c != '\t') {
-        name += c;
-      }
-    }
-  }
-  for (const char* wanted : {"foxglove.websocket.v1", "foxglove.sdk.v1"})
-    if (std::find(names.begin(), names.end(), wanted) != names.end()) return wanted;
-  throw HttpError(400, "unsupported_subprotocol",
-                  "the Foxglove endpoint needs Sec-WebSocket-Protocol foxglove.websocket.v1 or foxglove.sdk.v1",
-                  "sec-websocket-protocol");
-}
-}  // namespace
-
-std::variant<WsTarget, HttpResponse> Router::resolveUpgrade(const HttpRequest& request) {
-  try {
-    const Target target = parseTarget(request.target);
-    checkAccess(request, target);
-    if (target.path == "/api/ws") {
-      rejectUnknownQuery(target, {});
-      return WsTarget{WsTarget::Kind::kControl, "", 0.0, ""};
-    }
-    if (target.path == "/foxglove") {
-      rejectUnknownQuery(target, {"session", "hz"});
-      WsTarget fox{WsTarget::Kind::kFoxglove, "", 0.0, foxgloveSubprotocol(request)};
-      if (target.query.count("session")) fox.session = sessions_.get(target.query.at("session"))->id();
-      if (target.query.count("hz")) fox.hz = engine::requireStreamHz(queryNumber(target, "hz", 0.0), "hz");
-      return fox;
-    }
-    const auto parts = splitPath(target.path);
-    if (parts.size() == 4 && parts[0] == "api" && parts[1] == "sessions" && parts[3] == "stream") {
-      rejectUnknownQuery(target, {"hz"});
-      auto session = sessions_.get(parts[2]);
-      double hz = 0.0;  // the session's stream_hz
-      if (target.query.count("hz")) hz = engine::requireStreamHz(queryNumber(target, "hz", 0.0), "hz");
-      return WsTarget{WsTarget::Kind::kStream, session->id(), hz, ""};
-    }
-    if (parts.size() == 4 && parts[0] == "api" && parts[1] == "sessions" && parts[3] == "control") {
-      rejectUnknownQuery(target, {"encoding", "fields"});
-      // The request format is the controller's to choose; a bad one is refused before the
-      // upgrade, naming the parameter and the value.
-      engine::ControlRequestFormat format;
-      if (auto it = target.query.find("encoding"); it != target.query.end())
-        format.encoding = engine::controlEncodingFromName(it->second, "encoding");
-      if (auto it = target.query.find("fields"); it != target.query.end())
-        format.fields = engine::requestFieldMaskFromList(it->second, "fields");
-      auto session = sessions_.get(parts[2]);
-      return WsTarget{WsTarget::Kind::kController, session->id(), 0.0, "", format};
-    }
-    return errorResponse(404, "not_found", "no WebSocket endpoint at " + target.path, "");
-  } catch (...) {
-    return errorResponseForCurrentException();
-  }
 }
 
 }  // namespace amsim::net

@@ -1,12 +1,16 @@
-// The HTTP API as a pure function from request to response (plus the access checks and
-// target parsing that WebSocket upgrades share). Never throws: client errors become 4xx
+// The HTTP API as a pure function from request to response: the route table and its
+// handlers here and in router.cpp, resolveUpgrade in ws_upgrade.cpp; target parsing
+// (request_target.hpp) and the access check (access_control.hpp) are shared with the
+// WebSocket upgrades. Never throws: client errors become 4xx
 // {"error": {"code", "message", "path"}} bodies, anything unexpected a 500.
 #pragma once
 
 #include "server/engine/control_request_format.hpp"
 #include "server/engine/session_manager.hpp"
+#include "server/net/access_control.hpp"
 #include "server/net/api_error.hpp"
 #include "server/net/http_types.hpp"
+#include "server/net/request_target.hpp"
 #include "server/net/static_files.hpp"
 
 #include <map>
@@ -16,19 +20,6 @@
 #include <vector>
 
 namespace amsim::net {
-
-struct AccessConfig {
-  std::string token;                         // empty: no token required
-  std::vector<std::string> allowed_origins;  // besides the server's own origin
-};
-
-// The path and decoded query parameters of a request target.
-struct Target {
-  std::string path;
-  std::map<std::string, std::string> query;
-};
-// Throws HttpError 400 on a malformed target.
-Target parseTarget(const std::string& target);
 
 HttpResponse errorResponse(int status, const std::string& code, const std::string& message,
                            const std::string& path = "");
@@ -89,9 +80,6 @@ class Router {
   HttpResponse cancelStudy(const HttpRequest&, const Target&, const std::string& id);
   HttpResponse deleteStudy(const HttpRequest&, const Target&, const std::string& id);
   HttpResponse startStudyRunSession(const HttpRequest&, const Target&, const std::string& id);
-
-  // Throws HttpError 401/403.
-  void checkAccess(const HttpRequest& request, const Target& target) const;
 
   engine::SessionManager& sessions_;
   AccessConfig access_;

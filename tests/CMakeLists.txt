@@ -4,24 +4,34 @@ find_package(GTest REQUIRED)
 find_library(MUJOCO_LIBRARY NAMES mujoco REQUIRED)
 find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
 
-add_library(amsim_test_support STATIC support/mujoco_oracle.cpp)
-target_include_directories(amsim_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(amsim_test_support PRIVATE ${MUJOCO_INCLUDE_DIR})
-target_link_libraries(amsim_test_support PUBLIC amsim_sim ${MUJOCO_LIBRARY})
+# Header-only helpers every test may use (random states, temporary directories).
+add_library(amsim_test_support INTERFACE)
+target_include_directories(amsim_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(amsim_test_support INTERFACE amsim_sim)
+# The MuJoCo model of the same vehicle: only the model oracle tests link it.
+add_library(amsim_mujoco_oracle STATIC support/mujoco_oracle.cpp)
+target_include_directories(amsim_mujoco_oracle PRIVATE ${MUJOCO_INCLUDE_DIR})
+target_link_libraries(amsim_mujoco_oracle PUBLIC amsim_test_support ${MUJOCO_LIBRARY})
 
 # Counts heap allocations (replaces operator new and malloc in the binary that links it),
 # for the tests that prove a hot path allocates nothing.
 add_library(amsim_allocation_counter OBJECT support/allocation_counter.cpp)
 target_include_directories(amsim_allocation_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
+# Every test carries one of two labels: `unit` (a function or class in process, seconds in
+# all: `ctest -L unit`) or `e2e` (the built binary, a server, DDS, a browser, containers,
+# the fuzzer: `ctest -L e2e`). The script tests add a subsystem label (server, dds, ...).
 include(GoogleTest)
+# A GoogleTest executable of unit tests. (Only the one label: CMake 3.25's discovered tests
+# take no list-valued property, so the subsystem labels stay with the script tests.)
 function(amsim_unit_test name)
   add_executable(${name} ${name}.cpp ${ARGN})
   target_link_libraries(${name} PRIVATE amsim_test_support GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
 amsim_unit_test(test_model)
+target_link_libraries(test_model PRIVATE amsim_mujoco_oracle)
 amsim_unit_test(test_controllers)
 amsim_unit_test(test_observer)
 amsim_unit_test(test_integrator)
@@ -39,20 +49,22 @@ amsim_unit_test(test_convergence)
 target_link_libraries(test_convergence PRIVATE amsim_io)
 amsim_unit_test(test_study_stepper)
 target_link_libraries(test_study_stepper PRIVATE amsim_study)
-amsim_unit_test(test_model_cli)
-target_link_libraries(test_model_cli PRIVATE amsim_io)
+# The real binary's model command against MuJoCo: end to end.
+add_executable(test_model_cli test_model_cli.cpp)
+target_link_libraries(test_model_cli PRIVATE amsim_mujoco_oracle amsim_io GTest::gtest_main)
+gtest_discover_tests(test_model_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e)
 target_compile_definitions(test_model_cli PRIVATE AMSIM_BINARY="$<TARGET_FILE:amsim>")
 add_dependencies(test_model_cli amsim)
 
 # The CLI end to end (python3 unittest driving build/amsim).
 add_test(NAME cli COMMAND python3 -m unittest -v test_cli WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-set_tests_properties(cli PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 300)
+set_tests_properties(cli PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 300 LABELS "e2e;cli")
 # amsim study: grid = run calls, shards merged = unsharded, resume after SIGKILL, bad specs.
 add_test(NAME cli_study COMMAND python3 -m unittest -v test_study WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-set_tests_properties(cli_study PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 300)
+set_tests_properties(cli_study PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 300 LABELS "e2e;cli")
 # deploy/slurm/study.sbatch on a private single-node Slurm (munged, slurmctld, slurmd).
 add_test(NAME slurm_study COMMAND python3 -m unittest -v test_slurm WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/slurm)
-set_tests_properties(slurm_study PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 600)
+set_tests_properties(slurm_study PROPERTIES ENVIRONMENT "AMSIM_BINARY=$<TARGET_FILE:amsim>" TIMEOUT 600 LABELS "e2e;slurm")
 add_subdirectory(browser)
 add_subdirectory(dds)
 add_subdirectory(docker)

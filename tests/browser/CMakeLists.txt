@@ -10,7 +10,7 @@ endif()
 add_test(NAME web_unit
          COMMAND ${NODE_EXECUTABLE} --test ${PROJECT_SOURCE_DIR}/web/test/
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
-set_tests_properties(web_unit PROPERTIES TIMEOUT 60 LABELS "web")
+set_tests_properties(web_unit PROPERTIES TIMEOUT 60 LABELS "unit;web")
 
 # Screenshots, the exported CSV/JSON and chromium's profile stay in the build tree.
 add_test(NAME browser_dashboard
@@ -23,7 +23,7 @@ add_test(NAME browser_dashboard
 # One chromium at a time: it needs most of a core, and timing-sensitive tests share them.
 # Alone: its timing checks (reconnect, recovery) are about the page, not about sharing two
 # cores with the fuzz target's clang build.
-set_tests_properties(browser_dashboard PROPERTIES TIMEOUT 240 LABELS "browser" RESOURCE_LOCK chromium RUN_SERIAL TRUE)
+set_tests_properties(browser_dashboard PROPERTIES TIMEOUT 240 LABELS "e2e;browser" RESOURCE_LOCK chromium RUN_SERIAL TRUE)
 
 # The other pages' browser tests, each on a server of its own, one chromium at a time:
 # the study page (a grid and a Monte Carlo study from the form, their plots read back from
@@ -40,5 +40,5 @@ foreach(page IN ITEMS studies:300 sessions_list:180)
                    ${NODE_EXECUTABLE} --test --test-concurrency=1
                    ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(browser_${name} PROPERTIES TIMEOUT ${timeout} LABELS "browser" RESOURCE_LOCK chromium)
+  set_tests_properties(browser_${name} PROPERTIES TIMEOUT ${timeout} LABELS "e2e;browser" RESOURCE_LOCK chromium)
 endforeach()

@@ -44,5 +44,5 @@ set(dds_env
 foreach(name bridge_interop server_e2e server_shutdown external_control)
   add_test(NAME dds_${name}
            COMMAND ${AMSIM_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs)
-  set_tests_properties(dds_${name} PROPERTIES ENVIRONMENT "${dds_env}" TIMEOUT 120 LABELS dds)
+  set_tests_properties(dds_${name} PROPERTIES ENVIRONMENT "${dds_env}" TIMEOUT 120 LABELS "e2e;dds")
 endforeach()

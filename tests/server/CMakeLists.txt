@@ -10,7 +10,7 @@ foreach(name IN LISTS server_tests)
   set_tests_properties(server_${name} PROPERTIES
     ENVIRONMENT "AMSIM_BIN=$<TARGET_FILE:amsim>"
     TIMEOUT 120
-    LABELS server)
+    LABELS "e2e;server")
 endforeach()
 
 # The libFuzzer target over the request/scenario/command parsers (tests/fuzz), built with
@@ -19,33 +19,34 @@ find_program(AMSIM_CLANGXX NAMES clang++-16 clang++)
 if(AMSIM_CLANGXX)
   add_test(NAME fuzz_api_parsers
            COMMAND ${PROJECT_SOURCE_DIR}/tests/fuzz/run_fuzz.sh ${CMAKE_BINARY_DIR}/fuzz 20)
-  set_tests_properties(fuzz_api_parsers PROPERTIES TIMEOUT 900 LABELS fuzz)
+  set_tests_properties(fuzz_api_parsers PROPERTIES TIMEOUT 900 LABELS "e2e;fuzz")
 else()
   message(WARNING "clang++ not found: the fuzz test (tests/fuzz) is not registered; scripts/bootstrap --test installs clang")
 endif()
 
 # Unit test of the lateness histogram's quantiles against exact ones.
-add_executable(test_lateness_histogram test_lateness_histogram.cpp)
-target_link_libraries(test_lateness_histogram PRIVATE amsim_engine GTest::gtest_main)
-gtest_discover_tests(test_lateness_histogram DISCOVERY_TIMEOUT 60)
+amsim_unit_test(test_lateness_histogram)
+target_link_libraries(test_lateness_histogram PRIVATE amsim_engine)
 
 # Unit test of the telemetry frame writer against io::sampleToJson.
-add_executable(test_frame_writer test_frame_writer.cpp)
-target_link_libraries(test_frame_writer PRIVATE amsim_engine GTest::gtest_main)
-gtest_discover_tests(test_frame_writer DISCOVERY_TIMEOUT 60)
+amsim_unit_test(test_frame_writer)
+target_link_libraries(test_frame_writer PRIVATE amsim_engine)
 
 # Unit test of the Foxglove payload builders against the model's kinematics.
-add_executable(test_foxglove_messages test_foxglove_messages.cpp)
-target_link_libraries(test_foxglove_messages PRIVATE amsim_io GTest::gtest_main)
-gtest_discover_tests(test_foxglove_messages DISCOVERY_TIMEOUT 60)
+amsim_unit_test(test_foxglove_messages)
+target_link_libraries(test_foxglove_messages PRIVATE amsim_io)
 
 # Unit test of the control requests' and commands' encodings (JSON and binary, field
 # selection, the command scan against the full parse) and of the command path's allocations.
-add_executable(test_control_wire test_control_wire.cpp)
-target_link_libraries(test_control_wire PRIVATE amsim_api amsim_allocation_counter GTest::gtest_main)
-gtest_discover_tests(test_control_wire DISCOVERY_TIMEOUT 60)
+amsim_unit_test(test_control_wire)
+target_link_libraries(test_control_wire PRIVATE amsim_api amsim_allocation_counter)
 
 # The held wakes of a worker's tick (server/sys/wake_batch.hpp).
-add_executable(test_wake_batch test_wake_batch.cpp)
-target_link_libraries(test_wake_batch PRIVATE amsim_engine GTest::gtest_main)
-gtest_discover_tests(test_wake_batch DISCOVERY_TIMEOUT 60)
+amsim_unit_test(test_wake_batch)
+target_link_libraries(test_wake_batch PRIVATE amsim_engine)
+
+# The pure API layer and the outbound queue, with no sockets.
+amsim_unit_test(test_router)
+target_link_libraries(test_router PRIVATE amsim_api)
+amsim_unit_test(test_client_channel)
+target_link_libraries(test_client_channel PRIVATE amsim_engine)

@@ -46,6 +46,17 @@ def wait_archive(server, sid, states, timeout=120):
     raise AssertionError(f"archive of {sid} not in {states} after {timeout} s: {a}")
 
 
+def wait_stored(server, sid, at_least, timeout=60):
+    """Once the archive holds at least `at_least` samples of the running session `sid`."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        a = server.get(f"/api/sessions/{sid}")["archive"]
+        if a["samples_stored"] >= at_least:
+            return a
+        time.sleep(0.1)
+    raise AssertionError(f"the archive of {sid} holds fewer than {at_least} samples after {timeout} s: {a}")
+
+
 def wait_settled(server, timeout=300):
     """The archive's stats once no gap is open and nothing is queued."""
     deadline = time.monotonic() + timeout
@@ -182,7 +193,8 @@ class KillNine(ArchiveTestCase):
             status, live = s.post("/api/sessions", {"scenario": scenario(60), "archive_hz": 0})
             self.assertEqual(status, 201)
             live_ids.append(live["id"])
-        time.sleep(2.0)  # several flushes of every live session's samples
+        for sid in live_ids:  # several flushes of every live session's samples (one every 0.5 s)
+            wait_stored(s, sid, 2000)
         s.proc.kill()  # SIGKILL: no shutdown, no final flush
         s.proc.wait(timeout=10)
         s.proc.stdout.close()

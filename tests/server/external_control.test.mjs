@@ -282,6 +282,15 @@ test('/api/ws offers the same operation', async () => {
   await sock2.close();
 });
 
+// What the computed-torque PD examples (KP 40000, KD 400: 200 rad/s error dynamics) reach on
+// the 0.5 s paper run, with headroom (fast runs are deterministic; both examples measured
+// x 5.0e-4, y 0.115, z 0.688, phi 2.6e-5, theta 0.012, psi 0.115, q1 0.058, q2 1.81).
+// Every coordinate but q2 is driven to its reference by the end (final |e| < 0.01). A PD
+// law has only stiffness against the disturbance on the light second joint: its error
+// settles near f / (M0_q2 KP) <= 1 N m / (1.2e-5 kg m^2 * 40000) = 2.08 rad
+// (examples/computed_torque_pd.py), which bounds q2's RMS.
+const kExampleRmsBound = { x: 0.002, y: 0.15, z: 0.8, phi: 1e-4, theta: 0.02, psi: 0.15, q1: 0.08, q2: 2.08 };
+
 // Runs an example controller (argsFor(server URL, session id) gives its command line) on a
 // fresh 0.5 s paper session to its exit, and checks what each example must do: exit 0 when
 // the session ends, every request answered, bounded errors.
@@ -299,9 +308,15 @@ async function runExample(interpreter, argsFor) {
   const done = await waitForState(server, s.id, 'finished');
   assert.equal(done.controller_link.timeouts, 0);
   assert.equal(done.controller_link.commands, done.controller_link.requests, 'every request answered');
-  for (const [name, rms] of Object.entries(done.metrics.rms)) assert.ok(Number.isFinite(rms) && rms < 3, `rms ${name} = ${rms}`);
+  for (const [name, bound] of Object.entries(kExampleRmsBound)) {
+    const rms = done.metrics.rms[name];
+    assert.ok(Number.isFinite(rms) && rms < bound, `rms ${name} = ${rms}, expected < ${bound}`);
+  }
+  for (const name of ['x', 'y', 'z', 'phi', 'theta', 'psi', 'q1'])
+    assert.ok(Math.abs(done.metrics.final[name]) < 0.01, `final error of ${name} = ${done.metrics.final[name]}`);
   return done;
 }
+
 const example = (name) => new URL(`../../examples/${name}`, import.meta.url).pathname;
 
 test('the Python computed-torque example finishes the paper scenario with bounded errors, over JSON and binary (struct) alike', async () => {

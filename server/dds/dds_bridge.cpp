@@ -131,16 +131,34 @@ struct DdsBridge::Impl {
     bool any() const { return readers.load(std::memory_order_relaxed) > 0; }
   };
 
+  // One set of the bridge's endpoints, by role: the native topics, or their ROS 2 mirrors
+  // (the same roles under "rt/" names, in ROS 2's types). A set that was not created has
+  // null endpoints.
+  struct TopicSet {
+    fdds::DataWriter* state_writer = nullptr;
+    fdds::DataWriter* torque_writer = nullptr;
+    fdds::DataWriter* session_writer = nullptr;
+    fdds::DataWriter* request_writer = nullptr;
+    fdds::DataReader* command_reader = nullptr;
+    SampleReadersListener state_readers, torque_readers;
+    bool anySampleReaders() const { return state_readers.any() || torque_readers.any(); }
+  };
+  // What tells the two sets apart: their topic names and their control topics' history.
+  struct TopicSetSpec {
+    const char* state_topic;
+    const char* torque_topic;
+    const char* session_topic;
+    const char* request_topic;
+    const char* command_topic;
+    int control_depth;  // per-instance history of the control topics
+  };
+
   // Owns the publisher, the writers and the topics below (deleted with the participant).
   Participant participant;
   fdds::Publisher* publisher = nullptr;
   fdds::Subscriber* subscriber = nullptr;
-  fdds::DataWriter* request_writer = nullptr;
-  fdds::DataWriter* ros2_request_writer = nullptr;
-  fdds::DataReader* command_reader = nullptr;
-  fdds::DataReader* ros2_command_reader = nullptr;
+  TopicSet native, ros2;
   RequestReadersListener request_listener;
-  SampleReadersListener state_readers, torque_readers, ros2_state_readers, ros2_torque_readers;
   CommandListener<amsim::ControlCommand> command_listener;
   CommandListener<amsim::msg::dds_::ControlCommand_> ros2_command_listener;
 
@@ -153,12 +171,6 @@ struct DdsBridge::Impl {
   std::condition_variable notify_cv;
   bool notify_pending = false, notify_joined = false, notify_stop = false;
   std::thread notifier_thread;
-  fdds::DataWriter* state_writer = nullptr;
-  fdds::DataWriter* torque_writer = nullptr;
-  fdds::DataWriter* session_writer = nullptr;
-  fdds::DataWriter* ros2_state_writer = nullptr;
-  fdds::DataWriter* ros2_torque_writer = nullptr;
-  fdds::DataWriter* ros2_session_writer = nullptr;
   std::string note;
   std::unordered_set<const fdds::DataWriter*> reported_failures;  // writer thread only
 
@@ -200,7 +212,7 @@ struct DdsBridge::Impl {
 
   int requestReaders() const {
     int count = 0;
-    for (fdds::DataWriter* writer : {request_writer, ros2_request_writer}) {
+    for (fdds::DataWriter* writer : {native.request_writer, ros2.request_writer}) {
       if (writer == nullptr) continue;
       fdds::PublicationMatchedStatus status;
       writer->get_publication_matched_status(status);
@@ -287,9 +299,9 @@ struct DdsBridge::Impl {
 
   std::vector<fdds::DataWriter*> writers() const {
     std::vector<fdds::DataWriter*> all;
-    for (fdds::DataWriter* w : {state_writer, torque_writer, session_writer, ros2_state_writer,
-                                ros2_torque_writer, ros2_session_writer, request_writer,
-                                ros2_request_writer}) {
+    for (fdds::DataWriter* w : {native.state_writer, native.torque_writer, native.session_writer,
+                                ros2.state_writer, ros2.torque_writer, ros2.session_writer,
+                                native.request_writer, ros2.request_writer}) {
       if (w != nullptr) all.push_back(w);
     }
     return all;
@@ -318,6 +330,25 @@ struct DdsBridge::Impl {
     return reader;
   }
 
+  // A set's sample and session writers (on the publisher); the sample writers count their
+  // readers, so that nothing is written to a topic nobody reads.
+  void createSampleTopics(TopicSet& set, const TopicSetSpec& spec, fdds::TypeSupport state_type,
+                          fdds::TypeSupport torque_type, fdds::TypeSupport session_type) {
+    set.state_writer = makeWriter(state_type, spec.state_topic, kStateWriterProfile, sampleWriterQos(), &set.state_readers);
+    set.torque_writer =
+        makeWriter(torque_type, spec.torque_topic, kTorqueWriterProfile, sampleWriterQos(), &set.torque_readers);
+    set.session_writer = makeWriter(session_type, spec.session_topic, kSessionWriterProfile, sessionWriterQos());
+  }
+
+  // A set's control request writer and command reader (the subscriber must exist).
+  void createControlTopics(TopicSet& set, const TopicSetSpec& spec, fdds::TypeSupport request_type,
+                           fdds::TypeSupport command_type, fdds::DataReaderListener* command_listener) {
+    set.request_writer = makeWriter(request_type, spec.request_topic, kControlRequestWriterProfile,
+                                    controlRequestWriterQos(spec.control_depth), &request_listener);
+    set.command_reader = makeReader(command_type, spec.command_topic, kControlCommandReaderProfile,
+                                    controlCommandReaderQos(spec.control_depth), command_listener);
+  }
+
   // Writes one sample; the first failure of each writer is reported once on stderr (a
   // failing write means a QoS or resource-limit problem, not a transient condition).
   bool write(fdds::DataWriter* writer, void* data, const eprosima::fastrtps::Time_t& stamp) {
@@ -332,7 +363,7 @@ struct DdsBridge::Impl {
 
   // True while some sample writer has a reader: otherwise a sample is not even queued.
   bool anySampleReader() const {
-    return state_readers.any() || torque_readers.any() || ros2_state_readers.any() || ros2_torque_readers.any();
+    return native.anySampleReaders() || ros2.anySampleReaders();
   }
 
   // Adds to one of a session's counts and to the same total.
@@ -346,25 +377,25 @@ struct DdsBridge::Impl {
     SessionTraffic& session = *item.session;
     const std::string& id = session.session_id;
     const auto stamp = toDdsTime(item.enqueued_ns);
-    if (!state_readers.any()) {
+    if (!native.state_readers.any()) {
       count(&SessionTraffic::unmatched, session);
     } else {
       fillState(state, id, item.seq, item.sample);
-      count(write(state_writer, &state, stamp) ? &SessionTraffic::state : &SessionTraffic::dropped, session);
+      count(write(native.state_writer, &state, stamp) ? &SessionTraffic::state : &SessionTraffic::dropped, session);
     }
-    if (!torque_readers.any()) {
+    if (!native.torque_readers.any()) {
       count(&SessionTraffic::unmatched, session);
     } else {
       fillTorque(torque, id, item.seq, item.sample);
-      count(write(torque_writer, &torque, stamp) ? &SessionTraffic::torque : &SessionTraffic::dropped, session);
+      count(write(native.torque_writer, &torque, stamp) ? &SessionTraffic::torque : &SessionTraffic::dropped, session);
     }
-    if (ros2_state_writer != nullptr && ros2_state_readers.any()) {
+    if (ros2.state_writer != nullptr && ros2.state_readers.any()) {
       fillState(ros2_state, id, item.seq, item.sample);
-      write(ros2_state_writer, &ros2_state, stamp);
+      write(ros2.state_writer, &ros2_state, stamp);
     }
-    if (ros2_torque_writer != nullptr && ros2_torque_readers.any()) {
+    if (ros2.torque_writer != nullptr && ros2.torque_readers.any()) {
       fillTorque(ros2_torque, id, item.seq, item.sample);
-      write(ros2_torque_writer, &ros2_torque, stamp);
+      write(ros2.torque_writer, &ros2_torque, stamp);
     }
   }
 
@@ -382,11 +413,11 @@ struct DdsBridge::Impl {
   void writeEvent(const QueuedItem& item) {
     const auto stamp = toDdsTime(item.enqueued_ns);
     fillEvent(event, item);
-    count(write(session_writer, &event, stamp) ? &SessionTraffic::events : &SessionTraffic::dropped,
+    count(write(native.session_writer, &event, stamp) ? &SessionTraffic::events : &SessionTraffic::dropped,
           *item.session);
-    if (ros2_session_writer != nullptr) {
+    if (ros2.session_writer != nullptr) {
       fillEvent(ros2_event, item);
-      write(ros2_session_writer, &ros2_event, stamp);
+      write(ros2.session_writer, &ros2_event, stamp);
     }
   }
 
@@ -448,9 +479,9 @@ struct DdsBridge::Impl {
   // The end of a session: its sample and request instances. Its amsim/session instance
   // stays (transient-local: late joiners learn how the session ended) until forgotten.
   void retireSession(const std::string& session_id) {
-    retireInstance<amsim::StateSample>(state_writer, session_id);
-    retireInstance<amsim::TorqueSample>(torque_writer, session_id);
-    retireInstance<amsim::ControlRequest>(request_writer, session_id);
+    retireInstance<amsim::StateSample>(native.state_writer, session_id);
+    retireInstance<amsim::TorqueSample>(native.torque_writer, session_id);
+    retireInstance<amsim::ControlRequest>(native.request_writer, session_id);
   }
 
   // A session dropped from the server: its last events go too. Only unregistered, not
@@ -460,7 +491,7 @@ struct DdsBridge::Impl {
   void forgetSession(const std::string& session_id) {
     amsim::SessionEvent key;
     key.session_id(session_id);
-    session_writer->unregister_instance(&key, fdds::HANDLE_NIL);
+    native.session_writer->unregister_instance(&key, fdds::HANDLE_NIL);
   }
 
   bool pastDiscardDeadline() const {
@@ -521,50 +552,27 @@ std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
   impl->publisher = impl->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   if (impl->publisher == nullptr) throw std::runtime_error("DDS: cannot create the publisher");
 
-  impl->state_writer = impl->makeWriter(fdds::TypeSupport(new amsim::StateSamplePubSubType()),
-                                        kStateTopic, kStateWriterProfile, sampleWriterQos(),
-                                        &impl->state_readers);
-  impl->torque_writer = impl->makeWriter(fdds::TypeSupport(new amsim::TorqueSamplePubSubType()),
-                                         kTorqueTopic, kTorqueWriterProfile, sampleWriterQos(),
-                                         &impl->torque_readers);
-  impl->session_writer =
-      impl->makeWriter(fdds::TypeSupport(new amsim::SessionEventPubSubType()), kSessionTopic,
-                       kSessionWriterProfile, sessionWriterQos());
-  if (options.ros2_mirror) {
-    namespace ros2 = amsim::msg::dds_;
-    impl->ros2_state_writer =
-        impl->makeWriter(fdds::TypeSupport(new ros2::StateSample_PubSubType()), kRos2StateTopic,
-                         kStateWriterProfile, sampleWriterQos(), &impl->ros2_state_readers);
-    impl->ros2_torque_writer =
-        impl->makeWriter(fdds::TypeSupport(new ros2::TorqueSample_PubSubType()),
-                         kRos2TorqueTopic, kTorqueWriterProfile, sampleWriterQos(),
-                         &impl->ros2_torque_readers);
-    impl->ros2_session_writer =
-        impl->makeWriter(fdds::TypeSupport(new ros2::SessionEvent_PubSubType()),
-                         kRos2SessionTopic, kSessionWriterProfile, sessionWriterQos());
-  }
+  namespace ros2 = amsim::msg::dds_;
+  const Impl::TopicSetSpec native{kStateTopic,          kTorqueTopic,          kSessionTopic,
+                                  kControlRequestTopic, kControlCommandTopic,  kControlHistoryDepth};
+  const Impl::TopicSetSpec mirror{kRos2StateTopic,          kRos2TorqueTopic,         kRos2SessionTopic,
+                                  kRos2ControlRequestTopic, kRos2ControlCommandTopic, kRos2ControlHistoryDepth};
+  impl->createSampleTopics(impl->native, native, fdds::TypeSupport(new amsim::StateSamplePubSubType()),
+                           fdds::TypeSupport(new amsim::TorqueSamplePubSubType()),
+                           fdds::TypeSupport(new amsim::SessionEventPubSubType()));
+  if (options.ros2_mirror)
+    impl->createSampleTopics(impl->ros2, mirror, fdds::TypeSupport(new ros2::StateSample_PubSubType()),
+                             fdds::TypeSupport(new ros2::TorqueSample_PubSubType()),
+                             fdds::TypeSupport(new ros2::SessionEvent_PubSubType()));
   // External control: requests written, commands read (docs/external-control.md).
   impl->subscriber = impl->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (impl->subscriber == nullptr) throw std::runtime_error("DDS: cannot create the subscriber");
-  impl->request_writer =
-      impl->makeWriter(fdds::TypeSupport(new amsim::ControlRequestPubSubType()), kControlRequestTopic,
-                       kControlRequestWriterProfile, controlRequestWriterQos(kControlHistoryDepth),
-                       &impl->request_listener);
-  impl->command_reader =
-      impl->makeReader(fdds::TypeSupport(new amsim::ControlCommandPubSubType()), kControlCommandTopic,
-                       kControlCommandReaderProfile, controlCommandReaderQos(kControlHistoryDepth),
-                       &impl->command_listener);
-  if (options.ros2_mirror) {
-    namespace ros2 = amsim::msg::dds_;
-    impl->ros2_request_writer =
-        impl->makeWriter(fdds::TypeSupport(new ros2::ControlRequest_PubSubType()), kRos2ControlRequestTopic,
-                         kControlRequestWriterProfile, controlRequestWriterQos(kRos2ControlHistoryDepth),
-                         &impl->request_listener);
-    impl->ros2_command_reader =
-        impl->makeReader(fdds::TypeSupport(new ros2::ControlCommand_PubSubType()), kRos2ControlCommandTopic,
-                         kControlCommandReaderProfile, controlCommandReaderQos(kRos2ControlHistoryDepth),
-                         &impl->ros2_command_listener);
-  }
+  impl->createControlTopics(impl->native, native, fdds::TypeSupport(new amsim::ControlRequestPubSubType()),
+                            fdds::TypeSupport(new amsim::ControlCommandPubSubType()), &impl->command_listener);
+  if (options.ros2_mirror)
+    impl->createControlTopics(impl->ros2, mirror, fdds::TypeSupport(new ros2::ControlRequest_PubSubType()),
+                              fdds::TypeSupport(new ros2::ControlCommand_PubSubType()),
+                              &impl->ros2_command_listener);
   Impl* raw = impl.get();
   impl->writer_thread = std::thread([raw] {
     sys::nameCurrentThread("amsim-dds");
@@ -612,11 +620,11 @@ bool DdsBridge::publishControlRequest(const std::string& session_id, std::uint64
   // One sample per thread, reused: its string keeps its capacity, so a write allocates nothing.
   thread_local amsim::ControlRequest request;
   fillControlRequest(request, session_id, seq, t, Ts, in);
-  bool ok = impl_->request_writer->write(&request);
-  if (impl_->ros2_request_writer != nullptr) {
+  bool ok = impl_->native.request_writer->write(&request);
+  if (impl_->ros2.request_writer != nullptr) {
     thread_local amsim::msg::dds_::ControlRequest_ ros2_request;
     fillControlRequest(ros2_request, session_id, seq, t, Ts, in);
-    ok = impl_->ros2_request_writer->write(&ros2_request) && ok;
+    ok = impl_->ros2.request_writer->write(&ros2_request) && ok;
   }
   return ok;
 }

@@ -13,6 +13,8 @@ target_include_directories(amsim_version INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/g
 add_library(amsim_io STATIC
   io/json_read.cpp
   io/scenario_json.cpp
+  io/controller_catalog.cpp
+  io/set_path.cpp
   io/presets.cpp
   io/result_json.cpp
   io/sample_set.cpp
@@ -33,14 +35,7 @@ add_library(amsim_study STATIC
   study/study_table.cpp
   study/study_run_stepper.cpp)
 target_include_directories(amsim_study PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_study PUBLIC amsim_io amsim_convergence)
-
-# The discretization check (dt, dt/2, dt/4 in parallel), shared by the CLI, fast
-# sessions and study runners.
-find_package(Threads REQUIRED)
-add_library(amsim_convergence STATIC engine/convergence.cpp)
-target_include_directories(amsim_convergence PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_convergence PUBLIC amsim_sim nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(amsim_study PUBLIC amsim_io)
 
 # Command-line front end: run, compare, model, presets, schema, study.
 add_library(amsim_cli STATIC
@@ -48,7 +43,8 @@ add_library(amsim_cli STATIC
   cli/study_command.cpp
   cli/progress.cpp)
 target_include_directories(amsim_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_cli PUBLIC amsim_io amsim_study amsim_convergence CLI11::CLI11 Threads::Threads)
+find_package(Threads REQUIRED)
+target_link_libraries(amsim_cli PUBLIC amsim_io amsim_study CLI11::CLI11 Threads::Threads)
 
 add_executable(amsim main.cpp)
 target_link_libraries(amsim PRIVATE amsim_cli)
@@ -88,7 +84,7 @@ add_library(amsim_engine STATIC
   engine/simulation_pool.cpp
   sys/realtime_scheduling.cpp)
 target_include_directories(amsim_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_engine PUBLIC amsim_io amsim_convergence amsim_study amsim_log Threads::Threads)
+target_link_libraries(amsim_engine PUBLIC amsim_io amsim_study amsim_log Threads::Threads)
 
 # The run archive: SQLite through SQLiteCpp, behind engine::RunArchive, and
 # `amsim runs` reading it.
@@ -113,6 +109,7 @@ add_library(amsim_runs_cli STATIC cli/runs_command.cpp)
 target_link_libraries(amsim_runs_cli PUBLIC amsim_archive CLI11::CLI11)
 target_link_libraries(amsim PRIVATE amsim_runs_cli)
 add_library(amsim_api STATIC
+  net/access_control.cpp
   net/api_error.cpp
   net/control_command_scan.cpp
   net/control_protocol.cpp
@@ -121,9 +118,11 @@ add_library(amsim_api STATIC
   net/controller_protocol.cpp
   net/json_body.cpp
   net/metrics_text.cpp
+  net/request_target.cpp
   net/router.cpp
   net/session_list_params.cpp
-  net/static_files.cpp)
+  net/static_files.cpp
+  net/ws_upgrade.cpp)
 target_link_libraries(amsim_api PUBLIC amsim_engine)
 add_library(amsim_net STATIC net/http_server.cpp net/controller_client.cpp)
 target_link_libraries(amsim_net PUBLIC amsim_api Boost::headers)

@@ -4,10 +4,10 @@ find_package(benchmark REQUIRED)
 add_executable(bench_core bench_core.cpp)
 target_link_libraries(bench_core PRIVATE amsim_sim benchmark::benchmark)
 
-# MuJoCo on the same vehicle, for comparison, when the test support library (which
-# writes the MuJoCo model) is part of the build.
-if(TARGET amsim_test_support)
-  target_link_libraries(bench_core PRIVATE amsim_test_support)
+# MuJoCo on the same vehicle, for comparison, when the model oracle (which writes the
+# MuJoCo model and links MuJoCo) is part of the build.
+if(TARGET amsim_mujoco_oracle)
+  target_link_libraries(bench_core PRIVATE amsim_mujoco_oracle)
   target_include_directories(bench_core PRIVATE ${MUJOCO_INCLUDE_DIR})
   target_compile_definitions(bench_core PRIVATE AMSIM_BENCH_MUJOCO)
 endif()

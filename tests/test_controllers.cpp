@@ -40,6 +40,16 @@ ReferencePoint randomReference(test::Random& rnd) {
   return ref;
 }
 
+// A state anywhere around a random reference, with a random nominal model.
+ControlInput randomInput(test::Random& rnd) {
+  ControlInput in;
+  in.ref = randomReference(rnd);
+  in.xi = rnd.positions();
+  in.xi_dot = rnd.velocities();
+  in.nominal = randomNominal(rnd);
+  return in;
+}
+
 // An input with e = xi - xi_d and e_dot given, identity inertia and no bias terms, so
 // tau is minus the law's "acceleration" command and can be read term by term.
 ControlInput plainInput(const Vec8& e, const Vec8& e_dot) {
@@ -124,11 +134,7 @@ TEST(Controllers, SmcMatchesItsLawTermByTerm) {
   const Smc law(g);
   test::Random rnd(5);
   for (int trial = 0; trial < 20; ++trial) {
-    ControlInput in;
-    in.ref = randomReference(rnd);
-    in.xi = rnd.positions();
-    in.xi_dot = rnd.velocities();
-    in.nominal = randomNominal(rnd);
+    const ControlInput in = randomInput(rnd);
     const ControlOutput out = law.compute(in);
     Vec8 v;
     for (int i = 0; i < kDof; ++i) {
@@ -147,11 +153,7 @@ TEST(Controllers, NftsmcMatchesItsLawTermByTerm) {
   const Nftsmc law(g);
   test::Random rnd(6);
   for (int trial = 0; trial < 20; ++trial) {
-    ControlInput in;
-    in.ref = randomReference(rnd);
-    in.xi = rnd.positions();
-    in.xi_dot = rnd.velocities();
-    in.nominal = randomNominal(rnd);
+    const ControlInput in = randomInput(rnd);
     const ControlOutput out = law.compute(in);
     Vec8 v;
     for (int i = 0; i < kDof; ++i) {
@@ -285,11 +287,7 @@ TEST(Controllers, AnftsmcAdaptiveLawIntegratesTheSlidingNorm) {
   test::Random rnd(7);
   Vec3 expected = Vec3::Zero();
   for (int k = 0; k < 5; ++k) {
-    ControlInput in;
-    in.ref = randomReference(rnd);
-    in.xi = rnd.positions();
-    in.xi_dot = rnd.velocities();
-    in.nominal = randomNominal(rnd);
+    const ControlInput in = randomInput(rnd);
     const double dt = 1e-3 * (k + 1);
     const ControlOutput before = law.compute(in);
     const ControlOutput out = law.update(in, dt);
@@ -415,11 +413,7 @@ TEST(Controllers, RejectedGainsLeaveTheOldOnesInForce) {
 
 TEST(Controllers, ControllerRunsTheLawItWasBuiltWith) {
   test::Random rnd(9);
-  ControlInput in;
-  in.ref = randomReference(rnd);
-  in.xi = rnd.positions();
-  in.xi_dot = rnd.velocities();
-  in.nominal = randomNominal(rnd);
+  const ControlInput in = randomInput(rnd);
   for (ControllerType type : {ControllerType::kAnftsmc, ControllerType::kNftsmc, ControllerType::kSmc}) {
     Controller controller(defaultGains(type));
     EXPECT_EQ(controller.type(), type);
@@ -573,11 +567,7 @@ TEST(Controllers, ImplicitSmcEqualsTheExplicitLawAwayFromTheSurface) {
   const Smc expl(g, Discretization::kExplicit), impl(g, Discretization::kImplicit);
   test::Random rnd(43);
   for (int trial = 0; trial < 20; ++trial) {
-    ControlInput in;
-    in.ref = randomReference(rnd);
-    in.xi = rnd.positions();
-    in.xi_dot = rnd.velocities();
-    in.nominal = randomNominal(rnd);
+    const ControlInput in = randomInput(rnd);
     const ControlOutput out = expl.compute(in);
     const double h = 0.5 * out.s.cwiseAbs().minCoeff() / g.eps.maxCoeff();
     EXPECT_EQ(impl.compute(in, h).tau, out.tau) << trial;

@@ -11,10 +11,10 @@
 // Prints one JSON line per sample and a summary line; writes PREFIX.json (default
 // bench/results/churn-<UTC time>). Exit status 0 when the RSS growth after the warm-up is
 // below --limit-mib (default 2), 1 otherwise, 2 for bad arguments.
-import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
+import { startServe } from '../../tests/support/server_process.mjs';
 
 const root = path.resolve(path.dirname(new URL(import.meta.url).pathname), '../..');
 const argv = process.argv.slice(2);
@@ -45,21 +45,13 @@ if (o.warmup >= o.sessions) {
   process.exit(2);
 }
 
-const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-churn-'));
 const domain = 150 + (process.pid % 50);
-const serveArgs = ['serve', '--listen', '127.0.0.1:0', '--data-dir', dataDir, '--dds-domain', String(domain),
-  '--log-level', 'warn', ...serveExtra];
-const server = spawn(o.amsim, serveArgs, { stdio: ['ignore', 'pipe', 'inherit'] });
-const stopServer = () => { try { server.kill('SIGTERM'); } catch { /* gone */ } };
-process.on('exit', () => { stopServer(); fs.rmSync(dataDir, { recursive: true, force: true }); });
-process.on('SIGINT', () => process.exit(130));
-
-const port = await new Promise((resolve, reject) => {
-  let out = '';
-  server.stdout.on('data', (d) => { out += d; const m = out.match(/listening on [\d.]+:(\d+)/); if (m) resolve(Number(m[1])); });
-  server.on('exit', (code) => reject(new Error(`server exited ${code}`)));
+const serve = await startServe({
+  amsim: o.amsim, args: ['--log-level', 'warn', ...serveExtra], tempPrefix: 'amsim-churn-', ddsDomain: domain, stderr: 'inherit',
 });
-const base = `http://127.0.0.1:${port}`;
+const server = serve.proc;
+process.on('SIGINT', () => process.exit(130));
+const base = serve.base;
 
 function memory() {
   const status = fs.readFileSync(`/proc/${server.pid}/status`, 'utf8');
@@ -109,7 +101,7 @@ const last = samples.at(-1);
 const stats = await (await fetch(`${base}/api/stats`)).json();
 const summary = {
   benchmark: 'churn', date: new Date().toISOString(), host: os.hostname(), cpus: os.cpus().length,
-  cpu_model: os.cpus()[0]?.model, options: o, serve_args: serveArgs.slice(1),
+  cpu_model: os.cpus()[0]?.model, options: o, serve_args: serve.args.slice(1),
   sessions: done, warmup: o.warmup, wall_s: (Date.now() - started) / 1000,
   rss_after_warmup_mib: warmRss / 1024, rss_end_mib: last.rss_kib / 1024,
   growth_after_warmup_mib: (last.rss_kib - warmRss) / 1024,
@@ -120,5 +112,5 @@ summary.pass = summary.growth_after_warmup_mib < o.limitMib;
 fs.mkdirSync(path.dirname(o.out), { recursive: true });
 fs.writeFileSync(`${o.out}.json`, JSON.stringify(summary, null, 1));
 console.log(JSON.stringify({ ...summary, samples: undefined }));
-stopServer();
+await serve.stop();
 process.exit(summary.pass ? 0 : 1);

@@ -34,6 +34,8 @@ import { createRequire } from 'node:module';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
+import { startServe } from '../../tests/support/server_process.mjs';
+import { maxOf, quantile } from '../../tests/support/stats.mjs';
 
 const require = createRequire(new URL('../../tests/server/package.json', import.meta.url));
 const WebSocket = require('ws');
@@ -64,45 +66,22 @@ const [scenarioName, a1, a2, a3] = args;
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const nowEpochMs = () => performance.timeOrigin + performance.now();
-const quantile = (xs, q) => {
-  if (!xs.length) return null;
-  const s = Float64Array.from(xs).sort();
-  return s[Math.min(s.length - 1, Math.ceil(q * s.length) - 1)];
-};
-// The largest value by a loop: Math.max(...xs) passes every value as an argument and
-// overflows the call stack at a few hundred thousand (1000 clients x 60 Hz x 10 s).
-const maxOf = (xs) => {
-  let m = -Infinity;
-  for (const x of xs) if (x > m) m = x;
-  return xs.length ? m : null;
-};
-
 // The server runs with the defaults a user gets: the archive on (in a fresh temp folder,
 // removed on exit) and DDS on (on a domain of its own, so that other DDS programs on the
 // machine neither see nor load it). `-- --no-archive` and `-- --no-dds` measure without them.
 const conditions = { archive: !serveExtra.includes('--no-archive'), dds: !serveExtra.includes('--no-dds') };
+// Scratch directories of the load generator itself (a controller's --stats file).
 const tempDirs = [];
 process.on('exit', () => { for (const d of tempDirs) fs.rmSync(d, { recursive: true, force: true }); });
 // The server's DDS domain and profile (a DDS controller must use the same).
 const serveOption = (name) => { const i = serveExtra.indexOf(name); return i >= 0 ? serveExtra[i + 1] : null; };
 const ddsDomain = Number(serveOption('--dds-domain') ?? 100 + (process.pid % 100));
 const ddsProfile = serveOption('--dds-profile');
-async function startServer(extra) {
-  const all = [...extra, ...serveExtra];
-  const defaults = [];
-  if (conditions.archive && !all.includes('--data-dir')) {
-    const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-load-'));
-    tempDirs.push(dir);
-    defaults.push('--data-dir', dir);
-  }
-  if (conditions.dds && !all.includes('--dds-domain')) defaults.push('--dds-domain', String(ddsDomain));
-  const proc = spawn(amsim, ['serve', '--listen', '127.0.0.1:0', ...defaults, ...all], { stdio: ['ignore', 'pipe', 'inherit'] });
-  const port = await new Promise((resolve, reject) => {
-    let out = '';
-    proc.stdout.on('data', (d) => { out += d; const m = out.match(/listening on [\d.]+:(\d+)/); if (m) resolve(Number(m[1])); });
-    proc.on('exit', (c) => reject(new Error(`server exited ${c}`)));
+function startServer(extra) {
+  return startServe({
+    amsim, args: [...extra, ...serveExtra], dataDir: conditions.archive ? 'temp' : null, tempPrefix: 'amsim-load-',
+    ddsDomain: conditions.dds ? ddsDomain : null, stderr: 'inherit',
   });
-  return { proc, port, base: `http://127.0.0.1:${port}` };
 }
 const rssKiB = (pid) => Number(fs.readFileSync(`/proc/${pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/)[1]);
 async function post(server, path, body) {

@@ -12,6 +12,7 @@
 import fs from 'node:fs';
 import path from 'node:path';
 import { execFileSync } from 'node:child_process';
+import { quantile } from '../../tests/support/stats.mjs';
 import { amsimBinary, launchBrowser, repoRoot, startServer } from '../../tests/browser/harness.mjs';
 
 const runs = Number(process.argv[2] ?? 10000);
@@ -20,7 +21,6 @@ const fill = process.env.AMSIM_FILL ?? path.join(repoRoot, 'build/bench/bench_fi
 if (!fs.existsSync(fill)) throw new Error(`no ${fill}: cmake --build build --target bench_fill_archive`);
 
 const dataDir = fs.mkdtempSync(path.join(process.env.AMSIM_BENCH_DIR ?? '/var/tmp', 'amsim-bench-sessions-'));
-const quantile = (sorted, q) => sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))];
 const ms = (v) => `${v.toFixed(1)} ms`;
 
 async function timeRequest(base, target) {

@@ -13,11 +13,12 @@
 // Usage: node bench/soak/soak.mjs [--sessions 200] [--minutes 30] [--short] [options] [-- serve args]
 // (--help lists the options). Exit status: 0 when every criterion passes, 1 when one fails,
 // 2 for bad arguments.
-import { spawn } from 'node:child_process';
 import { createRequire } from 'node:module';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
+import { startServe } from '../../tests/support/server_process.mjs';
+import { maxOf, median, minOf, quantile } from '../../tests/support/stats.mjs';
 
 const require = createRequire(new URL('../../tests/server/package.json', import.meta.url));
 const WebSocket = require('ws');
@@ -146,14 +147,6 @@ const random = () => {
 };
 const uniform = ([a, b]) => a + (b - a) * random();
 const pick = (xs) => xs[Math.floor(random() * xs.length)];
-const quantile = (xs, q) => {
-  if (!xs.length) return null;
-  const s = Float64Array.from(xs).sort();
-  return s[Math.min(s.length - 1, Math.max(0, Math.ceil(q * s.length) - 1))];
-};
-const maxOf = (xs) => xs.reduce((m, x) => (x > m ? x : m), xs.length ? -Infinity : null);
-const minOf = (xs) => xs.reduce((m, x) => (x < m ? x : m), xs.length ? Infinity : null);
-const median = (xs) => quantile(xs, 0.5);
 const ms = (s) => (s === null || s === undefined ? null : s * 1e3);
 const round = (x, digits = 3) => (x === null || x === undefined || !Number.isFinite(x) ? x ?? null : Number(x.toFixed(digits)));
 // VmRSS and its parts: RssAnon (heap and stacks: where a leak shows) and RssFile (mapped
@@ -172,12 +165,8 @@ const cpuSeconds = (pid) => {
 
 // On any exit (a bad option found late, an exception), the server goes too: a child
 // process outlives its parent otherwise.
+// (tests/support/server_process.mjs kills it and removes its data dir.)
 let server = null;
-const tempDirs = [];
-process.on('exit', () => {
-  if (server && server.proc.exitCode === null && server.proc.signalCode === null) server.proc.kill('SIGKILL');
-  for (const d of tempDirs) fs.rmSync(d, { recursive: true, force: true });
-});
 const stamp = new Date().toISOString().replace(/[-:]/g, '').replace(/\..*/, '');
 const outPrefix = opt.out ?? path.join(new URL('.', import.meta.url).pathname, 'results', `soak-${stamp}`);
 fs.mkdirSync(path.dirname(path.resolve(outPrefix)), { recursive: true });
@@ -210,12 +199,6 @@ function readLogLine(line) {
 async function startServer() {
   const all = opt.serveExtra;
   const defaults = [];
-  if (conditions.archive && !all.includes('--data-dir')) {
-    const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-soak-'));
-    tempDirs.push(dir);
-    defaults.push('--data-dir', dir);
-  }
-  if (conditions.dds && !all.includes('--dds-domain')) defaults.push('--dds-domain', String(100 + (process.pid % 100)));
   // Ended sessions stay in memory (with their sample history) until evicted; a small margin
   // over the live sessions makes eviction part of the soak from its first minutes, so that
   // the RSS after warm-up measures leaks, not a cache still filling up.
@@ -225,23 +208,24 @@ async function startServer() {
   // A session's history ring fills in 100 s at the defaults (10,000 samples at 100 Hz);
   // the short mode's warm-up would end with the rings still filling, so it keeps 10 s.
   if (opt.short && !all.includes('--history-samples')) defaults.push('--history-samples', '1000');
-  const args = ['serve', '--listen', '127.0.0.1:0', ...defaults, ...all];
-  const proc = spawn(opt.amsim, args, { stdio: ['ignore', 'pipe', 'pipe'] });
   let pending = '';
-  proc.stderr.on('data', (d) => {
+  const onStderr = (d) => {
     pending += d;
     const lines = pending.split('\n');
     pending = lines.pop();
     for (const l of lines) readLogLine(l);
-  });
-  proc.stderr.on('end', () => { readLogLine(pending); pending = ''; });
-  const port = await new Promise((resolve, reject) => {
-    let out = '';
-    proc.stdout.on('data', (d) => { out += d; const m = out.match(/listening on [\d.]+:(\d+)/); if (m) resolve(Number(m[1])); });
-    proc.on('exit', (c) => reject(new Error(`server exited ${c} before listening (log: ${outPrefix}.log)`)));
-  });
-  const exited = new Promise((r) => proc.on('exit', (code, signal) => r({ code, signal })));
-  return { proc, port, base: `http://127.0.0.1:${port}`, args, exited };
+  };
+  let s;
+  try {
+    s = await startServe({
+      amsim: opt.amsim, args: [...defaults, ...all], dataDir: conditions.archive ? 'temp' : null, tempPrefix: 'amsim-soak-',
+      ddsDomain: conditions.dds ? 100 + (process.pid % 100) : null, onStderr,
+    });
+  } catch (e) {
+    throw new Error(`${e.message.split('\n')[0]} (log: ${outPrefix}.log)`);
+  }
+  s.proc.stderr.on('end', () => { readLogLine(pending); pending = ''; });
+  return { proc: s.proc, port: s.port, base: s.base, args: s.args, exited: s.exited };
 }
 
 // ---- API calls, counted ----------------------------------------------------------------

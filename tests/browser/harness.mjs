@@ -1,11 +1,11 @@
 // Shared by the browser test and the dashboard measurement: a real `amsim serve` on an
 // ephemeral loopback port serving web/, and Debian's chromium driven by playwright-core.
 
-import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { startServe } from '../support/server_process.mjs';
 
 export const repoRoot = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 export const webRoot = path.join(repoRoot, 'web');
@@ -22,52 +22,20 @@ export function amsimBinary() {
 // ephemeral port; pass the previous address to restart on the same port. `dataDir`: the
 // run archive to use and keep (the caller removes it), so a restart finds the earlier
 // runs; without it each start gets a fresh one, removed when the server exits.
-export function startServer({ listen = '127.0.0.1:0', extraArgs = [], dataDir: keptDataDir } = {}) {
-  const binary = amsimBinary();
-  const dataDir = keptDataDir ?? fs.mkdtempSync(path.join(os.tmpdir(), 'amsim-browser-data-'));
-  const child = spawn(binary, ['serve', '--listen', listen, '--web-root', webRoot, '--data-dir', dataDir, ...extraArgs], { stdio: ['ignore', 'pipe', 'pipe'] });
-  if (!keptDataDir) child.once('exit', () => fs.rmSync(dataDir, { recursive: true, force: true }));
-  let output = '';
-  return new Promise((resolve, reject) => {
-    const timer = setTimeout(() => {
-      child.kill('SIGKILL');
-      reject(new Error(`amsim serve did not report its address within 15 s; output:\n${output}`));
-    }, 15000);
-    const onData = (chunk) => {
-      output += chunk;
-      const match = /listening on (127\.0\.0\.1:\d+)/.exec(output);
-      if (match) {
-        clearTimeout(timer);
-        resolve({
-          child,
-          address: match[1],
-          base: `http://${match[1]}`,
-          dataDir,
-          output: () => output,
-          stop: () => stopProcess(child),
-        });
-      }
-    };
-    child.stdout.on('data', onData);
-    child.stderr.on('data', onData);
-    child.on('exit', (code, signal) => {
-      clearTimeout(timer);
-      reject(new Error(`amsim serve exited (${code ?? signal}) before listening; output:\n${output}`));
-    });
+export async function startServer({ listen = '127.0.0.1:0', extraArgs = [], dataDir: keptDataDir } = {}) {
+  const s = await startServe({
+    amsim: amsimBinary(), listen, args: ['--web-root', webRoot, ...extraArgs],
+    dataDir: keptDataDir ?? 'temp', tempPrefix: 'amsim-browser-data-',
   });
-}
-
-// SIGTERM, then SIGKILL if it has not exited after 5 s; resolves with the exit code.
-export function stopProcess(child) {
-  if (child.exitCode !== null || child.signalCode !== null) return Promise.resolve(child.exitCode);
-  return new Promise((resolve) => {
-    const killer = setTimeout(() => child.kill('SIGKILL'), 5000);
-    child.once('exit', (code) => {
-      clearTimeout(killer);
-      resolve(code);
-    });
-    child.kill('SIGTERM');
-  });
+  return {
+    child: s.proc,
+    address: s.address,
+    base: s.base,
+    dataDir: s.dataDir,
+    output: s.output,
+    // SIGTERM, then SIGKILL if it has not exited after 5 s; resolves with the exit code.
+    stop: () => s.stop({ graceMs: 5000 }),
+  };
 }
 
 export async function launchBrowser({ viewport = { width: 1440, height: 1000 }, extraArgs = [] } = {}) {

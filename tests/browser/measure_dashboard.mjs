@@ -6,15 +6,13 @@
 
 import os from 'node:os';
 import path from 'node:path';
+import { quantile } from '../support/stats.mjs';
 import { artifactDir, chromiumCpuSeconds, launchBrowser, startServer } from './harness.mjs';
 
 const seconds = Number(process.argv[2] ?? 60);
 const hz = Number(process.argv[3] ?? 60);
 const viewportHeight = Number(process.argv[4] ?? 2300);
 
-function quantile(sorted, q) {
-  return sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))];
-}
 
 const server = await startServer();
 const browser = await launchBrowser({ viewport: { width: 1440, height: viewportHeight } });

@@ -1,11 +1,11 @@
 // Starts a real `amsim serve` on an ephemeral 127.0.0.1 port and gives tests small
 // clients for it: fetch-based JSON calls and `ws` WebSocket helpers with bounded waits.
-import { spawn } from 'node:child_process';
 import { once } from 'node:events';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import WebSocket from 'ws';
+import { startServe } from '../support/server_process.mjs';
 
 export const AMSIM = process.env.AMSIM_BIN || new URL('../../build/amsim', import.meta.url).pathname;
 
@@ -16,45 +16,17 @@ export function tempDataDir() {
 }
 
 export async function startServer(extraArgs = []) {
-  const ownsDataDir = !extraArgs.includes('--data-dir') && !extraArgs.includes('--no-archive');
-  const dataDir = ownsDataDir ? tempDataDir() : null;
-  const archiveArgs = ownsDataDir ? ['--data-dir', dataDir] : [];
-  const proc = spawn(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--no-dds', '--workers', '2', ...archiveArgs, ...extraArgs], {
-    stdio: ['ignore', 'pipe', 'pipe'],
+  const s = await startServe({
+    amsim: AMSIM, args: ['--no-dds', '--workers', '2', ...extraArgs], tempPrefix: 'amsim-test-data-', startTimeoutMs: 10000,
   });
-  let stderr = '';
-  let stdout = '';
-  proc.stderr.on('data', (d) => { stderr += d; });
-  proc.stdout.on('data', (d) => { stdout += d; });
-  const port = await new Promise((resolve, reject) => {
-    let out = '';
-    const timer = setTimeout(() => reject(new Error(`server did not start in 10 s; stderr: ${stderr}`)), 10000);
-    proc.stdout.on('data', (d) => {
-      out += d;
-      const m = out.match(/listening on 127\.0\.0\.1:(\d+)/);
-      if (m) { clearTimeout(timer); resolve(Number(m[1])); }
-    });
-    proc.on('exit', (code) => { clearTimeout(timer); reject(new Error(`server exited with ${code}: ${stderr}`)); });
-  });
-  const base = `http://127.0.0.1:${port}`;
-  const server = {
-    proc, port, base,
-    get stderr() { return stderr; },
-    get stdout() { return stdout; },
-    // Stops with SIGTERM and resolves to the exit code (null if it had to be killed).
-    async stop(signal = 'SIGTERM') {
-      if (proc.exitCode === null && proc.signalCode === null) {
-        const exited = once(proc, 'exit');
-        proc.kill(signal);
-        const timer = setTimeout(() => proc.kill('SIGKILL'), 10000);
-        await exited;
-        clearTimeout(timer);
-      }
-      if (dataDir) fs.rmSync(dataDir, { recursive: true, force: true });
-      return proc.exitCode;
-    },
+  return {
+    proc: s.proc, port: s.port, base: s.base,
+    get stderr() { return s.stderr(); },
+    get stdout() { return s.stdout(); },
+    // Stops with SIGTERM (or `signal`) and resolves to the exit code (null if it had to be
+    // killed).
+    stop: (signal = 'SIGTERM') => s.stop({ signal }),
   };
-  return server;
 }
 
 // JSON request; resolves to {status, body, headers}. `body` may be an object (sent as
@@ -133,7 +105,14 @@ export async function openSocket(server, path, options = {}) {
       ws.send(JSON.stringify({ op, id, ...fields }));
       return sock.next((m) => (m.type === 'reply' || m.type === 'error') && m.id === id);
     },
-    close() { ws.close(); return once(ws, 'close'); },
+    // Resolves once the socket is closed, also when the server closed it already (a client
+    // cut off as stalled): waiting for a 'close' event that has fired would never end.
+    close() {
+      if (ws.readyState === WebSocket.CLOSED) return Promise.resolve();
+      const closed = once(ws, 'close');
+      ws.close();
+      return closed;
+    },
   };
   return sock;
 }

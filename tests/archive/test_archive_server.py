@@ -306,11 +306,27 @@ class Metrics(ArchiveTestCase):
         status, run = s.post("/api/sessions", {"scenario": scenario(0.1), "mode": "fast"})
         status, live = s.post("/api/sessions", {"scenario": scenario(30)})
         s.wait_state(run["id"], {"finished"})
-        time.sleep(0.6)
-        req = urllib.request.urlopen(s.base + "/metrics", timeout=10)
-        self.assertTrue(req.headers["Content-Type"].startswith("text/plain; version=0.0.4"))
-        text = req.read().decode()
-        families = {f.name: f for f in text_string_to_metric_families(text)}
+
+        def scrape():
+            req = urllib.request.urlopen(s.base + "/metrics", timeout=10)
+            self.assertTrue(req.headers["Content-Type"].startswith("text/plain; version=0.0.4"))
+            return {f.name: f for f in text_string_to_metric_families(req.read().decode())}
+
+        def total(families, name):
+            return sum(x.value for x in families[name].samples if x.name.endswith("_total"))
+
+        def lateness_count(families):
+            return max((x.value for x in families["amsim_lateness_seconds"].samples if x.name.endswith("_bucket")), default=0)
+
+        # The archive's writer and the live session's batches are counted asynchronously:
+        # scrape until both have something to show, with a deadline.
+        deadline = time.monotonic() + 30
+        families = scrape()
+        while time.monotonic() < deadline and not (
+                "amsim_archive_samples_written" in families and total(families, "amsim_archive_samples_written") > 0
+                and "amsim_lateness_seconds" in families and lateness_count(families) > 0):
+            time.sleep(0.1)
+            families = scrape()
         for name in ("amsim_sessions", "amsim_steps", "amsim_lateness_seconds", "amsim_websocket_clients",
                      "amsim_frames_sent", "amsim_frames_dropped", "amsim_dds_samples", "amsim_archive_queue_samples",
                      "amsim_archive_write_seconds", "amsim_archive_samples_written"):

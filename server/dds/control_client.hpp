@@ -35,8 +35,8 @@ using SessionLaw = std::function<Vec8(std::size_t index, const ControlRequestVie
 // instant once) from a Fast DDS listener thread, and returns each session's final state
 // ("finished", "failed", ...; "deleted" if its instances went away), in the order of
 // `session_ids`, once all have ended. Throws amsim::Error (missing_field, path "session")
-// when `session_ids` is empty, std::runtime_error when the participant or an endpoint cannot
-// be created.
+// when `session_ids` is empty, and of kind kUnavailable (dds_unavailable) when the participant
+// or an endpoint cannot be created.
 std::vector<std::string> runControlClient(const ControlClientOptions& options, const SessionLaw& law);
 
 }  // namespace amsim::dds

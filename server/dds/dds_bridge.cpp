@@ -1,4 +1,5 @@
 #include "server/dds/dds_bridge.hpp"
+#include "server/dds/dds_error.hpp"
 
 #include "server/dds/convert.hpp"
 #include "server/dds/endpoints.hpp"
@@ -313,8 +314,8 @@ struct DdsBridge::Impl {
     fdds::Topic* topic = createTopic(participant.get(), type, topic_name);
     fdds::DataWriter* writer = publisher->create_datawriter(topic, writerQos(publisher, profile, builtin), listener);
     if (writer == nullptr) {
-      throw std::runtime_error(std::string("DDS: cannot create the writer of ") + topic_name +
-                               " (inconsistent QoS in profile '" + profile + "'?)");
+      throw entityUnavailable(std::string("the writer of ") + topic_name + " (inconsistent QoS in profile '" + profile +
+                              "'?)");
     }
     return writer;
   }
@@ -324,8 +325,8 @@ struct DdsBridge::Impl {
     fdds::Topic* topic = createTopic(participant.get(), type, topic_name);
     fdds::DataReader* reader = subscriber->create_datareader(topic, readerQos(subscriber, profile, builtin), listener);
     if (reader == nullptr) {
-      throw std::runtime_error(std::string("DDS: cannot create the reader of ") + topic_name +
-                               " (inconsistent QoS in profile '" + profile + "'?)");
+      throw entityUnavailable(std::string("the reader of ") + topic_name + " (inconsistent QoS in profile '" + profile +
+                              "'?)");
     }
     return reader;
   }
@@ -546,11 +547,10 @@ std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
   impl->participant =
       Participant::create(static_cast<fdds::DomainId_t>(options.domain), participant_qos);
   if (!impl->participant) {
-    throw std::runtime_error("DDS: cannot create a participant on domain " +
-                             std::to_string(options.domain));
+    throw entityUnavailable("a participant on domain " + std::to_string(options.domain));
   }
   impl->publisher = impl->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  if (impl->publisher == nullptr) throw std::runtime_error("DDS: cannot create the publisher");
+  if (impl->publisher == nullptr) throw entityUnavailable("the publisher");
 
   namespace ros2 = amsim::msg::dds_;
   const Impl::TopicSetSpec native{kStateTopic,          kTorqueTopic,          kSessionTopic,
@@ -566,7 +566,7 @@ std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
                              fdds::TypeSupport(new ros2::SessionEvent_PubSubType()));
   // External control: requests written, commands read (docs/external-control.md).
   impl->subscriber = impl->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (impl->subscriber == nullptr) throw std::runtime_error("DDS: cannot create the subscriber");
+  if (impl->subscriber == nullptr) throw entityUnavailable("the subscriber");
   impl->createControlTopics(impl->native, native, fdds::TypeSupport(new amsim::ControlRequestPubSubType()),
                             fdds::TypeSupport(new amsim::ControlCommandPubSubType()), &impl->command_listener);
   if (options.ros2_mirror)

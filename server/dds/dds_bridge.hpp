@@ -49,8 +49,8 @@ struct ControlHandler {
 class DdsBridge {
  public:
   // Creates the participant, topics and writers. Throws amsim::Error (out_of_range, path
-  // "domain" or "queue_capacity") for a bad option, std::runtime_error naming the step
-  // that failed otherwise (bad profile file, an entity Fast DDS refused, ...).
+  // "domain" or "queue_capacity"; invalid_dds_profile) for a bad option, and of kind
+  // kUnavailable (dds_unavailable) naming the entity Fast DDS refused.
   static std::unique_ptr<DdsBridge> create(const DdsOptions&);
   // Writes what is queued and waits for reliable readers to acknowledge, within one bounded
   // budget (1 s; what is still queued after it is dropped), then unmatches the readers and

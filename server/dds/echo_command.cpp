@@ -1,4 +1,5 @@
 #include "server/dds/echo_command.hpp"
+#include "server/dds/dds_error.hpp"
 
 #include "server/dds/convert.hpp"
 #include "server/dds/endpoints.hpp"
@@ -125,15 +126,14 @@ int echo(const EchoOptions& options, fdds::TypeSupport type, const char* topic_n
   Participant participant =
       Participant::create(static_cast<fdds::DomainId_t>(options.domain), participant_qos);
   if (!participant) {
-    throw std::runtime_error("cannot create a DDS participant on domain " +
-                             std::to_string(options.domain));
+    throw entityUnavailable("a participant on domain " + std::to_string(options.domain));
   }
   fdds::Topic* topic = createTopic(participant.get(), type, topic_name);
   fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (subscriber == nullptr) throw std::runtime_error("cannot create the DDS subscriber");
+  if (subscriber == nullptr) throw entityUnavailable("the subscriber");
   EchoListener<T> listener(topic_name, options.session, std::move(to_json), options.disposals);
   fdds::DataReader* reader = subscriber->create_datareader(topic, readerQos(subscriber, profile, builtin_qos), &listener);
-  if (reader == nullptr) throw std::runtime_error(std::string("cannot read ") + topic_name);
+  if (reader == nullptr) throw entityUnavailable(std::string("the reader of ") + topic_name);
   std::fprintf(stderr, "dds-echo: subscribed to %s (%s) on domain %d\n", topic_name,
                type.get_type_name().c_str(), options.domain);
 

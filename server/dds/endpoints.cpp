@@ -1,4 +1,5 @@
 #include "server/dds/endpoints.hpp"
+#include "server/dds/dds_error.hpp"
 
 #include <stdexcept>
 #include <string>
@@ -10,9 +11,9 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 fdds::Topic* createTopic(fdds::DomainParticipant* participant, fdds::TypeSupport type, const char* topic_name) {
   if (type.register_type(participant) != ReturnCode_t::RETCODE_OK)
-    throw std::runtime_error(std::string("DDS: cannot register the type ") + type.get_type_name());
+    throw entityUnavailable(std::string("a registration of the type ") + type.get_type_name());
   fdds::Topic* topic = participant->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  if (topic == nullptr) throw std::runtime_error(std::string("DDS: cannot create the topic ") + topic_name);
+  if (topic == nullptr) throw entityUnavailable(std::string("the topic ") + topic_name);
   return topic;
 }
 

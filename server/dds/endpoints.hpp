@@ -15,7 +15,7 @@
 namespace amsim::dds {
 
 // Registers `type` with `participant` and creates the topic `topic_name` of it (default
-// topic QoS). Throws std::runtime_error naming the type or topic Fast DDS refused. The
+// topic QoS). Throws dds::entityUnavailable (an amsim::Error) naming the type or topic Fast DDS refused. The
 // participant owns the topic (Participant::close deletes it).
 eprosima::fastdds::dds::Topic* createTopic(eprosima::fastdds::dds::DomainParticipant* participant,
                                            eprosima::fastdds::dds::TypeSupport type, const char* topic_name);

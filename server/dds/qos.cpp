@@ -11,6 +11,8 @@
 #include <memory>
 #include <stdexcept>
 
+#include "sim/core/error.hpp"
+
 namespace amsim::dds {
 
 namespace fdds = eprosima::fastdds::dds;
@@ -63,8 +65,9 @@ fdds::DomainParticipantQos participantQos(const std::string& profile_file, const
   factory->load_profiles();
   if (!profile_file.empty() &&
       factory->load_XML_profiles_file(profile_file) != ReturnCode_t::RETCODE_OK) {
-    throw std::runtime_error("DDS profile '" + profile_file +
-                             "' could not be loaded (missing file or invalid Fast DDS XML)");
+    throw Error(ErrorKind::kInvalidInput, "invalid_dds_profile",
+                "DDS profile '" + profile_file + "' could not be loaded (missing file or invalid Fast DDS XML)",
+                "dds_profile");
   }
   // A copy of PARTICIPANT_QOS_DEFAULT would ignore the XML; the factory's default does not.
   fdds::DomainParticipantQos qos = factory->get_default_participant_qos();

@@ -37,7 +37,7 @@ inline constexpr std::uint64_t kMinFreeShmBytes = 64ull << 20;
 // Loads `profile_file` (or, when empty, FASTRTPS_DEFAULT_PROFILES_FILE / the default file)
 // and returns the participant QoS: the file's default participant profile if it has one,
 // Fast DDS defaults otherwise, with the shared-memory transport dropped when /dev/shm has
-// less than kMinFreeShmBytes free. Throws std::runtime_error if the file cannot be loaded.
+// less than kMinFreeShmBytes free. Throws an amsim::Error (invalid_dds_profile, path "dds_profile") if the file cannot be loaded.
 // `note` receives a one-line explanation when the fallback was taken.
 eprosima::fastdds::dds::DomainParticipantQos participantQos(const std::string& profile_file,
                                                             const std::string& name,

@@ -9,6 +9,7 @@ int httpStatus(const Error& e) {
     case ErrorKind::kNotFound: return 404;
     case ErrorKind::kConflict: return 409;
     case ErrorKind::kLimitReached: return 429;
+    case ErrorKind::kUnavailable: return 503;
   }
   return 500;
 }

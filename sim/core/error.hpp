@@ -14,12 +14,13 @@
 namespace amsim {
 
 // What went wrong, as the caller must react to it; front ends map each to their own terms
-// (HTTP: 400, 404, 409, 429).
+// (HTTP: 400, 404, 409, 429, 503).
 enum class ErrorKind {
   kInvalidInput,   // a supplied value is malformed or breaks a rule
   kNotFound,       // the named thing does not exist
   kConflict,       // it exists, but its state forbids the request (ended, archived, paused)
   kLimitReached,   // a configured capacity is full
+  kUnavailable,    // a resource it needs could not be set up (a DDS entity, a file system)
 };
 
 class Error : public std::runtime_error {

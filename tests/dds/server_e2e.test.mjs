@@ -2,8 +2,9 @@
 // ROS 2 mirror, two sessions started over HTTP, their samples read with `amsim dds-echo` and
 // with the Cyclone DDS reader, and compared with GET /api/sessions/{id}/samples.
 import { test } from 'node:test';
+import { spawnSync } from 'node:child_process';
 import assert from 'node:assert/strict';
-import { mkdtempSync, rmSync } from 'node:fs';
+import { mkdtempSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import {
@@ -205,5 +206,21 @@ test('a session that ends has its sample instances disposed (dds-echo sees NOT_A
     for (const p of readers) await p.stop();
     assert.equal(await server.stop(), 0, server.stderr);
     rmSync(dataDir, { recursive: true, force: true });
+  }
+});
+
+test('a DDS profile that cannot be loaded stops serve at start, naming the file and the way out', () => {
+  const dir = mkdtempSync(join(tmpdir(), 'amsim-bad-profile-'));
+  try {
+    const bad = join(dir, 'profile.xml');
+    writeFileSync(bad, '<profiles><participant profile_name="x" is_default_profile="true"><rtps><unknown_tag/>');
+    const r = spawnSync(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--no-archive', '--dds-profile', bad,
+      '--dds-domain', '122'], { encoding: 'utf8', timeout: 20000 });
+    assert.equal(r.status, 2, `stdout: ${r.stdout} stderr: ${r.stderr}`);
+    assert.ok(r.stderr.includes(`DDS profile '${bad}' could not be loaded`), r.stderr);
+    assert.match(r.stderr, /--no-dds/);
+    assert.doesNotMatch(r.stdout, /listening on/);
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
   }
 });

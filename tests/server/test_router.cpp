@@ -165,6 +165,7 @@ TEST(ErrorReply, EachExceptionMapsToOneStatusAndCode) {
   EXPECT_EQ(not_found.body, json({{"error", {{"code", "not_found"}, {"message", "gone"}, {"path", "id"}}}}));
   EXPECT_EQ(replyFor(std::make_exception_ptr(HttpError(401, "unauthorized", "no"))).status, 401);
   EXPECT_EQ(replyFor(std::make_exception_ptr(Error(ErrorKind::kLimitReached, "full", "full"))).status, 429);
+  EXPECT_EQ(replyFor(std::make_exception_ptr(Error(ErrorKind::kUnavailable, "dds_unavailable", "no DDS"))).status, 503);
 
   std::exception_ptr type_error;
   try {

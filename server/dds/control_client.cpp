@@ -1,4 +1,5 @@
 #include "server/dds/control_client.hpp"
+#include "server/dds/dds_error.hpp"
 
 #include "server/dds/convert.hpp"
 #include "server/dds/endpoints.hpp"
@@ -124,6 +125,23 @@ void takeEnds(fdds::DataReader* reader, const std::vector<std::string>& ids, std
   }
 }
 
+// Blocks until `writer` has matched a reader (the server's), saying once after a while
+// that it still waits (no server on this domain, or another profile).
+void waitForCommandReader(fdds::DataWriter* writer, int domain) {
+  const auto started = std::chrono::steady_clock::now();
+  bool warned = false;
+  fdds::PublicationMatchedStatus status;
+  while (writer->get_publication_matched_status(status) == ReturnCode_t::RETCODE_OK && status.current_count == 0) {
+    if (!warned && std::chrono::steady_clock::now() - started > kUnseenWarning) {
+      std::fprintf(stderr,
+                   "amsim controller: no server reads %s on DDS domain %d yet (same profile?); still waiting\n",
+                   kControlCommandTopic, domain);
+      warned = true;
+    }
+    std::this_thread::sleep_for(kSessionPollPeriod);
+  }
+}
+
 }  // namespace
 
 std::vector<std::string> runControlClient(const ControlClientOptions& options, const SessionLaw& law) {
@@ -137,29 +155,35 @@ std::vector<std::string> runControlClient(const ControlClientOptions& options, c
   Participant participant =
       Participant::create(static_cast<fdds::DomainId_t>(options.domain), participant_qos);
   if (!participant)
-    throw std::runtime_error("cannot create a DDS participant on domain " + std::to_string(options.domain));
+    throw entityUnavailable("a participant on domain " + std::to_string(options.domain));
 
   fdds::Publisher* publisher = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher == nullptr || subscriber == nullptr)
-    throw std::runtime_error("cannot create the DDS publisher or subscriber");
+    throw entityUnavailable("the publisher or the subscriber");
 
   fdds::DataWriter* command_writer = publisher->create_datawriter(
       createTopic(participant.get(), fdds::TypeSupport(new amsim::ControlCommandPubSubType()), kControlCommandTopic),
       writerQos(publisher, kControlCommandWriterProfile, controlCommandWriterQos(kControlHistoryDepth)));
-  if (command_writer == nullptr) throw std::runtime_error(std::string("cannot write ") + kControlCommandTopic);
+  if (command_writer == nullptr) throw entityUnavailable(std::string("the writer of ") + kControlCommandTopic);
   answerer.setWriter(command_writer);
 
   fdds::DataReader* session_reader = subscriber->create_datareader(
       createTopic(participant.get(), fdds::TypeSupport(new amsim::SessionEventPubSubType()), kSessionTopic),
       readerQos(subscriber, kSessionReaderProfile, sessionReaderQos()));
-  if (session_reader == nullptr) throw std::runtime_error(std::string("cannot read ") + kSessionTopic);
+  if (session_reader == nullptr) throw entityUnavailable(std::string("the reader of ") + kSessionTopic);
 
-  // Last, once the command writer exists: the first request may arrive at once.
+  // A command written before the server's command reader has matched this writer is lost
+  // (the reader is VOLATILE, and a request already answered is not answered again), and
+  // discovery may match the request topic first: so the requests are read only once the
+  // command writer reaches a server.
+  waitForCommandReader(command_writer, options.domain);
+
+  // Last, once the command writer is matched: the first request may arrive at once.
   fdds::DataReader* request_reader = subscriber->create_datareader(
       createTopic(participant.get(), fdds::TypeSupport(new amsim::ControlRequestPubSubType()), kControlRequestTopic),
       readerQos(subscriber, kControlRequestReaderProfile, controlRequestReaderQos(kControlHistoryDepth)), &answerer);
-  if (request_reader == nullptr) throw std::runtime_error(std::string("cannot read ") + kControlRequestTopic);
+  if (request_reader == nullptr) throw entityUnavailable(std::string("the reader of ") + kControlRequestTopic);
   std::string names;
   for (const auto& id : ids) names += (names.empty() ? "" : ", ") + id;
   std::fprintf(stderr, "amsim controller: on DDS domain %d for session%s %s\n", options.domain,

@@ -155,6 +155,12 @@ int main(int argc, char** argv) {
       const amsim_ControlRequest* r = sample;
       /* Each seq once: the server writes a pending request again when a reader joins. */
       if (info.valid_data && strcmp(r->session_id, session) == 0 && (!have_last || r->seq > last_seq)) {
+        /* A command written before the server's reader has matched this writer is lost
+         * (VOLATILE, and an answered seq is not answered again): wait for the match. */
+        dds_publication_matched_status_t matched = {0};
+        while (!stop_requested && dds_time() < deadline &&
+               dds_get_publication_matched_status(writer, &matched) == DDS_RETCODE_OK && matched.current_count == 0)
+          dds_sleepfor(DDS_MSECS(5));
         double u[8];
         if ((long long)r->seq == wrong_seq_at) {
           control_law(r, u);

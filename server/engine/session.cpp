@@ -1,14 +1,13 @@
 #include "server/engine/session.hpp"
 
 #include "server/engine/control_request_writer.hpp"
-#include "server/engine/convergence.hpp"
-
 #include "server/engine/frame_writer.hpp"
 #include "server/engine/run_record.hpp"
 #include "server/io/json_text.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
 #include "server/log/log.hpp"
+#include "sim/convergence.hpp"
 #include "sim/core/error.hpp"
 
 #include <algorithm>
@@ -112,11 +111,11 @@ void Session::startConvergenceCheck() {
   convergence_worker_ = std::thread([this] {
     json result;
     try {
-      ConvergenceCallbacks callbacks;
+      sim::ConvergenceCallbacks callbacks;
       callbacks.cancelled = [this] { return convergence_cancelled_.load(); };
-      const ConvergenceReport report = checkConvergence(*scenario_, {}, callbacks);
-      result = convergenceToJson(report);
-    } catch (const ConvergenceCancelled&) {
+      const sim::ConvergenceReport report = sim::checkConvergence(*scenario_, {}, callbacks);
+      result = io::convergenceToJson(report);
+    } catch (const sim::ConvergenceCancelled&) {
       return;
     } catch (const std::exception& e) {
       result = {{"error", e.what()}};

@@ -79,6 +79,7 @@ add_library(amsim_engine STATIC
   engine/session.cpp
   engine/session_list.cpp
   engine/session_views.cpp
+  engine/session_external_control.cpp
   engine/study_service.cpp
   engine/session_manager.cpp
   engine/simulation_pool.cpp

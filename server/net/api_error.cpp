@@ -2,6 +2,8 @@
 
 namespace amsim::net {
 
+using nlohmann::json;
+
 int httpStatus(const Error& e) {
   if (const auto* http = dynamic_cast<const HttpError*>(&e)) return http->status();
   switch (e.kind()) {
@@ -29,6 +31,13 @@ ErrorReply errorReplyForCurrentException() {
   } catch (...) {
     return {500, errorJson("internal_error", "unknown error", "")};
   }
+}
+
+json errorFrame(ErrorReply reply) {
+  json frame = std::move(reply.body);
+  frame["type"] = "error";
+  frame["status"] = reply.status;
+  return frame;
 }
 
 }  // namespace amsim::net

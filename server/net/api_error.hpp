@@ -1,5 +1,6 @@
 // What the front ends send for an error: an HTTP status and the body
-// {"error": {"code", "message", "path"}}, the same object over HTTP and WebSocket.
+// {"error": {"code", "message", "path"}}, the same object over HTTP and WebSocket (where
+// it is a frame {"type": "error", "status", "error": {...}}).
 // amsim::Error (what the engine, the scenario reader and the laws throw) is converted here
 // and nowhere else; HttpError is for what only the transport can get wrong (a token, an
 // origin, a method, a missing upgrade).
@@ -41,5 +42,12 @@ struct ErrorReply {
 // amsim::Error by httpStatus(), a nlohmann::json::exception (a value of the wrong JSON type
 // that no reader checked) 400 `invalid_type`, anything else 500 `internal_error`.
 ErrorReply errorReplyForCurrentException();
+
+// {"type": "error", "status", "error": {"code", "message", "path"}}: every WebSocket error
+// frame (the stream's, /api/ws's, the controller socket's), to which a protocol may add
+// what names the request ("id" on /api/ws, "session" for a binary command).
+nlohmann::json errorFrame(ErrorReply reply);
+// The frame for the exception being handled (errorReplyForCurrentException).
+inline nlohmann::json errorFrameForCurrentException() { return errorFrame(errorReplyForCurrentException()); }
 
 }  // namespace amsim::net

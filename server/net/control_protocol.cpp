@@ -64,12 +64,13 @@ engine::ControlRequestFormat requestFormatOf(const json& request) {
   return format;
 }
 
-// {"type": "error", "id", "status", "error": {...}}: the reply to a request that failed.
-std::string errorReply(const json& id, int status, json error) {
-  error["type"] = "error";
-  error["id"] = id;
-  error["status"] = status;
-  return io::toText(error);
+// {"type": "error", "id", "status", "error": {...}}: the reply to a request that failed
+// (for the exception being handled), `extra` its other fields.
+std::string errorReply(const json& id, json extra = json::object()) {
+  json frame = errorFrameForCurrentException();
+  frame["id"] = id;
+  frame.update(extra);
+  return io::toText(frame);
 }
 }  // namespace
 
@@ -123,8 +124,7 @@ std::string ControlProtocol::handle(std::string_view text) {
     json result = dispatch(op, request);
     return io::toText(json{{"type", "reply"}, {"id", id}, {"op", op}, {"result", std::move(result)}});
   } catch (...) {
-    ErrorReply reply = errorReplyForCurrentException();
-    return errorReply(id, reply.status, std::move(reply.body));
+    return errorReply(id);
   }
 }
 
@@ -257,9 +257,7 @@ std::optional<std::string> ControlProtocol::handleBinary(std::string_view frame)
     ignored["seq"] = command.seq;
     return io::toText(ignored);
   } catch (...) {
-    ErrorReply reply = errorReplyForCurrentException();
-    if (session_id) reply.body["session"] = *session_id;
-    return errorReply(nullptr, reply.status, std::move(reply.body));
+    return errorReply(nullptr, session_id ? json{{"session", *session_id}} : json::object());
   }
 }
 

@@ -1,6 +1,6 @@
 // The /api/ws control socket: JSON requests {"op", "id", ...} carrying the same operations
 // as the HTTP API, each answered by {"type": "reply", "id", "op", "result"} or
-// {"type": "error", "id", "error": {"code", "message", "path"}}. Subscriptions deliver
+// {"type": "error", "id", "status", "error": {"code", "message", "path"}}. Subscriptions deliver
 // the sessions' telemetry and events on the same socket through its ClientChannel. A
 // session this socket controls (control_attach) may take binary commands too: a binary
 // frame names its attachment by the link the control_attach reply gave.

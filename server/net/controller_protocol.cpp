@@ -12,11 +12,8 @@ using nlohmann::json;
 
 namespace {
 
-std::string errorMessage(int status, json error) {
-  error["type"] = "error";
-  error["status"] = status;
-  return io::toText(error);
-}
+// The error frame for the exception being handled.
+std::string errorMessage() { return io::toText(errorFrameForCurrentException()); }
 
 // The reply to a command that was not applied because its seq was not awaited.
 std::string ignoredMessage(const engine::Session::ControlAnswer& answer, std::uint64_t seq) {
@@ -44,8 +41,7 @@ std::optional<std::string> ControllerProtocol::attach() {
     attached_ = true;
     return std::nullopt;
   } catch (...) {
-    ErrorReply reply = errorReplyForCurrentException();
-    return errorMessage(reply.status, std::move(reply.body));
+    return errorMessage();
   }
 }
 
@@ -60,8 +56,7 @@ std::optional<std::string> ControllerProtocol::handle(std::string_view text) {
     if (const auto command = scanControlCommand(text)) return submit(command->seq, command->u, kDof);
     return handleParsed(text);
   } catch (...) {
-    ErrorReply reply = errorReplyForCurrentException();
-    return errorMessage(reply.status, std::move(reply.body));
+    return errorMessage();
   }
 }
 
@@ -89,8 +84,7 @@ std::optional<std::string> ControllerProtocol::handleBinary(std::string_view fra
                   "link");
     return submit(command.seq, command.u, command.count);
   } catch (...) {
-    ErrorReply reply = errorReplyForCurrentException();
-    return errorMessage(reply.status, std::move(reply.body));
+    return errorMessage();
   }
 }
 

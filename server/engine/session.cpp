@@ -10,6 +10,7 @@
 #include "sim/core/error.hpp"
 
 #include <algorithm>
+#include <exception>
 #include <limits>
 
 namespace amsim::engine {
@@ -81,6 +82,10 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
         link_->dds_matched = true;
         ++link_->counters.connects;
       }
+      if (onBus()) {  // a batch decides one request, or a few when it catches up
+        bus_outbox_.reserve(4);
+        bus_writing_.reserve(4);
+      }
     }
     const std::uint64_t instants = total_steps_ / static_cast<std::uint64_t>(scenario_->stepsPerControl()) + 1;
     applied_.reserve(std::min<std::uint64_t>(instants, std::uint64_t{1} << 20));
@@ -147,8 +152,15 @@ Session::Clock::time_point Session::dueOf(std::uint64_t step) const {
 
 std::optional<Session::Clock::time_point> Session::runBatch(Clock::duration budget,
                                                             std::uint64_t& steps_done) {
+  std::unique_lock lock(mutex_);
+  const auto next = runBatchLocked(budget, steps_done);
+  if (!bus_outbox_.empty()) writeBusRequests(lock);
+  return next;
+}
+
+std::optional<Session::Clock::time_point> Session::runBatchLocked(Clock::duration budget,
+                                                                  std::uint64_t& steps_done) {
   steps_done = 0;
-  std::lock_guard lock(mutex_);
   if (state_.load() != SessionState::kRunning) return std::nullopt;
   const auto start = Clock::now();
   const auto deadline = start + budget;
@@ -371,17 +383,31 @@ json Session::patchGains(const json& patch) {
                 "session " + id_ + " runs an external controller: its gains are the controller's own", "gains");
   std::lock_guard lock(mutex_);
   requireLive("change gains");
+  // Read under the lock: a patch names some gains and is applied to the gains after the
+  // queued change (another client's patch may be queued), and whether the result is valid
+  // (the laws' rules relate gains to each other) depends on those; only the lock holds them
+  // still. The wire text was parsed by the front end, outside it.
   const control::ControllerGains gains = io::gainsFromJson(sim_.gainsAfterQueued(), patch, "gains");
   sim_.queueGains(gains);
   return logCommand(CommandKind::kGains, {{"patch", patch}, {"gains", io::gainsToJson(gains)}}, false);
 }
 
 json Session::patchDisturbance(const json& terms) {
+  // Read before the lock (it depends on nothing of the session's); its error is thrown
+  // after the liveness check, as it always was, so an ended session still says so first.
+  std::optional<sim::Disturbance> d;
+  std::exception_ptr invalid;
+  try {
+    d = io::disturbanceFromJson(terms, "disturbance");
+  } catch (...) {
+    invalid = std::current_exception();
+  }
+  json detail = d ? json{{"disturbance", io::disturbanceToJson(*d)}} : json();
   std::lock_guard lock(mutex_);
   requireLive("change the disturbance");
-  const sim::Disturbance d = io::disturbanceFromJson(terms, "disturbance");
-  sim_.queueDisturbance(d);
-  return logCommand(CommandKind::kDisturbance, {{"disturbance", io::disturbanceToJson(d)}}, false);
+  if (invalid) std::rethrow_exception(invalid);
+  sim_.queueDisturbance(*d);
+  return logCommand(CommandKind::kDisturbance, std::move(detail), false);
 }
 
 json Session::pause() {

@@ -161,7 +161,22 @@ class Session : public std::enable_shared_from_this<Session> {
     std::uint64_t next_step;  // next step to send
   };
 
+  // A control request for the bus (transport "dds"), decided under mutex_ and written after
+  // it is released (writeBusRequests).
+  struct BusRequest {
+    std::uint64_t seq;
+    double t, Ts;
+    control::ControlInput input;
+  };
+
   // All below run with mutex_ held.
+  std::optional<Clock::time_point> runBatchLocked(Clock::duration budget, std::uint64_t& steps_done);
+  // Queues the pending request (seq `seq`) for the bus; written by writeBusRequests.
+  void queueBusRequest(std::uint64_t seq, Clock::time_point now);
+  // Writes the queued bus requests in the order they were decided: takes bus_write_mutex_
+  // before `lock` (on mutex_) is released, so writes decided later (another thread's) wait
+  // for these. Leaves `lock` released.
+  void writeBusRequests(std::unique_lock<std::mutex>& lock);
   void stepOnce();
   void startConvergenceCheck();
   void completeStep();
@@ -233,6 +248,12 @@ class Session : public std::enable_shared_from_this<Session> {
   std::size_t control_replay_next_ = 0;
   Vec8 replayed_u_ = Vec8::Zero();
   bool waiting_ = false;  // lockstep: the awaited instant's command has not come yet
+  std::vector<BusRequest> bus_outbox_;  // under mutex_: decided, not yet written
+  // Held while bus requests are written, outside mutex_ (a DDS write must not hold up the
+  // front ends' calls, nor the command that answers it); taken while mutex_ is still held,
+  // so the requests reach the bus in the order they were decided.
+  std::mutex bus_write_mutex_;
+  std::vector<BusRequest> bus_writing_;  // under bus_write_mutex_
 
   // The convergence check (RunOptions::convergence): its table once done, or why not.
   std::optional<nlohmann::json> convergence_;

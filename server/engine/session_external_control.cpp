@@ -68,10 +68,7 @@ bool Session::serveControl(Clock::time_point& wait_until) {
       // Written again while it waits: a VOLATILE DDS reader (Cyclone DDS's at least) drops
       // what was written before it had itself matched the writer, which can be after the
       // server matched it and re-published (busControllersChanged).
-      if (now - link.written_at >= kBusRequestRepeat) {
-        publisher_->publishControlRequest(id_, seq, link.pending_t, link.pending_Ts, link.pending_input);
-        link.written_at = now;
-      }
+      if (now - link.written_at >= kBusRequestRepeat) queueBusRequest(seq, now);
       wait_until = std::min(deadline, link.written_at + kBusRequestRepeat);
     }
     return false;
@@ -112,8 +109,7 @@ void Session::publishRequest(std::uint64_t seq, Clock::time_point now) {
   link.pending_Ts = sim_.controlPeriod();
   link.pending_input = sim_.controlRequest();
   if (onBus()) {
-    publisher_->publishControlRequest(id_, seq, link.pending_t, link.pending_Ts, link.pending_input);
-    link.written_at = now;
+    queueBusRequest(seq, now);
     return;
   }
   renderPendingRequest();
@@ -123,6 +119,20 @@ void Session::publishRequest(std::uint64_t seq, Clock::time_point now) {
     if (link.settings.sync == sim::ControlSync::kLockstep) link.controller->pushEvent(link.pending_request, binary);
     else link.controller->pushTelemetry(link.pending_request, binary);
   }
+}
+
+void Session::queueBusRequest(std::uint64_t seq, Clock::time_point now) {
+  ControlLink& link = *link_;
+  bus_outbox_.push_back({seq, link.pending_t, link.pending_Ts, link.pending_input});
+  link.written_at = now;
+}
+
+void Session::writeBusRequests(std::unique_lock<std::mutex>& lock) {
+  std::unique_lock write(bus_write_mutex_);
+  bus_writing_.swap(bus_outbox_);  // both keep their capacity: a request allocates nothing
+  lock.unlock();
+  for (const BusRequest& r : bus_writing_) publisher_->publishControlRequest(id_, r.seq, r.t, r.Ts, r.input);
+  bus_writing_.clear();
 }
 
 void Session::renderPendingRequest() {
@@ -186,7 +196,7 @@ bool Session::onBus() const {
 }
 
 void Session::busControllersChanged(bool matched, bool joined) {
-  std::lock_guard lock(mutex_);
+  std::unique_lock lock(mutex_);
   if (!onBus() || isTerminal(state_.load())) return;
   ControlLink& link = *link_;
   if (matched != link.dds_matched) {
@@ -198,8 +208,8 @@ void Session::busControllersChanged(bool matched, bool joined) {
   // and on which side discovered the other first): write it again. A reader that had it
   // gets the same seq twice; its second answer is ignored.
   if (matched && joined && link.request_open) {
-    publisher_->publishControlRequest(id_, link.awaited, link.pending_t, link.pending_Ts, link.pending_input);
-    link.written_at = Clock::now();
+    queueBusRequest(link.awaited, Clock::now());
+    writeBusRequests(lock);
   }
 }
 

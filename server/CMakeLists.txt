@@ -60,7 +60,9 @@ add_subdirectory(dds)
 target_link_libraries(amsim PRIVATE amsim_dds)
 
 # The server: the session engine, the pure API layer (router, /api/ws protocol,
-# static files), the Beast front (only net/http_server.cpp includes Beast) and `amsim serve`.
+# static files; WebSocket protocols without sockets), the Beast front (net/http_server,
+# http_session, ws_session, wake_queue, shared_state, beast_names: the only files that include Beast,
+# with the `amsim controller` client) and `amsim serve`.
 find_package(Threads REQUIRED)
 add_library(amsim_engine STATIC
   engine/applied_control.cpp
@@ -123,9 +125,16 @@ add_library(amsim_api STATIC
   net/router.cpp
   net/session_list_params.cpp
   net/static_files.cpp
+  net/stream_protocol.cpp
+  net/ws_protocol_factory.cpp
   net/ws_upgrade.cpp)
 target_link_libraries(amsim_api PUBLIC amsim_engine)
-add_library(amsim_net STATIC net/http_server.cpp net/controller_client.cpp)
+add_library(amsim_net STATIC
+  net/http_server.cpp
+  net/http_session.cpp
+  net/wake_queue.cpp
+  net/ws_session.cpp
+  net/controller_client.cpp)
 target_link_libraries(amsim_net PUBLIC amsim_api Boost::headers)
 add_library(amsim_serve STATIC serve_command.cpp)
 target_link_libraries(amsim_serve PUBLIC amsim_net amsim_archive CLI11::CLI11)

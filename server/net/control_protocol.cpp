@@ -261,6 +261,14 @@ std::optional<std::string> ControlProtocol::handleBinary(std::string_view frame)
   }
 }
 
+void ControlProtocol::onText(std::string_view message) {
+  channel_->pushEvent(std::make_shared<const std::string>(handle(message)));
+}
+
+void ControlProtocol::onBinary(std::string_view message) {
+  if (auto reply = handleBinary(message)) channel_->pushEvent(std::make_shared<const std::string>(std::move(*reply)));
+}
+
 json ControlProtocol::dispatchStudy(const std::string& op, const json& request) {
   engine::StudyService& studies = sessions_.studies();
   if (op == "study_start") {

@@ -8,6 +8,7 @@
 
 #include "server/engine/client_channel.hpp"
 #include "server/engine/session_manager.hpp"
+#include "server/net/ws_protocol.hpp"
 
 #include <cstdint>
 #include <map>
@@ -19,10 +20,15 @@
 
 namespace amsim::net {
 
-class ControlProtocol {
+class ControlProtocol final : public WsProtocol {
  public:
   ControlProtocol(engine::SessionManager& sessions, std::shared_ptr<engine::ClientChannel> channel);
-  ~ControlProtocol();  // unsubscribes everything
+  ~ControlProtocol() override;  // unsubscribes everything
+
+  // WsProtocol: each message's reply, if any, goes into the channel.
+  void onOpen() override {}
+  void onText(std::string_view message) override;
+  void onBinary(std::string_view message) override;
 
   // One request in, one reply out (never throws).
   std::string handle(std::string_view text);

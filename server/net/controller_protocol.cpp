@@ -45,6 +45,24 @@ std::optional<std::string> ControllerProtocol::attach() {
   }
 }
 
+void ControllerProtocol::onOpen() {
+  if (auto refused = attach()) {
+    // Say why, then close once it is written.
+    refused_ = true;
+    channel_->pushEvent(std::make_shared<const std::string>(std::move(*refused)));
+  }
+}
+
+void ControllerProtocol::onText(std::string_view message) {
+  if (!attached_) return;  // refused: nothing it sends is read
+  if (auto reply = handle(message)) channel_->pushEvent(std::make_shared<const std::string>(std::move(*reply)));
+}
+
+void ControllerProtocol::onBinary(std::string_view message) {
+  if (!attached_) return;
+  if (auto reply = handleBinary(message)) channel_->pushEvent(std::make_shared<const std::string>(std::move(*reply)));
+}
+
 std::optional<std::string> ControllerProtocol::submit(std::uint64_t seq, const double* u, std::size_t n) {
   const engine::Session::ControlAnswer answer = session_->acceptControl(seq, u, n);
   if (answer.accepted) return std::nullopt;

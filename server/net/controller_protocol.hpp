@@ -12,6 +12,7 @@
 #include "server/engine/client_channel.hpp"
 #include "server/engine/control_request_format.hpp"
 #include "server/engine/session.hpp"
+#include "server/net/ws_protocol.hpp"
 
 #include <memory>
 #include <optional>
@@ -20,11 +21,18 @@
 
 namespace amsim::net {
 
-class ControllerProtocol {
+class ControllerProtocol final : public WsProtocol {
  public:
   ControllerProtocol(std::shared_ptr<engine::Session> session, std::shared_ptr<engine::ClientChannel> channel,
                      engine::ControlRequestFormat format = {});
-  ~ControllerProtocol();  // detaches
+  ~ControllerProtocol() override;  // detaches
+
+  // WsProtocol: attaches on open; a refused controller gets the error frame, its messages
+  // are not read and the socket closes once the error is written.
+  void onOpen() override;
+  void onText(std::string_view message) override;
+  void onBinary(std::string_view message) override;
+  bool closeWhenFlushed() const override { return refused_; }
 
   // Attaches the controller; on refusal (another controller, a built-in law, an ended
   // session) returns the error message to send before closing the socket.
@@ -44,6 +52,7 @@ class ControllerProtocol {
   std::shared_ptr<engine::ClientChannel> channel_;
   const engine::ControlRequestFormat format_;
   bool attached_ = false;
+  bool refused_ = false;
 };
 
 }  // namespace amsim::net

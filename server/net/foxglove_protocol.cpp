@@ -57,6 +57,47 @@ std::string FoxgloveProtocol::statusMessage(int level, const std::string& messag
   return io::toText(s);
 }
 
+void FoxgloveProtocol::onBinary(std::string_view) {
+  channel_->pushEvent(std::make_shared<const std::string>(
+      statusMessage(2, "this server does not offer clientPublish: binary messages are ignored")));
+}
+
+// Foxglove frames carry the server's channel id: they are written with this client's
+// subscription id (skipping channels it has left), the payload shared, not copied. Foxglove
+// frames say their opcode themselves (the protocol's first byte).
+bool FoxgloveProtocol::outgoing(engine::OutgoingFrame&& popped, WsWrite& write) {
+  engine::Frame frame = std::move(popped.frame);
+  const std::string& f = *frame;
+  if (!f.empty() && static_cast<unsigned char>(f[0]) == foxglove::kMessageData && f.size() >= foxglove::kMessageHeader) {
+    std::uint32_t channel = 0;
+    for (int i = 0; i < 4; ++i) channel |= static_cast<std::uint32_t>(static_cast<unsigned char>(f[1 + i])) << (8 * i);
+    const auto subscription = subscriptionOf(channel);
+    if (!subscription) return false;
+    std::copy(f.begin(), f.begin() + foxglove::kMessageHeader, header_.begin());
+    for (int i = 0; i < 4; ++i) header_[1 + i] = static_cast<char>((*subscription >> (8 * i)) & 0xff);
+    write.frame = std::move(frame);
+    write.binary = true;
+    write.header = header_.data();
+    write.header_size = header_.size();
+    return true;
+  }
+  if (!f.empty() && static_cast<unsigned char>(f[0]) == foxglove::kTime) {
+    write.frame = std::move(frame);
+    write.binary = true;
+  } else if (f.rfind("{\"type\":\"lost\"", 0) == 0) {
+    // ClientChannel's loss notice, in this protocol's words.
+    const std::uint64_t lost = channel_->lost();
+    write.frame = std::make_shared<const std::string>(statusMessage(
+        1, "Send buffer limit reached: " + std::to_string(lost) + " telemetry messages dropped so far",
+        "amsim-send-buffer"));
+    write.binary = false;
+  } else {
+    write.frame = std::move(frame);
+    write.binary = false;
+  }
+  return true;
+}
+
 void FoxgloveProtocol::send(const json& message) {
   channel_->pushEvent(std::make_shared<const std::string>(io::toText(message)));
 }

@@ -13,9 +13,11 @@
 #include "server/engine/client_channel.hpp"
 #include "server/engine/session_manager.hpp"
 #include "server/net/foxglove_channels.hpp"
+#include "server/net/ws_protocol.hpp"
 #include "sim/model.hpp"
 #include "sim/scenario.hpp"
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -28,7 +30,7 @@
 
 namespace amsim::net {
 
-class FoxgloveProtocol {
+class FoxgloveProtocol final : public WsProtocol {
  public:
   // The most samples a replay of an ended run sends (every Nth of its history, and its last).
   static constexpr std::size_t kMaxReplaySamples = 2000;
@@ -38,7 +40,17 @@ class FoxgloveProtocol {
   // stream_hz.
   FoxgloveProtocol(foxglove::ChannelRegistry& registry, engine::SessionManager& sessions,
                    std::shared_ptr<engine::ClientChannel> channel, std::string bound_session, double hz);
-  ~FoxgloveProtocol();  // unsubscribes from every session
+  ~FoxgloveProtocol() override;  // unsubscribes from every session
+
+  // WsProtocol: start() on open, handle() for text, refresh() every tick; a binary message
+  // gets a status (this server takes no clientPublish). Outgoing message data carries this
+  // client's subscription id (a channel it does not subscribe is skipped), and the
+  // channel's loss notice becomes a status message.
+  void onOpen() override { start(); }
+  void onText(std::string_view message) override { handle(message); }
+  void onBinary(std::string_view message) override;
+  void onTick() override { refresh(); }
+  bool outgoing(engine::OutgoingFrame&& frame, WsWrite& write) override;
 
   // serverInfo, then the advertise of every channel.
   void start();
@@ -102,6 +114,7 @@ class FoxgloveProtocol {
   // (an unbound connection may name a session's gains before that session is advertised).
   std::set<std::string> watched_parameters_;
   std::unique_ptr<Recorded> recorded_;  // set when bound to an ended run
+  std::array<char, foxglove::kMessageHeader> header_{};  // the message being written's, with our subscription id
 };
 
 }  // namespace amsim::net

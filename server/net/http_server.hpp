@@ -2,7 +2,8 @@
 // timeouts) and WebSocket sessions for /api/sessions/{id}/stream, /api/ws and /foxglove, on a small
 // pool of I/O threads separate from the simulation workers (and the HTTP request handlers on
 // a pool of their own). Beast lives only in
-// http_server.cpp; this header is Beast-free.
+// the front's own files (http_server.cpp, http_session, ws_session, wake_queue,
+// shared_state, beast_names); this header is Beast-free.
 #pragma once
 
 #include "server/engine/session_manager.hpp"

@@ -50,3 +50,9 @@ amsim_unit_test(test_router)
 target_link_libraries(test_router PRIVATE amsim_api)
 amsim_unit_test(test_client_channel)
 target_link_libraries(test_client_channel PRIVATE amsim_engine)
+
+# The session manager and the simulation workers, in process (no front end, DDS or archive).
+amsim_unit_test(test_session_manager)
+target_link_libraries(test_session_manager PRIVATE amsim_engine)
+amsim_unit_test(test_simulation_pool)
+target_link_libraries(test_simulation_pool PRIVATE amsim_engine)

@@ -74,11 +74,15 @@ void WsSession::onRead(beast::error_code ec, std::size_t) {
   // commands are read without copying them out.
   const auto data = buffer_.cdata();
   const std::string_view message(static_cast<const char*>(data.data()), data.size());
-  try {
-    if (ws_.got_binary()) protocol_->onBinary(message);
-    else protocol_->onText(message);
-  } catch (...) {  // the protocols answer bad input themselves; never let a message take the thread down
-    channel_->pushEvent(std::make_shared<const std::string>(io::toText(errorFrameForCurrentException())));
+  // After cleanup (a failed write, the stall check) the socket may still deliver a message:
+  // there is no protocol left to read it.
+  if (protocol_) {
+    try {
+      if (ws_.got_binary()) protocol_->onBinary(message);
+      else protocol_->onText(message);
+    } catch (...) {  // the protocols answer bad input themselves; never let a message take the thread down
+      channel_->pushEvent(std::make_shared<const std::string>(io::toText(errorFrameForCurrentException())));
+    }
   }
   buffer_.consume(buffer_.size());
   doRead();

@@ -1,6 +1,6 @@
 // The /api/ws control socket: JSON requests {"op", "id", ...} carrying the same operations
 // as the HTTP API, each answered by {"type": "reply", "id", "op", "result"} or
-// {"type": "error", "id", "error": {"code", "message", "path"}}. Subscriptions deliver
+// {"type": "error", "id", "status", "error": {"code", "message", "path"}}. Subscriptions deliver
 // the sessions' telemetry and events on the same socket through its ClientChannel. A
 // session this socket controls (control_attach) may take binary commands too: a binary
 // frame names its attachment by the link the control_attach reply gave.
@@ -8,6 +8,7 @@
 
 #include "server/engine/client_channel.hpp"
 #include "server/engine/session_manager.hpp"
+#include "server/net/ws_protocol.hpp"
 
 #include <cstdint>
 #include <map>
@@ -19,10 +20,15 @@
 
 namespace amsim::net {
 
-class ControlProtocol {
+class ControlProtocol final : public WsProtocol {
  public:
   ControlProtocol(engine::SessionManager& sessions, std::shared_ptr<engine::ClientChannel> channel);
-  ~ControlProtocol();  // unsubscribes everything
+  ~ControlProtocol() override;  // unsubscribes everything
+
+  // WsProtocol: each message's reply, if any, goes into the channel.
+  void onOpen() override {}
+  void onText(std::string_view message) override;
+  void onBinary(std::string_view message) override;
 
   // One request in, one reply out (never throws).
   std::string handle(std::string_view text);

@@ -1,8 +1,11 @@
-# Model, plant, scenario, integration, metrics, the discretization check (dt, dt/2, dt/4 in
-# threads): Eigen and Boost.Odeint (headers) only.
+# Model (the closed form and the general rigid-body tree), plant, scenario, integration,
+# metrics, the discretization check (dt, dt/2, dt/4 in threads): Eigen and Boost.Odeint
+# (headers) only.
 add_library(amsim_sim STATIC
   model.cpp
   planar_arm.cpp
+  rigid_body_tree.cpp
+  tree_model.cpp
   reference.cpp
   disturbance.cpp
   scenario.cpp

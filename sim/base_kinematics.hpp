@@ -31,19 +31,30 @@ inline void baseAttitude(const Vec8& xi, ModelTerms& t) {
   t.Q = eulerRateToBodyRateFromTrig(t.cf, t.sf, t.ct, t.st);
 }
 
+// The sines and cosines of phi and theta, for the helpers below.
+struct AttitudeTrig {
+  double sf, cf, st, ct;
+};
+
 // w_B = Q Phi_dot, written out (Q has two zeros and a one).
-inline Vec3 bodyRate(const ModelTerms& t, const Vec3& euler_rate) {
+inline Vec3 bodyRate(const AttitudeTrig& a, const Vec3& euler_rate) {
   const double fd = euler_rate[0], td = euler_rate[1], pd = euler_rate[2];
-  return Vec3(fd - t.st * pd, t.cf * td + t.sf * t.ct * pd, -t.sf * td + t.cf * t.ct * pd);
+  return Vec3(fd - a.st * pd, a.cf * td + a.sf * a.ct * pd, -a.sf * td + a.cf * a.ct * pd);
+}
+inline Vec3 bodyRate(const ModelTerms& t, const Vec3& euler_rate) {
+  return bodyRate(AttitudeTrig{t.sf, t.cf, t.st, t.ct}, euler_rate);
 }
 
 // Q_dot Phi_dot: the part of w_B_dot that is not Q Phi_ddot.
-inline Vec3 baseAlphaBias(const ModelTerms& t, const Vec3& euler_rate) {
-  const double sf = t.sf, cf = t.cf, st = t.st, ct = t.ct;
+inline Vec3 baseAlphaBias(const AttitudeTrig& a, const Vec3& euler_rate) {
+  const double sf = a.sf, cf = a.cf, st = a.st, ct = a.ct;
   const double fd = euler_rate[0], td = euler_rate[1], pd = euler_rate[2];
   return Vec3(-ct * td * pd,                                          //
               -sf * fd * td + cf * ct * fd * pd - sf * st * td * pd,  //
               -cf * fd * td - sf * ct * fd * pd - cf * st * td * pd);
+}
+inline Vec3 baseAlphaBias(const ModelTerms& t, const Vec3& euler_rate) {
+  return baseAlphaBias(AttitudeTrig{t.sf, t.cf, t.st, t.ct}, euler_rate);
 }
 
 // R' (0, 0, -g): gravity in body axes, from R's last row.

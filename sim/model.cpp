@@ -3,12 +3,16 @@
 #include "sim/base_kinematics.hpp"
 #include "sim/core/spd_solve.hpp"
 #include "sim/planar_arm.hpp"
+#include "sim/rotation_math.hpp"
 
 #include <Eigen/Geometry>
 
 #include <cmath>
 
 namespace amsim::sim {
+
+using detail::axisRotation;
+using detail::skew;
 
 namespace {
 
@@ -38,22 +42,6 @@ struct ArmKinematics {
   Vec3 alpha_bias[2];    // relative angular acceleration at q_ddot = 0
   Vec3 com_acc_bias[2];  // relative acceleration of c_i at q_ddot = 0
 };
-
-// Rotation by angle q about the unit axis a (Rodrigues).
-Mat3 axisRotation(const Vec3& a, double q) {
-  const double c = std::cos(q), s = std::sin(q), k = 1.0 - c;
-  Mat3 R;
-  R << c + a.x() * a.x() * k, a.x() * a.y() * k - a.z() * s, a.x() * a.z() * k + a.y() * s,  //
-      a.y() * a.x() * k + a.z() * s, c + a.y() * a.y() * k, a.y() * a.z() * k - a.x() * s,   //
-      a.z() * a.x() * k - a.y() * s, a.z() * a.y() * k + a.x() * s, c + a.z() * a.z() * k;
-  return R;
-}
-
-Mat3 skew(const Vec3& v) {
-  Mat3 S;
-  S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return S;
-}
 
 const Vec3 kDown(0.0, 0.0, -1.0);  // the arm hangs along -z_B at q = 0
 

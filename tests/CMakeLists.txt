@@ -32,6 +32,9 @@ endfunction()
 
 amsim_unit_test(test_model)
 target_link_libraries(test_model PRIVATE amsim_mujoco_oracle)
+# The general rigid-body tree model: against the closed form, its properties, no allocation.
+amsim_unit_test(test_tree_model)
+target_link_libraries(test_tree_model PRIVATE amsim_allocation_counter)
 amsim_unit_test(test_controllers)
 amsim_unit_test(test_observer)
 amsim_unit_test(test_integrator)

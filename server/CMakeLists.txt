@@ -29,6 +29,14 @@ find_package(ZLIB REQUIRED)
 target_link_libraries(amsim_io PUBLIC amsim_sim amsim_version nlohmann_json::nlohmann_json)
 target_link_libraries(amsim_io PRIVATE zstd::libzstd_shared ZLIB::ZLIB)
 
+# URDF files as sim's rigid-body tree (Debian's liburdfdom; TinyXML-2 for the file's joint
+# order and structure checks). Its own target: only what loads model files links urdfdom.
+find_package(urdfdom REQUIRED)
+find_package(tinyxml2 REQUIRED)
+add_library(amsim_urdf STATIC io/urdf_model.cpp)
+target_include_directories(amsim_urdf PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(amsim_urdf PUBLIC amsim_sim PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2)
+
 # Studies: spec expansion and the results table (no threads, no files).
 add_library(amsim_study STATIC
   study/study_spec.cpp

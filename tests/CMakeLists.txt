@@ -35,6 +35,10 @@ target_link_libraries(test_model PRIVATE amsim_mujoco_oracle)
 # The general rigid-body tree model: against the closed form, its properties, no allocation.
 amsim_unit_test(test_tree_model)
 target_link_libraries(test_tree_model PRIVATE amsim_allocation_counter)
+# URDF files (models/ and inline documents) as the tree; one test per rejected input.
+amsim_unit_test(test_urdf_model)
+target_link_libraries(test_urdf_model PRIVATE amsim_urdf)
+target_compile_definitions(test_urdf_model PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 amsim_unit_test(test_controllers)
 amsim_unit_test(test_observer)
 amsim_unit_test(test_integrator)

@@ -2,7 +2,9 @@
 find_package(benchmark REQUIRED)
 
 add_executable(bench_core bench_core.cpp)
-target_link_libraries(bench_core PRIVATE amsim_sim benchmark::benchmark)
+target_link_libraries(bench_core PRIVATE amsim_sim amsim_urdf benchmark::benchmark)
+# The general tree model runs on the shipped model files.
+target_compile_definitions(bench_core PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 # MuJoCo on the same vehicle, for comparison, when the model oracle (which writes the
 # MuJoCo model and links MuJoCo) is part of the build.

@@ -1,6 +1,8 @@
 // Benchmarks of the simulation core (targets: model evaluation <= 0.5 us, one
 // ANFTSMC+NDO RK4 closed-loop step <= 2 us, the 100,000-step paper scenario <= 0.2 s),
-// the pieces a step is made of, and MuJoCo on the same vehicle for comparison.
+// the pieces a step is made of, and MuJoCo on the same vehicle for comparison; the general
+// tree model on the shipped models (n = 2, 3, 4, 7, 14) against MuJoCo on the same trees
+// (target: the tree's evaluation <= 0.5x MuJoCo's mj_fwdPosition + mj_fwdVelocity).
 // Run: build/bench/bench_core (see docs/performance.md).
 #include "control/anftsmc.hpp"
 #include "control/observer.hpp"
@@ -9,6 +11,8 @@
 #include "sim/plant.hpp"
 #include "sim/runner.hpp"
 #include "sim/simulation.hpp"
+#include "sim/tree_model.hpp"
+#include "server/io/urdf_model.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -215,6 +219,77 @@ void BM_PaperScenario(benchmark::State& state) {
 }
 BENCHMARK(BM_PaperScenario)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
+// ---------------------------------------------------- the general tree model
+
+// The shipped models by size. The paper's links get a tiny axial inertia (as for MuJoCo,
+// which rejects zero), so that both sides time the same tree.
+constexpr std::array<const char*, 5> kTreeModels = {"paper.urdf", "arm3_pyp.urdf", "dual_arm.urdf", "arm7.urdf",
+                                                    "dual_arm7.urdf"};
+
+RigidBodyTree benchTree(int which) {
+  RigidBodyTree t = io::loadUrdfFile(std::string(AMSIM_MODELS_DIR) + "/" + kTreeModels[which]);
+  if (which == 0) {
+    t.bodies[1].inertia(2, 2) = 1e-7;
+    t.bodies[2].inertia(2, 2) = 1e-9;
+  }
+  return t;
+}
+
+// States along the same envelope as the 8-coordinate pool, for 6 + n coordinates.
+struct TreeStatePool {
+  static constexpr int kSize = 64;
+  std::array<VecN, kSize> xi, xi_dot, force;
+  explicit TreeStatePool(int coordinates) {
+    std::mt19937_64 gen(42);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 0; k < kSize; ++k) {
+      xi[k].resize(coordinates);
+      xi_dot[k].resize(coordinates);
+      force[k].resize(coordinates);
+      for (int i = 0; i < coordinates; ++i) {
+        xi[k][i] = (i >= 3 && i <= 4 ? 0.5 : 2.0) * u(gen);
+        xi_dot[k][i] = 2.0 * u(gen);
+        force[k][i] = u(gen);
+      }
+    }
+  }
+};
+
+void labelTree(benchmark::State& state, const TreeModel& model) {
+  state.SetLabel(std::string(kTreeModels[state.range(0)]) + " n=" + std::to_string(model.armCoordinates()));
+}
+
+// M, C xi_dot and G of the tree (what the closed-form BM_ModelEvaluate computes for the
+// paper's vehicle).
+void BM_TreeEvaluate(benchmark::State& state) {
+  const TreeModel model(benchTree(static_cast<int>(state.range(0))));
+  const TreeStatePool p(model.coordinates());
+  TreeDynamics d;
+  int k = 0;
+  for (auto _ : state) {
+    model.evaluate(p.xi[k], p.xi_dot[k], d);
+    benchmark::DoNotOptimize(d);
+    k = (k + 1) % TreeStatePool::kSize;
+  }
+  labelTree(state, model);
+}
+BENCHMARK(BM_TreeEvaluate)->DenseRange(0, 4)->ArgNames({"model"});
+
+// xi_ddot from a generalized force (the plant's derivative).
+void BM_TreeForwardDynamics(benchmark::State& state) {
+  const TreeModel model(benchTree(static_cast<int>(state.range(0))));
+  const TreeStatePool p(model.coordinates());
+  VecN acc;
+  int k = 0;
+  for (auto _ : state) {
+    model.forwardDynamics(p.xi[k], p.xi_dot[k], p.force[k], acc);
+    benchmark::DoNotOptimize(acc);
+    k = (k + 1) % TreeStatePool::kSize;
+  }
+  labelTree(state, model);
+}
+BENCHMARK(BM_TreeForwardDynamics)->DenseRange(0, 4)->ArgNames({"model"});
+
 // ------------------------------------------------------------- MuJoCo reference
 
 #ifdef AMSIM_BENCH_MUJOCO
@@ -285,6 +360,26 @@ void BM_MujocoInertiaAndBias(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_MujocoInertiaAndBias);
+
+// The same two MuJoCo stages on the tree models (MJCF from tests/support/mujoco_oracle).
+void BM_MujocoTreeInertiaAndBias(benchmark::State& state) {
+  const RigidBodyTree tree = benchTree(static_cast<int>(state.range(0)));
+  test::TreeMujocoOracle oracle(tree);
+  const TreeStatePool p(oracle.coordinates());
+  mjModel* m = oracle.model();
+  mjData* d = oracle.data();
+  int k = 0;
+  for (auto _ : state) {
+    oracle.setState(p.xi[k], p.xi_dot[k]);
+    mj_fwdPosition(m, d);
+    mj_fwdVelocity(m, d);
+    benchmark::DoNotOptimize(d->qfrc_bias[0]);
+    benchmark::DoNotOptimize(d->qM[0]);
+    k = (k + 1) % TreeStatePool::kSize;
+  }
+  state.SetLabel(std::string(kTreeModels[state.range(0)]) + " n=" + std::to_string(oracle.coordinates() - 6));
+}
+BENCHMARK(BM_MujocoTreeInertiaAndBias)->DenseRange(0, 4)->ArgNames({"model"});
 #endif
 
 }  // namespace

@@ -259,36 +259,32 @@ void labelTree(benchmark::State& state, const TreeModel& model) {
   state.SetLabel(std::string(kTreeModels[state.range(0)]) + " n=" + std::to_string(model.armCoordinates()));
 }
 
-// M, C xi_dot and G of the tree (what the closed-form BM_ModelEvaluate computes for the
-// paper's vehicle).
-void BM_TreeEvaluate(benchmark::State& state) {
+// One call of the tree model per iteration, over the state pool: `Op` is evaluate (M,
+// C xi_dot and G: what the closed-form BM_ModelEvaluate computes for the paper's vehicle)
+// or forwardDynamics (xi_ddot from a generalized force: the plant's derivative).
+enum class TreeOp { kEvaluate, kForwardDynamics };
+
+template <TreeOp Op>
+void BM_Tree(benchmark::State& state) {
   const TreeModel model(benchTree(static_cast<int>(state.range(0))));
   const TreeStatePool p(model.coordinates());
   TreeDynamics d;
-  int k = 0;
-  for (auto _ : state) {
-    model.evaluate(p.xi[k], p.xi_dot[k], d);
-    benchmark::DoNotOptimize(d);
-    k = (k + 1) % TreeStatePool::kSize;
-  }
-  labelTree(state, model);
-}
-BENCHMARK(BM_TreeEvaluate)->DenseRange(0, 4)->ArgNames({"model"});
-
-// xi_ddot from a generalized force (the plant's derivative).
-void BM_TreeForwardDynamics(benchmark::State& state) {
-  const TreeModel model(benchTree(static_cast<int>(state.range(0))));
-  const TreeStatePool p(model.coordinates());
   VecN acc;
   int k = 0;
   for (auto _ : state) {
-    model.forwardDynamics(p.xi[k], p.xi_dot[k], p.force[k], acc);
-    benchmark::DoNotOptimize(acc);
+    if constexpr (Op == TreeOp::kEvaluate) {
+      model.evaluate(p.xi[k], p.xi_dot[k], d);
+      benchmark::DoNotOptimize(d);
+    } else {
+      model.forwardDynamics(p.xi[k], p.xi_dot[k], p.force[k], acc);
+      benchmark::DoNotOptimize(acc);
+    }
     k = (k + 1) % TreeStatePool::kSize;
   }
   labelTree(state, model);
 }
-BENCHMARK(BM_TreeForwardDynamics)->DenseRange(0, 4)->ArgNames({"model"});
+BENCHMARK(BM_Tree<TreeOp::kEvaluate>)->Name("BM_TreeEvaluate")->DenseRange(0, 4)->ArgNames({"model"});
+BENCHMARK(BM_Tree<TreeOp::kForwardDynamics>)->Name("BM_TreeForwardDynamics")->DenseRange(0, 4)->ArgNames({"model"});
 
 // ------------------------------------------------------------- MuJoCo reference
 

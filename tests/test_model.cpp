@@ -1,6 +1,7 @@
 // The model against its defining properties and against MuJoCo.
 #include "sim/model.hpp"
 #include "sim/plant.hpp"
+#include "support/model_checks.hpp"
 #include "support/mujoco_oracle.hpp"
 #include "support/random.hpp"
 
@@ -16,11 +17,8 @@ namespace amsim::sim {
 namespace {
 
 using test::MujocoOracle;
+using test::relativeError;
 using test::Random;
-
-double relativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return (a - b).norm() / std::max(b.norm(), 1e-300);
-}
 
 // The paper's links have Iz = 0, which MuJoCo rejects for a moving body: compare on the
 // same geometry with a tiny Iz, plus random vehicles.
@@ -80,28 +78,17 @@ TEST(Model, CoriolisMatchesChristoffelSymbolsAndMdotMinus2CIsSkew) {
   for (int trial = 0; trial < 20; ++trial) {
     const Model model(trial % 2 ? ModelParams{} : rnd.modelParams());
     const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities();
-    std::array<Mat8, kDof> dM;
-    const double h = 1e-6;
-    for (int k = 0; k < kDof; ++k) {
-      Dynamics plus, minus;
-      Vec8 xp = xi, xm = xi;
-      xp[k] += h;
-      xm[k] -= h;
-      model.evaluate(xp, xi_dot, plus);
-      model.evaluate(xm, xi_dot, minus);
-      dM[k] = (plus.M - minus.M) / (2 * h);
-    }
-    Mat8 C = Mat8::Zero(), Mdot = Mat8::Zero();
-    for (int k = 0; k < kDof; ++k) Mdot += dM[k] * xi_dot[k];
-    for (int i = 0; i < kDof; ++i)
-      for (int j = 0; j < kDof; ++j)
-        for (int k = 0; k < kDof; ++k)
-          C(i, j) += 0.5 * (dM[k](i, j) + dM[j](i, k) - dM[i](j, k)) * xi_dot[k];
+    const test::ChristoffelCheck check = test::christoffelCheck(
+        [&](const Eigen::VectorXd& x) {
+          Dynamics d;
+          model.evaluate(Vec8(x), xi_dot, d);
+          return d.M;
+        },
+        xi, xi_dot);
     Dynamics d;
     model.evaluate(xi, xi_dot, d);
-    EXPECT_LT(relativeError(C * xi_dot, d.C_xidot), 1e-6) << "trial " << trial;
-    const Mat8 N = Mdot - 2 * C;
-    EXPECT_LT((N + N.transpose()).norm(), 1e-6 * std::max(Mdot.norm(), 1.0)) << "trial " << trial;
+    EXPECT_LT(relativeError(check.C_xidot, d.C_xidot), 1e-6) << "trial " << trial;
+    EXPECT_LT(check.skew_residual, 1e-6 * std::max(check.mdot_norm, 1.0)) << "trial " << trial;
   }
 }
 

@@ -1,6 +1,7 @@
 // `amsim model` (the real binary, through a pipe) against MuJoCo's evaluation of the same
 // vehicle: M, C xi_dot and G to 1e-9 relative at random states.
 #include "server/io/scenario_json.hpp"
+#include "support/model_checks.hpp"
 #include "support/mujoco_oracle.hpp"
 #include "support/random.hpp"
 
@@ -16,9 +17,7 @@ namespace {
 
 using nlohmann::json;
 
-double relativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return (a - b).norm() / std::max(b.norm(), 1e-300);
-}
+using test::relativeError;
 
 // Per test: ctest runs these tests as separate processes at the same time.
 std::string temporaryPath(const std::string& name) {

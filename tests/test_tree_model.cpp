@@ -4,6 +4,7 @@
 #include "sim/rigid_body_tree.hpp"
 #include "sim/tree_model.hpp"
 #include "support/allocation_counter.hpp"
+#include "support/model_checks.hpp"
 #include "support/random.hpp"
 
 #include <gtest/gtest.h>
@@ -22,10 +23,7 @@ namespace amsim::sim {
 namespace {
 
 using test::Random;
-
-double relativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return (a - b).norm() / std::max(b.norm(), 1e-300);
-}
+using test::relativeError;
 
 // The largest errors seen, printed once per test so the report can quote them.
 struct MaxError {
@@ -106,27 +104,17 @@ TEST(TreeModel, CoriolisMatchesChristoffelSymbolsOnRandomTrees) {
     const TreeModel model(rnd.tree(1 + trial % 2, 4));
     const int N = model.coordinates();
     const VecN xi = rnd.positions(N), xi_dot = rnd.velocities(N, 2.0);
-    std::vector<Eigen::MatrixXd> dM(N);
-    const double h = 1e-6;
-    for (int k = 0; k < N; ++k) {
-      TreeDynamics plus, minus;
-      VecN xp = xi, xm = xi;
-      xp[k] += h;
-      xm[k] -= h;
-      model.evaluate(xp, xi_dot, plus);
-      model.evaluate(xm, xi_dot, minus);
-      dM[k] = (plus.M - minus.M) / (2 * h);
-    }
-    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(N, N), Mdot = Eigen::MatrixXd::Zero(N, N);
-    for (int k = 0; k < N; ++k) Mdot += dM[k] * xi_dot[k];
-    for (int i = 0; i < N; ++i)
-      for (int j = 0; j < N; ++j)
-        for (int k = 0; k < N; ++k) C(i, j) += 0.5 * (dM[k](i, j) + dM[j](i, k) - dM[i](j, k)) * xi_dot[k];
+    const test::ChristoffelCheck check = test::christoffelCheck(
+        [&](const Eigen::VectorXd& x) {
+          TreeDynamics d;
+          model.evaluate(VecN(x), xi_dot, d);
+          return d.M;
+        },
+        xi, xi_dot);
     TreeDynamics d;
     model.evaluate(xi, xi_dot, d);
-    EXPECT_LT(relativeError(C * Eigen::VectorXd(xi_dot), d.C_xidot), 1e-6) << "trial " << trial;
-    const Eigen::MatrixXd Nm = Mdot - 2 * C;
-    EXPECT_LT((Nm + Nm.transpose()).norm(), 1e-6 * std::max(Mdot.norm(), 1.0)) << "trial " << trial;
+    EXPECT_LT(relativeError(check.C_xidot, d.C_xidot), 1e-6) << "trial " << trial;
+    EXPECT_LT(check.skew_residual, 1e-6 * std::max(check.mdot_norm, 1.0)) << "trial " << trial;
   }
 }
 

@@ -3,6 +3,7 @@
 // random states for every shipped model and for random trees, to 1e-9 relative.
 #include "server/io/urdf_model.hpp"
 #include "sim/tree_model.hpp"
+#include "support/model_checks.hpp"
 #include "support/mujoco_oracle.hpp"
 #include "support/random.hpp"
 
@@ -16,10 +17,7 @@ namespace {
 
 using test::Random;
 using test::TreeMujocoOracle;
-
-double relativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return (a - b).norm() / std::max(b.norm(), 1e-300);
-}
+using test::relativeError;
 
 struct Worst {
   double M = 0, C = 0, G = 0;

@@ -32,6 +32,17 @@ endfunction()
 
 amsim_unit_test(test_model)
 target_link_libraries(test_model PRIVATE amsim_mujoco_oracle)
+# The general rigid-body tree model: against the closed form, its properties, no allocation.
+amsim_unit_test(test_tree_model)
+target_link_libraries(test_tree_model PRIVATE amsim_allocation_counter)
+# URDF files (models/ and inline documents) as the tree; one test per rejected input.
+amsim_unit_test(test_urdf_model)
+target_link_libraries(test_urdf_model PRIVATE amsim_urdf)
+target_compile_definitions(test_urdf_model PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+# The tree model against MuJoCo: the shipped models and random trees.
+amsim_unit_test(test_tree_mujoco)
+target_link_libraries(test_tree_mujoco PRIVATE amsim_mujoco_oracle amsim_urdf)
+target_compile_definitions(test_tree_mujoco PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 amsim_unit_test(test_controllers)
 amsim_unit_test(test_observer)
 amsim_unit_test(test_integrator)

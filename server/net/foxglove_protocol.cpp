@@ -4,6 +4,7 @@
 #include "server/io/json_text.hpp"
 #include "server/io/mcap_export.hpp"
 #include "server/io/scenario_json.hpp"
+#include "sim/core/error.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -21,16 +22,16 @@ constexpr int kInfo = 0, kError = 2;  // status levels: 0 info, 1 warning, 2 err
 
 std::uint32_t idField(const json& o, const char* key) {
   if (!o.is_object() || !o.contains(key) || !o[key].is_number_unsigned() || o[key].get<std::uint64_t>() > 0xffffffffull)
-    throw std::invalid_argument(std::string("\"") + key + "\" must be an unsigned 32-bit integer");
+    throw fieldError(key, std::string("\"") + key + "\" must be an unsigned 32-bit integer");
   return o[key].get<std::uint32_t>();
 }
 
 std::vector<std::string> namesOf(const json& request, const char* key) {
   std::vector<std::string> names;
   if (!request.contains(key)) return names;
-  if (!request[key].is_array()) throw std::invalid_argument(std::string("\"") + key + "\" must be an array of names");
+  if (!request[key].is_array()) throw fieldError(key, std::string("\"") + key + "\" must be an array of names");
   for (const auto& n : request[key]) {
-    if (!n.is_string()) throw std::invalid_argument(std::string("\"") + key + "\" must hold strings");
+    if (!n.is_string()) throw fieldError(key, std::string("\"") + key + "\" must hold strings");
     names.push_back(n.get<std::string>());
   }
   return names;
@@ -305,7 +306,7 @@ void FoxgloveProtocol::handle(std::string_view text) {
   try {
     const json request = json::parse(text);
     if (!request.is_object() || !request.contains("op") || !request["op"].is_string())
-      throw std::invalid_argument("a message must be a JSON object with a string \"op\"");
+      throw fieldError("op", "a message must be a JSON object with a string \"op\"");
     op = request["op"].get<std::string>();
     if (op == "subscribe") subscribe(request);
     else if (op == "unsubscribe") unsubscribe(request);
@@ -314,7 +315,7 @@ void FoxgloveProtocol::handle(std::string_view text) {
     else if (op == "subscribeParameterUpdates") watchParameters(request, true);
     else if (op == "unsubscribeParameterUpdates") watchParameters(request, false);
     else
-      throw std::invalid_argument("unsupported op '" + op +
+      throw fieldError("op", "unsupported op '" + op +
                                   "' (this server offers subscribe, unsubscribe, getParameters, setParameters, "
                                   "subscribeParameterUpdates, unsubscribeParameterUpdates)");
   } catch (const json::exception& e) {
@@ -327,21 +328,21 @@ void FoxgloveProtocol::handle(std::string_view text) {
 
 void FoxgloveProtocol::subscribe(const json& request) {
   if (!request.contains("subscriptions") || !request["subscriptions"].is_array())
-    throw std::invalid_argument("\"subscriptions\" must be an array of {id, channelId}");
+    throw fieldError("subscriptions", "\"subscriptions\" must be an array of {id, channelId}");
   std::vector<std::string> problems;
   for (const auto& s : request["subscriptions"]) {
     try {
       const std::uint32_t sub = idField(s, "id");
       const std::uint32_t ch = idField(s, "channelId");
       if (subscriptions_.count(sub))
-        throw std::invalid_argument("subscription id " + std::to_string(sub) + " is already in use");
-      if (!channels_.count(ch)) throw std::invalid_argument("no channel " + std::to_string(ch) + " is advertised");
+        throw fieldError("id", "subscription id " + std::to_string(sub) + " is already in use");
+      if (!channels_.count(ch)) throw fieldError("channelId", "no channel " + std::to_string(ch) + " is advertised");
       if (by_channel_.count(ch))
-        throw std::invalid_argument("channel " + std::to_string(ch) + " is already subscribed");
+        throw fieldError("channelId", "channel " + std::to_string(ch) + " is already subscribed");
       subscriptions_[sub] = ch;
       by_channel_[ch] = sub;
       subscribeTopic(ch, true);
-    } catch (const std::invalid_argument& e) {
+    } catch (const Error& e) {
       problems.push_back(e.what());
     }
   }
@@ -354,9 +355,9 @@ void FoxgloveProtocol::subscribe(const json& request) {
 
 void FoxgloveProtocol::unsubscribe(const json& request) {
   if (!request.contains("subscriptionIds") || !request["subscriptionIds"].is_array())
-    throw std::invalid_argument("\"subscriptionIds\" must be an array of subscription ids");
+    throw fieldError("subscriptionIds", "\"subscriptionIds\" must be an array of subscription ids");
   for (const auto& v : request["subscriptionIds"]) {
-    if (!v.is_number_unsigned()) throw std::invalid_argument("subscription ids must be unsigned integers");
+    if (!v.is_number_unsigned()) throw fieldError("subscriptionIds", "subscription ids must be unsigned integers");
     auto it = subscriptions_.find(v.get<std::uint32_t>());
     if (it == subscriptions_.end()) continue;  // unknown or already gone with its channel
     const std::uint32_t ch = it->second;
@@ -429,22 +430,22 @@ void FoxgloveProtocol::getParameters(const json& request) {
 
 void FoxgloveProtocol::setParameters(const json& request) {
   if (!request.contains("parameters") || !request["parameters"].is_array())
-    throw std::invalid_argument("\"parameters\" must be an array of {name, value}");
+    throw fieldError("parameters", "\"parameters\" must be an array of {name, value}");
   // One gains patch per session, so a change of several gains is one command.
   std::map<const Offered*, json> patches;
   std::vector<std::string> names;
   for (const auto& p : request["parameters"]) {
     if (!p.is_object() || !p.contains("name") || !p["name"].is_string())
-      throw std::invalid_argument("every parameter needs a string \"name\"");
+      throw fieldError("parameters", "every parameter needs a string \"name\"");
     const std::string name = p["name"].get<std::string>();
     const auto target = parameterOf(name);
-    if (!target) throw std::invalid_argument("parameter '" + name + "' is not a gain of an offered session");
+    if (!target) throw fieldError(name, "parameter '" + name + "' is not a gain of an offered session", "not_found");
     if (!p.contains("value"))
-      throw std::invalid_argument("parameter '" + name + "' has no value (gains cannot be deleted)");
+      throw fieldError(name, "parameter '" + name + "' has no value (gains cannot be deleted)", "missing_field");
     const json& v = p["value"];
     const bool numbers = v.is_array() && std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number(); });
     if (!v.is_number() && !numbers)
-      throw std::invalid_argument("parameter '" + name + "' must be a number or an array of 8 numbers");
+      throw fieldError(name, "parameter '" + name + "' must be a number or an array of 8 numbers");
     patches[target->first][target->second] = v;
     names.push_back(name);
   }

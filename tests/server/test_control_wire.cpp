@@ -377,9 +377,12 @@ TEST(RequestPath, AnInstantAndItsRequestAllocateNothingOnceWarm) {
         s.session->runBatch(std::chrono::seconds(1), steps);
         allocations = counter.count();
       }
-      while (auto frame = s.channel->pop())
+      while (auto frame = s.channel->pop()) {
         if (frame->frame->rfind("{\"type\":\"state\"", 0) != 0) s.request = std::move(*frame);
-      if (instant >= 3) EXPECT_EQ(allocations, 0) << "instant " << instant << (encoding == ControlEncoding::kBinary ? " (binary)" : " (json)");
+      }
+      if (instant >= 3) {
+        EXPECT_EQ(allocations, 0) << "instant " << instant << (encoding == ControlEncoding::kBinary ? " (binary)" : " (json)");
+      }
     }
   }
 }

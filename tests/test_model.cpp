@@ -78,17 +78,7 @@ TEST(Model, CoriolisMatchesChristoffelSymbolsAndMdotMinus2CIsSkew) {
   for (int trial = 0; trial < 20; ++trial) {
     const Model model(trial % 2 ? ModelParams{} : rnd.modelParams());
     const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities();
-    const test::ChristoffelCheck check = test::christoffelCheck(
-        [&](const Eigen::VectorXd& x) {
-          Dynamics d;
-          model.evaluate(Vec8(x), xi_dot, d);
-          return d.M;
-        },
-        xi, xi_dot);
-    Dynamics d;
-    model.evaluate(xi, xi_dot, d);
-    EXPECT_LT(relativeError(check.C_xidot, d.C_xidot), 1e-6) << "trial " << trial;
-    EXPECT_LT(check.skew_residual, 1e-6 * std::max(check.mdot_norm, 1.0)) << "trial " << trial;
+    test::expectCoriolisMatchesChristoffel<Dynamics>(model, xi, xi_dot, trial);
   }
 }
 

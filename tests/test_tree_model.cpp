@@ -104,17 +104,7 @@ TEST(TreeModel, CoriolisMatchesChristoffelSymbolsOnRandomTrees) {
     const TreeModel model(rnd.tree(1 + trial % 2, 4));
     const int N = model.coordinates();
     const VecN xi = rnd.positions(N), xi_dot = rnd.velocities(N, 2.0);
-    const test::ChristoffelCheck check = test::christoffelCheck(
-        [&](const Eigen::VectorXd& x) {
-          TreeDynamics d;
-          model.evaluate(VecN(x), xi_dot, d);
-          return d.M;
-        },
-        xi, xi_dot);
-    TreeDynamics d;
-    model.evaluate(xi, xi_dot, d);
-    EXPECT_LT(relativeError(check.C_xidot, d.C_xidot), 1e-6) << "trial " << trial;
-    EXPECT_LT(check.skew_residual, 1e-6 * std::max(check.mdot_norm, 1.0)) << "trial " << trial;
+    test::expectCoriolisMatchesChristoffel<TreeDynamics>(model, xi, xi_dot, trial);
   }
 }
 

@@ -52,6 +52,13 @@ function assertQuat(actual, expected, what) {
   for (const k of ['x', 'y', 'z', 'w']) assert.ok(close(a[k], expected[k], 1e-9), `${what}.${k}: ${a[k]} vs ${expected[k]}`);
 }
 
+// The server handles a connection's messages in order and does not acknowledge
+// subscribeParameterUpdates: the reply to a getParameters sent after it says it was handled.
+async function handled(fox, id) {
+  fox.client.getParameters([], id);
+  await waitFor(() => fox.parameterValues.find((p) => p.id === id), 3000, `the reply to getParameters ${id}`);
+}
+
 test('handshake: subprotocol, serverInfo with parameters and time, advertised schemas Lichtblick accepts', async () => {
   const s = await createSession(server, { scenario });
   const fox = await openFoxglove(server, `session=${s.id}`);
@@ -312,7 +319,7 @@ test('gains are parameters: get, set through the command log, bad values named, 
 
   // A change over HTTP reaches a client watching that parameter.
   fox.client.subscribeParameterUpdates([`${prefix}L2`]);
-  await new Promise((r) => setTimeout(r, 100));
+  await handled(fox, 'watch-L2');
   const patched = await api(server, 'PATCH', `/api/sessions/${s.id}/gains`, { L2: 0.5 });
   assert.equal(patched.status, 200);
   const pushed = await waitFor(() => fox.parameterValues.find((p) => p.id === undefined), 3000, 'a pushed update');
@@ -391,7 +398,7 @@ test('a late /events subscriber is told the state first; watched gains of a sess
   const [, prefix, n] = a.id.match(/^(.*)-(\d+)$/);
   const next = `${prefix}-${Number(n) + 1}`;
   fox.client.subscribeParameterUpdates([`/amsim/${next}/gains/L2`]);
-  await new Promise((r) => setTimeout(r, 100));
+  await handled(fox, 'watch-next');
   const b = await createSession(server, { scenario });
   assert.equal(b.id, next, 'session ids count up');
   await waitFor(() => fox.topic(`/amsim/${b.id}/state`), 3000, 'the second session advertised');

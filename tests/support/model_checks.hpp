@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <vector>
@@ -40,6 +41,23 @@ ChristoffelCheck christoffelCheck(MassMatrix mass_matrix, const Eigen::VectorXd&
       for (int k = 0; k < n; ++k) C(i, j) += 0.5 * (dM[k](i, j) + dM[j](i, k) - dM[i](j, k)) * xi_dot[k];
   const Eigen::MatrixXd N = Mdot - 2 * C;
   return {C * xi_dot, (N + N.transpose()).norm(), Mdot.norm()};
+}
+
+// Expects `model`'s C xi_dot at (xi, xi_dot) to equal the Christoffel symbols' to 1e-6 and
+// M_dot - 2C to be skew. `Dynamics` is the model's result type (M, C_xidot).
+template <class Dynamics, class Model, class Vec>
+void expectCoriolisMatchesChristoffel(const Model& model, const Vec& xi, const Vec& xi_dot, int trial) {
+  const ChristoffelCheck check = christoffelCheck(
+      [&](const Eigen::VectorXd& x) {
+        Dynamics d;
+        model.evaluate(Vec(x), xi_dot, d);
+        return d.M;
+      },
+      xi, xi_dot);
+  Dynamics d;
+  model.evaluate(xi, xi_dot, d);
+  EXPECT_LT(relativeError(check.C_xidot, d.C_xidot), 1e-6) << "trial " << trial;
+  EXPECT_LT(check.skew_residual, 1e-6 * std::max(check.mdot_norm, 1.0)) << "trial " << trial;
 }
 
 }  // namespace amsim::test

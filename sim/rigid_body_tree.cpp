@@ -161,4 +161,55 @@ RigidBodyTree treeFromParams(const ModelParams& p) {
   return t;
 }
 
+namespace {
+
+bool diagonal(const Mat3& m) {
+  return m(0, 1) == 0.0 && m(0, 2) == 0.0 && m(1, 0) == 0.0 && m(1, 2) == 0.0 && m(2, 0) == 0.0 && m(2, 1) == 0.0;
+}
+
+// (0, 0, -d) with d >= 0: d; else a negative value.
+double downDistance(const Vec3& v) {
+  if (v.x() != 0.0 || v.y() != 0.0 || !(v.z() <= 0.0)) return -1.0;
+  return -v.z();
+}
+
+}  // namespace
+
+std::optional<ModelParams> paramsFromTree(const RigidBodyTree& tree, std::string* why) {
+  auto no = [&](const std::string& reason) -> std::optional<ModelParams> {
+    if (why) *why = reason;
+    return std::nullopt;
+  };
+  const RigidBodyTree t = mergeFixedJoints(tree);
+  const int n = movingJointCount(t);
+  if (n != 2) return no(std::to_string(n) + " arm coordinate" + (n == 1 ? "" : "s") + ", not 2");
+  const TreeBody& base = t.bodies[0];
+  const TreeBody& l1 = t.bodies[1];
+  const TreeBody& l2 = t.bodies[2];
+  if (l1.parent != 0 || l2.parent != 1) return no("the two joints are not one chain from the base");
+  if (l1.joint != JointType::kRevolute || l2.joint != JointType::kRevolute) return no("a joint is prismatic");
+  if (!base.com.isZero(0.0)) return no("the base's centre of mass is not at its frame's origin");
+  if (!diagonal(base.inertia) || !diagonal(l1.inertia) || !diagonal(l2.inertia))
+    return no("an inertia is not diagonal in its body's axes");
+  if (l1.origin_rotation != Mat3::Identity() || l2.origin_rotation != Mat3::Identity())
+    return no("a joint origin is rotated");
+  const double length1 = downDistance(l2.origin_translation);
+  if (length1 < 0.0) return no("joint 2 is not on link 1's -z axis");
+  const double c1 = downDistance(l1.com), c2 = downDistance(l2.com);
+  if (c1 < 0.0 || c2 < 0.0) return no("a link's centre of mass is not on its -z axis");
+  if (c1 > length1) return no("link 1's centre of mass is beyond joint 2");
+  if (length1 == 0.0 && c1 != 0.0) return no("link 1 has no length but an offset centre of mass");
+
+  ModelParams p;
+  p.gravity = t.gravity;
+  p.base_mass = base.mass;
+  p.base_inertia = base.inertia.diagonal();
+  p.mount_offset = l1.origin_translation;
+  p.joint_axes = {l1.axis, l2.axis};
+  // Link 2's length only places its tip (drawing): twice its centre of mass's distance.
+  p.links[0] = LinkParams{l1.mass, length1, l1.inertia.diagonal(), length1 > 0.0 ? c1 / length1 : 0.5};
+  p.links[1] = LinkParams{l2.mass, 2.0 * c2, l2.inertia.diagonal(), 0.5};
+  return p;
+}
+
 }  // namespace amsim::sim

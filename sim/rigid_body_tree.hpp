@@ -8,6 +8,7 @@
 #include "sim/core/types.hpp"
 #include "sim/model_params.hpp"
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -80,5 +81,17 @@ int movingJointCount(const RigidBodyTree& tree);
 // (0, 0, -com_fraction * length) and inertia diag(links[i].inertia). Names: "base",
 // "link1", "link2"; joints "q1", "q2". Does not validate (Model's rules differ).
 RigidBodyTree treeFromParams(const ModelParams& params);
+
+// The inverse, where there is one: the closed-form model's parameters of a tree (fixed
+// joints merged first) that is that vehicle's layout: two revolute joints in one chain
+// from the root, the root's centre of mass at its frame origin, every inertia diagonal in
+// its body's axes, no origin rotation, joint 2 at (0, 0, -length_1) in link 1's frame and
+// each link's centre of mass at (0, 0, -d), d >= 0 (and within link 1 for link 1). Link 2's
+// length, which only places its tip, is twice its centre of mass's distance (com_fraction
+// 0.5). treeFromParams of the result is the tree (to the bit for the paper's numbers,
+// models/paper.urdf; link 1's com_fraction is a quotient, so to rounding otherwise).
+// nullopt otherwise, with the first difference in `why` when given ("3 arm coordinates,
+// not 2", "a joint origin is rotated", ...). Validates (mergeFixedJoints).
+std::optional<ModelParams> paramsFromTree(const RigidBodyTree& tree, std::string* why = nullptr);
 
 }  // namespace amsim::sim

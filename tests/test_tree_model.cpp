@@ -17,6 +17,8 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <functional>
+#include <optional>
 #include <vector>
 
 namespace amsim::sim {
@@ -82,6 +84,77 @@ TEST(TreeModel, EqualsTheClosedFormOnRandomVehicles) {
     expectTreeEqualsClosedForm(p, rnd, 25, worst);
   }
   std::printf("max relative difference, random vehicles: %.3g\n", worst.value);
+}
+
+// paramsFromTree inverts treeFromParams: exactly for the paper's vehicle, to rounding for
+// any ModelParams (link 1's com_fraction is a quotient), and refuses other layouts.
+TEST(TreeModel, ParamsFromTreeInvertsTreeFromParams) {
+  const std::optional<ModelParams> paper = paramsFromTree(treeFromParams(ModelParams{}));
+  ASSERT_TRUE(paper);
+  const ModelParams d;
+  EXPECT_EQ(paper->gravity, d.gravity);
+  EXPECT_EQ(paper->base_mass, d.base_mass);
+  EXPECT_EQ(paper->base_inertia, d.base_inertia);
+  EXPECT_EQ(paper->mount_offset, d.mount_offset);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(paper->joint_axes[i], d.joint_axes[i]);
+    EXPECT_EQ(paper->links[i].mass, d.links[i].mass);
+    EXPECT_EQ(paper->links[i].length, d.links[i].length);
+    EXPECT_EQ(paper->links[i].inertia, d.links[i].inertia);
+    EXPECT_EQ(paper->links[i].com_fraction, d.links[i].com_fraction);
+  }
+  Random rnd(110);
+  for (int vehicle = 0; vehicle < 40; ++vehicle) {
+    ModelParams p = rnd.modelParams();
+    for (Vec3& a : p.joint_axes) a.normalize();
+    const RigidBodyTree tree = treeFromParams(p);
+    const std::optional<ModelParams> q = paramsFromTree(tree);
+    ASSERT_TRUE(q) << vehicle;
+    const RigidBodyTree back = treeFromParams(*q);
+    for (int b = 0; b < 3; ++b) {
+      EXPECT_EQ(back.bodies[b].mass, tree.bodies[b].mass);
+      EXPECT_EQ(back.bodies[b].origin_translation, tree.bodies[b].origin_translation);
+      EXPECT_LT((back.bodies[b].axis - tree.bodies[b].axis).norm(), 1e-15);  // normalized twice
+      EXPECT_EQ(back.bodies[b].inertia, tree.bodies[b].inertia);
+      EXPECT_LT((back.bodies[b].com - tree.bodies[b].com).norm(), 1e-15 * (1.0 + tree.bodies[b].com.norm()));
+    }
+    const Model a(p), c(*q);
+    const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities();
+    Dynamics da, dc;
+    a.evaluate(xi, xi_dot, da);
+    c.evaluate(xi, xi_dot, dc);
+    EXPECT_LT(relativeError(dc.M, da.M), 1e-13);
+    EXPECT_LT(relativeError(dc.C_xidot, da.C_xidot), 1e-13);
+    EXPECT_LT(relativeError(dc.G, da.G), 1e-13);
+  }
+}
+
+TEST(TreeModel, ParamsFromTreeRefusesOtherLayouts) {
+  struct Case {
+    std::function<void(RigidBodyTree&)> change;
+    const char* reason;
+  };
+  const std::vector<Case> cases = {
+      {[](RigidBodyTree& t) { t.bodies.pop_back(); }, "1 arm coordinate, not 2"},
+      {[](RigidBodyTree& t) { t.bodies.push_back(t.bodies[2]), t.bodies[3].parent = 2, t.bodies[3].joint_name = "q3"; },
+       "3 arm coordinates, not 2"},
+      {[](RigidBodyTree& t) { t.bodies[2].parent = 0; }, "not one chain"},
+      {[](RigidBodyTree& t) { t.bodies[1].joint = JointType::kPrismatic; }, "prismatic"},
+      {[](RigidBodyTree& t) { t.bodies[0].com = Vec3(0.01, 0, 0); }, "base's centre of mass"},
+      {[](RigidBodyTree& t) { t.bodies[2].inertia(0, 1) = t.bodies[2].inertia(1, 0) = 1e-7; }, "not diagonal"},
+      {[](RigidBodyTree& t) { t.bodies[2].origin_rotation = Eigen::AngleAxisd(0.3, Vec3::UnitX()).toRotationMatrix(); },
+       "rotated"},
+      {[](RigidBodyTree& t) { t.bodies[2].origin_translation = Vec3(0.01, 0, -0.015); }, "joint 2"},
+      {[](RigidBodyTree& t) { t.bodies[1].com = Vec3(0, 0.001, -0.0075); }, "centre of mass is not on"},
+      {[](RigidBodyTree& t) { t.bodies[1].com = Vec3(0, 0, -0.02); }, "beyond joint 2"},
+  };
+  for (const Case& c : cases) {
+    RigidBodyTree t = treeFromParams(ModelParams{});
+    c.change(t);
+    std::string why;
+    EXPECT_FALSE(paramsFromTree(t, &why)) << c.reason;
+    EXPECT_NE(why.find(c.reason), std::string::npos) << why;
+  }
 }
 
 TEST(TreeModel, InertiaIsSymmetricPositiveDefiniteOnRandomTrees) {

@@ -27,10 +27,11 @@ target_include_directories(amsim_io PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(zstd REQUIRED)
 find_package(ZLIB REQUIRED)
 target_link_libraries(amsim_io PUBLIC amsim_sim amsim_version nlohmann_json::nlohmann_json)
-target_link_libraries(amsim_io PRIVATE zstd::libzstd_shared ZLIB::ZLIB)
+target_link_libraries(amsim_io PRIVATE zstd::libzstd_shared ZLIB::ZLIB amsim_urdf)
 
 # URDF files as sim's rigid-body tree (Debian's liburdfdom; TinyXML-2 for the file's joint
-# order and structure checks). Its own target: only what loads model files links urdfdom.
+# order and structure checks). Its own target: the scenario reader (model.urdf,
+# model.urdf_text) links it privately; sim/ stays free of it.
 find_package(urdfdom REQUIRED)
 find_package(tinyxml2 REQUIRED)
 add_library(amsim_urdf STATIC io/urdf_model.cpp)

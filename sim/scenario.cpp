@@ -2,6 +2,7 @@
 
 #include "sim/core/error.hpp"
 #include "sim/model.hpp"
+#include "sim/tree_model.hpp"
 
 #include <cmath>
 #include <string>
@@ -34,6 +35,22 @@ const char* kCoordFieldSuffix(int i) { return kCoordinateNames[i].data(); }
 
 }  // namespace
 
+int UrdfVehicle::armCoordinates() const { return tree ? movingJointCount(*tree) : 0; }
+
+void requireClosedFormModel(const Scenario& s, std::string_view by) {
+  if (!s.urdf || s.urdf->closed_form) return;
+  const std::string field = s.urdf->field();
+  const int n = s.urdf->armCoordinates();
+  std::string vehicle = "a vehicle with " + std::to_string(n) + " arm coordinate" + (n == 1 ? "" : "s");
+  if (n == 2) {
+    std::string why;
+    paramsFromTree(*s.urdf->tree, &why);
+    vehicle += " in another layout than the paper's (" + why + ")";
+  }
+  throw Error(ErrorKind::kInvalidInput, "unsupported_model",
+              field + ": " + vehicle + " is not supported by " + std::string(by) + " yet; amsim model evaluates it", field);
+}
+
 int Scenario::stepsPerControl() const {
   if (controller.sample_period <= 0.0) return 1;
   return std::max(1, static_cast<int>(std::llround(controller.sample_period / dt)));
@@ -62,6 +79,17 @@ void validateScenario(const Scenario& s) {
     Model model(s.model);
   } catch (const Error& e) {
     throw Error(e.kind(), e.code(), std::string("model.") + e.what(), "model." + e.path());
+  }
+  if (s.urdf) {
+    const std::string field = s.urdf->field();
+    if (!s.urdf->tree) throw rangeError(field, field + ": no tree was loaded");
+    if (s.urdf->path.empty() == s.urdf->text.empty())
+      throw rangeError(field, "exactly one of model.urdf and model.urdf_text describes a URDF vehicle");
+    try {
+      TreeModel tree(*s.urdf->tree);
+    } catch (const Error& e) {
+      throw Error(e.kind(), e.code(), field + ": " + e.what(), field);
+    }
   }
 
   requirePositiveFinite("uncertainty.M_scale", s.nominal.M_scale);

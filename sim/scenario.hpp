@@ -8,7 +8,9 @@
 #include "sim/external_control.hpp"
 #include "sim/model_params.hpp"
 #include "sim/reference.hpp"
+#include "sim/rigid_body_tree.hpp"
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -51,10 +53,30 @@ struct DivergenceSettings {
   double max_abs_state = 1e6;  // any |xi_i| or |xi_dot_i| beyond this ends the run
 };
 
+// A vehicle read from a URDF (the scenario fields model.urdf, model.urdf_text): the tree,
+// and where it came from so that the scenario is written back as it was given. Reading
+// files and XML is server/io's (scenarioFromJson); sim only holds the result.
+struct UrdfVehicle {
+  std::string path;  // model.urdf as resolved (a file), or "" when the text was given
+  std::string text;  // model.urdf_text, or "" when a path was given
+  std::shared_ptr<const RigidBodyTree> tree;  // as loaded (fixed joints not merged), never null
+  // The tree is the closed form's vehicle (paramsFromTree): Scenario::model then holds its
+  // parameters, and the 8-coordinate simulation runs it as it runs those.
+  bool closed_form = false;
+
+  // "model.urdf" or "model.urdf_text": the field errors about this vehicle name.
+  std::string field() const { return path.empty() ? "model.urdf_text" : "model.urdf"; }
+  int armCoordinates() const;
+};
+
 struct Scenario {
   std::string name = "custom";
   std::string description;
+  // The closed-form model's vehicle. With `urdf` set: the URDF's when it is that layout
+  // (urdf->closed_form), else the paper's defaults with the scenario's gravity, unused
+  // (requireClosedFormModel refuses the scenario wherever the closed form would run).
   ModelParams model;
+  std::optional<UrdfVehicle> urdf;
   NominalScales nominal;
   Reference reference = paperReference();
   Disturbance disturbance = paperDisturbance();
@@ -80,7 +102,14 @@ struct Scenario {
   std::uint64_t totalSteps() const;
 };
 
-// Checks every value's range and consistency; throws an Error with the field's path.
+// Checks every value's range and consistency; throws an Error with the field's path. A
+// URDF vehicle's tree must be one sim::TreeModel takes (path urdf->field()).
 void validateScenario(const Scenario& scenario);
+
+// For what runs the 8-coordinate closed form (`by`: "run", "the server", ...): throws an
+// Error (kInvalidInput, "unsupported_model", path urdf->field()) when the scenario's
+// vehicle is a URDF tree that is not the closed form's layout: "model.urdf: a vehicle with
+// 3 arm coordinates is not supported by run yet; amsim model evaluates it".
+void requireClosedFormModel(const Scenario& scenario, std::string_view by);
 
 }  // namespace amsim::sim

@@ -18,6 +18,7 @@ control::DisturbanceObserver makeObserver(const Scenario& s, const Model& model)
 
 const Scenario& validated(const Scenario& s) {
   validateScenario(s);
+  requireClosedFormModel(s, "the simulation");  // it runs the 8-coordinate closed form
   return s;
 }
 

@@ -5,11 +5,13 @@
 #include "server/io/scenario_json.hpp"
 #include "server/io/set_path.hpp"
 #include "sim/runner.hpp"
+#include "sim/simulation.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <functional>
 #include <sstream>
 
@@ -399,6 +401,147 @@ TEST(ScenarioJson, ExternalControllerMistakesNameTheField) {
       EXPECT_EQ(e.path(), c.path) << c.doc << ": " << e.what();
     }
   }
+}
+
+
+// ---------------------------------------------------------------- model.urdf, model.urdf_text
+
+std::string modelFile(const std::string& name) { return std::string(AMSIM_MODELS_DIR) + "/" + name; }
+
+std::string fileText(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+const ScenarioReadOptions kReadFiles{.read_files = true};
+
+void expectSameParams(const sim::ModelParams& a, const sim::ModelParams& b) {
+  EXPECT_EQ(a.gravity, b.gravity);
+  EXPECT_EQ(a.base_mass, b.base_mass);
+  EXPECT_EQ(a.base_inertia, b.base_inertia);
+  EXPECT_EQ(a.mount_offset, b.mount_offset);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(a.joint_axes[i], b.joint_axes[i]) << i;
+    EXPECT_EQ(a.links[i].mass, b.links[i].mass) << i;
+    EXPECT_EQ(a.links[i].length, b.links[i].length) << i;
+    EXPECT_EQ(a.links[i].inertia, b.links[i].inertia) << i;
+    EXPECT_EQ(a.links[i].com_fraction, b.links[i].com_fraction) << i;
+  }
+}
+
+TEST(ScenarioUrdf, ThePaperUrdfGivesExactlyThePaperParametersAndRunsAsThePreset) {
+  const sim::Scenario s = scenarioFromJson({{"model", {{"urdf", modelFile("paper.urdf")}}}}, kReadFiles);
+  ASSERT_TRUE(s.urdf);
+  EXPECT_TRUE(s.urdf->closed_form);
+  EXPECT_EQ(s.urdf->path, modelFile("paper.urdf"));
+  EXPECT_EQ(s.urdf->armCoordinates(), 2);
+  expectSameParams(s.model, sim::ModelParams{});
+  EXPECT_NO_THROW(sim::requireClosedFormModel(s, "run"));
+
+  sim::Scenario a = presetScenario("paper"), b = s;
+  a.duration = b.duration = 0.05;
+  std::vector<sim::Sample> sa, sb;
+  sim::RunCallbacks ca, cb;
+  ca.on_sample = [&](const sim::Sample& x) { sa.push_back(x); };
+  cb.on_sample = [&](const sim::Sample& x) { sb.push_back(x); };
+  sim::runScenario(a, ca);
+  sim::runScenario(b, cb);
+  ASSERT_EQ(sa.size(), sb.size());
+  for (std::size_t k = 0; k < sa.size(); ++k) {
+    ASSERT_EQ(sa[k].xi, sb[k].xi) << k;
+    ASSERT_EQ(sa[k].u, sb[k].u) << k;
+  }
+}
+
+TEST(ScenarioUrdf, InlineTextRoundTripsAndKeepsTheTree) {
+  const std::string text = fileText(modelFile("dual_arm.urdf"));
+  const sim::Scenario s = scenarioFromJson({{"model", {{"urdf_text", text}, {"gravity", 9.5}}}});
+  ASSERT_TRUE(s.urdf);
+  EXPECT_FALSE(s.urdf->closed_form);
+  EXPECT_EQ(s.urdf->armCoordinates(), 4);
+  EXPECT_EQ(s.urdf->tree->gravity, 9.5);
+  EXPECT_EQ(s.model.gravity, 9.5);
+  const Json canonical = scenarioToJson(s);
+  EXPECT_EQ(canonical["model"], Json({{"gravity", 9.5}, {"urdf_text", text}}));
+  EXPECT_EQ(scenarioToJson(scenarioFromJson(canonical)), canonical);
+
+  const sim::Scenario f = scenarioFromJson({{"model", {{"urdf", modelFile("arm3_pyp.urdf")}}}}, kReadFiles);
+  const Json file_canonical = scenarioToJson(f);
+  EXPECT_EQ(file_canonical["model"], Json({{"gravity", 9.81}, {"urdf", modelFile("arm3_pyp.urdf")}}));
+  EXPECT_EQ(scenarioToJson(scenarioFromJson(file_canonical, kReadFiles)), file_canonical);
+}
+
+TEST(ScenarioUrdf, ScenarioFilePathsResolveAgainstTheFilesDirectory) {
+  Json doc = {{"model", {{"urdf", "arm3_pyp.urdf"}}}};
+  resolveScenarioPaths(doc, AMSIM_MODELS_DIR);
+  EXPECT_EQ(doc["model"]["urdf"], modelFile("arm3_pyp.urdf"));
+  Json absolute = {{"model", {{"urdf", "/abs/x.urdf"}}}};
+  resolveScenarioPaths(absolute, "elsewhere");
+  EXPECT_EQ(absolute["model"]["urdf"], "/abs/x.urdf");
+  Json plain = {{"model", {{"gravity", 9}}}};
+  resolveScenarioPaths(plain, "elsewhere");
+  EXPECT_EQ(plain, Json({{"model", {{"gravity", 9}}}}));
+}
+
+TEST(ScenarioUrdf, MistakesNameTheField) {
+  const std::string zero_mass =
+      "<robot name='r'><link name='base'><inertial><mass value='1'/>"
+      "<inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' izz='1'/></inertial></link>"
+      "<joint name='j' type='continuous'><parent link='base'/><child link='arm'/></joint>"
+      "<link name='arm'><inertial><mass value='0'/>"
+      "<inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' izz='1'/></inertial></link></robot>";
+  struct Case {
+    Json model;
+    std::string path, message;
+    bool read_files = true;
+  };
+  for (const Case& c : {
+           Case{{{"urdf", modelFile("paper.urdf")}, {"links", {{"0", {{"mass", 1}}}}}}, "model.links",
+                "model.links: cannot be combined with model.urdf"},
+           Case{{{"urdf_text", zero_mass}, {"mount_offset", {0, 0, 0}}}, "model.mount_offset", "cannot be combined"},
+           Case{{{"urdf", modelFile("paper.urdf")}, {"urdf_text", zero_mass}}, "model.urdf_text", "not both"},
+           Case{{{"urdf", 3}}, "model.urdf", "expected a string"},
+           Case{{{"urdf", ""}}, "model.urdf", "empty"},
+           Case{{{"urdf", modelFile("paper.urdf")}}, "model.urdf", "model.urdf_text", false},
+           Case{{{"urdf", modelFile("no_such.urdf")}}, "model.urdf", "no_such.urdf"},
+           Case{{{"urdf_text", zero_mass}}, "model.urdf_text", "has zero mass"},
+           Case{{{"urdf_text", "<robot"}}, "model.urdf_text", "not well-formed XML"},
+       }) {
+    try {
+      scenarioFromJson({{"model", c.model}}, ScenarioReadOptions{.read_files = c.read_files});
+      ADD_FAILURE() << c.model.dump() << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.path(), c.path) << c.model.dump() << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what();
+      EXPECT_EQ(std::string(e.what()).find(c.path + ": " + c.path), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(ScenarioUrdf, TheSimulationRefusesATreeItCannotRun) {
+  const sim::Scenario s = scenarioFromJson({{"model", {{"urdf", modelFile("arm3_pyp.urdf")}}}}, kReadFiles);
+  ASSERT_TRUE(s.urdf);
+  EXPECT_FALSE(s.urdf->closed_form);
+  EXPECT_EQ(s.urdf->armCoordinates(), 3);
+  try {
+    sim::requireClosedFormModel(s, "the server");
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.path(), "model.urdf");
+    EXPECT_EQ(std::string(e.what()),
+              "model.urdf: a vehicle with 3 arm coordinates is not supported by the server yet; amsim model evaluates it");
+  }
+  try {
+    sim::Simulation sim(s);
+    ADD_FAILURE() << "the simulation ran a 3-joint arm on the closed form";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.path(), "model.urdf");
+  }
+  sim::Scenario short_run = s;
+  short_run.duration = 0.01;
+  EXPECT_THROW(sim::runScenario(short_run), Error);
 }
 
 }  // namespace

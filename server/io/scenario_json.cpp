@@ -1,12 +1,15 @@
 #include "server/io/scenario_json.hpp"
 
 #include "server/io/json_read.hpp"
+#include "server/io/urdf_model.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <limits>
+#include <memory>
 #include <span>
 #include <string_view>
 
@@ -300,6 +303,55 @@ Json modelToJson(const sim::ModelParams& m) {
           {"links", links}};
 }
 
+// The "model" section: the paper parameters (modelFromJson), or a URDF (model.urdf, a file;
+// model.urdf_text, the text) with at most model.gravity beside it.
+void modelSectionFromJson(sim::Scenario& s, const Json& j, const ScenarioReadOptions& options) {
+  requireObject(j, "model");
+  rejectUnknownKeys(j, "model", {"gravity", "base", "mount_offset", "joint_axes", "links", "urdf", "urdf_text"});
+  const bool has_path = j.contains("urdf"), has_text = j.contains("urdf_text");
+  if (!has_path && !has_text) {
+    s.model = modelFromJson(s.model, j, "model");
+    return;
+  }
+  if (has_path && has_text)
+    failField("model.urdf_text", "give model.urdf (a file) or model.urdf_text (the URDF itself), not both",
+              "invalid_value");
+  const std::string field = has_path ? "model.urdf" : "model.urdf_text";
+  for (const char* key : {"base", "mount_offset", "joint_axes", "links"})
+    if (j.contains(key))
+      failField(joinPath("model", key),
+                "cannot be combined with " + field + ": the URDF defines the vehicle (only model.gravity may be given with it)",
+                "invalid_value");
+  const double gravity = j.contains("gravity") ? readNumber(j["gravity"], "model.gravity") : s.model.gravity;
+  if (!std::isfinite(gravity) || gravity < 0.0)
+    failField("model.gravity", "must be finite and >= 0, got " + showValue(gravity), "out_of_range");
+  const std::string value = readString(j[has_path ? "urdf" : "urdf_text"], field);
+  if (value.empty()) failField(field, "empty (expected " + std::string(has_path ? "a path" : "the URDF text") + ")", "invalid_value");
+  if (has_path && !options.read_files)
+    failField(field, "a file is not read here (the server reads no file a client names); "
+                     "give the URDF itself as model.urdf_text",
+              "invalid_value");
+  sim::UrdfVehicle vehicle;
+  sim::RigidBodyTree tree;
+  sim::ModelParams params;
+  params.gravity = gravity;
+  try {
+    tree = has_path ? loadUrdfFile(value) : treeFromUrdf(value, "model.urdf_text");
+    tree.gravity = gravity;
+    if (auto closed = sim::paramsFromTree(tree)) {
+      params = *closed;
+      vehicle.closed_form = true;
+    }
+  } catch (const Error& e) {  // the loader's message starts with the file (or model.urdf_text)
+    const std::string message = e.what();
+    throw Error(e.kind(), e.code(), message.rfind(field + ":", 0) == 0 ? message : field + ": " + message, field);
+  }
+  (has_path ? vehicle.path : vehicle.text) = value;
+  vehicle.tree = std::make_shared<const sim::RigidBodyTree>(std::move(tree));
+  s.model = params;
+  s.urdf = std::move(vehicle);
+}
+
 // ---------------------------------------------------------------- controller
 
 sim::ObserverSettings defaultObserver(control::ControllerType type) {
@@ -513,7 +565,16 @@ sim::Disturbance disturbanceFromJson(const Json& terms, const std::string& path)
   return patchDisturbance(sim::Disturbance{}, terms, path);
 }
 
-sim::Scenario scenarioFromJson(const Json& doc) {
+void resolveScenarioPaths(Json& doc, const std::string& directory) {
+  if (directory.empty() || !doc.is_object() || !doc.contains("model") || !doc["model"].is_object()) return;
+  Json& model = doc["model"];
+  if (!model.contains("urdf") || !model["urdf"].is_string()) return;
+  const std::filesystem::path path = model["urdf"].get<std::string>();
+  if (path.empty() || path.is_absolute()) return;
+  model["urdf"] = (std::filesystem::path(directory) / path).lexically_normal().string();
+}
+
+sim::Scenario scenarioFromJson(const Json& doc, const ScenarioReadOptions& options) {
   requireObject(doc, "");
   rejectUnknownKeys(doc, "", {"preset", "name", "description", "duration", "dt", "integrator", "model",
                               "uncertainty", "disturbance", "reference", "initial", "controller", "actuators",
@@ -531,7 +592,7 @@ sim::Scenario scenarioFromJson(const Json& doc) {
   if (doc.contains("duration")) s.duration = doc["duration"].is_null() ? kInf : readNumber(doc["duration"], "duration");
   if (doc.contains("dt")) s.dt = readNumber(doc["dt"], "dt");
   if (doc.contains("integrator")) integratorFromJson(s.integrator, doc["integrator"]);
-  if (doc.contains("model")) s.model = modelFromJson(s.model, doc["model"], "model");
+  if (doc.contains("model")) modelSectionFromJson(s, doc["model"], options);
   if (doc.contains("uncertainty")) uncertaintyFromJson(s.nominal, doc["uncertainty"]);
   if (doc.contains("disturbance")) s.disturbance = patchDisturbance(s.disturbance, doc["disturbance"], "disturbance");
   if (doc.contains("reference")) referenceFromJson(s.reference, doc["reference"]);
@@ -582,7 +643,9 @@ Json scenarioToJson(const sim::Scenario& s) {
         {"rtol", s.integrator.rtol},
         {"atol", s.integrator.atol},
         {"max_substeps", s.integrator.max_substeps}}},
-      {"model", modelToJson(s.model)},
+      {"model", !s.urdf ? modelToJson(s.model)
+                        : s.urdf->path.empty() ? Json{{"gravity", s.model.gravity}, {"urdf_text", s.urdf->text}}
+                                               : Json{{"gravity", s.model.gravity}, {"urdf", s.urdf->path}}},
       {"uncertainty", {{"M_scale", s.nominal.M_scale}, {"C_scale", s.nominal.C_scale}, {"G_scale", s.nominal.G_scale}}},
       {"disturbance", disturbanceToJson(s.disturbance)},
       {"reference", reference},

@@ -18,12 +18,27 @@ namespace amsim::io {
 
 using Json = nlohmann::json;
 
+// What a scenario document may make the reader do beyond parsing.
+struct ScenarioReadOptions {
+  // Read the file `model.urdf` names (a relative path from the working directory: a
+  // scenario file's paths are made relative to its directory first, resolveScenarioPaths).
+  // Off, `model.urdf` is an error pointing to `model.urdf_text`: the server reads no file a
+  // client names.
+  bool read_files = false;
+};
+
 // Parses and fully validates a scenario document. Throws an amsim::Error naming the path, the
-// offending value and what was expected.
-sim::Scenario scenarioFromJson(const Json& document);
+// offending value and what was expected. `model.urdf` / `model.urdf_text` load the vehicle
+// from a URDF (server/io/urdf_model; its errors get the field's path).
+sim::Scenario scenarioFromJson(const Json& document, const ScenarioReadOptions& options = {});
+
+// A scenario file's relative `model.urdf` made relative to the working directory: joined to
+// `directory` (the file's; "" leaves it). Other fields and absolute paths are left alone.
+void resolveScenarioPaths(Json& document, const std::string& directory);
 
 // The complete, canonical form of a scenario (every field present); parsing it gives back
-// the same scenario.
+// the same scenario. A URDF vehicle's model is {"gravity", "urdf"} or {"gravity",
+// "urdf_text"}, as it was given.
 Json scenarioToJson(const sim::Scenario& scenario);
 
 // Built-in presets: "paper", "paper-printed", "paper-l015", their converged-step forms

@@ -2,12 +2,14 @@
 #include "server/cli/run_commands.hpp"
 
 #include "server/cli/progress.hpp"
+#include "server/io/json_read.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
 #include "server/io/set_path.hpp"
 #include "sim/convergence.hpp"
 #include "sim/model.hpp"
 #include "sim/runner.hpp"
+#include "sim/tree_model.hpp"
 
 #include <algorithm>
 #include <array>
@@ -15,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <functional>
@@ -70,6 +73,8 @@ Json scenarioDocument(const std::string& command, const ScenarioOptions& o) {
     }
     doc = Json::parse(in, nullptr, false);
     if (doc.is_discarded()) failInput(command, "--scenario file '" + o.scenario + "' is not valid JSON");
+    // The file's model.urdf is relative to the file; --set paths stay relative to here.
+    io::resolveScenarioPaths(doc, std::filesystem::path(o.scenario).parent_path().string());
   }
   try {
     for (const std::string& set : o.sets) {
@@ -88,11 +93,22 @@ Json scenarioDocument(const std::string& command, const ScenarioOptions& o) {
 
 sim::Scenario parseScenario(const std::string& command, const Json& doc) {
   try {
-    return io::scenarioFromJson(doc);
+    return io::scenarioFromJson(doc, io::ScenarioReadOptions{.read_files = true});
   } catch (const Error& e) {
     failInput(command, std::string("invalid scenario: ") + e.what() +
                            (e.path().empty() ? "" : " [field " + e.path() + "]"));
   }
+}
+
+// A scenario for a command that runs the 8-coordinate simulation (run, compare).
+sim::Scenario parseRunnableScenario(const std::string& command, const Json& doc) {
+  sim::Scenario s = parseScenario(command, doc);
+  try {
+    sim::requireClosedFormModel(s, command);
+  } catch (const Error& e) {
+    failInput(command, e.what());
+  }
+  return s;
 }
 
 // The paper's Table 2 (RMS of the tracking errors), for side-by-side reports.
@@ -185,7 +201,7 @@ sim::ConvergenceReport timedConvergence(const std::string& command, const sim::S
 
 void runCommand(const RunOptions& o) {
   const Json doc = scenarioDocument("run", o.scenario);
-  const sim::Scenario scenario = parseScenario("run", doc);
+  const sim::Scenario scenario = parseRunnableScenario("run", doc);
   if (!std::isfinite(scenario.duration)) failInput("run", "duration must be finite for a batch run");
 
   std::ofstream csv;
@@ -309,7 +325,7 @@ void compareCommand(const CompareOptions& o) {
   for (int c = 0; c < 3; ++c) {
     ScenarioOptions so = o.scenario;
     so.controller = kCompareControllers[c];
-    scenarios[c] = parseScenario("compare", scenarioDocument("compare", so));
+    scenarios[c] = parseRunnableScenario("compare", scenarioDocument("compare", so));
     if (!std::isfinite(scenarios[c].duration)) failInput("compare", "duration must be finite for a batch run");
   }
   const Json base_doc = scenarioDocument("compare", o.scenario);
@@ -379,9 +395,53 @@ void compareCommand(const CompareOptions& o) {
 
 // ------------------------------------------------------------------- model
 
-void modelCommand(const ScenarioOptions& o) {
-  const sim::Scenario scenario = parseScenario("model", scenarioDocument("model", o));
-  const sim::Model model(scenario.model);
+struct ModelOptions {
+  ScenarioOptions scenario;
+  bool names = false;
+};
+
+// One line's xi or xi_dot: `coordinates` finite numbers.
+void readCoordinates(const Json& in, const char* key, const std::string& expected, int coordinates, sim::VecN& out) {
+  if (!in.contains(key))
+    throw fieldError(key, std::string(key) + ": missing (" + std::to_string(coordinates) + " numbers)", "missing_field");
+  const Json& v = in[key];
+  if (!v.is_array() || static_cast<int>(v.size()) != coordinates)
+    throw fieldError(key,
+                     std::string(key) + ": expected an array of " + std::to_string(coordinates) + " numbers (" + expected +
+                         "), got " + (v.is_array() ? std::to_string(v.size()) : io::showValue(v)),
+                     "invalid_type");
+  out.resize(coordinates);
+  for (int i = 0; i < coordinates; ++i) {
+    const Json& e = v[i];
+    if (!e.is_number() || !std::isfinite(e.get<double>()))
+      throw fieldError(std::string(key) + "." + std::to_string(i),
+                       std::string(key) + "." + std::to_string(i) + ": expected a finite number", "invalid_type");
+    out[i] = e.get<double>();
+  }
+}
+
+void modelCommand(const ModelOptions& o) {
+  const sim::Scenario scenario = parseScenario("model", scenarioDocument("model", o.scenario));
+  // A URDF vehicle: the tree model (any n); the paper parameters: the closed form.
+  std::optional<sim::TreeModel> tree;
+  std::optional<sim::Model> closed;
+  std::vector<std::string> names;
+  if (scenario.urdf) {
+    tree.emplace(*scenario.urdf->tree);
+    names = tree->coordinateNames();
+  } else {
+    closed.emplace(scenario.model);
+    names.assign(kCoordinateNames.begin(), kCoordinateNames.end());
+  }
+  if (o.names) {
+    std::cout << Json(names).dump() << "\n";
+    return;
+  }
+  const int N = static_cast<int>(names.size());
+  std::string expected;
+  for (const std::string& name : names) expected += (expected.empty() ? "" : ", ") + name;
+  sim::VecN xi, xi_dot;
+  sim::TreeDynamics d;
   std::string line;
   int line_number = 0;
   bool any_error = false;
@@ -391,32 +451,27 @@ void modelCommand(const ScenarioOptions& o) {
     try {
       const Json in = Json::parse(line, nullptr, false);
       if (in.is_discarded()) throw fieldError("", "line is not valid JSON", "invalid_json");
-      if (!in.is_object()) throw fieldError("", "expected an object {\"xi\": [8], \"xi_dot\": [8]}", "invalid_type");
-      for (const char* key : {"xi", "xi_dot"}) {
-        if (!in.contains(key)) throw fieldError(key, std::string(key) + ": missing (8 numbers)", "missing_field");
-        if (!in[key].is_array() || in[key].size() != kDof)
-          throw fieldError(key, std::string(key) + ": expected an array of 8 numbers", "invalid_type");
+      if (!in.is_object())
+        throw fieldError("", "expected an object {\"xi\": [" + std::to_string(N) + "], \"xi_dot\": [" +
+                                 std::to_string(N) + "]}",
+                         "invalid_type");
+      readCoordinates(in, "xi", expected, N, xi);
+      readCoordinates(in, "xi_dot", expected, N, xi_dot);
+      if (tree) {
+        tree->evaluate(xi, xi_dot, d);
+      } else {
+        sim::Dynamics d8;
+        closed->evaluate(Vec8(xi), Vec8(xi_dot), d8);
+        d.M = d8.M, d.C_xidot = d8.C_xidot, d.G = d8.G;
       }
-      Vec8 xi, xi_dot;
-      for (int i = 0; i < kDof; ++i) {
-        for (auto [key, v] : {std::pair{"xi", &xi}, std::pair{"xi_dot", &xi_dot}}) {
-          const Json& e = in[key][i];
-          if (!e.is_number() || !std::isfinite(e.get<double>()))
-            throw fieldError(std::string(key) + "." + std::to_string(i),
-                                 std::string(key) + "." + std::to_string(i) + ": expected a finite number", "invalid_type");
-          (*v)[i] = e.get<double>();
-        }
-      }
-      sim::Dynamics d;
-      model.evaluate(xi, xi_dot, d);
       Json M = Json::array();
-      for (int r = 0; r < kDof; ++r) {
+      for (int r = 0; r < N; ++r) {
         Json row = Json::array();
-        for (int c = 0; c < kDof; ++c) row.push_back(d.M(r, c));
+        for (int c = 0; c < N; ++c) row.push_back(d.M(r, c));
         M.push_back(std::move(row));
       }
       Json C = Json::array(), G = Json::array();
-      for (int i = 0; i < kDof; ++i) C.push_back(d.C_xidot[i]), G.push_back(d.G[i]);
+      for (int i = 0; i < N; ++i) C.push_back(d.C_xidot[i]), G.push_back(d.G[i]);
       std::cout << Json{{"M", M}, {"C_xidot", C}, {"G", G}}.dump() << "\n";
     } catch (const Error& e) {
       any_error = true;
@@ -451,10 +506,13 @@ void addRunCommands(CLI::App& app) {
                     "also run each law at dt/2 and dt/4 (in parallel) and report each metric's discretization error");
   compare->callback([compare_options] { compareCommand(*compare_options); });
 
-  auto model_options = std::make_shared<ScenarioOptions>();
+  auto model_options = std::make_shared<ModelOptions>();
   CLI::App* model = app.add_subcommand(
-      "model", "read {\"xi\":[8],\"xi_dot\":[8]} lines on stdin, write {\"M\",\"C_xidot\",\"G\"} lines (true model)");
-  addScenarioOptions(model, *model_options, false);
+      "model",
+      "read {\"xi\":[6+n],\"xi_dot\":[6+n]} lines on stdin, write {\"M\",\"C_xidot\",\"G\"} lines (true model; n = 2 "
+      "for the paper parameters, the URDF's joints with model.urdf)");
+  addScenarioOptions(model, model_options->scenario, false);
+  model->add_flag("--names", model_options->names, "print the coordinate names (a JSON array) and exit");
   model->callback([model_options] { modelCommand(*model_options); });
 
   auto presets_json = std::make_shared<bool>(false);

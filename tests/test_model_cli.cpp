@@ -51,6 +51,27 @@ std::vector<json> runModelCommand(const std::string& scenario_file, const std::v
   return lines;
 }
 
+// One output line of `amsim model` (6 + n of everything) against reference terms, to 1e-9.
+void expectLineEquals(const json& line, const sim::MatN& M_ref, const sim::VecN& C_ref, const sim::VecN& G_ref,
+                      std::size_t state) {
+  const int n = static_cast<int>(C_ref.size());
+  const auto size = static_cast<std::size_t>(n);
+  ASSERT_EQ(line["M"].size(), size) << "state " << state;
+  ASSERT_EQ(line["C_xidot"].size(), size) << "state " << state;
+  ASSERT_EQ(line["G"].size(), size) << "state " << state;
+  sim::MatN M(n, n);
+  sim::VecN C(n), G(n);
+  for (int i = 0; i < n; ++i) {
+    ASSERT_EQ(line["M"][i].size(), size) << "state " << state;
+    for (int j = 0; j < n; ++j) M(i, j) = line["M"][i][j].get<double>();
+    C[i] = line["C_xidot"][i].get<double>();
+    G[i] = line["G"][i].get<double>();
+  }
+  EXPECT_LT(relativeError(M, M_ref), 1e-9) << "state " << state;
+  EXPECT_LT(relativeError(C, C_ref), 1e-9) << "state " << state;
+  EXPECT_LT(relativeError(G, G_ref), 1e-9) << "state " << state;
+}
+
 void expectAgreesWithMujoco(const sim::ModelParams& params, const std::string& scenario_file, unsigned seed) {
   test::Random rnd(seed);
   std::vector<std::pair<Vec8, Vec8>> states;
@@ -62,16 +83,7 @@ void expectAgreesWithMujoco(const sim::ModelParams& params, const std::string& s
     Mat8 M_ref;
     Vec8 C_ref, G_ref;
     oracle.evaluate(states[k].first, states[k].second, M_ref, C_ref, G_ref);
-    Mat8 M;
-    Vec8 C, G;
-    for (int i = 0; i < kDof; ++i) {
-      for (int j = 0; j < kDof; ++j) M(i, j) = lines[k]["M"][i][j].get<double>();
-      C[i] = lines[k]["C_xidot"][i].get<double>();
-      G[i] = lines[k]["G"][i].get<double>();
-    }
-    EXPECT_LT(relativeError(M, M_ref), 1e-9) << "state " << k;
-    EXPECT_LT(relativeError(C, C_ref), 1e-9) << "state " << k;
-    EXPECT_LT(relativeError(G, G_ref), 1e-9) << "state " << k;
+    expectLineEquals(lines[k], M_ref, C_ref, G_ref, k);
   }
 }
 
@@ -180,21 +192,10 @@ void expectTreeScenarioAgreesWithMujoco(const std::string& scenario, const std::
   const std::vector<json> lines = jsonLines(c.out);
   ASSERT_EQ(lines.size(), states.size());
   for (std::size_t k = 0; k < states.size(); ++k) {
-    sim::MatN M_ref, M(coordinates, coordinates);
-    sim::VecN C_ref, G_ref, C(coordinates), G(coordinates);
+    sim::MatN M_ref;
+    sim::VecN C_ref, G_ref;
     oracle.evaluate(states[k].first, states[k].second, M_ref, C_ref, G_ref);
-    ASSERT_EQ(lines[k]["M"].size(), static_cast<std::size_t>(coordinates));
-    ASSERT_EQ(lines[k]["C_xidot"].size(), static_cast<std::size_t>(coordinates));
-    ASSERT_EQ(lines[k]["G"].size(), static_cast<std::size_t>(coordinates));
-    for (int i = 0; i < coordinates; ++i) {
-      ASSERT_EQ(lines[k]["M"][i].size(), static_cast<std::size_t>(coordinates));
-      for (int j = 0; j < coordinates; ++j) M(i, j) = lines[k]["M"][i][j].get<double>();
-      C[i] = lines[k]["C_xidot"][i].get<double>();
-      G[i] = lines[k]["G"][i].get<double>();
-    }
-    EXPECT_LT(relativeError(M, M_ref), 1e-9) << "state " << k;
-    EXPECT_LT(relativeError(C, C_ref), 1e-9) << "state " << k;
-    EXPECT_LT(relativeError(G, G_ref), 1e-9) << "state " << k;
+    expectLineEquals(lines[k], M_ref, C_ref, G_ref, k);
   }
 }
 

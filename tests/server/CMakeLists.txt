@@ -48,6 +48,7 @@ target_link_libraries(test_wake_batch PRIVATE amsim_engine)
 # The pure API layer and the outbound queue, with no sockets.
 amsim_unit_test(test_router)
 target_link_libraries(test_router PRIVATE amsim_api)
+target_compile_definitions(test_router PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 amsim_unit_test(test_client_channel)
 target_link_libraries(test_client_channel PRIVATE amsim_engine)
 

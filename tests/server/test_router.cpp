@@ -1,6 +1,7 @@
 // net::Router as the pure function it is: a request in, a response out, no sockets. Routing
 // (404, 405 with Allow), the access check (token, Origin), target parsing, the one
 // exception -> reply rule, and WebSocket upgrade resolution.
+#include "server/engine/run_options.hpp"
 #include "server/engine/session_manager.hpp"
 #include "server/net/api_error.hpp"
 #include "server/net/router.hpp"
@@ -8,7 +9,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <fstream>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -80,6 +83,37 @@ TEST_F(RouterFixture, BadBodiesAndTargetsAre400) {
   const HttpResponse bad_target = send("GET", "/api/health?x=%zz");
   EXPECT_EQ(bad_target.status, 400);
   EXPECT_EQ(errorCode(bad_target), "invalid_query");
+}
+
+std::string modelText(const std::string& name) {
+  std::ifstream in(std::string(AMSIM_MODELS_DIR) + "/" + name);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+// The server reads no file a client names, and runs only the closed form's vehicle for now.
+TEST_F(RouterFixture, ASessionTakesAUrdfAsTextAndRefusesWhatItCannotRun) {
+  const HttpResponse path = send("POST", "/api/sessions", R"({"scenario": {"model": {"urdf": "/etc/passwd"}}})");
+  EXPECT_EQ(path.status, 400);
+  EXPECT_EQ(json::parse(path.body).at("error").at("path"), "scenario.model.urdf");
+  EXPECT_NE(json::parse(path.body).at("error").at("message").get<std::string>().find("model.urdf_text"), std::string::npos);
+
+  const json arm = {{"scenario", {{"model", {{"urdf_text", modelText("arm3_pyp.urdf")}}}}}};
+  const HttpResponse refused = send("POST", "/api/sessions", arm.dump());
+  EXPECT_EQ(refused.status, 400);
+  const json error = json::parse(refused.body).at("error");
+  EXPECT_EQ(error.at("path"), "scenario.model.urdf_text");
+  EXPECT_EQ(error.at("code"), "unsupported_model");
+  EXPECT_NE(error.at("message").get<std::string>().find("a vehicle with 3 arm coordinates is not supported by the server yet"),
+            std::string::npos)
+      << error;
+
+  const json paper = {{"scenario", {{"model", {{"urdf_text", modelText("paper.urdf")}}}}}};
+  const engine::SessionSpec spec = engine::parseSessionSpec(paper, engine::ServerDefaults{});
+  ASSERT_TRUE(spec.scenario->urdf);
+  EXPECT_TRUE(spec.scenario->urdf->closed_form);
+  EXPECT_EQ(spec.scenario->model.links[1].length, 0.015);
 }
 
 TEST_F(RouterFixture, TheFoxgloveEndpointWantsAnUpgrade) { EXPECT_EQ(send("GET", "/foxglove").status, 426); }

@@ -51,6 +51,25 @@ Json readJsonFile(const std::string& command, const fs::path& path, const std::s
   }
 }
 
+// A base scenario file's `model.urdf` (relative to that file) becomes `model.urdf_text`:
+// the study's spec.json then holds the whole vehicle, so its runs, its shards and a Slurm
+// array's workers read no other file.
+void inlineUrdf(Json& scenario, const fs::path& scenario_file) {
+  if (!scenario.is_object() || !scenario.contains("model") || !scenario["model"].is_object()) return;
+  Json& model = scenario["model"];
+  if (!model.contains("urdf") || !model["urdf"].is_string()) return;  // the scenario check names the problem
+  const fs::path named = model["urdf"].get<std::string>();
+  const fs::path urdf = named.is_absolute() ? named : scenario_file.parent_path() / named;
+  std::ifstream in(urdf, std::ios::binary);
+  if (!in)
+    throw fieldError("base.model.urdf", "the URDF file '" + urdf.string() + "' (named by " + scenario_file.string() +
+                                            ") cannot be read", "invalid_value");
+  std::ostringstream text;
+  text << in.rdbuf();
+  model.erase("urdf");
+  model["urdf_text"] = text.str();
+}
+
 StudySpec parseSpec(const std::string& command, const Json& doc, const fs::path& relative_to) {
   try {
     return study::parseStudySpec(doc, [&](const std::string& name) {
@@ -61,6 +80,7 @@ StudySpec parseSpec(const std::string& command, const Json& doc, const fs::path&
       Json loaded = Json::parse(in, nullptr, false);
       if (loaded.is_discarded()) throw fieldError("base", "the scenario file '" + file.string() + "' is not valid JSON",
                                                  "invalid_json");
+      inlineUrdf(loaded, file);
       return loaded;
     });
   } catch (const Error& e) {

@@ -145,6 +145,42 @@ class GridStudy(unittest.TestCase):
             _, rows = read_results(out)
             self.assertEqual([(row["controller"], float(row["dt"])) for row in rows], [("smc", 1e-4), ("smc", 2e-4)])
 
+    def test_a_base_files_urdf_is_inlined_and_runs_as_the_preset(self):
+        models = os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../models")
+        with tempfile.TemporaryDirectory() as tmp:
+            os.mkdir(os.path.join(tmp, "specs"))
+            shutil.copy(os.path.join(models, "paper_urdf.json"), os.path.join(tmp, "specs", "vehicle.json"))
+            shutil.copy(os.path.join(models, "paper.urdf"), os.path.join(tmp, "specs", "paper.urdf"))
+            grid = {"grid": {"uncertainty.M_scale": [0.7, 0.9]}, "controllers": ["smc"]}
+            spec = write_spec(os.path.join(tmp, "specs"), {"base": "vehicle.json", **grid})
+            with open(os.path.join(tmp, "specs", "vehicle.json")) as f:
+                preset_base = {k: v for k, v in json.load(f).items() if k != "model"}
+            reference = write_spec(tmp, {"base": {**preset_base, "duration": 0.2}, **grid}, name="reference.json")
+            with open(os.path.join(tmp, "specs", "vehicle.json")) as f:
+                vehicle = json.load(f)
+            vehicle["duration"] = 0.2
+            with open(os.path.join(tmp, "specs", "vehicle.json"), "w") as f:
+                json.dump(vehicle, f)
+            out, ref_out = os.path.join(tmp, "out"), os.path.join(tmp, "ref")
+            r = amsim("study", spec, "--out", out)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            r = amsim("study", reference, "--out", ref_out)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            canonical = json.loads(read_bytes(out, "spec.json"))
+            self.assertNotIn("urdf", canonical["base"]["model"])
+            with open(os.path.join(models, "paper.urdf")) as f:
+                self.assertEqual(canonical["base"]["model"]["urdf_text"], f.read())
+            (_, rows), (_, ref_rows) = read_results(out), read_results(ref_out)
+            self.assertEqual(len(rows), 2)
+            drop = lambda row: {k: v for k, v in row.items() if k not in ("scenario",)}
+            self.assertEqual([drop(r) for r in rows], [drop(r) for r in ref_rows])
+            # A URDF the base file names that is not there: the error names both files.
+            os.remove(os.path.join(tmp, "specs", "paper.urdf"))
+            r = amsim("study", spec, "--out", os.path.join(tmp, "out2"))
+            self.assertEqual(r.returncode, 2, r.stderr)
+            self.assertIn("paper.urdf", r.stderr)
+            self.assertIn("vehicle.json", r.stderr)
+
     def test_set_takes_list_indices(self):
         by_index = amsim("run", "--set", "duration=0.05", "--set", "initial.xi[2]=0.1",
                          "--set", "disturbance[0].amplitude=2", "--json")

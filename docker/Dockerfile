@@ -63,13 +63,15 @@ CMD ["-i", "0", "-p", "11811"]
 FROM debian:12-slim AS runtime
 # The shared libraries build/amsim links (ldd + dpkg -S; tests/docker checks the list):
 # Fast DDS and Fast CDR (which bring tinyxml2, foonathan-memory, OpenSSL), SQLite for the
-# run archive, spdlog (and fmt) for the logs, zstd and zlib for the MCAP export; the C++
+# run archive, spdlog (and fmt) for the logs, zstd and zlib for the MCAP export, urdfdom (with
+# console_bridge and TinyXML 1) for URDF vehicles; the C++
 # runtime is in the base image.
 # uid and gid 10001 (docs/deploy.md): fixed, so a bind mount can be chowned to them.
 RUN --mount=type=secret,id=extra_ca \
     if [ -s /run/secrets/extra_ca ]; then set -- -o Acquire::https::CAInfo=/run/secrets/extra_ca; fi \
  && apt-get "$@" update -q \
  && apt-get "$@" install -y -q --no-install-recommends libfastrtps2.9 libfastcdr1 libsqlite3-0 libspdlog1.10 libzstd1 zlib1g \
+      liburdfdom-model3.0 libconsole-bridge1.0 libtinyxml2.6.2v5 \
  && rm -rf /var/lib/apt/lists/* \
  && groupadd --system --gid 10001 amsim \
  && useradd --system --uid 10001 --gid 10001 --home-dir /var/lib/amsim --no-create-home \

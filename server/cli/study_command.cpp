@@ -4,6 +4,7 @@
 #include "server/cli/study_command.hpp"
 
 #include "server/cli/progress.hpp"
+#include "server/io/scenario_json.hpp"
 #include "server/study/study_spec.hpp"
 #include "server/study/study_table.hpp"
 
@@ -55,15 +56,16 @@ Json readJsonFile(const std::string& command, const fs::path& path, const std::s
 // the study's spec.json then holds the whole vehicle, so its runs, its shards and a Slurm
 // array's workers read no other file.
 void inlineUrdf(Json& scenario, const fs::path& scenario_file) {
+  io::resolveScenarioPaths(scenario, scenario_file.parent_path().string());
   if (!scenario.is_object() || !scenario.contains("model") || !scenario["model"].is_object()) return;
   Json& model = scenario["model"];
   if (!model.contains("urdf") || !model["urdf"].is_string()) return;  // the scenario check names the problem
-  const fs::path named = model["urdf"].get<std::string>();
-  const fs::path urdf = named.is_absolute() ? named : scenario_file.parent_path() / named;
+  const std::string urdf = model["urdf"].get<std::string>();
   std::ifstream in(urdf, std::ios::binary);
   if (!in)
-    throw fieldError("base.model.urdf", "the URDF file '" + urdf.string() + "' (named by " + scenario_file.string() +
-                                            ") cannot be read", "invalid_value");
+    throw fieldError("base.model.urdf",
+                     "the URDF file '" + urdf + "' (named by " + scenario_file.string() + ") cannot be read",
+                     "invalid_value");
   std::ostringstream text;
   text << in.rdbuf();
   model.erase("urdf");

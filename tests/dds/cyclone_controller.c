@@ -139,6 +139,7 @@ int main(int argc, char** argv) {
   const dds_time_t deadline = dds_time() + (dds_time_t)(timeout_s * 1e9);
   long long answered = 0;
   int have_last = 0;
+  int writer_matched = 0;
   unsigned long long last_seq = 0;
   char end_state[64] = "";
   int exit_code = 0;
@@ -156,11 +157,14 @@ int main(int argc, char** argv) {
       /* Each seq once: the server writes a pending request again when a reader joins. */
       if (info.valid_data && strcmp(r->session_id, session) == 0 && (!have_last || r->seq > last_seq)) {
         /* A command written before the server's reader has matched this writer is lost
-         * (VOLATILE, and an answered seq is not answered again): wait for the match. */
+         * (VOLATILE, and an answered seq is not answered again): wait for the match, once. */
         dds_publication_matched_status_t matched = {0};
-        while (!stop_requested && dds_time() < deadline &&
-               dds_get_publication_matched_status(writer, &matched) == DDS_RETCODE_OK && matched.current_count == 0)
-          dds_sleepfor(DDS_MSECS(5));
+        while (!writer_matched && !stop_requested && dds_time() < deadline) {
+          if (dds_get_publication_matched_status(writer, &matched) == DDS_RETCODE_OK && matched.current_count > 0)
+            writer_matched = 1;
+          else
+            dds_sleepfor(DDS_MSECS(5));
+        }
         double u[8];
         if ((long long)r->seq == wrong_seq_at) {
           control_law(r, u);

@@ -76,8 +76,9 @@ BENCHMARK(BM_ModelEvaluate);
 void BM_PlantDerivative(benchmark::State& state) {
   const Model model;
   const Disturbance disturbance = paperDisturbance();
-  const Vec8 u = Vec8::Constant(0.5);
-  const PlantSystem system{model, disturbance, u};
+  const VehicleModel vehicle(model);
+  const VecN u = VecN::Constant(kDof, 0.5);
+  const PlantSystem system{vehicle, disturbance, u};
   const StatePool& p = pool();
   PlantState x, dxdt;
   int k = 0;
@@ -147,8 +148,9 @@ void BM_PlantInterval(benchmark::State& state) {
   settings.type = static_cast<IntegratorType>(state.range(0));
   const Model model;
   const Disturbance disturbance = paperDisturbance();
-  const Vec8 u = Vec8::Zero();
-  const PlantSystem system{model, disturbance, u};
+  const VehicleModel vehicle(model);
+  const VecN u = VecN::Zero(kDof);
+  const PlantSystem system{vehicle, disturbance, u};
   PlantIntegrator integrator(settings);
   const StatePool& p = pool();
   PlantState x, dxdt;

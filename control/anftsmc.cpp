@@ -41,12 +41,13 @@ ControlOutput Anftsmc::compute(const ControlInput& in, double dt) const {
 
 ControlOutput Anftsmc::evaluate(const ControlInput& in, double dt, bool implicit) const {
   const Gains& g = gains_;
-  const Vec8 e = in.xi - in.ref.pos;
-  const Vec8 e_dot = in.xi_dot - in.ref.vel;
+  const int n = static_cast<int>(in.xi.size());
+  const VecN e = in.xi - in.ref.pos;
+  const VecN e_dot = in.xi_dot - in.ref.vel;
 
   // phi(e) = |e|^r sat_l(e) and its exact derivative, continuous at |e| = l.
-  Vec8 phi, dphi;
-  for (int i = 0; i < kDof; ++i) {
+  VecN phi(n), dphi(n);
+  for (int i = 0; i < n; ++i) {
     const double ae = std::abs(e[i]);
     const double pw = std::pow(ae, r_[i]);
     phi[i] = pw * sat(e[i], g.l[i]);
@@ -56,25 +57,25 @@ ControlOutput Anftsmc::evaluate(const ControlInput& in, double dt, bool implicit
   ControlOutput out;
   out.s = e_dot + g.alpha.cwiseProduct(e) + g.beta.cwiseProduct(phi);
   const double switching_gain =
-      c_hat_[0] + c_hat_[1] * in.xi.norm() + c_hat_[2] * in.xi_dot.squaredNorm();
-  const Vec8 surface_dynamics =
+      c_hat_[0] + c_hat_[1] * normOf(in.xi) + c_hat_[2] * squaredNormOf(in.xi_dot);
+  const VecN surface_dynamics =
       g.alpha.cwiseProduct(e_dot) + g.beta.cwiseProduct(dphi).cwiseProduct(e_dot);
   // The reaching law s_dot = -(k s + K sat_l(s)), K the switching gain: explicit, at this
   // sample. Implicit: the switching term, whose gain inside the layer K / l reaches 4e5 1/s
   // on the paper scenario (dt K / l of 40 at dt = 1e-4 s), at the backward-Euler solution
   // x + dt K sat_l(x) = s (K frozen at this sample); the linear term k s stays at this
   // sample (dt k << 1).
-  Vec8 reaching;
+  VecN reaching(n);
   if (!implicit) {
     reaching = g.k.cwiseProduct(out.s) + switching_gain * satVec(out.s, g.l);
   } else {
-    for (int i = 0; i < kDof; ++i) {
+    for (int i = 0; i < n; ++i) {
       const double x = implicitSatReach(out.s[i], dt, 0.0, switching_gain, g.l[i]);
       reaching[i] = g.k[i] * out.s[i] + switching_gain * sat(x, g.l[i]);
     }
   }
-  const NominalDynamics& n = in.nominal;
-  out.tau = n.M * (in.ref.acc - surface_dynamics - reaching) + n.C_xidot + n.G;
+  const NominalDynamics& nominal = in.nominal;
+  out.tau = nominal.M * (in.ref.acc - surface_dynamics - reaching) + nominal.C_xidot + nominal.G;
   out.c_hat = c_hat_;
   return out;
 }
@@ -83,10 +84,10 @@ ControlOutput Anftsmc::update(const ControlInput& in, double dt) {
   ControlOutput out = compute(in, dt);
   // The adaptive law stays forward Euler in |s| at this sample: its rates L are small, it
   // is not the stiff part (docs/model.md measures the alternatives).
-  const double s_norm = out.s.norm();
+  const double s_norm = normOf(out.s);
   c_hat_[0] += dt * gains_.L1 * s_norm;
-  c_hat_[1] += dt * gains_.L2 * s_norm * in.xi.norm();
-  c_hat_[2] += dt * gains_.L3 * s_norm * in.xi_dot.squaredNorm();
+  c_hat_[1] += dt * gains_.L2 * s_norm * normOf(in.xi);
+  c_hat_[2] += dt * gains_.L3 * s_norm * squaredNormOf(in.xi_dot);
   return out;
 }
 

@@ -10,13 +10,14 @@
 
 namespace amsim::control {
 
+// Per-coordinate gains have one value per coordinate (6 + n; the defaults are the paper's 8).
 struct AnftsmcGains {
-  Vec8 alpha = Vec8::Constant(20.0);  // linear surface gain
-  Vec8 beta = Vec8::Constant(16.0);   // terminal surface gain
-  Vec8 a = Vec8::Constant(5.0);       // exponent numerator, r = a / b
-  Vec8 b = Vec8::Constant(15.0);      // exponent denominator
-  Vec8 k = Vec8::Constant(50.0);      // proportional reaching gain
-  Vec8 l = Vec8::Constant(0.5);       // boundary-layer width of sat_l
+  VecN alpha = VecN::Constant(kDof, 20.0);  // linear surface gain
+  VecN beta = VecN::Constant(kDof, 16.0);   // terminal surface gain
+  VecN a = VecN::Constant(kDof, 5.0);       // exponent numerator, r = a / b
+  VecN b = VecN::Constant(kDof, 15.0);      // exponent denominator
+  VecN k = VecN::Constant(kDof, 50.0);      // proportional reaching gain
+  VecN l = VecN::Constant(kDof, 0.5);       // boundary-layer width of sat_l
   double L1 = 0.001;                  // adaptation rate of c1
   double L2 = 0.001;                  // adaptation rate of c2
   double L3 = 0.001;                  // adaptation rate of c3
@@ -54,7 +55,7 @@ class Anftsmc {
 
   Gains gains_;
   Discretization discretization_;
-  Vec8 r_;  // a / b, cached when gains change
+  VecN r_;  // a / b, cached when gains change
   Vec3 c_hat_ = Vec3::Zero();
 };
 

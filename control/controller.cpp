@@ -21,13 +21,39 @@ std::optional<ControllerType> controllerFromName(std::string_view name) {
   return std::nullopt;
 }
 
-ControllerGains defaultGains(ControllerType type) {
+namespace {
+// The law whose Gains struct `G` is (only its type is used: decltype(lawOf(g))).
+Anftsmc lawOf(const Anftsmc::Gains&);
+Nftsmc lawOf(const Nftsmc::Gains&);
+Smc lawOf(const Smc::Gains&);
+}  // namespace
+
+ControllerGains defaultGains(ControllerType type, int coordinates) {
+  ControllerGains gains = Anftsmc::Gains{};
   switch (type) {
-    case ControllerType::kAnftsmc: return Anftsmc::Gains{};
-    case ControllerType::kNftsmc: return Nftsmc::Gains{};
-    case ControllerType::kSmc: return Smc::Gains{};
+    case ControllerType::kAnftsmc: gains = Anftsmc::Gains{}; break;
+    case ControllerType::kNftsmc: gains = Nftsmc::Gains{}; break;
+    case ControllerType::kSmc: gains = Smc::Gains{}; break;
   }
-  return Anftsmc::Gains{};
+  return gainsForCoordinates(gains, coordinates);
+}
+
+int gainCoordinates(const ControllerGains& gains) {
+  return std::visit(
+      [](const auto& g) {
+        for (const auto& field : decltype(lawOf(g))::gainTable())
+          if (field.per_coordinate) return static_cast<int>((g.*(field.per_coordinate)).size());
+        return kDof;
+      },
+      gains);
+}
+
+ControllerGains gainsForCoordinates(const ControllerGains& gains, int coordinates) {
+  return std::visit(
+      [coordinates](const auto& g) -> ControllerGains {
+        return control::gainsForCoordinates(g, decltype(lawOf(g))::gainTable(), coordinates);
+      },
+      gains);
 }
 
 ControllerType gainsType(const ControllerGains& gains) {

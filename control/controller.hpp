@@ -20,8 +20,14 @@ std::optional<ControllerType> controllerFromName(std::string_view name);
 // The gains of whichever law is in use.
 using ControllerGains = std::variant<Anftsmc::Gains, Nftsmc::Gains, Smc::Gains>;
 
-ControllerGains defaultGains(ControllerType type);
+// The law's defaults, for the paper's 8 coordinates or, with `coordinates`, resized by the
+// rule of gainsForCoordinates.
+ControllerGains defaultGains(ControllerType type, int coordinates = kDof);
 ControllerType gainsType(const ControllerGains& gains);
+// The coordinate count the gains are for (their per-coordinate vectors' size).
+int gainCoordinates(const ControllerGains& gains);
+// The gains resized to `coordinates` by the rule in control/gains.hpp (gainsForCoordinates).
+ControllerGains gainsForCoordinates(const ControllerGains& gains, int coordinates);
 
 class Controller {
  public:

@@ -60,19 +60,24 @@ inline double implicitPowerReach(double s, double h, double mu1, double mu2, dou
   return std::copysign(std::pow(w, inv_kappa), s);
 }
 
+// |v| and |v|^2. For the paper vehicle's 8 coordinates by the fixed-size reduction, whose
+// summation order differs from the run-time-sized one: the 8-coordinate laws' results
+// stay bit-identical to the fixed-size code they were written as.
+inline double squaredNormOf(const VecN& v) {
+  return v.size() == kDof ? Eigen::Map<const Vec8>(v.data()).squaredNorm() : v.squaredNorm();
+}
+inline double normOf(const VecN& v) { return v.size() == kDof ? Eigen::Map<const Vec8>(v.data()).norm() : v.norm(); }
+
 // sat with a boundary-layer width per coordinate.
-template <int N>
-Eigen::Matrix<double, N, 1> satVec(const Eigen::Matrix<double, N, 1>& v,
-                                                const Eigen::Matrix<double, N, 1>& l) {
-  Eigen::Matrix<double, N, 1> out;
-  for (int i = 0; i < N; ++i) out[i] = sat(v[i], l[i]);
+inline VecN satVec(const VecN& v, const VecN& l) {
+  VecN out(v.size());
+  for (int i = 0; i < v.size(); ++i) out[i] = sat(v[i], l[i]);
   return out;
 }
 
-template <int N>
-Eigen::Matrix<double, N, 1> signVec(const Eigen::Matrix<double, N, 1>& v) {
-  Eigen::Matrix<double, N, 1> out;
-  for (int i = 0; i < N; ++i) out[i] = signum(v[i]);
+inline VecN signVec(const VecN& v) {
+  VecN out(v.size());
+  for (int i = 0; i < v.size(); ++i) out[i] = signum(v[i]);
   return out;
 }
 

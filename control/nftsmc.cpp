@@ -31,8 +31,8 @@ Nftsmc::Nftsmc(const Gains& gains, Discretization discretization)
 
 void Nftsmc::setGains(const Gains& gains) {
   validateGainTable(gains, gainTable());
-  for (int i = 0; i < kDof; ++i) {
-    const std::string coord(kCoordinateNames[i]);
+  for (int i = 0; i < static_cast<int>(gains.p.size()); ++i) {
+    const std::string coord = coordinateLabel(i);
     const double ratio = gains.p[i] / gains.q[i];
     if (!(ratio > 1.0 && ratio < 2.0))
       throw rangeError("p", "gains 'p' and 'q' for coordinate " + coord +
@@ -50,12 +50,14 @@ void Nftsmc::setGains(const Gains& gains) {
 
 ControlOutput Nftsmc::evaluate(const ControlInput& in, double dt, bool implicit) const {
   const Gains& g = gains_;
-  const Vec8 e = in.xi - in.ref.pos;
-  const Vec8 e_dot = in.xi_dot - in.ref.vel;
+  const int n = static_cast<int>(in.xi.size());
+  const VecN e = in.xi - in.ref.pos;
+  const VecN e_dot = in.xi_dot - in.ref.vel;
 
   ControlOutput out;
-  Vec8 equivalent, reaching;
-  for (int i = 0; i < kDof; ++i) {
+  out.s.resize(n);
+  VecN equivalent(n), reaching(n);
+  for (int i = 0; i < n; ++i) {
     const double pq = g.p[i] / g.q[i];
     out.s[i] = e[i] + signedPow(e[i], g.gamma[i]) / g.alpha[i] +
                signedPow(e_dot[i], pq) / g.beta[i];
@@ -76,8 +78,8 @@ ControlOutput Nftsmc::evaluate(const ControlInput& in, double dt, bool implicit)
       reaching[i] = g.mu1[i] * out.s[i] + g.mu2[i] * signedPow(out.s[i], g.kappa[i]);
     }
   }
-  const NominalDynamics& n = in.nominal;
-  out.tau = n.M * (in.ref.acc - equivalent - reaching) + n.C_xidot + n.G;
+  const NominalDynamics& nominal = in.nominal;
+  out.tau = nominal.M * (in.ref.acc - equivalent - reaching) + nominal.C_xidot + nominal.G;
   return out;
 }
 

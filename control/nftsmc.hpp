@@ -9,15 +9,16 @@
 
 namespace amsim::control {
 
+// Per-coordinate gains have one value per coordinate (6 + n; the defaults are the paper's 8).
 struct NftsmcGains {
-  Vec8 alpha = Vec8::Constant(1.0);  // weight of the |e|^gamma term is 1/alpha
-  Vec8 beta = Vec8::Constant(1.0);   // weight of the |e_dot|^(p/q) term is 1/beta
-  Vec8 gamma = Vec8::Constant(2.0);  // fast exponent on e, > 1
-  Vec8 p = Vec8::Constant(5.0);      // terminal exponent numerator, 1 < p/q < 2
-  Vec8 q = Vec8::Constant(3.0);      // terminal exponent denominator
-  Vec8 mu1 = Vec8::Constant(50.0);   // linear reaching gain
-  Vec8 mu2 = Vec8::Constant(10.0);   // power reaching gain (not printed in the paper)
-  Vec8 kappa = Vec8::Constant(0.3);  // power reaching exponent, 0 < kappa < 1
+  VecN alpha = VecN::Constant(kDof, 1.0);  // weight of the |e|^gamma term is 1/alpha
+  VecN beta = VecN::Constant(kDof, 1.0);   // weight of the |e_dot|^(p/q) term is 1/beta
+  VecN gamma = VecN::Constant(kDof, 2.0);  // fast exponent on e, > 1
+  VecN p = VecN::Constant(kDof, 5.0);      // terminal exponent numerator, 1 < p/q < 2
+  VecN q = VecN::Constant(kDof, 3.0);      // terminal exponent denominator
+  VecN mu1 = VecN::Constant(kDof, 50.0);   // linear reaching gain
+  VecN mu2 = VecN::Constant(kDof, 10.0);   // power reaching gain (not printed in the paper)
+  VecN kappa = VecN::Constant(kDof, 0.3);  // power reaching exponent, 0 < kappa < 1
 };
 
 class Nftsmc {

@@ -8,16 +8,16 @@
 
 namespace amsim::control {
 
-DisturbanceObserver::DisturbanceObserver(const Vec8& Y) : Y_(Y) {
-  for (int i = 0; i < kDof; ++i) {
+DisturbanceObserver::DisturbanceObserver(const VecN& Y) : Y_(Y), z_(VecN::Zero(Y.size())) {
+  for (int i = 0; i < Y.size(); ++i) {
     if (!std::isfinite(Y[i]) || !(Y[i] > 0.0))
-      throw fieldError("Y", "observer gain Y for coordinate " + std::string(kCoordinateNames[i]) +
+      throw fieldError("Y", "observer gain Y for coordinate " + coordinateLabel(i) +
                                 " must be finite and > 0, got " + std::to_string(Y[i]),
                        "out_of_range");
   }
 }
 
-Vec8 DisturbanceObserver::gainForBandwidth(const Mat8& M0, double w_obs) {
+VecN DisturbanceObserver::gainForBandwidth(const MatN& M0, double w_obs) {
   if (!std::isfinite(w_obs) || !(w_obs > 0.0))
     throw fieldError("bandwidth",
                      "observer bandwidth w_obs must be finite and > 0, got " + std::to_string(w_obs),
@@ -25,12 +25,12 @@ Vec8 DisturbanceObserver::gainForBandwidth(const Mat8& M0, double w_obs) {
   return w_obs * M0.diagonal();
 }
 
-void DisturbanceObserver::reset(const Vec8& xi_dot) { z_ = -Y_.cwiseProduct(xi_dot); }
+void DisturbanceObserver::reset(const VecN& xi_dot) { z_ = -Y_.cwiseProduct(xi_dot); }
 
-void DisturbanceObserver::update(const Vec8& xi_dot, const NominalDynamics& nominal,
-                                 const Vec8& u_applied, double dt) {
+void DisturbanceObserver::update(const VecN& xi_dot, const NominalDynamics& nominal,
+                                 const VecN& u_applied, double dt) {
   update(xi_dot, nominal, u_applied, dt,
-         [&](const Vec8& rhs, Vec8& x) { solveSpd<kDof>(nominal.M, rhs, x); });
+         [&](const VecN& rhs, VecN& x) { solveSpd(nominal.M, rhs, x); });
 }
 
 }  // namespace amsim::control

@@ -25,14 +25,14 @@ void Smc::setGains(const Gains& gains) {
 
 ControlOutput Smc::compute(const ControlInput& in) const {
   const Gains& g = gains_;
-  const Vec8 e = in.xi - in.ref.pos;
-  const Vec8 e_dot = in.xi_dot - in.ref.vel;
+  const VecN e = in.xi - in.ref.pos;
+  const VecN e_dot = in.xi_dot - in.ref.vel;
   ControlOutput out;
   out.s = e_dot + g.c.cwiseProduct(e);
-  const Vec8 v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) -
+  const VecN v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) -
                  g.eps.cwiseProduct(signVec(out.s));
-  const NominalDynamics& n = in.nominal;
-  out.tau = n.M * v + n.C_xidot + n.G;
+  const NominalDynamics& nominal = in.nominal;
+  out.tau = nominal.M * v + nominal.C_xidot + nominal.G;
   return out;
 }
 
@@ -42,18 +42,19 @@ ControlOutput Smc::compute(const ControlInput& in) const {
 // that puts s on it at the next sample. The linear term stays at this sample (dt kappa << 1).
 ControlOutput Smc::computeImplicit(const ControlInput& in, double dt) const {
   const Gains& g = gains_;
-  const Vec8 e = in.xi - in.ref.pos;
-  const Vec8 e_dot = in.xi_dot - in.ref.vel;
+  const int n = static_cast<int>(in.xi.size());
+  const VecN e = in.xi - in.ref.pos;
+  const VecN e_dot = in.xi_dot - in.ref.vel;
   ControlOutput out;
   out.s = e_dot + g.c.cwiseProduct(e);
-  Vec8 sign_term;
-  for (int i = 0; i < kDof; ++i) {
+  VecN sign_term(n);
+  for (int i = 0; i < n; ++i) {
     const double x = implicitSignReach(out.s[i], dt, 0.0, g.eps[i]);
     sign_term[i] = x == 0.0 ? out.s[i] / dt : g.eps[i] * signum(x);
   }
-  const Vec8 v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) - sign_term;
-  const NominalDynamics& n = in.nominal;
-  out.tau = n.M * v + n.C_xidot + n.G;
+  const VecN v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) - sign_term;
+  const NominalDynamics& nominal = in.nominal;
+  out.tau = nominal.M * v + nominal.C_xidot + nominal.G;
   return out;
 }
 

@@ -9,10 +9,11 @@
 
 namespace amsim::control {
 
+// Per-coordinate gains have one value per coordinate (6 + n; the defaults are the paper's 8).
 struct SmcGains {
-  Vec8 c = Vec8::Constant(10.0);      // surface slope
-  Vec8 kappa = Vec8::Constant(20.0);  // proportional reaching gain
-  Vec8 eps = Vec8::Constant(10.0);    // switching gain
+  VecN c = VecN::Constant(kDof, 10.0);      // surface slope
+  VecN kappa = VecN::Constant(kDof, 20.0);  // proportional reaching gain
+  VecN eps = VecN::Constant(kDof, 10.0);    // switching gain
 };
 
 class Smc {

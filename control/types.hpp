@@ -16,16 +16,17 @@ enum class Discretization { kExplicit, kImplicit };
 // The nominal model's terms at the current state, as the controller believes them:
 // M0(xi), C0(xi, xi_dot) xi_dot and G0(xi). The caller evaluates them; controllers never
 // see the true plant.
+// Sized 6 + n like the vehicle (the defaults are the paper's 8).
 struct NominalDynamics {
-  Mat8 M = Mat8::Identity();
-  Vec8 C_xidot = Vec8::Zero();
-  Vec8 G = Vec8::Zero();
+  MatN M = MatN::Identity(kDof, kDof);
+  VecN C_xidot = VecN::Zero(kDof);
+  VecN G = VecN::Zero(kDof);
 };
 
 // Everything a controller reads at one sample instant.
 struct ControlInput {
-  Vec8 xi = Vec8::Zero();
-  Vec8 xi_dot = Vec8::Zero();
+  VecN xi = VecN::Zero(kDof);
+  VecN xi_dot = VecN::Zero(kDof);
   ReferencePoint ref;
   NominalDynamics nominal;
 };
@@ -33,8 +34,8 @@ struct ControlInput {
 // What a controller returns: the generalized force before disturbance compensation
 // (tau), its sliding variables and its adaptive gains (zeros for fixed-gain laws).
 struct ControlOutput {
-  Vec8 tau = Vec8::Zero();
-  Vec8 s = Vec8::Zero();
+  VecN tau = VecN::Zero(kDof);
+  VecN s = VecN::Zero(kDof);
   Vec3 c_hat = Vec3::Zero();
 };
 

@@ -6,6 +6,7 @@ add_library(amsim_sim STATIC
   planar_arm.cpp
   rigid_body_tree.cpp
   tree_model.cpp
+  vehicle_model.cpp
   reference.cpp
   disturbance.cpp
   scenario.cpp

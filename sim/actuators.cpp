@@ -6,15 +6,16 @@
 namespace amsim::sim {
 
 bool ActuatorSettings::active() const {
-  for (int i = 0; i < kDof; ++i)
+  for (int i = 0; i < limits.size(); ++i)
     if (std::isfinite(limits[i]) || std::isfinite(rate_limits[i]) || time_constants[i] > 0.0) return true;
   return false;
 }
 
-Actuators::Actuators(const ActuatorSettings& settings) : settings_(settings) {}
+Actuators::Actuators(const ActuatorSettings& settings)
+    : settings_(settings), output_(VecN::Zero(settings.limits.size())) {}
 
-const Vec8& Actuators::apply(const Vec8& command, double Ts) {
-  for (int i = 0; i < kDof; ++i) {
+const VecN& Actuators::apply(const VecN& command, double Ts) {
+  for (int i = 0; i < output_.size(); ++i) {
     const double y = output_[i];
     const double tc = settings_.time_constants[i];
     double next = tc > 0.0 ? y + (1.0 - std::exp(-Ts / tc)) * (command[i] - y) : command[i];

@@ -22,12 +22,13 @@
 namespace amsim::sim {
 
 struct ActuatorSettings {
-  // N for x, y, z; N m for phi, theta, psi, q1, q2. Infinity = no limit.
-  Vec8 limits = Vec8::Constant(std::numeric_limits<double>::infinity());
+  // One entry per coordinate (6 + n; the defaults are the paper's 8): N for x, y, z and
+  // prismatic joints; N m for phi, theta, psi and revolute joints. Infinity = no limit.
+  VecN limits = VecN::Constant(kDof, std::numeric_limits<double>::infinity());
   // N/s or N m/s. Infinity = no limit.
-  Vec8 rate_limits = Vec8::Constant(std::numeric_limits<double>::infinity());
+  VecN rate_limits = VecN::Constant(kDof, std::numeric_limits<double>::infinity());
   // s. Zero = no lag.
-  Vec8 time_constants = Vec8::Zero();
+  VecN time_constants = VecN::Zero(kDof);
 
   // False when the stage would change nothing, so the simulation skips it.
   bool active() const;
@@ -39,12 +40,12 @@ class Actuators {
 
   void reset() { output_.setZero(); }
   // The output over the next sample period Ts for the law's command.
-  const Vec8& apply(const Vec8& command, double Ts);
-  const Vec8& output() const { return output_; }
+  const VecN& apply(const VecN& command, double Ts);
+  const VecN& output() const { return output_; }
 
  private:
   ActuatorSettings settings_;
-  Vec8 output_ = Vec8::Zero();
+  VecN output_;
 };
 
 }  // namespace amsim::sim

@@ -112,13 +112,17 @@ ConvergenceReport convergenceReport(const Scenario& scenario, std::array<RunResu
   const bool all_finished = report.runs[0].status == RunStatus::kFinished &&
                             report.runs[1].status == RunStatus::kFinished &&
                             report.runs[2].status == RunStatus::kFinished;
-  for (int m = 0; m < kConvergenceMetricCount; ++m)
-    for (int i = 0; i < kDof; ++i) {
+  report.coordinate_names = coordinateNames(scenario);
+  const int n = static_cast<int>(report.coordinate_names.size());
+  for (int m = 0; m < kConvergenceMetricCount; ++m) {
+    report.entries[m].resize(n);
+    for (int i = 0; i < n; ++i) {
       ConvergenceEntry e = convergenceEntry(report.value(0, m, i), report.value(1, m, i), report.value(2, m, i),
                                             options.tolerance);
       if (!all_finished) e.converged = false;  // a diverged run's metrics cover another window
       report.entries[m][i] = e;
     }
+  }
   return report;
 }
 
@@ -170,9 +174,9 @@ std::string convergenceTable(const ConvergenceReport& report) {
     std::snprintf(line, sizeof line, "\n%-6s %11s %11s %11s %11s %7s %11s  converged (%g%%)\n", kConvergenceMetrics[m],
                   "dt", "dt/2", "dt/4", "rel.change", "order", "error est.", 100.0 * report.tolerance);
     out += line;
-    for (int i = 0; i < kDof; ++i) {
+    for (std::size_t i = 0; i < report.entries[m].size(); ++i) {
       const ConvergenceEntry& e = report.entries[m][i];
-      std::snprintf(line, sizeof line, "%-6s %11s %11s %11s %11s %7s %11s  %s\n", kCoordinateNames[i].data(),
+      std::snprintf(line, sizeof line, "%-6s %11s %11s %11s %11s %7s %11s  %s\n", report.coordinate_names[i].c_str(),
                     fmt(report.value(0, m, i)).c_str(), fmt(report.value(1, m, i)).c_str(),
                     fmt(report.value(2, m, i)).c_str(), fmt(e.relative_change).c_str(), fmt(e.order).c_str(),
                     fmt(e.error_estimate).c_str(), e.converged ? "yes" : "NO");

@@ -22,6 +22,7 @@
 #include <exception>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace amsim::sim {
 
@@ -45,7 +46,8 @@ struct ConvergenceReport {
   std::array<double, 3> dt{};               // dt, dt/2, dt/4
   double tolerance = 0.01;
   std::array<RunResult, 3> runs;       // runs[0] is the scenario as given
-  std::array<std::array<ConvergenceEntry, kDof>, kConvergenceMetricCount> entries{};
+  std::vector<std::string> coordinate_names;  // the scenario's, one per entry of a metric
+  std::array<std::vector<ConvergenceEntry>, kConvergenceMetricCount> entries{};  // [metric][coordinate]
 
   // The value of metric m (index into kConvergenceMetrics) of coordinate i in run r.
   double value(int r, int m, int i) const;

@@ -19,8 +19,14 @@ std::uint64_t mix(std::uint64_t x) {
 double uniform01(std::uint64_t h) { return (static_cast<double>(h >> 11) + 0.5) * 0x1.0p-53; }
 
 // A standard normal value for one gust slot (Box-Muller on two hashed uniforms).
+// Coordinates 0..15 hash slot * 16 + coordinate (the 8-coordinate vehicle's values, kept as
+// they were); 16 and beyond hash a separate, bit-inverted key so that no (slot, coordinate)
+// pair shares another's.
 double gustValue(std::uint64_t seed, std::int64_t slot, int coordinate) {
-  const std::uint64_t base = mix(seed ^ mix(static_cast<std::uint64_t>(slot) * 16 + coordinate));
+  const std::uint64_t key = coordinate < 16
+                                ? static_cast<std::uint64_t>(slot) * 16 + static_cast<std::uint64_t>(coordinate)
+                                : ~(static_cast<std::uint64_t>(slot) * 16 + static_cast<std::uint64_t>(coordinate - 16));
+  const std::uint64_t base = mix(seed ^ mix(key));
   const double u1 = uniform01(mix(base));
   const double u2 = uniform01(mix(base + 1));
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
@@ -28,54 +34,56 @@ double gustValue(std::uint64_t seed, std::int64_t slot, int coordinate) {
 
 }  // namespace
 
-Vec8 DisturbanceTerm::at(double t) const {
+VecN DisturbanceTerm::at(double t) const {
+  const int n = static_cast<int>(amplitude.size());
   switch (kind) {
     case Kind::kSinusoid: {
-      if (!(t >= start && t < end)) return Vec8::Zero();
+      if (!(t >= start && t < end)) return VecN::Zero(n);
       // The common case (the paper's) is one frequency and phase for every coordinate:
       // one sine instead of eight.
       if ((omega.array() == omega[0]).all() && (phase.array() == phase[0]).all())
         return amplitude * std::sin(omega[0] * t + phase[0]);
-      Vec8 out;
-      for (int i = 0; i < kDof; ++i) out[i] = amplitude[i] * std::sin(omega[i] * t + phase[i]);
+      VecN out(n);
+      for (int i = 0; i < n; ++i) out[i] = amplitude[i] * std::sin(omega[i] * t + phase[i]);
       return out;
     }
     case Kind::kConstant:
-      return (t >= start && t < end) ? amplitude : Vec8::Zero();
+      return (t >= start && t < end) ? amplitude : VecN::Zero(n);
     case Kind::kStep:
-      return (t >= start && t < end) ? amplitude : Vec8::Zero();
+      return (t >= start && t < end) ? amplitude : VecN::Zero(n);
     case Kind::kGust: {
-      if (t < start || t >= end) return Vec8::Zero();
+      if (t < start || t >= end) return VecN::Zero(n);
       // Cosine interpolation between independent normal values at slot boundaries:
       // continuous, smooth within a slot, correlated over about correlation_time.
       const double x = (t - start) / correlation_time;
       const double slot_d = std::floor(x);
       const auto slot = static_cast<std::int64_t>(slot_d);
       const double w = 0.5 - 0.5 * std::cos(std::numbers::pi * (x - slot_d));
-      Vec8 out;
-      for (int i = 0; i < kDof; ++i) {
+      VecN out(n);
+      for (int i = 0; i < n; ++i) {
         const double a = gustValue(seed, slot, i), b = gustValue(seed, slot + 1, i);
         out[i] = amplitude[i] * (a + (b - a) * w);
       }
       return out;
     }
   }
-  return Vec8::Zero();
+  return VecN::Zero(n);
 }
 
-Vec8 Disturbance::at(double t) const {
-  Vec8 sum = Vec8::Zero();
+VecN Disturbance::at(double t) const {
+  VecN sum = VecN::Zero(coordinates);
   for (int k = 0; k < count; ++k) sum += terms[k].at(t);
   return sum;
 }
 
-Disturbance paperDisturbance() {
+Disturbance paperDisturbance(int coordinates) {
   Disturbance d;
+  d.coordinates = coordinates;
   d.count = 1;
   d.terms[0].kind = DisturbanceTerm::Kind::kSinusoid;
-  d.terms[0].amplitude = Vec8::Ones();
-  d.terms[0].omega = Vec8::Constant(0.5);
-  d.terms[0].phase = Vec8::Ones();
+  d.terms[0].amplitude = VecN::Ones(coordinates);
+  d.terms[0].omega = VecN::Constant(coordinates, 0.5);
+  d.terms[0].phase = VecN::Ones(coordinates);
   return d;
 }
 

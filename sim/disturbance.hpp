@@ -20,15 +20,16 @@ struct DisturbanceTerm {
     kGust,      // smooth seeded random: std-dev amplitude, new value every correlation_time
   };
   Kind kind = Kind::kSinusoid;
-  Vec8 amplitude = Vec8::Zero();
-  Vec8 omega = Vec8::Zero();  // rad/s
-  Vec8 phase = Vec8::Zero();  // rad
+  // One entry per coordinate (6 + n; the defaults are the paper's 8).
+  VecN amplitude = VecN::Zero(kDof);
+  VecN omega = VecN::Zero(kDof);  // rad/s
+  VecN phase = VecN::Zero(kDof);  // rad
   double start = 0.0;
   double end = std::numeric_limits<double>::infinity();
   double correlation_time = 0.5;  // s
   std::uint64_t seed = 1;
 
-  Vec8 at(double t) const;
+  VecN at(double t) const;
 };
 
 struct Disturbance {
@@ -36,10 +37,12 @@ struct Disturbance {
   std::array<DisturbanceTerm, kMaxTerms> terms{};
   int count = 0;
 
-  Vec8 at(double t) const;
+  // Sized like the terms (zeros of size `coordinates` without any).
+  int coordinates = kDof;
+  VecN at(double t) const;
 };
 
-// The paper's f_i(t) = sin(1 + 0.5 t) on every coordinate.
-Disturbance paperDisturbance();
+// The paper's f_i(t) = sin(1 + 0.5 t) on every coordinate (of `coordinates`).
+Disturbance paperDisturbance(int coordinates = kDof);
 
 }  // namespace amsim::sim

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 namespace amsim::sim {
 
@@ -27,9 +28,10 @@ struct InputMetrics {
                                     // actuator limit (0 without a limit)
 };
 
+// One entry per coordinate (6 + n) in `coordinates` and `inputs`.
 struct MetricsSummary {
-  std::array<CoordinateMetrics, kDof> coordinates{};
-  std::array<InputMetrics, kDof> inputs{};
+  std::vector<CoordinateMetrics> coordinates = std::vector<CoordinateMetrics>(kDof);
+  std::vector<InputMetrics> inputs = std::vector<InputMetrics>(kDof);
   std::uint64_t samples = 0;
   double t_first = 0.0;
   double t_last = 0.0;
@@ -38,28 +40,29 @@ struct MetricsSummary {
 class MetricsAccumulator {
  public:
   // `saturation_limits`: the actuators' limits (infinity: none); a sample whose |u_i|
-  // reaches limit i counts as saturated on input i.
+  // reaches limit i counts as saturated on input i. Sized like settings.settling_tolerance
+  // (the coordinate count).
   explicit MetricsAccumulator(const MetricsSettings& settings,
-                              const Vec8& saturation_limits = ActuatorSettings{}.limits);
+                              const VecN& saturation_limits = ActuatorSettings{}.limits);
 
   void add(const Sample& sample);
   MetricsSummary summary() const;
 
  private:
   MetricsSettings settings_;
-  Vec8 saturation_limits_;
-  Vec8 saturated_count_ = Vec8::Zero();
+  int coordinates_;
+  VecN saturation_limits_;
+  VecN saturated_count_;
   std::uint64_t n_ = 0;
   double t_first_ = 0.0, t_last_ = 0.0;
-  Vec8 sum_sq_e_ = Vec8::Zero();
-  Vec8 max_abs_e_ = Vec8::Zero();
-  Vec8 last_e_ = Vec8::Zero();
-  Vec8 inside_since_ = Vec8::Constant(-1.0);  // start of the current run of samples with
-                                              // |e| <= tolerance; -1 while outside
-  Vec8 peak_u_ = Vec8::Zero();
-  Vec8 integral_u_sq_ = Vec8::Zero();
-  Vec8 variation_u_ = Vec8::Zero();
-  Vec8 last_u_ = Vec8::Zero();
+  VecN sum_sq_e_;
+  VecN max_abs_e_;
+  VecN last_e_;
+  VecN inside_since_;  // start of the current run of samples with |e| <= tolerance; -1 while outside
+  VecN peak_u_;
+  VecN integral_u_sq_;
+  VecN variation_u_;
+  VecN last_u_;
   double window_first_t_ = -1.0;  // first sample time inside the chattering window
 };
 

@@ -4,18 +4,56 @@
 #pragma once
 
 #include "sim/disturbance.hpp"
-#include "sim/model.hpp"
+#include "sim/vehicle_model.hpp"
+
+#include <boost/numeric/odeint/util/is_resizeable.hpp>
 
 #include <array>
+#include <cstddef>
 #include <limits>
 
 namespace amsim::sim {
 
-using PlantState = std::array<double, 2 * kDof>;
+// x = [xi, xi_dot] for a vehicle of n coordinates: 2 (6 + n) doubles stored inline (the
+// default is the paper vehicle's 16). A range for Boost.Odeint, resizeable so that its
+// steppers size their stage states like the state they are given, never on the heap.
+class PlantState {
+ public:
+  using value_type = double;
+  using iterator = double*;
+  using const_iterator = const double*;
 
-inline Eigen::Map<const Vec8> positions(const PlantState& x) { return Eigen::Map<const Vec8>(x.data()); }
-inline Eigen::Map<const Vec8> velocities(const PlantState& x) {
-  return Eigen::Map<const Vec8>(x.data() + kDof);
+  PlantState() = default;
+  explicit PlantState(int coordinates) : size_(2 * coordinates) {}
+
+  int coordinates() const { return size_ / 2; }
+  std::size_t size() const { return static_cast<std::size_t>(size_); }
+  void resize(std::size_t n) { size_ = static_cast<int>(n); }
+  double* data() { return values_.data(); }
+  const double* data() const { return values_.data(); }
+  double& operator[](std::size_t i) { return values_[i]; }
+  double operator[](std::size_t i) const { return values_[i]; }
+  iterator begin() { return values_.data(); }
+  iterator end() { return values_.data() + size_; }
+  const_iterator begin() const { return values_.data(); }
+  const_iterator end() const { return values_.data() + size_; }
+
+ private:
+  std::array<double, 2 * kMaxCoordinates> values_{};
+  int size_ = 2 * kDof;
+};
+
+inline Eigen::Map<const Eigen::VectorXd> positions(const PlantState& x) {
+  return Eigen::Map<const Eigen::VectorXd>(x.data(), x.coordinates());
+}
+inline Eigen::Map<const Eigen::VectorXd> velocities(const PlantState& x) {
+  return Eigen::Map<const Eigen::VectorXd>(x.data() + x.coordinates(), x.coordinates());
+}
+inline Eigen::Map<Eigen::VectorXd> positions(PlantState& x) {
+  return Eigen::Map<Eigen::VectorXd>(x.data(), x.coordinates());
+}
+inline Eigen::Map<Eigen::VectorXd> velocities(PlantState& x) {
+  return Eigen::Map<Eigen::VectorXd>(x.data() + x.coordinates(), x.coordinates());
 }
 
 // The disturbance at the last time it was evaluated. RK4 evaluates it twice at an
@@ -24,9 +62,9 @@ inline Eigen::Map<const Vec8> velocities(const PlantState& x) {
 // the disturbance calls forget().
 struct DisturbanceMemo {
   double t = std::numeric_limits<double>::quiet_NaN();
-  Vec8 f = Vec8::Zero();
+  VecN f = VecN::Zero(kDof);
 
-  const Vec8& at(const Disturbance& disturbance, double time) {
+  const VecN& at(const Disturbance& disturbance, double time) {
     if (time != t) {
       f = disturbance.at(time);
       t = time;
@@ -37,9 +75,9 @@ struct DisturbanceMemo {
 };
 
 struct PlantSystem {
-  const Model& model;
+  const VehicleModel& model;
   const Disturbance& disturbance;
-  const Vec8& u;
+  const VecN& u;
   DisturbanceMemo* memo = nullptr;  // optional: reuse f(t) at repeated stage times
 
   // The odeint system signature.
@@ -47,3 +85,11 @@ struct PlantSystem {
 };
 
 }  // namespace amsim::sim
+
+namespace boost::numeric::odeint {
+template <>
+struct is_resizeable<amsim::sim::PlantState> {
+  using type = boost::true_type;
+  static const bool value = type::value;
+};
+}  // namespace boost::numeric::odeint

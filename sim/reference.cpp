@@ -55,21 +55,24 @@ void ReferenceTerm::evaluate(double t, double& pos, double& vel, double& acc) co
 
 ReferencePoint Reference::at(double t) const {
   ReferencePoint out;
-  for (int i = 0; i < kDof; ++i) terms[i].evaluate(t, out.pos[i], out.vel[i], out.acc[i]);
+  out.pos.resize(count);
+  out.vel.resize(count);
+  out.acc.resize(count);
+  for (int i = 0; i < count; ++i) terms[i].evaluate(t, out.pos[i], out.vel[i], out.acc[i]);
   return out;
 }
 
-Reference paperReference() {
+Reference paperReference(int coordinates) {
   using std::numbers::pi;
   Reference r;
+  r.count = coordinates;
   r.terms[0] = ReferenceTerm::sinusoid(0.0, 1.0, pi / 2.0, 0.0);       // x = sin(pi t / 2)
   r.terms[1] = ReferenceTerm::sinusoid(0.0, 1.0, pi / 2.0, pi / 2.0);  // y = cos(pi t / 2)
   r.terms[2] = ReferenceTerm::constant(6.0);
   r.terms[3] = ReferenceTerm::sinusoid(0.0, 0.1, 0.5, 0.0);       // phi = 0.1 sin(0.5 t)
   r.terms[4] = ReferenceTerm::sinusoid(0.0, 0.1, 0.5, pi / 2.0);  // theta = 0.1 cos(0.5 t)
   r.terms[5] = ReferenceTerm::constant(1.0);
-  r.terms[6] = ReferenceTerm::constant(0.5);
-  r.terms[7] = ReferenceTerm::constant(0.5);
+  for (int i = kBaseCoordinates; i < coordinates; ++i) r.terms[i] = ReferenceTerm::constant(0.5);
   return r;
 }
 

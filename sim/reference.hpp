@@ -34,13 +34,16 @@ struct ReferenceTerm {
 };
 
 struct Reference {
-  std::array<ReferenceTerm, kDof> terms;
+  // One term per coordinate: terms[0 .. count).
+  std::array<ReferenceTerm, kMaxCoordinates> terms;
+  int count = kDof;
 
   ReferencePoint at(double t) const;
 };
 
 // The paper's trajectory: x = sin(pi t/2), y = cos(pi t/2), z = 6, phi = 0.1 sin(0.5 t),
-// theta = 0.1 cos(0.5 t), psi = 1, q1 = q2 = 0.5.
-Reference paperReference();
+// theta = 0.1 cos(0.5 t), psi = 1, q1 = q2 = 0.5; for a vehicle of `coordinates`
+// coordinates, every arm coordinate holds 0.5 as q1 and q2 do.
+Reference paperReference(int coordinates = kDof);
 
 }  // namespace amsim::sim

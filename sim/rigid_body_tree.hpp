@@ -14,10 +14,10 @@
 
 namespace amsim::sim {
 
-// Arm coordinates one tree may have (two 7-joint arms), and with the six base coordinates
-// the size every fixed-capacity vector and matrix of the tree model is built for.
-inline constexpr int kMaxArmJoints = 14;
-inline constexpr int kMaxCoordinates = 6 + kMaxArmJoints;
+// The capacities (sim/core/types.hpp), also by their sim:: names.
+using ::amsim::kMaxArmJoints;
+using ::amsim::kMaxCoordinates;
+// Bodies one tree may have: the root and one per arm coordinate.
 inline constexpr int kMaxBodies = 1 + kMaxArmJoints;
 
 enum class JointType { kRevolute, kPrismatic, kFixed };

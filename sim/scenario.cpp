@@ -5,6 +5,7 @@
 #include "sim/tree_model.hpp"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace amsim::sim {
@@ -31,11 +32,81 @@ void requireFinite(const std::string& field, double v) {
   if (!std::isfinite(v)) throw rangeError(field, field + " must be finite, got " + str(v));
 }
 
-const char* kCoordFieldSuffix(int i) { return kCoordinateNames[i].data(); }
+// A per-coordinate vector must have one value per coordinate.
+void requireCoordinates(const std::string& field, Eigen::Index size, int coordinates) {
+  if (size != coordinates)
+    throw rangeError(field, field + " has " + std::to_string(size) + " values; the vehicle has " +
+                                std::to_string(coordinates) + " coordinates");
+}
+
+// `v` resized to n entries, the entries beyond its last taking `fill` (or, with fill NaN,
+// the last entry's value).
+VecN resized(const VecN& v, int n, double fill) {
+  if (v.size() == n) return v;
+  VecN out(n);
+  for (int i = 0; i < n; ++i)
+    out[i] = i < v.size() ? v[i] : (std::isnan(fill) && v.size() > 0 ? v[v.size() - 1] : fill);
+  return out;
+}
 
 }  // namespace
 
 int UrdfVehicle::armCoordinates() const { return tree ? movingJointCount(*tree) : 0; }
+
+int Scenario::coordinates() const { return closedForm() ? kDof : kBaseCoordinates + urdf->armCoordinates(); }
+
+std::vector<std::string> coordinateNames(const Scenario& s) {
+  std::vector<std::string> names;
+  for (int i = 0; i < kBaseCoordinates; ++i) names.emplace_back(kCoordinateNames[i]);
+  if (s.closedForm()) {
+    names.emplace_back(kCoordinateNames[6]);
+    names.emplace_back(kCoordinateNames[7]);
+    return names;
+  }
+  // mergeFixedJoints keeps body order, so the moving joints in body order are the arm
+  // coordinates in order.
+  for (const TreeBody& body : s.urdf->tree->bodies)
+    if (body.parent >= 0 && body.joint != JointType::kFixed) names.push_back(body.joint_name);
+  return names;
+}
+
+std::vector<bool> linearCoordinates(const Scenario& s) {
+  std::vector<bool> linear = {true, true, true, false, false, false};
+  if (s.closedForm()) {
+    linear.resize(kDof, false);
+    return linear;
+  }
+  for (const TreeBody& body : s.urdf->tree->bodies)
+    if (body.parent >= 0 && body.joint != JointType::kFixed) linear.push_back(body.joint == JointType::kPrismatic);
+  return linear;
+}
+
+void resizeDefaultsToVehicle(Scenario& s) {
+  const int n = s.coordinates();
+  constexpr double kLast = std::numeric_limits<double>::quiet_NaN();
+  if (s.reference.count != n) {
+    const Reference paper = paperReference(n);
+    for (int i = s.reference.count; i < n; ++i) s.reference.terms[i] = paper.terms[i];
+    s.reference.count = n;
+  }
+  if (s.disturbance.coordinates != n) {
+    for (int k = 0; k < Disturbance::kMaxTerms; ++k) {
+      DisturbanceTerm& d = s.disturbance.terms[k];
+      d.amplitude = resized(d.amplitude, n, kLast);
+      d.omega = resized(d.omega, n, kLast);
+      d.phase = resized(d.phase, n, kLast);
+    }
+    s.disturbance.coordinates = n;
+  }
+  s.controller.gains = control::gainsForCoordinates(s.controller.gains, n);
+  if (s.controller.observer.Y) s.controller.observer.Y = resized(*s.controller.observer.Y, n, kLast);
+  s.xi0 = resized(s.xi0, n, 0.0);
+  s.xi_dot0 = resized(s.xi_dot0, n, 0.0);
+  s.actuators.limits = resized(s.actuators.limits, n, std::numeric_limits<double>::infinity());
+  s.actuators.rate_limits = resized(s.actuators.rate_limits, n, std::numeric_limits<double>::infinity());
+  s.actuators.time_constants = resized(s.actuators.time_constants, n, 0.0);
+  s.metrics.settling_tolerance = resized(s.metrics.settling_tolerance, n, kLast);
+}
 
 void requireClosedFormModel(const Scenario& s, std::string_view by) {
   if (!s.urdf || s.urdf->closed_form) return;
@@ -48,7 +119,7 @@ void requireClosedFormModel(const Scenario& s, std::string_view by) {
     vehicle += " in another layout than the paper's (" + why + ")";
   }
   throw Error(ErrorKind::kInvalidInput, "unsupported_model",
-              field + ": " + vehicle + " is not supported by " + std::string(by) + " yet; amsim model evaluates it", field);
+              field + ": " + vehicle + " is not supported by " + std::string(by) + " yet; amsim run and compare simulate it", field);
 }
 
 int Scenario::stepsPerControl() const {
@@ -98,11 +169,23 @@ void validateScenario(const Scenario& s) {
   if (!std::isfinite(s.nominal.G_scale) || s.nominal.G_scale < 0.0)
     throw rangeError("uncertainty.G_scale", "uncertainty.G_scale must be finite and >= 0");
 
-  for (int i = 0; i < kDof; ++i) {
-    requireFinite(std::string("initial.xi.") + kCoordFieldSuffix(i), s.xi0[i]);
-    requireFinite(std::string("initial.xi_dot.") + kCoordFieldSuffix(i), s.xi_dot0[i]);
+  const int n = s.coordinates();
+  const std::vector<std::string> names = coordinateNames(s);
+  requireCoordinates("initial.xi", s.xi0.size(), n);
+  requireCoordinates("initial.xi_dot", s.xi_dot0.size(), n);
+  requireCoordinates("reference", s.reference.count, n);
+  requireCoordinates("metrics.settling_tolerance", s.metrics.settling_tolerance.size(), n);
+  requireCoordinates("disturbance", s.disturbance.coordinates, n);
+  requireCoordinates("actuators.limits", s.actuators.limits.size(), n);
+  requireCoordinates("actuators.rate_limits", s.actuators.rate_limits.size(), n);
+  requireCoordinates("actuators.time_constants", s.actuators.time_constants.size(), n);
+  if (!s.externalControl()) requireCoordinates("controller.gains", control::gainCoordinates(s.controller.gains), n);
+  if (s.controller.observer.Y) requireCoordinates("controller.observer.Y", s.controller.observer.Y->size(), n);
+  for (int i = 0; i < n; ++i) {
+    requireFinite("initial.xi." + names[i], s.xi0[i]);
+    requireFinite("initial.xi_dot." + names[i], s.xi_dot0[i]);
     const ReferenceTerm& r = s.reference.terms[i];
-    const std::string ref = std::string("reference.") + kCoordFieldSuffix(i);
+    const std::string ref = "reference." + names[i];
     for (double v : {r.value, r.initial, r.final_value, r.time, r.offset, r.amplitude, r.omega,
                      r.phase})
       requireFinite(ref, v);
@@ -116,7 +199,10 @@ void validateScenario(const Scenario& s) {
   for (int k = 0; k < s.disturbance.count; ++k) {
     const DisturbanceTerm& d = s.disturbance.terms[k];
     const std::string base = "disturbance." + std::to_string(k);
-    for (int i = 0; i < kDof; ++i) {
+    requireCoordinates(base + ".amplitude", d.amplitude.size(), n);
+    requireCoordinates(base + ".omega", d.omega.size(), n);
+    requireCoordinates(base + ".phase", d.phase.size(), n);
+    for (int i = 0; i < n; ++i) {
       requireFinite(base + ".amplitude", d.amplitude[i]);
       requireFinite(base + ".omega", d.omega[i]);
       requireFinite(base + ".phase", d.phase[i]);
@@ -145,7 +231,7 @@ void validateScenario(const Scenario& s) {
   if (obs.enabled) {
     requirePositiveFinite("controller.observer.bandwidth", obs.bandwidth);
     if (obs.Y)
-      for (int i = 0; i < kDof; ++i) requirePositiveFinite("controller.observer.Y", (*obs.Y)[i]);
+      for (int i = 0; i < n; ++i) requirePositiveFinite("controller.observer.Y", (*obs.Y)[i]);
   }
   const double Ts = s.controller.sample_period;
   if (!std::isfinite(Ts) || Ts < 0.0)
@@ -163,8 +249,8 @@ void validateScenario(const Scenario& s) {
   }
 
   // Limits: > 0 or infinity (none); time constants: finite and >= 0 (0: no lag).
-  for (int i = 0; i < kDof; ++i) {
-    const std::string c = kCoordFieldSuffix(i);
+  for (int i = 0; i < n; ++i) {
+    const std::string& c = names[i];
     const ActuatorSettings& a = s.actuators;
     if (std::isnan(a.limits[i]) || !(a.limits[i] > 0.0))
       throw rangeError("actuators.limits." + c, "actuators.limits." + c + " must be > 0 (or null for none), got " + str(a.limits[i]));

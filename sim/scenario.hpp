@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace amsim::sim {
 
@@ -30,7 +31,7 @@ struct IntegratorSettings {
 struct ObserverSettings {
   bool enabled = true;
   double bandwidth = 20.0;  // rad/s; sets Y = bandwidth diag(M0(xi_0)) unless Y is given
-  std::optional<Vec8> Y;
+  std::optional<VecN> Y;
 };
 
 struct ControllerSettings {
@@ -46,7 +47,7 @@ struct ControllerSettings {
 
 struct MetricsSettings {
   double chattering_window_start = 1.0;  // s; total variation of u is counted after this
-  Vec8 settling_tolerance = Vec8::Constant(0.02);  // |e| band for settling time
+  VecN settling_tolerance = VecN::Constant(kDof, 0.02);  // |e| band for settling time, per coordinate
 };
 
 struct DivergenceSettings {
@@ -80,8 +81,10 @@ struct Scenario {
   NominalScales nominal;
   Reference reference = paperReference();
   Disturbance disturbance = paperDisturbance();
-  Vec8 xi0 = Vec8::Zero();
-  Vec8 xi_dot0 = Vec8::Zero();
+  // Every per-coordinate vector of the scenario (these, the reference, the disturbance, the
+  // gains, the actuators, the tolerances) has coordinates() entries.
+  VecN xi0 = VecN::Zero(kDof);
+  VecN xi_dot0 = VecN::Zero(kDof);
   double duration = 10.0;  // s; infinity runs until stopped
   double dt = 1e-4;        // s; integration step and sample spacing
   IntegratorSettings integrator;
@@ -96,6 +99,11 @@ struct Scenario {
   std::string_view controllerName() const {
     return externalControl() ? std::string_view("external") : control::controllerName(controllerType());
   }
+  // The vehicle's coordinate count, 6 + n: 8 for the closed form's vehicle.
+  int coordinates() const;
+  // True when the closed form (sim::Model) runs the vehicle; else the rigid-body tree.
+  bool closedForm() const { return !urdf || urdf->closed_form; }
+
   // Integration steps per controller sample (>= 1).
   int stepsPerControl() const;
   // Steps to reach `duration` (0 when it runs until stopped).
@@ -105,6 +113,21 @@ struct Scenario {
 // Checks every value's range and consistency; throws an Error with the field's path. A
 // URDF vehicle's tree must be one sim::TreeModel takes (path urdf->field()).
 void validateScenario(const Scenario& scenario);
+
+// The coordinates' names: x, y, z, phi, theta, psi, then q1, q2 for the closed form's
+// vehicle or the URDF's joint names.
+std::vector<std::string> coordinateNames(const Scenario& scenario);
+// Per coordinate: true for a length (x, y, z and prismatic joints: m, N), false for an
+// angle (rad, N m).
+std::vector<bool> linearCoordinates(const Scenario& scenario);
+
+// Every per-coordinate setting that still has the paper's 8 entries (the defaults) resized
+// to the vehicle's coordinates: the reference and disturbance by their paper rules
+// (paperReference, paperDisturbance: arm coordinates hold 0.5 and take the same sine), the
+// gains by control::gainsForCoordinates, the initial state with zeros, actuators without
+// limits, the settling tolerance with the last arm coordinate's. For a scenario whose
+// vehicle came after its defaults (a URDF read from JSON).
+void resizeDefaultsToVehicle(Scenario& scenario);
 
 // For what runs the 8-coordinate closed form (`by`: "run", "the server", ...): throws an
 // Error (kInvalidInput, "unsupported_model", path urdf->field()) when the scenario's

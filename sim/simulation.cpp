@@ -8,25 +8,30 @@ namespace amsim::sim {
 
 namespace {
 
-control::DisturbanceObserver makeObserver(const Scenario& s, const Model& model) {
+control::DisturbanceObserver makeObserver(const Scenario& s, const VehicleModel& model) {
   const ObserverSettings& o = s.controller.observer;
   if (o.Y) return control::DisturbanceObserver(*o.Y);
-  Dynamics d;
+  VehicleDynamics d;
   model.evaluate(s.xi0, s.xi_dot0, d);
   return control::DisturbanceObserver(control::DisturbanceObserver::gainForBandwidth(s.nominal.M_scale * d.M, o.bandwidth));
 }
 
 const Scenario& validated(const Scenario& s) {
   validateScenario(s);
-  requireClosedFormModel(s, "the simulation");  // it runs the 8-coordinate closed form
   return s;
+}
+
+VehicleModel vehicleModel(const Scenario& s) {
+  if (s.closedForm()) return VehicleModel(Model(s.model));
+  return VehicleModel(TreeModel(*s.urdf->tree));
 }
 
 }  // namespace
 
 Simulation::Simulation(const Scenario& scenario)
     : scenario_(validated(scenario)),
-      model_(scenario.model),
+      model_(vehicleModel(scenario)),
+      names_(sim::coordinateNames(scenario)),
       controller_(scenario.controller.gains, scenario.controller.discretization),
       observer_(makeObserver(scenario, model_)),
       observer_enabled_(scenario.controller.observer.enabled),
@@ -34,17 +39,23 @@ Simulation::Simulation(const Scenario& scenario)
       actuators_active_(scenario.actuators.active()),
       disturbance_(scenario.disturbance),
       integrator_(scenario.integrator),
+      x_(model_.coordinates()),
       steps_per_control_(scenario.stepsPerControl()),
       external_(scenario.externalControl()) {
-  Eigen::Map<Vec8>(x_.data()) = scenario.xi0;
-  Eigen::Map<Vec8>(x_.data() + kDof) = scenario.xi_dot0;
+  positions(x_) = scenario.xi0;
+  velocities(x_) = scenario.xi_dot0;
   observer_.reset(scenario.xi_dot0);
   controller_.reset();
   actuators_.reset();
+  // Every per-coordinate vector sized once here: nothing resizes in a step.
+  const int n = model_.coordinates();
+  for (VecN* v : {&sample_.xi, &sample_.xi_dot, &sample_.xi_ref, &sample_.e, &sample_.u, &sample_.f_hat,
+                  &sample_.f, &sample_.s})
+    v->setZero(n);
+  disturbance_memo_.f.setZero(n);
   sample_.step = 0;
   sample_.t = 0.0;
   model_.computeTerms(scenario.xi0, scenario.xi_dot0, terms_);
-  model_.factorInertia(terms_, factor_);
   model_.dynamics(terms_, dyn_);
   sampleNow(true);
   checkDivergence();
@@ -52,8 +63,8 @@ Simulation::Simulation(const Scenario& scenario)
 
 void Simulation::sampleNow(bool control_instant) {
   const double t = sample_.t;
-  const Vec8 xi = positions(x_);
-  const Vec8 xi_dot = velocities(x_);
+  const VecN xi = positions(x_);
+  const VecN xi_dot = velocities(x_);
   const ReferencePoint ref = scenario_.reference.at(t);
   sample_.xi = xi;
   sample_.xi_dot = xi_dot;
@@ -79,20 +90,20 @@ void Simulation::sampleNow(bool control_instant) {
   finishControl(out.tau);
 }
 
-void Simulation::finishControl(const Vec8& tau) {
+void Simulation::finishControl(const VecN& tau) {
   // The observer is fed the input the plant receives (the actuators' output), so a
   // saturated or lagging input is not mistaken for a disturbance.
   const double Ts = controlPeriod();
   if (observer_enabled_) {
-    const Vec8 xi_dot = request_.xi_dot;
+    const VecN xi_dot = request_.xi_dot;
     sample_.f_hat = observer_.estimate(xi_dot);
     sample_.u = tau - sample_.f_hat;
     if (actuators_active_) sample_.u = actuators_.apply(sample_.u, Ts);
     // M0^-1 by the model's structured solve at this state (M0 = M_scale M, terms_ is
-    // the model at the sample) rather than a dense 8x8 Cholesky of M0.
+    // the model at the sample) rather than a dense Cholesky of M0.
     const double inv_M_scale = 1.0 / scenario_.nominal.M_scale;
-    observer_.update(xi_dot, request_.nominal, sample_.u, Ts, [&](const Vec8& rhs, Vec8& x) {
-      model_.solveInertia(terms_, factor_, rhs, x);
+    observer_.update(xi_dot, request_.nominal, sample_.u, Ts, [&](const VecN& rhs, VecN& x) {
+      model_.solveInertia(terms_, rhs, x);
       x *= inv_M_scale;
     });
   } else {
@@ -100,7 +111,7 @@ void Simulation::finishControl(const Vec8& tau) {
   }
 }
 
-bool Simulation::applyControl(const Vec8& u_external) {
+bool Simulation::applyControl(const VecN& u_external) {
   if (!awaiting_control_) throw std::logic_error("Simulation::applyControl without a pending control instant");
   awaiting_control_ = false;
   finishControl(u_external);
@@ -117,11 +128,11 @@ bool Simulation::advance() {
     PlantSystem system{model_, disturbance_, sample_.u, &disturbance_memo_};
     // RK4's first stage is at the current state, whose terms are already known, and at
     // the sample's time, whose disturbance sampleNow() recorded.
-    PlantState dxdt;
-    Vec8 xi_ddot;
-    model_.forwardDynamics(terms_, factor_, sample_.u + sample_.f, xi_ddot);
-    Eigen::Map<Vec8>(dxdt.data()) = velocities(x_);
-    Eigen::Map<Vec8>(dxdt.data() + kDof) = xi_ddot;
+    PlantState dxdt(model_.coordinates());
+    VecN xi_ddot;
+    model_.forwardDynamics(terms_, sample_.u + sample_.f, xi_ddot);
+    positions(dxdt) = velocities(x_);
+    velocities(dxdt) = xi_ddot;
     if (!integrator_.advance(system, x_, dxdt, t, dt)) {
       sample_.step += 1;
       sample_.t = static_cast<double>(sample_.step) * dt;
@@ -154,7 +165,6 @@ bool Simulation::advance() {
   // where the controller needs its nominal model.
   const bool control_instant = sample_.step % static_cast<std::uint64_t>(steps_per_control_) == 0;
   model_.computeTerms(positions(x_), velocities(x_), terms_);
-  model_.factorInertia(terms_, factor_);
   if (control_instant) model_.dynamics(terms_, dyn_);
   sampleNow(control_instant);
   return checkDivergence();
@@ -163,14 +173,14 @@ bool Simulation::advance() {
 bool Simulation::checkDivergence() {
   const double limit = scenario_.divergence.max_abs_state;
   // Controls of order 1e5 at the first instants are legitimate; only a non-finite one is not.
-  auto check = [&](const Vec8& v, const char* what, bool bounded) {
-    for (int i = 0; i < kDof; ++i) {
+  auto check = [&](const VecN& v, const char* what, bool bounded) {
+    for (int i = 0; i < v.size(); ++i) {
       if (!std::isfinite(v[i]) || (bounded && std::abs(v[i]) > limit)) {
         char msg[256];
         std::snprintf(msg, sizeof msg,
                       "%s of %s is %.6g at t = %.6g s (limit divergence.max_abs_state = %.6g); "
                       "try a smaller dt (e.g. %.3g s) or integrator.type = \"dopri5\"",
-                      what, kCoordinateNames[i].data(), v[i], sample_.t, limit, scenario_.dt / 10.0);
+                      what, names_[i].c_str(), v[i], sample_.t, limit, scenario_.dt / 10.0);
         divergence_ = msg;
         return false;
       }

@@ -1,5 +1,6 @@
 // One closed-loop run: the plant, the controller and the observer, advanced one sample
-// interval at a time. The scenario is read-only and must outlive the simulation; all
+// interval at a time, for a vehicle of any coordinate count (the scenario's: the closed
+// form for the paper's vehicle, the rigid-body tree for a URDF's). The scenario is read-only and must outlive the simulation; all
 // that changes lives here, sized at construction, so advance() never allocates.
 //
 // Per interval [t_k, t_k+1]: integrate the plant with the held control u_k; then apply
@@ -12,12 +13,13 @@
 #include "control/observer.hpp"
 #include "sim/actuators.hpp"
 #include "sim/integrator.hpp"
-#include "sim/model.hpp"
 #include "sim/sample.hpp"
 #include "sim/scenario.hpp"
+#include "sim/vehicle_model.hpp"
 
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace amsim::sim {
 
@@ -28,7 +30,9 @@ class Simulation {
   Simulation(Scenario&&) = delete;  // it keeps a reference: a temporary would dangle
 
   const Scenario& scenario() const { return scenario_; }
-  const Model& model() const { return model_; }
+  const VehicleModel& model() const { return model_; }
+  int coordinates() const { return model_.coordinates(); }
+  const std::vector<std::string>& coordinateNames() const { return names_; }
   const Sample& sample() const { return sample_; }
   double time() const { return sample_.t; }
   std::uint64_t steps() const { return sample_.step; }
@@ -71,15 +75,16 @@ class Simulation {
   const control::ControlInput& controlRequest() const { return request_; }
   double controlPeriod() const { return steps_per_control_ * scenario_.dt; }
   // Returns false (and sets divergenceReason) when the resulting u is not finite.
-  bool applyControl(const Vec8& u_external);
+  bool applyControl(const VecN& u_external);
 
  private:
   void sampleNow(bool control_instant);
   bool checkDivergence();
-  void finishControl(const Vec8& tau);
+  void finishControl(const VecN& tau);
 
   const Scenario& scenario_;
-  Model model_;
+  VehicleModel model_;
+  std::vector<std::string> names_;
   control::Controller controller_;
   control::DisturbanceObserver observer_;
   bool observer_enabled_;
@@ -89,9 +94,9 @@ class Simulation {
   DisturbanceMemo disturbance_memo_;  // f at the last time evaluated (see plant.hpp)
   PlantIntegrator integrator_;
   PlantState x_{};
-  ModelTerms terms_{};  // the model at the current state
-  InertiaFactor factor_{};  // M factored there: the observer's and the next first stage's solves
-  Dynamics dyn_{};      // true M, C xi_dot, G at the last control instant
+  VehicleTerms terms_{};  // the model at the current state (the closed form's M factored there:
+                          // the observer's and the next first stage's solves)
+  VehicleDynamics dyn_{};  // true M, C xi_dot, G at the last control instant
   Sample sample_;
   int steps_per_control_;
   std::optional<control::ControllerGains> pending_gains_;

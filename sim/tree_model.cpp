@@ -320,6 +320,12 @@ void TreeModel::evaluate(const VecN& xi, const VecN& xi_dot, TreeDynamics& out) 
 //   Mt (J xi_ddot) = J^-T F + g_nu - b,
 // solved with Mt's translational block (mass I) eliminated.
 void TreeModel::forwardDynamics(const TreeTerms& t, const VecN& force, VecN& xi_ddot) const {
+  solve(t, force, true, xi_ddot);
+}
+
+void TreeModel::solveInertia(const TreeTerms& t, const VecN& rhs, VecN& x) const { solve(t, rhs, false, x); }
+
+void TreeModel::solve(const TreeTerms& t, const VecN& force, bool with_bias, VecN& xi_ddot) const {
   const int n = t.n, k = 3 + n;
   xi_ddot.resize(6 + n);
   Eigen::Matrix<double, kMaxSchur, kMaxSchur> S;
@@ -334,11 +340,23 @@ void TreeModel::forwardDynamics(const TreeTerms& t, const VecN& force, VecN& xi_
   const double sf = t.sf, cf = t.cf, tt = t.st / t.ct, sec = 1.0 / t.ct;
   Mat3 Q_inv;
   Q_inv << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * sec, cf * sec;
-  const Vec3 r_v = t.R.transpose() * force.head<3>() + t.g_v - t.b_v;
-  const Vec3 r_w = Q_inv.transpose() * force.segment<3>(3) + t.g_w - t.b_w - inv_m * h.cross(r_v);
+  // with_bias: the right side J^-T F + g_nu - b; without, J^-T F alone (x = M^-1 F).
+  Vec3 r_v = t.R.transpose() * force.head<3>();
+  Vec3 r_w = Q_inv.transpose() * force.segment<3>(3);
+  if (with_bias) {
+    r_v += t.g_v;
+    r_v -= t.b_v;
+    r_w += t.g_w;
+    r_w -= t.b_w;
+  }
+  r_w -= inv_m * h.cross(r_v);
   std::array<double, kMaxSchur> x;
   for (int i = 0; i < 3; ++i) x[i] = r_w[i];
-  for (int a = 0; a < n; ++a) x[3 + a] = force[6 + a] + t.g_q[a] - t.b_q[a] - inv_m * t.Mt_vq[a].dot(r_v);
+  for (int a = 0; a < n; ++a) {
+    double q = force[6 + a];
+    if (with_bias) q = q + t.g_q[a] - t.b_q[a];
+    x[3 + a] = q - inv_m * t.Mt_vq[a].dot(r_v);
+  }
   solveLower(f, x);
   const Vec3 a_w(x[0], x[1], x[2]);
   Vec3 a_v = r_v + h.cross(a_w);

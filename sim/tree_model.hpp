@@ -20,9 +20,6 @@
 
 namespace amsim::sim {
 
-// Sized 6 + n at run time, never more than kMaxCoordinates: stored inline.
-using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCoordinates, 1>;
-using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxCoordinates, kMaxCoordinates>;
 
 struct TreeDynamics {
   MatN M;
@@ -82,6 +79,8 @@ class TreeModel {
   void computeTerms(const VecN& xi, const VecN& xi_dot, TreeTerms& terms) const;
   void dynamics(const TreeTerms& terms, TreeDynamics& out) const;
   void forwardDynamics(const TreeTerms& terms, const VecN& force, VecN& xi_ddot) const;
+  // x = M^-1 rhs at the state of `terms`, by the same solve (NaN when M is singular).
+  void solveInertia(const TreeTerms& terms, const VecN& rhs, VecN& x) const;
 
   void poses(const VecN& xi, TreePoses& out) const;
   double kineticEnergy(const VecN& xi, const VecN& xi_dot) const;
@@ -100,6 +99,9 @@ class TreeModel {
     Vec3 first_moment;  // mass * com
     Mat3 inertia_origin;  // about the body frame's origin, body axes
   };
+
+  // M^-1 (F - C xi_dot - G) with the bias, M^-1 F without.
+  void solve(const TreeTerms& terms, const VecN& force, bool with_bias, VecN& out) const;
 
   RigidBodyTree tree_;
   int n_ = 0;

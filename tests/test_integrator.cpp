@@ -15,7 +15,7 @@ namespace {
 struct PlantCase {
   Model model;
   Disturbance disturbance = paperDisturbance();
-  Vec8 u;
+  VecN u;
   PlantState x0;
 };
 
@@ -42,7 +42,8 @@ PlantCase lively() {
 PlantState integrate(const PlantCase& c, const IntegratorSettings& settings, double T, double dt,
                      int* total_substeps = nullptr) {
   PlantIntegrator integrator(settings);
-  const PlantSystem system{c.model, c.disturbance, c.u};
+  const VehicleModel vehicle(c.model);
+  const PlantSystem system{vehicle, c.disturbance, c.u};
   PlantState x = c.x0, dxdt;
   const int n = static_cast<int>(std::lround(T / dt));
   int substeps = 0;
@@ -144,7 +145,8 @@ TEST(Integrator, Dopri5ReportsWhenItCannotMeetTheTolerance) {
   settings.rtol = settings.atol = 1e-12;
   settings.max_substeps = 3;
   PlantIntegrator integrator(settings);
-  const PlantSystem system{c.model, c.disturbance, c.u};
+  const VehicleModel vehicle(c.model);
+  const PlantSystem system{vehicle, c.disturbance, c.u};
   PlantState x = c.x0, dxdt;
   system(x, dxdt, 0.0);
   EXPECT_FALSE(integrator.advance(system, x, dxdt, 0.0, 1.0));

@@ -109,7 +109,9 @@ struct EnergyRun {
 
 EnergyRun integrateEnergy(const Model& model, const Vec8& u, Vec8 xi, Vec8 xi_dot, double T, int n) {
   Disturbance none;
-  PlantSystem system{model, none, u};
+  const VehicleModel vehicle(model);
+  const VecN u_held = u;
+  PlantSystem system{vehicle, none, u_held};
   PlantState x;
   Eigen::Map<Vec8>(x.data()) = xi;
   Eigen::Map<Vec8>(x.data() + kDof) = xi_dot;

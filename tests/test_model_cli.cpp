@@ -52,15 +52,15 @@ std::vector<json> runModelCommand(const std::string& scenario_file, const std::v
 }
 
 // One output line of `amsim model` (6 + n of everything) against reference terms, to 1e-9.
-void expectLineEquals(const json& line, const sim::MatN& M_ref, const sim::VecN& C_ref, const sim::VecN& G_ref,
+void expectLineEquals(const json& line, const MatN& M_ref, const VecN& C_ref, const VecN& G_ref,
                       std::size_t state) {
   const int n = static_cast<int>(C_ref.size());
   const auto size = static_cast<std::size_t>(n);
   ASSERT_EQ(line["M"].size(), size) << "state " << state;
   ASSERT_EQ(line["C_xidot"].size(), size) << "state " << state;
   ASSERT_EQ(line["G"].size(), size) << "state " << state;
-  sim::MatN M(n, n);
-  sim::VecN C(n), G(n);
+  MatN M(n, n);
+  VecN C(n), G(n);
   for (int i = 0; i < n; ++i) {
     ASSERT_EQ(line["M"][i].size(), size) << "state " << state;
     for (int j = 0; j < n; ++j) M(i, j) = line["M"][i][j].get<double>();
@@ -168,7 +168,7 @@ std::vector<json> jsonLines(const std::string& text) {
   return lines;
 }
 
-json stateLine(const sim::VecN& xi, const sim::VecN& xi_dot) {
+json stateLine(const VecN& xi, const VecN& xi_dot) {
   json line = {{"xi", json::array()}, {"xi_dot", json::array()}};
   for (int i = 0; i < xi.size(); ++i) line["xi"].push_back(xi[i]), line["xi_dot"].push_back(xi_dot[i]);
   return line;
@@ -181,7 +181,7 @@ void expectTreeScenarioAgreesWithMujoco(const std::string& scenario, const std::
   test::TreeMujocoOracle oracle(tree);
   ASSERT_EQ(oracle.coordinates(), coordinates);
   test::Random rnd(seed);
-  std::vector<std::pair<sim::VecN, sim::VecN>> states;
+  std::vector<std::pair<VecN, VecN>> states;
   std::string input;
   for (int k = 0; k < 30; ++k) {
     states.emplace_back(rnd.positions(coordinates), rnd.velocities(coordinates, 2.0));
@@ -192,8 +192,8 @@ void expectTreeScenarioAgreesWithMujoco(const std::string& scenario, const std::
   const std::vector<json> lines = jsonLines(c.out);
   ASSERT_EQ(lines.size(), states.size());
   for (std::size_t k = 0; k < states.size(); ++k) {
-    sim::MatN M_ref;
-    sim::VecN C_ref, G_ref;
+    MatN M_ref;
+    VecN C_ref, G_ref;
     oracle.evaluate(states[k].first, states[k].second, M_ref, C_ref, G_ref);
     expectLineEquals(lines[k], M_ref, C_ref, G_ref, k);
   }

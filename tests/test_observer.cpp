@@ -98,10 +98,11 @@ TEST(Observer, ConvergesInTheClosedLoopAtTheBandwidthRate) {
 
   // With M0 exact, f_hat_dot = L (f - f_hat), L = Y M0^-1, frozen at the start state:
   // err(t) = exp(-L t) err(0). L is similar to the symmetric S = Y^1/2 M0^-1 Y^1/2.
-  sim::Dynamics d;
+  sim::VehicleDynamics d;
   sim.model().evaluate(scenario.xi0, scenario.xi_dot0, d);
   const Vec8 sqrt_Y = sim.observer().gain().cwiseSqrt();
-  const Mat8 S = sqrt_Y.asDiagonal() * d.M.llt().solve(Mat8(sqrt_Y.asDiagonal()));
+  const Mat8 M = d.M;
+  const Mat8 S = sqrt_Y.asDiagonal() * M.llt().solve(Mat8(sqrt_Y.asDiagonal()));
   const Eigen::SelfAdjointEigenSolver<Mat8> eig(S);
   // Y = w diag(M0) puts every eigenvalue of L near w (the arm's coupling spreads them).
   EXPECT_GT(eig.eigenvalues().minCoeff(), 0.8 * w_obs);

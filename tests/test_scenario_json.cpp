@@ -520,28 +520,72 @@ TEST(ScenarioUrdf, MistakesNameTheField) {
   }
 }
 
-TEST(ScenarioUrdf, TheSimulationRefusesATreeItCannotRun) {
+TEST(ScenarioUrdf, TheServerRefusesATreeTheSimulationRuns) {
   const sim::Scenario s = scenarioFromJson({{"model", {{"urdf", modelFile("arm3_pyp.urdf")}}}}, kReadFiles);
   ASSERT_TRUE(s.urdf);
   EXPECT_FALSE(s.urdf->closed_form);
   EXPECT_EQ(s.urdf->armCoordinates(), 3);
+  EXPECT_EQ(s.coordinates(), 9);
   try {
     sim::requireClosedFormModel(s, "the server");
     ADD_FAILURE() << "accepted";
   } catch (const Error& e) {
     EXPECT_EQ(e.path(), "model.urdf");
     EXPECT_EQ(std::string(e.what()),
-              "model.urdf: a vehicle with 3 arm coordinates is not supported by the server yet; amsim model evaluates it");
+              "model.urdf: a vehicle with 3 arm coordinates is not supported by the server yet; amsim run and compare "
+              "simulate it");
   }
-  try {
-    sim::Simulation sim(s);
-    ADD_FAILURE() << "the simulation ran a 3-joint arm on the closed form";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.path(), "model.urdf");
-  }
+  // The preset's per-coordinate settings took the vehicle's 9 coordinates.
+  EXPECT_EQ(s.xi0.size(), 9);
+  EXPECT_EQ(s.reference.count, 9);
+  EXPECT_EQ(s.disturbance.coordinates, 9);
+  EXPECT_EQ(control::gainCoordinates(s.controller.gains), 9);
+  sim::Simulation sim(s);
+  EXPECT_EQ(sim.coordinates(), 9);
+  EXPECT_EQ(sim.coordinateNames(),
+            (std::vector<std::string>{"x", "y", "z", "phi", "theta", "psi", "shoulder_pitch", "wrist_yaw", "wrist_pitch"}));
+  EXPECT_EQ(sim.sample().xi.size(), 9);
+  EXPECT_EQ(sim.sample().u.size(), 9);
   sim::Scenario short_run = s;
   short_run.duration = 0.01;
-  EXPECT_THROW(sim::runScenario(short_run), Error);
+  const sim::RunResult r = sim::runScenario(short_run);
+  EXPECT_EQ(r.status, sim::RunStatus::kFinished) << r.message;
+  EXPECT_EQ(r.metrics.coordinates.size(), 9u);
+}
+
+TEST(ScenarioUrdf, PerCoordinateFieldsTakeTheVehiclesCountAndJointNames) {
+  const Json doc = {{"model", {{"urdf", modelFile("arm3_pyp.urdf")}}},
+                    {"initial", {{"xi", {{"wrist_yaw", 0.25}, {"q1", 0.1}}}}},
+                    {"reference", {{"wrist_pitch", {{"type", "constant"}, {"value", -0.3}}}}},
+                    {"controller", {{"gains", {{"k", {1, 2, 3, 4, 5, 6, 7, 8, 9}}}}}},
+                    {"actuators", {{"limits", {{"shoulder_pitch", 2.0}}}}}};
+  const sim::Scenario s = scenarioFromJson(doc, kReadFiles);
+  EXPECT_EQ(s.xi0[6], 0.1);   // q1 is the first arm coordinate, shoulder_pitch
+  EXPECT_EQ(s.xi0[7], 0.25);  // wrist_yaw by name
+  EXPECT_EQ(s.reference.terms[8].value, -0.3);
+  EXPECT_EQ(std::get<control::Anftsmc::Gains>(s.controller.gains).k[8], 9.0);
+  EXPECT_EQ(s.actuators.limits[6], 2.0);
+  EXPECT_TRUE(std::isinf(s.actuators.limits[8]));
+  // The written scenario names the joints and reads back to the same values.
+  const Json written = scenarioToJson(s);
+  EXPECT_TRUE(written["reference"].contains("wrist_pitch"));
+  EXPECT_EQ(written["initial"]["xi"].size(), 9u);
+
+  auto errorOf = [&](const Json& patch) {
+    Json d = doc;
+    d.merge_patch(patch);
+    try {
+      scenarioFromJson(d, kReadFiles);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(errorOf({{"initial", {{"xi", {0, 0, 0, 0, 0, 0, 0, 0}}}}}),
+            "initial.xi: expected 9 numbers (x, y, z, phi, theta, psi, shoulder_pitch, wrist_yaw, wrist_pitch), got an "
+            "array of 8");
+  EXPECT_EQ(errorOf({{"reference", {{"elbow", {{"type", "constant"}, {"value", 1}}}}}}).substr(0, 48),
+            "reference.elbow: unknown coordinate 'elbow'; exp");
 }
 
 }  // namespace

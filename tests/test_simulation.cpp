@@ -26,12 +26,15 @@ using test::AllocationCounter;
 // ------------------------------------------------------------------- helpers
 
 template <class T>
+  requires std::is_arithmetic_v<T>
 bool sameBytes(const T& a, const T& b) {
   return std::memcmp(&a, &b, sizeof(T)) == 0;
 }
+// The coefficients only: a vector sized at run time has unused storage beyond them.
 template <class Derived>
 bool sameBytes(const Eigen::MatrixBase<Derived>& a, const Eigen::MatrixBase<Derived>& b) {
-  return std::memcmp(a.derived().data(), b.derived().data(), sizeof(double) * a.size()) == 0;
+  return a.size() == b.size() &&
+         std::memcmp(a.derived().data(), b.derived().data(), sizeof(double) * a.size()) == 0;
 }
 
 // Field by field (a whole-struct memcmp would also compare padding). Names the first
@@ -388,7 +391,7 @@ TEST(Simulation, TheControlIsHeldBetweenControllerSamples) {
   Scenario every_step = scenario;
   every_step.controller.sample_period = 0.0;
   Simulation sim(every_step);
-  const Vec8 u0 = sim.sample().u;
+  const VecN u0 = sim.sample().u;
   sim.advance();
   EXPECT_FALSE(sameBytes(sim.sample().u, u0)) << "sample_period 0 controls every step";
 }

@@ -91,8 +91,8 @@ TEST(UrdfModel, PaperUrdfIsExactlyThePaperPreset) {
   for (int trial = 0; trial < 20; ++trial) {
     const Vec8 xi = rnd.positions(), xi_dot = rnd.velocities();
     sim::TreeDynamics da, db;
-    a.evaluate(sim::VecN(xi), sim::VecN(xi_dot), da);
-    b.evaluate(sim::VecN(xi), sim::VecN(xi_dot), db);
+    a.evaluate(VecN(xi), VecN(xi_dot), da);
+    b.evaluate(VecN(xi), VecN(xi_dot), db);
     EXPECT_EQ(da.M, db.M);
     EXPECT_EQ(da.C_xidot, db.C_xidot);
     EXPECT_EQ(da.G, db.G);

@@ -81,7 +81,7 @@ struct DrivenSession {
   engine::LatenessHistogram inter_arrival;
   std::chrono::steady_clock::time_point last_request{};
 
-  Vec8 answer(const control::ControlInput& input, double Ts) {
+  VecN answer(const control::ControlInput& input, double Ts) {
     const auto now = std::chrono::steady_clock::now();
     if (answered > 0) inter_arrival.add(std::chrono::duration<double>(now - last_request).count());
     last_request = now;
@@ -110,8 +110,8 @@ control::ControllerGains gainsOf(const ControllerOptions& o) {
   }
 }
 
-Vec8 vec8(const json& request, const char* key) {
-  Vec8 v;
+VecN vec8(const json& request, const char* key) {
+  VecN v;
   const json& a = request.at(key);
   for (int i = 0; i < kDof; ++i) v[i] = a.at(i).get<double>();
   return v;
@@ -202,7 +202,7 @@ void driveOverWebSocket(const ControllerOptions& o, std::uint32_t fields, Driven
     if (!received) throw std::runtime_error("the server closed the controller socket before the session ended");
     if (received->binary) {
       const BinaryRequest request = binaryRequestOf(received->data);
-      const Vec8 u = session.answer(request.input, request.Ts);
+      const VecN u = session.answer(request.input, request.Ts);
       const auto command = engine::binaryCommandFrame(request.link, request.seq, u.data());
       client.writeBinary(command.data(), command.size());
       continue;
@@ -212,7 +212,7 @@ void driveOverWebSocket(const ControllerOptions& o, std::uint32_t fields, Driven
     if (!message.is_object()) continue;
     const std::string type = message.value("type", "");
     if (type == "control_request") {
-      const Vec8 tau = session.answer(inputOf(message), message.at("Ts").get<double>());
+      const VecN tau = session.answer(inputOf(message), message.at("Ts").get<double>());
       json u = json::array();
       for (int i = 0; i < kDof; ++i) u.push_back(tau[i]);
       reply = io::toText(json{{"op", "control"}, {"seq", message.at("seq")}, {"u", std::move(u)}});

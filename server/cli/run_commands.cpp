@@ -100,16 +100,8 @@ sim::Scenario parseScenario(const std::string& command, const Json& doc) {
   }
 }
 
-// A scenario for a command that runs the 8-coordinate simulation (run, compare).
-sim::Scenario parseRunnableScenario(const std::string& command, const Json& doc) {
-  sim::Scenario s = parseScenario(command, doc);
-  try {
-    sim::requireClosedFormModel(s, command);
-  } catch (const Error& e) {
-    failInput(command, e.what());
-  }
-  return s;
-}
+// A scenario for a command that runs the simulation (run, compare): any vehicle.
+sim::Scenario parseRunnableScenario(const std::string& command, const Json& doc) { return parseScenario(command, doc); }
 
 // The paper's Table 2 (RMS of the tracking errors), for side-by-side reports.
 constexpr std::array<std::array<double, 3>, kDof> kPaperTable2 = {{
@@ -156,10 +148,11 @@ void printRunSummary(const sim::Scenario& s, const sim::RunResult& r, double wal
   std::printf("%s\n%s\n\n", describe(s).c_str(), statusLine(r, wall_s).c_str());
   std::printf("%-6s %11s %11s %11s %12s %11s %15s\n", "coord", "rms", "max |e|", "final", "settling [s]",
               "peak |u|", "chattering [/s]");
-  for (int i = 0; i < kDof; ++i) {
+  const std::vector<std::string> names = sim::coordinateNames(s);
+  for (std::size_t i = 0; i < r.metrics.coordinates.size(); ++i) {
     const auto& c = r.metrics.coordinates[i];
     const auto& u = r.metrics.inputs[i];
-    std::printf("%-6s %11s %11s %11s %12s %11s %15s\n", kCoordinateNames[i].data(), fmt(c.rms).c_str(),
+    std::printf("%-6s %11s %11s %11s %12s %11s %15s\n", names[i].c_str(), fmt(c.rms).c_str(),
                 fmt(c.max_abs).c_str(), fmt(c.final).c_str(), fmt(c.settling_time).c_str(),
                 fmt(u.peak_abs).c_str(), fmt(u.chattering).c_str());
   }
@@ -209,7 +202,7 @@ void runCommand(const RunOptions& o) {
   if (!o.out_csv.empty()) {
     csv.open(o.out_csv);
     if (!csv) failInput("run", "cannot write --out '" + o.out_csv + "'");
-    csv << io::csvHeader();
+    csv << io::csvHeader(sim::coordinateNames(scenario), sim::linearCoordinates(scenario));
   }
   ProgressBar progress("run " + scenario.name, o.convergence ? 3 : 1);
   std::function<void(const sim::Sample&)> on_sample;
@@ -244,7 +237,7 @@ void runCommand(const RunOptions& o) {
   }
 
   if (o.json) {
-    Json out = io::runResultToJson(r.result);
+    Json out = io::runResultToJson(r.result, sim::coordinateNames(scenario));
     out["scenario"] = scenario.name;
     out["controller"] = control::controllerName(scenario.controllerType());
     if (convergence) out["convergence"] = io::convergenceToJson(*convergence);
@@ -291,8 +284,11 @@ std::string compareReport(const std::string& base_name, const std::array<sim::Sc
   md << "):\n\n| coordinate | ANFTSMC+NDO | NFTSMC | SMC |";
   if (with_paper) md << " paper ANFTSMC | paper NFTSMC | paper SMC |";
   md << "\n|---|---|---|---|" << (with_paper ? "---|---|---|" : "") << "\n";
-  for (int i = 0; i < kDof; ++i) {
-    md << "| " << kCoordinateNames[i] << " (" << (i < 3 ? "m" : "rad") << ") |";
+  const std::vector<std::string> names = sim::coordinateNames(scenarios[0]);
+  const std::vector<bool> linear = sim::linearCoordinates(scenarios[0]);
+  const int n = static_cast<int>(names.size());
+  for (int i = 0; i < n; ++i) {
+    md << "| " << names[i] << " (" << (linear[i] ? "m" : "rad") << ") |";
     for (int c = 0; c < 3; ++c) md << " " << rmsCell(results[c].result.metrics.coordinates[i].rms, convergence[c], i) << " |";
     if (with_paper)
       for (int c = 0; c < 3; ++c) md << " " << fmt(kPaperTable2[i][c]) << " |";
@@ -311,8 +307,8 @@ std::string compareReport(const std::string& base_name, const std::array<sim::Sc
   md << "\nChattering: total variation of u per second after t = " << scenarios[0].metrics.chattering_window_start
      << " s (N/s or N m/s), and peak |u|:\n\n| input | ANFTSMC+NDO | NFTSMC | SMC | peak ANFTSMC+NDO | peak NFTSMC | peak SMC |\n"
      << "|---|---|---|---|---|---|---|\n";
-  for (int i = 0; i < kDof; ++i) {
-    md << "| u_" << kCoordinateNames[i] << " |";
+  for (int i = 0; i < n; ++i) {
+    md << "| u_" << names[i] << " |";
     for (int c = 0; c < 3; ++c) md << " " << fmt(results[c].result.metrics.inputs[i].chattering) << " |";
     for (int c = 0; c < 3; ++c) md << " " << fmt(results[c].result.metrics.inputs[i].peak_abs) << " |";
     md << "\n";
@@ -330,7 +326,8 @@ void compareCommand(const CompareOptions& o) {
   }
   const Json base_doc = scenarioDocument("compare", o.scenario);
   const std::string preset = base_doc.value("preset", std::string("paper"));
-  const bool with_paper = preset.rfind("paper", 0) == 0;
+  // The paper's Table 2 is for its vehicle.
+  const bool with_paper = preset.rfind("paper", 0) == 0 && scenarios[0].closedForm();
 
   std::array<TimedResult, 3> results;
   std::array<std::optional<sim::ConvergenceReport>, 3> convergence;
@@ -379,7 +376,7 @@ void compareCommand(const CompareOptions& o) {
   if (o.json) {
     Json out = Json::object();
     for (int c = 0; c < 3; ++c) {
-      Json r = io::runResultToJson(results[c].result);
+      Json r = io::runResultToJson(results[c].result, sim::coordinateNames(scenarios[c]));
       r["scenario"] = scenarios[c].name;
       r["controller"] = kCompareControllers[c];
       if (convergence[c]) r["convergence"] = io::convergenceToJson(*convergence[c]);
@@ -401,7 +398,7 @@ struct ModelOptions {
 };
 
 // One line's xi or xi_dot: `coordinates` finite numbers.
-void readCoordinates(const Json& in, const char* key, const std::string& expected, int coordinates, sim::VecN& out) {
+void readCoordinates(const Json& in, const char* key, const std::string& expected, int coordinates, VecN& out) {
   if (!in.contains(key))
     throw fieldError(key, std::string(key) + ": missing (" + std::to_string(coordinates) + " numbers)", "missing_field");
   const Json& v = in[key];
@@ -440,7 +437,7 @@ void modelCommand(const ModelOptions& o) {
   const int N = static_cast<int>(names.size());
   std::string expected;
   for (const std::string& name : names) expected += (expected.empty() ? "" : ", ") + name;
-  sim::VecN xi, xi_dot;
+  VecN xi, xi_dot;
   sim::TreeDynamics d;
   std::string line;
   int line_number = 0;
@@ -461,7 +458,7 @@ void modelCommand(const ModelOptions& o) {
         tree->evaluate(xi, xi_dot, d);
       } else {
         sim::Dynamics d8;
-        closed->evaluate(Vec8(xi), Vec8(xi_dot), d8);
+        closed->evaluate(VecN(xi), VecN(xi_dot), d8);
         d.M = d8.M, d.C_xidot = d8.C_xidot, d.G = d8.G;
       }
       Json M = Json::array();

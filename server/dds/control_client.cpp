@@ -70,7 +70,7 @@ class RequestAnswerer final : public fdds::DataReaderListener {
       view.t = request_.t();
       view.Ts = request_.Ts();
       view.input = controlInputOf(request_);
-      const Vec8 u = law_(session.index, view);
+      const VecN u = law_(session.index, view);
       command_.session_id(request_.session_id());
       command_.seq(request_.seq());
       for (int i = 0; i < kDof; ++i) command_.u()[static_cast<std::size_t>(i)] = u[i];

@@ -28,7 +28,7 @@ struct ControlRequestView {
 };
 
 // The law of session `session_ids[index]`.
-using SessionLaw = std::function<Vec8(std::size_t index, const ControlRequestView&)>;
+using SessionLaw = std::function<VecN(std::size_t index, const ControlRequestView&)>;
 
 // Answers every new request of each session (each seq once, in order: a request written
 // again for a late joiner is not answered twice, since a stateful law must see each

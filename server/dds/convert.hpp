@@ -69,7 +69,7 @@ void fillControlRequest(RequestType& out, const std::string& session_id, std::ui
 // What a controller rebuilds from a request: the ControlInput a built-in law sees.
 template <class RequestType>
 control::ControlInput controlInputOf(const RequestType& r) {
-  auto vec = [](const std::array<double, 8>& a) { return Vec8(Eigen::Map<const Vec8>(a.data())); };
+  auto vec = [](const std::array<double, 8>& a) { return VecN(Eigen::Map<const Vec8>(a.data())); };
   control::ControlInput in;
   in.xi = vec(r.xi());
   in.xi_dot = vec(r.xi_dot());

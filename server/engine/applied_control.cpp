@@ -30,7 +30,7 @@ AppliedControl appliedControlFromJson(const json& j, const std::string& path) {
   c.seq = j["seq"].get<std::uint64_t>();
   if (!j.contains("u") || !j["u"].is_array() || j["u"].size() != kDof)
     throw fieldError(path + ".u", path + ".u must be an array of 8 numbers", "invalid_type");
-  c.u = io::readVec8(Vec8::Zero(), j["u"], path + ".u");
+  c.u = io::readCoordinates(VecN::Zero(kDof), j["u"], path + ".u");
   return c;
 }
 

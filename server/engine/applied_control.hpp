@@ -18,7 +18,7 @@ namespace amsim::engine {
 struct AppliedControl {
   std::uint64_t step = 0;
   std::uint64_t seq = 0;
-  Vec8 u = Vec8::Zero();
+  VecN u = VecN::Zero(kDof);
 };
 
 // {"step", "seq", "u": [8]}; and back (throws amsim::Error naming `path`).

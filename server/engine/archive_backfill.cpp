@@ -25,8 +25,8 @@ bool sameBits(const double* a, const double* b, std::size_t n) { return std::mem
 // Whether two samples are the same bits in every field the archive stores.
 bool sameSample(const sim::Sample& a, const sim::Sample& b) {
   if (a.step != b.step || !sameBits(&a.t, &b.t, 1)) return false;
-  const Vec8* va[] = {&a.xi, &a.xi_dot, &a.xi_ref, &a.e, &a.u, &a.f_hat, &a.f, &a.s};
-  const Vec8* vb[] = {&b.xi, &b.xi_dot, &b.xi_ref, &b.e, &b.u, &b.f_hat, &b.f, &b.s};
+  const VecN* va[] = {&a.xi, &a.xi_dot, &a.xi_ref, &a.e, &a.u, &a.f_hat, &a.f, &a.s};
+  const VecN* vb[] = {&b.xi, &b.xi_dot, &b.xi_ref, &b.e, &b.u, &b.f_hat, &b.f, &b.s};
   for (std::size_t i = 0; i < std::size(va); ++i)
     if (!sameBits(va[i]->data(), vb[i]->data(), 8)) return false;
   return sameBits(a.c_hat.data(), b.c_hat.data(), 3);
@@ -49,7 +49,7 @@ sim::Sample resimulate(const SessionSpec& spec, std::uint64_t every, std::uint64
   sim::Simulation sim(scenario);
   const std::uint64_t total = scenario.totalSteps();
   std::size_t change_next = 0, control_next = 0;
-  Vec8 held = Vec8::Zero();
+  VecN held = VecN::Zero(kDof);
   // An external law's u at this step from the applied-control log, else the last one held.
   auto applyLogged = [&] {
     const std::uint64_t seq = sim.steps();

@@ -58,15 +58,15 @@ struct ControlLink {
   // rewritten in the format of a WebSocket controller that (re)connects.
   double pending_t = 0, pending_Ts = 0;
   control::ControlInput pending_input;
-  std::optional<Vec8> answer;    // lockstep: the command for `awaited`, once it came
+  std::optional<VecN> answer;    // lockstep: the command for `awaited`, once it came
 
   // Latest mode: the newest command received.
   bool have_latest = false;
   std::uint64_t latest_seq = 0;
-  Vec8 latest_u = Vec8::Zero();
+  VecN latest_u = VecN::Zero(kDof);
   Clock::time_point latest_received_at{};
 
-  Vec8 last_u = Vec8::Zero();  // the last applied u (held on timeout, or until a command comes)
+  VecN last_u = VecN::Zero(kDof);  // the last applied u (held on timeout, or until a command comes)
 
   bool connected() const { return dds_matched || (controller && !controller->closed()); }
   // {"transport", "sync", "connected", "waiting", "requests", "commands", "late", "ignored",

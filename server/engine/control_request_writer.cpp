@@ -11,8 +11,8 @@ namespace {
 // its doubles (row-major for M0). e and e_dot are computed here, once, for both encodings.
 template <class Visit>
 void forEachField(double t, double Ts, const control::ControlInput& in, std::uint32_t fields, Visit&& visit) {
-  const Vec8 e = in.xi - in.ref.pos;
-  const Vec8 e_dot = in.xi_dot - in.ref.vel;
+  const VecN e = in.xi - in.ref.pos;
+  const VecN e_dot = in.xi_dot - in.ref.vel;
   // Eigen matrices are column-major: M0 goes out row by row.
   const Eigen::Matrix<double, kDof, kDof, Eigen::RowMajor> M0 = in.nominal.M;
   const struct {

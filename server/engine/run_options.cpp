@@ -46,6 +46,7 @@ void parseReplay(const json& entries, const sim::Scenario& scenario, RunOptions&
     throw Error(ErrorKind::kInvalidInput, "invalid_type", "replay must be an array of command log entries", "replay");
   std::vector<ScheduledChange> out;
   control::ControllerGains gains = scenario.controller.gains;
+  const std::vector<std::string> names = sim::coordinateNames(scenario);
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const std::string path = "replay." + std::to_string(i);
     const json& e = entries[i];
@@ -73,12 +74,13 @@ void parseReplay(const json& entries, const sim::Scenario& scenario, RunOptions&
       throw Error(ErrorKind::kInvalidInput, "out_of_range", path + ".step must be at least 1", path + ".step");
     if (*kind == CommandKind::kGains) {
       if (!e.contains("gains")) throw Error(ErrorKind::kInvalidInput, "missing_field", path + ".gains is required", path + ".gains");
-      gains = io::gainsFromJson(gains, e["gains"], path + ".gains");
+      gains = io::gainsFromJson(gains, e["gains"], path + ".gains", names);
       change.gains = gains;
     } else {
       if (!e.contains("disturbance"))
         throw Error(ErrorKind::kInvalidInput, "missing_field", path + ".disturbance is required", path + ".disturbance");
-      change.disturbance = io::disturbanceFromJson(e["disturbance"], path + ".disturbance");
+      change.disturbance =
+          io::disturbanceFromJson(e["disturbance"], path + ".disturbance", scenario.coordinates(), names);
     }
     out.push_back(std::move(change));
   }

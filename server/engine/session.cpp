@@ -387,7 +387,7 @@ json Session::patchGains(const json& patch) {
   // queued change (another client's patch may be queued), and whether the result is valid
   // (the laws' rules relate gains to each other) depends on those; only the lock holds them
   // still. The wire text was parsed by the front end, outside it.
-  const control::ControllerGains gains = io::gainsFromJson(sim_.gainsAfterQueued(), patch, "gains");
+  const control::ControllerGains gains = io::gainsFromJson(sim_.gainsAfterQueued(), patch, "gains", sim_.coordinateNames());
   sim_.queueGains(gains);
   return logCommand(CommandKind::kGains, {{"patch", patch}, {"gains", io::gainsToJson(gains)}}, false);
 }
@@ -398,7 +398,7 @@ json Session::patchDisturbance(const json& terms) {
   std::optional<sim::Disturbance> d;
   std::exception_ptr invalid;
   try {
-    d = io::disturbanceFromJson(terms, "disturbance");
+    d = io::disturbanceFromJson(terms, "disturbance", sim_.coordinates(), sim_.coordinateNames());
   } catch (...) {
     invalid = std::current_exception();
   }

@@ -187,7 +187,7 @@ class Session : public std::enable_shared_from_this<Session> {
   // The pending request in the attached controller's format (pending_request).
   void renderPendingRequest();
   bool onBus() const;  // an external law whose controller is on the ExternalPublisher (DDS)
-  void applyExternal(const Vec8& u, std::uint64_t answered_seq);
+  void applyExternal(const VecN& u, std::uint64_t answered_seq);
   nlohmann::json controllerLinkLocked() const;
   nlohmann::json appliedControlsJson() const;
   void record(const sim::Sample& sample);
@@ -246,7 +246,7 @@ class Session : public std::enable_shared_from_this<Session> {
   std::optional<ControlLink> link_;           // external law, unless replayed
   std::vector<AppliedControl> applied_;       // external law: every applied u
   std::size_t control_replay_next_ = 0;
-  Vec8 replayed_u_ = Vec8::Zero();
+  VecN replayed_u_ = VecN::Zero(kDof);
   bool waiting_ = false;  // lockstep: the awaited instant's command has not come yet
   std::vector<BusRequest> bus_outbox_;  // under mutex_: decided, not yet written
   // Held while bus requests are written, outside mutex_ (a DDS write must not hold up the

@@ -48,7 +48,7 @@ bool Session::serveControl(Clock::time_point& wait_until) {
   }
   if (link.answer) {
     link.round_trip.add(std::chrono::duration<double>(now - link.requested_at).count());
-    const Vec8 u = *link.answer;
+    const VecN u = *link.answer;
     link.answer.reset();
     link.request_open = false;
     if (waiting_) {
@@ -154,7 +154,7 @@ void Session::renderPendingRequest() {
   link.pending_request = std::move(buffer);
 }
 
-void Session::applyExternal(const Vec8& u, std::uint64_t answered_seq) {
+void Session::applyExternal(const VecN& u, std::uint64_t answered_seq) {
   if (link_) link_->last_u = u;
   applied_.push_back({sim_.steps(), answered_seq, u});
   if (archive_feed_) archive_feed_->recordControl(applied_.back());
@@ -235,7 +235,7 @@ Session::ControlAnswer Session::acceptControl(std::uint64_t seq, const double* u
     };
     if (n != static_cast<std::size_t>(kDof))
       reject(fieldError("u", "u must be an array of 8 numbers (one per coordinate), got " + std::to_string(n), "invalid_length"));
-    Vec8 v;
+    VecN v;
     for (int i = 0; i < kDof; ++i) {
       if (!std::isfinite(u[i]))
         reject(rangeError("u." + std::to_string(i), "u[" + std::to_string(i) + "] (" + std::string(kCoordinateNames[i]) +

@@ -21,7 +21,7 @@ Json gainTableJson() {
               {"description", f.description},
               {"rule", f.rule == control::GainRule::kPositive ? "positive" : "non_negative"},
               {"per_coordinate", f.per_coordinate != nullptr}};
-    g["default"] = f.per_coordinate ? compactVec8(defaults.*(f.per_coordinate)) : Json(defaults.*(f.scalar));
+    g["default"] = f.per_coordinate ? compactCoordinates(defaults.*(f.per_coordinate)) : Json(defaults.*(f.scalar));
     gains.push_back(std::move(g));
   }
   return gains;

@@ -135,7 +135,7 @@ void put(json& o, const char* key, double v) {
   if (std::isfinite(v)) o[key] = v;
 }
 
-json coordinatesOf(const Vec8& v) {
+json coordinatesOf(const VecN& v) {
   json o = json::object();
   for (int i = 0; i < kDof; ++i) put(o, kCoordinateNames[i].data(), v[i]);
   return o;
@@ -205,7 +205,7 @@ std::vector<GainParameter> parametersOf(const typename Law::Gains& gains) {
   for (const auto& field : Law::gainTable()) {
     GainParameter p{std::string(field.name), field.per_coordinate != nullptr, {}};
     if (field.per_coordinate) {
-      const Vec8& v = gains.*(field.per_coordinate);
+      const VecN& v = gains.*(field.per_coordinate);
       p.values.assign(v.data(), v.data() + kDof);
     } else {
       p.values.push_back(gains.*(field.scalar));

@@ -111,44 +111,59 @@ long long readInteger(const Json& value, const std::string& path) {
   return static_cast<long long>(v);
 }
 
-int coordinateIndex(std::string_view key) {
-  for (int i = 0; i < kDof; ++i)
-    if (kCoordinateNames[i] == key) return i;
+int coordinateIndex(std::string_view key, int coordinates, const std::vector<std::string>& names) {
+  for (int i = 0; i < static_cast<int>(names.size()) && i < coordinates; ++i)
+    if (names[i] == key) return i;
+  for (int i = 0; i < coordinates; ++i)
+    if (coordinateLabel(i) == key) return i;
   int index = -1;
   const auto [ptr, ec] = std::from_chars(key.data(), key.data() + key.size(), index);
-  if (ec == std::errc() && ptr == key.data() + key.size() && index >= 0 && index < kDof) return index;
+  if (ec == std::errc() && ptr == key.data() + key.size() && index >= 0 && index < coordinates) return index;
   return -1;
 }
 
-Vec8 readVec8(const Vec8& base, const Json& value, const std::string& path, std::optional<double> none) {
+namespace {
+
+// "x, y, z, phi, theta, psi, q1, q2" for the coordinates' names (positional when none given).
+std::string coordinateList(int coordinates, const std::vector<std::string>& names) {
+  std::string out;
+  for (int i = 0; i < coordinates; ++i)
+    out += (i ? ", " : "") + (i < static_cast<int>(names.size()) ? names[i] : coordinateLabel(i));
+  return out;
+}
+
+}  // namespace
+
+VecN readCoordinates(const VecN& base, const Json& value, const std::string& path, std::optional<double> none,
+                     const std::vector<std::string>& names) {
   // With `none`, null stands for that value, for the whole vector or for one element.
+  const int n = static_cast<int>(base.size());
   auto element = [&](const Json& v, const std::string& p) { return none && v.is_null() ? *none : readNumber(v, p); };
-  if (none && value.is_null()) return Vec8::Constant(*none);
-  if (value.is_number()) return Vec8::Constant(readNumber(value, path));
+  if (none && value.is_null()) return VecN::Constant(n, *none);
+  if (value.is_number()) return VecN::Constant(n, readNumber(value, path));
   const char* what = none ? "input" : "coordinate";
-  Vec8 out = base;
+  VecN out = base;
   if (value.is_array()) {
-    if (value.size() != kDof)
-      failField(path, std::string(none ? "expected 8 values (x, y, z, phi, theta, psi, q1, q2; null for none)"
-                                       : "expected 8 numbers (x, y, z, phi, theta, psi, q1, q2)") +
-                          ", got an array of " + std::to_string(value.size()),
+    if (value.size() != static_cast<std::size_t>(n))
+      failField(path, "expected " + std::to_string(n) + (none ? " values (" : " numbers (") + coordinateList(n, names) +
+                          (none ? "; null for none)" : ")") + ", got an array of " + std::to_string(value.size()),
                 "invalid_length");
-    for (int i = 0; i < kDof; ++i) out[i] = element(value[i], joinPath(path, std::to_string(i)));
+    for (int i = 0; i < n; ++i) out[i] = element(value[i], joinPath(path, std::to_string(i)));
     return out;
   }
   if (value.is_object()) {
     for (const auto& [key, v] : value.items()) {
-      const int i = coordinateIndex(key);
+      const int i = coordinateIndex(key, n, names);
       if (i < 0)
-        failField(joinPath(path, key), "unknown " + std::string(what) + " '" + key +
-                                           "'; expected x, y, z, phi, theta, psi, q1, q2 or 0-7",
+        failField(joinPath(path, key), "unknown " + std::string(what) + " '" + key + "'; expected " +
+                                           coordinateList(n, names) + " or 0-" + std::to_string(n - 1),
                   "unknown_field");
       out[i] = element(v, joinPath(path, key));
     }
     return out;
   }
-  failField(path, std::string(none ? "expected null, a number, an array of 8 numbers (or nulls)"
-                                   : "expected a number, an array of 8 numbers") +
+  failField(path, std::string(none ? "expected null, a number, an array of " : "expected a number, an array of ") +
+                      std::to_string(n) + (none ? " numbers (or nulls)" : " numbers") +
                       " or an object keyed by coordinate, got " + typeName(value) + " " + showValue(value),
             "invalid_type");
 }
@@ -176,17 +191,17 @@ Vec3 readVec3(const Vec3& base, const Json& value, const std::string& path) {
             "invalid_type");
 }
 
-Json vec8Array(const Vec8& v) {
+Json coordinateArray(const VecN& v) {
   Json out = Json::array();
-  for (int i = 0; i < kDof; ++i) out.push_back(v[i]);
+  for (int i = 0; i < v.size(); ++i) out.push_back(v[i]);
   return out;
 }
 
 Json vec3Array(const Vec3& v) { return Json::array({v[0], v[1], v[2]}); }
 
-Json compactVec8(const Vec8& v) {
+Json compactCoordinates(const VecN& v) {
   if ((v.array() == v[0]).all()) return v[0];
-  return vec8Array(v);
+  return coordinateArray(v);
 }
 
 }  // namespace amsim::io

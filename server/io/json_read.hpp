@@ -40,20 +40,23 @@ bool readBool(const Json& value, const std::string& path);
 std::string readString(const Json& value, const std::string& path);
 long long readInteger(const Json& value, const std::string& path);
 
-// An 8-vector: a number (every coordinate), an array of 8 numbers, or an object patching
-// `base` by coordinate name ("q2") or index ("7").
+// A per-coordinate vector of base.size() values: a number (every coordinate), an array of
+// one value per coordinate, or an object patching `base` by coordinate name (the vehicle's
+// `names`, "x".."psi", or positionally "q1", "q2", ...) or index ("7").
 // `none`: when given, null (the whole value or one element) means that value, e.g. no
 // limit (infinity) for an actuator bound.
-Vec8 readVec8(const Vec8& base, const Json& value, const std::string& path, std::optional<double> none = std::nullopt);
+VecN readCoordinates(const VecN& base, const Json& value, const std::string& path,
+                     std::optional<double> none = std::nullopt, const std::vector<std::string>& names = {});
 // A 3-vector: an array of 3 numbers, or an object patching `base` by index or x/y/z.
 Vec3 readVec3(const Vec3& base, const Json& value, const std::string& path);
 
-// The coordinate index for "x".."q2" or "0".."7"; -1 when neither.
-int coordinateIndex(std::string_view key);
+// The index of coordinate `key` among `coordinates` (a name in `names`, a positional name
+// or an index); -1 when none.
+int coordinateIndex(std::string_view key, int coordinates = kDof, const std::vector<std::string>& names = {});
 
-// Per-coordinate values as JSON: one number when all eight are equal, else an array.
-Json compactVec8(const Vec8& v);
-Json vec8Array(const Vec8& v);
+// Per-coordinate values as JSON: one number when all are equal, else an array.
+Json compactCoordinates(const VecN& v);
+Json coordinateArray(const VecN& v);
 Json vec3Array(const Vec3& v);
 
 }  // namespace amsim::io

@@ -32,8 +32,8 @@ sim::Scenario paperPrinted() {
       "the paper scenario with the gains exactly as printed (a = 15, b = 5, r = 3); diverges "
       "within milliseconds under the 20% model error (see docs/reproduction.md)";
   auto& g = std::get<control::AnftsmcGains>(s.controller.gains);
-  g.a = Vec8::Constant(15.0);
-  g.b = Vec8::Constant(5.0);
+  g.a = VecN::Constant(kDof, 15.0);
+  g.b = VecN::Constant(kDof, 5.0);
   return s;
 }
 

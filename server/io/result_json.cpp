@@ -9,16 +9,21 @@ namespace {
 
 Json finiteOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
+// The name of coordinate i: the vehicle's when given, else positional (the paper's 8).
+std::string nameOf(const CoordinateNames& names, int i) {
+  return i < static_cast<int>(names.size()) ? names[i] : coordinateLabel(i);
+}
+
 template <class Get>
-Json perCoordinate(Get get) {
+Json perCoordinate(int coordinates, const CoordinateNames& names, Get get) {
   Json out = Json::object();
-  for (int i = 0; i < kDof; ++i) out[std::string(kCoordinateNames[i])] = finiteOrNull(get(i));
+  for (int i = 0; i < coordinates; ++i) out[nameOf(names, i)] = finiteOrNull(get(i));
   return out;
 }
 
-Json array8(const Vec8& v) {
+Json coordinateValues(const VecN& v) {
   Json out = Json::array();
-  for (int i = 0; i < kDof; ++i) out.push_back(finiteOrNull(v[i]));
+  for (int i = 0; i < v.size(); ++i) out.push_back(finiteOrNull(v[i]));
   return out;
 }
 
@@ -29,15 +34,17 @@ void appendNumber(std::string& out, double v) {
   out.append(buf, result.ptr);
 }
 
-const char* positionUnit(int i) { return i < 3 ? "m" : "rad"; }
-const char* velocityUnit(int i) { return i < 3 ? "m/s" : "rad/s"; }
-const char* forceUnit(int i) { return i < 3 ? "N" : "N m"; }
+const char* positionUnit(bool linear) { return linear ? "m" : "rad"; }
+const char* velocityUnit(bool linear) { return linear ? "m/s" : "rad/s"; }
+const char* forceUnit(bool linear) { return linear ? "N" : "N m"; }
 
 }  // namespace
 
-Json metricsToJson(const sim::MetricsSummary& m) {
+Json metricsToJson(const sim::MetricsSummary& m, const CoordinateNames& names) {
   const auto& c = m.coordinates;
   const auto& u = m.inputs;
+  const int n = static_cast<int>(c.size());
+  auto perCoordinate = [&](auto get) { return io::perCoordinate(n, names, get); };
   return {
       {"rms", perCoordinate([&](int i) { return c[i].rms; })},
       {"max_abs", perCoordinate([&](int i) { return c[i].max_abs; })},
@@ -50,33 +57,34 @@ Json metricsToJson(const sim::MetricsSummary& m) {
   };
 }
 
-Json runResultToJson(const sim::RunResult& r) {
+Json runResultToJson(const sim::RunResult& r, const CoordinateNames& names) {
   Json out = {{"status", r.status == sim::RunStatus::kFinished ? "finished" : "diverged"},
               {"t_end", r.t_end},
               {"steps", r.steps}};
   if (!r.message.empty()) out["message"] = r.message;
-  out.update(metricsToJson(r.metrics));
+  out.update(metricsToJson(r.metrics, names));
   return out;
 }
 
 Json sampleToJson(const sim::Sample& s) {
   return {{"type", "sample"},     {"step", s.step},        {"t", s.t},
-          {"xi", array8(s.xi)},   {"xi_dot", array8(s.xi_dot)}, {"xi_ref", array8(s.xi_ref)},
-          {"e", array8(s.e)},     {"u", array8(s.u)},       {"f_hat", array8(s.f_hat)},
-          {"f", array8(s.f)},     {"s", array8(s.s)},
+          {"xi", coordinateValues(s.xi)},   {"xi_dot", coordinateValues(s.xi_dot)}, {"xi_ref", coordinateValues(s.xi_ref)},
+          {"e", coordinateValues(s.e)},     {"u", coordinateValues(s.u)},       {"f_hat", coordinateValues(s.f_hat)},
+          {"f", coordinateValues(s.f)},     {"s", coordinateValues(s.s)},
           {"c_hat", Json::array({s.c_hat[0], s.c_hat[1], s.c_hat[2]})}};
 }
 
-std::string csvHeader() {
+std::string csvHeader(const CoordinateNames& names, const std::vector<bool>& linear) {
   std::string h = "t [s],step";
-  auto group = [&](const char* prefix, const char* suffix, const char* (*unit)(int)) {
-    for (int i = 0; i < kDof; ++i) {
+  const int n = names.empty() ? kDof : static_cast<int>(names.size());
+  auto group = [&](const char* prefix, const char* suffix, const char* (*unit)(bool)) {
+    for (int i = 0; i < n; ++i) {
       h += ',';
       h += prefix;
-      h += kCoordinateNames[i];
+      h += nameOf(names, i);
       h += suffix;
       h += " [";
-      h += unit(i);
+      h += unit(i < static_cast<int>(linear.size()) ? linear[i] : i < 3);
       h += ']';
     }
   };
@@ -96,8 +104,8 @@ void appendCsvRow(std::string& out, const sim::Sample& s) {
   appendNumber(out, s.t);
   out += ',';
   out += std::to_string(s.step);
-  for (const Vec8* v : {&s.xi, &s.xi_dot, &s.xi_ref, &s.e, &s.u, &s.f_hat, &s.f, &s.s})
-    for (int i = 0; i < kDof; ++i) {
+  for (const VecN* v : {&s.xi, &s.xi_dot, &s.xi_ref, &s.e, &s.u, &s.f_hat, &s.f, &s.s})
+    for (int i = 0; i < v->size(); ++i) {
       out += ',';
       appendNumber(out, (*v)[i]);
     }
@@ -112,9 +120,9 @@ Json convergenceToJson(const sim::ConvergenceReport& report) {
   Json out = Json::object();
   for (int m = 0; m < sim::kConvergenceMetricCount; ++m) {
     Json metric = Json::object();
-    for (int i = 0; i < kDof; ++i) {
+    for (std::size_t i = 0; i < report.entries[m].size(); ++i) {
       const sim::ConvergenceEntry& e = report.entries[m][i];
-      metric[std::string(kCoordinateNames[i])] = {{"relative_change", finiteOrNull(e.relative_change)},
+      metric[report.coordinate_names[i]] = {{"relative_change", finiteOrNull(e.relative_change)},
                                                   {"order", finiteOrNull(e.order)},
                                                   {"error_estimate", finiteOrNull(e.error_estimate)},
                                                   {"converged", e.converged}};

@@ -31,14 +31,15 @@ template <class Law>
 Json gainsOf(const typename Law::Gains& gains) {
   Json out = Json::object();
   for (const auto& field : Law::gainTable()) {
-    if (field.per_coordinate) out[std::string(field.name)] = compactVec8(gains.*(field.per_coordinate));
+    if (field.per_coordinate) out[std::string(field.name)] = compactCoordinates(gains.*(field.per_coordinate));
     else out[std::string(field.name)] = gains.*(field.scalar);
   }
   return out;
 }
 
 template <class Law>
-typename Law::Gains patchGains(typename Law::Gains gains, const Json& patch, const std::string& path) {
+typename Law::Gains patchGains(typename Law::Gains gains, const Json& patch, const std::string& path,
+                               const std::vector<std::string>& names) {
   requireObject(patch, path);
   const auto& table = Law::gainTable();
   for (const auto& [key, value] : patch.items()) {
@@ -60,7 +61,8 @@ typename Law::Gains patchGains(typename Law::Gains gains, const Json& patch, con
       failField(joinPath(path, key), message + "; this controller's gains are: " + names, "unknown_field");
     }
     const std::string field_path = joinPath(path, key);
-    if (field->per_coordinate) gains.*(field->per_coordinate) = readVec8(gains.*(field->per_coordinate), value, field_path);
+    if (field->per_coordinate)
+      gains.*(field->per_coordinate) = readCoordinates(gains.*(field->per_coordinate), value, field_path, std::nullopt, names);
     else gains.*(field->scalar) = readNumber(value, field_path);
   }
   try {
@@ -93,10 +95,10 @@ DisturbanceTerm::Kind disturbanceKind(const Json& value, const std::string& path
 }
 
 Json disturbanceTermToJson(const DisturbanceTerm& d) {
-  Json j = {{"type", disturbanceKindName(d.kind)}, {"amplitude", compactVec8(d.amplitude)}};
+  Json j = {{"type", disturbanceKindName(d.kind)}, {"amplitude", compactCoordinates(d.amplitude)}};
   if (d.kind == DisturbanceTerm::Kind::kSinusoid) {
-    j["omega"] = compactVec8(d.omega);
-    j["phase"] = compactVec8(d.phase);
+    j["omega"] = compactCoordinates(d.omega);
+    j["phase"] = compactCoordinates(d.phase);
   }
   if (d.kind == DisturbanceTerm::Kind::kGust) {
     j["correlation_time"] = d.correlation_time;
@@ -107,13 +109,23 @@ Json disturbanceTermToJson(const DisturbanceTerm& d) {
   return j;
 }
 
+// A term with no amplitude on `coordinates` coordinates.
+DisturbanceTerm freshTerm(int coordinates) {
+  DisturbanceTerm d;
+  d.amplitude.setZero(coordinates);
+  d.omega.setZero(coordinates);
+  d.phase.setZero(coordinates);
+  return d;
+}
+
 // A term merged onto `base`; a different "type" starts from a fresh term of that type.
-DisturbanceTerm disturbanceTermFromJson(DisturbanceTerm base, const Json& j, const std::string& path) {
+DisturbanceTerm disturbanceTermFromJson(DisturbanceTerm base, const Json& j, const std::string& path,
+                                        const std::vector<std::string>& names) {
   requireObject(j, path);
   if (j.contains("type")) {
     const auto kind = disturbanceKind(j["type"], joinPath(path, "type"));
     if (kind != base.kind) {
-      base = DisturbanceTerm{};
+      base = freshTerm(static_cast<int>(base.amplitude.size()));
       base.kind = kind;
     }
   }
@@ -127,9 +139,10 @@ DisturbanceTerm disturbanceTermFromJson(DisturbanceTerm base, const Json& j, con
     default:
       rejectUnknownKeys(j, path, {"type", "amplitude", "start", "end"});
   }
-  if (j.contains("amplitude")) base.amplitude = readVec8(base.amplitude, j["amplitude"], joinPath(path, "amplitude"));
-  if (j.contains("omega")) base.omega = readVec8(base.omega, j["omega"], joinPath(path, "omega"));
-  if (j.contains("phase")) base.phase = readVec8(base.phase, j["phase"], joinPath(path, "phase"));
+  if (j.contains("amplitude"))
+    base.amplitude = readCoordinates(base.amplitude, j["amplitude"], joinPath(path, "amplitude"), std::nullopt, names);
+  if (j.contains("omega")) base.omega = readCoordinates(base.omega, j["omega"], joinPath(path, "omega"), std::nullopt, names);
+  if (j.contains("phase")) base.phase = readCoordinates(base.phase, j["phase"], joinPath(path, "phase"), std::nullopt, names);
   if (j.contains("start")) base.start = readNumber(j["start"], joinPath(path, "start"));
   if (j.contains("end")) base.end = j["end"].is_null() ? kInf : readNumber(j["end"], joinPath(path, "end"));
   if (j.contains("correlation_time"))
@@ -147,18 +160,19 @@ DisturbanceTerm disturbanceTermFromJson(DisturbanceTerm base, const Json& j, con
 }
 
 // An array replaces the list; an object keyed by index patches terms (appending at count).
-sim::Disturbance patchDisturbance(sim::Disturbance base, const Json& j, const std::string& path) {
+sim::Disturbance patchDisturbance(sim::Disturbance base, const Json& j, const std::string& path,
+                                  const std::vector<std::string>& names) {
+  const int n = base.coordinates;
   if (j.is_array()) {
     if (j.size() > sim::Disturbance::kMaxTerms)
       failField(path, "at most " + std::to_string(sim::Disturbance::kMaxTerms) + " disturbance terms, got " +
                           std::to_string(j.size()),
                 "invalid_length");
     sim::Disturbance out;
+    out.coordinates = n;
     out.count = static_cast<int>(j.size());
-    for (int k = 0; k < out.count; ++k) {
-      DisturbanceTerm fresh;
-      out.terms[k] = disturbanceTermFromJson(fresh, j[k], joinPath(path, std::to_string(k)));
-    }
+    for (int k = 0; k < out.count; ++k)
+      out.terms[k] = disturbanceTermFromJson(freshTerm(n), j[k], joinPath(path, std::to_string(k)), names);
     return out;
   }
   if (j.is_object()) {
@@ -167,7 +181,7 @@ sim::Disturbance patchDisturbance(sim::Disturbance base, const Json& j, const st
       const long long k = is_index ? std::stoll(key) : -1;
       if (k < 0 || k > base.count || k >= sim::Disturbance::kMaxTerms)
         failField(joinPath(path, key), "expected a term index from 0 to " + std::to_string(base.count), "unknown_field");
-      base.terms[k] = disturbanceTermFromJson(k < base.count ? base.terms[k] : DisturbanceTerm{}, value, joinPath(path, key));
+      base.terms[k] = disturbanceTermFromJson(k < base.count ? base.terms[k] : freshTerm(n), value, joinPath(path, key), names);
       if (k == base.count) ++base.count;
     }
     return base;
@@ -392,7 +406,9 @@ void externalFromJson(sim::ExternalControlSettings& x, const Json& j, const std:
                                                          sim::kControlTimeoutActionNames);
 }
 
-void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::string& path) {
+void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::string& path,
+                        const std::vector<std::string>& names) {
+  const int n = static_cast<int>(names.size());
   requireObject(j, path);
   rejectUnknownKeys(j, path, {"type", "gains", "observer", "sample_period", "external", "discretization"});
   // The discretization is the sampling's, not a law's gains: another law keeps it.
@@ -409,7 +425,7 @@ void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::st
     const control::ControllerType type = controllerTypeFromJson(j["type"], joinPath(path, "type"));
     if (c.external || type != control::gainsType(c.gains)) {  // another law: start from its defaults
       c = sim::ControllerSettings{};
-      c.gains = control::defaultGains(type);
+      c.gains = control::defaultGains(type, n);
       c.observer = defaultObserver(type);
     }
   }
@@ -422,7 +438,7 @@ void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::st
       failField(joinPath(path, "external"), "controller.external needs controller.type = \"external\"", "invalid_value");
     externalFromJson(*c.external, j["external"], joinPath(path, "external"));
   }
-  if (j.contains("gains")) c.gains = gainsFromJson(c.gains, j["gains"], joinPath(path, "gains"));
+  if (j.contains("gains")) c.gains = gainsFromJson(c.gains, j["gains"], joinPath(path, "gains"), names);
   if (j.contains("observer")) {
     const Json& o = j["observer"];
     const std::string op = joinPath(path, "observer");
@@ -432,22 +448,22 @@ void controllerFromJson(sim::ControllerSettings& c, const Json& j, const std::st
     if (o.contains("bandwidth")) c.observer.bandwidth = readNumber(o["bandwidth"], joinPath(op, "bandwidth"));
     if (o.contains("Y")) {
       if (o["Y"].is_null()) c.observer.Y.reset();
-      else c.observer.Y = readVec8(c.observer.Y.value_or(Vec8::Ones()), o["Y"], joinPath(op, "Y"));
+      else c.observer.Y = readCoordinates(c.observer.Y.value_or(VecN::Ones(n)), o["Y"], joinPath(op, "Y"), std::nullopt, names);
     }
   }
   if (j.contains("sample_period"))
     c.sample_period = readNumber(j["sample_period"], joinPath(path, "sample_period"));
 }
 
-// The inverse: null when no input has one, one number when all are equal, else 8 values
-// with null for none.
-Json actuatorVec8ToJson(const Vec8& v, double none) {
+// The inverse: null when no input has one, one number when all are equal, else one value
+// per coordinate with null for none.
+Json actuatorVectorToJson(const VecN& v, double none) {
   bool any = false;
-  for (int i = 0; i < kDof; ++i) any = any || v[i] != none;
+  for (int i = 0; i < v.size(); ++i) any = any || v[i] != none;
   if (!any) return nullptr;
   if (v.isConstant(v[0])) return v[0];
   Json out = Json::array();
-  for (int i = 0; i < kDof; ++i) out.push_back(v[i] == none ? Json(nullptr) : Json(v[i]));
+  for (int i = 0; i < v.size(); ++i) out.push_back(v[i] == none ? Json(nullptr) : Json(v[i]));
   return out;
 }
 
@@ -482,44 +498,45 @@ void uncertaintyFromJson(sim::NominalScales& nominal, const Json& j) {
 }
 
 // An object keyed by coordinate name; each term patches that coordinate's reference.
-void referenceFromJson(sim::Reference& reference, const Json& j) {
+void referenceFromJson(sim::Reference& reference, const Json& j, const std::vector<std::string>& names) {
   requireObject(j, "reference");
   for (const auto& [key, value] : j.items()) {
-    int i = -1;
-    for (int c = 0; c < kDof; ++c)
-      if (kCoordinateNames[c] == key) i = c;
-    if (i < 0)
-      failField(joinPath("reference", key), "unknown coordinate '" + key + "'; expected x, y, z, phi, theta, psi, q1 or q2",
-                "unknown_field");
+    const int i = coordinateIndex(key, reference.count, names);
+    if (i < 0) {
+      std::string expected;
+      for (const std::string& name : names) expected += (expected.empty() ? "" : ", ") + name;
+      failField(joinPath("reference", key), "unknown coordinate '" + key + "'; expected " + expected, "unknown_field");
+    }
     reference.terms[i] = referenceTermFromJson(reference.terms[i], value, joinPath("reference", key));
   }
 }
 
-void initialFromJson(sim::Scenario& s, const Json& j) {
+void initialFromJson(sim::Scenario& s, const Json& j, const std::vector<std::string>& names) {
   requireObject(j, "initial");
   rejectUnknownKeys(j, "initial", {"xi", "xi_dot"});
-  if (j.contains("xi")) s.xi0 = readVec8(s.xi0, j["xi"], "initial.xi");
-  if (j.contains("xi_dot")) s.xi_dot0 = readVec8(s.xi_dot0, j["xi_dot"], "initial.xi_dot");
+  if (j.contains("xi")) s.xi0 = readCoordinates(s.xi0, j["xi"], "initial.xi", std::nullopt, names);
+  if (j.contains("xi_dot")) s.xi_dot0 = readCoordinates(s.xi_dot0, j["xi_dot"], "initial.xi_dot", std::nullopt, names);
 }
 
 // null in a limit means none (infinite); null in a time constant means no lag (0).
-void actuatorsFromJson(sim::ActuatorSettings& a, const Json& j) {
+void actuatorsFromJson(sim::ActuatorSettings& a, const Json& j, const std::vector<std::string>& names) {
   requireObject(j, "actuators");
   rejectUnknownKeys(j, "actuators", {"limits", "rate_limits", "time_constants"});
-  if (j.contains("limits")) a.limits = readVec8(a.limits, j["limits"], "actuators.limits", kInf);
+  if (j.contains("limits")) a.limits = readCoordinates(a.limits, j["limits"], "actuators.limits", kInf, names);
   if (j.contains("rate_limits"))
-    a.rate_limits = readVec8(a.rate_limits, j["rate_limits"], "actuators.rate_limits", kInf);
+    a.rate_limits = readCoordinates(a.rate_limits, j["rate_limits"], "actuators.rate_limits", kInf, names);
   if (j.contains("time_constants"))
-    a.time_constants = readVec8(a.time_constants, j["time_constants"], "actuators.time_constants", 0.0);
+    a.time_constants = readCoordinates(a.time_constants, j["time_constants"], "actuators.time_constants", 0.0, names);
 }
 
-void metricsFromJson(sim::MetricsSettings& metrics, const Json& j) {
+void metricsFromJson(sim::MetricsSettings& metrics, const Json& j, const std::vector<std::string>& names) {
   requireObject(j, "metrics");
   rejectUnknownKeys(j, "metrics", {"chattering_window_start", "settling_tolerance"});
   if (j.contains("chattering_window_start"))
     metrics.chattering_window_start = readNumber(j["chattering_window_start"], "metrics.chattering_window_start");
   if (j.contains("settling_tolerance"))
-    metrics.settling_tolerance = readVec8(metrics.settling_tolerance, j["settling_tolerance"], "metrics.settling_tolerance");
+    metrics.settling_tolerance =
+        readCoordinates(metrics.settling_tolerance, j["settling_tolerance"], "metrics.settling_tolerance", std::nullopt, names);
 }
 
 void divergenceFromJson(sim::DivergenceSettings& divergence, const Json& j) {
@@ -543,13 +560,14 @@ Json gainsToJson(const control::ControllerGains& gains) {
       gains);
 }
 
-control::ControllerGains gainsFromJson(const control::ControllerGains& base, const Json& patch, const std::string& path) {
+control::ControllerGains gainsFromJson(const control::ControllerGains& base, const Json& patch, const std::string& path,
+                                       const std::vector<std::string>& names) {
   return std::visit(
       [&](const auto& g) -> control::ControllerGains {
         using G = std::decay_t<decltype(g)>;
-        if constexpr (std::is_same_v<G, control::AnftsmcGains>) return patchGains<control::Anftsmc>(g, patch, path);
-        else if constexpr (std::is_same_v<G, control::NftsmcGains>) return patchGains<control::Nftsmc>(g, patch, path);
-        else return patchGains<control::Smc>(g, patch, path);
+        if constexpr (std::is_same_v<G, control::AnftsmcGains>) return patchGains<control::Anftsmc>(g, patch, path, names);
+        else if constexpr (std::is_same_v<G, control::NftsmcGains>) return patchGains<control::Nftsmc>(g, patch, path, names);
+        else return patchGains<control::Smc>(g, patch, path, names);
       },
       base);
 }
@@ -560,9 +578,12 @@ Json disturbanceToJson(const sim::Disturbance& d) {
   return terms;
 }
 
-sim::Disturbance disturbanceFromJson(const Json& terms, const std::string& path) {
+sim::Disturbance disturbanceFromJson(const Json& terms, const std::string& path, int coordinates,
+                                     const std::vector<std::string>& names) {
   if (!terms.is_array()) failField(path, "expected an array of disturbance terms (use [] for none), got " + showValue(terms), "invalid_type");
-  return patchDisturbance(sim::Disturbance{}, terms, path);
+  sim::Disturbance none;
+  none.coordinates = coordinates;
+  return patchDisturbance(none, terms, path, names);
 }
 
 void resolveScenarioPaths(Json& doc, const std::string& directory) {
@@ -593,13 +614,17 @@ sim::Scenario scenarioFromJson(const Json& doc, const ScenarioReadOptions& optio
   if (doc.contains("dt")) s.dt = readNumber(doc["dt"], "dt");
   if (doc.contains("integrator")) integratorFromJson(s.integrator, doc["integrator"]);
   if (doc.contains("model")) modelSectionFromJson(s, doc["model"], options);
+  // The vehicle decides the coordinates: the preset's per-coordinate settings take its
+  // count (by the paper's rules) before the sections patch them by its names.
+  sim::resizeDefaultsToVehicle(s);
+  const std::vector<std::string> names = sim::coordinateNames(s);
   if (doc.contains("uncertainty")) uncertaintyFromJson(s.nominal, doc["uncertainty"]);
-  if (doc.contains("disturbance")) s.disturbance = patchDisturbance(s.disturbance, doc["disturbance"], "disturbance");
-  if (doc.contains("reference")) referenceFromJson(s.reference, doc["reference"]);
-  if (doc.contains("initial")) initialFromJson(s, doc["initial"]);
-  if (doc.contains("controller")) controllerFromJson(s.controller, doc["controller"], "controller");
-  if (doc.contains("actuators")) actuatorsFromJson(s.actuators, doc["actuators"]);
-  if (doc.contains("metrics")) metricsFromJson(s.metrics, doc["metrics"]);
+  if (doc.contains("disturbance")) s.disturbance = patchDisturbance(s.disturbance, doc["disturbance"], "disturbance", names);
+  if (doc.contains("reference")) referenceFromJson(s.reference, doc["reference"], names);
+  if (doc.contains("initial")) initialFromJson(s, doc["initial"], names);
+  if (doc.contains("controller")) controllerFromJson(s.controller, doc["controller"], "controller", names);
+  if (doc.contains("actuators")) actuatorsFromJson(s.actuators, doc["actuators"], names);
+  if (doc.contains("metrics")) metricsFromJson(s.metrics, doc["metrics"], names);
   if (doc.contains("divergence")) divergenceFromJson(s.divergence, doc["divergence"]);
 
   sim::validateScenario(s);  // throws rangeError (code "out_of_range") naming the field
@@ -630,9 +655,10 @@ Json controllerToJson(const sim::ControllerSettings& c, Json observer) {
 
 Json scenarioToJson(const sim::Scenario& s) {
   Json reference = Json::object();
-  for (int i = 0; i < kDof; ++i) reference[std::string(kCoordinateNames[i])] = referenceTermToJson(s.reference.terms[i]);
+  const std::vector<std::string> names = sim::coordinateNames(s);
+  for (int i = 0; i < s.reference.count; ++i) reference[names[i]] = referenceTermToJson(s.reference.terms[i]);
   Json observer = {{"enabled", s.controller.observer.enabled}, {"bandwidth", s.controller.observer.bandwidth}};
-  observer["Y"] = s.controller.observer.Y ? vec8Array(*s.controller.observer.Y) : Json(nullptr);
+  observer["Y"] = s.controller.observer.Y ? coordinateArray(*s.controller.observer.Y) : Json(nullptr);
   return {
       {"name", s.name},
       {"description", s.description},
@@ -649,15 +675,15 @@ Json scenarioToJson(const sim::Scenario& s) {
       {"uncertainty", {{"M_scale", s.nominal.M_scale}, {"C_scale", s.nominal.C_scale}, {"G_scale", s.nominal.G_scale}}},
       {"disturbance", disturbanceToJson(s.disturbance)},
       {"reference", reference},
-      {"initial", {{"xi", vec8Array(s.xi0)}, {"xi_dot", vec8Array(s.xi_dot0)}}},
+      {"initial", {{"xi", coordinateArray(s.xi0)}, {"xi_dot", coordinateArray(s.xi_dot0)}}},
       {"controller", controllerToJson(s.controller, observer)},
       {"actuators",
-       {{"limits", actuatorVec8ToJson(s.actuators.limits, kInf)},
-        {"rate_limits", actuatorVec8ToJson(s.actuators.rate_limits, kInf)},
-        {"time_constants", actuatorVec8ToJson(s.actuators.time_constants, 0.0)}}},
+       {{"limits", actuatorVectorToJson(s.actuators.limits, kInf)},
+        {"rate_limits", actuatorVectorToJson(s.actuators.rate_limits, kInf)},
+        {"time_constants", actuatorVectorToJson(s.actuators.time_constants, 0.0)}}},
       {"metrics",
        {{"chattering_window_start", s.metrics.chattering_window_start},
-        {"settling_tolerance", compactVec8(s.metrics.settling_tolerance)}}},
+        {"settling_tolerance", compactCoordinates(s.metrics.settling_tolerance)}}},
       {"divergence", {{"max_abs_state", s.divergence.max_abs_state}}},
   };
 }

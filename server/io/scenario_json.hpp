@@ -48,16 +48,18 @@ bool isPreset(const std::string& name);
 sim::Scenario presetScenario(const std::string& name);  // throws an Error for an unknown name
 std::string presetDescription(const std::string& name);
 
-// Controller gains as JSON: every gain; a per-coordinate gain is a number when all eight
-// are equal and an array of 8 otherwise.
+// Controller gains as JSON: every gain; a per-coordinate gain is a number when all its
+// values are equal and an array of one per coordinate otherwise.
 Json gainsToJson(const control::ControllerGains& gains);
 // Applies a partial gains object to `base` (same law) and validates the result with the
 // law's own rules. `path` prefixes error paths (e.g. "controller.gains" or "gains").
-control::ControllerGains gainsFromJson(const control::ControllerGains& base, const Json& patch, const std::string& path);
+control::ControllerGains gainsFromJson(const control::ControllerGains& base, const Json& patch, const std::string& path,
+                                       const std::vector<std::string>& names = {});
 
 // The disturbance as a JSON array of terms, and back (a whole replacement).
 Json disturbanceToJson(const sim::Disturbance& disturbance);
-sim::Disturbance disturbanceFromJson(const Json& terms, const std::string& path);
+sim::Disturbance disturbanceFromJson(const Json& terms, const std::string& path, int coordinates = kDof,
+                                     const std::vector<std::string>& names = {});
 
 // The JSON Schema (draft 2020-12) of a scenario document.
 const Json& scenarioSchema();

@@ -112,6 +112,7 @@ void tryScenario(const Json& document, const std::string& field, const std::stri
   sim::Scenario s;
   try {
     s = io::scenarioFromJson(document);
+    sim::requireClosedFormModel(s, "studies");  // the results table has the paper vehicle's columns
   } catch (const Error& e) {
     throw Error(e.kind(), e.code(),
                 field + ": " + what + ": " + e.what() + (e.path().empty() ? "" : " [scenario field " + e.path() + "]"),

@@ -4,6 +4,8 @@
 // the loops unroll to a fraction of that, and the plant solves this five times a step.
 #pragma once
 
+#include "sim/core/types.hpp"
+
 #include <Eigen/Core>
 
 #include <cmath>
@@ -70,6 +72,43 @@ bool solveSpd(const Eigen::Matrix<double, N, N>& A, const Eigen::Matrix<double, 
   SpdFactor<N> f;
   factorSpd(A, f);
   return solveFactored(f, b, x);
+}
+
+// The same for a matrix whose size is known only at run time (up to kMaxCoordinates):
+// the observer's dense solve with a URDF vehicle's nominal inertia. Same algorithm, same
+// NaN on failure, no allocation.
+inline bool solveSpd(const MatN& A, const VecN& b, VecN& x) {
+  const int n = static_cast<int>(A.rows());
+  x.resize(n);
+  double L[kMaxCoordinates][kMaxCoordinates];
+  double inv_diag[kMaxCoordinates];
+  for (int j = 0; j < n; ++j) {
+    double d = A(j, j);
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+    if (!(d > 0.0)) {
+      x.setConstant(std::numeric_limits<double>::quiet_NaN());
+      return false;
+    }
+    const double l = std::sqrt(d);
+    inv_diag[j] = 1.0 / l;
+    for (int i = j + 1; i < n; ++i) {
+      double v = A(i, j);
+      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k];
+      L[i][j] = v * inv_diag[j];
+    }
+  }
+  double y[kMaxCoordinates];
+  for (int i = 0; i < n; ++i) {
+    double v = b[i];
+    for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
+    y[i] = v * inv_diag[i];
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    double v = y[i];
+    for (int k = i + 1; k < n; ++k) v -= L[k][i] * x[k];
+    x[i] = v * inv_diag[i];
+  }
+  return true;
 }
 
 }  // namespace amsim

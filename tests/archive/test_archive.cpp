@@ -33,7 +33,7 @@ sim::Sample randomSample(std::mt19937_64& rng, std::uint64_t step) {
   sim::Sample s;
   s.step = step;
   s.t = static_cast<double>(step) * 1e-4;
-  for (Vec8* v : {&s.xi, &s.xi_dot, &s.xi_ref, &s.e, &s.u, &s.f_hat, &s.f, &s.s})
+  for (VecN* v : {&s.xi, &s.xi_dot, &s.xi_ref, &s.e, &s.u, &s.f_hat, &s.f, &s.s})
     for (int i = 0; i < 8; ++i) (*v)[i] = u(rng);
   s.c_hat = Vec3(u(rng), -0.0, std::numeric_limits<double>::denorm_min());
   s.xi[0] = std::numeric_limits<double>::quiet_NaN();  // a diverging run still stores what it had

@@ -194,17 +194,17 @@ TreeMujocoOracle::~TreeMujocoOracle() {
   if (model_) mj_deleteModel(model_);
 }
 
-void TreeMujocoOracle::setState(const sim::VecN& xi, const sim::VecN& xi_dot) {
+void TreeMujocoOracle::setState(const VecN& xi, const VecN& xi_dot) {
   for (int c = 0; c < coordinates_; ++c) {
     data_->qpos[dof_[c]] = xi[c];
     data_->qvel[dof_[c]] = xi_dot[c];
   }
 }
 
-void TreeMujocoOracle::evaluate(const sim::VecN& xi, const sim::VecN& xi_dot, sim::MatN& M, sim::VecN& C_xidot,
-                                sim::VecN& G) {
+void TreeMujocoOracle::evaluate(const VecN& xi, const VecN& xi_dot, MatN& M, VecN& C_xidot,
+                                VecN& G) {
   const int N = coordinates_;
-  setState(xi, sim::VecN::Zero(N));
+  setState(xi, VecN::Zero(N));
   mj_forward(model_, data_);
   std::vector<mjtNum> gravity(data_->qfrc_bias, data_->qfrc_bias + N);
   std::vector<mjtNum> dense(static_cast<std::size_t>(N) * N);

@@ -49,9 +49,9 @@ class TreeMujocoOracle {
 
   int coordinates() const { return coordinates_; }
   // The terms in amsim's coordinate order (sized coordinates()).
-  void evaluate(const sim::VecN& xi, const sim::VecN& xi_dot, sim::MatN& M, sim::VecN& C_xidot, sim::VecN& G);
+  void evaluate(const VecN& xi, const VecN& xi_dot, MatN& M, VecN& C_xidot, VecN& G);
   // Puts the state into MuJoCo's qpos and qvel (for timing MuJoCo's own calls).
-  void setState(const sim::VecN& xi, const sim::VecN& xi_dot);
+  void setState(const VecN& xi, const VecN& xi_dot);
   mjModel_* model() { return model_; }
   mjData_* data() { return data_; }
 

@@ -67,15 +67,15 @@ class Random {
   }
 
   // The same for 6 + n coordinates.
-  sim::VecN positions(int coordinates) {
-    sim::VecN xi(coordinates);
+  VecN positions(int coordinates) {
+    VecN xi(coordinates);
     const Vec8 head = positions();
     xi.head<6>() = head.head<6>();
     for (int i = 6; i < coordinates; ++i) xi[i] = uniform(-3.1, 3.1);
     return xi;
   }
-  sim::VecN velocities(int coordinates, double scale) {
-    sim::VecN v(coordinates);
+  VecN velocities(int coordinates, double scale) {
+    VecN v(coordinates);
     for (int i = 0; i < coordinates; ++i) v[i] = uniform(-scale, scale);
     return v;
   }

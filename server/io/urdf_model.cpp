@@ -245,6 +245,159 @@ sim::RigidBodyTree treeFromUrdf(const std::string& text, const std::string& sour
   return std::move(b.tree);
 }
 
+namespace {
+
+// What the document says about shapes before urdfdom reads it: the links in file order,
+// and the <visual>/<collision> elements of a geometry urdfdom does not know (it would drop
+// them with an error line, which a vehicle's file must not have), taken out of the text
+// urdfdom gets and listed as skipped.
+struct ShapeOutline {
+  std::string text;  // the document without those elements
+  std::vector<std::string> links;
+  std::map<std::string, std::vector<SkippedShape>> unknown_visuals, unknown_collisions;
+};
+
+bool drawableOrMesh(const std::string& geometry) {
+  return geometry == "box" || geometry == "cylinder" || geometry == "sphere" || geometry == "mesh";
+}
+
+ShapeOutline readShapeOutline(const std::string& text, const std::string& source) {
+  tinyxml2::XMLDocument doc;
+  if (doc.Parse(text.c_str(), text.size()) != tinyxml2::XML_SUCCESS)
+    throw urdfError(source, "not well-formed XML (line " + std::to_string(doc.ErrorLineNum()) +
+                                "): " + (doc.ErrorStr() ? doc.ErrorStr() : "parse error"));
+  tinyxml2::XMLElement* robot = doc.RootElement();
+  if (!robot || std::string(robot->Name()) != "robot") throw urdfError(source, "the root element is not <robot>");
+  ShapeOutline out;
+  for (auto* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+    const std::string name = attr(l, "name");
+    out.links.push_back(name);
+    for (const char* kind : {"visual", "collision"}) {
+      auto& unknown = std::string(kind) == "visual" ? out.unknown_visuals : out.unknown_collisions;
+      for (auto* e = l->FirstChildElement(kind); e;) {
+        auto* next = e->NextSiblingElement(kind);
+        const tinyxml2::XMLElement* g = e->FirstChildElement("geometry");
+        const tinyxml2::XMLElement* shape = g ? g->FirstChildElement() : nullptr;
+        if (shape && !drawableOrMesh(shape->Name())) {
+          unknown[name].push_back({name, "<" + std::string(kind) + ">: '" + shape->Name() +
+                                             "' shapes are not drawn (not a URDF geometry)"});
+          l->DeleteChild(e);
+        }
+        e = next;
+      }
+    }
+  }
+  tinyxml2::XMLPrinter printer;
+  doc.Print(&printer);
+  out.text = printer.CStr();
+  return out;
+}
+
+std::string number(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+void requirePositive(double v, const std::string& what, const std::string& where, const std::string& source) {
+  if (!std::isfinite(v) || !(v > 0.0))
+    throw urdfError(source, where + what + "='" + number(v) + "'> must be finite and positive");
+}
+
+// One element's geometry as a shape; false (and a skipped entry) for a mesh.
+bool readShape(const std::string& link, const char* element, const urdf::Geometry& geometry, const urdf::Pose& origin,
+               const std::string& source, VehicleShape& shape, std::vector<SkippedShape>& skipped) {
+  const std::string where = "<link name='" + link + "'>: <" + element + "> <";
+  shape.link = link;
+  shape.translation = vec(origin.position);
+  shape.rotation = rotationOf(origin.rotation);
+  switch (geometry.type) {
+    case urdf::Geometry::BOX: {
+      const auto& box = static_cast<const urdf::Box&>(geometry);
+      shape.kind = VehicleShape::Kind::kBox;
+      shape.size = vec(box.dim);
+      for (int i = 0; i < 3; ++i) requirePositive(shape.size[i], "box size", where, source);
+      return true;
+    }
+    case urdf::Geometry::CYLINDER: {
+      const auto& cylinder = static_cast<const urdf::Cylinder&>(geometry);
+      shape.kind = VehicleShape::Kind::kCylinder;
+      shape.radius = cylinder.radius;
+      shape.length = cylinder.length;
+      requirePositive(shape.radius, "cylinder radius", where, source);
+      requirePositive(shape.length, "cylinder length", where, source);
+      return true;
+    }
+    case urdf::Geometry::SPHERE: {
+      shape.kind = VehicleShape::Kind::kSphere;
+      shape.radius = static_cast<const urdf::Sphere&>(geometry).radius;
+      requirePositive(shape.radius, "sphere radius", where, source);
+      return true;
+    }
+    case urdf::Geometry::MESH: {
+      const std::string& file = static_cast<const urdf::Mesh&>(geometry).filename;
+      skipped.push_back({link, "<" + std::string(element) + ">: mesh shapes are not drawn (" + file + ")"});
+      return false;
+    }
+  }
+  skipped.push_back({link, "<" + std::string(element) + ">: unknown geometry"});
+  return false;
+}
+
+// urdfdom has already put the robot-level material of the element's name in `material`.
+// A material that only names a texture keeps urdfdom's default colour: not a colour given.
+void readColor(const urdf::MaterialSharedPtr& material, VehicleShape& shape) {
+  if (!material) return;
+  const urdf::Color& c = material->color;
+  const bool default_color = c.r == 0.0f && c.g == 0.0f && c.b == 0.0f && c.a == 1.0f;
+  if (!material->texture_filename.empty() && default_color) return;
+  // (urdfdom itself rejects components outside [0, 1].)
+  shape.rgba = {c.r, c.g, c.b, c.a};
+  shape.has_color = true;
+}
+
+}  // namespace
+
+UrdfShapes shapesFromUrdf(const std::string& text, const std::string& source) {
+  const ShapeOutline outline = readShapeOutline(text, source);
+  std::vector<std::string> errors;
+  const urdf::ModelInterfaceSharedPtr model = parseQuietly(outline.text, errors);
+  if (!model) throw urdfError(source, "urdfdom rejected the model: " + (errors.empty() ? "no reason given" : joined(errors)));
+  if (!errors.empty()) throw urdfError(source, "malformed element: " + joined(errors));
+  UrdfShapes out;
+  auto unknown = [](const std::map<std::string, std::vector<SkippedShape>>& m, const std::string& link) {
+    const auto it = m.find(link);
+    return it == m.end() ? std::vector<SkippedShape>{} : it->second;
+  };
+  for (const std::string& name : outline.links) {
+    const urdf::LinkConstSharedPtr link = model->getLink(name);
+    if (!link) continue;
+    std::vector<SkippedShape> skipped = unknown(outline.unknown_visuals, name);
+    std::size_t drawn = 0;
+    for (const urdf::VisualSharedPtr& v : link->visual_array) {
+      if (!v || !v->geometry) continue;
+      VehicleShape shape;
+      if (!readShape(name, "visual", *v->geometry, v->origin, source, shape, skipped)) continue;
+      readColor(v->material, shape);
+      out.shapes.push_back(std::move(shape));
+      ++drawn;
+    }
+    // A link drawn by no visual (none, or only meshes) is drawn by its collision shapes.
+    if (drawn == 0) {
+      const std::vector<SkippedShape> collisions = unknown(outline.unknown_collisions, name);
+      skipped.insert(skipped.end(), collisions.begin(), collisions.end());
+      for (const urdf::CollisionSharedPtr& c : link->collision_array) {
+        if (!c || !c->geometry) continue;
+        VehicleShape shape;
+        if (readShape(name, "collision", *c->geometry, c->origin, source, shape, skipped))
+          out.shapes.push_back(std::move(shape));
+      }
+    }
+    out.skipped.insert(out.skipped.end(), skipped.begin(), skipped.end());
+  }
+  return out;
+}
+
 sim::RigidBodyTree loadUrdfFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw fieldError("", path + ": cannot read the URDF file", "invalid_urdf");

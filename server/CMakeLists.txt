@@ -37,6 +37,11 @@ find_package(tinyxml2 REQUIRED)
 add_library(amsim_urdf STATIC io/urdf_model.cpp)
 target_include_directories(amsim_urdf PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(amsim_urdf PUBLIC amsim_sim PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2)
+# A vehicle's description for clients (coordinates, bodies, shapes) as JSON: from a URDF or
+# the closed-form model's parameters.
+add_library(amsim_vehicle STATIC io/vehicle_description.cpp)
+target_include_directories(amsim_vehicle PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(amsim_vehicle PUBLIC amsim_urdf nlohmann_json::nlohmann_json)
 
 # Studies: spec expansion and the results table (no threads, no files).
 add_library(amsim_study STATIC

@@ -39,6 +39,15 @@ target_link_libraries(test_tree_model PRIVATE amsim_allocation_counter)
 amsim_unit_test(test_urdf_model)
 target_link_libraries(test_urdf_model PRIVATE amsim_urdf)
 target_compile_definitions(test_urdf_model PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+# The shapes of URDF links (visual, collision, materials) for drawing.
+amsim_unit_test(test_urdf_shapes)
+target_link_libraries(test_urdf_shapes PRIVATE amsim_urdf)
+target_compile_definitions(test_urdf_shapes PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+# The vehicle description clients draw from: poses from it against the tree model's.
+amsim_unit_test(test_vehicle_description)
+target_link_libraries(test_vehicle_description PRIVATE amsim_vehicle)
+target_compile_definitions(test_vehicle_description PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+  AMSIM_WEB_FIXTURES_DIR="${PROJECT_SOURCE_DIR}/web/test/fixtures")
 # The tree model against MuJoCo: the shipped models and random trees.
 amsim_unit_test(test_tree_mujoco)
 target_link_libraries(test_tree_mujoco PRIVATE amsim_mujoco_oracle amsim_urdf)

@@ -1,6 +1,7 @@
 // Number and metric formatting for tables and status lines.
 
 import { COORDINATES } from './channels.js';
+import { coordinateNamesOf } from './vehicle.js';
 
 // Four significant digits, exponent form for very large or small magnitudes; missing or
 // non-finite values (the server sends NaN as null) show as an em dash.
@@ -22,12 +23,13 @@ export function formatLateness(seconds) {
   return typeof seconds === 'number' && Number.isFinite(seconds) ? `${(seconds * 1000).toFixed(2)} ms` : '—';
 }
 
-// A per-coordinate metric ({x: .., y: .., ...} or an array of 8) as 8 values in
-// coordinate order (undefined where absent).
-export function perCoordinate(metric) {
-  if (Array.isArray(metric)) return COORDINATES.map((_, i) => metric[i]);
-  if (metric && typeof metric === 'object') return COORDINATES.map((name) => metric[name]);
-  return COORDINATES.map(() => undefined);
+// A per-coordinate metric ({x: .., y: .., ...} or an array) as one value per coordinate
+// named in `names` (the vehicle's; the paper's 8 by default), in that order (undefined
+// where absent).
+export function perCoordinate(metric, names = COORDINATES) {
+  if (Array.isArray(metric)) return names.map((_, i) => metric[i]);
+  if (metric && typeof metric === 'object') return names.map((name) => metric[name]);
+  return names.map(() => undefined);
 }
 
 export const METRIC_ROWS = [
@@ -76,13 +78,13 @@ export function markedValue(value, entry) {
 // Rows of formatted cells for a metrics object, in METRIC_ROWS order; rows the server did
 // not send are left out. With the session's convergence report ({rms: {x: entry, ...}, ...})
 // each row also has `marks`: per cell {unconverged, title} (markedValue), and the cells of
-// values that are not converged carry their ± margin.
-export function metricsTable(metrics, convergence) {
+// values that are not converged carry their ± margin. One cell per coordinate in `names`.
+export function metricsTable(metrics, convergence, names = COORDINATES) {
   if (!metrics || typeof metrics !== 'object') return [];
   const report = convergence && typeof convergence === 'object' && !convergence.error ? convergence : null;
   return METRIC_ROWS.filter(([key]) => metrics[key] !== undefined).map(([key, label]) => {
-    const entries = report && CONVERGENCE_METRICS.includes(key) ? perCoordinate(report[key]) : null;
-    const marked = perCoordinate(metrics[key]).map((v, k) => markedValue(v, entries ? entries[k] : undefined));
+    const entries = report && CONVERGENCE_METRICS.includes(key) ? perCoordinate(report[key], names) : null;
+    const marked = perCoordinate(metrics[key], names).map((v, k) => markedValue(v, entries ? entries[k] : undefined));
     return {
       key,
       label,
@@ -95,6 +97,7 @@ export function metricsTable(metrics, convergence) {
 // What a session's page says about its metrics' convergence: {state, text} with state
 // 'checked' (text counts what is not converged), 'pending', 'failed', or 'unchecked' (a
 // real-time session, an external law, or a fast session started without the check).
+// Counts over the session's vehicle's coordinates.
 export function convergenceStatus(session) {
   if (!session || typeof session !== 'object') return { state: 'unchecked', text: '' };
   const steps = 'dt/2 and dt/4 beside it: 6× this run\'s steps';
@@ -109,7 +112,7 @@ export function convergenceStatus(session) {
   let total = 0;
   let bad = 0;
   for (const key of CONVERGENCE_METRICS) {
-    for (const entry of perCoordinate(session.convergence[key])) {
+    for (const entry of perCoordinate(session.convergence[key], coordinateNamesOf(session))) {
       if (!entry) continue;
       total += 1;
       if (entry.converged === false) bad += 1;

@@ -3,6 +3,7 @@
 // and showing a server error next to the field it names.
 
 import { el } from './dom.js';
+import { COORDINATES } from './channels.js';
 import { formatGainValue, gainPatch } from './gains.js';
 import { DISTURBANCE_TEMPLATES, appendTemplate, formatDisturbance, parseDisturbanceText } from './disturbance.js';
 
@@ -66,8 +67,9 @@ export function externalControllerEditor(entry) {
 }
 
 // A grid with one input per gain: symbol, name, rule and description from the gain table;
-// starts at `values` (falls back to each gain's default). Returns {node, read(), showErrors()}.
-export function gainsGrid(fields, values = {}) {
+// starts at `values` (falls back to each gain's default). A per-coordinate gain takes one
+// number or one per coordinate in `names` (the vehicle's). Returns {node, read(), showErrors()}.
+export function gainsGrid(fields, values = {}, names = COORDINATES) {
   const inputs = {};
   const errorNodes = {};
   const node = el('div', { class: 'gains-grid' }, fields.map((field) => {
@@ -75,7 +77,7 @@ export function gainsGrid(fields, values = {}) {
     const input = el('input', {
       name: `gain-${field.name}`,
       value: formatGainValue(start),
-      title: `${field.description}${field.per_coordinate ? ' (one number or 8: x, y, z, phi, theta, psi, q1, q2)' : ''}`,
+      title: `${field.description}${field.per_coordinate ? ` (one number or ${names.length}: ${names.join(', ')})` : ''}`,
       dataset: { gain: field.name },
     });
     inputs[field.name] = input;
@@ -101,14 +103,14 @@ export function gainsGrid(fields, values = {}) {
     // {patch, errors}: the changed gains, parse errors by gain name.
     read() {
       const texts = Object.fromEntries(Object.entries(inputs).map(([k, input]) => [k, input.value]));
-      const result = gainPatch(fields, texts, baseline);
+      const result = gainPatch(fields, texts, baseline, names);
       showErrors(result.errors);
       return result;
     },
     // Everything currently in the form as gain values (for a new session).
     readAll() {
       const texts = Object.fromEntries(Object.entries(inputs).map(([k, input]) => [k, input.value]));
-      const result = gainPatch(fields, texts, null);
+      const result = gainPatch(fields, texts, null, names);
       showErrors(result.errors);
       return result;
     },

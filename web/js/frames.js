@@ -1,14 +1,12 @@
 // Turns WebSocket messages into either a stored sample row or an event object. Messages
 // that are not well-formed are counted and skipped, never thrown at the render loop.
+// `layout` (channels.js channelLayout) is the session's: its vehicle's coordinate count.
 
-import { ADAPTIVE_GAINS, COORDINATES, TIME_CHANNEL, VECTOR_FIELDS, channelOf } from './channels.js';
-
-const FIRST_CHANNEL = VECTOR_FIELDS.map((field) => channelOf(field, 0));
-const C_HAT_CHANNEL = channelOf('c_hat', 0);
+import { ADAPTIVE_GAINS, PAPER_LAYOUT, TIME_CHANNEL, VECTOR_FIELDS } from './channels.js';
 
 // Parses one message's text. Returns {kind: 'sample', frame}, {kind: 'event', event} or
 // {kind: 'invalid', reason}.
-export function classifyMessage(text) {
+export function classifyMessage(text, layout = PAPER_LAYOUT) {
   let message;
   try {
     message = JSON.parse(text);
@@ -20,17 +18,18 @@ export function classifyMessage(text) {
   }
   if (typeof message.type !== 'string') return { kind: 'invalid', reason: 'no "type"' };
   if (message.type !== 'sample') return { kind: 'event', event: message };
-  const problem = sampleProblem(message);
+  const problem = sampleProblem(message, layout);
   if (problem) return { kind: 'invalid', reason: problem };
   return { kind: 'sample', frame: message };
 }
 
 // Why a sample frame cannot be stored, or null when it can.
-export function sampleProblem(frame) {
+export function sampleProblem(frame, layout = PAPER_LAYOUT) {
   if (typeof frame.t !== 'number' || !Number.isFinite(frame.t)) return '"t" is not a finite number';
+  const count = layout.coordinates;
   for (const field of VECTOR_FIELDS) {
     const v = frame[field];
-    if (!Array.isArray(v) || v.length !== COORDINATES.length) return `"${field}" is not an array of ${COORDINATES.length}`;
+    if (!Array.isArray(v) || v.length !== count) return `"${field}" is not an array of ${count} (the vehicle's coordinates)`;
   }
   const c = frame.c_hat;
   if (c !== undefined && (!Array.isArray(c) || c.length !== ADAPTIVE_GAINS.length)) {
@@ -46,18 +45,20 @@ function numberOrNaN(v) {
 
 // Copies a validated sample frame into the ring as one row. Frames that do not advance
 // time (duplicates after a reconnect) are skipped; returns whether the row was stored.
-export function storeSample(ring, frame) {
+export function storeSample(ring, frame, layout = PAPER_LAYOUT) {
   const previous = ring.last(TIME_CHANNEL);
   if (previous !== undefined && !(frame.t > previous)) return false;
   const slot = ring.beginRow();
   ring.set(slot, TIME_CHANNEL, frame.t);
-  for (let f = 0; f < VECTOR_FIELDS.length; f++) {
-    const values = frame[VECTOR_FIELDS[f]];
-    const first = FIRST_CHANNEL[f];
-    for (let k = 0; k < COORDINATES.length; k++) ring.set(slot, first + k, numberOrNaN(values[k]));
+  const count = layout.coordinates;
+  for (const field of VECTOR_FIELDS) {
+    const values = frame[field];
+    const first = layout.channelOf(field, 0);
+    for (let k = 0; k < count; k++) ring.set(slot, first + k, numberOrNaN(values[k]));
   }
   const c = frame.c_hat;
-  for (let k = 0; k < ADAPTIVE_GAINS.length; k++) ring.set(slot, C_HAT_CHANNEL + k, c ? numberOrNaN(c[k]) : 0);
+  const cHat = layout.channelOf('c_hat', 0);
+  for (let k = 0; k < ADAPTIVE_GAINS.length; k++) ring.set(slot, cHat + k, c ? numberOrNaN(c[k]) : 0);
   ring.commit();
   return true;
 }

@@ -29,7 +29,7 @@ export function normaliseControllers(response) {
   });
 }
 
-// A gain value as the text a person edits: one number when all 8 entries are equal.
+// A gain value as the text a person edits: one number when all entries are equal.
 export function formatGainValue(value) {
   if (Array.isArray(value)) {
     if (value.length > 0 && value.every((v) => v === value[0])) return String(value[0]);
@@ -38,9 +38,10 @@ export function formatGainValue(value) {
   return value === undefined || value === null ? '' : String(value);
 }
 
-// Parses a gain input. A per-coordinate gain takes one number (all coordinates) or 8
-// numbers separated by commas or spaces. Returns {value} or {error}.
-export function parseGainInput(text, perCoordinate) {
+// Parses a gain input. A per-coordinate gain takes one number (all coordinates) or one per
+// coordinate in `names` (the vehicle's, 6 + n; the paper's 8 by default), separated by
+// commas or spaces. Returns {value} or {error}.
+export function parseGainInput(text, perCoordinate, names = COORDINATES) {
   const parts = String(text).trim().split(/[\s,;]+/).filter((p) => p.length > 0);
   if (parts.length === 0) return { error: 'empty' };
   const numbers = parts.map(Number);
@@ -51,18 +52,18 @@ export function parseGainInput(text, perCoordinate) {
     return { value: numbers[0] };
   }
   if (numbers.length === 1) return { value: numbers[0] };
-  if (numbers.length !== COORDINATES.length) {
-    return { error: `expects 1 or ${COORDINATES.length} numbers (${COORDINATES.join(', ')}), got ${numbers.length}` };
+  if (numbers.length !== names.length) {
+    return { error: `expects 1 or ${names.length} numbers (${names.join(', ')}), got ${numbers.length}` };
   }
   return { value: numbers };
 }
 
-function sameGain(a, b) {
+function sameGain(a, b, count) {
   const arrayA = Array.isArray(a) ? a : null;
   const arrayB = Array.isArray(b) ? b : null;
   if (arrayA || arrayB) {
-    const xs = arrayA ?? COORDINATES.map(() => a);
-    const ys = arrayB ?? COORDINATES.map(() => b);
+    const xs = arrayA ?? new Array(count).fill(a);
+    const ys = arrayB ?? new Array(count).fill(b);
     return xs.length === ys.length && xs.every((v, i) => v === ys[i]);
   }
   return a === b;
@@ -70,19 +71,20 @@ function sameGain(a, b) {
 
 // From the form's texts ({name: text}) and the values they started from ({name: value}),
 // the partial gains object to send: only gains whose value changed. Errors per gain name.
-export function gainPatch(fields, texts, baseline) {
+// `names`: the vehicle's coordinates (parseGainInput).
+export function gainPatch(fields, texts, baseline, names = COORDINATES) {
   const patch = {};
   const errors = {};
   for (const field of fields) {
     const text = texts[field.name];
     if (text === undefined) continue;
-    const parsed = parseGainInput(text, field.per_coordinate);
+    const parsed = parseGainInput(text, field.per_coordinate, names);
     if (parsed.error) {
       errors[field.name] = parsed.error;
       continue;
     }
     const start = baseline ? baseline[field.name] : undefined;
-    if (start === undefined || !sameGain(parsed.value, start)) patch[field.name] = parsed.value;
+    if (start === undefined || !sameGain(parsed.value, start, names.length)) patch[field.name] = parsed.value;
   }
   return { patch, errors };
 }

@@ -12,8 +12,8 @@ import { appliedTime } from './commands.js';
 
 // Fills `node` once the gain table has arrived (it takes a request, so the view is drawn
 // without it first). `commands` is the CommandFeed the telemetry reports to; `markApplied`
-// draws a change on the plots.
-export async function buildTuning(node, session, id, { log, markApplied, commands }) {
+// draws a change on the plots; `coordinates` are the vehicle's names (per-coordinate gains).
+export async function buildTuning(node, session, id, { log, markApplied, commands, coordinates }) {
   let controllers = [];
   try {
     controllers = normaliseControllers(await api.controllers());
@@ -23,7 +23,7 @@ export async function buildTuning(node, session, id, { log, markApplied, command
   }
   const type = controllerOf(session);
   const entry = controllers.find((c) => c.type === type);
-  const grid = gainsGrid(entry ? entry.gains : [], session.gains ?? {});
+  const grid = gainsGrid(entry ? entry.gains : [], session.gains ?? {}, coordinates);
   const gainsResult = el('div', { id: 'gains-result', class: 'status-line' });
   const applyGains = el('button', { id: 'apply-gains' }, 'apply gains');
   applyGains.addEventListener('click', async () => {

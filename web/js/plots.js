@@ -5,44 +5,56 @@
 // input plot the actuator limits as dotted lines and the saturated instants as shading.
 
 import uPlot from 'uplot';
-import { COORDINATES, COORDINATE_UNITS, TIME_CHANNEL, channelOf } from './channels.js';
+import { PAPER_LAYOUT, TIME_CHANNEL } from './channels.js';
+import { PAPER_COORDINATES } from './vehicle.js';
 import { decimateColumns } from './decimate.js';
 import { formatTicks } from './format.js';
 import { hasLimits, saturatedIntervals } from './saturation.js';
 
 const MIN_CHART_HZ = 10;
-const COLORS = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf', '#8c564b', '#e377c2'];
+// The first eight are the paper vehicle's colours of old; a vehicle with more coordinates
+// (up to 20) gets the lighter tones of the same hues after them.
+const COLORS = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf', '#8c564b', '#e377c2',
+  '#bcbd22', '#7f7f7f', '#aec7e8', '#ff9896', '#98df8a', '#c5b0d5', '#ffbb78', '#9edae5', '#c49c94', '#f7b6d2',
+  '#dbdb8d', '#393b79'];
+export const coordinateColor = (k) => COLORS[k % COLORS.length];
 
-// Each panel: title and its series (channel, label, colour, dashed).
-export function panelDefinitions() {
-  const panels = COORDINATES.map((name, k) => ({
+// Each panel: title and its series (channel, label, colour, dashed). One reference-vs-actual
+// panel per coordinate ([{name, unit}], the vehicle's) and one panel per other field with a
+// series per coordinate, on the channels of `layout` (channels.js channelLayout).
+export function panelDefinitions(coordinates = PAPER_COORDINATES, layout = PAPER_LAYOUT) {
+  if (coordinates.length !== layout.coordinates) {
+    throw new RangeError(`${coordinates.length} coordinates on a layout of ${layout.coordinates}`);
+  }
+  const { channelOf } = layout;
+  const panels = coordinates.map(({ name, unit }, k) => ({
     id: `coord-${name}`,
-    title: `${name} (${COORDINATE_UNITS[k]}): reference vs actual`,
+    title: `${name} (${unit}): reference vs actual`,
     series: [
       { channel: channelOf('xi_ref', k), label: `${name} ref`, color: '#888', dash: [6, 4] },
-      { channel: channelOf('xi', k), label: name, color: COLORS[k] },
+      { channel: channelOf('xi', k), label: name, color: coordinateColor(k) },
     ],
   }));
   const perCoordinate = (field, title) => ({
     id: field,
     title,
-    series: COORDINATES.map((name, k) => ({ channel: channelOf(field, k), label: `${field} ${name}`, color: COLORS[k] })),
+    series: coordinates.map(({ name }, k) => ({ channel: channelOf(field, k), label: `${field} ${name}`, color: coordinateColor(k) })),
   });
   panels.push(perCoordinate('e', 'tracking error e = xi − xi_ref'));
   panels.push(perCoordinate('u', 'control input u'));
   panels.push({
     id: 'f',
     title: 'disturbance: observer f̂ (solid) vs true f (dashed)',
-    series: COORDINATES.flatMap((name, k) => [
-      { channel: channelOf('f', k), label: `f ${name}`, color: COLORS[k], dash: [5, 4] },
-      { channel: channelOf('f_hat', k), label: `f̂ ${name}`, color: COLORS[k] },
+    series: coordinates.flatMap(({ name }, k) => [
+      { channel: channelOf('f', k), label: `f ${name}`, color: coordinateColor(k), dash: [5, 4] },
+      { channel: channelOf('f_hat', k), label: `f̂ ${name}`, color: coordinateColor(k) },
     ]),
   });
   panels.push(perCoordinate('s', 'sliding variables s'));
   panels.push({
     id: 'c_hat',
     title: 'adaptive gains ĉ',
-    series: [0, 1, 2].map((k) => ({ channel: channelOf('c_hat', k), label: `ĉ${k + 1}`, color: COLORS[k] })),
+    series: [0, 1, 2].map((k) => ({ channel: channelOf('c_hat', k), label: `ĉ${k + 1}`, color: coordinateColor(k) })),
   });
   return panels;
 }
@@ -76,8 +88,8 @@ function markerPlugin(markers) {
 }
 
 // Shades the stretches where an input is at its actuator limit and draws the finite
-// limits; `limits` are eight numbers (Infinity: none). The input columns are the panel's
-// series 1..8.
+// limits; `limits` are one number per coordinate (Infinity: none). The input columns are
+// the panel's series 1..limits.length.
 function saturationPlugin(limits) {
   return {
     hooks: {
@@ -85,7 +97,7 @@ function saturationPlugin(limits) {
         const { ctx, bbox } = u;
         ctx.save();
         ctx.fillStyle = 'rgba(214, 39, 40, 0.12)';
-        for (const [t0, t1] of saturatedIntervals(u.data[0], u.data.slice(1, 9), limits)) {
+        for (const [t0, t1] of saturatedIntervals(u.data[0], u.data.slice(1, 1 + limits.length), limits)) {
           const x0 = u.valToPos(t0, 'x', true);
           const x1 = Math.max(u.valToPos(t1, 'x', true), x0 + devicePixelRatio);
           ctx.fillRect(x0, bbox.top, x1 - x0, bbox.height);
@@ -109,6 +121,8 @@ function saturationPlugin(limits) {
   };
 }
 
+// options: windowSeconds, maxPoints, inputLimits (one per coordinate), onPauseChange,
+// coordinates ([{name, unit}], the vehicle's) and layout (the ring's channelLayout).
 export class LivePlots {
   constructor(container, ring, options = {}) {
     this.ring = ring;
@@ -119,9 +133,10 @@ export class LivePlots {
     this.panelsPerFrame = 4;
     this.redraws = 0; // chart redraws so far (the measurement reports redraws per second)
     this.markers = [];
-    this.inputLimits = options.inputLimits ?? new Array(8).fill(Infinity);
+    const coordinates = options.coordinates ?? PAPER_COORDINATES;
+    this.inputLimits = options.inputLimits ?? new Array(coordinates.length).fill(Infinity);
     this.onPauseChange = options.onPauseChange ?? (() => {});
-    this.panels = panelDefinitions().map((definition) => this.createPanel(container, definition));
+    this.panels = panelDefinitions(coordinates, options.layout ?? PAPER_LAYOUT).map((definition) => this.createPanel(container, definition));
     this.visible = new Set(this.panels);
     // Off-screen charts are not redrawn; they catch up when scrolled into view.
     this.observer = new IntersectionObserver((entries) => {

@@ -3,6 +3,7 @@
 // streams or polls. The view is made read only first (note, Replay, whole-run export).
 
 import { api } from './api.js';
+import { PAPER_LAYOUT } from './channels.js';
 import { sampleProblem, storeSample } from './frames.js';
 import { formatNumber } from './format.js';
 import { sampleList } from './samples.js';
@@ -14,15 +15,16 @@ import { appliedTime, marksPlots } from './commands.js';
 const RECORDED_POINTS = 6000;
 
 // view: {log(text), samplesArrived(), traceRecorded(), showMetrics(metrics),
-// showNoMetrics(text), showReadOnly(session), markApplied(t, kind)}.
-export async function loadRecordedRun({ id, session, ring, view }) {
+// showNoMetrics(text), showReadOnly(session), markApplied(t, kind)}. `layout`: the ring's
+// channels (channels.js channelLayout of the session's vehicle).
+export async function loadRecordedRun({ id, session, ring, view, layout = PAPER_LAYOUT }) {
   view.showReadOnly(session);
   if (session.metrics) view.showMetrics(session.metrics);
   else view.showNoMetrics(session.state === 'interrupted' ? 'no metrics: the run was interrupted before it could compute them' : 'no metrics recorded');
   const what = isArchived(session) ? 'archived run' : `session ${session.state}`;
   showStatus('warn', `${what}: loading samples`);
   try {
-    const loaded = await loadSamples(ring, id, session);
+    const loaded = await loadSamples(ring, id, session, layout);
     view.samplesArrived();
     view.traceRecorded();
     showStatus('ok', `${what}: ${loaded} samples (read only)`);
@@ -36,11 +38,11 @@ export async function loadRecordedRun({ id, session, ring, view }) {
 
 // The run's samples, fetched once and thinned to what the ring and the charts hold;
 // returns how many were stored.
-async function loadSamples(ring, id, session) {
+async function loadSamples(ring, id, session, layout) {
   const reply = await api.samples(id, recordedSamplesQuery(session, RECORDED_POINTS));
   let stored = 0;
   for (const sample of sampleList(reply)) {
-    if (!sampleProblem(sample) && storeSample(ring, sample)) stored += 1;
+    if (!sampleProblem(sample, layout) && storeSample(ring, sample, layout)) stored += 1;
   }
   return stored;
 }

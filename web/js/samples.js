@@ -9,18 +9,19 @@ export function sampleList(reply) {
   return [];
 }
 
-// {t: Float64Array, fields: {xi: [Float64Array x8], ...}} for the named vector fields.
-export function samplesToColumns(samples, fieldNames) {
+// {t: Float64Array, fields: {xi: [Float64Array x count], ...}} for the named vector fields;
+// `count` is the vehicle's coordinate count (the paper's 8 by default).
+export function samplesToColumns(samples, fieldNames, count = COORDINATES.length) {
   const n = samples.length;
   const t = new Float64Array(n);
-  const fields = Object.fromEntries(fieldNames.map((f) => [f, COORDINATES.map(() => new Float64Array(n))]));
+  const fields = Object.fromEntries(fieldNames.map((f) => [f, Array.from({ length: count }, () => new Float64Array(n))]));
   for (let i = 0; i < n; i++) {
     const s = samples[i];
     t[i] = s.t;
     for (const f of fieldNames) {
       const values = s[f] ?? [];
       const out = fields[f];
-      for (let k = 0; k < COORDINATES.length; k++) out[k][i] = typeof values[k] === 'number' ? values[k] : NaN;
+      for (let k = 0; k < count; k++) out[k][i] = typeof values[k] === 'number' ? values[k] : NaN;
     }
   }
   return { t, fields };

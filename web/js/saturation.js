@@ -1,13 +1,15 @@
-// Actuator saturation for the input plot: the scenario's limits as eight numbers
-// (Infinity where an input has none), and the stretches of time during which some input
-// sits at its limit (the engine clips to the limit exactly, so |u| >= limit marks them).
+// Actuator saturation for the input plot: the scenario's limits as one number per
+// coordinate (Infinity where an input has none), and the stretches of time during which
+// some input sits at its limit (the engine clips to the limit exactly, so |u| >= limit
+// marks them).
 
-// `actuators.limits` of a scenario: null (none), one number, or 8 values with null for none.
-export function actuatorLimits(scenario) {
+// `actuators.limits` of a scenario: null (none), one number, or one value per coordinate
+// with null for none; `count` is the vehicle's coordinate count (the paper's 8 by default).
+export function actuatorLimits(scenario, count = 8) {
   const limits = scenario?.actuators?.limits;
-  if (limits === null || limits === undefined) return new Array(8).fill(Infinity);
-  if (typeof limits === 'number') return new Array(8).fill(limits);
-  return Array.from({ length: 8 }, (_, i) => (typeof limits[i] === 'number' ? limits[i] : Infinity));
+  if (limits === null || limits === undefined) return new Array(count).fill(Infinity);
+  if (typeof limits === 'number') return new Array(count).fill(limits);
+  return Array.from({ length: count }, (_, i) => (typeof limits[i] === 'number' ? limits[i] : Infinity));
 }
 
 export function hasLimits(limits) {
@@ -15,7 +17,7 @@ export function hasLimits(limits) {
 }
 
 // [[t_start, t_end], ...]: the runs of consecutive samples at which any input is at its
-// limit. `times` and each of `inputs` (8 columns) are index-aligned arrays.
+// limit. `times` and each of `inputs` (one column per coordinate) are index-aligned arrays.
 export function saturatedIntervals(times, inputs, limits) {
   const out = [];
   let start = null;

@@ -5,6 +5,7 @@ import { api } from './api.js';
 import { el, setText } from './dom.js';
 import { formatLateness, formatSimTime } from './format.js';
 import { normaliseControllers } from './gains.js';
+import { coordinateNamesOf } from './vehicle.js';
 import { controllerSelect, disturbanceEditor, externalControllerEditor, gainFromErrorPath, gainsGrid, normalisePresets, presetSelect } from './forms.js';
 import { showStatus } from './server_status.js';
 import { canReplay, hasEnded, isArchived } from './run_state.js';
@@ -82,7 +83,8 @@ function buildNewSessionForm(card, presets, controllers) {
       return;
     }
     external = null;
-    grid = gainsGrid(entry ? entry.gains : [], presetGains(chosenPreset(), controller.value));
+    // A per-coordinate gain takes one number per coordinate of the preset's vehicle.
+    grid = gainsGrid(entry ? entry.gains : [], presetGains(chosenPreset(), controller.value), coordinateNamesOf(chosenPreset()?.scenario));
     gainsHolder.replaceChildren(el('h3', {}, `Gains of ${controller.value}${entry?.label && entry.label !== entry.type ? ` (${entry.label})` : ''}`), grid.node);
   }
   function showPreset() {

@@ -4,7 +4,6 @@
 // per controller, a click on a cell or point opening that run as a session, and the CSV.
 
 import { api } from './api.js';
-import { COORDINATES } from './channels.js';
 import { el, setText } from './dom.js';
 import { formatNumber } from './format.js';
 import { normaliseControllers } from './gains.js';
@@ -481,7 +480,8 @@ class StudiesPage {
         el('td', { class: 'bar-cell' }, el('span', { class: 'bar', style: `width:${((d.fraction ?? 0) * 100).toFixed(1)}%;background:${CONTROLLER_COLOURS[d.controller] ?? '#444'}` })),
         el('td', { class: 'num fraction' }, d.fraction === null ? '—' : `${(d.fraction * 100).toFixed(1)} %`),
         el('td', { class: 'muted' }, `${d.diverged} of ${d.runs - d.invalid} runs diverged${d.invalid ? `, ${d.invalid} invalid draws` : ''}`))))));
-    const rmsColumns = COORDINATES.map((c) => `rms.${c}`).filter((c) => columns.includes(c));
+    // One per coordinate of the study's vehicle, in the table's order (rms.x ... rms.<joint>).
+    const rmsColumns = columns.filter((c) => c.startsWith('rms.'));
     const boxes = boxPlotData(study, rows, rmsColumns);
     view.boxes.replaceChildren(...rmsColumns.map((column) => boxPlotCanvas(column, boxes[column], { onPoint: (point) => open(point.index), nonNegative: true })));
     const runs = study.summary?.runs ?? rows.length;

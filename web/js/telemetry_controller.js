@@ -5,6 +5,7 @@
 // except the header badge.
 
 import { api } from './api.js';
+import { PAPER_LAYOUT } from './channels.js';
 import { classifyMessage, sampleProblem, storeSample } from './frames.js';
 import { formatNumber } from './format.js';
 import { sampleList } from './samples.js';
@@ -21,10 +22,12 @@ export class TelemetryController {
   // view: {log(text), samplesArrived(), showLostFrames(count), showStateBadge(state),
   // showState(session), showMetrics(metrics), showReadOnly(session), markApplied(t, kind),
   // switchToArchived()}. commands: the CommandFeed that applied commands are reported to.
-  constructor({ id, session, ring, requestedHz, view, commands }) {
+  // layout: the ring's channels (channels.js channelLayout of the session's vehicle).
+  constructor({ id, session, ring, requestedHz, view, commands, layout = PAPER_LAYOUT }) {
     this.id = id;
     this.session = session;
     this.ring = ring;
+    this.layout = layout;
     this.view = view;
     this.commands = commands;
     // The stream rate: ?hz= in the page address, else the session's own default.
@@ -47,7 +50,7 @@ export class TelemetryController {
   // What happened before the page opened (or while it was away): the newest minute of the
   // server's retained history, thinned to the stream rate, then the live stream on top.
   async start() {
-    await backfill(this.ring, this.id, this.session, this.hz).catch((e) => this.view.log(`history unavailable: ${e.message}`));
+    await backfill(this.ring, this.id, this.session, this.hz, this.layout).catch((e) => this.view.log(`history unavailable: ${e.message}`));
     this.view.samplesArrived();
     this.stream.start();
   }
@@ -74,9 +77,9 @@ export class TelemetryController {
   }
 
   receive(text) {
-    const message = classifyMessage(text);
+    const message = classifyMessage(text, this.layout);
     if (message.kind === 'sample') {
-      if (storeSample(this.ring, message.frame)) this.view.samplesArrived();
+      if (storeSample(this.ring, message.frame, this.layout)) this.view.samplesArrived();
     } else if (message.kind === 'event') this.applyEvent(message.event);
     else this.view.log(`ignored a message: ${message.reason}`);
   }
@@ -163,7 +166,7 @@ export class TelemetryController {
   }
 }
 
-async function backfill(ring, id, session, hz) {
+async function backfill(ring, id, session, hz, layout) {
   const everySteps = session.history?.every_steps;
   const dt = session.dt;
   if (!(everySteps > 0 && dt > 0 && session.t > 0)) return;
@@ -172,6 +175,6 @@ async function backfill(ring, id, session, hz) {
   const from = Math.max(0, session.t - BACKFILL_SECONDS);
   const reply = await api.samples(id, { from, every, format: 'json' });
   for (const sample of sampleList(reply)) {
-    if (!sampleProblem(sample)) storeSample(ring, sample);
+    if (!sampleProblem(sample, layout)) storeSample(ring, sample, layout);
   }
 }

@@ -35,6 +35,9 @@ amsim_browser_test(dashboard 240 RUN_SERIAL TRUE)
 # sessions list's paging, search and filters, each on a server of its own.
 amsim_browser_test(studies 300)
 amsim_browser_test(sessions_list 180)
+# The 3D view drawn from a session's vehicle description (docs/api.md), and a malformed one
+# refused naming its field.
+amsim_browser_test(vehicle_view 120)
 # The real Foxglove Studio 1.48 web app (tests/foxglove-app/, from npm through
 # scripts/bootstrap --test) against a live session and an ended run. Its 56 MB bundle takes
 # tens of seconds to parse: a long timeout.

@@ -3,7 +3,7 @@
 
 import uPlot from 'uplot';
 import { api } from './api.js';
-import { COORDINATES, COORDINATE_UNITS } from './channels.js';
+import { coordinatesOf } from './vehicle.js';
 import { el } from './dom.js';
 import { samplesEvery } from './decimate.js';
 import { CONVERGENCE_METRICS, convergenceStatus, formatNumber, formatTicks, markedValue, perCoordinate } from './format.js';
@@ -110,16 +110,25 @@ async function showComparison(app, ids) {
     await new Promise((r) => setTimeout(r, 500));
   }
 
-  tableNode.replaceChildren(comparisonTable(sessions), el('p', { class: 'muted', id: 'compare-convergence' },
+  // The runs are of one scenario, so of one vehicle: its coordinates label the table and plots.
+  let coordinates;
+  try {
+    coordinates = commonCoordinates(sessions);
+  } catch (e) {
+    progress.textContent = e.message;
+    progress.className = 'error';
+    return;
+  }
+  tableNode.replaceChildren(comparisonTable(sessions, coordinates.map((c) => c.name)), el('p', { class: 'muted', id: 'compare-convergence' },
     compareConvergenceText(sessions)));
   progress.textContent = sessions.map((s) => `${s.id} ${controllerName(s)}: ${s.state} at t = ${formatNumber(s.t)} s`).join(' · ');
   const runs = await Promise.all(sessions.map(async (s) => {
     // `every` counts retained samples, which the server may already keep thinned.
     const every = samplesEvery(s.history?.retained || s.archive?.samples_stored || s.steps || PLOT_POINTS, PLOT_POINTS);
     const reply = await api.samples(s.id, { every, format: 'json' });
-    return { session: s, columns: samplesToColumns(sampleList(reply), ['xi', 'xi_ref']) };
+    return { session: s, columns: samplesToColumns(sampleList(reply), ['xi', 'xi_ref'], coordinates.length) };
   }));
-  COORDINATES.forEach((name, k) => plotsNode.append(overlayPlot(name, k, runs)));
+  coordinates.forEach(({ name, unit }, k) => plotsNode.append(overlayPlot(name, unit, k, runs)));
   plotsNode.dataset.ready = 'true';
 }
 
@@ -139,16 +148,26 @@ function controllerName(session) {
   return session.controller ?? session.scenario?.controller?.type ?? '?';
 }
 
-function comparisonTable(sessions) {
+// The sessions' coordinates, when every session has the same; an Error naming the two
+// that differ otherwise.
+function commonCoordinates(sessions) {
+  const lists = sessions.map((s) => coordinatesOf(s));
+  const key = (list) => list.map((c) => c.name).join(',');
+  const other = lists.findIndex((list) => key(list) !== key(lists[0]));
+  if (other > 0) throw new Error(`sessions ${sessions[0].id} and ${sessions[other].id} have different vehicles (${key(lists[0])} vs ${key(lists[other])}): they cannot be overlaid`);
+  return lists[0];
+}
+
+function comparisonTable(sessions, names) {
   const rows = [];
   for (const [metric, label] of [['rms', 'RMS error'], ['chattering', 'chattering']]) {
-    const values = sessions.map((s) => perCoordinate(s.metrics?.[metric]));
+    const values = sessions.map((s) => perCoordinate(s.metrics?.[metric], names));
     const checked = CONVERGENCE_METRICS.includes(metric);
     sessions.forEach((s, i) => {
-      const report = checked && s.convergence && !s.convergence.error ? perCoordinate(s.convergence[metric]) : null;
+      const report = checked && s.convergence && !s.convergence.error ? perCoordinate(s.convergence[metric], names) : null;
       rows.push(el('tr', {},
         el('th', {}, `${label}: ${controllerName(s)}${s.state !== 'finished' ? ` (${s.state})` : ''}`),
-        COORDINATES.map((_, k) => {
+        names.map((_, k) => {
           const column = values.map((v) => v[k]).filter(Number.isFinite);
           const best = column.length > 1 && values[i][k] === Math.min(...column);
           const mark = markedValue(values[i][k], report ? report[k] : undefined);
@@ -156,17 +175,17 @@ function comparisonTable(sessions) {
             class: mark.unconverged ? 'num unconverged' : 'num',
             style: best ? 'font-weight:700' : undefined,
             title: mark.title || undefined,
-            dataset: { controller: controllerName(s), metric, coordinate: COORDINATES[k] },
+            dataset: { controller: controllerName(s), metric, coordinate: names[k] },
           }, mark.text);
         })));
     });
   }
   return el('table', { class: 'metrics' },
-    el('thead', {}, el('tr', {}, el('th', {}, 'smallest per coordinate in bold'), COORDINATES.map((c) => el('th', { class: 'num' }, c)))),
+    el('thead', {}, el('tr', {}, el('th', {}, 'smallest per coordinate in bold'), names.map((c) => el('th', { class: 'num' }, c)))),
     el('tbody', {}, rows));
 }
 
-function overlayPlot(name, k, runs) {
+function overlayPlot(name, unit, k, runs) {
   const node = el('div', { class: 'plot', dataset: { panel: `compare-${name}` } });
   // Every run has its own time grid; uPlot wants one x array, so join them.
   const times = [...new Set(runs.flatMap((r) => Array.from(r.columns.t)))].sort((a, b) => a - b);
@@ -183,7 +202,7 @@ function overlayPlot(name, k, runs) {
   ];
   requestAnimationFrame(() => {
     new uPlot({
-      title: `${name} (${COORDINATE_UNITS[k]})`,
+      title: `${name} (${unit})`,
       width: Math.max(300, node.clientWidth - 8),
       height: 220,
       scales: { x: { time: false } },

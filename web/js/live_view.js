@@ -6,9 +6,10 @@
 
 import { api } from './api.js';
 import { ColumnRing } from './ring_buffer.js';
-import { CHANNEL_COUNT, COORDINATES, TIME_CHANNEL } from './channels.js';
+import { TIME_CHANNEL, channelLayout } from './channels.js';
+import { coordinatesOf, vehicleOf } from './vehicle.js';
 import { el, setText, downloadBlob, showResult } from './dom.js';
-import { controllerHint, controllerLinkText, convergenceStatus, formatLateness, formatNumber, formatSimTime, metricsTable } from './format.js';
+import { controllerHint, controllerLinkText, convergenceStatus, formatLateness, formatSimTime, metricsTable } from './format.js';
 import { LivePlots } from './plots.js';
 import { actuatorLimits } from './saturation.js';
 import { VehicleView, webglSupport } from './view3d.js';
@@ -24,14 +25,20 @@ const WINDOWS = [['5', 5], ['10', 10], ['20', 20], ['60', 60], ['all', Infinity]
 const LOG_LINES = 200;
 
 export async function renderLiveView(app, id, requestedHz) {
-  const ring = new ColumnRing(CHANNEL_COUNT, RING_CAPACITY);
   let session;
+  // The vehicle's coordinates (its description's, else the paper's 8) size every frame,
+  // plot and table of the page.
+  let coordinates;
   try {
     session = await api.session(id);
+    coordinates = coordinatesOf(session);
   } catch (e) {
     app.replaceChildren(el('section', { class: 'card' }, el('h2', {}, `Session ${id}`), el('p', { class: 'error', id: 'live-error' }, e.describe ? e.describe() : e.message), el('a', { href: '/' }, 'back to sessions')));
     return;
   }
+  const coordinateNames = coordinates.map((c) => c.name);
+  const layout = channelLayout(coordinates.length);
+  const ring = new ColumnRing(layout.channelCount, RING_CAPACITY);
   // A run that has ended (or that only the archive still holds) cannot change: its samples
   // are loaded once and nothing streams or polls.
   const readOnly = isReadOnly(session);
@@ -140,7 +147,9 @@ export async function renderLiveView(app, id, requestedHz) {
 
   const plots = new LivePlots(plotsNode, ring, {
     windowSeconds: initialWindow,
-    inputLimits: actuatorLimits(session.scenario),
+    inputLimits: actuatorLimits(session.scenario, coordinates.length),
+    coordinates,
+    layout,
     onPauseChange: (paused) => { freeze.textContent = paused ? 'resume live plots' : 'pause plots'; },
   });
   windowSelect.addEventListener('change', () => {
@@ -152,10 +161,9 @@ export async function renderLiveView(app, id, requestedHz) {
   let vehicle = null;
   const webgl = webglSupport();
   if (webgl) {
-    vehicle = new VehicleView(sceneNode, ring, session.scenario?.model, webgl);
-    const g = vehicle.geometry;
-    sceneNode.append(el('div', { class: 'note' },
-      `green: reference position · blue: trail${g.scale > 1 ? ` · arm drawn ×${formatNumber(g.scale, 3)} (links ${g.trueLengths.map((l) => `${l * 1000} mm`).join(', ')})` : ''}`));
+    vehicle = new VehicleView(sceneNode, ring, session.scenario?.model, { ...webgl, vehicle: vehicleOf(session), layout });
+    const scale = vehicle.scaleNote();
+    sceneNode.append(el('div', { class: 'note' }, `green: reference position · blue: trail${scale ? ` · ${scale}` : ''}`));
   } else {
     sceneNode.append(el('p', { class: 'muted' }, 'WebGL is not available in this browser; the 3D view is off.'));
   }
@@ -177,9 +185,9 @@ export async function renderLiveView(app, id, requestedHz) {
     for (const input of tuningNode.querySelectorAll('input, textarea, select, button')) input.disabled = true;
   };
   // The gain table arrives later than a run can end: lock it then too.
-  buildTuning(tuningNode, session, id, { log, markApplied, commands }).then(() => { if (tuningLocked) lockTuning(); });
+  buildTuning(tuningNode, session, id, { log, markApplied, commands, coordinates: coordinateNames }).then(() => { if (tuningLocked) lockTuning(); });
 
-  const metricsView = metricsTableView(metricsNode);
+  const metricsView = metricsTableView(metricsNode, coordinateNames);
   // The convergence check runs beside a fast session (when it was asked for): its verdict
   // marks the metrics once it arrives.
   function showConvergence(s) {
@@ -262,15 +270,15 @@ export async function renderLiveView(app, id, requestedHz) {
 
   showState(session);
   if (readOnly) {
-    await loadRecordedRun({ id, session, ring, view });
+    await loadRecordedRun({ id, session, ring, view, layout });
   } else {
-    telemetry = new TelemetryController({ id, session, ring, requestedHz, view, commands });
+    telemetry = new TelemetryController({ id, session, ring, requestedHz, view, commands, layout });
     await telemetry.start();
   }
 
   // Handles for the browser tests and for inspecting a run from the devtools console.
   window.amsimLive = {
-    ring, plots, vehicle, readOnly,
+    ring, layout, coordinates, plots, vehicle, readOnly,
     session: () => (telemetry ? telemetry.session : session),
     lostFrames: () => (telemetry ? telemetry.lostFrames : 0),
     streaming: () => telemetry !== null && telemetry.streaming,
@@ -306,8 +314,8 @@ export async function renderLiveView(app, id, requestedHz) {
   }
 }
 
-// A table: one row per metric, one column per coordinate; cells updated in place.
-function metricsTableView(node) {
+// A table: one row per metric, one column per coordinate (`names`); cells updated in place.
+function metricsTableView(node, names) {
   let cells = null;
   let last = null;
   let convergence = null;
@@ -318,12 +326,12 @@ function metricsTableView(node) {
     },
     update(metrics) {
       last = metrics;
-      const rows = metricsTable(metrics, convergence);
+      const rows = metricsTable(metrics, convergence, names);
       const key = rows.map((r) => r.key).join();
       if (!cells || cells.key !== key) {
         const body = rows.map((r) => el('tr', {}, el('th', {}, r.label), r.cells.map(() => el('td', { class: 'num' }))));
         node.replaceChildren(el('table', { class: 'metrics' },
-          el('thead', {}, el('tr', {}, el('th', {}, ''), COORDINATES.map((c) => el('th', { class: 'num' }, c)))),
+          el('thead', {}, el('tr', {}, el('th', {}, ''), names.map((c) => el('th', { class: 'num' }, c)))),
           el('tbody', {}, body)));
         cells = { key, rows: body.map((tr) => [...tr.querySelectorAll('td')]) };
       }

@@ -1,13 +1,15 @@
-// The 3D view: quadrotor body and two-link arm posed from the newest sample, the reference
-// position as a marker and a trail of past positions. World frame z up, like the model.
+// The 3D view: the vehicle posed from the newest sample, the reference position as a
+// marker and a trail of past positions. World frame z up, like the model. A session with a
+// vehicle description is drawn from it (vehicle_drawing.js); without one, the paper's
+// quadrotor and two-link arm are drawn as the dashboard always drew them.
 
 import * as THREE from 'three';
-import { TIME_CHANNEL, channelOf } from './channels.js';
+import { formatNumber } from './format.js';
+import { PAPER_LAYOUT, TIME_CHANNEL } from './channels.js';
 import { armPose, drawingGeometry } from './kinematics.js';
+import { DescribedVehicleDrawing } from './vehicle_drawing.js';
 
 const TRAIL_POINTS = 2000;
-const XI = [0, 1, 2, 3, 4, 5, 6, 7].map((k) => channelOf('xi', k));
-const XI_REF = [0, 1, 2].map((k) => channelOf('xi_ref', k));
 
 // null without WebGL, else {software}: whether it is a CPU renderer (SwiftShader,
 // llvmpipe), where antialiasing costs more than it is worth.
@@ -41,11 +43,72 @@ function placeLink(mesh, a, b) {
   mesh.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), end.sub(start).normalize());
 }
 
+// The paper's vehicle from its scenario's model parameters: a quadrotor frame with rotors
+// and the two links as cylinders between joint 1, joint 2 and the tip.
+class PaperVehicleDrawing {
+  constructor(scene, model) {
+    this.geometry = drawingGeometry(model);
+    this.body = buildBody();
+    scene.add(this.body);
+    const linkMaterial = new THREE.MeshStandardMaterial({ color: 0xd62728 });
+    const linkShape = new THREE.CylinderGeometry(0.015, 0.015, 1, 12);
+    this.links = [new THREE.Mesh(linkShape, linkMaterial), new THREE.Mesh(linkShape, new THREE.MeshStandardMaterial({ color: 0xff7f0e }))];
+    for (const link of this.links) scene.add(link);
+  }
+
+  // Poses the drawing at xi (8 coordinates); returns the body's position.
+  pose(xi) {
+    const pose = armPose(xi, this.geometry);
+    const m = rotationMatrix4(pose.R);
+    m.setPosition(...pose.position);
+    this.body.matrix.copy(m);
+    this.body.matrixWorldNeedsUpdate = true;
+    placeLink(this.links[0], pose.joint1, pose.joint2);
+    placeLink(this.links[1], pose.joint2, pose.tip);
+    return pose.position;
+  }
+
+  scaleNote() {
+    const g = this.geometry;
+    return g.scale > 1 ? `arm drawn ×${formatNumber(g.scale, 3)} (links ${g.trueLengths.map((l) => `${l * 1000} mm`).join(', ')})` : '';
+  }
+}
+
+function buildBody() {
+  const group = new THREE.Group();
+  const frame = new THREE.MeshStandardMaterial({ color: 0x333a48 });
+  group.add(new THREE.Mesh(new THREE.BoxGeometry(0.14, 0.14, 0.05), frame));
+  const arm = new THREE.BoxGeometry(0.6, 0.025, 0.02);
+  const a = new THREE.Mesh(arm, frame);
+  a.rotation.z = Math.PI / 4;
+  const b = new THREE.Mesh(arm, frame);
+  b.rotation.z = -Math.PI / 4;
+  group.add(a, b);
+  const rotorMaterial = new THREE.MeshStandardMaterial({ color: 0x7aa2ff, transparent: true, opacity: 0.6 });
+  const rotor = new THREE.CylinderGeometry(0.09, 0.09, 0.008, 24);
+  for (const [x, y] of [[1, 1], [1, -1], [-1, 1], [-1, -1]]) {
+    const disc = new THREE.Mesh(rotor, rotorMaterial);
+    disc.rotation.x = Math.PI / 2; // cylinder axis y -> body z
+    disc.position.set(0.212 * x, 0.212 * y, 0.03);
+    group.add(disc);
+  }
+  // Nose marker on +x_B so yaw is visible.
+  const nose = new THREE.Mesh(new THREE.ConeGeometry(0.03, 0.08, 12), new THREE.MeshStandardMaterial({ color: 0xd62728 }));
+  nose.rotation.z = -Math.PI / 2;
+  nose.position.set(0.11, 0, 0);
+  group.add(nose);
+  group.matrixAutoUpdate = false;
+  return group;
+}
+
 export class VehicleView {
-  constructor(container, ring, model, { software = false } = {}) {
+  // model: the scenario's model parameters (the paper's drawing); vehicle: the session's
+  // description or null; layout: the ring's channels (channels.js channelLayout).
+  constructor(container, ring, model, { software = false, vehicle = null, layout = PAPER_LAYOUT } = {}) {
     this.container = container;
     this.ring = ring;
-    this.geometry = drawingGeometry(model);
+    this.xiChannels = Array.from({ length: layout.coordinates }, (_, k) => layout.channelOf('xi', k));
+    this.refChannels = [0, 1, 2].map((k) => layout.channelOf('xi_ref', k));
     this.lastT = NaN;
     this.trailCount = 0;
 
@@ -69,12 +132,7 @@ export class VehicleView {
     this.scene.add(grid);
     this.scene.add(new THREE.AxesHelper(0.5));
 
-    this.body = this.buildBody();
-    this.scene.add(this.body);
-    const linkMaterial = new THREE.MeshStandardMaterial({ color: 0xd62728 });
-    const linkShape = new THREE.CylinderGeometry(0.015, 0.015, 1, 12);
-    this.links = [new THREE.Mesh(linkShape, linkMaterial), new THREE.Mesh(linkShape, new THREE.MeshStandardMaterial({ color: 0xff7f0e }))];
-    for (const link of this.links) this.scene.add(link);
+    this.drawing = vehicle ? new DescribedVehicleDrawing(this.scene, vehicle) : new PaperVehicleDrawing(this.scene, model);
     // Drawn over everything: when tracking is good the reference sits inside the body.
     this.reference = new THREE.Mesh(new THREE.SphereGeometry(0.06, 16, 12), new THREE.MeshBasicMaterial({ color: 0x2ca02c, transparent: true, opacity: 0.6, depthTest: false }));
     this.reference.renderOrder = 1;
@@ -92,33 +150,6 @@ export class VehicleView {
     this.resizeObserver.observe(container);
   }
 
-  buildBody() {
-    const group = new THREE.Group();
-    const frame = new THREE.MeshStandardMaterial({ color: 0x333a48 });
-    group.add(new THREE.Mesh(new THREE.BoxGeometry(0.14, 0.14, 0.05), frame));
-    const arm = new THREE.BoxGeometry(0.6, 0.025, 0.02);
-    const a = new THREE.Mesh(arm, frame);
-    a.rotation.z = Math.PI / 4;
-    const b = new THREE.Mesh(arm, frame);
-    b.rotation.z = -Math.PI / 4;
-    group.add(a, b);
-    const rotorMaterial = new THREE.MeshStandardMaterial({ color: 0x7aa2ff, transparent: true, opacity: 0.6 });
-    const rotor = new THREE.CylinderGeometry(0.09, 0.09, 0.008, 24);
-    for (const [x, y] of [[1, 1], [1, -1], [-1, 1], [-1, -1]]) {
-      const disc = new THREE.Mesh(rotor, rotorMaterial);
-      disc.rotation.x = Math.PI / 2; // cylinder axis y -> body z
-      disc.position.set(0.212 * x, 0.212 * y, 0.03);
-      group.add(disc);
-    }
-    // Nose marker on +x_B so yaw is visible.
-    const nose = new THREE.Mesh(new THREE.ConeGeometry(0.03, 0.08, 12), new THREE.MeshStandardMaterial({ color: 0xd62728 }));
-    nose.rotation.z = -Math.PI / 2;
-    nose.position.set(0.11, 0, 0);
-    group.add(nose);
-    group.matrixAutoUpdate = false;
-    return group;
-  }
-
   resize() {
     const width = this.container.clientWidth;
     const height = this.container.clientHeight;
@@ -133,6 +164,11 @@ export class VehicleView {
     this.trail.geometry.setDrawRange(0, 0);
   }
 
+  // What the note under the view says about the drawing's scale ('' at true size).
+  scaleNote() {
+    return this.drawing.scaleNote();
+  }
+
   // Poses everything from the newest sample; draws only when there is a new one.
   render() {
     const n = this.ring.length;
@@ -140,19 +176,12 @@ export class VehicleView {
     const t = this.ring.last(TIME_CHANNEL);
     if (t === this.lastT) return;
     this.lastT = t;
-    const xi = XI.map((c) => this.ring.last(c));
-    const pose = armPose(xi, this.geometry);
-    const m = rotationMatrix4(pose.R);
-    m.setPosition(...pose.position);
-    this.body.matrix.copy(m);
-    this.body.matrixWorldNeedsUpdate = true;
-    placeLink(this.links[0], pose.joint1, pose.joint2);
-    placeLink(this.links[1], pose.joint2, pose.tip);
-    this.reference.position.set(...XI_REF.map((c) => this.ring.last(c)));
-    this.appendTrail(pose.position);
+    const position = this.drawing.pose(this.xiChannels.map((c) => this.ring.last(c)));
+    this.reference.position.set(...this.refChannels.map((c) => this.ring.last(c)));
+    this.appendTrail(position);
     // Chase camera: behind and above the vehicle, looking at it.
-    this.camera.position.set(pose.position[0] - 1.1, pose.position[1] - 1.3, pose.position[2] + 0.7);
-    this.camera.lookAt(pose.position[0], pose.position[1], pose.position[2]);
+    this.camera.position.set(position[0] - 1.1, position[1] - 1.3, position[2] + 0.7);
+    this.camera.lookAt(position[0], position[1], position[2]);
     this.renderer.render(this.scene, this.camera);
   }
 
@@ -163,10 +192,8 @@ export class VehicleView {
     const n = this.ring.length;
     if (n === 0) return;
     const stride = Math.max(1, Math.ceil(n / (TRAIL_POINTS - 1)));
-    for (let i = 0; i < n - 1; i += stride) {
-      const xi = XI.map((c) => this.ring.at(c, i));
-      this.appendTrail(armPose(xi, this.geometry).position);
-    }
+    // The trail is the root's path: x, y, z themselves.
+    for (let i = 0; i < n - 1; i += stride) this.appendTrail(this.xiChannels.slice(0, 3).map((c) => this.ring.at(c, i)));
     this.lastT = NaN;  // so that render() draws the last sample and appends its position
     this.render();
   }

@@ -15,6 +15,7 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <utility>
 
 namespace amsim::io {
 
@@ -279,8 +280,10 @@ ShapeOutline readShapeOutline(const std::string& text, const std::string& source
         const tinyxml2::XMLElement* g = e->FirstChildElement("geometry");
         const tinyxml2::XMLElement* shape = g ? g->FirstChildElement() : nullptr;
         if (shape && !drawableOrMesh(shape->Name())) {
-          unknown[name].push_back({name, "<" + std::string(kind) + ">: '" + shape->Name() +
-                                             "' shapes are not drawn (not a URDF geometry)"});
+          // Appended piecewise: GCC 12 warns falsely (-Wrestrict) on the one-expression form.
+          std::string reason = "<";
+          reason.append(kind).append(">: '").append(shape->Name()).append("' shapes are not drawn (not a URDF geometry)");
+          unknown[name].push_back({name, std::move(reason)});
           l->DeleteChild(e);
         }
         e = next;

@@ -10,8 +10,12 @@ set(AMSIM_FASTDDS_GEN_ROOT ${CMAKE_BINARY_DIR}/generated/fastdds)
 set(gen_dir ${AMSIM_FASTDDS_GEN_ROOT}/amsim_idl)
 amsim_fastdds_generate(amsim_idl_sources ${PROJECT_SOURCE_DIR}/idl/amsim.idl ${gen_dir})
 amsim_fastdds_generate(amsim_ros2_idl_sources ${PROJECT_SOURCE_DIR}/idl/amsim_ros2.idl ${gen_dir})
+# Version 2 (n coordinates, bounded sequences): its own files, so amsim.idl stays as it was.
+amsim_fastdds_generate(amsim_v2_idl_sources ${PROJECT_SOURCE_DIR}/idl/amsim_v2.idl ${gen_dir})
+amsim_fastdds_generate(amsim_ros2_v2_idl_sources ${PROJECT_SOURCE_DIR}/idl/amsim_ros2_v2.idl ${gen_dir})
 
-add_library(amsim_dds_types STATIC ${amsim_idl_sources} ${amsim_ros2_idl_sources})
+add_library(amsim_dds_types STATIC ${amsim_idl_sources} ${amsim_ros2_idl_sources}
+                                   ${amsim_v2_idl_sources} ${amsim_ros2_v2_idl_sources})
 target_include_directories(amsim_dds_types PUBLIC ${AMSIM_FASTDDS_GEN_ROOT})
 target_link_libraries(amsim_dds_types PUBLIC fastrtps fastcdr)
 
@@ -20,6 +24,7 @@ add_library(amsim_dds STATIC
   dds_bridge.cpp
   endpoints.cpp
   qos.cpp
+  vehicle.cpp
   echo_command.cpp
   control_client.cpp)
 target_include_directories(amsim_dds PUBLIC ${PROJECT_SOURCE_DIR})

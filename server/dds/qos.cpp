@@ -125,6 +125,10 @@ fdds::DataWriterQos sessionWriterQos() {
                                    100'000'000);
 }
 
+fdds::DataWriterQos vehicleWriterQos() {
+  return reliableKeepLastWriterQos(fdds::TRANSIENT_LOCAL_DURABILITY_QOS, kVehicleHistoryDepth, 100'000'000);
+}
+
 fdds::DataReaderQos sampleReaderQos() {
   fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
   qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;

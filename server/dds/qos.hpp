@@ -22,6 +22,9 @@ inline constexpr int kSampleHistoryDepth = 2000;
 inline constexpr int kPreallocatedSamples = 20000;
 // Last events per session kept for late joiners on amsim/session.
 inline constexpr int kSessionHistoryDepth = 8;
+// A session's vehicle (amsim/v2/vehicle) is written once: its one sample is what late
+// joiners get.
+inline constexpr int kVehicleHistoryDepth = 1;
 // Control requests and commands per session: only the newest matters (lockstep answers
 // one request at a time; latest mode wants the newest).
 inline constexpr int kControlHistoryDepth = 1;
@@ -49,6 +52,8 @@ bool hasFreeSpace(const char* dir, std::uint64_t min_free);
 // Built-in endpoint QoS (used when no XML profile of that name was loaded).
 eprosima::fastdds::dds::DataWriterQos sampleWriterQos();
 eprosima::fastdds::dds::DataWriterQos sessionWriterQos();
+// Reliable, transient-local, keep-last kVehicleHistoryDepth per session.
+eprosima::fastdds::dds::DataWriterQos vehicleWriterQos();
 eprosima::fastdds::dds::DataReaderQos sampleReaderQos();
 eprosima::fastdds::dds::DataReaderQos sessionReaderQos();
 // External control, `depth` per instance (kControlHistoryDepth; the unkeyed ROS 2 mirrors

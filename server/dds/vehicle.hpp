@@ -1,0 +1,38 @@
+// What a session's generalized coordinates are called and measured in: the payload of the
+// amsim/v2/vehicle topic (idl/amsim_v2.idl), which tells a reader what element i of every
+// v2 sequence means.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace amsim::dds {
+
+// The most coordinates a v2 type carries: 6 + 14 arm joints (sim::kMaxCoordinates; the IDL
+// bounds, sequence<double, 20>, must agree).
+inline constexpr std::size_t kV2MaxCoordinates = 20;
+// The bounds of a name and a unit in the IDL (string<64>, string<8>).
+inline constexpr std::size_t kV2MaxNameLength = 64;
+inline constexpr std::size_t kV2MaxUnitLength = 8;
+
+struct VehicleDescription {
+  std::vector<std::string> names;  // x, y, z, phi, theta, psi, then the URDF joint names
+  std::vector<std::string> units;  // "m" (x, y, z, prismatic joints) or "rad"
+  bool empty() const { return names.empty() && units.empty(); }
+};
+
+// Checks a description against the v2 types: as many units as names, 1..20 of them, names
+// non-empty, unique and at most 64 characters, units "m" or "rad". Throws amsim::Error
+// (invalid_field / out_of_range) naming the field, e.g. "vehicle.units[7]".
+void validateVehicle(const VehicleDescription& vehicle);
+
+// PLACEHOLDER until sessions know their coordinate names (the n-coordinate model work will
+// replace this function, or pass the names to DdsBridge::openSession instead): the names a
+// session of `coordinates` coordinates gets when nobody gave them, x, y, z, phi, theta, psi,
+// q1..qn, and units m for x, y, z and rad for the rest (every arm joint is taken as
+// revolute, which holds for the paper's arm only). Throws out_of_range (path
+// "coordinates") outside 6..20.
+VehicleDescription guessVehicleFromSampleSize(std::size_t coordinates);
+
+}  // namespace amsim::dds

@@ -7,12 +7,15 @@
 #include "server/dds/qos.hpp"
 #include "server/dds/sample_queue.hpp"
 #include "server/dds/topics.hpp"
+#include "server/log/log.hpp"
 #include "server/sys/thread_name.hpp"
 #include "server/sys/thread_priority.hpp"
 #include "sim/core/error.hpp"
 
 #include "amsim_idl/amsimPubSubTypes.h"
 #include "amsim_idl/amsim_ros2PubSubTypes.h"
+#include "amsim_idl/amsim_ros2_v2PubSubTypes.h"
+#include "amsim_idl/amsim_v2PubSubTypes.h"
 
 #include <fastdds/dds/core/LoanableSequence.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -132,36 +135,46 @@ struct DdsBridge::Impl {
     bool any() const { return readers.load(std::memory_order_relaxed) > 0; }
   };
 
-  // One set of the bridge's endpoints, by role: the native topics, or their ROS 2 mirrors
-  // (the same roles under "rt/" names, in ROS 2's types). A set that was not created has
-  // null endpoints.
+  // One set of the bridge's sample and control endpoints, by role: one version's native
+  // topics (v1, v2), or their ROS 2 mirrors (the same roles under "rt/" names, in ROS 2's
+  // types). A set that was not created has null endpoints; only v2 sets have a vehicle.
   struct TopicSet {
     fdds::DataWriter* state_writer = nullptr;
     fdds::DataWriter* torque_writer = nullptr;
-    fdds::DataWriter* session_writer = nullptr;
+    fdds::DataWriter* vehicle_writer = nullptr;
     fdds::DataWriter* request_writer = nullptr;
     fdds::DataReader* command_reader = nullptr;
     SampleReadersListener state_readers, torque_readers;
     bool anySampleReaders() const { return state_readers.any() || torque_readers.any(); }
   };
-  // What tells the two sets apart: their topic names and their control topics' history.
+  // What tells the sets apart: their topic names and their control topics' history.
   struct TopicSetSpec {
     const char* state_topic;
     const char* torque_topic;
-    const char* session_topic;
+    const char* vehicle_topic;  // nullptr: none (v1)
     const char* request_topic;
     const char* command_topic;
     int control_depth;  // per-instance history of the control topics
   };
+  // Whether the writer exists (its set was created) and has a reader now.
+  static bool reads(const fdds::DataWriter* writer, const SampleReadersListener& readers) {
+    return writer != nullptr && readers.any();
+  }
 
   // Owns the publisher, the writers and the topics below (deleted with the participant).
   Participant participant;
   fdds::Publisher* publisher = nullptr;
   fdds::Subscriber* subscriber = nullptr;
-  TopicSet native, ros2;
+  TopicSet v1, v1_ros2, v2, v2_ros2;
+  // amsim/session (and its mirror) is not versioned: its type carries no coordinates.
+  fdds::DataWriter* session_writer = nullptr;
+  fdds::DataWriter* ros2_session_writer = nullptr;
+  bool v2_enabled = false;
   RequestReadersListener request_listener;
   CommandListener<amsim::ControlCommand> command_listener;
   CommandListener<amsim::msg::dds_::ControlCommand_> ros2_command_listener;
+  CommandListener<amsim::v2::ControlCommand> v2_command_listener;
+  CommandListener<amsim::msg::dds_::ControlCommandV2_> v2_ros2_command_listener;
 
   // The control handler; shared by the command listeners, exclusive to replace it.
   std::shared_mutex handler_mutex;
@@ -186,7 +199,12 @@ struct DdsBridge::Impl {
   // Ends (Retire, Forget) that did not fit in the queue's reserved slots: handled after the
   // next batch.
   std::mutex pending_mutex;
-  std::vector<std::pair<QueuedItem::Kind, SessionRef>> pending_ends;
+  struct PendingItem {
+    QueuedItem::Kind kind;
+    SessionRef session;
+    std::uint64_t seq;
+  };
+  std::vector<PendingItem> pending_ends;
 
   // Reused by the writer thread only.
   amsim::StateSample state;
@@ -195,11 +213,24 @@ struct DdsBridge::Impl {
   amsim::msg::dds_::StateSample_ ros2_state;
   amsim::msg::dds_::TorqueSample_ ros2_torque;
   amsim::msg::dds_::SessionEvent_ ros2_event;
+  amsim::v2::StateSample v2_state;
+  amsim::v2::TorqueSample v2_torque;
+  amsim::v2::Vehicle v2_vehicle;
+  amsim::msg::dds_::StateSampleV2_ v2_ros2_state;
+  amsim::msg::dds_::TorqueSampleV2_ v2_ros2_torque;
+  amsim::msg::dds_::VehicleV2_ v2_ros2_vehicle;
 
   explicit Impl(std::size_t capacity) : queue(capacity, kReservedSlots) {
     request_listener.impl = this;
     command_listener.impl = this;
     ros2_command_listener.impl = this;
+    v2_command_listener.impl = this;
+    v2_ros2_command_listener.impl = this;
+    // Reserved at their bounds once: filling them for any session then allocates nothing.
+    reserveStateV2(v2_state);
+    reserveTorqueV2(v2_torque);
+    reserveStateV2(v2_ros2_state);
+    reserveTorqueV2(v2_ros2_torque);
   }
 
   void requestReadersChanged(bool joined) {
@@ -213,7 +244,7 @@ struct DdsBridge::Impl {
 
   int requestReaders() const {
     int count = 0;
-    for (fdds::DataWriter* writer : {native.request_writer, ros2.request_writer}) {
+    for (fdds::DataWriter* writer : {v1.request_writer, v1_ros2.request_writer, v2.request_writer, v2_ros2.request_writer}) {
       if (writer == nullptr) continue;
       fdds::PublicationMatchedStatus status;
       writer->get_publication_matched_status(status);
@@ -300,9 +331,12 @@ struct DdsBridge::Impl {
 
   std::vector<fdds::DataWriter*> writers() const {
     std::vector<fdds::DataWriter*> all;
-    for (fdds::DataWriter* w : {native.state_writer, native.torque_writer, native.session_writer,
-                                ros2.state_writer, ros2.torque_writer, ros2.session_writer,
-                                native.request_writer, ros2.request_writer}) {
+    for (fdds::DataWriter* w : {v1.state_writer, v1.torque_writer, session_writer,
+                                v1_ros2.state_writer, v1_ros2.torque_writer, ros2_session_writer,
+                                v1.request_writer, v1_ros2.request_writer,
+                                v2.state_writer, v2.torque_writer, v2.vehicle_writer, v2.request_writer,
+                                v2_ros2.state_writer, v2_ros2.torque_writer, v2_ros2.vehicle_writer,
+                                v2_ros2.request_writer}) {
       if (w != nullptr) all.push_back(w);
     }
     return all;
@@ -331,14 +365,16 @@ struct DdsBridge::Impl {
     return reader;
   }
 
-  // A set's sample and session writers (on the publisher); the sample writers count their
-  // readers, so that nothing is written to a topic nobody reads.
+  // A set's sample writers (on the publisher), and its vehicle writer when the spec names
+  // one; the sample writers count their readers, so that nothing is written to a topic
+  // nobody reads.
   void createSampleTopics(TopicSet& set, const TopicSetSpec& spec, fdds::TypeSupport state_type,
-                          fdds::TypeSupport torque_type, fdds::TypeSupport session_type) {
+                          fdds::TypeSupport torque_type, fdds::TypeSupport vehicle_type = {}) {
     set.state_writer = makeWriter(state_type, spec.state_topic, kStateWriterProfile, sampleWriterQos(), &set.state_readers);
     set.torque_writer =
         makeWriter(torque_type, spec.torque_topic, kTorqueWriterProfile, sampleWriterQos(), &set.torque_readers);
-    set.session_writer = makeWriter(session_type, spec.session_topic, kSessionWriterProfile, sessionWriterQos());
+    if (spec.vehicle_topic != nullptr)
+      set.vehicle_writer = makeWriter(vehicle_type, spec.vehicle_topic, kVehicleWriterProfile, vehicleWriterQos());
   }
 
   // A set's control request writer and command reader (the subscriber must exist).
@@ -364,7 +400,8 @@ struct DdsBridge::Impl {
 
   // True while some sample writer has a reader: otherwise a sample is not even queued.
   bool anySampleReader() const {
-    return native.anySampleReaders() || ros2.anySampleReaders();
+    return v1.anySampleReaders() || v1_ros2.anySampleReaders() || v2.anySampleReaders() ||
+           v2_ros2.anySampleReaders();
   }
 
   // Adds to one of a session's counts and to the same total.
@@ -374,29 +411,104 @@ struct DdsBridge::Impl {
     (totals.*counter).fetch_add(n, std::memory_order_relaxed);
   }
 
+  // One role's outcome (state or torque) over the native topics of both versions, counted
+  // once per sample: written when some topic had a reader and no write failed, dropped when
+  // a write failed, unmatched when no topic had a reader.
+  struct RoleOutcome {
+    bool read = false, ok = true;
+    void add(bool written) { read = true; ok = ok && written; }
+  };
+  void countRole(SessionTraffic& session, std::atomic<std::uint64_t> SessionTraffic::*written,
+                 const RoleOutcome& outcome) {
+    if (!outcome.read) count(&SessionTraffic::unmatched, session);
+    else count(outcome.ok ? written : &SessionTraffic::dropped, session);
+  }
+
   void writeSample(const QueuedItem& item) {
     SessionTraffic& session = *item.session;
     const std::string& id = session.session_id;
     const auto stamp = toDdsTime(item.enqueued_ns);
-    if (!native.state_readers.any()) {
-      count(&SessionTraffic::unmatched, session);
-    } else {
-      fillState(state, id, item.seq, item.sample);
-      count(write(native.state_writer, &state, stamp) ? &SessionTraffic::state : &SessionTraffic::dropped, session);
+    const sim::Sample& s = item.sample;
+    // Version 1 carries 8 coordinates, exactly as before; any other session is on v2 only.
+    const bool on_v1 = fitsV1(s);
+    RoleOutcome state_outcome, torque_outcome;
+    if (on_v1 && reads(v1.state_writer, v1.state_readers)) {
+      fillState(state, id, item.seq, s);
+      state_outcome.add(write(v1.state_writer, &state, stamp));
     }
-    if (!native.torque_readers.any()) {
-      count(&SessionTraffic::unmatched, session);
-    } else {
-      fillTorque(torque, id, item.seq, item.sample);
-      count(write(native.torque_writer, &torque, stamp) ? &SessionTraffic::torque : &SessionTraffic::dropped, session);
+    if (reads(v2.state_writer, v2.state_readers)) {
+      fillStateV2(v2_state, id, item.seq, s);
+      state_outcome.add(write(v2.state_writer, &v2_state, stamp));
     }
-    if (ros2.state_writer != nullptr && ros2.state_readers.any()) {
-      fillState(ros2_state, id, item.seq, item.sample);
-      write(ros2.state_writer, &ros2_state, stamp);
+    if (on_v1 && reads(v1.torque_writer, v1.torque_readers)) {
+      fillTorque(torque, id, item.seq, s);
+      torque_outcome.add(write(v1.torque_writer, &torque, stamp));
     }
-    if (ros2.torque_writer != nullptr && ros2.torque_readers.any()) {
-      fillTorque(ros2_torque, id, item.seq, item.sample);
-      write(ros2.torque_writer, &ros2_torque, stamp);
+    if (reads(v2.torque_writer, v2.torque_readers)) {
+      fillTorqueV2(v2_torque, id, item.seq, s);
+      torque_outcome.add(write(v2.torque_writer, &v2_torque, stamp));
+    }
+    countRole(session, &SessionTraffic::state, state_outcome);
+    countRole(session, &SessionTraffic::torque, torque_outcome);
+    // The ROS 2 mirrors are not counted (they carry the same samples).
+    if (on_v1 && reads(v1_ros2.state_writer, v1_ros2.state_readers)) {
+      fillState(ros2_state, id, item.seq, s);
+      write(v1_ros2.state_writer, &ros2_state, stamp);
+    }
+    if (on_v1 && reads(v1_ros2.torque_writer, v1_ros2.torque_readers)) {
+      fillTorque(ros2_torque, id, item.seq, s);
+      write(v1_ros2.torque_writer, &ros2_torque, stamp);
+    }
+    if (reads(v2_ros2.state_writer, v2_ros2.state_readers)) {
+      fillStateV2(v2_ros2_state, id, item.seq, s);
+      write(v2_ros2.state_writer, &v2_ros2_state, stamp);
+    }
+    if (reads(v2_ros2.torque_writer, v2_ros2.torque_readers)) {
+      fillTorqueV2(v2_ros2_torque, id, item.seq, s);
+      write(v2_ros2.torque_writer, &v2_ros2_torque, stamp);
+    }
+  }
+
+  // A session's first sample: writes its vehicle (transient-local, so late joiners get it
+  // too) and says once when the session is not on v1.
+  void describeSession(const QueuedItem& item) {
+    const SessionTraffic& session = *item.session;
+    const auto coordinates = static_cast<std::size_t>(item.seq);
+    if (coordinates != kV1Coordinates) {
+      if (v2_enabled) {
+        log::info("dds_v2_only", {{"session_id", session.session_id},
+                                  {"coordinates", coordinates},
+                                  {"note", "published on amsim/v2/* only: the v1 topics carry 8 coordinates"}});
+      } else {
+        log::warn("dds_samples_unpublished",
+                  {{"session_id", session.session_id},
+                   {"coordinates", coordinates},
+                   {"note", "not published on DDS: the v1 topics carry 8 coordinates (--dds-topics v1)"}});
+      }
+    }
+    if (v2.vehicle_writer == nullptr) return;
+    const VehicleDescription* vehicle = &session.vehicle;
+    VehicleDescription guessed;
+    if (vehicle->names.size() != coordinates) {
+      if (!vehicle->empty()) {
+        log::warn("dds_vehicle_mismatch", {{"session_id", session.session_id},
+                                           {"names", vehicle->names.size()},
+                                           {"coordinates", coordinates}});
+      }
+      try {
+        guessed = guessVehicleFromSampleSize(coordinates);
+      } catch (const std::exception& e) {
+        log::warn("dds_vehicle_unknown", {{"session_id", session.session_id}, {"error", e.what()}});
+        return;
+      }
+      vehicle = &guessed;
+    }
+    const auto stamp = toDdsTime(item.enqueued_ns);
+    fillVehicle(v2_vehicle, session.session_id, *vehicle);
+    write(v2.vehicle_writer, &v2_vehicle, stamp);
+    if (v2_ros2.vehicle_writer != nullptr) {
+      fillVehicle(v2_ros2_vehicle, session.session_id, *vehicle);
+      write(v2_ros2.vehicle_writer, &v2_ros2_vehicle, stamp);
     }
   }
 
@@ -414,11 +526,11 @@ struct DdsBridge::Impl {
   void writeEvent(const QueuedItem& item) {
     const auto stamp = toDdsTime(item.enqueued_ns);
     fillEvent(event, item);
-    count(write(native.session_writer, &event, stamp) ? &SessionTraffic::events : &SessionTraffic::dropped,
+    count(write(session_writer, &event, stamp) ? &SessionTraffic::events : &SessionTraffic::dropped,
           *item.session);
-    if (ros2.session_writer != nullptr) {
+    if (ros2_session_writer != nullptr) {
       fillEvent(ros2_event, item);
-      write(ros2.session_writer, &ros2_event, stamp);
+      write(ros2_session_writer, &ros2_event, stamp);
     }
   }
 
@@ -431,10 +543,9 @@ struct DdsBridge::Impl {
           // Closing: the participant and its instances go away whole.
           const bool data = item.kind == QueuedItem::Kind::Sample || item.kind == QueuedItem::Kind::Event;
           if (data) count(&SessionTraffic::dropped, *item.session);
-        } else if (item.kind == QueuedItem::Kind::Retire) {
-          retireSession(item.session->session_id);
-        } else if (item.kind == QueuedItem::Kind::Forget) {
-          forgetSession(item.session->session_id);
+        } else if (item.kind == QueuedItem::Kind::Retire || item.kind == QueuedItem::Kind::Forget ||
+                   item.kind == QueuedItem::Kind::Describe) {
+          handleReserved(item);
         } else if (item.kind == QueuedItem::Kind::Sample) {
           writeSample(item);
         } else {
@@ -448,19 +559,30 @@ struct DdsBridge::Impl {
         // an event's capacity (some 30 MB at the default capacity) for the rare event.
         if (item.kind == QueuedItem::Kind::Event) releaseStrings(item.event);
       }
-      std::vector<std::pair<QueuedItem::Kind, SessionRef>> overflow;
+      std::vector<PendingItem> overflow;
       {
         std::lock_guard lock(pending_mutex);
         overflow.swap(pending_ends);
       }
-      for (const auto& [kind, session] : overflow) {
-        if (kind == QueuedItem::Kind::Retire) retireSession(session->session_id);
-        else forgetSession(session->session_id);
-        session->handled.fetch_add(1, std::memory_order_release);
+      for (const PendingItem& pending : overflow) {
+        QueuedItem item;
+        item.kind = pending.kind;
+        item.session = pending.session;
+        item.seq = pending.seq;
+        item.enqueued_ns = wallClockNs();
+        handleReserved(item);
+        pending.session->handled.fetch_add(1, std::memory_order_release);
         totals.handled.fetch_add(1, std::memory_order_relaxed);
       }
       queue.markHandled(n);
     }
+  }
+
+  // The items of the reserved slots, which are never dropped.
+  void handleReserved(const QueuedItem& item) {
+    if (item.kind == QueuedItem::Kind::Retire) retireSession(item.session->session_id);
+    else if (item.kind == QueuedItem::Kind::Forget) forgetSession(item.session->session_id);
+    else describeSession(item);
   }
 
   // Disposing tells readers the session is gone (NOT_ALIVE_DISPOSED); unregistering then
@@ -480,19 +602,28 @@ struct DdsBridge::Impl {
   // The end of a session: its sample and request instances. Its amsim/session instance
   // stays (transient-local: late joiners learn how the session ended) until forgotten.
   void retireSession(const std::string& session_id) {
-    retireInstance<amsim::StateSample>(native.state_writer, session_id);
-    retireInstance<amsim::TorqueSample>(native.torque_writer, session_id);
-    retireInstance<amsim::ControlRequest>(native.request_writer, session_id);
+    retireInstance<amsim::StateSample>(v1.state_writer, session_id);
+    retireInstance<amsim::TorqueSample>(v1.torque_writer, session_id);
+    retireInstance<amsim::ControlRequest>(v1.request_writer, session_id);
+    retireInstance<amsim::v2::StateSample>(v2.state_writer, session_id);
+    retireInstance<amsim::v2::TorqueSample>(v2.torque_writer, session_id);
+    retireInstance<amsim::v2::ControlRequest>(v2.request_writer, session_id);
   }
 
   // A session dropped from the server: its last events go too. Only unregistered, not
   // disposed: Fast DDS 2.9 names the instance of either by its key hash alone, an MD5 for a
   // string key that Cyclone DDS cannot map back, and a Cyclone reader of this transient-
   // local topic that joins later is then handed the unregistration and stalls on it.
+  // Its vehicle (transient-local for the same reason) goes the same way.
   void forgetSession(const std::string& session_id) {
     amsim::SessionEvent key;
     key.session_id(session_id);
-    native.session_writer->unregister_instance(&key, fdds::HANDLE_NIL);
+    session_writer->unregister_instance(&key, fdds::HANDLE_NIL);
+    if (v2.vehicle_writer != nullptr) {
+      amsim::v2::Vehicle vehicle_key;
+      vehicle_key.session_id(session_id);
+      v2.vehicle_writer->unregister_instance(&vehicle_key, fdds::HANDLE_NIL);
+    }
   }
 
   bool pastDiscardDeadline() const {
@@ -500,8 +631,9 @@ struct DdsBridge::Impl {
     return after != 0 && std::chrono::steady_clock::now().time_since_epoch().count() > after;
   }
 
-  // Queues the end of a session (Retire or Forget) in the reserved slots; never lost.
-  void enqueueEnd(QueuedItem::Kind kind, const SessionRef& session) {
+  // Queues the end of a session (Retire or Forget) or its description (Describe, `seq` =
+  // its coordinates) in the reserved slots; never lost.
+  void enqueueReserved(QueuedItem::Kind kind, const SessionRef& session, std::uint64_t seq = 0) {
     // Counted as queued first, so `pending` never reads 0 while the end is on its way.
     session->queued.fetch_add(1, std::memory_order_relaxed);
     totals.queued.fetch_add(1, std::memory_order_relaxed);
@@ -509,11 +641,13 @@ struct DdsBridge::Impl {
         [&](QueuedItem& slot) {
           slot.kind = kind;
           slot.session = session;
+          slot.seq = seq;
+          slot.enqueued_ns = wallClockNs();
         },
         /*reserved=*/true);
     if (!queued) {
       std::lock_guard lock(pending_mutex);
-      pending_ends.emplace_back(kind, session);
+      pending_ends.push_back({kind, session, seq});
     }
   }
 
@@ -553,26 +687,60 @@ std::unique_ptr<DdsBridge> DdsBridge::create(const DdsOptions& options) {
   if (impl->publisher == nullptr) throw entityUnavailable("the publisher");
 
   namespace ros2 = amsim::msg::dds_;
-  const Impl::TopicSetSpec native{kStateTopic,          kTorqueTopic,          kSessionTopic,
-                                  kControlRequestTopic, kControlCommandTopic,  kControlHistoryDepth};
-  const Impl::TopicSetSpec mirror{kRos2StateTopic,          kRos2TorqueTopic,         kRos2SessionTopic,
-                                  kRos2ControlRequestTopic, kRos2ControlCommandTopic, kRos2ControlHistoryDepth};
-  impl->createSampleTopics(impl->native, native, fdds::TypeSupport(new amsim::StateSamplePubSubType()),
-                           fdds::TypeSupport(new amsim::TorqueSamplePubSubType()),
-                           fdds::TypeSupport(new amsim::SessionEventPubSubType()));
+  const bool want_v1 = options.topics != TopicVersions::kV2;
+  const bool want_v2 = options.topics != TopicVersions::kV1;
+  impl->v2_enabled = want_v2;
+  const Impl::TopicSetSpec v1{kStateTopic,          kTorqueTopic,         nullptr,
+                              kControlRequestTopic, kControlCommandTopic, kControlHistoryDepth};
+  const Impl::TopicSetSpec v1_mirror{kRos2StateTopic,          kRos2TorqueTopic,         nullptr,
+                                     kRos2ControlRequestTopic, kRos2ControlCommandTopic, kRos2ControlHistoryDepth};
+  const Impl::TopicSetSpec v2{kV2StateTopic,          kV2TorqueTopic,         kV2VehicleTopic,
+                              kV2ControlRequestTopic, kV2ControlCommandTopic, kControlHistoryDepth};
+  const Impl::TopicSetSpec v2_mirror{kRos2V2StateTopic,          kRos2V2TorqueTopic,         kRos2V2VehicleTopic,
+                                     kRos2V2ControlRequestTopic, kRos2V2ControlCommandTopic, kRos2ControlHistoryDepth};
+  // amsim/session is not versioned: always there, whichever topics were asked for.
+  impl->session_writer = impl->makeWriter(fdds::TypeSupport(new amsim::SessionEventPubSubType()), kSessionTopic,
+                                          kSessionWriterProfile, sessionWriterQos());
   if (options.ros2_mirror)
-    impl->createSampleTopics(impl->ros2, mirror, fdds::TypeSupport(new ros2::StateSample_PubSubType()),
-                             fdds::TypeSupport(new ros2::TorqueSample_PubSubType()),
-                             fdds::TypeSupport(new ros2::SessionEvent_PubSubType()));
+    impl->ros2_session_writer = impl->makeWriter(fdds::TypeSupport(new ros2::SessionEvent_PubSubType()),
+                                                 kRos2SessionTopic, kSessionWriterProfile, sessionWriterQos());
+  if (want_v1) {
+    impl->createSampleTopics(impl->v1, v1, fdds::TypeSupport(new amsim::StateSamplePubSubType()),
+                             fdds::TypeSupport(new amsim::TorqueSamplePubSubType()));
+    if (options.ros2_mirror)
+      impl->createSampleTopics(impl->v1_ros2, v1_mirror, fdds::TypeSupport(new ros2::StateSample_PubSubType()),
+                               fdds::TypeSupport(new ros2::TorqueSample_PubSubType()));
+  }
+  if (want_v2) {
+    impl->createSampleTopics(impl->v2, v2, fdds::TypeSupport(new amsim::v2::StateSamplePubSubType()),
+                             fdds::TypeSupport(new amsim::v2::TorqueSamplePubSubType()),
+                             fdds::TypeSupport(new amsim::v2::VehiclePubSubType()));
+    if (options.ros2_mirror)
+      impl->createSampleTopics(impl->v2_ros2, v2_mirror, fdds::TypeSupport(new ros2::StateSampleV2_PubSubType()),
+                               fdds::TypeSupport(new ros2::TorqueSampleV2_PubSubType()),
+                               fdds::TypeSupport(new ros2::VehicleV2_PubSubType()));
+  }
   // External control: requests written, commands read (docs/external-control.md).
   impl->subscriber = impl->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (impl->subscriber == nullptr) throw entityUnavailable("the subscriber");
-  impl->createControlTopics(impl->native, native, fdds::TypeSupport(new amsim::ControlRequestPubSubType()),
-                            fdds::TypeSupport(new amsim::ControlCommandPubSubType()), &impl->command_listener);
-  if (options.ros2_mirror)
-    impl->createControlTopics(impl->ros2, mirror, fdds::TypeSupport(new ros2::ControlRequest_PubSubType()),
-                              fdds::TypeSupport(new ros2::ControlCommand_PubSubType()),
-                              &impl->ros2_command_listener);
+  if (want_v1) {
+    impl->createControlTopics(impl->v1, v1, fdds::TypeSupport(new amsim::ControlRequestPubSubType()),
+                              fdds::TypeSupport(new amsim::ControlCommandPubSubType()), &impl->command_listener);
+    if (options.ros2_mirror)
+      impl->createControlTopics(impl->v1_ros2, v1_mirror, fdds::TypeSupport(new ros2::ControlRequest_PubSubType()),
+                                fdds::TypeSupport(new ros2::ControlCommand_PubSubType()),
+                                &impl->ros2_command_listener);
+  }
+  if (want_v2) {
+    impl->createControlTopics(impl->v2, v2, fdds::TypeSupport(new amsim::v2::ControlRequestPubSubType()),
+                              fdds::TypeSupport(new amsim::v2::ControlCommandPubSubType()),
+                              &impl->v2_command_listener);
+    if (options.ros2_mirror)
+      impl->createControlTopics(impl->v2_ros2, v2_mirror,
+                                fdds::TypeSupport(new ros2::ControlRequestV2_PubSubType()),
+                                fdds::TypeSupport(new ros2::ControlCommandV2_PubSubType()),
+                                &impl->v2_ros2_command_listener);
+  }
   Impl* raw = impl.get();
   impl->writer_thread = std::thread([raw] {
     sys::nameCurrentThread("amsim-dds");
@@ -587,11 +755,17 @@ DdsBridge::DdsBridge(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
 DdsBridge::~DdsBridge() = default;
 
-DdsBridge::SessionRef DdsBridge::openSession(const std::string& session_id) const {
-  return std::make_shared<SessionTraffic>(session_id);
+DdsBridge::SessionRef DdsBridge::openSession(const std::string& session_id, VehicleDescription vehicle) const {
+  if (!vehicle.empty()) validateVehicle(vehicle);
+  return std::make_shared<SessionTraffic>(session_id, std::move(vehicle));
 }
 
 bool DdsBridge::publishSample(const SessionRef& session, std::uint64_t seq, const sim::Sample& s) {
+  // The first sample says how many coordinates the session has: its description is queued
+  // (never dropped, whether or not anyone reads the samples: the vehicle is transient-local).
+  if (!session->described.load(std::memory_order_relaxed) && !session->described.exchange(true)) {
+    impl_->enqueueReserved(QueuedItem::Kind::Describe, session, static_cast<std::uint64_t>(s.xi.size()));
+  }
   if (!impl_->anySampleReader()) {
     impl_->count(&SessionTraffic::unmatched, *session, 2);  // one per sample topic
     return true;
@@ -611,22 +785,52 @@ bool DdsBridge::publishEvent(const SessionRef& session, const SessionEventInfo& 
   });
 }
 
-void DdsBridge::endSession(const SessionRef& session) { impl_->enqueueEnd(QueuedItem::Kind::Retire, session); }
+void DdsBridge::endSession(const SessionRef& session) { impl_->enqueueReserved(QueuedItem::Kind::Retire, session); }
 
-void DdsBridge::forgetSession(const SessionRef& session) { impl_->enqueueEnd(QueuedItem::Kind::Forget, session); }
+void DdsBridge::forgetSession(const SessionRef& session) {
+  impl_->enqueueReserved(QueuedItem::Kind::Forget, session);
+}
 
 bool DdsBridge::publishControlRequest(const std::string& session_id, std::uint64_t seq, double t,
                                       double Ts, const control::ControlInput& in) {
-  // One sample per thread, reused: its string keeps its capacity, so a write allocates nothing.
-  thread_local amsim::ControlRequest request;
-  fillControlRequest(request, session_id, seq, t, Ts, in);
-  bool ok = impl_->native.request_writer->write(&request);
-  if (impl_->ros2.request_writer != nullptr) {
+  // One sample per thread, reused: its string (and a v2 sample's sequences, reserved at
+  // their bounds) keeps its capacity, so a write allocates nothing.
+  bool ok = true, written = false;
+  auto put = [&](fdds::DataWriter* writer, void* data) {
+    written = true;
+    ok = writer->write(data) && ok;
+  };
+  // Version 1 carries 8 coordinates only (the same rule as the samples).
+  const bool on_v1 = in.xi.size() == static_cast<Eigen::Index>(kV1Coordinates);
+  if (on_v1 && impl_->v1.request_writer != nullptr) {
+    thread_local amsim::ControlRequest request;
+    fillControlRequest(request, session_id, seq, t, Ts, in);
+    put(impl_->v1.request_writer, &request);
+  }
+  if (on_v1 && impl_->v1_ros2.request_writer != nullptr) {
     thread_local amsim::msg::dds_::ControlRequest_ ros2_request;
     fillControlRequest(ros2_request, session_id, seq, t, Ts, in);
-    ok = impl_->ros2.request_writer->write(&ros2_request) && ok;
+    put(impl_->v1_ros2.request_writer, &ros2_request);
   }
-  return ok;
+  if (impl_->v2.request_writer != nullptr) {
+    thread_local amsim::v2::ControlRequest v2_request = [] {
+      amsim::v2::ControlRequest r;
+      reserveControlRequestV2(r);
+      return r;
+    }();
+    fillControlRequestV2(v2_request, session_id, seq, t, Ts, in);
+    put(impl_->v2.request_writer, &v2_request);
+  }
+  if (impl_->v2_ros2.request_writer != nullptr) {
+    thread_local amsim::msg::dds_::ControlRequestV2_ v2_ros2_request = [] {
+      amsim::msg::dds_::ControlRequestV2_ r;
+      reserveControlRequestV2(r);
+      return r;
+    }();
+    fillControlRequestV2(v2_ros2_request, session_id, seq, t, Ts, in);
+    put(impl_->v2_ros2.request_writer, &v2_ros2_request);
+  }
+  return written && ok;
 }
 
 bool DdsBridge::controllerMatched() const { return impl_->controller_matched.load(); }
@@ -634,6 +838,22 @@ bool DdsBridge::controllerMatched() const { return impl_->controller_matched.loa
 void DdsBridge::setControlHandler(ControlHandler handler) {
   std::unique_lock lock(impl_->handler_mutex);
   impl_->handler = std::move(handler);
+}
+
+std::optional<TopicVersions> parseTopicVersions(std::string_view text) {
+  if (text == "v1") return TopicVersions::kV1;
+  if (text == "v2") return TopicVersions::kV2;
+  if (text == "both") return TopicVersions::kBoth;
+  return std::nullopt;
+}
+
+const char* topicVersionsName(TopicVersions versions) {
+  switch (versions) {
+    case TopicVersions::kV1: return "v1";
+    case TopicVersions::kV2: return "v2";
+    case TopicVersions::kBoth: break;
+  }
+  return "both";
 }
 
 namespace {

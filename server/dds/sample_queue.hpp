@@ -17,10 +17,12 @@ namespace amsim::dds {
 
 struct QueuedItem {
   // Retire: an ended session's sample and request instances to dispose and unregister;
-  // Forget: a dropped session's amsim/session instance to unregister (after its items).
-  enum class Kind { Sample, Event, Retire, Forget } kind = Kind::Sample;
+  // Forget: a dropped session's amsim/session and amsim/v2/vehicle instances to unregister
+  // (after its items); Describe: a new session's vehicle sample to write (queued with its
+  // first sample, never dropped).
+  enum class Kind { Sample, Event, Retire, Forget, Describe } kind = Kind::Sample;
   DdsBridge::SessionRef session;  // whose item; its counts are updated when handled
-  std::uint64_t seq = 0;
+  std::uint64_t seq = 0;          // Describe: the session's number of coordinates
   std::int64_t enqueued_ns = 0;  // wall clock (system_clock) when published: source timestamp
   sim::Sample sample;            // Kind::Sample
   SessionEventInfo event;        // Kind::Event (its session_id/seq are unused)

@@ -55,6 +55,7 @@ struct ServeOptions {
   std::string dds_profile;
   bool no_dds = false;
   bool dds_ros2 = false;
+  std::string dds_topics = "both";  // v1 | v2 | both (docs/dds.md, "Versions")
   std::string data_dir = "data";
   bool no_archive = false;
   double archive_hz = 100.0;
@@ -209,9 +210,18 @@ void serve(const ServeOptions& o) {
   DdsPublisher* dds_publisher = nullptr;
   if (!o.no_dds) {
     try {
-      auto bridge = dds::DdsBridge::create({o.dds_domain, o.dds_profile, o.dds_ros2});
+      dds::DdsOptions options;
+      options.domain = o.dds_domain;
+      options.profile_file = o.dds_profile;
+      options.ros2_mirror = o.dds_ros2;
+      // Checked when parsed (IsMember below), so it always maps.
+      options.topics = dds::parseTopicVersions(o.dds_topics).value_or(dds::TopicVersions::kBoth);
+      auto bridge = dds::DdsBridge::create(options);
       if (!bridge->note().empty()) log::warn("dds_note", {{"note", bridge->note()}});
-      log::info("dds_started", {{"domain", o.dds_domain}, {"profile", o.dds_profile}, {"ros2", o.dds_ros2}});
+      log::info("dds_started", {{"domain", o.dds_domain},
+                                {"profile", o.dds_profile},
+                                {"ros2", o.dds_ros2},
+                                {"topics", dds::topicVersionsName(options.topics)}});
       auto adapter = std::make_unique<DdsPublisher>(std::move(bridge));
       dds_publisher = adapter.get();
       publisher = std::move(adapter);
@@ -361,6 +371,11 @@ void addServeCommand(CLI::App& app) {
   cmd->add_option("--dds-profile", o->dds_profile, "Fast DDS XML profile file")->check(CLI::ExistingFile);
   cmd->add_flag("--no-dds", o->no_dds, "do not publish on DDS");
   cmd->add_flag("--dds-ros2", o->dds_ros2, "also publish the ROS 2 mirror topics (rt/amsim/...)");
+  cmd->add_option("--dds-topics", o->dds_topics,
+                  "DDS topic versions: v1 (amsim/state, ...: 8-coordinate sessions only), v2 (amsim/v2/...: "
+                  "every session, with amsim/v2/vehicle) or both")
+      ->check(CLI::IsMember({"v1", "v2", "both"}))
+      ->capture_default_str();
   cmd->add_option("--data-dir", o->data_dir, "directory of the run archive (SQLite; created if missing)")
       ->capture_default_str()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   cmd->add_flag("--no-archive", o->no_archive, "keep runs in memory only");

@@ -8,6 +8,7 @@ const root = new URL('../../', import.meta.url).pathname;
 export const AMSIM = process.env.AMSIM_BIN || `${root}build/amsim`;
 export const PUBLISHER = process.env.AMSIM_DDS_PUBLISHER || `${root}build/tests/dds/amsim_dds_test_publisher`;
 export const CYCLONE = process.env.AMSIM_CYCLONE_READER || `${root}build/tests/dds/amsim_cyclone_reader`;
+export const CYCLONE_V2 = process.env.AMSIM_CYCLONE_READER_V2 || `${root}build/tests/dds/amsim_cyclone_reader_v2`;
 export const CYCLONE_CONTROLLER = process.env.AMSIM_CYCLONE_CONTROLLER || `${root}build/tests/dds/amsim_cyclone_controller`;
 export const PROFILE = process.env.AMSIM_DDS_PROFILE || `${root}server/dds/profiles/loopback.xml`;
 
@@ -52,6 +53,13 @@ export function cycloneReader(domain, topics, extra = []) {
   const args = ['--loopback', '--domain', String(domain), ...extra];
   for (const t of topics) args.push('--topic', t);
   return start(CYCLONE, args);
+}
+
+// The version 2 reader (amsim/v2/...): topics state, torque, vehicle, ros2-state, ...
+export function cycloneReaderV2(domain, topics, extra = []) {
+  const args = ['--loopback', '--domain', String(domain), ...extra];
+  for (const t of topics) args.push('--topic', t);
+  return start(CYCLONE_V2, args);
 }
 
 // Fast DDS shared-memory segments and port files currently in /dev/shm.

@@ -30,6 +30,9 @@ amsim::sim::Sample makeSample(int session, std::uint64_t step) {
   amsim::sim::Sample s;
   s.step = step;
   s.t = static_cast<double>(step) * 1e-4;
+  // Sized explicitly (a no-op for fixed 8-vectors), so this also holds for vectors sized at
+  // run time.
+  for (auto* v : {&s.xi, &s.xi_dot, &s.xi_ref, &s.e, &s.u, &s.f_hat, &s.f, &s.s}) v->resize(8);
   for (int i = 0; i < 8; ++i) {
     const double base = std::sin(0.37 * static_cast<double>(step) + 1.3 * i + 0.11 * session);
     s.xi[i] = base;
@@ -124,10 +127,10 @@ int main(int argc, char** argv) {
       for (std::uint64_t step = 0; step < samples; ++step) {
         const auto s = makeSample(k, step);
         nlohmann::ordered_json line = {{"session_id", sessionId(k)}, {"seq", step}, {"t", s.t}};
-        const std::pair<const char*, const amsim::Vec8*> fields[] = {
+        const std::pair<const char*, const decltype(s.xi)*> fields[] = {
             {"xi", &s.xi}, {"xi_dot", &s.xi_dot}, {"xi_ref", &s.xi_ref}, {"e", &s.e},
             {"u", &s.u},   {"f_hat", &s.f_hat},   {"f", &s.f},           {"s", &s.s}};
-        for (const auto& [name, v] : fields) line[name] = std::vector<double>(v->data(), v->data() + 8);
+        for (const auto& [name, v] : fields) line[name] = std::vector<double>(v->data(), v->data() + v->size());
         line["c_hat"] = std::vector<double>(s.c_hat.data(), s.c_hat.data() + 3);
         out << line.dump() << "\n";
       }

@@ -1,0 +1,146 @@
+// The version 2 topics (idl/amsim_v2.idl, docs/dds.md "Versions") end to end: `amsim serve`
+// with the loopback profile, a paper session over HTTP, read by a Cyclone DDS reader built
+// from the v2 IDL (amsim/v2/state, amsim/v2/torque, amsim/v2/vehicle and their ROS 2
+// mirrors) next to one built from the v1 IDL: every v2 sample carries 8-element sequences
+// equal, bit for bit, to the v1 sample of the same seq, and the vehicle names the
+// coordinates (late joiners too). `--dds-topics v1` / `v2` leave the other version's topics
+// out; a bad value is refused naming the option. Every check filters by the test's own
+// session id, so other DDS traffic on the machine cannot change a count.
+import { test } from 'node:test';
+import { spawnSync } from 'node:child_process';
+import assert from 'node:assert/strict';
+import {
+  AMSIM, PROFILE, start, cycloneReader, cycloneReaderV2, bySession, STATE_FIELDS, TORQUE_FIELDS, api, waitFor,
+} from './dds_harness.mjs';
+
+// 0.2 s at dt = 1 ms, every step published: 201 samples (step 0 included).
+const RUN = { scenario: { preset: 'paper', controller: { type: 'smc' }, dt: 1e-3, duration: 0.2 }, mode: 'fast', dds_hz: 0 };
+const PER_SESSION = 201;
+const PAPER_NAMES = ['x', 'y', 'z', 'phi', 'theta', 'psi', 'q1', 'q2'];
+const PAPER_UNITS = ['m', 'm', 'm', 'rad', 'rad', 'rad', 'rad', 'rad'];
+
+function serve(domain, extra = []) {
+  return start(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--workers', '2', '--no-archive',
+    '--dds-profile', PROFILE, '--dds-domain', String(domain), ...extra]);
+}
+
+async function baseOf(server) {
+  await waitFor(() => /listening on 127\.0\.0\.1:\d+/.test(server.stdout), 10000, 'the server');
+  return `http://${server.stdout.match(/listening on (127\.0\.0\.1:\d+)/)[1]}`;
+}
+
+const matches = (reader) => (reader.stderr.match(/matched 1 writer/g) || []).length;
+// The samples of one session on one topic, in arrival order.
+const samplesOf = (reader, topic, id) => (bySession(reader.lines().filter((s) => s.topic === topic)).get(id) || []);
+
+async function startSession(base) {
+  const r = await api(base, 'POST', '/api/sessions', RUN);
+  assert.equal(r.status, 201, JSON.stringify(r.body));
+  return r.body.id;
+}
+
+// Waits until the session has ended and its DDS counts are final.
+async function settled(base, id) {
+  let body;
+  await waitFor(async () => {
+    body = (await api(base, 'GET', `/api/sessions/${id}`)).body;
+    return body.state === 'finished' && body.settled === true;
+  }, 20000, `${id} finishing and settling`);
+  return body.dds;
+}
+
+test('a paper session on amsim/v2/* equals its v1 samples bit for bit, with its vehicle', async () => {
+  const domain = 161;
+  const server = serve(domain, ['--dds-ros2']);
+  const readers = [];
+  try {
+    const base = await baseOf(server);
+    const v1 = cycloneReader(domain, ['state', 'torque']);
+    const v2 = cycloneReaderV2(domain, ['state', 'torque', 'vehicle', 'ros2-state', 'ros2-torque', 'ros2-vehicle']);
+    readers.push(v1, v2);
+    // Sample topics are volatile: every reader matches before the session starts.
+    await waitFor(() => matches(v1) === 2, 10000, `the v1 reader matching: ${v1.stderr}`);
+    await waitFor(() => matches(v2) === 6, 10000, `the v2 reader matching: ${v2.stderr}`);
+
+    const id = await startSession(base);
+    const v2Topics = ['amsim/v2/state', 'amsim/v2/torque', 'rt/amsim/v2/state', 'rt/amsim/v2/torque'];
+    await waitFor(() => ['amsim/state', 'amsim/torque'].every((t) => samplesOf(v1, t, id).length === PER_SESSION) &&
+      v2Topics.every((t) => samplesOf(v2, t, id).length === PER_SESSION), 30000,
+    `every sample of ${id} on v1 and v2`);
+
+    for (const [role, fields] of [['state', STATE_FIELDS], ['torque', TORQUE_FIELDS]]) {
+      const want = new Map(samplesOf(v1, `amsim/${role}`, id).map((s) => [s.seq, s]));
+      for (const topic of [`amsim/v2/${role}`, `rt/amsim/v2/${role}`]) {
+        samplesOf(v2, topic, id).forEach((s, i) => {
+          assert.equal(s.seq, i, `${topic}: ${id} out of order at ${i}`);
+          for (const f of fields) {
+            if (f !== 't' && f !== 'c_hat') assert.equal(s[f].length, 8, `${topic} seq ${s.seq} ${f}: ${s[f].length} elements`);
+            // Printed with %.17g by both readers, which round-trips every double; deepStrictEqual
+            // tells -0 from 0. So equal here means the same bits.
+            assert.deepStrictEqual(s[f], want.get(s.seq)[f], `${topic} seq ${s.seq} field ${f}`);
+          }
+        });
+      }
+    }
+
+    for (const topic of ['amsim/v2/vehicle', 'rt/amsim/v2/vehicle']) {
+      await waitFor(() => samplesOf(v2, topic, id).length > 0, 10000, `the vehicle of ${id} on ${topic}`);
+      const vehicles = samplesOf(v2, topic, id);
+      assert.equal(vehicles.length, 1, `${topic}: once per session: ${JSON.stringify(vehicles)}`);
+      assert.deepEqual(vehicles[0].names, PAPER_NAMES);
+      assert.deepEqual(vehicles[0].units, PAPER_UNITS);
+    }
+
+    // Counted once per sample, though it went out on two versions.
+    const dds = await settled(base, id);
+    assert.deepEqual([dds.state, dds.torque, dds.dropped, dds.unmatched], [PER_SESSION, PER_SESSION, 0, 0], JSON.stringify(dds));
+    // An 8-coordinate session is on v1 too: nothing says it is v2-only.
+    assert.doesNotMatch(server.stderr, /dds_v2_only/);
+
+    // The vehicle is transient-local: a reader that joins after the run still learns it.
+    const late = cycloneReaderV2(domain, ['vehicle']);
+    readers.push(late);
+    await waitFor(() => samplesOf(late, 'amsim/v2/vehicle', id).length === 1, 10000, `a late joiner getting the vehicle of ${id}`);
+    assert.deepEqual(samplesOf(late, 'amsim/v2/vehicle', id)[0].names, PAPER_NAMES);
+  } finally {
+    for (const p of readers) await p.stop();
+    assert.equal(await server.stop(), 0, server.stderr);
+  }
+});
+
+test('--dds-topics v1 and v2 leave the other version out', async () => {
+  for (const [version, domain] of [['v1', 162], ['v2', 163]]) {
+    const server = serve(domain, ['--dds-topics', version]);
+    const readers = [];
+    try {
+      const base = await baseOf(server);
+      const v1 = cycloneReader(domain, ['state']);
+      const v2 = cycloneReaderV2(domain, ['state', 'vehicle']);
+      readers.push(v1, v2);
+      const [on, off] = version === 'v1' ? [v1, v2] : [v2, v1];
+      const onTopic = version === 'v1' ? 'amsim/state' : 'amsim/v2/state';
+      await waitFor(() => matches(on) === (version === 'v1' ? 1 : 2), 10000, `the ${version} reader matching: ${on.stderr}`);
+      const id = await startSession(base);
+      await waitFor(() => samplesOf(on, onTopic, id).length === PER_SESSION, 30000, `every sample of ${id} on ${onTopic}`);
+      const dds = await settled(base, id);
+      // Only the state topic of the chosen version has a reader: torque is unmatched.
+      assert.deepEqual([dds.state, dds.unmatched, dds.dropped], [PER_SESSION, PER_SESSION, 0], JSON.stringify(dds));
+      // By now the other reader would have matched the server's writer, were there one.
+      assert.equal(matches(off), 0, `${version}: the other version's reader matched: ${off.stderr}`);
+      assert.equal(off.lines().filter((s) => s.session_id === id).length, 0);
+      assert.match(server.stderr, new RegExp(`"?topics"?[=:]"?${version}`));
+    } finally {
+      for (const p of readers) await p.stop();
+      assert.equal(await server.stop(), 0, server.stderr);
+    }
+  }
+});
+
+test('serve refuses a bad --dds-topics, naming the option and its values', () => {
+  const r = spawnSync(AMSIM, ['serve', '--listen', '127.0.0.1:0', '--no-archive', '--dds-topics', 'v3'],
+    { encoding: 'utf8', timeout: 20000 });
+  assert.notEqual(r.status, 0, `stdout: ${r.stdout} stderr: ${r.stderr}`);
+  assert.match(r.stderr, /--dds-topics/);
+  assert.match(r.stderr, /v1.*v2.*both/);
+  assert.doesNotMatch(r.stdout, /listening on/);
+});

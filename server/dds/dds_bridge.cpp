@@ -762,9 +762,13 @@ DdsBridge::SessionRef DdsBridge::openSession(const std::string& session_id, Vehi
 
 bool DdsBridge::publishSample(const SessionRef& session, std::uint64_t seq, const sim::Sample& s) {
   // The first sample says how many coordinates the session has: its description is queued
-  // (never dropped, whether or not anyone reads the samples: the vehicle is transient-local).
+  // (never dropped, whether or not anyone reads the samples: the vehicle is transient-local)
+  // when there is something to do with it (a vehicle to write, or a note that the session
+  // is not on v1).
   if (!session->described.load(std::memory_order_relaxed) && !session->described.exchange(true)) {
-    impl_->enqueueReserved(QueuedItem::Kind::Describe, session, static_cast<std::uint64_t>(s.xi.size()));
+    const auto coordinates = static_cast<std::uint64_t>(s.xi.size());
+    if (impl_->v2_enabled || coordinates != kV1Coordinates)
+      impl_->enqueueReserved(QueuedItem::Kind::Describe, session, coordinates);
   }
   if (!impl_->anySampleReader()) {
     impl_->count(&SessionTraffic::unmatched, *session, 2);  // one per sample topic

@@ -46,8 +46,10 @@ add_executable(amsim_dds_test_publisher dds_test_publisher.cpp)
 target_link_libraries(amsim_dds_test_publisher PRIVATE amsim_dds)
 
 # The v2 converters in process: 8- and 20-coordinate samples, sizes, values, no allocation.
-amsim_unit_test(test_dds_convert_v2)
-target_link_libraries(test_dds_convert_v2 PRIVATE amsim_dds amsim_allocation_counter)
+# Its tests are named dds.<Suite>.<Test>, so that `ctest -R dds` runs them with the rest.
+add_executable(test_dds_convert_v2 test_dds_convert_v2.cpp)
+target_link_libraries(test_dds_convert_v2 PRIVATE amsim_dds amsim_test_support amsim_allocation_counter GTest::gtest_main)
+gtest_discover_tests(test_dds_convert_v2 TEST_PREFIX "dds." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 set(dds_env
   "AMSIM_BIN=$<TARGET_FILE:amsim>"

@@ -39,6 +39,24 @@ async function startSession(base) {
   return r.body.id;
 }
 
+// A reader's "matched" line says that it found the server's writer; the writer can find the
+// reader a moment later, and until then the server writes nothing on that topic (volatile,
+// no reader), so a fast session started in between would reach the reader only in part.
+// Probe sessions until one reaches every [reader, topic]: from then on nothing is missed.
+async function untilServerWrites(base, streams) {
+  const deadline = Date.now() + 20000;
+  for (;;) {
+    const probe = await startSession(base);
+    try {
+      await waitFor(() => streams.every(([reader, topic]) => samplesOf(reader, topic, probe).length > 0), 3000,
+        `probe ${probe}`);
+      return;
+    } catch (e) {
+      if (Date.now() > deadline) throw new Error(`the server never wrote to every reader: ${e.message}`);
+    }
+  }
+}
+
 // Waits until the session has ended and its DDS counts are final.
 async function settled(base, id) {
   let body;
@@ -61,9 +79,10 @@ test('a paper session on amsim/v2/* equals its v1 samples bit for bit, with its 
     // Sample topics are volatile: every reader matches before the session starts.
     await waitFor(() => matches(v1) === 2, 10000, `the v1 reader matching: ${v1.stderr}`);
     await waitFor(() => matches(v2) === 6, 10000, `the v2 reader matching: ${v2.stderr}`);
+    const v2Topics = ['amsim/v2/state', 'amsim/v2/torque', 'rt/amsim/v2/state', 'rt/amsim/v2/torque'];
+    await untilServerWrites(base, [[v1, 'amsim/state'], [v1, 'amsim/torque'], ...v2Topics.map((t) => [v2, t])]);
 
     const id = await startSession(base);
-    const v2Topics = ['amsim/v2/state', 'amsim/v2/torque', 'rt/amsim/v2/state', 'rt/amsim/v2/torque'];
     await waitFor(() => ['amsim/state', 'amsim/torque'].every((t) => samplesOf(v1, t, id).length === PER_SESSION) &&
       v2Topics.every((t) => samplesOf(v2, t, id).length === PER_SESSION), 30000,
     `every sample of ${id} on v1 and v2`);
@@ -120,6 +139,7 @@ test('--dds-topics v1 and v2 leave the other version out', async () => {
       const [on, off] = version === 'v1' ? [v1, v2] : [v2, v1];
       const onTopic = version === 'v1' ? 'amsim/state' : 'amsim/v2/state';
       await waitFor(() => matches(on) === (version === 'v1' ? 1 : 2), 10000, `the ${version} reader matching: ${on.stderr}`);
+      await untilServerWrites(base, [[on, onTopic]]);
       const id = await startSession(base);
       await waitFor(() => samplesOf(on, onTopic, id).length === PER_SESSION, 30000, `every sample of ${id} on ${onTopic}`);
       const dds = await settled(base, id);

@@ -4,10 +4,11 @@
  * (so a test sees the 6 + n elements the server sent), and the vehicle's names and units.
  *
  * usage: amsim_cyclone_reader_v2 [--domain N] [--loopback] [--count N] [--timeout S]
- *          --topic state|torque|vehicle|ros2-state|ros2-torque|ros2-vehicle ...
+ *          --topic state|torque|vehicle|control_request|ros2-state|ros2-torque|ros2-vehicle ...
  * --count is the total number of lines over all topics; exit 1 if it was not reached in time.
  * --loopback configures Cyclone for 127.0.0.1 without multicast (unicast discovery).
- * The vehicle topics are read transient-local (a late joiner gets every session's vehicle). */
+ * The vehicle and control request topics are read transient-local (a late joiner gets every
+ * session's vehicle and pending request). */
 #include "amsim_ros2_v2.h"
 #include "amsim_v2.h"
 
@@ -24,7 +25,7 @@
 static volatile sig_atomic_t stop_requested = 0;
 static void request_stop(int sig) { (void)sig; stop_requested = 1; }
 
-typedef enum { STATE, TORQUE, VEHICLE } payload_kind;
+typedef enum { STATE, TORQUE, VEHICLE, REQUEST } payload_kind;
 
 typedef struct {
   const char* option; /* --topic value */
@@ -37,6 +38,7 @@ static const topic_spec specs[] = {
     {"state", "amsim/v2/state", &amsim_v2_StateSample_desc, STATE},
     {"torque", "amsim/v2/torque", &amsim_v2_TorqueSample_desc, TORQUE},
     {"vehicle", "amsim/v2/vehicle", &amsim_v2_Vehicle_desc, VEHICLE},
+    {"control_request", "amsim/v2/control_request", &amsim_v2_ControlRequest_desc, REQUEST},
     {"ros2-state", "rt/amsim/v2/state", &amsim_msg_dds__StateSampleV2__desc, STATE},
     {"ros2-torque", "rt/amsim/v2/torque", &amsim_msg_dds__TorqueSampleV2__desc, TORQUE},
     {"ros2-vehicle", "rt/amsim/v2/vehicle", &amsim_msg_dds__VehicleV2__desc, VEHICLE},
@@ -98,6 +100,20 @@ static void print_sample(const topic_spec* spec, const void* data) {
     print_sequence("f", &s->f);
     print_sequence("s", &s->s);
     print_array("c_hat", s->c_hat, 3);
+  } else if (spec->kind == REQUEST) {
+    const amsim_v2_ControlRequest* s = data;
+    print_string("session_id", s->session_id);
+    printf(",\"seq\":%llu,\"t\":%.17g,\"Ts\":%.17g", (unsigned long long)s->seq, s->t, s->Ts);
+    print_sequence("xi", &s->xi);
+    print_sequence("xi_dot", &s->xi_dot);
+    print_sequence("xi_ref", &s->xi_ref);
+    print_sequence("xi_ref_dot", &s->xi_ref_dot);
+    print_sequence("xi_ref_ddot", &s->xi_ref_ddot);
+    print_sequence("e", &s->e);
+    print_sequence("e_dot", &s->e_dot);
+    print_sequence("M0", &s->M0);
+    print_sequence("C0_xidot", &s->C0_xidot);
+    print_sequence("G0", &s->G0);
   } else {
     const amsim_v2_Vehicle* s = data;
     print_string("session_id", s->session_id);
@@ -161,7 +177,8 @@ int main(int argc, char** argv) {
      * (the server writes it once per session), volatile for the samples. */
     dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
     dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
-    dds_qset_durability(qos, spec->kind == VEHICLE ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+    dds_qset_durability(qos, spec->kind == VEHICLE || spec->kind == REQUEST ? DDS_DURABILITY_TRANSIENT_LOCAL
+                                                                            : DDS_DURABILITY_VOLATILE);
     dds_entity_t topic = dds_create_topic(participant, spec->type, spec->name, NULL, NULL);
     readers[k] = topic < 0 ? topic : dds_create_reader(participant, topic, qos, NULL);
     dds_delete_qos(qos);

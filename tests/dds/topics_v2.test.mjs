@@ -3,8 +3,9 @@
 // from the v2 IDL (amsim/v2/state, amsim/v2/torque, amsim/v2/vehicle and their ROS 2
 // mirrors) next to one built from the v1 IDL: every v2 sample carries 8-element sequences
 // equal, bit for bit, to the v1 sample of the same seq, and the vehicle names the
-// coordinates (late joiners too). `--dds-topics v1` / `v2` leave the other version's topics
-// out; a bad value is refused naming the option. Every check filters by the test's own
+// coordinates (late joiners too); an external-control session's request is on
+// amsim/v2/control_request. `--dds-topics v1` / `v2` leave the other version's topics out; a
+// bad value is refused naming the option. Every check filters by the test's own
 // session id, so other DDS traffic on the machine cannot change a count.
 import { test } from 'node:test';
 import { spawnSync } from 'node:child_process';
@@ -153,6 +154,43 @@ test('--dds-topics v1 and v2 leave the other version out', async () => {
       for (const p of readers) await p.stop();
       assert.equal(await server.stop(), 0, server.stderr);
     }
+  }
+});
+
+test('an external-control session\'s pending request reaches a late v2 reader with 8 and 64 elements', async () => {
+  const domain = 164;
+  const server = serve(domain);
+  const readers = [];
+  try {
+    const base = await baseOf(server);
+    // Lockstep: the session waits at its first instant for a command nobody sends.
+    const created = await api(base, 'POST', '/api/sessions', {
+      scenario: { preset: 'paper', dt: 1e-3, duration: 0.2,
+        controller: { type: 'external', external: { transport: 'dds', timeout: 30 }, observer: { enabled: false } } },
+      mode: 'fast',
+    });
+    assert.equal(created.status, 201, JSON.stringify(created.body));
+    const { id } = created.body;
+    const v2 = cycloneReaderV2(domain, ['control_request']);
+    readers.push(v2);
+    await waitFor(() => samplesOf(v2, 'amsim/v2/control_request', id).length > 0, 15000, `the pending request of ${id}`);
+    const [r] = samplesOf(v2, 'amsim/v2/control_request', id);
+    assert.equal(r.seq, 0);
+    assert.equal(r.Ts, 1e-3);
+    for (const f of ['xi', 'xi_dot', 'xi_ref', 'xi_ref_dot', 'xi_ref_ddot', 'e', 'e_dot', 'C0_xidot', 'G0'])
+      assert.equal(r[f].length, 8, `${f}: ${r[f].length} elements`);
+    assert.equal(r.M0.length, 64);
+    // e is xi - xi_ref, computed once in double on the server: the same bits here.
+    r.e.forEach((e, i) => assert.equal(e, r.xi[i] - r.xi_ref[i], `e[${i}]`));
+    // M0 row-major and symmetric, with a positive diagonal (an inertia matrix).
+    for (let i = 0; i < 8; ++i) {
+      assert.ok(r.M0[9 * i] > 0, `M0[${i}][${i}] = ${r.M0[9 * i]}`);
+      for (let j = 0; j < 8; ++j) assert.ok(Math.abs(r.M0[8 * i + j] - r.M0[8 * j + i]) < 1e-9, `M0 symmetric at ${i},${j}`);
+    }
+    assert.equal((await api(base, 'POST', `/api/sessions/${id}/stop`)).status, 200);
+  } finally {
+    for (const p of readers) await p.stop();
+    assert.equal(await server.stop(), 0, server.stderr);
   }
 });
 

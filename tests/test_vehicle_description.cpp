@@ -44,7 +44,7 @@ struct Pose {
   Mat3 R;
 };
 
-Mat3 baseRotation(const sim::VecN& xi) {
+Mat3 baseRotation(const VecN& xi) {
   return (Eigen::AngleAxisd(xi[5], Vec3::UnitZ()) * Eigen::AngleAxisd(xi[4], Vec3::UnitY()) *
           Eigen::AngleAxisd(xi[3], Vec3::UnitX()))
       .toRotationMatrix();
@@ -57,7 +57,7 @@ Pose jointMotion(const Pose& joint_frame, bool prismatic, const Vec3& axis, doub
 }
 
 // Forward kinematics from the description alone: what a client does.
-std::vector<Pose> posesFromDescription(const json& d, const sim::VecN& xi) {
+std::vector<Pose> posesFromDescription(const json& d, const VecN& xi) {
   std::vector<Pose> out;
   for (const json& b : d.at("bodies")) {
     const int parent = b.at("parent").get<int>();
@@ -74,7 +74,7 @@ std::vector<Pose> posesFromDescription(const json& d, const sim::VecN& xi) {
 
 // Every link's pose from the tree as loaded (fixed joints not merged): an independent
 // path to where a merged link and its shapes must be.
-std::map<std::string, Pose> linkPoses(const sim::RigidBodyTree& raw, const sim::VecN& xi) {
+std::map<std::string, Pose> linkPoses(const sim::RigidBodyTree& raw, const VecN& xi) {
   std::vector<Pose> poses;
   std::map<std::string, Pose> out;
   int coordinate = 6;
@@ -93,9 +93,9 @@ std::map<std::string, Pose> linkPoses(const sim::RigidBodyTree& raw, const sim::
   return out;
 }
 
-sim::VecN randomState(std::mt19937& gen, int coordinates) {
+VecN randomState(std::mt19937& gen, int coordinates) {
   std::uniform_real_distribution<double> u(-1.5, 1.5);
-  sim::VecN xi(coordinates);
+  VecN xi(coordinates);
   for (int i = 0; i < coordinates; ++i) xi[i] = u(gen);
   return xi;
 }
@@ -119,7 +119,7 @@ void expectPosesMatchTheModel(const std::string& text, const std::string& model)
   ASSERT_EQ(d["shapes"].size(), shapes.shapes.size());
   std::mt19937 gen(401);
   for (int trial = 0; trial < 25; ++trial) {
-    const sim::VecN xi = randomState(gen, tree.coordinates());
+    const VecN xi = randomState(gen, tree.coordinates());
     sim::TreePoses expected;
     tree.poses(xi, expected);
     const std::vector<Pose> got = posesFromDescription(d, xi);
@@ -302,7 +302,7 @@ TEST(VehicleDescription, TheParamsVehicleFollowsItsParameters) {
   EXPECT_EQ(vec3(d["shapes"][2]["translation"]), Vec3(0, 0, -0.15));
   const sim::TreeModel tree(sim::treeFromParams(p));
   std::mt19937 gen(7);
-  const sim::VecN xi = randomState(gen, 8);
+  const VecN xi = randomState(gen, 8);
   sim::TreePoses expected;
   tree.poses(xi, expected);
   const std::vector<Pose> got = posesFromDescription(d, xi);

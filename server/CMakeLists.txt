@@ -41,7 +41,7 @@ target_link_libraries(amsim_urdf PUBLIC amsim_sim PRIVATE urdfdom::urdfdom_model
 # the closed-form model's parameters.
 add_library(amsim_vehicle STATIC io/vehicle_description.cpp)
 target_include_directories(amsim_vehicle PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_vehicle PUBLIC amsim_urdf nlohmann_json::nlohmann_json)
+target_link_libraries(amsim_vehicle PUBLIC amsim_urdf amsim_sim nlohmann_json::nlohmann_json)
 
 # Studies: spec expansion and the results table (no threads, no files).
 add_library(amsim_study STATIC
@@ -101,7 +101,7 @@ add_library(amsim_engine STATIC
   engine/simulation_pool.cpp
   sys/realtime_scheduling.cpp)
 target_include_directories(amsim_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amsim_engine PUBLIC amsim_io amsim_study amsim_log Threads::Threads)
+target_link_libraries(amsim_engine PUBLIC amsim_io amsim_vehicle amsim_study amsim_log Threads::Threads)
 
 # The run archive: SQLite through SQLiteCpp, behind engine::RunArchive, and
 # `amsim runs` reading it.

@@ -85,7 +85,8 @@ nlohmann::json countersJson(const dds::DdsBridge::Counters& c) {
 // One session's handle on the DDS bridge.
 class DdsSession final : public engine::BusSession {
  public:
-  DdsSession(dds::DdsBridge& bridge, const std::string& id) : bridge_(bridge), traffic_(bridge.openSession(id)) {}
+  DdsSession(dds::DdsBridge& bridge, const std::string& id, dds::VehicleDescription vehicle)
+      : bridge_(bridge), traffic_(bridge.openSession(id, std::move(vehicle))) {}
   // The session is dropped from the server: its last events go from the bus too.
   ~DdsSession() override {
     end();
@@ -114,8 +115,9 @@ class DdsSession final : public engine::BusSession {
 class DdsPublisher final : public engine::ExternalPublisher {
  public:
   explicit DdsPublisher(std::unique_ptr<dds::DdsBridge> bridge) : bridge_(std::move(bridge)) {}
-  std::unique_ptr<engine::BusSession> openSession(const std::string& id) override {
-    return std::make_unique<DdsSession>(*bridge_, id);
+  std::unique_ptr<engine::BusSession> openSession(const std::string& id, const std::vector<std::string>& names,
+                                                  const std::vector<std::string>& units) override {
+    return std::make_unique<DdsSession>(*bridge_, id, dds::VehicleDescription{names, units});
   }
   nlohmann::json totals() const override { return countersJson(bridge_->totals()); }
   bool publishControlRequest(const std::string& id, std::uint64_t seq, double t, double Ts,

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace amsim::engine {
 
@@ -45,7 +46,10 @@ class BusSession {
 class ExternalPublisher {
  public:
   virtual ~ExternalPublisher() = default;
-  virtual std::unique_ptr<BusSession> openSession(const std::string& session_id) = 0;
+  // `names` and `units` ("m" or "rad") of the session's coordinates, for the readers of
+  // the n-sized topics.
+  virtual std::unique_ptr<BusSession> openSession(const std::string& session_id, const std::vector<std::string>& names,
+                                                  const std::vector<std::string>& units) = 0;
   // The request of a control instant of a session whose controller is on the bus
   // (controller.external.transport = "dds"). Called by a simulation worker with the
   // session's lock held, so it must return at once; false when it could not be written

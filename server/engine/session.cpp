@@ -5,6 +5,7 @@
 #include "server/io/json_text.hpp"
 #include "server/io/result_json.hpp"
 #include "server/io/scenario_json.hpp"
+#include "server/io/vehicle_description.hpp"
 #include "server/log/log.hpp"
 #include "sim/convergence.hpp"
 #include "sim/core/error.hpp"
@@ -33,6 +34,13 @@ sim::Simulation makeSimulation(const sim::Scenario& scenario) {
 // period of an external controller in latest mode when that is shorter. Its requests are
 // due at each control instant; a batch covering several instants would send their
 // requests back to back, and every one but the first would be late by construction.
+// The units the bus's readers are told: m for lengths, rad for angles.
+std::vector<std::string> coordinateUnits(const sim::Scenario& scenario) {
+  std::vector<std::string> units;
+  for (bool linear : sim::linearCoordinates(scenario)) units.emplace_back(linear ? "m" : "rad");
+  return units;
+}
+
 double batchPeriod(const SessionLimits& limits, const sim::Scenario& scenario, const RunOptions& options) {
   const auto& external = scenario.controller.external;
   if (!external || external->sync != sim::ControlSync::kLatest) return limits.tick;
@@ -72,8 +80,9 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
           std::chrono::duration<double>(batchPeriod(limits, *scenario_, options_)))),
       sim_(makeSimulation(*scenario_)),
       metrics_(scenario_->metrics, scenario_->actuators.limits),
+      vehicle_(io::scenarioVehicleDescription(*scenario_)),
       history_(limits.history_capacity, decimationSteps(options_.history_hz, scenario_->dt)),
-      bus_(publisher ? publisher->openSession(id_) : nullptr) {
+      bus_(publisher ? publisher->openSession(id_, sim_.coordinateNames(), coordinateUnits(*scenario_)) : nullptr) {
   anchor_wall_ = nextTickBoundary(Clock::now());
   if (scenario_->externalControl()) {
     if (!options_.replay_controls) {
@@ -294,7 +303,7 @@ void Session::enterState(SessionState state, const std::string& reason) {
   if (bus_) {
     SessionEventInfo info{id_, ++event_seq_, sim_.time(), stateName(state),
                           std::string(scenario_->controllerName()), reason, ""};
-    if (isTerminal(state)) info.metrics_json = io::toText(io::metricsToJson(metrics_.summary()));
+    if (isTerminal(state)) info.metrics_json = io::toText(io::metricsToJson(metrics_.summary(), sim_.coordinateNames()));
     bus_->publishEvent(info);
     if (isTerminal(state)) bus_->end();
   }

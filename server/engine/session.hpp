@@ -229,6 +229,8 @@ class Session : public std::enable_shared_from_this<Session> {
   mutable std::mutex mutex_;
   sim::Simulation sim_;
   sim::MetricsAccumulator metrics_;
+  // The vehicle as clients draw and label it (docs/api.md, "Vehicle description").
+  const nlohmann::json vehicle_;
   std::atomic<SessionState> state_{SessionState::kRunning};
   std::string reason_;
   SampleHistory history_;

@@ -79,13 +79,15 @@ json Session::describeLocked() const {
   j["archive_hz"] = options_.archive_hz;
   j["dt"] = scenario_->dt;
   j["total_steps"] = total_steps_ > 0 ? json(total_steps_) : json(nullptr);
-  j["metrics"] = io::metricsToJson(metrics_.summary());
+  j["metrics"] = io::metricsToJson(metrics_.summary(), sim_.coordinateNames());
   // With the convergence option: null until the check has run.
   if (options_.convergence) j["convergence"] = convergence_ ? *convergence_ : json(nullptr);
   j["gains"] = scenario_->externalControl() ? json(nullptr) : io::gainsToJson(sim_.gains());
   j["controller_link"] = controllerLinkLocked();
   j["disturbance"] = io::disturbanceToJson(sim_.disturbance());
   j["scenario"] = io::scenarioToJson(*scenario_);
+  j["coordinates"] = sim_.coordinateNames();
+  j["vehicle"] = vehicle_;
   j["subscribers"] = subscribers_.size();
   j["commands"] = commands_.size();
   j["history"] = {{"retained", history_.retained()},
@@ -116,7 +118,7 @@ json Session::stateEvent() const {
   json e = {{"type", "state"}, {"session", id_}, {"state", stateName(s)},
             {"t", sim_.time()},   {"steps", sim_.steps()}};
   if (!reason_.empty()) e["reason"] = reason_;
-  if (isTerminal(s)) e["metrics"] = io::metricsToJson(metrics_.summary());
+  if (isTerminal(s)) e["metrics"] = io::metricsToJson(metrics_.summary(), sim_.coordinateNames());
   return e;
 }
 

@@ -1,5 +1,8 @@
 #include "server/io/vehicle_description.hpp"
 
+#include <fstream>
+#include <sstream>
+
 #include "sim/core/error.hpp"
 
 #include <algorithm>
@@ -126,6 +129,22 @@ json vehicleDescription(const sim::ModelParams& params) {
 
 json urdfVehicleDescription(const std::string& urdf_text, const std::string& source) {
   return vehicleDescription(treeFromUrdf(urdf_text, source), shapesFromUrdf(urdf_text, source));
+}
+
+json scenarioVehicleDescription(const sim::Scenario& scenario) {
+  if (!scenario.urdf) return vehicleDescription(scenario.model);
+  const sim::UrdfVehicle& urdf = *scenario.urdf;
+  UrdfShapes shapes;
+  if (!urdf.text.empty()) {
+    shapes = shapesFromUrdf(urdf.text, "model.urdf_text");
+  } else {
+    std::ifstream in(urdf.path, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    // The tree was loaded from this file; if it has since gone, the shapes are only drawing.
+    if (in) shapes = shapesFromUrdf(text.str(), urdf.path);
+  }
+  return vehicleDescription(*urdf.tree, shapes);
 }
 
 }  // namespace amsim::io

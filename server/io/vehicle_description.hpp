@@ -7,6 +7,7 @@
 #include "server/io/urdf_model.hpp"
 #include "sim/model_params.hpp"
 #include "sim/rigid_body_tree.hpp"
+#include "sim/scenario.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -29,5 +30,10 @@ nlohmann::json vehicleDescription(const sim::ModelParams& params);
 
 // treeFromUrdf and shapesFromUrdf of the same text, described.
 nlohmann::json urdfVehicleDescription(const std::string& urdf_text, const std::string& source);
+
+// The scenario's vehicle: its URDF's tree with the shapes of its text (model.urdf_text) or
+// file (model.urdf; unreadable now, the vehicle is described without shapes), or the
+// closed-form vehicle of its parameters.
+nlohmann::json scenarioVehicleDescription(const sim::Scenario& scenario);
 
 }  // namespace amsim::io

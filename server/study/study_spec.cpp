@@ -108,11 +108,12 @@ double draw(const RandomAxis& axis, std::uint64_t seed, std::uint64_t grid_point
 
 // A scenario document the reader must accept: the error, if any, is reported at the spec
 // field `field` with the controller and path that broke it.
-void tryScenario(const Json& document, const std::string& field, const std::string& what) {
+// `coordinates`: when not null, the run must have that many (a study's table has one set of
+// per-coordinate columns); the base's count is returned.
+int tryScenario(const Json& document, const std::string& field, const std::string& what, int coordinates = 0) {
   sim::Scenario s;
   try {
     s = io::scenarioFromJson(document);
-    sim::requireClosedFormModel(s, "studies");  // the results table has the paper vehicle's columns
   } catch (const Error& e) {
     throw Error(e.kind(), e.code(),
                 field + ": " + what + ": " + e.what() + (e.path().empty() ? "" : " [scenario field " + e.path() + "]"),
@@ -120,6 +121,12 @@ void tryScenario(const Json& document, const std::string& field, const std::stri
   }
   if (!std::isfinite(s.duration))
     failField(field, field + ": " + what + ": a study needs a finite duration", "out_of_range");
+  if (coordinates > 0 && s.coordinates() != coordinates)
+    failField(field, field + ": " + what + ": a vehicle of " + std::to_string(s.coordinates()) +
+                         " coordinates; the base's has " + std::to_string(coordinates) +
+                         " (a study's runs share one vehicle's columns)",
+              "out_of_range");
+  return s.coordinates();
 }
 
 Json withController(Json document, const std::string& controller) {
@@ -163,8 +170,10 @@ StudySpec parseStudySpec(const Json& doc, const BaseLoader& load_base) {
   StudySpec spec;
   spec.base = resolveBase(doc, load_base);
   requireFinite(spec.base, "base");
-  tryScenario(spec.base, "base", "the base scenario");
-  const std::string base_controller = std::string(control::controllerName(io::scenarioFromJson(spec.base).controllerType()));
+  const int coordinates = tryScenario(spec.base, "base", "the base scenario");
+  const sim::Scenario base_scenario = io::scenarioFromJson(spec.base);
+  spec.coordinates = sim::coordinateNames(base_scenario);
+  const std::string base_controller = std::string(control::controllerName(base_scenario.controllerType()));
 
   if (doc.contains("controllers")) {
     const Json& list = doc["controllers"];
@@ -243,7 +252,7 @@ StudySpec parseStudySpec(const Json& doc, const BaseLoader& load_base) {
   // Every path with every controller, so a typo fails now, not after hours of runs.
   for (const auto& controller : spec.controllers) {
     const Json base = withController(spec.base, controller);
-    tryScenario(base, "controllers", "controller " + controller);
+    tryScenario(base, "controllers", "controller " + controller, coordinates);
     for (const auto& axis : spec.grid) {
       for (std::size_t k = 0; k < axis.values.size(); ++k) {
         const std::string field = "grid." + axis.path;
@@ -254,7 +263,7 @@ StudySpec parseStudySpec(const Json& doc, const BaseLoader& load_base) {
           throw Error(e.kind(), e.code(), field + ": " + e.what(), field);
         }
         tryScenario(withController(document, controller), field,
-                    "value " + io::showValue(axis.values[k]) + " with controller " + controller);
+                    "value " + io::showValue(axis.values[k]) + " with controller " + controller, coordinates);
       }
     }
     for (const auto& axis : spec.random) {
@@ -266,7 +275,7 @@ StudySpec parseStudySpec(const Json& doc, const BaseLoader& load_base) {
       } catch (const Error& e) {
         throw Error(e.kind(), e.code(), field + ": " + e.what(), field);
       }
-      tryScenario(withController(document, controller), field, "with controller " + controller);
+      tryScenario(withController(document, controller), field, "with controller " + controller, coordinates);
     }
   }
 

@@ -41,6 +41,10 @@ struct StudySpec {
   // Each run is also checked at dt/2 and dt/4 (sim::checkConvergence): its row gets
   // `converged` and `convergence.worst`, and the row's metrics stay those of the dt-run.
   bool convergence = false;
+  // The base vehicle's coordinate names (sim::coordinateNames): the per-coordinate columns
+  // of results.csv. Every run has the base's vehicle's count.
+  std::vector<std::string> coordinates;
+  int coordinateCount() const { return static_cast<int>(coordinates.size()); }
   Json canonical;    // the spec with the base resolved and every default filled in
   std::string hash;  // 16 hex digits of the canonical spec: shards of one study share it
 

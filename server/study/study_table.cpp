@@ -24,14 +24,14 @@ std::size_t extraColumns(const StudySpec& spec) { return spec.convergence ? kCon
 
 void applyConvergence(const sim::ConvergenceReport& report, RunOutcome& outcome) {
   bool converged = true;
-  for (int i = 0; i < kDof; ++i) {
+  for (std::size_t i = 0; i < report.coordinate_names.size(); ++i) {
     if (!(std::abs(report.value(0, 0, i)) > kNegligibleRms)) continue;  // the row's own RMS
     const double finest = std::abs(report.value(2, 0, i));
     const sim::ConvergenceEntry& e = report.entries[0][i];
     converged = converged && e.converged;
     const double relative = std::isfinite(e.error_estimate) ? e.error_estimate / finest : HUGE_VAL;
     if (outcome.worst.empty() || relative > outcome.worst_error) {
-      outcome.worst = "rms." + std::string(kCoordinateNames[i]);
+      outcome.worst = "rms." + report.coordinate_names[i];
       outcome.worst_error = relative;
     }
   }
@@ -138,7 +138,7 @@ std::string resultsHeader(const StudySpec& spec) {
   }
   h += ",status,t_end";
   for (const char* group : kMetricGroups)
-    for (const auto& name : kCoordinateNames) {
+    for (const auto& name : spec.coordinates) {
       h += ',';
       h += group;
       h += '.';
@@ -163,14 +163,14 @@ std::string resultRow(const StudySpec& spec, const RunPoint& point, const RunOut
   }
   if (!outcome.result) {
     row += ",invalid,";
-    for (std::size_t k = 0; k < kMetricGroups.size() * kDof + extraColumns(spec); ++k) row += ',';
+    for (std::size_t k = 0; k < kMetricGroups.size() * spec.coordinates.size() + extraColumns(spec); ++k) row += ',';
     return row;
   }
   const sim::RunResult& r = *outcome.result;
   row += r.status == sim::RunStatus::kFinished ? ",finished," : ",diverged,";
   appendNumber(row, r.t_end);
   for (int g = 0; g < static_cast<int>(kMetricGroups.size()); ++g)
-    for (int i = 0; i < kDof; ++i) {
+    for (int i = 0; i < spec.coordinateCount(); ++i) {
       row += ',';
       appendNumber(row, metricOf(r.metrics, g, i));
     }
@@ -206,7 +206,7 @@ std::vector<std::string> splitCsv(const std::string& line) {
 std::optional<ParsedRow> parseRow(const StudySpec& spec, const std::string& line) {
   const std::vector<std::string> fields = splitCsv(line);
   const std::size_t metrics = firstMetricColumn(spec);
-  if (fields.size() != metrics + kMetricGroups.size() * kDof + extraColumns(spec)) return std::nullopt;
+  if (fields.size() != metrics + kMetricGroups.size() * spec.coordinates.size() + extraColumns(spec)) return std::nullopt;
   ParsedRow row;
   const auto& index = fields[0];
   if (index.empty() || std::from_chars(index.data(), index.data() + index.size(), row.index).ptr != index.data() + index.size())
@@ -216,7 +216,8 @@ std::optional<ParsedRow> parseRow(const StudySpec& spec, const std::string& line
   if (fields[1] != spec.controllers[point.controller]) return std::nullopt;
   row.status = fields[metrics - 2];
   if (row.status != "finished" && row.status != "diverged" && row.status != "invalid") return std::nullopt;
-  for (int i = 0; i < kDof; ++i) {
+  row.rms.resize(spec.coordinates.size());
+  for (int i = 0; i < spec.coordinateCount(); ++i) {
     const std::string& f = fields[metrics + i];
     row.rms[i] = std::nan("");
     if (!f.empty() && std::from_chars(f.data(), f.data() + f.size(), row.rms[i]).ptr != f.data() + f.size())
@@ -231,16 +232,16 @@ Json summarize(const StudySpec& spec, const std::vector<ParsedRow>& rows) {
   const auto paths = spec.parameterPaths();
   struct Group {
     std::uint64_t count = 0, diverged = 0, invalid = 0;
-    std::array<std::vector<double>, kDof> rms;
+    std::vector<std::vector<double>> rms;
   };
-  std::vector<Group> groups(spec.controllers.size() * points);
+  std::vector<Group> groups(spec.controllers.size() * points, Group{0, 0, 0, std::vector<std::vector<double>>(spec.coordinates.size())});
   for (const ParsedRow& row : rows) {
     Group& g = groups[row.index / spec.samples];
     ++g.count;
     if (row.status == "diverged") ++g.diverged;
     if (row.status == "invalid") ++g.invalid;
     if (row.status != "finished") continue;
-    for (int i = 0; i < kDof; ++i) g.rms[i].push_back(row.rms[i]);
+    for (int i = 0; i < spec.coordinateCount(); ++i) g.rms[i].push_back(row.rms[i]);
   }
   Json out_groups = Json::array();
   for (std::size_t k = 0; k < groups.size(); ++k) {
@@ -250,7 +251,7 @@ Json summarize(const StudySpec& spec, const std::vector<ParsedRow>& rows) {
     const auto values = gridValues(spec, k % points);
     for (std::size_t a = 0; a < spec.grid.size(); ++a) grid[spec.grid[a].path] = values[a];
     Json rms = Json::object();
-    for (int i = 0; i < kDof; ++i) {
+    for (int i = 0; i < spec.coordinateCount(); ++i) {
       std::vector<double>& v = g.rms[i];
       Json stats = {{"mean", nullptr}, {"median", nullptr}, {"p5", nullptr}, {"p95", nullptr}};
       if (!v.empty()) {
@@ -262,7 +263,7 @@ Json summarize(const StudySpec& spec, const std::vector<ParsedRow>& rows) {
                  {"p5", percentile(v, 0.05)},
                  {"p95", percentile(v, 0.95)}};
       }
-      rms[std::string(kCoordinateNames[i])] = stats;
+      rms[spec.coordinates[i]] = stats;
     }
     out_groups.push_back({{"controller", spec.controllers[k / points]},
                           {"grid", grid},
@@ -285,8 +286,8 @@ std::string summaryTable(const StudySpec& spec, const Json& summary) {
   char line[256];
   std::snprintf(line, sizeof line, "%-8s %-28s %6s %9s", "control", "grid point", "runs", "diverged");
   out << line;
-  for (const auto& name : kCoordinateNames) {
-    std::snprintf(line, sizeof line, " %10s", ("rms " + std::string(name)).c_str());
+  for (const auto& name : spec.coordinates) {
+    std::snprintf(line, sizeof line, " %10s", ("rms " + name).c_str());
     out << line;
   }
   out << "\n";
@@ -301,8 +302,8 @@ std::string summaryTable(const StudySpec& spec, const Json& summary) {
                   static_cast<unsigned long long>(g["count"].get<std::uint64_t>()),
                   100.0 * g["diverged_fraction"].get<double>());
     out << line;
-    for (const auto& name : kCoordinateNames) {
-      std::snprintf(line, sizeof line, " %10s", fmt(g["rms"][std::string(name)]["mean"]).c_str());
+    for (const auto& name : spec.coordinates) {
+      std::snprintf(line, sizeof line, " %10s", fmt(g["rms"][name]["mean"]).c_str());
       out << line;
     }
     out << "\n";

@@ -56,7 +56,7 @@ std::string resultRow(const StudySpec& spec, const RunPoint& point, const RunOut
 struct ParsedRow {
   std::uint64_t index = 0;
   std::string status;
-  std::array<double, 8> rms{};
+  std::vector<double> rms;  // one per coordinate (spec.coordinates)
   std::string text;  // the row as written
 };
 

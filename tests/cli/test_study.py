@@ -181,6 +181,42 @@ class GridStudy(unittest.TestCase):
             self.assertIn("paper.urdf", r.stderr)
             self.assertIn("vehicle.json", r.stderr)
 
+    def test_a_dual_arm_study_has_a_column_per_joint_and_equals_run(self):
+        models = os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../models")
+        coords = ["x", "y", "z", "phi", "theta", "psi", "left_shoulder", "left_elbow", "right_shoulder", "right_elbow"]
+        with tempfile.TemporaryDirectory() as tmp:
+            shutil.copy(os.path.join(models, "dual_arm.json"), os.path.join(tmp, "vehicle.json"))
+            shutil.copy(os.path.join(models, "dual_arm.urdf"), os.path.join(tmp, "dual_arm.urdf"))
+            spec = write_spec(tmp, {"base": "vehicle.json", "controllers": ["anftsmc", "smc"],
+                                    "grid": {"duration": [0.1], "initial.xi.left_elbow": [0, 0.2]}})
+            out = os.path.join(tmp, "out")
+            r = amsim("study", spec, "--out", out, "--jobs", "2")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            _, rows = read_results(out)
+            self.assertEqual(len(rows), 4)
+            self.assertEqual(list(rows[0].keys())[6:], [f"{m}.{c}" for m in METRICS for c in coords])
+            for row in rows:
+                run = amsim("run", "--scenario", os.path.join(tmp, "vehicle.json"), "--controller", row["controller"],
+                            "--set", "duration=" + row["duration"],
+                            "--set", "initial.xi.left_elbow=" + row["initial.xi.left_elbow"], "--json")
+                self.assertEqual(run.returncode, 0, run.stderr)
+                expected = json.loads(run.stdout)
+                for m in METRICS:
+                    for c in coords:
+                        cell = row[f"{m}.{c}"]
+                        self.assertEqual(float(cell) if cell else None, expected[m][c], (row["index"], m, c))
+            summary = json.loads(read_bytes(out, "summary.json"))
+            self.assertEqual(summary["groups"][0]["rms"]["right_elbow"]["mean"], float(rows[0]["rms.right_elbow"]))
+            self.assertIn("rms left_elbow", r.stdout)
+            # A run that changes the vehicle would change the columns: refused, naming the field.
+            with open(os.path.join(models, "arm3_pyp.urdf")) as f:
+                arm3 = f.read()
+            other = write_spec(tmp, {"base": "vehicle.json", "grid": {"model.urdf_text": [arm3]}}, name="other.json")
+            r = amsim("study", other, "--out", os.path.join(tmp, "out2"))
+            self.assertEqual(r.returncode, 2, r.stderr)
+            self.assertIn("grid.model.urdf_text", r.stderr)
+            self.assertIn("9 coordinates; the base's has 10", r.stderr)
+
     def test_set_takes_list_indices(self):
         by_index = amsim("run", "--set", "duration=0.05", "--set", "initial.xi[2]=0.1",
                          "--set", "disturbance[0].amplitude=2", "--json")

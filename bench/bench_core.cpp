@@ -18,6 +18,8 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <optional>
 #include <random>
 
@@ -288,6 +290,36 @@ void BM_Tree(benchmark::State& state) {
 BENCHMARK(BM_Tree<TreeOp::kEvaluate>)->Name("BM_TreeEvaluate")->DenseRange(0, 4)->ArgNames({"model"});
 BENCHMARK(BM_Tree<TreeOp::kForwardDynamics>)->Name("BM_TreeForwardDynamics")->DenseRange(0, 4)->ArgNames({"model"});
 
+// One closed-loop step, Simulation::advance() with ANFTSMC+NDO and RK4 (the paper scenario
+// on the tree's vehicle, every arm joint holding 0.5 rad), on the general path: what
+// BM_Step times on the closed form. `implicit`: the law's implicit discretization, which
+// the 7-joint arms need at dt = 1e-4 s (the explicit law diverges on them within 7 steps,
+// docs/model.md). A run that diverges starts over untimed.
+void BM_TreeStep(benchmark::State& state) {
+  auto tree = std::make_shared<RigidBodyTree>(benchTree(static_cast<int>(state.range(0))));
+  Scenario scenario;
+  scenario.urdf = UrdfVehicle{kTreeModels[state.range(0)], "", tree, false};
+  scenario.duration = std::numeric_limits<double>::infinity();
+  scenario.controller.observer.bandwidth = 100.0;  // as models/*.json
+  if (state.range(1) != 0) scenario.controller.discretization = control::Discretization::kImplicit;
+  resizeDefaultsToVehicle(scenario);
+  std::optional<Simulation> sim(std::in_place, scenario);
+  std::uint64_t restarts = 0;
+  for (auto _ : state) {
+    if (!sim->advance()) {
+      state.PauseTiming();
+      sim.emplace(scenario);
+      ++restarts;
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(sim->sample());
+  }
+  state.counters["restarts"] = static_cast<double>(restarts);
+  state.SetLabel(std::string(kTreeModels[state.range(0)]) + " n=" + std::to_string(sim->coordinates() - 6) +
+                 (state.range(1) != 0 ? " implicit" : " explicit"));
+}
+BENCHMARK(BM_TreeStep)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})->ArgNames({"model", "implicit"});
+
 // ------------------------------------------------------------- MuJoCo reference
 
 #ifdef AMSIM_BENCH_MUJOCO
@@ -378,6 +410,27 @@ void BM_MujocoTreeInertiaAndBias(benchmark::State& state) {
   state.SetLabel(std::string(kTreeModels[state.range(0)]) + " n=" + std::to_string(oracle.coordinates() - 6));
 }
 BENCHMARK(BM_MujocoTreeInertiaAndBias)->DenseRange(0, 4)->ArgNames({"model"});
+
+// mj_step with RK4 at dt = 1e-4 s on the tree models: the plant's four stages with
+// MuJoCo's general pipeline (no controller), against BM_TreeStep's whole closed-loop step.
+void BM_MujocoTreeStepRk4(benchmark::State& state) {
+  const RigidBodyTree tree = benchTree(static_cast<int>(state.range(0)));
+  test::TreeMujocoOracle oracle(tree);
+  const TreeStatePool p(oracle.coordinates());
+  mjModel* m = oracle.model();
+  mjData* d = oracle.data();
+  m->opt.integrator = mjINT_RK4;
+  m->opt.timestep = 1e-4;
+  int k = 0;
+  for (auto _ : state) {
+    oracle.setState(p.xi[k], p.xi_dot[k]);
+    mj_step(m, d);
+    benchmark::DoNotOptimize(d->qacc[0]);
+    k = (k + 1) % TreeStatePool::kSize;
+  }
+  state.SetLabel(std::string(kTreeModels[state.range(0)]) + " n=" + std::to_string(oracle.coordinates() - 6));
+}
+BENCHMARK(BM_MujocoTreeStepRk4)->DenseRange(0, 4)->ArgNames({"model"});
 #endif
 
 }  // namespace

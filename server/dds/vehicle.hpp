@@ -27,12 +27,10 @@ struct VehicleDescription {
 // (invalid_field / out_of_range) naming the field, e.g. "vehicle.units[7]".
 void validateVehicle(const VehicleDescription& vehicle);
 
-// PLACEHOLDER until sessions know their coordinate names (the n-coordinate model work will
-// replace this function, or pass the names to DdsBridge::openSession instead): the names a
-// session of `coordinates` coordinates gets when nobody gave them, x, y, z, phi, theta, psi,
-// q1..qn, and units m for x, y, z and rad for the rest (every arm joint is taken as
-// revolute, which holds for the paper's arm only). Throws out_of_range (path
-// "coordinates") outside 6..20.
+// The names a session opened without any (the DDS test publisher; sessions of the server
+// always pass theirs to DdsBridge::openSession) gets from its sample size: x, y, z, phi,
+// theta, psi, q1..qn, with units m for x, y, z and rad for the rest. Throws out_of_range
+// (path "coordinates") outside 6..20.
 VehicleDescription guessVehicleFromSampleSize(std::size_t coordinates);
 
 }  // namespace amsim::dds

@@ -9,6 +9,9 @@
 // session id, so other DDS traffic on the machine cannot change a count.
 import { test } from 'node:test';
 import { spawnSync } from 'node:child_process';
+import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
 import assert from 'node:assert/strict';
 import {
   AMSIM, PROFILE, start, cycloneReader, cycloneReaderV2, bySession, STATE_FIELDS, TORQUE_FIELDS, api, waitFor,
@@ -125,6 +128,66 @@ test('a paper session on amsim/v2/* equals its v1 samples bit for bit, with its 
   } finally {
     for (const p of readers) await p.stop();
     assert.equal(await server.stop(), 0, server.stderr);
+  }
+});
+
+// A URDF vehicle of 9 coordinates (models/arm3_pyp.urdf): v2 only, its sequences 9 long
+// and equal to what `amsim run` computes for the same scenario, its vehicle named by the
+// URDF's joints; the v1 reader, whose types hold 8, never sees the session.
+test('a 9-coordinate session is on amsim/v2/* only, with its joint names', async () => {
+  const domain = 165;
+  const urdf = readFileSync(new URL('../../models/arm3_pyp.urdf', import.meta.url), 'utf8');
+  const scenario = { preset: 'paper', model: { urdf_text: urdf }, controller: { type: 'smc' }, dt: 1e-3, duration: 0.2 };
+  const server = serve(domain);
+  const readers = [];
+  const tmp = mkdtempSync(join(tmpdir(), 'amsim-v2-'));
+  try {
+    const base = await baseOf(server);
+    const v1 = cycloneReader(domain, ['state']);
+    const v2 = cycloneReaderV2(domain, ['state', 'torque', 'vehicle']);
+    readers.push(v1, v2);
+    await waitFor(() => matches(v1) === 1, 10000, `the v1 reader matching: ${v1.stderr}`);
+    await waitFor(() => matches(v2) === 3, 10000, `the v2 reader matching: ${v2.stderr}`);
+    await untilServerWrites(base, [[v1, 'amsim/state'], [v2, 'amsim/v2/state'], [v2, 'amsim/v2/torque']]);
+    const r = await api(base, 'POST', '/api/sessions', { scenario, mode: 'fast', dds_hz: 0 });
+    assert.equal(r.status, 201, JSON.stringify(r.body));
+    const { id } = r.body;
+    await waitFor(() => ['amsim/v2/state', 'amsim/v2/torque'].every((t) => samplesOf(v2, t, id).length === PER_SESSION),
+      30000, `every sample of ${id} on v2`);
+    await waitFor(() => samplesOf(v2, 'amsim/v2/vehicle', id).length === 1, 10000, `the vehicle of ${id}`);
+    const [vehicle] = samplesOf(v2, 'amsim/v2/vehicle', id);
+    assert.deepEqual(vehicle.names, ['x', 'y', 'z', 'phi', 'theta', 'psi', 'shoulder_pitch', 'wrist_yaw', 'wrist_pitch']);
+    assert.deepEqual(vehicle.units, ['m', 'm', 'm', 'rad', 'rad', 'rad', 'rad', 'rad', 'rad']);
+
+    // The same scenario in the CLI: its CSV holds every sample's doubles exactly.
+    const file = join(tmp, 'scenario.json');
+    writeFileSync(file, JSON.stringify(scenario));
+    const csv = join(tmp, 'run.csv');
+    const run = spawnSync(AMSIM, ['run', '--scenario', file, '--out', csv], { encoding: 'utf8', timeout: 60000 });
+    assert.equal(run.status, 0, run.stderr);
+    const [header, ...rows] = readFileSync(csv, 'utf8').trim().split('\n');
+    const columns = header.split(',');
+    const column = (name) => columns.indexOf(name);
+    assert.notEqual(column('wrist_pitch [rad]'), -1, header);
+    const states = samplesOf(v2, 'amsim/v2/state', id);
+    states.forEach((s, k) => {
+      assert.equal(s.xi.length, 9, `seq ${s.seq}: ${s.xi.length} elements`);
+      const row = rows[s.seq].split(',').map(Number);
+      vehicle.names.forEach((name, i) => {
+        const unit = vehicle.units[i];
+        assert.equal(s.xi[i], row[column(`${name} [${unit}]`)], `seq ${s.seq} xi.${name}`);
+      });
+      assert.equal(s.seq, k);
+    });
+    for (const s of samplesOf(v2, 'amsim/v2/torque', id)) assert.equal(s.u.length, 9);
+
+    await settled(base, id);
+    assert.equal(v1.lines().filter((s) => s.session_id === id).length, 0, 'a v1 reader got a 9-coordinate sample');
+    assert.match(server.stderr, /dds_v2_only/);
+  } finally {
+    for (const p of readers) await p.stop();
+    assert.equal(await server.stop(), 0, server.stderr);
+    rmSync(tmp, { recursive: true, force: true });
   }
 });
 

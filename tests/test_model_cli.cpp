@@ -283,18 +283,23 @@ TEST(ModelCommand, BadUrdfScenariosAreErrorsNamingTheField) {
   }
 }
 
-TEST(RunCommand, RefusesAVehicleItCannotSimulateYet) {
-  for (const auto& [file, n] : {std::pair{"arm3_pyp.json", 3}, std::pair{"dual_arm.json", 4}}) {
-    for (const char* command : {"run", "compare"}) {
-      const Command r = runAmsim(std::string(command) + " --scenario " + modelsDir() + "/" + file + " --set duration=0.01");
-      EXPECT_EQ(r.exit_code, 2) << file << " " << command;
-      EXPECT_NE(r.err.find("model.urdf: a vehicle with " + std::to_string(n) + " arm coordinates is not supported by " +
-                           command + " yet; amsim model evaluates it"),
-                std::string::npos)
-          << r.err;
-      EXPECT_TRUE(r.out.empty()) << r.out;
-    }
-  }
+// Any URDF vehicle runs: its metrics, CSV columns and compare rows are its joints.
+TEST(RunCommand, RunsAndComparesAUrdfVehicle) {
+  const std::string csv = temporaryPath("arm3.csv");
+  const Command run = runAmsim("run --scenario " + modelsDir() + "/arm3_pyp.json --set duration=0.2 --json --out " + csv);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json result = json::parse(run.out);
+  EXPECT_EQ(result.at("status"), "finished");
+  EXPECT_EQ(result.at("rms").size(), 9u);
+  EXPECT_TRUE(result.at("rms").contains("wrist_yaw")) << result.at("rms");
+  const std::string header = readAll(csv).substr(0, readAll(csv).find('\n'));
+  EXPECT_NE(header.find(",wrist_pitch [rad],"), std::string::npos) << header;
+  EXPECT_NE(header.find(",u_shoulder_pitch [N m],"), std::string::npos) << header;
+
+  const Command compare = runAmsim("compare --scenario " + modelsDir() + "/dual_arm.json --set duration=0.2");
+  ASSERT_EQ(compare.exit_code, 0) << compare.err;
+  EXPECT_NE(compare.out.find("| right_elbow (rad) |"), std::string::npos) << compare.out;
+  EXPECT_EQ(compare.out.find("paper ANFTSMC"), std::string::npos) << "the paper's Table 2 is for its vehicle only";
 }
 
 TEST(RunCommand, ThePaperUrdfRunsBitIdenticallyToThePaperPreset) {

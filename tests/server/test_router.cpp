@@ -92,22 +92,23 @@ std::string modelText(const std::string& name) {
   return out.str();
 }
 
-// The server reads no file a client names, and runs only the closed form's vehicle for now.
-TEST_F(RouterFixture, ASessionTakesAUrdfAsTextAndRefusesWhatItCannotRun) {
+// The server reads no file a client names; it runs any URDF vehicle given as text.
+TEST_F(RouterFixture, ASessionTakesAUrdfAsTextAndRefusesAPath) {
   const HttpResponse path = send("POST", "/api/sessions", R"({"scenario": {"model": {"urdf": "/etc/passwd"}}})");
   EXPECT_EQ(path.status, 400);
   EXPECT_EQ(json::parse(path.body).at("error").at("path"), "scenario.model.urdf");
   EXPECT_NE(json::parse(path.body).at("error").at("message").get<std::string>().find("model.urdf_text"), std::string::npos);
 
   const json arm = {{"scenario", {{"model", {{"urdf_text", modelText("arm3_pyp.urdf")}}}}}};
-  const HttpResponse refused = send("POST", "/api/sessions", arm.dump());
+  const engine::SessionSpec arm_spec = engine::parseSessionSpec(arm, engine::ServerDefaults{});
+  EXPECT_EQ(arm_spec.scenario->coordinates(), 9);
+  EXPECT_FALSE(arm_spec.scenario->closedForm());
+  // A per-coordinate field of the wrong count is refused, naming it.
+  const json short_xi = {{"scenario", {{"model", {{"urdf_text", modelText("arm3_pyp.urdf")}}},
+                                       {"initial", {{"xi", {0, 0, 0, 0, 0, 0, 0, 0}}}}}}};
+  const HttpResponse refused = send("POST", "/api/sessions", short_xi.dump());
   EXPECT_EQ(refused.status, 400);
-  const json error = json::parse(refused.body).at("error");
-  EXPECT_EQ(error.at("path"), "scenario.model.urdf_text");
-  EXPECT_EQ(error.at("code"), "unsupported_model");
-  EXPECT_NE(error.at("message").get<std::string>().find("a vehicle with 3 arm coordinates is not supported by the server yet"),
-            std::string::npos)
-      << error;
+  EXPECT_EQ(json::parse(refused.body).at("error").at("path"), "scenario.initial.xi");
 
   const json paper = {{"scenario", {{"model", {{"urdf_text", modelText("paper.urdf")}}}}}};
   const engine::SessionSpec spec = engine::parseSessionSpec(paper, engine::ServerDefaults{});

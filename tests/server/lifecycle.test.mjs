@@ -1,6 +1,7 @@
 // The session lifecycle over HTTP against the real server: create, inspect, pause, resume,
 // stop, delete; presets, schema, controllers, stats, samples (JSON and CSV), commands.
 import { test, before, after } from 'node:test';
+import Ajv2020 from 'ajv/dist/2020.js';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -47,6 +48,21 @@ test('health, presets, schema and controllers', async () => {
   const controllers = await api(server, 'GET', '/api/controllers');
   assert.equal(controllers.status, 200);
   assert.ok(JSON.stringify(controllers.body).includes('smc'));
+
+  // The schema takes every vehicle's scenarios: the shipped model files, and per-coordinate
+  // fields of 9 values or keyed by a URDF's joint names; and still refuses what the reader does.
+  const validate = new Ajv2020({ strict: false }).compile(schema.body);
+  const models = new URL('../../models/', import.meta.url);
+  for (const file of ['paper_urdf.json', 'arm3_pyp.json', 'dual_arm.json']) {
+    const doc = JSON.parse(fs.readFileSync(new URL(file, models), 'utf8'));
+    assert.ok(validate(doc), `${file}: ${JSON.stringify(validate.errors)}`);
+  }
+  const arm = { model: { urdf_text: fs.readFileSync(new URL('arm3_pyp.urdf', models), 'utf8') },
+    initial: { xi: [0, 0, 0, 0, 0, 0, 0.1, 0.2, 0.3] }, reference: { wrist_yaw: 0.4 },
+    actuators: { limits: { shoulder_pitch: 2 } } };
+  assert.ok(validate(arm), JSON.stringify(validate.errors));
+  assert.equal((await api(server, 'POST', '/api/sessions', { scenario: { ...arm, duration: 0.05 }, mode: 'fast' })).status, 201);
+  assert.equal(validate({ initial: { xi: [0, 0, 0] } }), false, 'three values are no vehicle');
 });
 
 test('full lifecycle: running -> paused -> running -> stopped -> deleted', async () => {

@@ -5,6 +5,15 @@ set(AMSIM_SCHEMA_FILE ${PROJECT_SOURCE_DIR}/docs/scenario.schema.json)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${AMSIM_SCHEMA_FILE})
 file(READ ${AMSIM_SCHEMA_FILE} AMSIM_SCENARIO_SCHEMA)
 configure_file(io/schema.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/schema.cpp @ONLY)
+# The model scenarios of models/ with their URDFs, compiled in as presets.
+foreach(model_file arm3_pyp.json arm3_pyp.urdf dual_arm.json dual_arm.urdf)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/models/${model_file})
+endforeach()
+file(READ ${PROJECT_SOURCE_DIR}/models/arm3_pyp.json AMSIM_MODEL_ARM3_JSON)
+file(READ ${PROJECT_SOURCE_DIR}/models/arm3_pyp.urdf AMSIM_MODEL_ARM3_URDF)
+file(READ ${PROJECT_SOURCE_DIR}/models/dual_arm.json AMSIM_MODEL_DUAL_JSON)
+file(READ ${PROJECT_SOURCE_DIR}/models/dual_arm.urdf AMSIM_MODEL_DUAL_URDF)
+configure_file(io/model_files.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/model_files.cpp @ONLY)
 # The version string, from PROJECT_VERSION.
 configure_file(version/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/amsim/version.hpp @ONLY)
 add_library(amsim_version INTERFACE)
@@ -21,7 +30,8 @@ add_library(amsim_io STATIC
   io/foxglove_messages.cpp
   io/mcap_export.cpp
   io/mcap_writer.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/generated/schema.cpp)
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/schema.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/model_files.cpp)
 target_include_directories(amsim_io PUBLIC ${PROJECT_SOURCE_DIR})
 # MCAP chunks are zstd-compressed and CRC-32 checked (zlib).
 find_package(zstd REQUIRED)

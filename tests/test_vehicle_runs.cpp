@@ -56,6 +56,26 @@ TEST_P(ShippedModel, TracksItsReferenceWithAnftsmcAndTheObserver) {
 INSTANTIATE_TEST_SUITE_P(Models, ShippedModel,
                          testing::Values(std::pair{"arm3_pyp.json", 9}, std::pair{"dual_arm.json", 10}));
 
+// The presets arm3-pyp and dual-arm are the model files, their URDF inline: the same runs.
+TEST(ModelPresets, RunAsTheirModelFilesDo) {
+  for (const auto& [preset, file] : {std::pair{"arm3-pyp", "arm3_pyp.json"}, std::pair{"dual-arm", "dual_arm.json"}}) {
+    Scenario from_preset = io::presetScenario(preset);
+    Scenario from_file = modelScenario(file);
+    ASSERT_TRUE(from_preset.urdf && from_preset.urdf->path.empty()) << preset << ": the URDF is inline";
+    std::ifstream urdf(from_file.urdf->path);
+    std::ostringstream text;
+    text << urdf.rdbuf();
+    EXPECT_EQ(from_preset.urdf->text, text.str()) << preset << ": the file models/ ships";
+    from_preset.duration = from_file.duration = 0.5;
+    Simulation a(from_preset), b(from_file);
+    for (int k = 0; k < 5000; ++k) {
+      ASSERT_TRUE(a.advance() && b.advance());
+      ASSERT_TRUE(sameCoefficients(a.sample().xi, b.sample().xi) && sameCoefficients(a.sample().u, b.sample().u))
+          << preset << " at step " << k;
+    }
+  }
+}
+
 // The paper's vehicle as a tree (not the closed form): the same closed loop, so the same
 // samples to rounding. With the implicit law, started on the reference: the explicit law
 // at dt = 1e-4 s chatters (its switching gain times dt / l is far above one,

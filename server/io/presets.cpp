@@ -1,8 +1,9 @@
 // The built-in scenarios: the paper's (model.md's reading), its gains exactly as printed,
-// its geometry with 0.15 m links, both at a converged step, and the paper scenario on a
-// vehicle with actuator limits. The interactive presets keep dt = 1e-4 s so real-time
+// its geometry with 0.15 m links, both at a converged step, the paper scenario on a
+// vehicle with actuator limits, and the model scenarios of models/ (URDF vehicles). The interactive presets keep dt = 1e-4 s so real-time
 // sessions stay possible; the converged ones use the step docs/reproduction.md chose with
 // the convergence check.
+#include "server/io/model_files.hpp"
 #include "server/io/scenario_json.hpp"
 
 #include <algorithm>
@@ -118,20 +119,36 @@ const Preset* find(const std::string& name) {
   return nullptr;
 }
 
+// A models/ scenario file as read by `amsim run --scenario models/<file>`, with the URDF it
+// names given inline (so a preset needs no file: the server reads none).
+Json modelDocument(const ModelFile& m) {
+  Json doc = Json::parse(m.scenario_json);
+  doc["model"].erase("urdf");
+  doc["model"]["urdf_text"] = m.urdf_text;
+  return doc;
+}
+
+const ModelFile* findModel(const std::string& name) {
+  for (const ModelFile& m : shippedModelScenarios())
+    if (Json::parse(m.scenario_json).value("name", std::string()) == name) return &m;
+  return nullptr;
+}
+
 }  // namespace
 
 std::vector<std::string> presetNames() {
   std::vector<std::string> names;
   for (const Preset& p : kPresets) names.emplace_back(p.name);
+  for (const ModelFile& m : shippedModelScenarios()) names.push_back(Json::parse(m.scenario_json).at("name"));
   return names;
 }
 
-bool isPreset(const std::string& name) { return find(name) != nullptr; }
+bool isPreset(const std::string& name) { return find(name) != nullptr || findModel(name) != nullptr; }
 
 sim::Scenario presetScenario(const std::string& name) {
-  const Preset* p = find(name);
-  if (!p) throw fieldError("preset", "unknown preset '" + name + "'", "unknown_preset");
-  return p->make();
+  if (const Preset* p = find(name)) return p->make();
+  if (const ModelFile* m = findModel(name)) return scenarioFromJson(modelDocument(*m));
+  throw fieldError("preset", "unknown preset '" + name + "'", "unknown_preset");
 }
 
 std::string presetDescription(const std::string& name) { return presetScenario(name).description; }

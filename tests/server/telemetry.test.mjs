@@ -2,6 +2,7 @@
 // the reported time (and replayed from the command log), and slow clients.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
+import fs from 'node:fs';
 import { startServer, api, createSession, openSocket, waitFor, waitForState } from './harness.mjs';
 
 let server;
@@ -164,4 +165,51 @@ test('a stalled client loses only its own frames, is told so, and is cut off; ot
   await healthy.close();
   await slow.close();
   await api(server, 'DELETE', `/api/sessions/${s.id}`);
+});
+
+// A URDF vehicle (the arm3-pyp preset: models/arm3_pyp.urdf, 9 coordinates, given inline
+// once more to check that both forms are the same vehicle): 9-wide frames, a gain tuned live
+// by a joint's name, and the command log replaying the run bit for bit.
+test('a 9-coordinate session streams its frames, is tuned by joint name and replays', async () => {
+  const urdf = fs.readFileSync(new URL('../../models/arm3_pyp.urdf', import.meta.url), 'utf8');
+  const armScenario = { preset: 'arm3-pyp', model: { urdf_text: urdf }, duration: null };
+  const live = await createSession(server, { scenario: armScenario, history_hz: 1000 });
+  assert.deepEqual(live.coordinates, ['x', 'y', 'z', 'phi', 'theta', 'psi', 'shoulder_pitch', 'wrist_yaw', 'wrist_pitch']);
+  assert.equal(live.vehicle.bodies.length, 4);
+  assert.equal(live.gains.k, 50, 'the preset gains, one value for all 9');
+  const sock = await openSocket(server, `/api/sessions/${live.id}/stream?hz=1000`);
+  await waitFor(() => samplesOf(sock).some((f) => f.t >= 0.2), 5000, 'frames past 0.2 s');
+  for (const k of ['xi', 'xi_dot', 'xi_ref', 'e', 'u', 'f_hat', 'f', 's']) assert.equal(samplesOf(sock)[0][k].length, 9, k);
+
+  // A wrong count is refused naming the field; nothing is queued.
+  const bad = await api(server, 'PATCH', `/api/sessions/${live.id}/gains`, { k: [1, 2, 3, 4, 5, 6, 7, 8] });
+  assert.equal(bad.status, 400, JSON.stringify(bad.body));
+  assert.equal(bad.body.error.path, 'gains.k');
+  assert.match(bad.body.error.message, /expected 9 numbers \(x, y, z, phi, theta, psi, shoulder_pitch, wrist_yaw, wrist_pitch\)/);
+  const r = await api(server, 'PATCH', `/api/sessions/${live.id}/gains`, { k: { wrist_yaw: 90 } });
+  assert.equal(r.status, 200, JSON.stringify(r.body));
+  const cmd = r.body.command;
+  assert.deepEqual(cmd.gains.k, [50, 50, 50, 50, 50, 50, 50, 90, 50]);
+  const applied = await sock.next((m) => m.type === 'command' && m.command.seq === cmd.seq);
+  assert.equal(applied.command.status, 'applied');
+  await waitFor(() => samplesOf(sock).some((f) => f.t >= cmd.t + 0.1), 5000, 'frames after the change');
+  assert.deepEqual((await api(server, 'GET', `/api/sessions/${live.id}`)).body.gains.k, cmd.gains.k);
+  await api(server, 'POST', `/api/sessions/${live.id}/stop`);
+  const frames = samplesOf(sock);
+
+  const log = (await api(server, 'GET', `/api/sessions/${live.id}/commands`)).body.commands;
+  const replay = await createSession(server, { scenario: { ...armScenario, duration: cmd.t + 0.1 }, mode: 'fast',
+    history_hz: 1000, archive_hz: 1000, replay: log });
+  await waitForState(server, replay.id, 'finished');
+  const replayed = (await api(server, 'GET', `/api/sessions/${replay.id}/samples`)).body.samples;
+  const liveAt = new Map(frames.map((f) => [f.step, f]));
+  let compared = 0;
+  for (const x of replayed) {
+    const f = liveAt.get(x.step);
+    if (!f) continue;
+    for (const k of ['xi', 'xi_dot', 'u', 'f_hat', 's', 'c_hat']) assert.deepEqual(x[k], f[k], `${k} at step ${x.step}`);
+    compared++;
+  }
+  assert.ok(compared > 150, `replay compared ${compared} samples`);
+  await sock.close();
 });

@@ -75,7 +75,7 @@ ControlOutput Anftsmc::evaluate(const ControlInput& in, double dt, bool implicit
     }
   }
   const NominalDynamics& nominal = in.nominal;
-  out.tau = nominal.M * (in.ref.acc - surface_dynamics - reaching) + nominal.C_xidot + nominal.G;
+  out.tau = timesMatrix(nominal.M, in.ref.acc - surface_dynamics - reaching) + nominal.C_xidot + nominal.G;
   out.c_hat = c_hat_;
   return out;
 }

@@ -68,6 +68,13 @@ inline double squaredNormOf(const VecN& v) {
 }
 inline double normOf(const VecN& v) { return v.size() == kDof ? Eigen::Map<const Vec8>(v.data()).norm() : v.norm(); }
 
+// M v, for the paper vehicle's 8 coordinates by the fixed-size product (unrolled; the
+// run-time-sized one goes through Eigen's general kernel, a tenth of the paper's step).
+inline VecN timesMatrix(const MatN& M, const VecN& v) {
+  if (v.size() == kDof) return VecN(Eigen::Map<const Mat8>(M.data()) * Eigen::Map<const Vec8>(v.data()));
+  return M * v;
+}
+
 // sat with a boundary-layer width per coordinate.
 inline VecN satVec(const VecN& v, const VecN& l) {
   VecN out(v.size());

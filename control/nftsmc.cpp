@@ -79,7 +79,7 @@ ControlOutput Nftsmc::evaluate(const ControlInput& in, double dt, bool implicit)
     }
   }
   const NominalDynamics& nominal = in.nominal;
-  out.tau = nominal.M * (in.ref.acc - equivalent - reaching) + nominal.C_xidot + nominal.G;
+  out.tau = timesMatrix(nominal.M, in.ref.acc - equivalent - reaching) + nominal.C_xidot + nominal.G;
   return out;
 }
 

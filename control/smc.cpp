@@ -32,7 +32,7 @@ ControlOutput Smc::compute(const ControlInput& in) const {
   const VecN v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) -
                  g.eps.cwiseProduct(signVec(out.s));
   const NominalDynamics& nominal = in.nominal;
-  out.tau = nominal.M * v + nominal.C_xidot + nominal.G;
+  out.tau = timesMatrix(nominal.M, v) + nominal.C_xidot + nominal.G;
   return out;
 }
 
@@ -54,7 +54,7 @@ ControlOutput Smc::computeImplicit(const ControlInput& in, double dt) const {
   }
   const VecN v = in.ref.acc - g.c.cwiseProduct(e_dot) - g.kappa.cwiseProduct(out.s) - sign_term;
   const NominalDynamics& nominal = in.nominal;
-  out.tau = nominal.M * v + nominal.C_xidot + nominal.G;
+  out.tau = timesMatrix(nominal.M, v) + nominal.C_xidot + nominal.G;
   return out;
 }
 

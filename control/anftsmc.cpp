@@ -40,42 +40,56 @@ ControlOutput Anftsmc::compute(const ControlInput& in, double dt) const {
 }
 
 ControlOutput Anftsmc::evaluate(const ControlInput& in, double dt, bool implicit) const {
+  return in.xi.size() == kDof ? evaluateAt<kDof>(in, dt, implicit) : evaluateAt<Eigen::Dynamic>(in, dt, implicit);
+}
+
+template <int N>
+ControlOutput Anftsmc::evaluateAt(const ControlInput& in, double dt, bool implicit) const {
+  using V = CoordVector<N>;
   const Gains& g = gains_;
   const int n = static_cast<int>(in.xi.size());
-  const VecN e = in.xi - in.ref.pos;
-  const VecN e_dot = in.xi_dot - in.ref.vel;
+  const auto alpha = viewAs<N>(g.alpha), beta = viewAs<N>(g.beta), k = viewAs<N>(g.k);
+  const V l = viewAs<N>(g.l);
+  const auto r = viewAs<N>(r_);
+  const V e = viewAs<N>(in.xi) - viewAs<N>(in.ref.pos);
+  const V e_dot = viewAs<N>(in.xi_dot) - viewAs<N>(in.ref.vel);
 
   // phi(e) = |e|^r sat_l(e) and its exact derivative, continuous at |e| = l.
-  VecN phi(n), dphi(n);
+  V phi, dphi;
+  phi.resize(n);
+  dphi.resize(n);
   for (int i = 0; i < n; ++i) {
     const double ae = std::abs(e[i]);
-    const double pw = std::pow(ae, r_[i]);
-    phi[i] = pw * sat(e[i], g.l[i]);
-    dphi[i] = ae <= g.l[i] ? (r_[i] + 1.0) * pw / g.l[i] : r_[i] * pw / ae;
+    const double pw = std::pow(ae, r[i]);
+    phi[i] = pw * sat(e[i], l[i]);
+    dphi[i] = ae <= l[i] ? (r[i] + 1.0) * pw / l[i] : r[i] * pw / ae;
   }
 
   ControlOutput out;
-  out.s = e_dot + g.alpha.cwiseProduct(e) + g.beta.cwiseProduct(phi);
-  const double switching_gain =
-      c_hat_[0] + c_hat_[1] * normOf(in.xi) + c_hat_[2] * squaredNormOf(in.xi_dot);
-  const VecN surface_dynamics =
-      g.alpha.cwiseProduct(e_dot) + g.beta.cwiseProduct(dphi).cwiseProduct(e_dot);
+  const V s = e_dot + alpha.cwiseProduct(e) + beta.cwiseProduct(phi);
+  const double switching_gain = c_hat_[0] + c_hat_[1] * viewAs<N>(in.xi).norm() + c_hat_[2] * viewAs<N>(in.xi_dot).squaredNorm();
+  const V surface_dynamics = alpha.cwiseProduct(e_dot) + beta.cwiseProduct(dphi).cwiseProduct(e_dot);
   // The reaching law s_dot = -(k s + K sat_l(s)), K the switching gain: explicit, at this
   // sample. Implicit: the switching term, whose gain inside the layer K / l reaches 4e5 1/s
   // on the paper scenario (dt K / l of 40 at dt = 1e-4 s), at the backward-Euler solution
   // x + dt K sat_l(x) = s (K frozen at this sample); the linear term k s stays at this
   // sample (dt k << 1).
-  VecN reaching(n);
+  V reaching;
+  reaching.resize(n);
   if (!implicit) {
-    reaching = g.k.cwiseProduct(out.s) + switching_gain * satVec(out.s, g.l);
+    reaching = k.cwiseProduct(s) + switching_gain * satVec<N>(s, l);
   } else {
     for (int i = 0; i < n; ++i) {
-      const double x = implicitSatReach(out.s[i], dt, 0.0, switching_gain, g.l[i]);
-      reaching[i] = g.k[i] * out.s[i] + switching_gain * sat(x, g.l[i]);
+      const double x = implicitSatReach(s[i], dt, 0.0, switching_gain, l[i]);
+      reaching[i] = k[i] * s[i] + switching_gain * sat(x, l[i]);
     }
   }
   const NominalDynamics& nominal = in.nominal;
-  out.tau = timesMatrix(nominal.M, in.ref.acc - surface_dynamics - reaching) + nominal.C_xidot + nominal.G;
+  const Eigen::Map<const Eigen::Matrix<double, N, N, 0, (N == Eigen::Dynamic ? kMaxCoordinates : N),
+                                      (N == Eigen::Dynamic ? kMaxCoordinates : N)>>
+      M(nominal.M.data(), n, n);
+  out.s = s;
+  out.tau = M * (viewAs<N>(in.ref.acc) - surface_dynamics - reaching) + viewAs<N>(nominal.C_xidot) + viewAs<N>(nominal.G);
   out.c_hat = c_hat_;
   return out;
 }

@@ -52,6 +52,9 @@ class Anftsmc {
 
  private:
   ControlOutput evaluate(const ControlInput& in, double dt, bool implicit) const;
+  // The law at compile-time size N (control/math.hpp, CoordVector).
+  template <int N>
+  ControlOutput evaluateAt(const ControlInput& in, double dt, bool implicit) const;
 
   Gains gains_;
   Discretization discretization_;

@@ -75,7 +75,26 @@ inline VecN timesMatrix(const MatN& M, const VecN& v) {
   return M * v;
 }
 
+// A per-coordinate vector of compile-time size N: kDof for the paper vehicle (fixed-size
+// code, as the 8-coordinate laws were written: unrolled, and bit-identical to them), or
+// Eigen::Dynamic for any other vehicle. A law's evaluation is written once for N and run
+// at the size of its input.
+template <int N>
+using CoordVector = Eigen::Matrix<double, N, 1, 0, (N == Eigen::Dynamic ? kMaxCoordinates : N), 1>;
+
+template <int N>
+Eigen::Map<const CoordVector<N>> viewAs(const VecN& v) {
+  return Eigen::Map<const CoordVector<N>>(v.data(), v.size());
+}
+
 // sat with a boundary-layer width per coordinate.
+template <int N>
+CoordVector<N> satVec(const CoordVector<N>& v, const CoordVector<N>& l) {
+  CoordVector<N> out;
+  out.resize(v.size());
+  for (int i = 0; i < v.size(); ++i) out[i] = sat(v[i], l[i]);
+  return out;
+}
 inline VecN satVec(const VecN& v, const VecN& l) {
   VecN out(v.size());
   for (int i = 0; i < v.size(); ++i) out[i] = sat(v[i], l[i]);

@@ -41,8 +41,9 @@ VecN DisturbanceTerm::at(double t) const {
       if (!(t >= start && t < end)) return VecN::Zero(n);
       // The common case (the paper's) is one frequency and phase for every coordinate:
       // one sine instead of eight.
-      if ((omega.array() == omega[0]).all() && (phase.array() == phase[0]).all())
-        return amplitude * std::sin(omega[0] * t + phase[0]);
+      bool uniform = true;
+      for (int i = 1; i < n && uniform; ++i) uniform = omega[i] == omega[0] && phase[i] == phase[0];
+      if (uniform) return amplitude * std::sin(omega[0] * t + phase[0]);
       VecN out(n);
       for (int i = 0; i < n; ++i) out[i] = amplitude[i] * std::sin(omega[i] * t + phase[i]);
       return out;

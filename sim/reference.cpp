@@ -55,11 +55,15 @@ void ReferenceTerm::evaluate(double t, double& pos, double& vel, double& acc) co
 
 ReferencePoint Reference::at(double t) const {
   ReferencePoint out;
+  at(t, out);
+  return out;
+}
+
+void Reference::at(double t, ReferencePoint& out) const {
   out.pos.resize(count);
   out.vel.resize(count);
   out.acc.resize(count);
   for (int i = 0; i < count; ++i) terms[i].evaluate(t, out.pos[i], out.vel[i], out.acc[i]);
-  return out;
 }
 
 Reference paperReference(int coordinates) {

@@ -39,6 +39,8 @@ struct Reference {
   int count = kDof;
 
   ReferencePoint at(double t) const;
+  // The same into `out`, whose vectors are resized only when their size differs.
+  void at(double t, ReferencePoint& out) const;
 };
 
 // The paper's trajectory: x = sin(pi t/2), y = cos(pi t/2), z = 6, phi = 0.1 sin(0.5 t),

@@ -63,20 +63,21 @@ Simulation::Simulation(const Scenario& scenario)
 
 void Simulation::sampleNow(bool control_instant) {
   const double t = sample_.t;
-  const VecN xi = positions(x_);
-  const VecN xi_dot = velocities(x_);
-  const ReferencePoint ref = scenario_.reference.at(t);
-  sample_.xi = xi;
-  sample_.xi_dot = xi_dot;
-  sample_.xi_ref = ref.pos;
-  sample_.e = xi - ref.pos;
+  // Into the vectors sized at construction: no temporaries of run-time size in a step.
+  sample_.xi = positions(x_);
+  sample_.xi_dot = velocities(x_);
+  scenario_.reference.at(t, ref_);
+  sample_.xi_ref = ref_.pos;
+  sample_.e = sample_.xi - ref_.pos;
   sample_.f = disturbance_memo_.at(disturbance_, t);
   if (!control_instant) return;  // zero-order hold: u, f_hat, s, c_hat stay as they were
 
   control::ControlInput& in = request_;
-  in.xi = xi;
-  in.xi_dot = xi_dot;
-  in.ref = ref;
+  in.xi = sample_.xi;
+  in.xi_dot = sample_.xi_dot;
+  in.ref.pos = ref_.pos;
+  in.ref.vel = ref_.vel;
+  in.ref.acc = ref_.acc;
   in.nominal.M = scenario_.nominal.M_scale * dyn_.M;
   in.nominal.C_xidot = scenario_.nominal.C_scale * dyn_.C_xidot;
   in.nominal.G = scenario_.nominal.G_scale * dyn_.G;
@@ -95,7 +96,7 @@ void Simulation::finishControl(const VecN& tau) {
   // saturated or lagging input is not mistaken for a disturbance.
   const double Ts = controlPeriod();
   if (observer_enabled_) {
-    const VecN xi_dot = request_.xi_dot;
+    const VecN& xi_dot = request_.xi_dot;
     sample_.f_hat = observer_.estimate(xi_dot);
     sample_.u = tau - sample_.f_hat;
     if (actuators_active_) sample_.u = actuators_.apply(sample_.u, Ts);

@@ -107,6 +107,7 @@ class Simulation {
   bool external_;
   bool awaiting_control_ = false;
   control::ControlInput request_{};
+  ReferencePoint ref_{};  // the reference at the sample being recorded
 };
 
 }  // namespace amsim::sim

@@ -120,7 +120,6 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
   SessionSpec spec;
   try {
     spec.scenario = std::make_unique<sim::Scenario>(io::scenarioFromJson(body["scenario"]));
-    sim::requireClosedFormModel(*spec.scenario, "the server");  // sessions run the 8-coordinate model
   } catch (const Error& e) {
     throw e.under("scenario");  // the scenario reader names paths from the scenario's root
   }

@@ -92,22 +92,18 @@ std::string modelText(const std::string& name) {
   return out.str();
 }
 
-// The server reads no file a client names, and runs only the closed form's vehicle for now.
+// The server reads no file a client names, and takes a URDF vehicle given as text.
 TEST_F(RouterFixture, ASessionTakesAUrdfAsTextAndRefusesWhatItCannotRun) {
   const HttpResponse path = send("POST", "/api/sessions", R"({"scenario": {"model": {"urdf": "/etc/passwd"}}})");
   EXPECT_EQ(path.status, 400);
   EXPECT_EQ(json::parse(path.body).at("error").at("path"), "scenario.model.urdf");
   EXPECT_NE(json::parse(path.body).at("error").at("message").get<std::string>().find("model.urdf_text"), std::string::npos);
 
+  // A vehicle of another layout runs too (9 coordinates here; the issue22-extctl branch
+  // lifted the server's refusal for external control of any vehicle).
   const json arm = {{"scenario", {{"model", {{"urdf_text", modelText("arm3_pyp.urdf")}}}}}};
-  const HttpResponse refused = send("POST", "/api/sessions", arm.dump());
-  EXPECT_EQ(refused.status, 400);
-  const json error = json::parse(refused.body).at("error");
-  EXPECT_EQ(error.at("path"), "scenario.model.urdf_text");
-  EXPECT_EQ(error.at("code"), "unsupported_model");
-  EXPECT_NE(error.at("message").get<std::string>().find("a vehicle with 3 arm coordinates is not supported by the server yet"),
-            std::string::npos)
-      << error;
+  const engine::SessionSpec arm_spec = engine::parseSessionSpec(arm, engine::ServerDefaults{});
+  EXPECT_EQ(arm_spec.scenario->coordinates(), 9);
 
   const json paper = {{"scenario", {{"model", {{"urdf_text", modelText("paper.urdf")}}}}}};
   const engine::SessionSpec spec = engine::parseSessionSpec(paper, engine::ServerDefaults{});

@@ -3,6 +3,8 @@
 #include "server/engine/control_request_format.hpp"
 #include "sim/core/error.hpp"
 
+#include <stdexcept>
+
 namespace amsim::engine {
 
 void writeBinaryControlHeader(char* out, const BinaryControlHeader& header) {
@@ -12,6 +14,10 @@ void writeBinaryControlHeader(char* out, const BinaryControlHeader& header) {
   le::store(out + 8, header.mask);
   le::store(out + 12, header.link);
   le::store(out + 16, header.seq);
+  if (header.version == kBinaryRequestVersionN) {
+    le::store(out + 24, header.coordinates);
+    std::memset(out + 26, 0, kBinaryHeaderSizeN - 26);
+  }
 }
 
 BinaryControlHeader readBinaryControlHeader(const char* in) {
@@ -22,15 +28,25 @@ BinaryControlHeader readBinaryControlHeader(const char* in) {
   h.mask = le::load<std::uint32_t>(in + 8);
   h.link = le::load<std::uint32_t>(in + 12);
   h.seq = le::load<std::uint64_t>(in + 16);
+  if (h.version == kBinaryControlVersion) h.coordinates = kDof;
+  return h;
+}
+
+std::optional<BinaryControlHeader> readBinaryRequestHeader(std::string_view frame) {
+  if (frame.size() < kBinaryHeaderSize) return std::nullopt;
+  BinaryControlHeader h = readBinaryControlHeader(frame.data());
+  if (frame.size() < binaryHeaderSize(h.version)) return std::nullopt;
+  if (h.version == kBinaryRequestVersionN) h.coordinates = le::load<std::uint16_t>(frame.data() + 24);
   return h;
 }
 
 BinaryCommand readBinaryCommand(std::string_view frame) {
   if (frame.size() < kBinaryHeaderSize)
     throw fieldError("",
-                     "a binary control command is " + std::to_string(kBinaryCommandSize) + " bytes (a " +
-                         std::to_string(kBinaryHeaderSize) + "-byte header, then u as 8 float64), got " +
-                         std::to_string(frame.size()),
+                     "a binary control command is a " + std::to_string(kBinaryHeaderSize) +
+                         "-byte header, then u as one float64 per coordinate (" +
+                         std::to_string(kBinaryCommandSize) + " bytes for 8 coordinates), got " +
+                         std::to_string(frame.size()) + " bytes",
                      "invalid_length");
   const BinaryControlHeader h = readBinaryControlHeader(frame.data());
   if (h.magic != kCommandMagic) {
@@ -42,8 +58,9 @@ BinaryCommand readBinaryCommand(std::string_view frame) {
   }
   if (h.version != kBinaryControlVersion)
     throw fieldError("version",
-                     "binary control version " + std::to_string(h.version) + " is not supported (this server speaks " +
-                         std::to_string(kBinaryControlVersion) + ")",
+                     "binary control command version " + std::to_string(h.version) +
+                         " is not supported: a command is version " + std::to_string(kBinaryControlVersion) +
+                         " whatever the vehicle (its count is u's length)",
                      "unsupported_version");
   if (h.mask != kCommandFieldU)
     throw fieldError("mask", "a binary control command's mask is 1 (u), got " + std::to_string(h.mask), "invalid_value");
@@ -57,8 +74,8 @@ BinaryCommand readBinaryCommand(std::string_view frame) {
   c.link = h.link;
   c.seq = h.seq;
   c.count = h.count;
-  if (c.count == static_cast<std::size_t>(kDof))
-    for (int i = 0; i < kDof; ++i) c.u[i] = le::load<double>(frame.data() + kBinaryHeaderSize + 8 * i);
+  if (c.count <= static_cast<std::size_t>(kMaxCoordinates))
+    for (std::size_t i = 0; i < c.count; ++i) c.u[i] = le::load<double>(frame.data() + kBinaryHeaderSize + 8 * i);
   return c;
 }
 
@@ -67,27 +84,31 @@ bool holdsJsonText(std::string_view frame) {
   return first != std::string_view::npos && frame[first] == '{';
 }
 
-std::array<char, kBinaryCommandSize> binaryCommandFrame(std::uint32_t link, std::uint64_t seq, const double* u) {
-  std::array<char, kBinaryCommandSize> frame{};
+BinaryCommandFrame binaryCommandFrame(std::uint32_t link, std::uint64_t seq, const double* u, int count) {
+  if (count < 0 || count > kMaxCoordinates)
+    throw std::invalid_argument("binaryCommandFrame: " + std::to_string(count) + " values of u (at most " +
+                                std::to_string(kMaxCoordinates) + ")");
+  BinaryCommandFrame frame;
   BinaryControlHeader h;
   h.magic = kCommandMagic;
   h.version = kBinaryControlVersion;
-  h.count = kDof;
+  h.count = static_cast<std::uint16_t>(count);
   h.mask = kCommandFieldU;
   h.link = link;
   h.seq = seq;
-  writeBinaryControlHeader(frame.data(), h);
-  for (int i = 0; i < kDof; ++i) le::store(frame.data() + kBinaryHeaderSize + 8 * i, u[i]);
+  writeBinaryControlHeader(frame.bytes.data(), h);
+  for (int i = 0; i < count; ++i) le::store(frame.bytes.data() + kBinaryHeaderSize + 8 * i, u[i]);
+  frame.length = kBinaryHeaderSize + 8 * static_cast<std::size_t>(count);
   return frame;
 }
 
-std::optional<std::size_t> requestFieldOffset(std::uint32_t mask, std::uint32_t bit) {
+std::optional<std::size_t> requestFieldOffset(std::uint32_t mask, std::uint32_t bit, int coordinates) {
   if (!(mask & bit)) return std::nullopt;
-  std::size_t offset = kBinaryHeaderSize;
+  std::size_t offset = binaryHeaderSize(binaryRequestVersion(coordinates));
   for (std::size_t i = 0; i < kRequestFields.size(); ++i) {
     const std::uint32_t b = 1u << i;
     if (b == bit) return offset;
-    if (mask & b) offset += 8 * static_cast<std::size_t>(kRequestFields[i].doubles);
+    if (mask & b) offset += 8 * static_cast<std::size_t>(fieldDoubles(kRequestFields[i], coordinates));
   }
   return std::nullopt;
 }

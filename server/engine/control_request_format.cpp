@@ -67,10 +67,10 @@ std::vector<std::string> requestFieldNames(std::uint32_t mask) {
   return names;
 }
 
-int requestDoubles(std::uint32_t mask) {
+int requestDoubles(std::uint32_t mask, int coordinates) {
   int n = 0;
   for (std::size_t i = 0; i < kRequestFields.size(); ++i)
-    if (mask & (1u << i)) n += kRequestFields[i].doubles;
+    if (mask & (1u << i)) n += fieldDoubles(kRequestFields[i], coordinates);
   return n;
 }
 

@@ -16,26 +16,40 @@ namespace amsim::engine {
 
 enum class ControlEncoding { kJson, kBinary };
 
+// What a field holds, and so how many float64 it is for a vehicle of N coordinates
+// (6 + n): one, N (one per coordinate) or N * N (M0, row-major).
+enum class RequestFieldShape { kScalar, kVector, kMatrix };
+
 struct RequestFieldInfo {
   const char* name;  // the JSON request's field name
-  int doubles;       // how many float64 it holds (M0: 64, row-major)
+  RequestFieldShape shape;
 };
 
 // The request's data fields in the JSON request's order: the field mask's bits 0..11.
 inline constexpr std::array<RequestFieldInfo, 12> kRequestFields = {{
-    {"t", 1},
-    {"Ts", 1},
-    {"xi", 8},
-    {"xi_dot", 8},
-    {"xi_ref", 8},
-    {"xi_ref_dot", 8},
-    {"xi_ref_ddot", 8},
-    {"e", 8},
-    {"e_dot", 8},
-    {"M0", 64},
-    {"C0_xidot", 8},
-    {"G0", 8},
+    {"t", RequestFieldShape::kScalar},
+    {"Ts", RequestFieldShape::kScalar},
+    {"xi", RequestFieldShape::kVector},
+    {"xi_dot", RequestFieldShape::kVector},
+    {"xi_ref", RequestFieldShape::kVector},
+    {"xi_ref_dot", RequestFieldShape::kVector},
+    {"xi_ref_ddot", RequestFieldShape::kVector},
+    {"e", RequestFieldShape::kVector},
+    {"e_dot", RequestFieldShape::kVector},
+    {"M0", RequestFieldShape::kMatrix},
+    {"C0_xidot", RequestFieldShape::kVector},
+    {"G0", RequestFieldShape::kVector},
 }};
+
+// How many float64 a field holds for a vehicle of `coordinates` coordinates.
+constexpr int fieldDoubles(const RequestFieldInfo& field, int coordinates) {
+  switch (field.shape) {
+    case RequestFieldShape::kScalar: return 1;
+    case RequestFieldShape::kVector: return coordinates;
+    case RequestFieldShape::kMatrix: return coordinates * coordinates;
+  }
+  return 0;
+}
 
 // Bit of each field in a mask, by name for the writers.
 enum RequestFieldBit : std::uint32_t {
@@ -77,7 +91,8 @@ std::uint32_t requestFieldMask(const std::vector<std::string>& names, const std:
 std::uint32_t requestFieldMaskFromList(std::string_view list, const std::string& path);
 // The names of a mask's fields, in the request's order.
 std::vector<std::string> requestFieldNames(std::uint32_t mask);
-// How many float64 a request with these fields carries.
-int requestDoubles(std::uint32_t mask);
+// How many float64 a request with these fields carries for a vehicle of `coordinates`
+// coordinates (138 for all fields and the paper's 8).
+int requestDoubles(std::uint32_t mask, int coordinates);
 
 }  // namespace amsim::engine

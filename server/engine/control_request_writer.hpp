@@ -16,12 +16,13 @@
 namespace amsim::engine {
 
 // {"type": "control_request", "session", "seq", then of "t", "Ts", "xi", "xi_dot", "xi_ref",
-//  "xi_ref_dot", "xi_ref_ddot", "e", "e_dot", "M0": [[8] x 8] (rows), "C0_xidot", "G0" those
-//  in `fields` (a mask of kRequestFields; all by default)}
+//  "xi_ref_dot", "xi_ref_ddot", "e", "e_dot", "M0": [[N] x N] (rows), "C0_xidot", "G0" those
+//  in `fields` (a mask of kRequestFields; all by default)}, N = in.xi.size() (6 + n): every
+//  vector has N numbers.
 void writeControlRequest(std::string& out, std::string_view session_id, std::uint64_t seq, double t,
                          double Ts, const control::ControlInput& in, std::uint32_t fields = kAllRequestFields);
-// The binary frame: header (magic "AMRQ", version, count, `fields`, `link`, seq), then the
-// fields' float64 in the same order.
+// The binary frame: header (magic "AMRQ", version 1 for 8 coordinates or 2 with N in the
+// header, count, `fields`, `link`, seq), then the fields' float64 in the same order.
 void writeBinaryControlRequest(std::string& out, std::uint32_t link, std::uint64_t seq, double t, double Ts,
                                const control::ControlInput& in, std::uint32_t fields = kAllRequestFields);
 // Whichever `format` names.

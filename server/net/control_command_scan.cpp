@@ -128,18 +128,20 @@ std::optional<ScannedControlCommand> scanControlCommand(std::string_view text) n
       have_seq = true;
     } else if (*key == "u" && !have_u) {
       if (!s.consume('[')) return std::nullopt;
-      for (int i = 0; i < kDof; ++i) {
+      for (int i = 0;; ++i) {
         s.skipWhitespace();
         if (i) {
+          if (s.consume(']')) break;
           if (!s.consume(',')) return std::nullopt;
           s.skipWhitespace();
         }
+        // More than any vehicle has (or an empty u): the full parse says so.
+        if (i == kMaxCoordinates) return std::nullopt;
         bool integer = false;
         const auto token = s.numberToken(integer);
         if (!token || !toDouble(*token, integer, command.u[i])) return std::nullopt;
+        command.count = i + 1;
       }
-      s.skipWhitespace();
-      if (!s.consume(']')) return std::nullopt;  // not 8 numbers: the full parse says so
       have_u = true;
     } else {
       return std::nullopt;  // another member, or one given twice

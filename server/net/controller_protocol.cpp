@@ -71,7 +71,7 @@ std::optional<std::string> ControllerProtocol::submit(std::uint64_t seq, const d
 
 std::optional<std::string> ControllerProtocol::handle(std::string_view text) {
   try {
-    if (const auto command = scanControlCommand(text)) return submit(command->seq, command->u, kDof);
+    if (const auto command = scanControlCommand(text)) return submit(command->seq, command->u, static_cast<std::size_t>(command->count));
     return handleParsed(text);
   } catch (...) {
     return errorMessage();
@@ -82,7 +82,7 @@ std::optional<std::string> ControllerProtocol::handle(std::string_view text) {
 std::optional<std::string> ControllerProtocol::handleParsed(std::string_view text) {
   const json message = parseJsonBody(text);
   if (!message.is_object() || !message.contains("op") || message["op"] != "control")
-    throw fieldError("op", "the controller socket takes {\"op\": \"control\", \"seq\": k, \"u\": [8]}", "unknown_op");
+    throw fieldError("op", "the controller socket takes {\"op\": \"control\", \"seq\": k, \"u\": [one number per coordinate]}", "unknown_op");
   json result = session_->submitControl(message);
   if (result["accepted"].get<bool>()) return std::nullopt;
   result.erase("accepted");

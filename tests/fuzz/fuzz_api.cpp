@@ -105,8 +105,8 @@ void checkScanAgrees(const std::string& text) {
   if (!dom.is_object() || dom.size() != 3 || dom.value("op", "") != "control") disagree("op");
   if (!dom["seq"].is_number_unsigned() || dom["seq"].get<std::uint64_t>() != scanned->seq) disagree("seq");
   const nlohmann::json& u = dom["u"];
-  if (!u.is_array() || u.size() != static_cast<std::size_t>(kDof)) disagree("u");
-  for (int i = 0; i < kDof; ++i) {
+  if (!u.is_array() || u.size() != static_cast<std::size_t>(scanned->count)) disagree("u");
+  for (int i = 0; i < scanned->count; ++i) {
     const double full = u[i].is_number() ? u[i].get<double>() : std::numeric_limits<double>::quiet_NaN();
     if (std::memcmp(&full, &scanned->u[i], sizeof full) != 0) disagree("u element");  // bit for bit
   }

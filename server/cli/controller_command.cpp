@@ -30,6 +30,8 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -70,9 +72,13 @@ struct ControllerOptions {
 // One session this process drives: its law, and what the controller saw of it.
 struct DrivenSession {
   DrivenSession(std::string session_id, const control::ControllerGains& gains)
-      : id(std::move(session_id)), law(gains) {}
+      : id(std::move(session_id)), gains(gains) {}
   std::string id;
-  control::Controller law;
+  // The law is built at the first request, sized to the vehicle's coordinates as the
+  // server sizes the built-in law's (control::gainsForCoordinates: the given or default
+  // gains, the last arm joint's carried to further joints).
+  control::ControllerGains gains;
+  std::optional<control::Controller> law;
   std::string end;    // its final state once it ended ("" while it runs, or if the link failed)
   std::string error;  // why this process stopped driving it, if not because it ended
   std::uint64_t answered = 0;
@@ -81,12 +87,19 @@ struct DrivenSession {
   engine::LatenessHistogram inter_arrival;
   std::chrono::steady_clock::time_point last_request{};
 
+  // Throws std::runtime_error when the request's coordinate count changes within the run.
   VecN answer(const control::ControlInput& input, double Ts) {
     const auto now = std::chrono::steady_clock::now();
     if (answered > 0) inter_arrival.add(std::chrono::duration<double>(now - last_request).count());
     last_request = now;
+    const int coordinates = static_cast<int>(input.xi.size());
+    if (!law) law.emplace(control::gainsForCoordinates(gains, coordinates));
+    else if (control::gainCoordinates(law->gains()) != coordinates)
+      throw std::runtime_error("session " + id + "'s requests went from " +
+                               std::to_string(control::gainCoordinates(law->gains())) + " to " +
+                               std::to_string(coordinates) + " coordinates");
     ++answered;
-    return law.update(input, Ts).tau;
+    return law->update(input, Ts).tau;
   }
 };
 
@@ -110,10 +123,14 @@ control::ControllerGains gainsOf(const ControllerOptions& o) {
   }
 }
 
-VecN vec8(const json& request, const char* key) {
-  VecN v;
+// A request vector of N numbers (N = xi's length, the vehicle's 6 + n).
+VecN vectorOf(const json& request, const char* key, std::size_t n) {
   const json& a = request.at(key);
-  for (int i = 0; i < kDof; ++i) v[i] = a.at(i).get<double>();
+  if (!a.is_array() || a.size() != n)
+    throw std::runtime_error(std::string("a control request whose ") + key + " has not " + std::to_string(n) +
+                             " numbers (xi's length)");
+  VecN v(static_cast<Eigen::Index>(n));
+  for (std::size_t i = 0; i < n; ++i) v[static_cast<Eigen::Index>(i)] = a[i].get<double>();
   return v;
 }
 
@@ -148,47 +165,68 @@ struct BinaryRequest {
 };
 
 BinaryRequest binaryRequestOf(const std::string& frame) {
-  if (frame.size() < engine::kBinaryHeaderSize) throw std::runtime_error("a binary request shorter than its header");
-  const engine::BinaryControlHeader h = engine::readBinaryControlHeader(frame.data());
-  if (h.magic != engine::kRequestMagic || h.version != engine::kBinaryControlVersion)
-    throw std::runtime_error("a binary frame that is not a version-1 control request");
-  if (frame.size() != engine::kBinaryHeaderSize + 8 * static_cast<std::size_t>(h.count) ||
-      h.count != engine::requestDoubles(h.mask))
+  const std::optional<engine::BinaryControlHeader> header = engine::readBinaryRequestHeader(frame);
+  if (!header) throw std::runtime_error("a binary request shorter than its header");
+  const engine::BinaryControlHeader& h = *header;
+  if (h.magic != engine::kRequestMagic ||
+      (h.version != engine::kBinaryControlVersion && h.version != engine::kBinaryRequestVersionN))
+    throw std::runtime_error("a binary frame that is not a version 1 or 2 control request");
+  const int n = h.coordinates;  // 8 for version 1
+  if (n < 1 || n > kMaxCoordinates || engine::binaryRequestVersion(n) != h.version)
+    throw std::runtime_error("a binary request of " + std::to_string(n) + " coordinates (version " +
+                             std::to_string(h.version) + ")");
+  if (frame.size() != engine::binaryHeaderSize(h.version) + 8 * static_cast<std::size_t>(h.count) ||
+      h.count != engine::requestDoubles(h.mask, n))
     throw std::runtime_error("a binary request whose length does not match its header");
   if ((h.mask & kLawFields) != kLawFields) throw std::runtime_error("a binary request without the fields asked for");
-  const auto read = [&](std::uint32_t bit, double* out, int n) {
-    const char* p = frame.data() + *engine::requestFieldOffset(h.mask, bit);
-    for (int i = 0; i < n; ++i) out[i] = engine::le::load<double>(p + 8 * i);
+  const auto read = [&](std::uint32_t bit, double* out, int count) {
+    const char* p = frame.data() + *engine::requestFieldOffset(h.mask, bit, n);
+    for (int i = 0; i < count; ++i) out[i] = engine::le::load<double>(p + 8 * i);
   };
   BinaryRequest r;
   r.link = h.link;
   r.seq = h.seq;
   read(engine::kFieldTs, &r.Ts, 1);
-  read(engine::kFieldXi, r.input.xi.data(), kDof);
-  read(engine::kFieldXiDot, r.input.xi_dot.data(), kDof);
-  read(engine::kFieldXiRef, r.input.ref.pos.data(), kDof);
-  read(engine::kFieldXiRefDot, r.input.ref.vel.data(), kDof);
-  read(engine::kFieldXiRefDdot, r.input.ref.acc.data(), kDof);
-  Eigen::Matrix<double, kDof, kDof, Eigen::RowMajor> M0;  // row-major on the wire
-  read(engine::kFieldM0, M0.data(), kDof * kDof);
+  for (VecN* v : {&r.input.xi, &r.input.xi_dot, &r.input.ref.pos, &r.input.ref.vel, &r.input.ref.acc,
+                  &r.input.nominal.C_xidot, &r.input.nominal.G})
+    v->resize(n);
+  read(engine::kFieldXi, r.input.xi.data(), n);
+  read(engine::kFieldXiDot, r.input.xi_dot.data(), n);
+  read(engine::kFieldXiRef, r.input.ref.pos.data(), n);
+  read(engine::kFieldXiRefDot, r.input.ref.vel.data(), n);
+  read(engine::kFieldXiRefDdot, r.input.ref.acc.data(), n);
+  // Row-major on the wire.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, kMaxCoordinates, kMaxCoordinates> M0(n, n);
+  read(engine::kFieldM0, M0.data(), n * n);
   r.input.nominal.M = M0;
-  read(engine::kFieldC0Xidot, r.input.nominal.C_xidot.data(), kDof);
-  read(engine::kFieldG0, r.input.nominal.G.data(), kDof);
+  read(engine::kFieldC0Xidot, r.input.nominal.C_xidot.data(), n);
+  read(engine::kFieldG0, r.input.nominal.G.data(), n);
   return r;
 }
 
 control::ControlInput inputOf(const json& r) {
+  const json& xi = r.at("xi");
+  if (!xi.is_array() || xi.empty() || xi.size() > static_cast<std::size_t>(kMaxCoordinates))
+    throw std::runtime_error("a control request whose xi has not 1 to 20 numbers");
+  const std::size_t n = xi.size();
   control::ControlInput in;
-  in.xi = vec8(r, "xi");
-  in.xi_dot = vec8(r, "xi_dot");
-  in.ref.pos = vec8(r, "xi_ref");
-  in.ref.vel = vec8(r, "xi_ref_dot");
-  in.ref.acc = vec8(r, "xi_ref_ddot");
+  in.xi = vectorOf(r, "xi", n);
+  in.xi_dot = vectorOf(r, "xi_dot", n);
+  in.ref.pos = vectorOf(r, "xi_ref", n);
+  in.ref.vel = vectorOf(r, "xi_ref_dot", n);
+  in.ref.acc = vectorOf(r, "xi_ref_ddot", n);
   const json& M = r.at("M0");
-  for (int i = 0; i < kDof; ++i)
-    for (int j = 0; j < kDof; ++j) in.nominal.M(i, j) = M.at(i).at(j).get<double>();
-  in.nominal.C_xidot = vec8(r, "C0_xidot");
-  in.nominal.G = vec8(r, "G0");
+  if (!M.is_array() || M.size() != n) throw std::runtime_error("a control request whose M0 has not N rows (N = xi's length)");
+  const auto N = static_cast<Eigen::Index>(n);
+  in.nominal.M.resize(N, N);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!M[i].is_array() || M[i].size() != n)
+      throw std::runtime_error("a control request whose M0 row " + std::to_string(i) + " has not N numbers");
+    for (std::size_t j = 0; j < n; ++j)
+      in.nominal.M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = M[i][j].get<double>();
+  }
+  in.nominal.C_xidot = vectorOf(r, "C0_xidot", n);
+  in.nominal.G = vectorOf(r, "G0", n);
   return in;
 }
 
@@ -203,7 +241,7 @@ void driveOverWebSocket(const ControllerOptions& o, std::uint32_t fields, Driven
     if (received->binary) {
       const BinaryRequest request = binaryRequestOf(received->data);
       const VecN u = session.answer(request.input, request.Ts);
-      const auto command = engine::binaryCommandFrame(request.link, request.seq, u.data());
+      const auto command = engine::binaryCommandFrame(request.link, request.seq, u.data(), static_cast<int>(u.size()));
       client.writeBinary(command.data(), command.size());
       continue;
     }
@@ -214,7 +252,7 @@ void driveOverWebSocket(const ControllerOptions& o, std::uint32_t fields, Driven
     if (type == "control_request") {
       const VecN tau = session.answer(inputOf(message), message.at("Ts").get<double>());
       json u = json::array();
-      for (int i = 0; i < kDof; ++i) u.push_back(tau[i]);
+      for (Eigen::Index i = 0; i < tau.size(); ++i) u.push_back(tau[i]);
       reply = io::toText(json{{"op", "control"}, {"seq", message.at("seq")}, {"u", std::move(u)}});
       client.write(reply);
     } else if (type == "state") {

@@ -9,7 +9,7 @@ using nlohmann::json;
 
 json appliedControlToJson(const AppliedControl& c) {
   json u = json::array();
-  for (int i = 0; i < kDof; ++i) u.push_back(c.u[i]);
+  for (Eigen::Index i = 0; i < c.u.size(); ++i) u.push_back(c.u[i]);
   return {{"step", c.step}, {"seq", c.seq}, {"u", std::move(u)}};
 }
 
@@ -19,7 +19,7 @@ json appliedControlsToJson(const std::vector<AppliedControl>& log) {
   return out;
 }
 
-AppliedControl appliedControlFromJson(const json& j, const std::string& path) {
+AppliedControl appliedControlFromJson(const json& j, const std::string& path, int coordinates) {
   if (!j.is_object()) throw fieldError(path, path + " must be an object {step, seq, u}", "invalid_type");
   AppliedControl c;
   for (const char* key : {"step", "seq"}) {
@@ -28,9 +28,14 @@ AppliedControl appliedControlFromJson(const json& j, const std::string& path) {
   }
   c.step = j["step"].get<std::uint64_t>();
   c.seq = j["seq"].get<std::uint64_t>();
-  if (!j.contains("u") || !j["u"].is_array() || j["u"].size() != kDof)
-    throw fieldError(path + ".u", path + ".u must be an array of 8 numbers", "invalid_type");
-  c.u = io::readCoordinates(VecN::Zero(kDof), j["u"], path + ".u");
+  if (!j.contains("u") || !j["u"].is_array())
+    throw fieldError(path + ".u", path + ".u must be an array of numbers, one per coordinate", "invalid_type");
+  if (j["u"].size() != static_cast<std::size_t>(coordinates))
+    throw fieldError(path + ".u",
+                     path + ".u has " + std::to_string(j["u"].size()) + " values; the vehicle has " +
+                         std::to_string(coordinates) + " coordinates",
+                     "invalid_length");
+  c.u = io::readCoordinates(VecN::Zero(coordinates), j["u"], path + ".u");
   return c;
 }
 

@@ -21,10 +21,11 @@ struct AppliedControl {
   VecN u = VecN::Zero(kDof);
 };
 
-// {"step", "seq", "u": [8]}; and back (throws amsim::Error naming `path`).
+// {"step", "seq", "u": [one number per coordinate]}; and back for a vehicle of
+// `coordinates` coordinates (throws amsim::Error naming `path`).
 nlohmann::json appliedControlToJson(const AppliedControl& c);
 // The whole log as the command log's "controls" array.
 nlohmann::json appliedControlsToJson(const std::vector<AppliedControl>& log);
-AppliedControl appliedControlFromJson(const nlohmann::json& j, const std::string& path);
+AppliedControl appliedControlFromJson(const nlohmann::json& j, const std::string& path, int coordinates);
 
 }  // namespace amsim::engine

@@ -35,7 +35,9 @@ struct ControlLinkCounters {
 struct ControlLink {
   using Clock = std::chrono::steady_clock;
 
-  explicit ControlLink(const sim::ExternalControlSettings& settings) : settings(settings) {}
+  // `coordinates`: the vehicle's (6 + n), the size of every u held here.
+  ControlLink(const sim::ExternalControlSettings& settings, int coordinates)
+      : settings(settings), latest_u(VecN::Zero(coordinates)), last_u(VecN::Zero(coordinates)) {}
 
   sim::ExternalControlSettings settings;
   std::shared_ptr<ClientChannel> controller;  // the attached WebSocket controller, if any
@@ -63,10 +65,10 @@ struct ControlLink {
   // Latest mode: the newest command received.
   bool have_latest = false;
   std::uint64_t latest_seq = 0;
-  VecN latest_u = VecN::Zero(kDof);
+  VecN latest_u;
   Clock::time_point latest_received_at{};
 
-  VecN last_u = VecN::Zero(kDof);  // the last applied u (held on timeout, or until a command comes)
+  VecN last_u;  // the last applied u (held on timeout, or until a command comes)
 
   bool connected() const { return dds_matched || (controller && !controller->closed()); }
   // {"transport", "sync", "connected", "waiting", "requests", "commands", "late", "ignored",

@@ -181,7 +181,8 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
     std::vector<AppliedControl> controls;
     controls.reserve(entries.size());
     for (std::size_t i = 0; i < entries.size(); ++i)
-      controls.push_back(appliedControlFromJson(entries[i], "controls." + std::to_string(i)));
+      controls.push_back(
+          appliedControlFromJson(entries[i], "controls." + std::to_string(i), spec.scenario->coordinates()));
     std::stable_sort(controls.begin(), controls.end(),
                      [](const AppliedControl& a, const AppliedControl& b) { return a.step < b.step; });
     o.replay_controls = std::move(controls);

@@ -77,7 +77,7 @@ Session::Session(std::string id, SessionSpec spec, const SessionLimits& limits,
   anchor_wall_ = nextTickBoundary(Clock::now());
   if (scenario_->externalControl()) {
     if (!options_.replay_controls) {
-      link_.emplace(*scenario_->controller.external);
+      link_.emplace(*scenario_->controller.external, sim_.coordinates());
       if (onBus() && publisher_->controllerMatched()) {
         link_->dds_matched = true;
         ++link_->counters.connects;

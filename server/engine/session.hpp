@@ -246,7 +246,7 @@ class Session : public std::enable_shared_from_this<Session> {
   std::optional<ControlLink> link_;           // external law, unless replayed
   std::vector<AppliedControl> applied_;       // external law: every applied u
   std::size_t control_replay_next_ = 0;
-  VecN replayed_u_ = VecN::Zero(kDof);
+  VecN replayed_u_ = VecN::Zero(sim_.coordinates());  // held until the log's first u
   bool waiting_ = false;  // lockstep: the awaited instant's command has not come yet
   std::vector<BusRequest> bus_outbox_;  // under mutex_: decided, not yet written
   // Held while bus requests are written, outside mutex_ (a DDS write must not hold up the

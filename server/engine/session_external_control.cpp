@@ -233,13 +233,21 @@ Session::ControlAnswer Session::acceptControl(std::uint64_t seq, const double* u
       emitEvent({{"type", "control_rejected"}, {"session", id_}, {"seq", seq}, {"error", error.what()}});
       throw error;
     };
-    if (n != static_cast<std::size_t>(kDof))
-      reject(fieldError("u", "u must be an array of 8 numbers (one per coordinate), got " + std::to_string(n), "invalid_length"));
-    VecN v;
-    for (int i = 0; i < kDof; ++i) {
+    const int coordinates = sim_.coordinates();
+    const std::vector<std::string>& names = sim_.coordinateNames();
+    if (n != static_cast<std::size_t>(coordinates)) {
+      std::string list;
+      for (const std::string& name : names) list += (list.empty() ? "" : ", ") + name;
+      reject(fieldError("u",
+                        "u has " + std::to_string(n) + " value" + (n == 1 ? "" : "s") + "; the vehicle has " +
+                            std::to_string(coordinates) + " coordinates (" + list + "): one number per coordinate",
+                        "invalid_length"));
+    }
+    VecN v(coordinates);  // inline storage: no allocation
+    for (int i = 0; i < coordinates; ++i) {
       if (!std::isfinite(u[i]))
-        reject(rangeError("u." + std::to_string(i), "u[" + std::to_string(i) + "] (" + std::string(kCoordinateNames[i]) +
-                                                         ") must be a finite number"));
+        reject(rangeError("u." + std::to_string(i),
+                          "u[" + std::to_string(i) + "] (" + names[static_cast<std::size_t>(i)] + ") must be a finite number"));
       v[i] = u[i];
     }
     const bool latest = link.settings.sync == sim::ControlSync::kLatest;
@@ -280,14 +288,16 @@ json Session::submitControl(std::uint64_t seq, const double* u, std::size_t n) {
 }
 
 json Session::submitControl(const json& command) {
-  if (!command.is_object()) throw fieldError("", "a control command is an object {\"seq\": k, \"u\": [8]}", "invalid_type");
+  if (!command.is_object())
+    throw fieldError("", "a control command is an object {\"seq\": k, \"u\": [one number per coordinate]}", "invalid_type");
   if (!command.contains("seq") || !command["seq"].is_number_unsigned())
     throw fieldError("seq", "seq must be the non-negative integer of the request answered", "invalid_type");
   if (!command.contains("u") || !command["u"].is_array())
-    throw fieldError("u", "u must be an array of 8 numbers", "invalid_type");
+    throw fieldError("u", "u must be an array of numbers, one per coordinate", "invalid_type");
   const json& u = command["u"];
-  double values[kDof + 1] = {};
-  const std::size_t n = std::min<std::size_t>(u.size(), kDof + 1);
+  // acceptControl refuses any length but the vehicle's before it reads a value.
+  double values[kMaxCoordinates] = {};
+  const std::size_t n = std::min<std::size_t>(u.size(), kMaxCoordinates);
   for (std::size_t i = 0; i < n; ++i) {
     // JSON has no NaN: null (how NaN prints) or a non-number counts as not finite.
     values[i] = u[i].is_number() ? u[i].get<double>() : std::numeric_limits<double>::quiet_NaN();

@@ -40,6 +40,7 @@ target_link_libraries(test_foxglove_messages PRIVATE amsim_io)
 # selection, the command scan against the full parse) and of the command path's allocations.
 amsim_unit_test(test_control_wire)
 target_link_libraries(test_control_wire PRIVATE amsim_api amsim_allocation_counter)
+target_compile_definitions(test_control_wire PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 # The held wakes of a worker's tick (server/sys/wake_batch.hpp).
 amsim_unit_test(test_wake_batch)

@@ -22,8 +22,10 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <fstream>
 #include <random>
 #include <set>
+#include <sstream>
 #include <string>
 
 namespace amsim::engine {
@@ -33,12 +35,15 @@ using nlohmann::json;
 
 // A request input of random doubles (full 17-digit values, so a text round trip that lost
 // a bit would show), with a -0.0 and a subnormal for good measure.
-control::ControlInput sampleInput() {
+control::ControlInput sampleInput(int n = kDof) {
   control::ControlInput in;
+  for (VecN* v : {&in.xi, &in.xi_dot, &in.ref.pos, &in.ref.vel, &in.ref.acc, &in.nominal.C_xidot, &in.nominal.G})
+    v->resize(n);
+  in.nominal.M.resize(n, n);
   std::mt19937_64 random(21);
   std::uniform_real_distribution<double> uniform(-2.0, 2.0);
   auto next = [&] { return uniform(random); };
-  for (int i = 0; i < kDof; ++i) {
+  for (int i = 0; i < n; ++i) {
     in.xi[i] = next();
     in.xi_dot[i] = -next();
     in.ref.pos[i] = next() * 1e-3;
@@ -46,7 +51,7 @@ control::ControlInput sampleInput() {
     in.ref.acc[i] = -next();
     in.nominal.C_xidot[i] = next();
     in.nominal.G[i] = next() * 9.81;
-    for (int j = 0; j < kDof; ++j) in.nominal.M(i, j) = next() + i - 2 * j;
+    for (int j = 0; j < n; ++j) in.nominal.M(i, j) = next() + i - 2 * j;
   }
   in.xi[3] = -0.0;
   in.ref.pos[3] = 0.0;
@@ -96,9 +101,9 @@ TEST(ControlRequest, BinaryFrameHoldsTheJsonDoublesAtTheDocumentedOffsets) {
       {"C0_xidot", 1000},  {"G0", 1064}};
   for (std::size_t i = 0; i < kRequestFields.size(); ++i) {
     const auto& [name, offset] = offsets[i];
-    ASSERT_EQ(requestFieldOffset(h.mask, 1u << i), offset) << name;
+    ASSERT_EQ(requestFieldOffset(h.mask, 1u << i, kDof), offset) << name;
     const std::vector<double> expected = jsonField(request, name);
-    ASSERT_EQ(expected.size(), static_cast<std::size_t>(kRequestFields[i].doubles)) << name;
+    ASSERT_EQ(expected.size(), static_cast<std::size_t>(fieldDoubles(kRequestFields[i], kDof))) << name;
     for (std::size_t k = 0; k < expected.size(); ++k)
       EXPECT_TRUE(sameBits(le::load<double>(frame.data() + offset + 8 * k), expected[k])) << name << "[" << k << "]";
   }
@@ -113,7 +118,7 @@ TEST(ControlRequest, FieldSelectionLeavesOutWhatWasNotAsked) {
   const control::ControlInput in = sampleInput();
   const std::uint32_t mask = requestFieldMaskFromList("xi,xi_dot,e,e_dot,M0", "fields");
   EXPECT_EQ(mask, kFieldXi | kFieldXiDot | kFieldE | kFieldEDot | kFieldM0);
-  EXPECT_EQ(requestDoubles(mask), 96);
+  EXPECT_EQ(requestDoubles(mask, kDof), 96);
 
   std::string text, frame, full;
   writeControlRequest(text, "abc123-7", 9, kT, kTs, in, mask);
@@ -131,12 +136,61 @@ TEST(ControlRequest, FieldSelectionLeavesOutWhatWasNotAsked) {
   const BinaryControlHeader h = readBinaryControlHeader(frame.data());
   EXPECT_EQ(h.mask, mask);
   EXPECT_EQ(h.count, 96);
-  EXPECT_EQ(requestFieldOffset(mask, kFieldXi), 24u);
-  EXPECT_EQ(requestFieldOffset(mask, kFieldE), 24u + 128u);
-  EXPECT_EQ(requestFieldOffset(mask, kFieldM0), 24u + 256u);
-  EXPECT_FALSE(requestFieldOffset(mask, kFieldG0));
+  EXPECT_EQ(requestFieldOffset(mask, kFieldXi, kDof), 24u);
+  EXPECT_EQ(requestFieldOffset(mask, kFieldE, kDof), 24u + 128u);
+  EXPECT_EQ(requestFieldOffset(mask, kFieldM0, kDof), 24u + 256u);
+  EXPECT_FALSE(requestFieldOffset(mask, kFieldG0, kDof));
   EXPECT_TRUE(sameBits(le::load<double>(frame.data() + 24 + 256 + 8 * 9), in.nominal.M(1, 1)));
   EXPECT_EQ(requestFieldNames(mask), (std::vector<std::string>{"xi", "xi_dot", "e", "e_dot", "M0"}));
+}
+
+// A vehicle of 9 coordinates (6 + 3 joints): every vector has 9 numbers and M0 is 9 x 9 in
+// JSON; the binary request is version 2, whose 32-byte header says 9, and holds the same
+// doubles at the offsets the field sizes give.
+TEST(ControlRequest, AnyCoordinateCountInJsonAndVersion2Binary) {
+  constexpr int n = 9;
+  const control::ControlInput in = sampleInput(n);
+  std::string text, frame;
+  writeControlRequest(text, "abc123-7", 42, kT, kTs, in);
+  writeBinaryControlRequest(frame, 1, 42, kT, kTs, in);
+  const json request = json::parse(text);
+  EXPECT_EQ(request["xi"].size(), 9u);
+  EXPECT_EQ(request["G0"].size(), 9u);
+  ASSERT_EQ(request["M0"].size(), 9u);
+  EXPECT_EQ(request["M0"][8].size(), 9u);
+  EXPECT_TRUE(sameBits(request["M0"][2][7].get<double>(), in.nominal.M(2, 7))) << "row-major";
+
+  const int count = 2 + 9 * n + n * n;  // t, Ts, nine vectors, M0
+  EXPECT_EQ(requestDoubles(kAllRequestFields, n), count);
+  ASSERT_EQ(frame.size(), 32u + 8u * count);
+  const auto h = readBinaryRequestHeader(frame);
+  ASSERT_TRUE(h);
+  EXPECT_EQ(h->version, 2);
+  EXPECT_EQ(h->coordinates, 9);
+  EXPECT_EQ(h->count, count);
+  EXPECT_EQ(h->mask, kAllRequestFields);
+  EXPECT_EQ(h->link, 1u);
+  EXPECT_EQ(h->seq, 42u);
+  for (int b = 26; b < 32; ++b) EXPECT_EQ(frame[static_cast<std::size_t>(b)], '\0') << "padding byte " << b;
+  EXPECT_EQ(requestFieldOffset(kAllRequestFields, kFieldT, n), 32u);
+  EXPECT_EQ(requestFieldOffset(kAllRequestFields, kFieldXi, n), 48u);
+  EXPECT_EQ(requestFieldOffset(kAllRequestFields, kFieldM0, n), 48u + 7u * 72u);
+  EXPECT_EQ(requestFieldOffset(kAllRequestFields, kFieldG0, n), 48u + 7u * 72u + 648u + 72u);
+  for (std::size_t i = 0; i < kRequestFields.size(); ++i) {
+    const char* name = kRequestFields[i].name;
+    const std::size_t offset = *requestFieldOffset(kAllRequestFields, 1u << i, n);
+    const std::vector<double> expected = jsonField(request, name);
+    ASSERT_EQ(expected.size(), static_cast<std::size_t>(fieldDoubles(kRequestFields[i], n))) << name;
+    for (std::size_t k = 0; k < expected.size(); ++k)
+      EXPECT_TRUE(sameBits(le::load<double>(frame.data() + offset + 8 * k), expected[k])) << name << "[" << k << "]";
+  }
+  // An 8-coordinate request stays version 1 with its 24-byte header.
+  std::string eight;
+  writeBinaryControlRequest(eight, 0, 1, kT, kTs, sampleInput());
+  EXPECT_EQ(readBinaryRequestHeader(eight)->version, 1);
+  EXPECT_EQ(readBinaryRequestHeader(eight)->coordinates, 8);
+  EXPECT_EQ(eight.size(), 24u + 8u * 138u);
+  EXPECT_FALSE(readBinaryRequestHeader(frame.substr(0, 30))) << "a version 2 header is 32 bytes";
 }
 
 TEST(ControlRequest, FieldListsNameTheFieldAtFault) {
@@ -170,8 +224,8 @@ TEST(ControlRequest, FieldListsNameTheFieldAtFault) {
 
 // ------------------------------------------------------------------ binary commands
 
-std::string commandFrame(std::uint32_t link, std::uint64_t seq, const double* u) {
-  const auto f = binaryCommandFrame(link, seq, u);
+std::string commandFrame(std::uint32_t link, std::uint64_t seq, const double* u, int count = kDof) {
+  const auto f = binaryCommandFrame(link, seq, u, count);
   return std::string(f.data(), f.size());
 }
 
@@ -195,6 +249,17 @@ TEST(BinaryCommand, ReadsBackWhatWasWritten) {
   EXPECT_EQ(c.seq, 123456789012345ull);
   ASSERT_EQ(c.count, 8u);
   for (int i = 0; i < kDof; ++i) EXPECT_TRUE(sameBits(c.u[i], u[i])) << i;
+}
+
+TEST(BinaryCommand, CarriesAnyCountAsVersion1) {
+  const double u[11] = {1, 2, 3, 4, 5, 6, 7, 8, 9, -0.0, 11};
+  const std::string frame = commandFrame(0, 77, u, 11);
+  ASSERT_EQ(frame.size(), 24u + 88u);
+  EXPECT_EQ(readBinaryControlHeader(frame.data()).version, 1);
+  const BinaryCommand c = readBinaryCommand(frame);
+  ASSERT_EQ(c.count, 11u);
+  for (int i = 0; i < 11; ++i) EXPECT_TRUE(sameBits(c.u[i], u[i])) << i;
+  EXPECT_THROW(binaryCommandFrame(0, 1, u, kMaxCoordinates + 1), std::invalid_argument);
 }
 
 TEST(BinaryCommand, RefusesFramesThatAreNotCommandsNamingTheField) {
@@ -230,8 +295,8 @@ void expectScanAgrees(const std::string& text) {
   const json dom = net::parseJsonBody(text);
   ASSERT_TRUE(dom["seq"].is_number_unsigned()) << text;
   EXPECT_EQ(dom["seq"].get<std::uint64_t>(), scanned->seq) << text;
-  ASSERT_EQ(dom["u"].size(), 8u);
-  for (int i = 0; i < kDof; ++i)
+  ASSERT_EQ(dom["u"].size(), static_cast<std::size_t>(scanned->count));
+  for (int i = 0; i < scanned->count; ++i)
     EXPECT_TRUE(sameBits(dom["u"][i].get<double>(), scanned->u[i])) << text << " u[" << i << "]";
 }
 
@@ -241,6 +306,12 @@ TEST(ControlCommandScan, AcceptsWellFormedCommandsAsTheFullParseReadsThem) {
                    " \"seq\" : 18446744073709551615 , \"op\" : \"control\" } \n");
   expectScanAgrees(R"({"seq":7,"op":"control","u":[1.7976931348623157e308,-4.9e-324,123456789012345678901234567890,)"
                    R"(0.30000000000000004,9007199254740993,-9007199254740993,2.5e+10,1E0]})");
+  // Any vehicle's count, 1 to 20: whether it is the session's, the session says.
+  expectScanAgrees(R"({"op":"control","seq":3,"u":[0,0,0,0,0,0,0]})");
+  expectScanAgrees(R"({"op":"control","seq":3,"u":[1,2,3,4,5,6,7,8,9.5]})");
+  expectScanAgrees(R"({"op":"control","seq":3,"u":[0.5]})");
+  expectScanAgrees(R"({"op":"control","seq":3,"u":[1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20]})");
+  EXPECT_EQ(net::scanControlCommand(R"({"op":"control","seq":3,"u":[1,2,3,4,5,6,7,8,9.5]})")->count, 9);
   // "-0" is an integer to the full parse, hence +0.0; the scan reads it so too.
   const auto zero = net::scanControlCommand(R"({"op":"control","seq":1,"u":[-0,-0.0,0,0,0,0,0,0]})");
   ASSERT_TRUE(zero);
@@ -252,8 +323,8 @@ TEST(ControlCommandScan, LeavesEverythingElseToTheFullParse) {
   for (const char* text : {
            "",
            "{}",
-           R"({"op":"control","seq":1,"u":[0,0,0,0,0,0,0]})",            // 7 numbers
-           R"({"op":"control","seq":1,"u":[0,0,0,0,0,0,0,0,0]})",        // 9
+           R"({"op":"control","seq":1,"u":[]})",                         // no number
+           R"({"op":"control","seq":1,"u":[0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0]})",  // 21: more than any vehicle
            R"({"op":"control","seq":1,"u":[0,0,0,null,0,0,0,0]})",       // NaN as JSON prints it
            R"({"op":"control","seq":1,"u":[0,0,0,1e999,0,0,0,0]})",      // overflow
            R"({"op":"control","seq":1,"u":[0,0,0,1e-400,0,0,0,0]})",     // underflow to 0
@@ -285,11 +356,11 @@ TEST(ControlCommandScan, LeavesEverythingElseToTheFullParse) {
 // A fast lockstep external session at its first control instant, with a controller
 // attached in `format`.
 struct ExternalSessionAtInstant {
-  explicit ExternalSessionAtInstant(ControlRequestFormat format) {
-    SessionSpec spec = parseSessionSpec(
-        json{{"scenario", {{"preset", "paper"}, {"duration", 0.01}, {"dt", 0.001}, {"controller", {{"type", "external"}}}}},
-             {"mode", "fast"}},
-        ServerDefaults{});
+  // `model`: the scenario's "model" (a URDF vehicle), or null for the paper's.
+  explicit ExternalSessionAtInstant(ControlRequestFormat format, const json& model = nullptr) {
+    json scenario = {{"preset", "paper"}, {"duration", 0.01}, {"dt", 0.001}, {"controller", {{"type", "external"}}}};
+    if (!model.is_null()) scenario["model"] = model;
+    SessionSpec spec = parseSessionSpec(json{{"scenario", scenario}, {"mode", "fast"}}, ServerDefaults{});
     session = std::make_shared<Session>("test-1", std::move(spec), SessionLimits{}, nullptr);
     channel = std::make_shared<ClientChannel>(64, counters, nullptr);
     protocol = std::make_unique<net::ControllerProtocol>(session, channel, format);
@@ -320,7 +391,7 @@ TEST(CommandPath, ABinaryCommandAllocatesNothingOnItsWayIn) {
   for (int instant = 0; instant < 3; ++instant) {
     ASSERT_TRUE(s.request && s.request->binary) << "a binary request is waiting";
     const BinaryControlHeader h = readBinaryControlHeader(s.request->frame->data());
-    const auto command = binaryCommandFrame(h.link, h.seq, u);
+    const auto command = binaryCommandFrame(h.link, h.seq, u, kDof);
     const std::string_view frame(command.data(), command.size());
     long allocations = 0;
     std::optional<std::string> reply;
@@ -434,6 +505,93 @@ TEST(CommandPath, BadBinaryCommandsGetTheJsonPathsErrorsAndLoseNothingAccepted) 
   EXPECT_EQ(link_state["applied"], 1);
   ASSERT_TRUE(s.request);
   EXPECT_EQ(readBinaryControlHeader(s.request->frame->data()).seq, 1u) << "the run went on";
+}
+
+
+// ------------------------------------------------------------------ a 9-coordinate vehicle
+
+std::string modelText(const std::string& name) {
+  std::ifstream in(std::string(AMSIM_MODELS_DIR) + "/" + name);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+const json& arm3() {
+  static const json model = {{"urdf_text", modelText("arm3_pyp.urdf")}};
+  return model;
+}
+
+// A session of models/arm3_pyp.urdf (9 coordinates) asks with 9-element vectors, takes a u
+// of 9 numbers over JSON and binary, allocating nothing, and refuses any other length
+// naming the field, the count it got and the vehicle's coordinates.
+TEST(NineCoordinates, RequestsAndCommandsAreSizedToTheVehicle) {
+  for (const ControlEncoding encoding : {ControlEncoding::kJson, ControlEncoding::kBinary}) {
+    ControlRequestFormat format;
+    format.encoding = encoding;
+    ExternalSessionAtInstant s(format, arm3());
+    const bool binary = encoding == ControlEncoding::kBinary;
+    for (int instant = 0; instant < 3; ++instant) {
+      ASSERT_TRUE(s.request && s.request->binary == binary);
+      std::uint64_t seq = 0;
+      if (binary) {
+        const auto h = readBinaryRequestHeader(*s.request->frame);
+        ASSERT_TRUE(h);
+        EXPECT_EQ(h->version, 2);
+        EXPECT_EQ(h->coordinates, 9);
+        seq = h->seq;
+      } else {
+        const json request = json::parse(*s.request->frame);
+        EXPECT_EQ(request["xi"].size(), 9u);
+        EXPECT_EQ(request["M0"].size(), 9u);
+        seq = request["seq"].get<std::uint64_t>();
+      }
+      const double eight[8] = {};
+      const json refused = json::parse(
+          (binary ? s.protocol->handleBinary(commandFrame(0, seq, eight, 8))
+                  : s.protocol->handle(R"({"op":"control","seq":)" + std::to_string(seq) + R"(,"u":[0,0,0,0,0,0,0,0]})"))
+              .value());
+      EXPECT_EQ(refused["error"]["code"], "invalid_length");
+      EXPECT_EQ(refused["error"]["path"], "u");
+      EXPECT_EQ(refused["error"]["message"],
+                "u has 8 values; the vehicle has 9 coordinates (x, y, z, phi, theta, psi, shoulder_pitch, wrist_yaw, "
+                "wrist_pitch): one number per coordinate");
+
+      const double u[9] = {0, 0, 25, 0, 0, 0, 0, 0, 0};
+      const std::string text = R"({"op": "control", "seq": )" + std::to_string(seq) + R"(, "u": [0, 0, 25, 0, 0, 0, 0, 0, 0]})";
+      const std::string frame = commandFrame(0, seq, u, 9);
+      long allocations = 0;
+      std::optional<std::string> reply;
+      {
+        test::AllocationCounter counter;
+        reply = binary ? s.protocol->handleBinary(frame) : s.protocol->handle(text);
+        allocations = counter.count();
+      }
+      EXPECT_FALSE(reply) << *reply;
+      EXPECT_EQ(allocations, 0) << "instant " << instant;
+      s.advance();
+    }
+    const json link = s.session->controllerLink();
+    EXPECT_EQ(link["commands"], 3);
+    EXPECT_EQ(link["rejected"], 3);
+  }
+}
+
+// A replay body's controls must hold the vehicle's count of u values.
+TEST(NineCoordinates, AReplayLogOfAnotherLengthIsRefusedNamingTheEntry) {
+  json body = {{"scenario", {{"model", arm3()}, {"duration", 0.01}, {"dt", 0.001}, {"controller", {{"type", "external"}}}}},
+               {"controls", json::array({{{"step", 0u}, {"seq", 0u}, {"u", json::array({0, 0, 9.81, 0, 0, 0, 0, 0, 0})}},
+                                         {{"step", 1u}, {"seq", 1u}, {"u", json::array({0, 0, 9.81, 0, 0, 0, 0, 0})}}})}};
+  try {
+    parseSessionSpec(body, ServerDefaults{});
+    FAIL() << "accepted an 8-value u for 9 coordinates";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.path(), "controls.1.u");
+    EXPECT_EQ(e.code(), "invalid_length");
+  }
+  body["controls"][1]["u"].push_back(0);
+  const SessionSpec spec = parseSessionSpec(body, ServerDefaults{});
+  EXPECT_EQ(spec.options.replay_controls->at(1).u.size(), 9);
 }
 
 }  // namespace

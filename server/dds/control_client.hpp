@@ -1,7 +1,8 @@
 // The controller's end of external control over DDS (`amsim controller --transport dds`):
-// reads the requests of one or more sessions on amsim/control_request, answers each with
-// that session's law's u on amsim/control_command, and follows amsim/session to learn when
-// the sessions have ended. One participant serves them all, as a test rig on another
+// reads the requests of one or more sessions on amsim/control_request (v1, 8 coordinates)
+// and amsim/v2/control_request (any vehicle's 6 + n), answers each with that session's law's
+// u on the command topic of the same version, and follows amsim/session to learn when the
+// sessions have ended. One participant serves them all, as a test rig on another
 // computer would drive many simulated vehicles.
 #pragma once
 
@@ -20,7 +21,7 @@ struct ControlClientOptions {
   std::vector<std::string> session_ids;
 };
 
-// One request as a law sees it.
+// One request as a law sees it (its vectors sized 6 + n, as the session's vehicle).
 struct ControlRequestView {
   std::uint64_t seq = 0;
   double t = 0, Ts = 0;

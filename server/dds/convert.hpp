@@ -14,6 +14,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -191,6 +192,43 @@ void fillControlRequestV2(RequestType& out, const std::string& session_id, std::
       out.M0()[cols * i + j] = in.nominal.M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
   copyToSequence(out.C0_xidot(), in.nominal.C_xidot);
   copyToSequence(out.G0(), in.nominal.G);
+}
+
+// What a controller rebuilds from a v2 request: the ControlInput a built-in law sees, sized
+// N = xi's length. nullopt (with `why` set) for a request that is not consistent: N not in
+// [1, kV2MaxCoordinates], another vector of another length, or M0 not N * N elements.
+// Allocates nothing (ControlInput's vectors are stored inline), so `why` is a fixed text.
+template <class RequestType>
+std::optional<control::ControlInput> controlInputOfV2(const RequestType& r, const char*& why) {
+  const std::size_t n = r.xi().size();
+  if (n == 0 || n > kV2MaxCoordinates) {
+    why = "xi has no element or more than 20";
+    return std::nullopt;
+  }
+  for (const auto* v : {&r.xi_dot(), &r.xi_ref(), &r.xi_ref_dot(), &r.xi_ref_ddot(), &r.C0_xidot(), &r.G0()}) {
+    if (v->size() != n) {
+      why = "a vector's length differs from xi's";
+      return std::nullopt;
+    }
+  }
+  if (r.M0().size() != n * n) {
+    why = "M0 is not N x N elements (N = xi's length)";
+    return std::nullopt;
+  }
+  const auto N = static_cast<Eigen::Index>(n);
+  auto vec = [N](const std::vector<double>& a) { return VecN(Eigen::Map<const VecN>(a.data(), N)); };
+  control::ControlInput in;
+  in.xi = vec(r.xi());
+  in.xi_dot = vec(r.xi_dot());
+  in.ref.pos = vec(r.xi_ref());
+  in.ref.vel = vec(r.xi_ref_dot());
+  in.ref.acc = vec(r.xi_ref_ddot());
+  in.nominal.M.resize(N, N);
+  for (Eigen::Index i = 0; i < N; ++i)
+    for (Eigen::Index j = 0; j < N; ++j) in.nominal.M(i, j) = r.M0()[static_cast<std::size_t>(N * i + j)];
+  in.nominal.C_xidot = vec(r.C0_xidot());
+  in.nominal.G = vec(r.G0());
+  return in;
 }
 
 // The vehicle sample of a session (names and units already checked by validateVehicle).

@@ -78,6 +78,90 @@ for (const [law, observer, dt, encoding] of [
   });
 }
 
+// A URDF vehicle of 9 coordinates (models/arm3_pyp.urdf: 6 + 3 joints), given inline: the
+// requests carry 9-element vectors and a 9 x 9 M0 (binary: version 2 frames), `amsim
+// controller` sizes its law to them, and the run equals the built-in law's bit for bit.
+const ARM3 = fs.readFileSync(new URL('../../models/arm3_pyp.urdf', import.meta.url), 'utf8');
+const arm3 = (controller, dt = 0.001) => ({ ...base, dt, model: { urdf_text: ARM3 }, controller });
+
+// smc at dt = 1 ms; anftsmc with the observer at 0.1 ms (at 1 ms it diverges on this
+// vehicle, built-in or external alike).
+for (const [law, observer, dt, encoding] of [
+  ['smc', { enabled: false }, 0.001, 'json'], ['smc', { enabled: false }, 0.001, 'binary'],
+  ['anftsmc', { enabled: true }, 0.0001, 'json'], ['anftsmc', { enabled: true }, 0.0001, 'binary'],
+]) {
+  test(`a 9-coordinate URDF vehicle: amsim controller --law ${law} --encoding ${encoding} equals the built-in ${law} (lockstep)`, async () => {
+    const instants = Math.round(0.3 / dt) + 1;
+    const ext = await createSession(server, {
+      scenario: arm3({ type: 'external', external: { transport: 'websocket' }, observer }, dt), mode: 'fast' });
+    const { code, stderr } = await runController(ext.id, law, ['--encoding', encoding]);
+    assert.equal(code, 0, stderr);
+    const done = await waitForState(server, ext.id, 'finished');
+    const ref = await waitForState(server, (await createSession(server, {
+      scenario: arm3({ type: law, observer }, dt), mode: 'fast' })).id, ['finished', 'diverged'], 30000);
+    assert.equal(ref.state, 'finished', ref.reason);
+    assert.equal(done.steps, ref.steps);
+    assert.deepEqual(done.metrics, ref.metrics);
+    const [a, b] = [await samplesOf(ext.id), await samplesOf(ref.id)];
+    const xi = a.xi ?? a.samples?.map((s) => s.xi);
+    assert.equal(xi[0].length, 9, 'samples of 9 coordinates');
+    assertSameSamples(a, b);
+    assert.equal(done.controller_link.commands, instants);
+    assert.equal(done.controller_link.rejected, 0);
+
+    // Replay of the 9-value log: no controller, the same samples.
+    const r = await api(server, 'POST', `/api/sessions/${ext.id}/replay`, { mode: 'fast' });
+    assert.equal(r.status, 201, JSON.stringify(r.body));
+    const replayed = await waitForState(server, r.body.id, 'finished');
+    assert.equal(replayed.controller_link.replayed_controls, instants);
+    assertSameSamples(await samplesOf(r.body.id), a);
+  });
+}
+
+test('a 9-coordinate session asks with 9-element vectors and refuses a u of another length, naming the coordinates', async () => {
+  const s = await createSession(server, {
+    scenario: arm3({ type: 'external', external: { transport: 'websocket', timeout: 10 }, observer: { enabled: false } }), mode: 'fast' });
+  const sock = await openSocket(server, `/api/sessions/${s.id}/control`);
+  const req = await sock.next((m) => m.type === 'control_request');
+  for (const key of ['xi', 'xi_dot', 'xi_ref', 'xi_ref_dot', 'xi_ref_ddot', 'e', 'e_dot', 'C0_xidot', 'G0'])
+    assert.equal(req[key].length, 9, key);
+  assert.equal(req.M0.length, 9);
+  assert.ok(req.M0.every((row) => row.length === 9));
+
+  for (const n of [8, 10]) {
+    sock.ws.send(JSON.stringify({ op: 'control', seq: 0, u: Array(n).fill(0) }));
+    const refused = await sock.next((m) => m.type === 'error');
+    assert.equal(refused.status, 400);
+    assert.equal(refused.error.code, 'invalid_length');
+    assert.equal(refused.error.path, 'u');
+    assert.equal(refused.error.message, `u has ${n} values; the vehicle has 9 coordinates (x, y, z, phi, theta, psi, `
+      + 'shoulder_pitch, wrist_yaw, wrist_pitch): one number per coordinate');
+  }
+  // A binary command of 8 float64: the same error.
+  const frame = Buffer.alloc(24 + 8 * 8);
+  frame.write('AMCM', 0, 'ascii');
+  frame.writeUInt16LE(1, 4);
+  frame.writeUInt16LE(8, 6);
+  frame.writeUInt32LE(1, 8);
+  sock.ws.send(frame);
+  const binary = await sock.next((m) => m.type === 'error');
+  assert.equal(binary.error.code, 'invalid_length');
+  assert.match(binary.error.message, /^u has 8 values; the vehicle has 9 coordinates/);
+  const nan = [0, 0, 0, 0, 0, 0, 0, null, 0];
+  sock.ws.send(JSON.stringify({ op: 'control', seq: 0, u: nan }));
+  const notFinite = await sock.next((m) => m.type === 'error');
+  assert.equal(notFinite.error.code, 'out_of_range');
+  assert.equal(notFinite.error.path, 'u.7');
+  assert.match(notFinite.error.message, /wrist_yaw/);
+
+  const d = (await api(server, 'GET', `/api/sessions/${s.id}`)).body;
+  assert.equal(d.steps, 0, 'nothing was applied');
+  assert.equal(d.controller_link.rejected, 4);
+  sock.ws.send(JSON.stringify({ op: 'control', seq: 0, u: [0, 0, 30, 0, 0, 0, 0, 0, 0] }));
+  await sock.next((m) => m.type === 'control_request' && m.seq === 1);
+  await sock.close();
+});
+
 test('one amsim controller process drives three sessions, each with its own law, each equal to the built-in law, and reports each', async () => {
   // ANFTSMC: its adaptive gains are the law's state, so a law shared between the sessions
   // would mix their instants and differ from the built-in run.

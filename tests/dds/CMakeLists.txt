@@ -36,8 +36,9 @@ target_include_directories(amsim_cyclone_reader_v2 PRIVATE ${cyclone_gen})
 target_link_libraries(amsim_cyclone_reader_v2 PRIVATE CycloneDDS::ddsc)
 set_target_properties(amsim_cyclone_reader_v2 PROPERTIES C_STANDARD 11)
 
-# The Cyclone DDS external controller (answers amsim/control_request).
-add_executable(amsim_cyclone_controller cyclone_controller.c ${cyclone_sources})
+# The Cyclone DDS external controller (answers amsim/control_request, or with --v2
+# amsim/v2/control_request: both versions' types in one program).
+add_executable(amsim_cyclone_controller cyclone_controller.c ${cyclone_sources} ${cyclone_v2_sources})
 target_include_directories(amsim_cyclone_controller PRIVATE ${cyclone_gen})
 target_link_libraries(amsim_cyclone_controller PRIVATE CycloneDDS::ddsc m)
 set_target_properties(amsim_cyclone_controller PROPERTIES C_STANDARD 11)

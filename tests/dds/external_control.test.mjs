@@ -7,7 +7,8 @@
 // created, so each also shows that a late reader gets the pending request.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { AMSIM, CYCLONE_CONTROLLER, PROFILE, start, api, waitFor } from './dds_harness.mjs';
+import fs from 'node:fs';
+import { AMSIM, CYCLONE_CONTROLLER, PROFILE, start, api, waitFor, cycloneReaderV2, bySession } from './dds_harness.mjs';
 import { openSocket } from '../server/harness.mjs';
 
 const DOMAIN = 141;
@@ -75,11 +76,82 @@ for (const [law, observer, dt] of [['smc', { enabled: false }, 0.001], ['anftsmc
     assert.equal(link.commands, instants);
     assert.equal(link.applied, instants);
     assert.equal(link.rejected, 0);
+    // Its requests go on v1 and v2 (--dds-topics both): the controller answers each seq once.
+    assert.equal(link.ignored, 0, JSON.stringify(link));
     assert.equal(link.timeouts, 0);
     assert.ok(link.connects >= 1, JSON.stringify(link));
     assert.equal(link.round_trip.count, instants);
   });
 }
+
+// A URDF vehicle of 9 coordinates (models/arm3_pyp.urdf, inline): its requests are on
+// amsim/v2/control_request only (v1 carries 8 coordinates), `amsim controller` answers them
+// on amsim/v2/control_command with a law sized to 9, and the run equals the built-in law's.
+const ARM3 = fs.readFileSync(new URL('../../models/arm3_pyp.urdf', import.meta.url), 'utf8');
+const arm3 = (controller, dt, duration = 0.3) => ({ ...scenario(controller, dt, duration), model: { urdf_text: ARM3 } });
+
+// anftsmc at 0.1 ms: at 1 ms it diverges on this vehicle, built-in or external alike.
+for (const [law, observer, dt] of [['smc', { enabled: false }, 0.001], ['anftsmc', { enabled: true }, 0.0001]]) {
+  test(`a 9-coordinate URDF vehicle over DDS v2: amsim controller --law ${law} equals the built-in ${law} (lockstep)`, async () => {
+    const instants = Math.round(0.3 / dt) + 1;
+    const ext = await create({ scenario: arm3(external(observer), dt), mode: 'fast' });
+    // The pending request, as another vendor's v2 reader sees it: 9 elements, M0 9 x 9.
+    const v2 = cycloneReaderV2(DOMAIN, ['control_request']);
+    try {
+      const pending = () => bySession(v2.lines().filter((l) => l.topic === 'amsim/v2/control_request')).get(ext.id) || [];
+      await waitFor(() => pending().length > 0, 15000, `the pending v2 request of ${ext.id}`);
+      const [r] = pending();
+      assert.equal(r.seq, 0);
+      for (const f of ['xi', 'xi_dot', 'xi_ref', 'xi_ref_dot', 'xi_ref_ddot', 'e', 'e_dot', 'C0_xidot', 'G0'])
+        assert.equal(r[f].length, 9, f);
+      assert.equal(r.M0.length, 81);
+    } finally {
+      await v2.stop();
+    }
+    const ctl = start(AMSIM, ['controller', '--transport', 'dds', '--dds-domain', String(DOMAIN),
+      '--dds-profile', PROFILE, '--session', ext.id, '--law', law]);
+    assert.equal(await ctl.wait(90000), 0, ctl.stderr);
+    assert.match(ctl.stderr, new RegExp(`session ${ext.id} is finished \\(${instants} requests answered`));
+    const done = await finished(ext.id);
+    assert.equal(done.state, 'finished', done.reason);
+    const ref = await finished((await create({ scenario: arm3({ type: law, observer }, dt), mode: 'fast' })).id);
+    assert.equal(ref.state, 'finished', ref.reason);
+    assert.equal(done.steps, ref.steps);
+    assert.deepEqual(done.metrics, ref.metrics);
+    const [a, b] = [await samplesOf(ext.id), await samplesOf(ref.id)];
+    assert.equal((a.xi ?? a.samples.map((x) => x.xi))[0].length, 9, 'samples of 9 coordinates');
+    for (const key of compared)
+      assert.deepEqual(a[key] ?? a.samples?.map((x) => x[key]), b[key] ?? b.samples?.map((x) => x[key]), `${key} identical`);
+    const link = done.controller_link;
+    assert.equal(link.requests, instants);
+    assert.equal(link.commands, instants);
+    assert.equal(link.rejected, 0);
+    assert.equal(link.ignored, 0, 'each seq answered once');
+    assert.equal(link.timeouts, 0);
+  });
+}
+
+test('a Cyclone DDS v2 controller drives a 9-coordinate session; a u one short and a NaN u are rejected, naming the coordinates', async () => {
+  const s = await create({ scenario: arm3(external({ enabled: false }), 0.001, 0.05), mode: 'fast' });
+  const stream = await openSocket({ port }, `/api/sessions/${s.id}/stream`);
+  const ctl = start(CYCLONE_CONTROLLER, ['--loopback', '--domain', String(DOMAIN), '--session', s.id, '--v2',
+    '--timeout', '60', '--short-u-at', '5', '--nan-at', '10']);
+  assert.equal(await ctl.wait(70000), 0, ctl.stderr);
+  assert.match(ctl.stderr, /requests of 9 coordinates/);
+  assert.match(ctl.stderr, /answered 51; session .* is finished/);
+  const done = await finished(s.id);
+  assert.equal(done.state, 'finished', done.reason);
+  const link = done.controller_link;
+  assert.equal(link.rejected, 2, JSON.stringify(link));
+  assert.equal(link.commands, 51);
+  assert.equal(link.timeouts, 0);
+  const short = await stream.next((m) => m.type === 'control_rejected' && m.seq === 5);
+  assert.equal(short.error, 'u has 8 values; the vehicle has 9 coordinates (x, y, z, phi, theta, psi, shoulder_pitch, '
+    + 'wrist_yaw, wrist_pitch): one number per coordinate');
+  const nan = await stream.next((m) => m.type === 'control_rejected' && m.seq === 10);
+  assert.match(nan.error, /u\[3\] \(phi\)/);
+  await stream.close();
+});
 
 test('one amsim controller participant drives two DDS sessions, each with its own law, each equal to the built-in law', async () => {
   const dt = 0.001, instants = Math.round(0.3 / dt) + 1;

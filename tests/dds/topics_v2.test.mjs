@@ -157,6 +157,33 @@ test('--dds-topics v1 and v2 leave the other version out', async () => {
   }
 });
 
+// amsim controller reads both request versions and answers each on its own: it drives an
+// 8-coordinate session on a server that has only v1 and on one that has only v2.
+test('amsim controller --transport dds drives a session on a v1-only and on a v2-only server', async () => {
+  for (const [version, domain] of [['v1', 165], ['v2', 166]]) {
+    const server = serve(domain, ['--dds-topics', version]);
+    try {
+      const base = await baseOf(server);
+      const created = await api(base, 'POST', '/api/sessions', {
+        scenario: { preset: 'paper', dt: 1e-3, duration: 0.1,
+          controller: { type: 'external', external: { transport: 'dds', timeout: 30 }, observer: { enabled: false } } },
+        mode: 'fast',
+      });
+      assert.equal(created.status, 201, JSON.stringify(created.body));
+      const { id } = created.body;
+      const ctl = start(AMSIM, ['controller', '--transport', 'dds', '--dds-domain', String(domain),
+        '--dds-profile', PROFILE, '--session', id, '--law', 'smc']);
+      assert.equal(await ctl.wait(60000), 0, `${version}: ${ctl.stderr}`);
+      const done = (await api(base, 'GET', `/api/sessions/${id}`)).body;
+      assert.equal(done.state, 'finished', `${version}: ${done.reason}`);
+      assert.equal(done.controller_link.commands, 101, `${version}: ${JSON.stringify(done.controller_link)}`);
+      assert.equal(done.controller_link.ignored, 0);
+    } finally {
+      assert.equal(await server.stop(), 0, server.stderr);
+    }
+  }
+});
+
 test('an external-control session\'s pending request reaches a late v2 reader with 8 and 64 elements', async () => {
   const domain = 164;
   const server = serve(domain);

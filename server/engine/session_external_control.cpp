@@ -31,7 +31,17 @@ bool Session::serveControl(Clock::time_point& wait_until) {
     while (control_replay_next_ < log.size() && log[control_replay_next_].step < seq) ++control_replay_next_;
     std::uint64_t answered = seq;
     if (control_replay_next_ < log.size() && log[control_replay_next_].step == seq) {
-      replayed_u_ = log[control_replay_next_].u;
+      const VecN& logged = log[control_replay_next_].u;
+      // A replay body is checked against the vehicle (run_options); a log from elsewhere
+      // (an archive) of another length must not reach the plant.
+      if (logged.size() != sim_.coordinates()) {
+        char reason[160];
+        std::snprintf(reason, sizeof reason, "the applied-control log's u at step %llu has %d values; the vehicle has %d coordinates",
+                      static_cast<unsigned long long>(seq), static_cast<int>(logged.size()), sim_.coordinates());
+        enterState(SessionState::kFailed, reason);
+        return false;
+      }
+      replayed_u_ = logged;
       answered = log[control_replay_next_].seq;
       ++control_replay_next_;
     }

@@ -594,5 +594,24 @@ TEST(NineCoordinates, AReplayLogOfAnotherLengthIsRefusedNamingTheEntry) {
   EXPECT_EQ(spec.options.replay_controls->at(1).u.size(), 9);
 }
 
+
+// A log from elsewhere than a checked replay body (an archive) whose u has another length
+// than the vehicle's fails the session naming the step, rather than reaching the plant.
+TEST(NineCoordinates, ALoggedUOfAnotherLengthFailsTheReplayNamingTheStep) {
+  SessionSpec spec = parseSessionSpec(
+      json{{"scenario", {{"model", arm3()}, {"duration", 0.01}, {"dt", 0.001}, {"controller", {{"type", "external"}}}}},
+           {"mode", "fast"}},
+      ServerDefaults{});
+  AppliedControl logged;
+  logged.u = VecN::Zero(kDof);
+  spec.options.replay_controls = std::vector<AppliedControl>{logged};
+  const auto session = std::make_shared<Session>("test-3", std::move(spec), SessionLimits{}, nullptr);
+  std::uint64_t steps = 0;
+  session->runBatch(std::chrono::seconds(1), steps);
+  EXPECT_EQ(session->state(), SessionState::kFailed);
+  EXPECT_EQ(session->describe().value("reason", ""),
+            "the applied-control log's u at step 0 has 8 values; the vehicle has 9 coordinates");
+}
+
 }  // namespace
 }  // namespace amsim::engine

@@ -408,6 +408,7 @@ bool ArchiveWriter::apply(const Record& r) {
       p.samples += r.samples.size();
       p.t = r.samples.back().t;
       p.steps = r.samples.back().step;
+      p.coordinates = static_cast<int>(r.samples.back().xi.size());
       break;
     }
     case Kind::kGap:
@@ -431,7 +432,7 @@ bool ArchiveWriter::apply(const Record& r) {
 }
 
 void ArchiveWriter::writePosition(const std::string& id, Position& p) {
-  if (p.samples > 0) store_->addPosition(id, p.samples, p.t, p.steps);
+  if (p.samples > 0) store_->addPosition(id, p.samples, p.t, p.steps, p.coordinates);
   p.samples = 0;
   p.written = std::chrono::steady_clock::now();
 }

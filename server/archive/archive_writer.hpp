@@ -168,6 +168,7 @@ class ArchiveWriter {
     std::uint64_t samples = 0;  // stored since the row was last updated
     double t = 0.0;
     std::uint64_t steps = 0;
+    int coordinates = kDof;  // of the run's samples
     std::chrono::steady_clock::time_point written{};
   };
   std::map<std::string, Position> positions_;  // runs in known_

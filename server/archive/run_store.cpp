@@ -24,9 +24,9 @@ RunStore::RunStore(std::unique_ptr<SQLite::Database> db)
       add_transition_(*db_, "INSERT INTO transitions (run_id, at, state, reason, t, steps) VALUES (?, ?, ?, ?, ?, ?)"),
       set_state_(*db_, "UPDATE runs SET state = ?, reason = ? WHERE id = ?"),
       add_chunk_(*db_,
-                 "INSERT OR REPLACE INTO sample_chunks (run_id, first_step, last_step, t_first, t_last, count, data) "
-                 "VALUES (?, ?, ?, ?, ?, ?, ?)"),
-      set_position_(*db_, "UPDATE runs SET samples_stored = samples_stored + ?, t = ?, steps = ? WHERE id = ?"),
+                 "INSERT OR REPLACE INTO sample_chunks (run_id, first_step, last_step, t_first, t_last, count, data, "
+                 "coordinates) VALUES (?, ?, ?, ?, ?, ?, ?, ?)"),
+      set_position_(*db_, "UPDATE runs SET samples_stored = samples_stored + ?, t = ?, steps = ?, coordinates = ? WHERE id = ?"),
       end_run_(*db_,
                "UPDATE runs SET describe = ?, state = ?, reason = ?, t = ?, steps = ?, ended_at = ?, brief = ? "
                "WHERE id = ?"),
@@ -36,11 +36,13 @@ RunStore::RunStore(std::unique_ptr<SQLite::Database> db)
       has_run_(*db_, "SELECT 1 FROM runs WHERE id = ?"),
       read_run_(*db_,
                 "SELECT describe, state, reason, t, steps, ended_at IS NOT NULL, samples_stored, samples_dropped, "
-                "archive_error, (SELECT COUNT(*) FROM commands WHERE run_id = runs.id), backfilled FROM runs WHERE id = ?"),
+                "archive_error, (SELECT COUNT(*) FROM commands WHERE run_id = runs.id), backfilled, coordinates FROM runs "
+                "WHERE id = ?"),
       read_briefs_(*db_, "SELECT id, brief, state, reason, t, steps, ended_at IS NOT NULL FROM runs ORDER BY created_at"),
       read_commands_(*db_, "SELECT command FROM commands WHERE run_id = ? ORDER BY seq"),
       read_chunks_(*db_,
-                   "SELECT data FROM sample_chunks WHERE run_id = ? AND t_last >= ? AND t_first <= ? ORDER BY first_step"),
+                   "SELECT data, coordinates FROM sample_chunks WHERE run_id = ? AND t_last >= ? AND t_first <= ? "
+                   "ORDER BY first_step"),
       add_control_chunk_(*db_, "INSERT OR REPLACE INTO control_chunks (run_id, first_step, count, data) VALUES (?, ?, ?, ?)"),
       read_control_chunks_(*db_, "SELECT data FROM control_chunks WHERE run_id = ? ORDER BY first_step"),
       add_gap_(*db_, "INSERT OR REPLACE INTO sample_gaps (run_id, first_step, last_step, count) VALUES (?, ?, ?, ?)"),
@@ -55,7 +57,7 @@ RunStore::RunStore(std::unique_ptr<SQLite::Database> db)
                         "SELECT DISTINCT g.run_id FROM sample_gaps g JOIN runs r ON r.id = g.run_id "
                         "WHERE g.error = '' AND r.ended_at IS NOT NULL"),
       read_chunks_by_step_(*db_,
-                           "SELECT data FROM sample_chunks WHERE run_id = ? AND last_step >= ? AND first_step <= ? "
+                           "SELECT data, coordinates FROM sample_chunks WHERE run_id = ? AND last_step >= ? AND first_step <= ? "
                            "ORDER BY first_step") {}
 
 RunStore::~RunStore() = default;
@@ -107,6 +109,7 @@ void RunStore::insertChunk(const std::string& id, const sim::Sample* first, std:
   SQLite::bind(*q, id, static_cast<std::int64_t>(first->step), static_cast<std::int64_t>(first[n - 1].step), first->t,
                first[n - 1].t, static_cast<std::int64_t>(n));
   q->bind(7, blob.data(), static_cast<int>(blob.size()));
+  q->bind(8, static_cast<int>(first->xi.size()));  // the layout's size (encodeSamples checked them all)
   q->exec();
 }
 
@@ -115,10 +118,12 @@ void RunStore::addSampleChunk(const std::string& id, const std::vector<sim::Samp
   insertChunk(id, samples.data(), samples.size());
 }
 
-void RunStore::addPosition(const std::string& id, std::uint64_t samples, double t, std::uint64_t steps) {
-  // The run's position is its last stored sample: where an interrupted run ends.
+void RunStore::addPosition(const std::string& id, std::uint64_t samples, double t, std::uint64_t steps,
+                           int coordinates) {
+  // The run's position is its last stored sample: where an interrupted run ends. The
+  // coordinate count rides along (it never changes within a run), so it costs no UPDATE.
   auto u = set_position_.use();
-  SQLite::bind(*u, static_cast<std::int64_t>(samples), t, static_cast<std::int64_t>(steps), id);
+  SQLite::bind(*u, static_cast<std::int64_t>(samples), t, static_cast<std::int64_t>(steps), coordinates, id);
   u->exec();
 }
 
@@ -187,7 +192,10 @@ std::size_t RunStore::markLiveRunsInterrupted() {
       "samples_stored = (SELECT COALESCE(SUM(count), 0) FROM sample_chunks WHERE run_id = runs.id), "
       "t = COALESCE((SELECT t_last FROM sample_chunks WHERE run_id = runs.id ORDER BY first_step DESC LIMIT 1), t), "
       "steps = COALESCE((SELECT last_step FROM sample_chunks WHERE run_id = runs.id ORDER BY first_step DESC LIMIT 1), "
-      "steps) WHERE state IN ('running', 'paused')");
+      "steps), "
+      "coordinates = COALESCE((SELECT NULLIF(coordinates, 0) FROM sample_chunks WHERE run_id = runs.id LIMIT 1), "
+      "coordinates) "
+      "WHERE state IN ('running', 'paused')");
   SQLite::Statement live(*db_, "SELECT id, t, steps FROM runs WHERE state IN ('running', 'paused')");
   SQLite::Statement update(*db_, "UPDATE runs SET state = 'interrupted', reason = ?, ended_at = ? WHERE id = ?");
   SQLite::Statement transition(*db_,
@@ -255,6 +263,7 @@ std::optional<StoredRun> RunStore::run(const std::string& id) {
   run.archive_error = q->getColumn(8).getString();
   run.commands = q->getColumn(9).getInt64();
   run.backfilled = q->getColumn(10).getInt64();
+  run.coordinates = q->getColumn(11).getInt();
   run.gaps = gaps(id);
   return run;
 }
@@ -325,7 +334,7 @@ std::vector<sim::Sample> RunStore::samplesBetween(const std::string& id, double 
   SQLite::bind(*q, id, from, to);
   while (q->executeStep()) {
     const SQLite::Column data = q->getColumn(0);
-    decodeSamples(data.getBlob(), static_cast<std::size_t>(data.getBytes()), out);
+    decodeSamples(data.getBlob(), static_cast<std::size_t>(data.getBytes()), q->getColumn(1).getInt(), out);
   }
   return out;
 }
@@ -355,7 +364,7 @@ std::vector<sim::Sample> RunStore::samplesBetweenSteps(const std::string& id, st
   SQLite::bind(*q, id, static_cast<std::int64_t>(first_step), static_cast<std::int64_t>(last_step));
   while (q->executeStep()) {
     const SQLite::Column data = q->getColumn(0);
-    decodeSamples(data.getBlob(), static_cast<std::size_t>(data.getBytes()), out);
+    decodeSamples(data.getBlob(), static_cast<std::size_t>(data.getBytes()), q->getColumn(1).getInt(), out);
   }
   std::erase_if(out, [&](const sim::Sample& s) { return s.step < first_step || s.step > last_step; });
   return out;

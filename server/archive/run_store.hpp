@@ -40,6 +40,7 @@ struct StoredRun {
   std::string archive_error;
   std::vector<engine::SampleGap> gaps;  // open or refused, in step order
   std::int64_t commands = 0;  // command log entries stored
+  int coordinates = kDof;     // the vehicle's 6 + n (as of its last position; 8 before schema 7)
 };
 
 // A run's row as a listing needs it.
@@ -66,8 +67,9 @@ class RunStore {
   void addTransition(const std::string& id, const nlohmann::json& transition);
   // Stores the chunk; the run's row is not touched (addPosition).
   void addSampleChunk(const std::string& id, const std::vector<sim::Sample>& samples);
-  // Brings the row up to its chunks: `samples` more stored, the last at (t, steps).
-  void addPosition(const std::string& id, std::uint64_t samples, double t, std::uint64_t steps);
+  // Brings the row up to its chunks: `samples` more stored, the last at (t, steps), of a
+  // vehicle with `coordinates` coordinates.
+  void addPosition(const std::string& id, std::uint64_t samples, double t, std::uint64_t steps, int coordinates);
   // A gap (run_archive.hpp) and the samples it lost, counted in samples_dropped.
   void addGap(const std::string& id, const engine::SampleGap& gap);
   // A backfill's samples for a gap: stored in chunks, the gap closed, counted as stored

@@ -108,6 +108,14 @@ constexpr const char* kMigrations[] = {
       PRIMARY KEY (run_id, first_step)
     ) WITHOUT ROWID;
     )sql",
+    // 7: vehicles of any 6 + n coordinates. Each chunk says how many coordinates its samples
+    // have (sample_codec.hpp), so it reads back on its own; chunks of earlier versions say 0,
+    // their layout (the paper vehicle's 8, in blobs padded to 616 bytes a sample). The run's
+    // row says it too (set with its position); earlier runs are the paper vehicle's 8.
+    R"sql(
+    ALTER TABLE sample_chunks ADD COLUMN coordinates INTEGER NOT NULL DEFAULT 0;
+    ALTER TABLE runs ADD COLUMN coordinates INTEGER NOT NULL DEFAULT 8;
+    )sql",
 };
 static_assert(std::size(kMigrations) == kSchemaVersion);
 

@@ -8,7 +8,7 @@
 
 namespace amsim::archive {
 
-inline constexpr int kSchemaVersion = 6;
+inline constexpr int kSchemaVersion = 7;
 
 // Brings `db` to kSchemaVersion (or to `target`, for tests of the migrations). Throws
 // std::runtime_error for a database of a newer version.

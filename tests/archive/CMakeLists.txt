@@ -3,6 +3,10 @@
 # read-only and full data dirs).
 amsim_unit_test(test_archive)
 target_link_libraries(test_archive PRIVATE amsim_archive)
+# Runs of any 6 + n coordinates: the codec at 8, 9 and 20, and an archive of schema 6 read
+# after the migration.
+amsim_unit_test(test_archive_coordinates)
+target_link_libraries(test_archive_coordinates PRIVATE amsim_archive)
 
 # Debian's interpreter: pandas and prometheus_client come from Debian packages, and a
 # python3 earlier on PATH (pyenv) would not see them.

@@ -69,7 +69,7 @@ TEST(SampleCodec, RoundTripIsBitIdentical) {
   encodeSamples(samples, blob);
   EXPECT_EQ(blob.size(), samples.size() * kBytesPerSample);
   std::vector<sim::Sample> back;
-  decodeSamples(blob.data(), blob.size(), back);
+  decodeSamples(blob.data(), blob.size(), kDof, back);
   ASSERT_EQ(back.size(), samples.size());
   for (std::size_t i = 0; i < samples.size(); ++i) EXPECT_TRUE(bitEqual(samples[i], back[i])) << i;
 }
@@ -77,7 +77,7 @@ TEST(SampleCodec, RoundTripIsBitIdentical) {
 TEST(SampleCodec, RejectsATruncatedChunk) {
   std::vector<sim::Sample> out;
   std::string blob(kBytesPerSample + 3, '\0');
-  EXPECT_THROW(decodeSamples(blob.data(), blob.size(), out), std::runtime_error);
+  EXPECT_THROW(decodeSamples(blob.data(), blob.size(), kDof, out), std::runtime_error);
 }
 
 TEST(Schema, MigratesAnOlderArchiveInPlaceAndKeepsItsRuns) {

@@ -23,7 +23,7 @@ import unittest
 from archive_harness import Server
 
 LOAD_SECONDS = float(os.environ.get("AMSIM_OVERLOAD_SECONDS", "60"))
-SAMPLE_BYTES = 616
+SAMPLE_BYTES = 552
 DURATION = 10.0
 SAMPLES_PER_RUN = 1001  # 10 s at the default 100 Hz, sample 0 included
 VARIANTS = [{"type": "anftsmc"}, {"type": "nftsmc"}, {"type": "smc"}]
@@ -130,7 +130,7 @@ class Overload(unittest.TestCase):
 
         def blob(run_id):
             # Each chunk's samples are packed 552 bytes apart (step and 68 doubles), the blob
-            # sized at 616 bytes a sample (sample_codec.hpp's kBytesPerSample); chunks split
+            # exactly that long (sample_codec.hpp's kBytesPerSample, schema 7); chunks split
             # runs differently, so what is compared is the samples' bytes end to end.
             data = b""
             for (chunk,) in db.execute("SELECT data FROM sample_chunks WHERE run_id = ? ORDER BY first_step",

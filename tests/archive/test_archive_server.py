@@ -73,11 +73,13 @@ def stored_steps(data_dir, run_id):
     db = sqlite3.connect(os.path.join(data_dir, "runs.db"))
     rows = db.execute("SELECT data FROM sample_chunks WHERE run_id = ? ORDER BY first_step", (run_id,)).fetchall()
     db.close()
-    # Each chunk: its samples packed 552 bytes apart (step and 68 doubles), the blob sized at
-    # 616 bytes a sample (sample_codec.hpp's kBytesPerSample).
+    # Each chunk: its samples packed 552 bytes apart (step and 68 doubles: the paper
+    # vehicle's 8 coordinates, sample_codec.hpp's kBytesPerSample), the blob exactly that
+    # long (schema 7; schema 6's blobs were padded to 616 bytes a sample).
     steps = []
     for (blob,) in rows:
-        steps += [struct.unpack_from("<Q", blob, i * 552)[0] for i in range(len(blob) // 616)]
+        assert len(blob) % 552 == 0, len(blob)
+        steps += [struct.unpack_from("<Q", blob, i * 552)[0] for i in range(len(blob) // 552)]
     return steps
 
 

@@ -28,7 +28,9 @@ bool sameSample(const sim::Sample& a, const sim::Sample& b) {
   const VecN* va[] = {&a.xi, &a.xi_dot, &a.xi_ref, &a.e, &a.u, &a.f_hat, &a.f, &a.s};
   const VecN* vb[] = {&b.xi, &b.xi_dot, &b.xi_ref, &b.e, &b.u, &b.f_hat, &b.f, &b.s};
   for (std::size_t i = 0; i < std::size(va); ++i)
-    if (!sameBits(va[i]->data(), vb[i]->data(), 8)) return false;
+    if (va[i]->size() != vb[i]->size() ||
+        !sameBits(va[i]->data(), vb[i]->data(), static_cast<std::size_t>(va[i]->size())))
+      return false;
   return sameBits(a.c_hat.data(), b.c_hat.data(), 3);
 }
 
@@ -49,7 +51,7 @@ sim::Sample resimulate(const SessionSpec& spec, std::uint64_t every, std::uint64
   sim::Simulation sim(scenario);
   const std::uint64_t total = scenario.totalSteps();
   std::size_t change_next = 0, control_next = 0;
-  VecN held = VecN::Zero(kDof);
+  VecN held = VecN::Zero(sim.coordinates());  // the vehicle's 6 + n
   // An external law's u at this step from the applied-control log, else the last one held.
   auto applyLogged = [&] {
     const std::uint64_t seq = sim.steps();
@@ -87,6 +89,14 @@ sim::Sample resimulate(const SessionSpec& spec, std::uint64_t every, std::uint64
     if (!recorded()) break;
   }
   return sim.sample();
+}
+
+// The run's stored metrics are the re-simulation's, to the bit (JSON keeps doubles exact):
+// keyed by the vehicle's coordinate names, or positionally (q1, q2, ... beyond the base)
+// as a description that does not name the vehicle's joints keys them.
+bool sameMetrics(const sim::MetricsSummary& summary, const std::vector<std::string>& names, const json& stored) {
+  if (json::parse(io::metricsToJson(summary, names).dump()) == stored) return true;
+  return json::parse(io::metricsToJson(summary).dump()) == stored;
 }
 
 void refuseAll(RunArchive& archive, const std::string& id, const std::vector<SampleGap>& gaps,
@@ -207,7 +217,7 @@ BackfillResult backfillRun(RunArchive& archive, const std::string& id, const Ser
         // Its metrics (over every step) must be the run's, to the bit (JSON keeps doubles exact).
         else if (!run->contains("metrics") || (*run)["metrics"].is_null())
           problem = "the run has no final metrics to check a gap at its end against";
-        else if (json::parse(io::metricsToJson(metrics.summary()).dump()) != (*run)["metrics"])
+        else if (!sameMetrics(metrics.summary(), sim::coordinateNames(*spec.scenario), (*run)["metrics"]))
           problem = "the re-simulated run's metrics differ from the run's (it does not replay bit for bit)";
       }
       std::size_t expected = 0;

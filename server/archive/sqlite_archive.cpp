@@ -219,7 +219,7 @@ std::optional<io::SampleSet> SqliteArchive::samples(const std::string& id, const
   engine::SampleQuery effective = query;
   if (!query.full_archive && history_every % archive_every == 0) effective.step_multiple = history_every;
   io::SampleSet set{"archive", archive.value("samples_stored", std::uint64_t{0}), std::nullopt,
-                    std::max(archive_every, effective.step_multiple), {}};
+                    std::max(archive_every, effective.step_multiple), {}, {}, {}};
   engine::SamplePicker picker(effective);
   for (const auto& s : *all)
     if (picker.wants(s)) set.samples.push_back(s);

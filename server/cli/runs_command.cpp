@@ -102,7 +102,8 @@ void exportRun(const RunsOptions& o) {
   q.to = o.to;
   q.every = o.every;
   q.full_archive = true;  // an export is everything archived, at archive_hz
-  const io::SampleSet set = *store->samples(id, q);
+  io::SampleSet set = *store->samples(id, q);
+  if (run->contains("scenario")) io::nameColumns(set, (*run)["scenario"]);  // a URDF vehicle's joint columns
   std::string body;
   if (o.format == "csv") {
     body = io::sampleSetToCsv(set);

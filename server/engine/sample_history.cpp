@@ -22,7 +22,7 @@ void SampleHistory::record(const sim::Sample& s) {
 }
 
 io::SampleSet SampleHistory::pick(const SampleQuery& query) const {
-  io::SampleSet set{"memory", size_, capacity_, every_steps_, {}};
+  io::SampleSet set{"memory", size_, capacity_, every_steps_, {}, {}, {}};
   SamplePicker picker(query);
   for (std::size_t i = 0; i < size_; ++i) {
     const sim::Sample& s = at((head_ + i) % size_);

@@ -216,18 +216,25 @@ json SessionManager::commandLog(const std::string& id) const {
 }
 
 io::SampleSet SessionManager::samples(const std::string& id, const SampleQuery& query) const {
+  // Named after the run's vehicle here, wherever the samples come from, so that a URDF
+  // vehicle's CSV has its joints' columns.
   if (auto session = findLive(id)) {
     // An ended run that the archive holds whole ("complete": its last record is committed)
     // is answered from the archive, so its samples read the same before and after a
     // restart (and beyond the memory ring); source=archive reads what is written so far.
     const bool archived_whole = archive_ && archive_->status(id).value("state", "") == "complete";
-    if (archive_ && (query.full_archive || (isTerminal(session->state()) && archived_whole))) {
-      if (auto set = archive_->samples(id, query)) return *std::move(set);
-    }
-    return session->samples(query);
+    std::optional<io::SampleSet> set;
+    if (archive_ && (query.full_archive || (isTerminal(session->state()) && archived_whole)))
+      set = archive_->samples(id, query);
+    if (!set) set = session->samples(query);
+    io::nameColumns(*set, session->scenario());
+    return *std::move(set);
   }
   if (archive_)
-    if (auto set = archive_->samples(id, query)) return *std::move(set);
+    if (auto set = archive_->samples(id, query)) {
+      if (auto run = archive_->describe(id); run && run->contains("scenario")) io::nameColumns(*set, (*run)["scenario"]);
+      return *std::move(set);
+    }
   throw unknownSession(id);
 }
 

@@ -19,6 +19,7 @@ add_library(amsim_io STATIC
   io/result_json.cpp
   io/sample_set.cpp
   io/foxglove_messages.cpp
+  io/foxglove_vehicle.cpp
   io/mcap_export.cpp
   io/mcap_writer.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/schema.cpp)
@@ -27,7 +28,8 @@ target_include_directories(amsim_io PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(zstd REQUIRED)
 find_package(ZLIB REQUIRED)
 target_link_libraries(amsim_io PUBLIC amsim_sim amsim_version nlohmann_json::nlohmann_json)
-target_link_libraries(amsim_io PRIVATE zstd::libzstd_shared ZLIB::ZLIB amsim_urdf)
+# amsim_vehicle: the Foxglove scene draws a URDF vehicle's shapes from its description.
+target_link_libraries(amsim_io PRIVATE zstd::libzstd_shared ZLIB::ZLIB amsim_urdf amsim_vehicle)
 
 # URDF files as sim's rigid-body tree (Debian's liburdfdom; TinyXML-2 for the file's joint
 # order and structure checks). Its own target: the scenario reader (model.urdf,

@@ -34,9 +34,16 @@ json object(json properties, const char* description = nullptr) {
 }
 json arrayOf(json items) { return {{"type", "array"}, {"items", std::move(items)}}; }
 
-json coordinates(const char* description) {
+using Names = std::vector<std::string>;
+
+const Names& paperNames() {
+  static const Names names(kCoordinateNames.begin(), kCoordinateNames.end());
+  return names;
+}
+
+json coordinates(const Names& names, const char* description) {
   json p = json::object();
-  for (auto name : kCoordinateNames) p[std::string(name)] = number();
+  for (const auto& name : names) p[name] = number();
   return object(std::move(p), description);
 }
 json timeSchema() { return object({{"sec", integer()}, {"nsec", integer()}}); }
@@ -52,24 +59,24 @@ json schemaDocument(const char* title, json properties) {
   return s;
 }
 
-json stateSchema() {
+json stateSchema(const Names& names) {
   return schemaDocument("amsim.State",
                         {{"t", number()},
                          {"step", integer()},
-                         {"xi", coordinates("generalized coordinates (m, rad)")},
-                         {"xi_dot", coordinates("their rates")},
-                         {"xi_ref", coordinates("the reference")},
-                         {"e", coordinates("tracking error xi - xi_ref")}});
+                         {"xi", coordinates(names, "generalized coordinates (m, rad)")},
+                         {"xi_dot", coordinates(names, "their rates")},
+                         {"xi_ref", coordinates(names, "the reference")},
+                         {"e", coordinates(names, "tracking error xi - xi_ref")}});
 }
 
-json controlSchema() {
+json controlSchema(const Names& names) {
   return schemaDocument("amsim.Control",
                         {{"t", number()},
                          {"step", integer()},
-                         {"u", coordinates("applied generalized force")},
-                         {"f_hat", coordinates("observer estimate of the disturbance")},
-                         {"f", coordinates("the true disturbance")},
-                         {"s", coordinates("sliding variables")},
+                         {"u", coordinates(names, "applied generalized force")},
+                         {"f_hat", coordinates(names, "observer estimate of the disturbance")},
+                         {"f", coordinates(names, "the true disturbance")},
+                         {"s", coordinates(names, "sliding variables")},
                          {"c_hat", object({{"c1", number()}, {"c2", number()}, {"c3", number()}},
                                           "adaptive gains (ANFTSMC; zeros otherwise)")}});
 }
@@ -135,9 +142,14 @@ void put(json& o, const char* key, double v) {
   if (std::isfinite(v)) o[key] = v;
 }
 
-json coordinatesOf(const VecN& v) {
+// Keyed by the vehicle's names; a vector longer than the names (never, for a session's
+// own samples) has positional names beyond them.
+json coordinatesOf(const VecN& v, const Names& names) {
   json o = json::object();
-  for (int i = 0; i < kDof; ++i) put(o, kCoordinateNames[i].data(), v[i]);
+  for (int i = 0; i < v.size(); ++i) {
+    const std::string label = i < static_cast<int>(names.size()) ? names[i] : coordinateLabel(i);
+    put(o, label.c_str(), v[i]);
+  }
   return o;
 }
 
@@ -187,14 +199,6 @@ json entity(double t, const std::string& frame, const std::string& id) {
           {"arrows", json::array()}};
 }
 
-json cylinder(const Vec3& centre, double diameter, double length, json rgba) {
-  return {{"pose", pose(centre)},
-          {"size", vec3(Vec3(diameter, diameter, length))},
-          {"bottom_scale", 1.0},
-          {"top_scale", 1.0},
-          {"color", std::move(rgba)}};
-}
-
 std::string frameOf(std::string_view session_id, const char* frame) {
   return std::string(session_id) + "/" + frame;
 }
@@ -206,7 +210,7 @@ std::vector<GainParameter> parametersOf(const typename Law::Gains& gains) {
     GainParameter p{std::string(field.name), field.per_coordinate != nullptr, {}};
     if (field.per_coordinate) {
       const VecN& v = gains.*(field.per_coordinate);
-      p.values.assign(v.data(), v.data() + kDof);
+      p.values.assign(v.data(), v.data() + v.size());
     } else {
       p.values.push_back(gains.*(field.scalar));
     }
@@ -243,9 +247,18 @@ const char* schemaName(Topic topic) {
 }
 
 const std::string& schemaText(Topic topic) {
-  static const std::string texts[] = {toText(stateSchema()), toText(controlSchema()), toText(logSchema()),
+  static const std::string texts[] = {toText(stateSchema(paperNames())), toText(controlSchema(paperNames())), toText(logSchema()),
                                       toText(sceneSchema()), toText(posesSchema()),  toText(transformsSchema())};
   return texts[static_cast<int>(topic)];
+}
+
+std::string stateSchemaText(const std::vector<std::string>& names) { return toText(stateSchema(names)); }
+std::string controlSchemaText(const std::vector<std::string>& names) { return toText(controlSchema(names)); }
+
+const std::string& schemaText(Topic topic, const Vehicle& vehicle) {
+  if (topic == Topic::kState) return vehicle.stateSchema();
+  if (topic == Topic::kControl) return vehicle.controlSchema();
+  return schemaText(topic);
 }
 
 std::uint64_t simTimeNs(double t) {
@@ -265,23 +278,26 @@ std::string formatSimTime(double t) {
   return text;
 }
 
-std::string statePayload(const sim::Sample& s) {
+std::string statePayload(const sim::Sample& s) { return statePayload(s, paperNames()); }
+std::string controlPayload(const sim::Sample& s) { return controlPayload(s, paperNames()); }
+
+std::string statePayload(const sim::Sample& s, const std::vector<std::string>& names) {
   json o = {{"step", s.step}};
   put(o, "t", s.t);
-  o["xi"] = coordinatesOf(s.xi);
-  o["xi_dot"] = coordinatesOf(s.xi_dot);
-  o["xi_ref"] = coordinatesOf(s.xi_ref);
-  o["e"] = coordinatesOf(s.e);
+  o["xi"] = coordinatesOf(s.xi, names);
+  o["xi_dot"] = coordinatesOf(s.xi_dot, names);
+  o["xi_ref"] = coordinatesOf(s.xi_ref, names);
+  o["e"] = coordinatesOf(s.e, names);
   return toText(o);
 }
 
-std::string controlPayload(const sim::Sample& s) {
+std::string controlPayload(const sim::Sample& s, const std::vector<std::string>& names) {
   json o = {{"step", s.step}};
   put(o, "t", s.t);
-  o["u"] = coordinatesOf(s.u);
-  o["f_hat"] = coordinatesOf(s.f_hat);
-  o["f"] = coordinatesOf(s.f);
-  o["s"] = coordinatesOf(s.s);
+  o["u"] = coordinatesOf(s.u, names);
+  o["f_hat"] = coordinatesOf(s.f_hat, names);
+  o["f"] = coordinatesOf(s.f, names);
+  o["s"] = coordinatesOf(s.s, names);
   json c = json::object();
   put(c, "c1", s.c_hat[0]);
   put(c, "c2", s.c_hat[1]);
@@ -290,45 +306,61 @@ std::string controlPayload(const sim::Sample& s) {
   return toText(o);
 }
 
-std::string transformsPayload(const sim::Model& model, const sim::Sample& s, std::string_view id) {
-  const sim::VehiclePose p = model.pose(s.xi);
-  const std::string base = frameOf(id, "base_link"), link1 = frameOf(id, "link1"), link2 = frameOf(id, "link2");
-  // Each child relative to its parent, so composing them gives back the model's pose.
+std::string transformsPayload(const Vehicle& vehicle, const sim::Sample& s, std::string_view id) {
+  BodyPoses p;
+  vehicle.poses(s.xi, p);
+  const auto& frames = vehicle.frames();
   json transforms = json::array();
-  transforms.push_back(transform(s.t, "world", base, p.base, p.R_IB));
-  transforms.push_back(transform(s.t, base, link1, p.R_IB.transpose() * (p.joint1 - p.base),
-                                 p.R_IB.transpose() * p.R_link1));
-  transforms.push_back(transform(s.t, link1, link2, p.R_link1.transpose() * (p.joint2 - p.joint1),
-                                 p.R_link1.transpose() * p.R_link2));
+  // Each child relative to its parent, so composing them gives back the model's poses.
+  for (const VehicleFrame& f : frames) {
+    const std::string child = frameOf(id, f.name.c_str());
+    if (f.parent < 0) {
+      transforms.push_back(transform(s.t, "world", child, p.position[f.body], p.rotation[f.body]));
+      continue;
+    }
+    const std::string parent = frameOf(id, frames[f.parent].name.c_str());
+    if (f.fixed) {
+      transforms.push_back(transform(s.t, parent, child, f.translation, f.rotation));
+      continue;
+    }
+    const Mat3& R = p.rotation[f.parent];
+    transforms.push_back(transform(s.t, parent, child, R.transpose() * (p.position[f.body] - p.position[f.parent]),
+                                   R.transpose() * p.rotation[f.body]));
+  }
   transforms.push_back(transform(s.t, "world", frameOf(id, "reference"), s.xi_ref.head<3>(),
                                  sim::rotationZYX(s.xi_ref[3], s.xi_ref[4], s.xi_ref[5])));
   return toText(json{{"transforms", std::move(transforms)}});
 }
 
-std::string scenePayload(const sim::Scenario& scenario, std::string_view id, double t) {
-  const sim::ModelParams& m = scenario.model;
-  // The model has no body geometry; the drawing is a typical quadrotor: rotors 0.25 m from
-  // the centre on the diagonals, a 0.25 m hub.
-  const double arm = 0.25, rotor = 0.12, plate = 0.06, hub = 0.25;
-  json body = entity(t, frameOf(id, "base_link"), frameOf(id, "body"));
-  body["cubes"].push_back({{"pose", pose(Vec3::Zero())},
-                           {"size", vec3(Vec3(hub, hub, plate))},
-                           {"color", color(0.35, 0.38, 0.42, 1.0)}});
-  for (int i = 0; i < 4; ++i) {
-    const double a = M_PI / 4 + i * M_PI / 2;
-    body["cylinders"].push_back(
-        cylinder(Vec3(arm * std::cos(a), arm * std::sin(a), plate), 2 * rotor, 0.01, color(0.1, 0.1, 0.1, 0.6)));
-  }
+std::string scenePayload(const Vehicle& vehicle, std::string_view id, double t) {
   json entities = json::array();
-  entities.push_back(std::move(body));
-  const char* frames[2] = {"link1", "link2"};
-  for (int i = 0; i < 2; ++i) {
-    const double length = m.links[i].length;
-    const double diameter = std::max(0.01, 0.3 * length);
-    json link = entity(t, frameOf(id, frames[i]), frameOf(id, frames[i]));
-    // Each link frame sits at its joint; the link hangs along its -z.
-    link["cylinders"].push_back(cylinder(Vec3(0, 0, -length / 2), diameter, length, color(0.95, 0.55, 0.1, 1.0)));
-    entities.push_back(std::move(link));
+  // One entity per body frame that has shapes (frame-locked: the transforms move it); the
+  // root's is "<id>/body", as it always was.
+  for (int body = 0; body < vehicle.bodies(); ++body) {
+    const std::string& frame = vehicle.frames()[body].name;
+    json e = entity(t, frameOf(id, frame.c_str()), body == 0 ? frameOf(id, "body") : frameOf(id, frame.c_str()));
+    bool drawn = false;
+    for (const SceneShape& sh : vehicle.shapes()) {
+      if (sh.body != body) continue;
+      drawn = true;
+      const json rgba = color(sh.rgba[0], sh.rgba[1], sh.rgba[2], sh.rgba[3]);
+      switch (sh.kind) {
+        case SceneShape::Kind::kCube:
+          e["cubes"].push_back({{"pose", pose(sh.translation, sh.rotation)}, {"size", vec3(sh.size)}, {"color", rgba}});
+          break;
+        case SceneShape::Kind::kSphere:
+          e["spheres"].push_back({{"pose", pose(sh.translation, sh.rotation)}, {"size", vec3(sh.size)}, {"color", rgba}});
+          break;
+        case SceneShape::Kind::kCylinder:
+          e["cylinders"].push_back({{"pose", pose(sh.translation, sh.rotation)},
+                                    {"size", vec3(sh.size)},
+                                    {"bottom_scale", 1.0},
+                                    {"top_scale", 1.0},
+                                    {"color", rgba}});
+          break;
+      }
+    }
+    if (drawn) entities.push_back(std::move(e));
   }
   // On the reference frame (/tf moves it with the sim time), at its origin.
   json marker = entity(t, frameOf(id, "reference"), frameOf(id, "reference"));

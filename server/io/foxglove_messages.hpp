@@ -6,6 +6,7 @@
 #pragma once
 
 #include "control/controller.hpp"
+#include "server/io/foxglove_vehicle.hpp"
 #include "sim/model.hpp"
 #include "sim/sample.hpp"
 #include "sim/scenario.hpp"
@@ -29,8 +30,12 @@ std::string topicName(Topic topic, std::string_view session_id);
 // "amsim.State", "amsim.Control", "foxglove.Log", "foxglove.SceneUpdate",
 // "foxglove.PosesInFrame", "foxglove.FrameTransforms".
 const char* schemaName(Topic topic);
-// The JSON Schema of the topic's messages, as text.
+// The JSON Schema of the topic's messages, as text: the paper vehicle's, and a vehicle's
+// (State and Control keyed by its coordinate names).
 const std::string& schemaText(Topic topic);
+const std::string& schemaText(Topic topic, const Vehicle& vehicle);
+std::string stateSchemaText(const std::vector<std::string>& coordinate_names);
+std::string controlSchemaText(const std::vector<std::string>& coordinate_names);
 
 // Nanoseconds of sim time (the stamp of every message).
 std::uint64_t simTimeNs(double t);
@@ -39,17 +44,21 @@ std::uint64_t simTimeNs(double t);
 // (190.02550000000002).
 std::string formatSimTime(double t);
 
-// Payloads. Frame ids are "world" and "<id>/base_link", "<id>/link1", "<id>/link2",
-// "<id>/reference".
+// Payloads. Frame ids are "world", "<id>/reference" and "<id>/<frame>" for the vehicle's
+// frames (foxglove_vehicle.hpp: "<id>/base_link", "<id>/link1", "<id>/link2" for the
+// paper's). Coordinates are keyed by the vehicle's names (without: the paper's).
 std::string statePayload(const sim::Sample& sample);
 std::string controlPayload(const sim::Sample& sample);
-// world -> base_link -> link1 -> link2 from sim::Model::pose at the sample's state, and
-// world -> reference at the sample's reference (xi_ref: position, R = Rz Ry Rx of its
-// attitude), so the reference marker moves with the sim time.
-std::string transformsPayload(const sim::Model& model, const sim::Sample& sample, std::string_view session_id);
-// The body, four rotor discs, the two links and the reference marker, one entity per frame
-// (frame-locked, so the transforms move them), sized from the scenario's model.
-std::string scenePayload(const sim::Scenario& scenario, std::string_view session_id, double t);
+std::string statePayload(const sim::Sample& sample, const std::vector<std::string>& coordinate_names);
+std::string controlPayload(const sim::Sample& sample, const std::vector<std::string>& coordinate_names);
+// world -> base_link, each body's frame from its parent's and each fixed frame from its
+// body's, posed at the sample's xi (Vehicle::poses), and world -> reference at the
+// sample's reference (xi_ref: position, R = Rz Ry Rx of its attitude), so the reference
+// marker moves with the sim time.
+std::string transformsPayload(const Vehicle& vehicle, const sim::Sample& sample, std::string_view session_id);
+// The vehicle's shapes, one entity per body frame (frame-locked, so the transforms move
+// them; the root's is "<id>/body"), and the reference marker.
+std::string scenePayload(const Vehicle& vehicle, std::string_view session_id, double t);
 // The reference trajectory's poses in the world frame, over the run (its first 60 s when
 // it runs until stopped), at referencePathStep apart and at each step's jump, at most
 // kMaxPathPoses of them (a longer run: the first kMaxPathPoses steps' worth).
@@ -63,11 +72,11 @@ std::string referencePathPayload(const sim::Scenario& scenario, double t);
 std::string logPayload(const nlohmann::json& event, std::string_view session_id, double t);
 
 // The session's gains as Foxglove parameters "/amsim/<id>/gains/<name>": a gain held as
-// one number is float64, one set per coordinate a float64_array of 8.
+// one number is float64, one set per coordinate a float64_array of 6 + n.
 struct GainParameter {
   std::string name;         // the gain's name ("k1")
   bool per_coordinate;
-  std::vector<double> values;  // 1 or 8
+  std::vector<double> values;  // 1 or 6 + n
 };
 std::vector<GainParameter> gainParameters(const control::ControllerGains& gains);
 std::string parameterPrefix(std::string_view session_id);  // "/amsim/<id>/gains/"

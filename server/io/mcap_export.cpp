@@ -31,18 +31,18 @@ std::vector<std::pair<double, json>> runEvents(const json& run, const json& comm
 std::string runToMcap(const json& run, const json& commands, const SampleSet& set) {
   const std::string id = run.value("id", std::string("run"));
   const sim::Scenario scenario = scenarioFromJson(run.at("scenario"));
-  const sim::Model model(scenario.model);
+  const fg::Vehicle vehicle(scenario);
 
   McapWriter writer("amsim " + std::string(kVersion));
   std::map<fg::Topic, std::uint16_t> channel;
   for (fg::Topic topic : {fg::Topic::kState, fg::Topic::kControl, fg::Topic::kTransforms, fg::Topic::kEvents,
                           fg::Topic::kScene, fg::Topic::kReferencePath}) {
-    const std::uint16_t schema = writer.addSchema(fg::schemaName(topic), "jsonschema", fg::schemaText(topic));
+    const std::uint16_t schema = writer.addSchema(fg::schemaName(topic), "jsonschema", fg::schemaText(topic, vehicle));
     channel[topic] = writer.addChannel(schema, fg::topicName(topic, id), "json");
   }
 
   const double t0 = set.samples.empty() ? 0.0 : set.samples.front().t;
-  writer.addMessage(channel[fg::Topic::kScene], fg::simTimeNs(t0), fg::scenePayload(scenario, id, t0));
+  writer.addMessage(channel[fg::Topic::kScene], fg::simTimeNs(t0), fg::scenePayload(vehicle, id, t0));
   writer.addMessage(channel[fg::Topic::kReferencePath], fg::simTimeNs(t0), fg::referencePathPayload(scenario, t0));
 
   // Events at their sim times, merged into the sample stream so log times never go back.
@@ -58,9 +58,9 @@ std::string runToMcap(const json& run, const json& commands, const SampleSet& se
   for (const sim::Sample& s : set.samples) {
     eventsUpTo(s.t);
     const std::uint64_t ns = fg::simTimeNs(s.t);
-    writer.addMessage(channel[fg::Topic::kState], ns, fg::statePayload(s));
-    writer.addMessage(channel[fg::Topic::kControl], ns, fg::controlPayload(s));
-    writer.addMessage(channel[fg::Topic::kTransforms], ns, fg::transformsPayload(model, s, id));
+    writer.addMessage(channel[fg::Topic::kState], ns, fg::statePayload(s, vehicle.coordinateNames()));
+    writer.addMessage(channel[fg::Topic::kControl], ns, fg::controlPayload(s, vehicle.coordinateNames()));
+    writer.addMessage(channel[fg::Topic::kTransforms], ns, fg::transformsPayload(vehicle, s, id));
   }
   eventsUpTo(std::numeric_limits<double>::infinity());
   return writer.finish();

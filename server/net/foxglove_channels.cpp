@@ -36,7 +36,7 @@ engine::Frame timeFrame(std::uint64_t ns) {
 // --- SessionFrames -----------------------------------------------------------------------
 
 SessionFrames::SessionFrames(std::string session_id, std::uint32_t first_channel, const sim::Scenario& scenario)
-    : id_(std::move(session_id)), first_channel_(first_channel), model_(scenario.model) {}
+    : id_(std::move(session_id)), first_channel_(first_channel), vehicle_(scenario) {}
 
 std::uint32_t SessionFrames::channelOf(Topic topic) const {
   if (topic == Topic::kTransforms) return kTransformsChannel;
@@ -54,20 +54,20 @@ void SessionFrames::reset(const sim::Sample& s) {
 
 const engine::Frame& SessionFrames::state(const sim::Sample& s) {
   reset(s);
-  if (!state_) state_ = messageFrame(channelOf(Topic::kState), io_fg::simTimeNs(s.t), io_fg::statePayload(s));
+  if (!state_) state_ = messageFrame(channelOf(Topic::kState), io_fg::simTimeNs(s.t), io_fg::statePayload(s, vehicle_.coordinateNames()));
   return state_;
 }
 
 const engine::Frame& SessionFrames::control(const sim::Sample& s) {
   reset(s);
-  if (!control_) control_ = messageFrame(channelOf(Topic::kControl), io_fg::simTimeNs(s.t), io_fg::controlPayload(s));
+  if (!control_) control_ = messageFrame(channelOf(Topic::kControl), io_fg::simTimeNs(s.t), io_fg::controlPayload(s, vehicle_.coordinateNames()));
   return control_;
 }
 
 const engine::Frame& SessionFrames::transforms(const sim::Sample& s) {
   reset(s);
   if (!transforms_)
-    transforms_ = messageFrame(kTransformsChannel, io_fg::simTimeNs(s.t), io_fg::transformsPayload(model_, s, id_));
+    transforms_ = messageFrame(kTransformsChannel, io_fg::simTimeNs(s.t), io_fg::transformsPayload(vehicle_, s, id_));
   return transforms_;
 }
 
@@ -143,7 +143,7 @@ void FoxgloveEncoder::event(const json& event, double t, engine::ClientChannel& 
       if (!watched_.count(name) || !command["gains"].contains(shape.name)) continue;
       const json& v = command["gains"][shape.name];
       json value;
-      if (shape.per_coordinate) value = v.is_array() ? v : json(std::vector<double>(kDof, v.get<double>()));
+      if (shape.per_coordinate) value = v.is_array() ? v : json(std::vector<double>(shape.values.size(), v.get<double>()));
       else value = v;
       parameters.push_back({{"name", name}, {"value", value}, {"type", shape.per_coordinate ? "float64_array" : "float64"}});
     }

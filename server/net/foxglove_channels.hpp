@@ -46,6 +46,8 @@ class SessionFrames {
  public:
   SessionFrames(std::string session_id, std::uint32_t first_channel, const sim::Scenario& scenario);
   const std::string& sessionId() const { return id_; }
+  // Its names, frames and shapes (and the State and Control schemas they key).
+  const io::foxglove::Vehicle& vehicle() const { return vehicle_; }
   std::uint32_t channelOf(Topic topic) const;
   // The frames of `sample` (serialized on first use for that step).
   const engine::Frame& state(const sim::Sample& sample);
@@ -57,7 +59,7 @@ class SessionFrames {
   void reset(const sim::Sample& sample);
   const std::string id_;
   const std::uint32_t first_channel_;
-  const sim::Model model_;
+  const io::foxglove::Vehicle vehicle_;
   std::uint64_t step_ = ~0ull;
   engine::Frame state_, control_, transforms_, time_;
 };

@@ -179,7 +179,7 @@ void FoxgloveProtocol::offerRecorded(json& channels) {
                         {"topic", io_fg::topicName(topic, bound_)},
                         {"encoding", "json"},
                         {"schemaName", io_fg::schemaName(topic)},
-                        {"schema", io_fg::schemaText(topic)},
+                        {"schema", io_fg::schemaText(topic, rec->frames->vehicle())},
                         {"schemaEncoding", "jsonschema"}});
     channels_[id] = {bound_, topic};
   }
@@ -207,7 +207,8 @@ void FoxgloveProtocol::replayRecorded() {
   const auto clock = [&](double t) { channel_->pushEvent(foxglove::timeFrame(io_fg::simTimeNs(t))); };
   const double t0 = r.samples.empty() ? 0.0 : r.samples.front().t;
   clock(t0);
-  if (has(Topic::kScene)) push(Topic::kScene, t0, io_fg::scenePayload(r.scenario, bound_, t0));
+  const io_fg::Vehicle& vehicle = r.frames->vehicle();
+  if (has(Topic::kScene)) push(Topic::kScene, t0, io_fg::scenePayload(vehicle, bound_, t0));
   if (has(Topic::kReferencePath)) push(Topic::kReferencePath, t0, io_fg::referencePathPayload(r.scenario, t0));
   std::size_t next_event = 0;
   const auto eventsUpTo = [&](double t) {
@@ -219,9 +220,9 @@ void FoxgloveProtocol::replayRecorded() {
   for (const sim::Sample& s : r.samples) {
     clock(s.t);
     eventsUpTo(s.t);
-    if (has(Topic::kState)) push(Topic::kState, s.t, io_fg::statePayload(s));
-    if (has(Topic::kControl)) push(Topic::kControl, s.t, io_fg::controlPayload(s));
-    if (has(Topic::kTransforms)) push(Topic::kTransforms, s.t, io_fg::transformsPayload(r.model, s, bound_));
+    if (has(Topic::kState)) push(Topic::kState, s.t, io_fg::statePayload(s, vehicle.coordinateNames()));
+    if (has(Topic::kControl)) push(Topic::kControl, s.t, io_fg::controlPayload(s, vehicle.coordinateNames()));
+    if (has(Topic::kTransforms)) push(Topic::kTransforms, s.t, io_fg::transformsPayload(vehicle, s, bound_));
   }
   if (next_event < r.events.size()) {
     clock(std::max(r.events.back().first, r.samples.empty() ? t0 : r.samples.back().t));
@@ -265,7 +266,7 @@ void FoxgloveProtocol::offer(const std::shared_ptr<engine::Session>& session, js
                         {"topic", io_fg::topicName(topic, session->id())},
                         {"encoding", "json"},
                         {"schemaName", io_fg::schemaName(topic)},
-                        {"schema", io_fg::schemaText(topic)},
+                        {"schema", io_fg::schemaText(topic, frames->vehicle())},
                         {"schemaEncoding", "jsonschema"}});
     channels_[id] = {session->id(), topic};
   }
@@ -391,7 +392,7 @@ void FoxgloveProtocol::subscribeTopic(std::uint32_t channel_id, bool on) {
                                                io_fg::logPayload(o.session->currentStateEvent(), ref.session, t)));
   if (ref.topic == Topic::kScene)
     channel_->pushEvent(foxglove::messageFrame(channel_id, io_fg::simTimeNs(t),
-                                               io_fg::scenePayload(o.session->scenario(), ref.session, t)));
+                                               io_fg::scenePayload(o.encoder->frames().vehicle(), ref.session, t)));
   if (ref.topic == Topic::kReferencePath)
     channel_->pushEvent(foxglove::messageFrame(channel_id, io_fg::simTimeNs(t),
                                                io_fg::referencePathPayload(o.session->scenario(), t)));

@@ -75,10 +75,9 @@ class FoxgloveProtocol final : public WsProtocol {
 
   // An ended run, replayed to a bound connection.
   struct Recorded {
-    explicit Recorded(sim::Scenario s) : scenario(std::move(s)), model(scenario.model) {}
+    explicit Recorded(sim::Scenario s) : scenario(std::move(s)) {}
     sim::Scenario scenario;
-    sim::Model model;
-    std::shared_ptr<foxglove::SessionFrames> frames;  // its channel ids
+    std::shared_ptr<foxglove::SessionFrames> frames;  // its channel ids and vehicle
     std::vector<sim::Sample> samples;
     std::vector<std::pair<double, nlohmann::json>> events;
     std::uint32_t topics = 0;  // subscribed, one bit per Topic

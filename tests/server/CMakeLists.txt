@@ -35,6 +35,7 @@ target_link_libraries(test_frame_writer PRIVATE amsim_engine)
 # Unit test of the Foxglove payload builders against the model's kinematics.
 amsim_unit_test(test_foxglove_messages)
 target_link_libraries(test_foxglove_messages PRIVATE amsim_io)
+target_compile_definitions(test_foxglove_messages PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 # Unit test of the control requests' and commands' encodings (JSON and binary, field
 # selection, the command scan against the full parse) and of the command path's allocations.

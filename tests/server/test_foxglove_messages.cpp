@@ -1,6 +1,7 @@
 // The Foxglove payload builders: composing /tf's transforms gives back the model's pose
 // (for a non-planar arm with a mount offset too), non-finite numbers are left out, and
-// every schema is a JSON object typed as Lichtblick expects.
+// every schema is a JSON object typed as Lichtblick expects; a URDF vehicle's frames compose
+// to the tree model's poses and its scene draws the file's shapes.
 #include "server/io/foxglove_messages.hpp"
 
 #include "server/io/scenario_json.hpp"
@@ -9,7 +10,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <map>
+#include <sstream>
 
 namespace fg = amsim::io::foxglove;
 using amsim::Mat3;
@@ -41,7 +45,9 @@ void checkTransforms(const amsim::sim::ModelParams& params) {
   s.t = 1.234;
   s.xi << 0.3, -1.2, 6.1, 0.2, -0.15, 1.1, 0.7, -0.4;
   s.xi_ref << 0.25, -1.1, 6.0, 0.1, -0.05, 1.0, 0.5, 0.5;
-  const json tf = json::parse(fg::transformsPayload(model, s, "abc"));
+  amsim::sim::Scenario scenario;
+  scenario.model = params;
+  const json tf = json::parse(fg::transformsPayload(fg::Vehicle(scenario), s, "abc"));
   ASSERT_EQ(tf["transforms"].size(), 4u);
   EXPECT_EQ(tf["transforms"][0]["timestamp"], (json{{"sec", 1}, {"nsec", 234000000}}));
   const Pose base = poseOf(tf["transforms"][0]);
@@ -160,4 +166,103 @@ TEST(FoxgloveMessages, ReferencePathIsSampledFinelyForAnyRunLength) {
     EXPECT_EQ(poses[i].x(), 1.0);
   }
   EXPECT_EQ(jumps, 1u);
+}
+
+namespace {
+
+std::string readModel(const std::string& file) {
+  std::ifstream in(std::string(AMSIM_MODELS_DIR) + "/" + file);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+amsim::sim::Scenario urdfScenario(const std::string& file) {
+  return amsim::io::scenarioFromJson({{"model", {{"urdf_text", readModel(file)}}}});
+}
+
+// A pose per child frame, composed from world down the transforms (parents come first).
+std::map<std::string, Pose> worldPoses(const json& tf) {
+  std::map<std::string, Pose> out;
+  out["world"] = {Vec3::Zero(), Mat3::Identity()};
+  for (const auto& t : tf["transforms"]) {
+    const std::string parent = t["parent_frame_id"];
+    EXPECT_TRUE(out.count(parent)) << parent << " before " << t["child_frame_id"];
+    out[t["child_frame_id"]] = compose(out[parent], poseOf(t));
+  }
+  return out;
+}
+
+}  // namespace
+
+// A URDF vehicle's /tf has a frame per link: every merged body at sim::TreeModel::poses,
+// a merged (fixed) link at its body's pose moved by its fixed offset, and the root link's
+// own name at base_link; state and control are keyed by its joint names.
+TEST(FoxgloveMessages, AUrdfVehiclesFramesComposeToTheTreeModelsPoses) {
+  const amsim::sim::Scenario scenario = urdfScenario("arm3_pyp.urdf");
+  const fg::Vehicle vehicle(scenario);
+  ASSERT_EQ(scenario.coordinates(), 9);
+  amsim::sim::Sample s;
+  for (amsim::VecN* v : {&s.xi, &s.xi_dot, &s.xi_ref, &s.e, &s.u, &s.f_hat, &s.f, &s.s}) *v = amsim::VecN::Zero(9);
+  s.t = 0.5;
+  s.xi << 0.3, -1.2, 6.1, 0.2, -0.15, 1.1, 0.7, -0.4, 1.3;
+  const json tf = json::parse(fg::transformsPayload(vehicle, s, "abc"));
+  const auto poses = worldPoses(tf);
+  const amsim::sim::TreeModel model(*scenario.urdf->tree);
+  amsim::sim::TreePoses expected;
+  model.poses(s.xi, expected);
+  ASSERT_EQ(expected.bodies, 4);
+  const char* bodies[] = {"abc/base_link", "abc/upper_arm", "abc/wrist", "abc/forearm"};
+  for (int k = 0; k < 4; ++k) {
+    ASSERT_TRUE(poses.count(bodies[k])) << bodies[k];
+    expectNear(poses.at(bodies[k]).p, expected.position[k]);
+    expectNear(poses.at(bodies[k]).R, expected.rotation[k]);
+  }
+  const auto& merged = model.tree().bodies[3].fixed_frames;
+  ASSERT_EQ(merged.size(), 1u);
+  ASSERT_TRUE(poses.count("abc/gripper"));
+  expectNear(poses.at("abc/gripper").p, expected.position[3] + expected.rotation[3] * merged[0].translation);
+  expectNear(poses.at("abc/base").p, expected.position[0]);
+  EXPECT_TRUE(poses.count("abc/reference"));
+  EXPECT_EQ(tf["transforms"].size(), 7u);  // 4 bodies, base, gripper, reference
+
+  const json state = json::parse(fg::statePayload(s, vehicle.coordinateNames()));
+  EXPECT_EQ(state["xi"]["wrist_pitch"], 1.3);
+  EXPECT_EQ(state["xi"].size(), 9u);
+  const json schema = json::parse(fg::schemaText(fg::Topic::kControl, vehicle));
+  EXPECT_TRUE(schema["properties"]["u"]["properties"].contains("shoulder_pitch"));
+  checkSchema(schema, "amsim.Control");
+}
+
+// The scene draws the URDF's own shapes on the body frames: dual_arm's base box and its
+// four link cylinders, sized as the file says.
+TEST(FoxgloveMessages, AUrdfVehiclesSceneHasItsShapes) {
+  const fg::Vehicle vehicle(urdfScenario("dual_arm.urdf"));
+  const json scene = json::parse(fg::scenePayload(vehicle, "abc", 0.0));
+  std::map<std::string, json> byId;
+  for (const auto& e : scene["entities"]) byId[e["id"]] = e;
+  ASSERT_EQ(byId.size(), 6u);  // body, 4 links, reference
+  const json& body = byId.at("abc/body");
+  EXPECT_EQ(body["frame_id"], "abc/base_link");
+  ASSERT_EQ(body["cubes"].size(), 1u);
+  EXPECT_EQ(body["cubes"][0]["size"], (json{{"x", 0.5}, {"y", 0.5}, {"z", 0.1}}));
+  const json& upper = byId.at("abc/left_upper");
+  ASSERT_EQ(upper["cylinders"].size(), 1u);
+  EXPECT_DOUBLE_EQ(upper["cylinders"][0]["size"]["x"].get<double>(), 0.024);
+  EXPECT_DOUBLE_EQ(upper["cylinders"][0]["size"]["z"].get<double>(), 0.12);
+  checkSchema(json::parse(fg::schemaText(fg::Topic::kScene, vehicle)), "scene");
+}
+
+// The paper vehicle keeps its drawing: a box and four rotor discs on base_link, the links.
+TEST(FoxgloveMessages, ThePaperVehiclesSceneIsUnchanged) {
+  const fg::Vehicle vehicle{amsim::sim::Scenario{}};
+  const json scene = json::parse(fg::scenePayload(vehicle, "abc", 0.0));
+  ASSERT_EQ(scene["entities"].size(), 4u);
+  EXPECT_EQ(scene["entities"][0]["id"], "abc/body");
+  EXPECT_EQ(scene["entities"][0]["cubes"].size(), 1u);
+  EXPECT_EQ(scene["entities"][0]["cylinders"].size(), 4u);
+  EXPECT_EQ(scene["entities"][1]["frame_id"], "abc/link1");
+  EXPECT_EQ(scene["entities"][2]["frame_id"], "abc/link2");
+  EXPECT_EQ(scene["entities"][3]["id"], "abc/reference");
+  EXPECT_EQ(fg::schemaText(fg::Topic::kState, vehicle), fg::schemaText(fg::Topic::kState));
 }

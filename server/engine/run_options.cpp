@@ -120,7 +120,11 @@ SessionSpec parseSessionSpec(const json& body, const ServerDefaults& defaults) {
   SessionSpec spec;
   try {
     spec.scenario = std::make_unique<sim::Scenario>(io::scenarioFromJson(body["scenario"]));
-    sim::requireClosedFormModel(*spec.scenario, "the server");  // sessions run the 8-coordinate model
+    // Sessions, the archive, exports, replays and Foxglove take any 6 + n vehicle. An
+    // external controller's wire formats (the binary frame, the controller protocol, DDS,
+    // the applied-control log) still carry the paper vehicle's 8 coordinates, so an
+    // external law needs the closed form until they are sized 6 + n.
+    if (spec.scenario->externalControl()) sim::requireClosedFormModel(*spec.scenario, "an external controller on the server");
   } catch (const Error& e) {
     throw e.under("scenario");  // the scenario reader names paths from the scenario's root
   }

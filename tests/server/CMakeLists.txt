@@ -2,7 +2,7 @@
 # 127.0.0.1 port and talks to it with Node's fetch and the `ws` package (installed from
 # package-lock.json by scripts/bootstrap).
 find_program(AMSIM_NODE node REQUIRED)
-set(server_tests lifecycle telemetry fanout control_socket errors access determinism shutdown foxglove mcap_export external_control
+set(server_tests lifecycle telemetry fanout control_socket errors access determinism shutdown foxglove mcap_export vehicle_archive external_control
     control_encoding studies sessions_list scheduling)
 foreach(name IN LISTS server_tests)
   add_test(NAME server_${name}

@@ -92,7 +92,8 @@ std::string modelText(const std::string& name) {
   return out.str();
 }
 
-// The server reads no file a client names, and runs only the closed form's vehicle for now.
+// The server reads no file a client names; it runs any URDF vehicle given as text, but
+// an external law only on the closed form's vehicle (its wire formats have 8 coordinates).
 TEST_F(RouterFixture, ASessionTakesAUrdfAsTextAndRefusesWhatItCannotRun) {
   const HttpResponse path = send("POST", "/api/sessions", R"({"scenario": {"model": {"urdf": "/etc/passwd"}}})");
   EXPECT_EQ(path.status, 400);
@@ -100,12 +101,18 @@ TEST_F(RouterFixture, ASessionTakesAUrdfAsTextAndRefusesWhatItCannotRun) {
   EXPECT_NE(json::parse(path.body).at("error").at("message").get<std::string>().find("model.urdf_text"), std::string::npos);
 
   const json arm = {{"scenario", {{"model", {{"urdf_text", modelText("arm3_pyp.urdf")}}}}}};
-  const HttpResponse refused = send("POST", "/api/sessions", arm.dump());
+  const engine::SessionSpec arm_spec = engine::parseSessionSpec(arm, engine::ServerDefaults{});
+  EXPECT_EQ(arm_spec.scenario->coordinates(), 9);
+
+  json external = arm;
+  external["scenario"]["controller"] = {{"type", "external"}};
+  const HttpResponse refused = send("POST", "/api/sessions", external.dump());
   EXPECT_EQ(refused.status, 400);
   const json error = json::parse(refused.body).at("error");
   EXPECT_EQ(error.at("path"), "scenario.model.urdf_text");
   EXPECT_EQ(error.at("code"), "unsupported_model");
-  EXPECT_NE(error.at("message").get<std::string>().find("a vehicle with 3 arm coordinates is not supported by the server yet"),
+  EXPECT_NE(error.at("message").get<std::string>().find(
+                "a vehicle with 3 arm coordinates is not supported by an external controller on the server yet"),
             std::string::npos)
       << error;
 

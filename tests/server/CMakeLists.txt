@@ -2,7 +2,7 @@
 # 127.0.0.1 port and talks to it with Node's fetch and the `ws` package (installed from
 # package-lock.json by scripts/bootstrap).
 find_program(AMSIM_NODE node REQUIRED)
-set(server_tests lifecycle telemetry fanout control_socket errors access determinism shutdown foxglove mcap_export external_control
+set(server_tests lifecycle telemetry fanout control_socket errors access determinism shutdown foxglove mcap_export vehicle_archive external_control
     control_encoding studies sessions_list scheduling)
 foreach(name IN LISTS server_tests)
   add_test(NAME server_${name}
@@ -35,6 +35,7 @@ target_link_libraries(test_frame_writer PRIVATE amsim_engine)
 # Unit test of the Foxglove payload builders against the model's kinematics.
 amsim_unit_test(test_foxglove_messages)
 target_link_libraries(test_foxglove_messages PRIVATE amsim_io)
+target_compile_definitions(test_foxglove_messages PRIVATE AMSIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 # Unit test of the control requests' and commands' encodings (JSON and binary, field
 # selection, the command scan against the full parse) and of the command path's allocations.

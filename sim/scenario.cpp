@@ -108,20 +108,6 @@ void resizeDefaultsToVehicle(Scenario& s) {
   s.metrics.settling_tolerance = resized(s.metrics.settling_tolerance, n, kLast);
 }
 
-void requireClosedFormModel(const Scenario& s, std::string_view by) {
-  if (!s.urdf || s.urdf->closed_form) return;
-  const std::string field = s.urdf->field();
-  const int n = s.urdf->armCoordinates();
-  std::string vehicle = "a vehicle with " + std::to_string(n) + " arm coordinate" + (n == 1 ? "" : "s");
-  if (n == 2) {
-    std::string why;
-    paramsFromTree(*s.urdf->tree, &why);
-    vehicle += " in another layout than the paper's (" + why + ")";
-  }
-  throw Error(ErrorKind::kInvalidInput, "unsupported_model",
-              field + ": " + vehicle + " is not supported by " + std::string(by) + " yet; amsim run and compare simulate it", field);
-}
-
 int Scenario::stepsPerControl() const {
   if (controller.sample_period <= 0.0) return 1;
   return std::max(1, static_cast<int>(std::llround(controller.sample_period / dt)));

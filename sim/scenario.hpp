@@ -74,8 +74,8 @@ struct Scenario {
   std::string name = "custom";
   std::string description;
   // The closed-form model's vehicle. With `urdf` set: the URDF's when it is that layout
-  // (urdf->closed_form), else the paper's defaults with the scenario's gravity, unused
-  // (requireClosedFormModel refuses the scenario wherever the closed form would run).
+  // (urdf->closed_form), else the paper's defaults with the scenario's gravity, unused (the
+  // rigid-body tree runs the vehicle).
   ModelParams model;
   std::optional<UrdfVehicle> urdf;
   NominalScales nominal;
@@ -128,11 +128,5 @@ std::vector<bool> linearCoordinates(const Scenario& scenario);
 // limits, the settling tolerance with the last arm coordinate's. For a scenario whose
 // vehicle came after its defaults (a URDF read from JSON).
 void resizeDefaultsToVehicle(Scenario& scenario);
-
-// For what runs the 8-coordinate closed form (`by`: "run", "the server", ...): throws an
-// Error (kInvalidInput, "unsupported_model", path urdf->field()) when the scenario's
-// vehicle is a URDF tree that is not the closed form's layout: "model.urdf: a vehicle with
-// 3 arm coordinates is not supported by run yet; amsim model evaluates it".
-void requireClosedFormModel(const Scenario& scenario, std::string_view by);
 
 }  // namespace amsim::sim

@@ -306,12 +306,19 @@ TEST(ControllersJson, ListsEveryGainWithSymbolAndDefault) {
 
 // Every field the canonical form writes is described by the schema, and the schema
 // forbids fields the parser would reject.
+// Where other names are allowed (the reference's terms keyed by a vehicle's joint names),
+// additionalProperties is the schema each of them must meet.
 void expectDescribed(const Json& value, const Json& schema, const std::string& path) {
   if (!value.is_object() || !schema.contains("properties")) return;
-  EXPECT_EQ(schema.value("additionalProperties", true), false) << path;
+  const Json extra = schema.value("additionalProperties", Json(true));
+  EXPECT_TRUE(extra == Json(false) || extra.is_object()) << path;
   for (const auto& [key, v] : value.items()) {
-    ASSERT_TRUE(schema["properties"].contains(key)) << "schema lacks " << path << "." << key;
-    expectDescribed(v, schema["properties"][key], path + "." + key);
+    if (schema["properties"].contains(key)) {
+      expectDescribed(v, schema["properties"][key], path + "." + key);
+      continue;
+    }
+    ASSERT_TRUE(extra.is_object()) << "schema lacks " << path << "." << key;
+    expectDescribed(v, extra, path + "." + key);
   }
 }
 
@@ -438,7 +445,7 @@ TEST(ScenarioUrdf, ThePaperUrdfGivesExactlyThePaperParametersAndRunsAsThePreset)
   EXPECT_EQ(s.urdf->path, modelFile("paper.urdf"));
   EXPECT_EQ(s.urdf->armCoordinates(), 2);
   expectSameParams(s.model, sim::ModelParams{});
-  EXPECT_NO_THROW(sim::requireClosedFormModel(s, "run"));
+  EXPECT_TRUE(s.closedForm());
 
   sim::Scenario a = presetScenario("paper"), b = s;
   a.duration = b.duration = 0.05;
@@ -520,21 +527,13 @@ TEST(ScenarioUrdf, MistakesNameTheField) {
   }
 }
 
-TEST(ScenarioUrdf, TheServerRefusesATreeTheSimulationRuns) {
+TEST(ScenarioUrdf, ATreeVehicleRunsInTheSimulation) {
   const sim::Scenario s = scenarioFromJson({{"model", {{"urdf", modelFile("arm3_pyp.urdf")}}}}, kReadFiles);
   ASSERT_TRUE(s.urdf);
   EXPECT_FALSE(s.urdf->closed_form);
+  EXPECT_FALSE(s.closedForm());
   EXPECT_EQ(s.urdf->armCoordinates(), 3);
   EXPECT_EQ(s.coordinates(), 9);
-  try {
-    sim::requireClosedFormModel(s, "the server");
-    ADD_FAILURE() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.path(), "model.urdf");
-    EXPECT_EQ(std::string(e.what()),
-              "model.urdf: a vehicle with 3 arm coordinates is not supported by the server yet; amsim run and compare "
-              "simulate it");
-  }
   // The preset's per-coordinate settings took the vehicle's 9 coordinates.
   EXPECT_EQ(s.xi0.size(), 9);
   EXPECT_EQ(s.reference.count, 9);

@@ -44,7 +44,7 @@ RunStore::RunStore(std::unique_ptr<SQLite::Database> db)
                    "SELECT data, coordinates FROM sample_chunks WHERE run_id = ? AND t_last >= ? AND t_first <= ? "
                    "ORDER BY first_step"),
       add_control_chunk_(*db_, "INSERT OR REPLACE INTO control_chunks (run_id, first_step, count, data) VALUES (?, ?, ?, ?)"),
-      read_control_chunks_(*db_, "SELECT data FROM control_chunks WHERE run_id = ? ORDER BY first_step"),
+      read_control_chunks_(*db_, "SELECT data, count FROM control_chunks WHERE run_id = ? ORDER BY first_step"),
       add_gap_(*db_, "INSERT OR REPLACE INTO sample_gaps (run_id, first_step, last_step, count) VALUES (?, ?, ?, ?)"),
       count_dropped_(*db_, "UPDATE runs SET samples_dropped = samples_dropped + ? WHERE id = ?"),
       close_gap_(*db_, "DELETE FROM sample_gaps WHERE run_id = ? AND first_step = ? AND last_step = ? AND error = ''"),
@@ -323,7 +323,8 @@ std::vector<engine::AppliedControl> RunStore::controls(const std::string& id) {
   q->bind(1, id);
   while (q->executeStep()) {
     const SQLite::Column data = q->getColumn(0);
-    decodeControls(data.getBlob(), static_cast<std::size_t>(data.getBytes()), out);
+    decodeControls(data.getBlob(), static_cast<std::size_t>(data.getBytes()),
+                   static_cast<std::size_t>(q->getColumn(1).getInt64()), out);
   }
   return out;
 }

@@ -235,7 +235,7 @@ class OtherCommands(unittest.TestCase):
         r = amsim("presets", "--json")
         self.assertEqual(r.returncode, 0)
         presets = json.loads(r.stdout)
-        self.assertEqual(sorted(presets), ["paper", "paper-converged", "paper-implicit", "paper-l015",
+        self.assertEqual(sorted(presets), ["arm3-pyp", "dual-arm", "paper", "paper-converged", "paper-implicit", "paper-l015",
                                            "paper-l015-converged", "paper-l015-implicit", "paper-limited",
                                            "paper-printed"])
         self.assertEqual(presets["paper-implicit"]["controller"]["discretization"], "implicit")

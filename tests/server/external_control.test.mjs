@@ -205,12 +205,15 @@ test('amsim controller refuses a session given twice, and one it cannot reach fa
   assert.equal((await waitForState(server, s.id, 'finished')).state, 'finished');
 });
 
-test('an archived external run replays from the archive after a restart, bit for bit, with no controller', async () => {
+for (const [vehicle, scenarioOf] of [
+  ['the paper vehicle', () => external({ sync: 'lockstep' }, { enabled: true })],
+  ['a 9-coordinate URDF vehicle', () => arm3({ type: 'external', external: { transport: 'websocket', sync: 'lockstep' }, observer: { enabled: false } })],
+]) test(`an archived external run of ${vehicle} replays from the archive after a restart, bit for bit, with no controller`, async () => {
   const dir = tempDataDir();
   try {
     let srv = await startServer(['--data-dir', dir]);
     // With the observer on top, the replay must also rebuild f_hat from the same u.
-    const ext = await createSession(srv, { scenario: external({ sync: 'lockstep' }, { enabled: true }), mode: 'fast' });
+    const ext = await createSession(srv, { scenario: scenarioOf(), mode: 'fast' });
     const { code, stderr } = await runController(ext.id, 'smc', [], srv);
     assert.equal(code, 0, stderr);
     const done = await waitForState(srv, ext.id, 'finished');

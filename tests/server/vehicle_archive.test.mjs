@@ -70,16 +70,16 @@ function readable(bytes) {
   };
 }
 
-test('the server no longer refuses a URDF vehicle, but a file path and an external law on it', async () => {
+test('the server runs a URDF vehicle, with a built-in or an external law, and refuses a file path', async () => {
   const byPath = await api(server, 'POST', '/api/sessions', { scenario: { model: { urdf: path.join(MODELS, 'arm3_pyp.urdf') } } });
   assert.equal(byPath.status, 400);
   assert.match(byPath.body.error.path, /model\.urdf/);
   const external = await api(server, 'POST', '/api/sessions', {
     scenario: { ...scenarioOf(VEHICLES.arm3), controller: { type: 'external' } },
   });
-  assert.equal(external.status, 400, JSON.stringify(external.body));
-  assert.equal(external.body.error.code, 'unsupported_model');
-  assert.match(external.body.error.path, /model\.urdf_text/);
+  assert.equal(external.status, 201, JSON.stringify(external.body));
+  assert.equal(external.body.coordinates.length, 9);
+  assert.equal((await api(server, 'POST', `/api/sessions/${external.body.id}/stop`)).status, 200);
 });
 
 for (const [key, v] of Object.entries(VEHICLES)) {

@@ -182,12 +182,10 @@ Scenario stepScenario(control::ControllerType type, IntegratorType integrator) {
   return s;
 }
 
-// Simulation::advance() along the paper's run, from t = 0 on; a run that diverges (the
-// baselines lose joint 2 eventually) starts over outside the timed region.
-void BM_Step(benchmark::State& state) {
-  const auto type = static_cast<control::ControllerType>(state.range(0));
-  const auto integrator = static_cast<IntegratorType>(state.range(1));
-  const Scenario scenario = stepScenario(type, integrator);
+// Simulation::advance() once per iteration from t = 0 on; a run that diverges (the
+// baselines lose joint 2 eventually) starts over outside the timed region. Returns the
+// simulation as it ended, for the counters.
+std::optional<Simulation> timeSteps(benchmark::State& state, const Scenario& scenario) {
   std::optional<Simulation> sim(std::in_place, scenario);
   std::uint64_t restarts = 0;
   for (auto _ : state) {
@@ -199,8 +197,17 @@ void BM_Step(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(sim->sample());
   }
-  state.counters["sim_t_end"] = sim->time();
   state.counters["restarts"] = static_cast<double>(restarts);
+  return sim;
+}
+
+// The paper's run, per controller and integrator.
+void BM_Step(benchmark::State& state) {
+  const auto type = static_cast<control::ControllerType>(state.range(0));
+  const auto integrator = static_cast<IntegratorType>(state.range(1));
+  const Scenario scenario = stepScenario(type, integrator);
+  const std::optional<Simulation> sim = timeSteps(state, scenario);
+  state.counters["sim_t_end"] = sim->time();
   state.SetLabel(std::string(control::controllerName(type)) +
                  (integrator == IntegratorType::kRk4 ? "+rk4" : "+dopri5"));
 }
@@ -303,18 +310,7 @@ void BM_TreeStep(benchmark::State& state) {
   scenario.controller.observer.bandwidth = 100.0;  // as models/*.json
   if (state.range(1) != 0) scenario.controller.discretization = control::Discretization::kImplicit;
   resizeDefaultsToVehicle(scenario);
-  std::optional<Simulation> sim(std::in_place, scenario);
-  std::uint64_t restarts = 0;
-  for (auto _ : state) {
-    if (!sim->advance()) {
-      state.PauseTiming();
-      sim.emplace(scenario);
-      ++restarts;
-      state.ResumeTiming();
-    }
-    benchmark::DoNotOptimize(sim->sample());
-  }
-  state.counters["restarts"] = static_cast<double>(restarts);
+  const std::optional<Simulation> sim = timeSteps(state, scenario);
   state.SetLabel(std::string(kTreeModels[state.range(0)]) + " n=" + std::to_string(sim->coordinates() - 6) +
                  (state.range(1) != 0 ? " implicit" : " explicit"));
 }

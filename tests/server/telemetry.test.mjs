@@ -12,6 +12,20 @@ after(async () => { await server.stop(); });
 const scenario = { preset: 'paper', controller: { type: 'smc' }, dt: 0.001, duration: null };
 const samplesOf = (sock) => sock.messages.filter((m) => m.type === 'sample');
 
+// Every replayed sample at a step the live frames have equals that frame, bit for bit
+// (deepEqual on numbers parsed from the same shortest text), over more than 150 steps.
+function assertReplayed(replayed, frames) {
+  const liveAt = new Map(frames.map((f) => [f.step, f]));
+  let compared = 0;
+  for (const x of replayed) {
+    const f = liveAt.get(x.step);
+    if (!f) continue;
+    for (const k of ['xi', 'xi_dot', 'u', 'f_hat', 's', 'c_hat']) assert.deepEqual(x[k], f[k], `${k} at step ${x.step}`);
+    compared++;
+  }
+  assert.ok(compared > 150, `replay compared ${compared} samples`);
+}
+
 test('frames carry the documented fields and arrive at the requested rate', async () => {
   const s = await createSession(server, { scenario, stream_hz: 30 });
   const sock = await openSocket(server, `/api/sessions/${s.id}/stream?hz=50`);
@@ -99,15 +113,7 @@ test('a live gain change takes effect at the reported time, shows in telemetry, 
   const replay = await createSession(server, { scenario: { ...scenario, duration: cmd.t + 0.1 }, mode: 'fast', history_hz: 1000, archive_hz: 1000, replay: log });
   await waitForState(server, replay.id, 'finished');
   const replayed = (await api(server, 'GET', `/api/sessions/${replay.id}/samples`)).body.samples;
-  const liveAt = new Map(frames.map((f) => [f.step, f]));
-  let compared = 0;
-  for (const x of replayed) {
-    const f = liveAt.get(x.step);
-    if (!f) continue;
-    for (const k of ['xi', 'xi_dot', 'u', 'f_hat', 's', 'c_hat']) assert.deepEqual(x[k], f[k], `${k} at step ${x.step}`);
-    compared++;
-  }
-  assert.ok(compared > 150, `replay compared ${compared} samples`);
+  assertReplayed(replayed, frames);
   await sock.close();
 });
 
@@ -202,14 +208,6 @@ test('a 9-coordinate session streams its frames, is tuned by joint name and repl
     history_hz: 1000, archive_hz: 1000, replay: log });
   await waitForState(server, replay.id, 'finished');
   const replayed = (await api(server, 'GET', `/api/sessions/${replay.id}/samples`)).body.samples;
-  const liveAt = new Map(frames.map((f) => [f.step, f]));
-  let compared = 0;
-  for (const x of replayed) {
-    const f = liveAt.get(x.step);
-    if (!f) continue;
-    for (const k of ['xi', 'xi_dot', 'u', 'f_hat', 's', 'c_hat']) assert.deepEqual(x[k], f[k], `${k} at step ${x.step}`);
-    compared++;
-  }
-  assert.ok(compared > 150, `replay compared ${compared} samples`);
+  assertReplayed(replayed, frames);
   await sock.close();
 });

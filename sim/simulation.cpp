@@ -28,6 +28,37 @@ VehicleModel vehicleModel(const Scenario& s) {
 
 }  // namespace
 
+// Into the vectors sized at construction, through views of compile-time size N (kDof for
+// the paper's vehicle: fixed-size code, as the 8-coordinate simulation was, and the same
+// bits; Eigen::Dynamic for any other): no temporaries of run-time size in a step.
+template <int N>
+void Simulation::recordSample(bool control_instant) {
+  constexpr int kCapacity = N == Eigen::Dynamic ? kMaxCoordinates : N;
+  using V = Eigen::Matrix<double, N, 1, 0, kCapacity, 1>;
+  using M = Eigen::Matrix<double, N, N, 0, kCapacity, kCapacity>;
+  const int n = model_.coordinates();
+  const auto view = [n](VecN& v) { return Eigen::Map<V>(v.data(), n); };
+  const auto read = [n](const VecN& v) { return Eigen::Map<const V>(v.data(), n); };
+  const double t = sample_.t;
+  view(sample_.xi) = Eigen::Map<const V>(x_.data(), n);
+  view(sample_.xi_dot) = Eigen::Map<const V>(x_.data() + n, n);
+  scenario_.reference.at(t, ref_);
+  view(sample_.xi_ref) = read(ref_.pos);
+  view(sample_.e) = read(sample_.xi) - read(ref_.pos);
+  view(sample_.f) = read(disturbance_memo_.at(disturbance_, t));
+  if (!control_instant) return;
+
+  control::ControlInput& in = request_;
+  view(in.xi) = read(sample_.xi);
+  view(in.xi_dot) = read(sample_.xi_dot);
+  view(in.ref.pos) = read(ref_.pos);
+  view(in.ref.vel) = read(ref_.vel);
+  view(in.ref.acc) = read(ref_.acc);
+  Eigen::Map<M>(in.nominal.M.data(), n, n) = scenario_.nominal.M_scale * Eigen::Map<const M>(dyn_.M.data(), n, n);
+  view(in.nominal.C_xidot) = scenario_.nominal.C_scale * read(dyn_.C_xidot);
+  view(in.nominal.G) = scenario_.nominal.G_scale * read(dyn_.G);
+}
+
 Simulation::Simulation(const Scenario& scenario)
     : scenario_(validated(scenario)),
       model_(vehicleModel(scenario)),
@@ -53,6 +84,10 @@ Simulation::Simulation(const Scenario& scenario)
                   &sample_.f, &sample_.s})
     v->setZero(n);
   disturbance_memo_.f.setZero(n);
+  for (VecN* v : {&request_.xi, &request_.xi_dot, &request_.ref.pos, &request_.ref.vel, &request_.ref.acc,
+                  &request_.nominal.C_xidot, &request_.nominal.G})
+    v->setZero(n);
+  request_.nominal.M.setIdentity(n, n);
   sample_.step = 0;
   sample_.t = 0.0;
   model_.computeTerms(scenario.xi0, scenario.xi_dot0, terms_);
@@ -62,30 +97,14 @@ Simulation::Simulation(const Scenario& scenario)
 }
 
 void Simulation::sampleNow(bool control_instant) {
-  const double t = sample_.t;
-  // Into the vectors sized at construction: no temporaries of run-time size in a step.
-  sample_.xi = positions(x_);
-  sample_.xi_dot = velocities(x_);
-  scenario_.reference.at(t, ref_);
-  sample_.xi_ref = ref_.pos;
-  sample_.e = sample_.xi - ref_.pos;
-  sample_.f = disturbance_memo_.at(disturbance_, t);
+  if (model_.coordinates() == kDof) recordSample<kDof>(control_instant);
+  else recordSample<Eigen::Dynamic>(control_instant);
   if (!control_instant) return;  // zero-order hold: u, f_hat, s, c_hat stay as they were
-
-  control::ControlInput& in = request_;
-  in.xi = sample_.xi;
-  in.xi_dot = sample_.xi_dot;
-  in.ref.pos = ref_.pos;
-  in.ref.vel = ref_.vel;
-  in.ref.acc = ref_.acc;
-  in.nominal.M = scenario_.nominal.M_scale * dyn_.M;
-  in.nominal.C_xidot = scenario_.nominal.C_scale * dyn_.C_xidot;
-  in.nominal.G = scenario_.nominal.G_scale * dyn_.G;
   if (external_) {
     awaiting_control_ = true;  // applyControl() finishes the sample
     return;
   }
-  const control::ControlOutput out = controller_.update(in, controlPeriod());
+  const control::ControlOutput out = controller_.update(request_, controlPeriod());
   sample_.s = out.s;
   sample_.c_hat = out.c_hat;
   finishControl(out.tau);

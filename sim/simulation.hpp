@@ -79,6 +79,8 @@ class Simulation {
 
  private:
   void sampleNow(bool control_instant);
+  template <int N>
+  void recordSample(bool control_instant);  // sampleNow's state, reference and request
   bool checkDivergence();
   void finishControl(const VecN& tau);
 
